@@ -1,0 +1,37 @@
+# Dual-IMU downhole probe firmware: top-level build.
+# Presets (CMakePresets.json): `host` (build/host, tests and host tools) and
+# `cortex-m4` (build/cortex-m4, probe-path libraries and the qemu image).
+cmake_minimum_required(VERSION 3.25)
+project(probe VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(cmake/probe.cmake)
+
+if(CMAKE_CROSSCOMPILING)
+  set(PROBE_HOST OFF)
+else()
+  set(PROBE_HOST ON)
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  include(CTest)
+endif()
+
+# Probe path: builds for the host and for the Cortex-M4F.
+add_subdirectory(hal)
+add_subdirectory(drivers/adis16448)
+foreach(dir fusion anfis comms/rs485)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+add_subdirectory(firmware)
+
+if(PROBE_HOST)
+  add_subdirectory(tools)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+endif()

@@ -1,0 +1,80 @@
+#pragma once
+// Sample and truth CSV files (DESIGN.md §5, contract). Host-only.
+// Readers never throw: they return an error with the file, line and reason.
+#include <array>
+#include <cstdio>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace probe {
+
+/// One IMU's values in one row, in its own sensor axes.
+struct UnitSample {
+  std::array<double, 3> gyro_dps{};
+  std::array<double, 3> accel_g{};
+  std::array<double, 3> mag_mgauss{};
+  double temp_c = 0.0;
+};
+
+/// One 204.8 Hz tick of the sample CSV. A unit that is absent has no value.
+struct SampleRow {
+  double t_s = 0.0;
+  std::optional<UnitSample> a;
+  std::optional<UnitSample> b;
+  std::optional<double> md_m;
+};
+
+/// One row of the truth CSV.
+struct TruthRow {
+  double t_s = 0.0;
+  double azimuth_deg = 0.0;
+  double inclination_deg = 0.0;
+  std::array<double, 3> a_ned_m{};
+  std::array<double, 3> b_ned_m{};
+};
+
+/// The exact headers of the contract.
+extern const char* const kSampleHeader;
+extern const char* const kTruthHeader;
+
+struct CsvError {
+  std::string message;  ///< one line: "FILE:LINE: reason"
+};
+
+/// Read a whole sample CSV. Checks the header, column count, numbers, that
+/// time increases strictly, and that a unit's ten columns are all present or
+/// all empty on each row. Extra columns after md_m are allowed and ignored (so
+/// a probe-fw --out file reads back as samples).
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err);
+bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvError& err);
+
+/// Writers: shortest round-trip formatting ("%.9g"); empty cells for absent
+/// values. `extra_header` (e.g. ",azimuth_deg,...") is appended to the header
+/// and `extra` cells to each row by the caller via write_sample_row's suffix.
+class SampleCsvWriter {
+ public:
+  bool open(const std::string& path, const std::string& extra_header, CsvError& err);
+  void write(const SampleRow& row, const std::string& extra_cells = {});
+  bool close(CsvError& err);
+  ~SampleCsvWriter();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+};
+
+class TruthCsvWriter {
+ public:
+  bool open(const std::string& path, CsvError& err);
+  void write(const TruthRow& row);
+  bool close(CsvError& err);
+  ~TruthCsvWriter();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+};
+
+}  // namespace probe
