@@ -1,0 +1,13 @@
+# probe_fw_host: the simulated board and run loop shared by probe-fw,
+# probe-eval and the tests. probe-fw: the firmware on the host.
+add_library(probe_fw_host STATIC sim_board.cpp run.cpp)
+probe_target(probe_fw_host)
+target_include_directories(probe_fw_host PUBLIC include)
+target_link_libraries(probe_fw_host PUBLIC firmware hal_sim probe_io)
+if(TARGET hal_trace)
+  target_link_libraries(probe_fw_host PUBLIC hal_trace)
+endif()
+
+add_executable(probe-fw main.cpp)
+probe_target(probe-fw)
+target_link_libraries(probe-fw PRIVATE probe_fw_host CLI11::CLI11)

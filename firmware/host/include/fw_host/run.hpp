@@ -1,0 +1,52 @@
+#pragma once
+// Running the firmware loop on the host: one function used by probe-fw,
+// probe-eval and the tests, so every path runs the same loop code.
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "firmware/probe_loop.hpp"
+#include "probe/csv.hpp"
+
+namespace fw_host {
+
+struct RunOptions {
+  firmware::LoopSettings loop{};
+  /// Ticks before this time (seconds) are boot ticks and not reported.
+  double first_t_s = 0.0;
+  /// Stop when the simulated clock passes this (seconds), whatever happens:
+  /// a run whose units never tick still ends.
+  double stop_after_t_s = 1e300;
+};
+
+struct UnitReport {
+  adis16448::State state = adis16448::State::kIdle;
+  adis16448::Counters counters{};
+  std::string last_error;
+  uint32_t violations = 0;  ///< protocol violations seen by the simulated chip (sim only)
+};
+
+struct RunReport {
+  uint64_t ticks = 0;          ///< ticks reported (after first_t_s)
+  uint64_t ticks_single_imu = 0;
+  int units_up_at_start = 0;
+  firmware::LoopTiming timing{};
+  UnitReport unit[firmware::kUnits];
+  std::vector<std::string> events;  ///< "t=1.234 s IMU B failed: PROD_ID ..." in order
+  hal::Status end = hal::Status::kOk;  ///< why the run ended
+};
+
+/// Convert a firmware tick to a sample-CSV row (units that gave no valid
+/// sample this tick are empty).
+probe::SampleRow to_row(const firmware::Tick& tick);
+
+/// Bring up and run `loop` until the backend reports the end of its data or
+/// the clock passes `stop_after_t_s`. `on_tick` sees every reported tick.
+RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOptions& opt,
+                   const std::function<void(const firmware::Tick&)>& on_tick);
+
+/// Human-readable summary (units, counters, timing, events).
+void print_report(std::FILE* f, const RunReport& r);
+
+}  // namespace fw_host

@@ -1,0 +1,111 @@
+#include "fw_host/run.hpp"
+
+#include <cinttypes>
+
+namespace fw_host {
+
+namespace {
+const char* event_name(adis16448::Event e) {
+  switch (e) {
+    case adis16448::Event::kUp: return "up";
+    case adis16448::Event::kReinit: return "re-initialising";
+    case adis16448::Event::kFailed: return "FAILED";
+    case adis16448::Event::kRecovered: return "recovered";
+    case adis16448::Event::kNone: break;
+  }
+  return "";
+}
+
+void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r) {
+  for (firmware::LoopEvent e = loop.take_event(); e.event != adis16448::Event::kNone;
+       e = loop.take_event()) {
+    char buf[256];
+    const auto& d = loop.unit(e.unit);
+    std::snprintf(buf, sizeof buf, "t=%.3f s IMU %c %s%s%s", static_cast<double>(clock.now_ns()) * 1e-9,
+                  e.unit == 0 ? 'A' : 'B', event_name(e.event),
+                  (e.event == adis16448::Event::kUp || e.event == adis16448::Event::kRecovered ||
+                   d.last_error()[0] == '\0')
+                      ? ""
+                      : ": ",
+                  (e.event == adis16448::Event::kUp || e.event == adis16448::Event::kRecovered)
+                      ? ""
+                      : d.last_error());
+    r.events.emplace_back(buf);
+  }
+}
+}  // namespace
+
+probe::SampleRow to_row(const firmware::Tick& tick) {
+  probe::SampleRow row;
+  row.t_s = static_cast<double>(tick.t_ns) * 1e-9;
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    if (!tick.valid[u]) continue;
+    const adis16448::Sample& s = tick.sample[u];
+    probe::UnitSample v;
+    for (size_t k = 0; k < 3; ++k) {
+      v.gyro_dps[k] = static_cast<double>(s.gyro_dps[k]);
+      v.accel_g[k] = static_cast<double>(s.accel_g[k]);
+      v.mag_mgauss[k] = static_cast<double>(s.mag_mgauss[k]);
+    }
+    v.temp_c = static_cast<double>(s.temp_c);
+    (u == 0 ? row.a : row.b) = v;
+  }
+  return row;
+}
+
+RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOptions& opt,
+                   const std::function<void(const firmware::Tick&)>& on_tick) {
+  RunReport r;
+  r.units_up_at_start = loop.bring_up();
+  drain_events(loop, clock, r);
+  // Half a tick of tolerance so the sample at exactly first_t_s is kept.
+  const double first = opt.first_t_s - 0.5 / 204.8;
+  firmware::Tick tick;
+  while (true) {
+    if (static_cast<double>(clock.now_ns()) * 1e-9 > opt.stop_after_t_s) {
+      r.end = hal::Status::kTimeout;
+      break;
+    }
+    const hal::Status s = loop.step(tick);
+    drain_events(loop, clock, r);
+    if (s != hal::Status::kOk) {
+      r.end = s;
+      break;
+    }
+    if (static_cast<double>(tick.t_ns) * 1e-9 < first) continue;
+    ++r.ticks;
+    if (tick.single_imu) ++r.ticks_single_imu;
+    on_tick(tick);
+  }
+  r.timing = loop.timing();
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    r.unit[u].state = loop.unit(u).state();
+    r.unit[u].counters = loop.unit(u).counters();
+    r.unit[u].last_error = loop.unit(u).last_error();
+  }
+  return r;
+}
+
+void print_report(std::FILE* f, const RunReport& r) {
+  std::fprintf(f, "ticks %" PRIu64 " (single-IMU %" PRIu64 "), units up at start %d, ended: %s\n",
+               r.ticks, r.ticks_single_imu, r.units_up_at_start,
+               r.end == hal::Status::kEndOfStream ? "end of data" : hal::to_string(r.end));
+  std::fprintf(f, "loop: overruns %u, max work %.3f ms, max edge jitter %.3f ms, missed edges %u\n",
+               r.timing.overruns, static_cast<double>(r.timing.max_work_ns) * 1e-6,
+               static_cast<double>(r.timing.max_edge_jitter_ns) * 1e-6, r.timing.missed_edges);
+  std::fprintf(f, "%-4s %-10s %8s %5s %5s %5s %5s %5s %6s %6s %6s %6s %6s\n", "imu", "state", "samples",
+               "crc", "bus", "spi", "diag", "drdy", "reinit", "failed", "recov", "cfg", "viol");
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    const auto& c = r.unit[u].counters;
+    std::fprintf(f, "%-4c %-10s %8u %5u %5u %5u %5u %5u %6u %6u %6u %6u %6u\n", u == 0 ? 'A' : 'B',
+                 adis16448::to_string(r.unit[u].state), c.samples_ok, c.crc_errors, c.bus_errors,
+                 c.spi_failures, c.diag_errors, c.drdy_timeouts, c.reinits, c.unit_failures,
+                 c.recoveries, c.config_mismatches, r.unit[u].violations);
+    if (!r.unit[u].last_error.empty() && r.unit[u].state != adis16448::State::kRunning) {
+      std::fprintf(f, "     last error: %s\n", r.unit[u].last_error.c_str());
+    }
+  }
+  for (const auto& e : r.events) std::fprintf(f, "event: %s\n", e.c_str());
+}
+
+}  // namespace fw_host

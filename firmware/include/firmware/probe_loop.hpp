@@ -1,0 +1,94 @@
+#pragma once
+// The 204.8 Hz loop: brings up both IMUs, waits for the primary unit's
+// data-ready edge, reads both, keeps timing and health statistics, and
+// degrades to one IMU (with a flag) when a unit fails. Backend-agnostic: it
+// sees only hal:: interfaces. Probe path: no heap, no exceptions.
+#include <cstdint>
+
+#include "adis16448/adis16448.hpp"
+#include "hal/clock.hpp"
+#include "hal/gpio.hpp"
+#include "hal/spi.hpp"
+
+namespace firmware {
+
+inline constexpr int kUnits = 2;  ///< 0 = IMU A (CS0), 1 = IMU B (CS1)
+inline constexpr int64_t kPeriodNs = 4'882'813;  ///< 1/204.8 Hz, rounded (4.8828125 ms)
+
+/// The hardware of one IMU. `reset` may be null (software reset is used).
+struct ImuPorts {
+  hal::SpiDevice* spi = nullptr;
+  hal::DataReadyInput* data_ready = nullptr;
+  hal::OutputLine* reset = nullptr;
+};
+
+struct LoopSettings {
+  adis16448::Settings driver{};
+  /// Data-ready watchdog: two sample periods (PX4).
+  uint32_t drdy_timeout_us = 9'766;
+  /// Bring-up gives up waiting (and runs with whatever is up) after this.
+  uint32_t bringup_timeout_us = 2'000'000;
+  /// How long power has been applied when the loop starts.
+  uint32_t powered_for_us = 0;
+};
+
+/// Loop timing statistics against the 4.8828 ms period.
+struct LoopTiming {
+  uint32_t ticks = 0;
+  uint32_t overruns = 0;          ///< tick work longer than the period
+  int64_t max_work_ns = 0;        ///< longest tick work (read + process)
+  int64_t last_work_ns = 0;
+  int64_t max_edge_jitter_ns = 0; ///< |edge interval − period|, worst
+  uint32_t missed_edges = 0;      ///< edge intervals ≥ 1.5 periods
+};
+
+/// One tick's result.
+struct Tick {
+  int64_t t_ns = 0;               ///< primary data-ready edge (or watchdog time)
+  bool valid[kUnits] = {false, false};
+  adis16448::Sample sample[kUnits]{};
+  adis16448::ReadResult result[kUnits]{adis16448::ReadResult::kNotRunning,
+                                       adis16448::ReadResult::kNotRunning};
+  int8_t primary = -1;            ///< unit whose data-ready paced this tick, −1 none
+  bool single_imu = false;        ///< only one unit running (degraded mode)
+  bool drdy_timeout = false;      ///< watchdog fired this tick
+};
+
+/// Something the firmware reports upward (status/event messages later).
+struct LoopEvent {
+  int unit = -1;
+  adis16448::Event event = adis16448::Event::kNone;
+};
+
+class ProbeLoop {
+ public:
+  ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b, const LoopSettings& settings = {});
+
+  /// Start both drivers and service them until both are running or have
+  /// failed, or until bringup_timeout_us. Returns how many units run.
+  int bring_up();
+  /// One tick. Returns kOk (tick filled), or kEndOfStream when the backend's
+  /// data source is exhausted (simulation or replay finished).
+  hal::Status step(Tick& out);
+
+  const adis16448::Adis16448& unit(int i) const { return *drivers_[i]; }
+  const LoopTiming& timing() const { return timing_; }
+  /// Pop one pending event (unit failed, recovered...), kNone if none.
+  LoopEvent take_event();
+
+ private:
+  int choose_primary() const;
+
+  hal::Clock& clock_;
+  ImuPorts ports_[kUnits];
+  LoopSettings settings_;
+  adis16448::Adis16448 driver_a_;
+  adis16448::Adis16448 driver_b_;
+  adis16448::Adis16448* drivers_[kUnits];
+  LoopTiming timing_{};
+  int64_t last_edge_ns_ = 0;
+  bool have_edge_ = false;
+  int next_event_unit_ = 0;
+};
+
+}  // namespace firmware

@@ -1,0 +1,110 @@
+#include "firmware/probe_loop.hpp"
+
+namespace firmware {
+
+ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
+                     const LoopSettings& settings)
+    : clock_(clock),
+      ports_{a, b},
+      settings_(settings),
+      driver_a_(*a.spi, clock, a.reset, settings.driver),
+      driver_b_(*b.spi, clock, b.reset, settings.driver),
+      drivers_{&driver_a_, &driver_b_} {}
+
+int ProbeLoop::bring_up() {
+  for (auto* d : drivers_) d->start(settings_.powered_for_us);
+  const int64_t deadline = clock_.now_ns() + static_cast<int64_t>(settings_.bringup_timeout_us) * 1000;
+  while (clock_.now_ns() < deadline) {
+    bool settled = true;
+    for (auto* d : drivers_) {
+      d->service();
+      settled = settled && (d->running() || d->state() == adis16448::State::kFailed);
+    }
+    if (settled) break;
+    clock_.delay_us(1000);  // bring-up waits are tens of ms: 1 ms polling is plenty
+  }
+  int up = 0;
+  for (auto* d : drivers_) up += d->running() ? 1 : 0;
+  return up;
+}
+
+int ProbeLoop::choose_primary() const {
+  for (int i = 0; i < kUnits; ++i) {
+    if (drivers_[i]->running() && ports_[i].data_ready != nullptr) return i;
+  }
+  return -1;
+}
+
+LoopEvent ProbeLoop::take_event() {
+  for (int n = 0; n < kUnits; ++n) {
+    const int i = (next_event_unit_ + n) % kUnits;
+    const adis16448::Event e = drivers_[i]->take_event();
+    if (e != adis16448::Event::kNone) {
+      next_event_unit_ = (i + 1) % kUnits;
+      return {i, e};
+    }
+  }
+  return {};
+}
+
+hal::Status ProbeLoop::step(Tick& out) {
+  out = Tick{};
+  const int primary = choose_primary();
+  out.primary = static_cast<int8_t>(primary);
+
+  int64_t edge_ns = 0;
+  hal::Status wait_status = hal::Status::kTimeout;
+  if (primary >= 0) {
+    wait_status = ports_[primary].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
+    if (wait_status == hal::Status::kEndOfStream) return wait_status;
+  } else {
+    // No unit running: pace on any data-ready line that still ticks (a unit
+    // being retried), else on the clock, so recovery attempts go on and the
+    // end of a simulated source is still seen.
+    bool any_line = false;
+    for (int i = 0; i < kUnits && !any_line; ++i) {
+      if (ports_[i].data_ready == nullptr) continue;
+      any_line = true;
+      wait_status = ports_[i].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
+      if (wait_status == hal::Status::kEndOfStream) return wait_status;
+    }
+    if (!any_line) clock_.delay_us(settings_.drdy_timeout_us);
+  }
+  if (wait_status != hal::Status::kOk) {
+    edge_ns = clock_.now_ns();
+    out.drdy_timeout = primary >= 0;
+    if (primary >= 0) drivers_[primary]->note_drdy_timeout();
+  } else if (primary >= 0) {
+    if (have_edge_) {
+      const int64_t interval = edge_ns - last_edge_ns_;
+      const int64_t jitter = interval > kPeriodNs ? interval - kPeriodNs : kPeriodNs - interval;
+      if (jitter > timing_.max_edge_jitter_ns) timing_.max_edge_jitter_ns = jitter;
+      if (interval * 2 >= kPeriodNs * 3) ++timing_.missed_edges;
+    }
+    last_edge_ns_ = edge_ns;
+    have_edge_ = true;
+  }
+  out.t_ns = edge_ns;
+
+  const int64_t work_start = clock_.now_ns();
+  int running = 0;
+  for (int i = 0; i < kUnits; ++i) {
+    adis16448::Adis16448& d = *drivers_[i];
+    d.service();
+    if (!d.running()) continue;
+    out.result[i] = d.read(out.sample[i], edge_ns);
+    out.valid[i] = out.result[i] == adis16448::ReadResult::kOk ||
+                   out.result[i] == adis16448::ReadResult::kDiagError;
+    running += d.running() ? 1 : 0;
+  }
+  out.single_imu = running == 1;
+
+  const int64_t work = clock_.now_ns() - work_start;
+  timing_.last_work_ns = work;
+  if (work > timing_.max_work_ns) timing_.max_work_ns = work;
+  if (work > kPeriodNs) ++timing_.overruns;
+  ++timing_.ticks;
+  return hal::Status::kOk;
+}
+
+}  // namespace firmware

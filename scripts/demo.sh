@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The README's first command: set up, build, simulate the thesis's case 1 on
+# the simulated board (two register-level ADIS16448s), run the firmware loop on
+# it, and print what the probe saw.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+scripts/build.sh host
+bin=build/host/bin
+out=build/demo
+mkdir -p "$out"
+
+echo "== simulating case1 (seed 1001) =="
+"$bin/probe-sim" --scenario case1 --seed 1001 --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv"
+echo "== firmware on the simulated board =="
+"$bin/probe-fw" --hal sim --samples "$out/case1_samples.csv" --out "$out/case1_fw.csv" --record "$out/case1.trc"
+echo "== replaying the recorded SPI trace =="
+"$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" | head -1
+if cmp -s "$out/case1_fw.csv" "$out/case1_replay.csv"; then
+  echo "replay output identical to the live run"
+else
+  echo "replay output DIFFERS from the live run" >&2
+  exit 1
+fi
+echo "== first SPI transfers of the trace =="
+"$bin/probe-trace" dump "$out/case1.trc" | head -5
+echo "outputs in $out/"
