@@ -13,10 +13,14 @@ include(cmake/probe.cmake)
 
 if(CMAKE_CROSSCOMPILING)
   set(PROBE_HOST OFF)
+  # Tests in the cross build run images under qemu (hal/cortexm, firmware/mcu).
+  enable_testing()
 else()
   set(PROBE_HOST ON)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   include(CTest)
+  # Host tools' command lines (probe-fw lives in firmware/host).
+  find_package(CLI11 CONFIG REQUIRED)
 endif()
 
 # Probe path: builds for the host and for the Cortex-M4F.

@@ -28,9 +28,21 @@ int ProbeLoop::bring_up() {
   return up;
 }
 
-int ProbeLoop::choose_primary() const {
+int ProbeLoop::choose_primary() {
+  // A unit whose data-ready timed out is not trusted to pace the loop until
+  // its driver has been through bring-up again: fail over to the other unit
+  // at once rather than losing a tick per watchdog period.
   for (int i = 0; i < kUnits; ++i) {
-    if (drivers_[i]->running() && ports_[i].data_ready != nullptr) return i;
+    const bool running = drivers_[i]->running();
+    if (running && !was_running_[i]) drdy_suspect_[i] = false;
+    was_running_[i] = running;
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < kUnits; ++i) {
+      if (!drivers_[i]->running() || ports_[i].data_ready == nullptr) continue;
+      if (pass == 0 && drdy_suspect_[i]) continue;
+      return i;
+    }
   }
   return -1;
 }
@@ -73,7 +85,10 @@ hal::Status ProbeLoop::step(Tick& out) {
   if (wait_status != hal::Status::kOk) {
     edge_ns = clock_.now_ns();
     out.drdy_timeout = primary >= 0;
-    if (primary >= 0) drivers_[primary]->note_drdy_timeout();
+    if (primary >= 0) {
+      drivers_[primary]->note_drdy_timeout();
+      drdy_suspect_[primary] = true;
+    }
   } else if (primary >= 0) {
     if (have_edge_) {
       const int64_t interval = edge_ns - last_edge_ns_;

@@ -1,5 +1,5 @@
 # Host tools: simulator, trace dump, evaluator, trainer, surface decoder, plots.
-find_package(CLI11 CONFIG REQUIRED)
+# CLI11 is found at the top level (CLI11::CLI11).
 
 file(GLOB tool_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 # common/ first: the others link it.

@@ -140,15 +140,17 @@ void Adis16448::set_error(const char* prefix, uint16_t got, uint16_t want, const
   append(last_error_, suffix);
 }
 
-bool Adis16448::read_register(uint8_t addr, uint16_t& value) {
-  // The reply arrives one frame late: send the read twice and a third frame
-  // to clock out the second reply; both replies must agree (PX4 reads twice).
-  const uint16_t mosi[3] = {cmd::read(addr), cmd::read(addr), cmd::read(reg::FLASH_CNT)};
+bool Adis16448::read_register(uint8_t addr, uint16_t& value, bool twice) {
+  // The reply arrives one frame late. Configuration registers are read twice
+  // and both replies must agree (PX4); DIAG_STAT clears on read, so it is
+  // read once (a second read would see the bits already cleared).
+  const uint16_t mosi[3] = {cmd::read(addr), twice ? cmd::read(addr) : cmd::read(reg::FLASH_CNT),
+                            cmd::read(reg::FLASH_CNT)};
   uint16_t miso[3] = {};
   hal::SpiTransfer t;
   t.mosi = mosi;
   t.miso = miso;
-  t.words = 3;
+  t.words = twice ? 3 : 2;
   t.clock_hz = settings_.register_sclk_hz;
   t.stall_us = settings_.stall_us;
   t.hold_cs = false;
@@ -156,7 +158,7 @@ bool Adis16448::read_register(uint8_t addr, uint16_t& value) {
     ++counters_.bus_errors;
     return false;
   }
-  if (miso[1] != miso[2]) {
+  if (twice && miso[1] != miso[2]) {
     ++counters_.bus_errors;
     return false;
   }
@@ -314,7 +316,7 @@ void Adis16448::step_self_test() {
     return;
   }
   uint16_t diag_stat = 0;
-  if (!read_register(reg::DIAG_STAT, diag_stat)) {
+  if (!read_register(reg::DIAG_STAT, diag_stat, /*twice=*/false)) {
     if (clock_.now_ns() > deadline_ns_) fail_bringup("DIAG_STAT read failed after self-test");
     return;
   }

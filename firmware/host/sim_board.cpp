@@ -48,21 +48,21 @@ bool unit_present(const std::vector<probe::SampleRow>& rows, int unit) {
 SimBoard::SimBoard(const std::vector<probe::SampleRow>& rows) : clock_(kPowerOnNs), bus_(clock_) {
   for (int u = 0; u < firmware::kUnits; ++u) {
     if (!unit_present(rows, u)) continue;
-    sources_[u] = std::make_unique<CsvSampleSource>(rows, u);
+    csv_sources_[u] = std::make_unique<CsvSampleSource>(rows, u);
     hal::sim::Adis16448SimSettings s;
     s.power_on_ns = kPowerOnNs;
     s.serial_num = static_cast<uint16_t>(0x0A00 + u);
-    populate(u, *sources_[u], s);
+    populate(u, *csv_sources_[u], s);
   }
 }
 
 SimBoard::SimBoard(const hal::sim::BuiltinSource& builtin) : clock_(kPowerOnNs), bus_(clock_) {
   for (int u = 0; u < firmware::kUnits; ++u) {
-    sources_[u] = std::make_unique<hal::sim::BuiltinSource>(builtin);
+    builtin_sources_[u] = std::make_unique<hal::sim::BuiltinSource>(builtin);
     hal::sim::Adis16448SimSettings s;
     s.power_on_ns = kPowerOnNs;
     s.serial_num = static_cast<uint16_t>(0x0A00 + u);
-    populate(u, *sources_[u], s);
+    populate(u, *builtin_sources_[u], s);
   }
 }
 

@@ -82,7 +82,7 @@ struct Rig {
   }
   ReadResult read_next(adis16448::Sample& out) {
     int64_t edge = 0;
-    EXPECT_EQ(drdy.wait_edge(10'000, edge), hal::Status::kOk);
+    EXPECT_EQ(drdy.wait_edge(50'000, edge), hal::Status::kOk);  // ≥ 2 periods even at D = 4
     driver.service();
     return driver.read(out, edge);
   }
@@ -166,7 +166,7 @@ TEST(Driver, ConvertsAdiExampleFrame) {
   const float b = std::sqrt(s.mag_mgauss[0] * s.mag_mgauss[0] + s.mag_mgauss[1] * s.mag_mgauss[1] +
                             s.mag_mgauss[2] * s.mag_mgauss[2]);
   EXPECT_NEAR(b, 450.0f, 15.0f);
-  EXPECT_NEAR(s.baro_mbar, 989.0f, 0.1f);  // unsigned: 0xC13C = 49468 × 0.02
+  EXPECT_NEAR(s.baro_mbar, 989.36f, 0.01f);  // unsigned: 0xC13C = 49468 × 0.02
   EXPECT_NEAR(s.temp_c, 20.07f, 0.01f);    // 0xFF6C = −148 LSB
 }
 

@@ -77,7 +77,7 @@ class ProbeLoop {
   LoopEvent take_event();
 
  private:
-  int choose_primary() const;
+  int choose_primary();
 
   hal::Clock& clock_;
   ImuPorts ports_[kUnits];
@@ -89,6 +89,8 @@ class ProbeLoop {
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;
   int next_event_unit_ = 0;
+  bool drdy_suspect_[kUnits] = {false, false};
+  bool was_running_[kUnits] = {false, false};
 };
 
 }  // namespace firmware

@@ -17,8 +17,12 @@ struct CanFrame {
 };
 
 class CanBus {
+ protected:
+  // Not owned through this interface: a protected non-virtual destructor keeps
+  // the MCU image free of deleting destructors (and so of operator delete).
+  ~CanBus() = default;
+
  public:
-  virtual ~CanBus() = default;
   virtual Status send(const CanFrame& frame) = 0;
   virtual Status receive(CanFrame& frame, uint32_t timeout_us) = 0;
   virtual bool fd_capable() const = 0;

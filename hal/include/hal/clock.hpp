@@ -7,8 +7,12 @@
 namespace hal {
 
 class Clock {
+ protected:
+  // Not owned through this interface: a protected non-virtual destructor keeps
+  // the MCU image free of deleting destructors (and so of operator delete).
+  ~Clock() = default;
+
  public:
-  virtual ~Clock() = default;
   /// Monotonic time in nanoseconds.
   virtual int64_t now_ns() = 0;
   /// Wait at least `us` microseconds (busy wait, sleep or simulated advance).

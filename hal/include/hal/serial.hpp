@@ -11,8 +11,12 @@ namespace hal {
 enum class SerialDirection : uint8_t { kReceive, kTransmit };
 
 class SerialPort {
+ protected:
+  // Not owned through this interface: a protected non-virtual destructor keeps
+  // the MCU image free of deleting destructors (and so of operator delete).
+  ~SerialPort() = default;
+
  public:
-  virtual ~SerialPort() = default;
   /// Queue bytes for transmission without blocking; returns how many were
   /// accepted in `written` (may be fewer than `len` when the line is slow).
   virtual Status write(const uint8_t* data, size_t len, size_t& written) = 0;

@@ -22,8 +22,12 @@ struct SpiTransfer {
 };
 
 class SpiDevice {
+ protected:
+  // Not owned through this interface: a protected non-virtual destructor keeps
+  // the MCU image free of deleting destructors (and so of operator delete).
+  ~SpiDevice() = default;
+
  public:
-  virtual ~SpiDevice() = default;
   /// Run one transfer. On error `miso` content is unspecified.
   virtual Status transfer(const SpiTransfer& t) = 0;
   /// Chip-select index of this device on its bus (0 = IMU A, 1 = IMU B).

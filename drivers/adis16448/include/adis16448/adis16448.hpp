@@ -151,7 +151,7 @@ class Adis16448 {
   void fail_bringup(const char* why);
   void fail_running(const char* why);
   void post(Event e);
-  bool read_register(uint8_t addr, uint16_t& value);
+  bool read_register(uint8_t addr, uint16_t& value, bool twice = true);
   bool write_register(uint8_t addr, uint16_t value);
   bool write_byte(uint8_t addr, uint8_t value);
   void step_check_id();

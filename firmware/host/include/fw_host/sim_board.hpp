@@ -57,7 +57,8 @@ class SimBoard {
 
   hal::sim::SimClock clock_;
   hal::sim::SimSpiBus bus_;
-  std::unique_ptr<hal::sim::SampleSource> sources_[firmware::kUnits];
+  std::unique_ptr<CsvSampleSource> csv_sources_[firmware::kUnits];
+  std::unique_ptr<hal::sim::BuiltinSource> builtin_sources_[firmware::kUnits];
   std::unique_ptr<hal::sim::Adis16448Sim> chips_[firmware::kUnits];
   std::unique_ptr<hal::sim::SimDataReady> drdy_[firmware::kUnits];
   std::unique_ptr<hal::sim::SimResetLine> reset_[firmware::kUnits];

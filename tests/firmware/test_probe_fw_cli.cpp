@@ -1,0 +1,117 @@
+// probe-fw as a user runs it: clear one-line errors, non-zero exits, output.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include "probe/csv.hpp"
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+Result run(const std::string& args) {
+  const std::string dir = ::testing::TempDir();
+  const std::string out = dir + "fw_cli_stdout.txt", err = dir + "fw_cli_stderr.txt";
+  const std::string cmd = std::string(PROBE_FW_BIN) + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+size_t lines(const std::string& s) {
+  size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+}
+
+std::string good_row(double t) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%.6f,0.1,0.2,0.3,0,0,1,160,0,-537,25,0.1,0.2,0.3,0,0,1,160,0,-537,25,", t);
+  return buf;
+}
+
+TEST(ProbeFwCli, HelpExitsZero) {
+  const Result r = run("--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("--samples"), std::string::npos);
+}
+
+TEST(ProbeFwCli, BadArgumentsGiveOneLine) {
+  for (const char* args : {"--bogus", "--hal moon --samples x.csv", "", "--samples a.csv --trace b.trc"}) {
+    const Result r = run(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(lines(r.err), 1u) << args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("probe-fw: ", 0), 0u) << r.err;
+  }
+}
+
+TEST(ProbeFwCli, MissingAndBrokenFilesNameTheProblem) {
+  const std::string dir = ::testing::TempDir();
+  Result r = run("--samples " + dir + "does_not_exist.csv");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("does_not_exist.csv: cannot open"), std::string::npos) << r.err;
+
+  const std::string truncated = dir + "truncated.csv";
+  write_file(truncated, std::string(probe::kSampleHeader) + "\n" + good_row(0) + "\n" +
+                            good_row(1 / 204.8).substr(0, 30) + "\n");
+  r = run("--samples " + truncated);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("truncated.csv:3:"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1u);
+
+  const std::string backwards = dir + "backwards.csv";
+  write_file(backwards, std::string(probe::kSampleHeader) + "\n" + good_row(1) + "\n" + good_row(0.5) + "\n");
+  r = run("--samples " + backwards);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("time does not increase"), std::string::npos) << r.err;
+
+  const std::string garbage = dir + "garbage.csv";
+  write_file(garbage, "\x01\x02 not a csv\n");
+  r = run("--samples " + garbage);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("header column 1"), std::string::npos) << r.err;
+}
+
+TEST(ProbeFwCli, GoodRunWritesEveryRow) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "good.csv", out = dir + "good_out.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 500; ++i) {
+    // vary gyro z so bursts differ
+    std::string row = good_row(i / 204.8);
+    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 7)) + ",") + "\n";
+  }
+  write_file(in, text);
+  const Result r = run("--hal sim --samples " + in + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<probe::SampleRow> rows;
+  probe::CsvError err;
+  ASSERT_TRUE(probe::read_sample_csv(out, rows, err)) << err.message;
+  EXPECT_EQ(rows.size(), 500u);
+  EXPECT_NE(r.out.find("running"), std::string::npos) << r.out;
+}
+
+}  // namespace
