@@ -8,9 +8,11 @@ set(CMAKE_OBJCOPY arm-none-eabi-objcopy)
 set(CMAKE_SIZE arm-none-eabi-size)
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
+# -fno-math-errno: std::sqrt(float) becomes one vsqrt.f32 instead of a call
+# into newlib (which also drags in errno data).
 set(PROBE_MCU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
-set(CMAKE_C_FLAGS_INIT "${PROBE_MCU_FLAGS} -ffunction-sections -fdata-sections")
-set(CMAKE_CXX_FLAGS_INIT "${PROBE_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit")
+set(CMAKE_C_FLAGS_INIT "${PROBE_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno")
+set(CMAKE_CXX_FLAGS_INIT "${PROBE_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit -fno-math-errno")
 set(CMAKE_ASM_FLAGS_INIT "${PROBE_MCU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${PROBE_MCU_FLAGS} -Wl,--gc-sections")
 

@@ -1,0 +1,79 @@
+# Images for the Cortex-M4F under qemu mps2-an386.
+#
+#   cortexm_add_image(<target> SOURCES <src...> [LIBRARIES <lib...>]
+#                     [STACK_SIZE <bytes>])
+#     An executable linked with the mps2-an386 linker script and our startup.
+#     After linking, the ELF's symbols are checked (no heap, no exception
+#     machinery, no typeinfo; check_image_symbols.cmake) -- a violation fails
+#     the build and deletes the ELF -- and arm-none-eabi-size is printed.
+#     The image lands in ${CMAKE_BINARY_DIR}/bin with a .map beside it.
+#
+#   cortexm_add_qemu_test(NAME <test> IMAGE <target> EXPECT <file>
+#                         [EXIT_CODE <n>] [TIMEOUT <s>] [ICOUNT <shift>|OFF])
+#     Runs the image in qemu-system-arm -M mps2-an386 with semihosting and
+#     checks its exit status and that the lines of <file> appear in order in
+#     its output (run_qemu.cmake). ICOUNT defaults to 0: see README.md.
+
+# Paths are taken from the function's own directory: the functions run in
+# their callers' directory scopes, where variables set here are not visible.
+find_program(CORTEXM_NM NAMES arm-none-eabi-nm REQUIRED)
+find_program(CORTEXM_CXXFILT NAMES arm-none-eabi-c++filt)
+find_program(CORTEXM_SIZE NAMES ${CMAKE_SIZE} arm-none-eabi-size REQUIRED)
+find_program(CORTEXM_QEMU NAMES qemu-system-arm)
+find_program(CORTEXM_TIMEOUT NAMES timeout)
+
+function(cortexm_add_image target)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "STACK_SIZE" "SOURCES;LIBRARIES")
+  get_filename_component(ld ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/../mps2_an386.ld ABSOLUTE)
+  if(NOT arg_STACK_SIZE)
+    set(arg_STACK_SIZE 0x8000)  # 32 KiB: room for a few 18x18 float matrices
+  endif()
+  add_executable(${target} ${arg_SOURCES})
+  probe_target(${target})
+  target_link_libraries(${target} PRIVATE hal_cortexm_startup hal_cortexm ${arg_LIBRARIES})
+  # -nostartfiles: no crt0/crti/crtbegin; Reset_Handler does their work.
+  # No --specs: nano.specs would shrink stdio we do not use, and nosys.specs
+  # would answer syscalls with a quiet ENOSYS where runtime.cpp fails loudly.
+  target_link_options(${target} PRIVATE
+    -nostartfiles
+    -T${ld}
+    -Wl,--defsym=__stack_size__=${arg_STACK_SIZE}
+    -Wl,-Map=$<TARGET_FILE:${target}>.map
+    -Wl,--print-memory-usage)
+  set_target_properties(${target} PROPERTIES
+    LINK_DEPENDS ${ld}
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DNM=${CORTEXM_NM} -DCXXFILT=${CORTEXM_CXXFILT}
+            -DELF=$<TARGET_FILE:${target}> -DMAP=$<TARGET_FILE:${target}>.map
+            -P ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/check_image_symbols.cmake
+    COMMAND ${CORTEXM_SIZE} $<TARGET_FILE:${target}>
+    COMMENT "Checking symbols of ${target} (no heap, no exceptions, no RTTI)"
+    VERBATIM)
+endfunction()
+
+function(cortexm_add_qemu_test)
+  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT" "")
+  if(NOT DEFINED arg_EXIT_CODE)
+    set(arg_EXIT_CODE 0)
+  endif()
+  if(NOT arg_TIMEOUT)
+    set(arg_TIMEOUT 60)
+  endif()
+  if(NOT DEFINED arg_ICOUNT)
+    set(arg_ICOUNT 0)
+  endif()
+  if(NOT CORTEXM_QEMU OR NOT CORTEXM_TIMEOUT)
+    message(WARNING "qemu-system-arm or timeout not found: test ${arg_NAME} not added")
+    return()
+  endif()
+  add_test(NAME ${arg_NAME}
+    COMMAND ${CMAKE_COMMAND}
+            -DQEMU=${CORTEXM_QEMU} -DTIMEOUT_CMD=${CORTEXM_TIMEOUT}
+            -DIMAGE=$<TARGET_FILE:${arg_IMAGE}> -DEXPECT=${arg_EXPECT}
+            -DEXIT_CODE=${arg_EXIT_CODE} -DTIMEOUT=${arg_TIMEOUT} -DICOUNT=${arg_ICOUNT}
+            -P ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/run_qemu.cmake)
+  # ctest's own limit is only a backstop behind `timeout` inside the script.
+  math(EXPR backstop "${arg_TIMEOUT} + 15")
+  set_tests_properties(${arg_NAME} PROPERTIES TIMEOUT ${backstop} LABELS qemu)
+endfunction()
