@@ -68,7 +68,7 @@ hal::Status ProbeLoop::step(Tick& out) {
   hal::Status wait_status = hal::Status::kTimeout;
   if (primary >= 0) {
     wait_status = ports_[primary].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
-    if (wait_status == hal::Status::kEndOfStream) return wait_status;
+    if (wait_status == hal::Status::kEndOfStream || wait_status == hal::Status::kDiverged) return wait_status;
   } else {
     // No unit running: pace on any data-ready line that still ticks (a unit
     // being retried), else on the clock, so recovery attempts go on and the
@@ -78,7 +78,7 @@ hal::Status ProbeLoop::step(Tick& out) {
       if (ports_[i].data_ready == nullptr) continue;
       any_line = true;
       wait_status = ports_[i].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
-      if (wait_status == hal::Status::kEndOfStream) return wait_status;
+      if (wait_status == hal::Status::kEndOfStream || wait_status == hal::Status::kDiverged) return wait_status;
     }
     if (!any_line) clock_.delay_us(settings_.drdy_timeout_us);
   }

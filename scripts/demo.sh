@@ -16,8 +16,10 @@ echo "== firmware on the simulated board =="
 "$bin/probe-fw" --hal sim --samples "$out/case1_samples.csv" --out "$out/case1_fw.csv" --record "$out/case1.trc"
 echo "== replaying the recorded SPI trace =="
 "$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" | head -1
-if cmp -s "$out/case1_fw.csv" "$out/case1_replay.csv"; then
-  echo "replay output identical to the live run"
+# md_m reaches the probe from the surface, not over SPI, so a trace does not
+# hold it: compare the 21 sensor columns.
+if cmp -s <(cut -d, -f1-21 "$out/case1_fw.csv") <(cut -d, -f1-21 "$out/case1_replay.csv"); then
+  echo "replay output identical to the live run (all sensor columns, every tick)"
 else
   echo "replay output DIFFERS from the live run" >&2
   exit 1

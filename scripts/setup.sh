@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   qemu-system-arm
+  clang libclang-rt-14-dev
   socat gnuplot-nox
 )
 

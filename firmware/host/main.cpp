@@ -10,12 +10,95 @@
 
 #include "fw_host/run.hpp"
 #include "fw_host/sim_board.hpp"
+#include "hal/trace/recorder.hpp"
+#include "hal/trace/replay.hpp"
 
 namespace {
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "probe-fw: %s\n", msg.c_str());
   return 2;
+}
+
+// What a replay needs to know about the live run besides the SPI traffic,
+// kept in the trace header's description as "key=value" words.
+struct RunInfo {
+  double first_t_s = 0.0;        ///< ticks before this were boot ticks
+  bool drdy_line[firmware::kUnits] = {true, true};  ///< unit has a data-ready line
+};
+
+std::string describe(const RunInfo& info, const std::string& samples_path) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "probe-fw --hal sim samples=%s first_t_s=%.9g drdy=%d%d",
+                samples_path.c_str(), info.first_t_s, info.drdy_line[0] ? 1 : 0,
+                info.drdy_line[1] ? 1 : 0);
+  return buf;
+}
+
+RunInfo parse_description(const std::string& d) {
+  RunInfo info;
+  const size_t f = d.find(" first_t_s=");
+  if (f != std::string::npos) info.first_t_s = std::strtod(d.c_str() + f + 11, nullptr);
+  const size_t r = d.find(" drdy=");
+  if (r != std::string::npos && r + 8 <= d.size()) {
+    info.drdy_line[0] = d[r + 6] == '1';
+    info.drdy_line[1] = d[r + 7] == '1';
+  }
+  return info;
+}
+
+// Writes the --out rows; md_m from the sample CSV when there is one.
+class OutWriter {
+ public:
+  bool open(const std::string& path, probe::CsvError& err) {
+    enabled_ = !path.empty();
+    return !enabled_ || writer_.open(path, "", err);
+  }
+  void write(const firmware::Tick& tick, const std::vector<probe::SampleRow>* rows,
+             const fw_host::CsvSampleSource* lookup) {
+    if (!enabled_) return;
+    probe::SampleRow row = fw_host::to_row(tick);
+    if (rows != nullptr && lookup != nullptr) {
+      const long i = lookup->row_at(tick.t_ns);
+      if (i >= 0) row.md_m = (*rows)[static_cast<size_t>(i)].md_m;
+    }
+    writer_.write(row);
+  }
+  bool close(probe::CsvError& err) { return !enabled_ || writer_.close(err); }
+
+ private:
+  bool enabled_ = false;
+  probe::SampleCsvWriter writer_;
+};
+
+int replay(const std::string& trace_path, const std::string& out_path) {
+  hal::trace::ReplayBus bus;
+  hal::trace::TraceError terr;
+  if (!bus.open(trace_path, terr)) return fail(terr.message);
+  const RunInfo info = parse_description(bus.header().description);
+  firmware::ImuPorts ports[firmware::kUnits];
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    ports[u].spi = &bus.device(static_cast<uint8_t>(u));
+    ports[u].data_ready = info.drdy_line[u] ? &bus.data_ready(static_cast<uint8_t>(u)) : nullptr;
+    ports[u].reset = info.drdy_line[u] ? &bus.output_line(static_cast<uint8_t>(u)) : nullptr;
+  }
+  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1]);
+  OutWriter out;
+  probe::CsvError err;
+  if (!out.open(out_path, err)) return fail(err.message);
+  fw_host::RunOptions opt;
+  opt.first_t_s = info.first_t_s;
+  const fw_host::RunReport report = fw_host::run_loop(
+      loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
+  if (!out.close(err)) return fail(err.message);
+  fw_host::print_report(stdout, report);
+  if (bus.diverged()) return fail(bus.divergence()->message());
+  if (bus.read_error()) return fail(bus.read_error()->message);
+  if (!bus.finished()) {
+    return fail("replay ended with " + std::to_string(bus.record_count() - bus.records_consumed()) +
+                " of " + std::to_string(bus.record_count()) + " records unused");
+  }
+  return 0;
 }
 
 }  // namespace
@@ -39,42 +122,66 @@ int main(int argc, char** argv) {
   }
   if (hal_name == "linux") return fail("--hal linux: the board backend is not part of this build yet");
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
-  if (!trace_path.empty()) return fail("--trace: replay is not available in this build yet");
-  if (!record_path.empty()) return fail("--record: recording is not available in this build yet");
+  if (!trace_path.empty()) return replay(trace_path, out_path);
 
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
   if (!probe::read_sample_csv(samples_path, rows, err)) return fail(err.message);
 
   fw_host::SimBoard board(rows);
-  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1));
+  RunInfo info;
+  info.first_t_s = rows.front().t_s;
+  firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
+  for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
 
-  probe::SampleCsvWriter writer;
-  if (!out_path.empty() && !writer.open(out_path, "", err)) return fail(err.message);
+  // --record: every HAL call of the firmware goes through a recording
+  // decorator, so the trace holds exactly what the loop did.
+  hal::trace::TraceRecorder recorder(board.clock());
+  std::unique_ptr<hal::trace::RecordingSpiDevice> rec_spi[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingDataReady> rec_drdy[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingOutputLine> rec_reset[firmware::kUnits];
+  if (!record_path.empty()) {
+    hal::trace::TraceHeader header;
+    header.producer = "probe-fw 0.1.0";
+    header.description = describe(info, samples_path);
+    hal::trace::TraceError terr;
+    if (!recorder.open(record_path, header, terr)) return fail(terr.message);
+    for (int u = 0; u < firmware::kUnits; ++u) {
+      const auto line = static_cast<uint8_t>(u);
+      rec_spi[u] = std::make_unique<hal::trace::RecordingSpiDevice>(*ports[u].spi, recorder);
+      ports[u].spi = rec_spi[u].get();
+      if (ports[u].data_ready != nullptr) {
+        rec_drdy[u] = std::make_unique<hal::trace::RecordingDataReady>(*ports[u].data_ready, line, recorder);
+        ports[u].data_ready = rec_drdy[u].get();
+      }
+      if (ports[u].reset != nullptr) {
+        rec_reset[u] = std::make_unique<hal::trace::RecordingOutputLine>(*ports[u].reset, line, recorder);
+        ports[u].reset = rec_reset[u].get();
+      }
+    }
+  }
+
+  firmware::ProbeLoop loop(board.clock(), ports[0], ports[1]);
+  OutWriter out;
+  if (!out.open(out_path, err)) return fail(err.message);
 
   // md_m comes from the surface on a real probe; here the CSV's column plays
   // the surface's part and is passed through on the nearest row.
   fw_host::CsvSampleSource md_lookup(rows, 0);
   fw_host::RunOptions opt;
-  opt.first_t_s = rows.front().t_s;
+  opt.first_t_s = info.first_t_s;
   opt.stop_after_t_s = rows.back().t_s + 2.0;
-  const fw_host::RunReport report =
-      fw_host::run_loop(loop, board.clock(), opt, [&](const firmware::Tick& tick) {
-        if (out_path.empty()) return;
-        probe::SampleRow row = fw_host::to_row(tick);
-        const long i = md_lookup.row_at(tick.t_ns);
-        if (i >= 0) row.md_m = rows[static_cast<size_t>(i)].md_m;
-        writer.write(row);
-      });
-  fw_host::RunReport shown = report;
+  fw_host::RunReport report = fw_host::run_loop(
+      loop, board.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); });
   for (int u = 0; u < firmware::kUnits; ++u) {
-    if (board.chip(u) != nullptr) shown.unit[u].violations = board.chip(u)->violations().total();
+    if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
   }
-  if (!out_path.empty() && !writer.close(err)) return fail(err.message);
-  fw_host::print_report(stdout, shown);
-  if (report.units_up_at_start == 0 && report.ticks == 0) {
-    std::fprintf(stderr, "probe-fw: no IMU came up\n");
-    return 3;
+  if (!out.close(err)) return fail(err.message);
+  if (!record_path.empty()) {
+    hal::trace::TraceError terr;
+    if (!recorder.close(terr)) return fail(terr.message);
   }
+  fw_host::print_report(stdout, report);
+  if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
   return 0;
 }

@@ -114,4 +114,43 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   EXPECT_NE(r.out.find("running"), std::string::npos) << r.out;
 }
 
+TEST(ProbeFwCli, RecordThenReplayFromFiles) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "rr.csv", out = dir + "rr_out.csv", trc = dir + "rr.trc",
+                    rep = dir + "rr_replay.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 400; ++i) {
+    std::string row = good_row(i / 204.8);
+    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 5)) + ",") + "\n";
+  }
+  write_file(in, text);
+  Result r = run("--hal sim --samples " + in + " --out " + out + " --record " + trc);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("--hal sim --trace " + trc + " --out " + rep);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<probe::SampleRow> live, replayed;
+  probe::CsvError err;
+  ASSERT_TRUE(probe::read_sample_csv(out, live, err)) << err.message;
+  ASSERT_TRUE(probe::read_sample_csv(rep, replayed, err)) << err.message;
+  ASSERT_EQ(live.size(), 400u);
+  ASSERT_EQ(replayed.size(), live.size());
+  for (size_t i = 0; i < live.size(); ++i) {
+    EXPECT_EQ(replayed[i].t_s, live[i].t_s);
+    ASSERT_TRUE(replayed[i].a && replayed[i].b);
+    EXPECT_EQ(replayed[i].a->gyro_dps, live[i].a->gyro_dps);
+    EXPECT_EQ(replayed[i].b->mag_mgauss, live[i].b->mag_mgauss);
+    // md_m reaches the probe from the surface, not over SPI: not in a trace.
+    EXPECT_FALSE(replayed[i].md_m.has_value());
+  }
+
+  // A trace cut short (a field recording that lost power) is a clear error.
+  std::string bytes = slurp(trc);
+  const std::string cut = dir + "rr_cut.trc";
+  write_file(cut, bytes.substr(0, bytes.size() / 2));
+  r = run("--hal sim --trace " + cut);
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+}
+
 }  // namespace

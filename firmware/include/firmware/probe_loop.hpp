@@ -67,8 +67,9 @@ class ProbeLoop {
   /// Start both drivers and service them until both are running or have
   /// failed, or until bringup_timeout_us. Returns how many units run.
   int bring_up();
-  /// One tick. Returns kOk (tick filled), or kEndOfStream when the backend's
-  /// data source is exhausted (simulation or replay finished).
+  /// One tick. Returns kOk (tick filled), kEndOfStream when the backend's
+  /// data source is exhausted (simulation or replay finished), or kDiverged
+  /// when a replayed trace no longer matches what the loop does.
   hal::Status step(Tick& out);
 
   const adis16448::Adis16448& unit(int i) const { return *drivers_[i]; }

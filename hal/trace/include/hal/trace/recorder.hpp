@@ -1,0 +1,98 @@
+#pragma once
+// Recording decorators: wrap the real (or simulated) HAL objects, forward
+// every call unchanged and write what happened to a trace. Host-only.
+//
+// A transfer without hold_cs of N words is N chip-select assertions; the
+// decorator forwards it word by word so that each assertion is recorded with
+// the clock reading from just before it, i.e. its true start time.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "hal/clock.hpp"
+#include "hal/gpio.hpp"
+#include "hal/spi.hpp"
+#include "hal/trace/format.hpp"
+
+namespace hal::trace {
+
+/// Owns the trace writer; the decorators share one recorder so that records
+/// from all devices and lines land in one file in the order they happened.
+/// Thread-safe: decorators may be called from different threads.
+class TraceRecorder {
+ public:
+  explicit TraceRecorder(hal::Clock& clock) : clock_(clock) {}
+
+  /// Start a trace at `path`. `header.start_ns` is filled from the clock and
+  /// `created_unix_s` from the wall clock when left at 0.
+  bool open(const std::string& path, TraceHeader header, TraceError& err);
+  /// Same, to any sink (tests inject failing sinks, memory sinks).
+  bool open(std::unique_ptr<ByteSink> sink, TraceHeader header, TraceError& err);
+  bool is_open() const;
+  /// Finish the file (footer). False if any record was lost; `err` says how
+  /// many. Recording after close counts records as dropped.
+  bool close(TraceError& err);
+  void flush();
+
+  hal::Clock& clock() { return clock_; }
+  /// Counters for the health report: never reset, safe to call any time.
+  WriteStats stats() const;
+
+  // What the decorators call. Never throw: a record that cannot be built
+  // (out of memory) is counted as dropped, the bus call itself is unaffected.
+  void record(const TraceRecord& r) noexcept;
+  void record_spi(int64_t t_ns, uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words,
+                  Status status) noexcept;
+
+ private:
+  hal::Clock& clock_;
+  mutable std::mutex mu_;
+  TraceWriter writer_;
+  std::atomic<uint64_t> lost_unbuilt_{0};  ///< records that failed before reaching the writer
+};
+
+class RecordingSpiDevice final : public hal::SpiDevice {
+ public:
+  RecordingSpiDevice(hal::SpiDevice& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  /// Forwards `t` (word by word without hold_cs). A malformed transfer (no
+  /// words, null buffers) is refused with kInvalidArgument before it reaches
+  /// the bus: a record cannot describe it, and replay refuses it the same way.
+  /// A word that fails ends the transfer: the failing assertion is recorded
+  /// with its status and the later words are not sent.
+  Status transfer(const hal::SpiTransfer& t) override;
+  uint8_t chip_select() const override { return inner_.chip_select(); }
+
+ private:
+  hal::SpiDevice& inner_;
+  TraceRecorder& rec_;
+};
+
+class RecordingDataReady final : public hal::DataReadyInput {
+ public:
+  /// `line`: the index replay will ask for (0 = IMU A's DIO1, 1 = IMU B's).
+  RecordingDataReady(hal::DataReadyInput& inner, uint8_t line, TraceRecorder& rec)
+      : inner_(inner), rec_(rec), line_(line) {}
+  Status wait_edge(uint32_t timeout_us, int64_t& edge_ns) override;
+
+ private:
+  hal::DataReadyInput& inner_;
+  TraceRecorder& rec_;
+  uint8_t line_;
+};
+
+class RecordingOutputLine final : public hal::OutputLine {
+ public:
+  /// `line`: the index replay will ask for (0 = IMU A's RST, 1 = IMU B's).
+  RecordingOutputLine(hal::OutputLine& inner, uint8_t line, TraceRecorder& rec)
+      : inner_(inner), rec_(rec), line_(line) {}
+  Status set(bool active) override;
+
+ private:
+  hal::OutputLine& inner_;
+  TraceRecorder& rec_;
+  uint8_t line_;
+};
+
+}  // namespace hal::trace

@@ -1,0 +1,145 @@
+#pragma once
+// Replay of a recorded trace behind the HAL interfaces. Host-only.
+//
+// The driver runs against ReplayBus's devices, lines and clock exactly as it
+// ran against the hardware. Every call is matched, strictly in recorded order
+// across all devices and lines, against the next record; MISO, data-ready
+// outcomes and statuses come from the recording. The first call that does not
+// match returns hal::Status::kDiverged and leaves a Divergence report; from
+// then on every call returns kDiverged (what the driver does next no longer
+// corresponds to anything recorded). Past the last record every call returns
+// kEndOfStream.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hal/clock.hpp"
+#include "hal/gpio.hpp"
+#include "hal/spi.hpp"
+#include "hal/trace/format.hpp"
+
+namespace hal::trace {
+
+/// A HAL call, either as recorded (expected) or as the driver made it (got).
+struct CallDescription {
+  enum class Kind : uint8_t { kNone, kSpi, kDataReady, kOutput };
+  Kind kind = Kind::kNone;
+  uint8_t index = 0;              ///< chip select or line
+  std::vector<uint16_t> mosi;     ///< kSpi
+  bool hold_cs = false;           ///< kSpi
+  uint32_t clock_hz = 0;          ///< kSpi
+  uint32_t stall_us = 0;          ///< kSpi
+  uint32_t timeout_us = 0;        ///< kDataReady
+  bool active = false;            ///< kOutput
+};
+
+struct Divergence {
+  uint64_t record_index = 0;  ///< 0-based index of the record that did not match
+  int64_t t_ns = 0;           ///< that record's time
+  CallDescription expected;
+  CallDescription got;
+  /// "replay diverged at record 1234 (t=1.234567 s): expected cs0 mosi
+  /// 3E00,0000… got cs0 mosi 5600". SPI timing fields (hold, clock, stall)
+  /// and timeouts are shown only where they differ.
+  std::string message() const;
+};
+
+struct ReplayOptions {
+  /// Report a changed SCLK rate or stall as divergence (they change what the
+  /// chip does: the ADIS16448 has limits on both).
+  bool match_clock_and_stall = true;
+  /// Report a changed data-ready timeout as divergence (a recorded timeout
+  /// outcome only means something for the timeout that was asked for).
+  bool match_timeouts = true;
+};
+
+class ReplayBus {
+ public:
+  explicit ReplayBus(ReplayOptions options = {});
+  ReplayBus(const ReplayBus&) = delete;
+  ReplayBus& operator=(const ReplayBus&) = delete;
+
+  /// Load a trace. The whole file is verified (CRC, record count) before the
+  /// first record is replayed, then streamed again: memory stays constant
+  /// however long the trace.
+  bool open(const std::string& path, TraceError& err);
+  bool open_memory(std::vector<uint8_t> bytes, TraceError& err);
+
+  const TraceHeader& header() const { return reader_.header(); }
+
+  hal::SpiDevice& device(uint8_t cs) { return devices_[cs]; }
+  hal::DataReadyInput& data_ready(uint8_t line) { return data_ready_[line]; }
+  hal::OutputLine& output_line(uint8_t line) { return outputs_[line]; }
+  /// Starts at the header's start_ns; jumps forward to each record's time
+  /// (never backwards); delay_us advances it.
+  hal::Clock& clock() { return clock_; }
+
+  uint64_t record_count() const { return record_count_; }
+  uint64_t records_consumed() const { return consumed_; }
+  /// Every record was matched (a driver that stops early leaves records).
+  bool finished() const { return consumed_ == record_count_ && !diverged(); }
+  bool diverged() const { return divergence_.has_value(); }
+  const std::optional<Divergence>& divergence() const { return divergence_; }
+  /// Set when the file became unreadable between verification and replay.
+  const std::optional<TraceError>& read_error() const { return read_error_; }
+
+ private:
+  class Device final : public hal::SpiDevice {
+   public:
+    Status transfer(const hal::SpiTransfer& t) override { return bus->spi(cs, t); }
+    uint8_t chip_select() const override { return cs; }
+    ReplayBus* bus = nullptr;
+    uint8_t cs = 0;
+  };
+  class DataReady final : public hal::DataReadyInput {
+   public:
+    Status wait_edge(uint32_t timeout_us, int64_t& edge_ns) override { return bus->wait(line, timeout_us, edge_ns); }
+    ReplayBus* bus = nullptr;
+    uint8_t line = 0;
+  };
+  class Output final : public hal::OutputLine {
+   public:
+    Status set(bool active) override { return bus->set_line(line, active); }
+    ReplayBus* bus = nullptr;
+    uint8_t line = 0;
+  };
+  class ReplayClock final : public hal::Clock {
+   public:
+    int64_t now_ns() override { return now; }
+    void delay_us(uint32_t us) override { now += static_cast<int64_t>(us) * 1000; }
+    void advance_to(int64_t t) {
+      if (t > now) now = t;
+    }
+    int64_t now = 0;
+  };
+
+  Status spi(uint8_t cs, const hal::SpiTransfer& t) noexcept;
+  Status wait(uint8_t line, uint32_t timeout_us, int64_t& edge_ns) noexcept;
+  Status set_line(uint8_t line, bool active) noexcept;
+  Status spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words);
+  /// The record the next call must match; nullptr past the end or on error
+  /// (`blocked` then says what to return).
+  const TraceRecord* peek(Status& blocked);
+  void consume();
+  Status diverge(const TraceRecord& expected, CallDescription got);
+  void start();
+
+  ReplayOptions options_;
+  std::vector<uint8_t> bytes_;  ///< open_memory's trace (the reader points into it)
+  std::string path_;
+  TraceReader reader_;
+  std::optional<TraceRecord> next_;
+  bool at_end_ = false;
+  uint64_t record_count_ = 0;
+  uint64_t consumed_ = 0;
+  std::optional<Divergence> divergence_;
+  std::optional<TraceError> read_error_;
+  ReplayClock clock_;
+  std::array<Device, 256> devices_{};
+  std::array<DataReady, 256> data_ready_{};
+  std::array<Output, 256> outputs_{};
+};
+
+}  // namespace hal::trace

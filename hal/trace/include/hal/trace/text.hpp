@@ -1,0 +1,34 @@
+#pragma once
+// Text forms of trace records: the `probe-trace dump` line (DESIGN.md §6,
+// contract), event lines and the pieces replay reports are built from.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hal/status.hpp"
+#include "hal/trace/format.hpp"
+
+namespace hal::trace {
+
+/// Microseconds, rounded toward minus infinity (times before zero stay ordered).
+int64_t floor_us(int64_t ns);
+
+/// "3E00,0000,1234": 4-digit uppercase hex, comma separated, bus order. With
+/// more than `max_words` words the rest is replaced by "…".
+std::string format_words(const std::vector<uint16_t>& words, size_t max_words = SIZE_MAX);
+
+/// Seconds with six decimals, "-0.001500"; exact (integer arithmetic).
+std::string format_seconds(int64_t ns);
+
+/// One token, no spaces: "ok", "timeout", "end-of-stream", ...
+std::string status_token(Status s);
+
+/// The dump line of one chip-select assertion: "t_us cs mosi miso".
+std::string format_dump_line(const SpiRecord& r);
+
+/// `dump --events` line of a data-ready or output record ("# ..."), or of an
+/// SPI record's non-ok status; empty for an SPI record that succeeded.
+std::string format_event_line(const TraceRecord& r);
+
+}  // namespace hal::trace

@@ -1,0 +1,256 @@
+#include "hal/trace/replay.hpp"
+
+#include <algorithm>
+#include <utility>
+#include <variant>
+
+#include "hal/trace/text.hpp"
+
+namespace hal::trace {
+namespace {
+
+// Enough of a burst to recognise it; the full words are in the struct.
+constexpr size_t kMaxWordsShown = 8;
+
+CallDescription describe(const TraceRecord& r) {
+  CallDescription c;
+  if (const auto* s = std::get_if<SpiRecord>(&r)) {
+    c.kind = CallDescription::Kind::kSpi;
+    c.index = s->cs;
+    c.mosi = s->mosi;
+    c.hold_cs = s->hold_cs;
+    c.clock_hz = s->clock_hz;
+    c.stall_us = s->stall_us;
+  } else if (const auto* d = std::get_if<DataReadyRecord>(&r)) {
+    c.kind = CallDescription::Kind::kDataReady;
+    c.index = d->line;
+    c.timeout_us = d->timeout_us;
+  } else {
+    const auto& o = std::get<OutputRecord>(r);
+    c.kind = CallDescription::Kind::kOutput;
+    c.index = o.line;
+    c.active = o.active;
+  }
+  return c;
+}
+
+// `other` is the call it is compared with: fields that agree are left out so
+// the report points at the difference.
+std::string describe_text(const CallDescription& c, const CallDescription& other) {
+  const bool same_kind = c.kind == other.kind;
+  std::string s;
+  switch (c.kind) {
+    case CallDescription::Kind::kNone: return "nothing";
+    case CallDescription::Kind::kSpi:
+      s = "cs" + std::to_string(unsigned{c.index}) + " mosi " + format_words(c.mosi, kMaxWordsShown);
+      if (same_kind && c.hold_cs != other.hold_cs) s += c.hold_cs ? " (burst)" : " (frame)";
+      if (same_kind && c.clock_hz != other.clock_hz) s += " at " + std::to_string(c.clock_hz) + " Hz";
+      if (same_kind && c.stall_us != other.stall_us) s += " stall " + std::to_string(c.stall_us) + " us";
+      return s;
+    case CallDescription::Kind::kDataReady:
+      s = "data-ready wait line " + std::to_string(unsigned{c.index});
+      if (!same_kind || c.timeout_us != other.timeout_us) s += " timeout " + std::to_string(c.timeout_us) + " us";
+      return s;
+    case CallDescription::Kind::kOutput:
+      return "output line " + std::to_string(unsigned{c.index}) + (c.active ? " active" : " inactive");
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string Divergence::message() const {
+  return "replay diverged at record " + std::to_string(record_index) + " (t=" + format_seconds(t_ns) +
+         " s): expected " + describe_text(expected, got) + " got " + describe_text(got, expected);
+}
+
+ReplayBus::ReplayBus(ReplayOptions options) : options_(options), at_end_(true) {
+  for (size_t i = 0; i < 256; ++i) {
+    devices_[i].bus = this;
+    devices_[i].cs = static_cast<uint8_t>(i);
+    data_ready_[i].bus = this;
+    data_ready_[i].line = static_cast<uint8_t>(i);
+    outputs_[i].bus = this;
+    outputs_[i].line = static_cast<uint8_t>(i);
+  }
+}
+
+bool ReplayBus::open(const std::string& path, TraceError& err) {
+  path_ = path;
+  bytes_.clear();
+  at_end_ = true;
+  // Verification pass: replaying records a later CRC check condemns would
+  // give a driver bug report about data that was never on the bus.
+  TraceReader verify;
+  if (!verify.open_file(path, err)) return false;
+  TraceRecord rec;
+  TraceReader::Next n;
+  while ((n = verify.next(rec, err)) == TraceReader::Next::kRecord) {
+  }
+  if (n != TraceReader::Next::kEnd) return false;
+  record_count_ = verify.records_read();
+  if (!reader_.open_file(path, err)) return false;
+  start();
+  return true;
+}
+
+bool ReplayBus::open_memory(std::vector<uint8_t> bytes, TraceError& err) {
+  path_ = "<memory>";
+  at_end_ = true;
+  bytes_ = std::move(bytes);
+  TraceReader verify;
+  if (!verify.open_memory(bytes_.data(), bytes_.size(), err)) return false;
+  TraceRecord rec;
+  TraceReader::Next n;
+  while ((n = verify.next(rec, err)) == TraceReader::Next::kRecord) {
+  }
+  if (n != TraceReader::Next::kEnd) return false;
+  record_count_ = verify.records_read();
+  if (!reader_.open_memory(bytes_.data(), bytes_.size(), err)) return false;
+  start();
+  return true;
+}
+
+void ReplayBus::start() {
+  next_.reset();
+  at_end_ = false;
+  consumed_ = 0;
+  divergence_.reset();
+  read_error_.reset();
+  clock_.now = reader_.header().start_ns;
+}
+
+const TraceRecord* ReplayBus::peek(Status& blocked) {
+  if (divergence_) {
+    blocked = Status::kDiverged;
+    return nullptr;
+  }
+  if (read_error_) {
+    blocked = Status::kIoError;
+    return nullptr;
+  }
+  if (!next_ && !at_end_) {
+    TraceRecord rec;
+    TraceError err;
+    switch (reader_.next(rec, err)) {
+      case TraceReader::Next::kRecord: next_ = std::move(rec); break;
+      case TraceReader::Next::kEnd: at_end_ = true; break;
+      case TraceReader::Next::kError:
+        read_error_ = err;
+        at_end_ = true;
+        blocked = Status::kIoError;
+        return nullptr;
+    }
+  }
+  if (!next_) {
+    blocked = Status::kEndOfStream;
+    return nullptr;
+  }
+  return &*next_;
+}
+
+void ReplayBus::consume() {
+  next_.reset();
+  ++consumed_;
+}
+
+Status ReplayBus::diverge(const TraceRecord& expected, CallDescription got) {
+  Divergence d;
+  d.record_index = consumed_;
+  d.t_ns = record_time_ns(expected);
+  d.expected = describe(expected);
+  d.got = std::move(got);
+  divergence_ = std::move(d);
+  return Status::kDiverged;
+}
+
+Status ReplayBus::spi(uint8_t cs, const hal::SpiTransfer& t) noexcept {
+  // Same refusal as RecordingSpiDevice: such a call never reached a recording.
+  if (t.words == 0 || t.mosi == nullptr || t.miso == nullptr || t.words > kMaxTransferWords) {
+    return Status::kInvalidArgument;
+  }
+  try {
+    if (t.hold_cs) return spi_assertion(cs, t, 0, t.words);
+    for (size_t i = 0; i < t.words; ++i) {
+      const Status st = spi_assertion(cs, t, i, 1);
+      if (st != Status::kOk) return st;
+    }
+    return Status::kOk;
+  } catch (...) {
+    // Out of memory building a report: the HAL contract has no exceptions.
+    return Status::kIoError;
+  }
+}
+
+Status ReplayBus::spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words) {
+  Status blocked = Status::kOk;
+  const TraceRecord* rec = peek(blocked);
+  if (!rec) return blocked;
+
+  CallDescription got;
+  got.kind = CallDescription::Kind::kSpi;
+  got.index = cs;
+  got.mosi.assign(t.mosi + first, t.mosi + first + words);
+  got.hold_cs = t.hold_cs;
+  got.clock_hz = t.clock_hz;
+  got.stall_us = t.stall_us;
+
+  const auto* s = std::get_if<SpiRecord>(rec);
+  if (!s || s->cs != cs || s->hold_cs != t.hold_cs || s->mosi != got.mosi ||
+      (options_.match_clock_and_stall && (s->clock_hz != t.clock_hz || s->stall_us != t.stall_us))) {
+    return diverge(*rec, std::move(got));
+  }
+  clock_.advance_to(s->t_ns);
+  std::copy(s->miso.begin(), s->miso.end(), t.miso + first);
+  const Status st = s->status;
+  consume();
+  return st;
+}
+
+Status ReplayBus::wait(uint8_t line, uint32_t timeout_us, int64_t& edge_ns) noexcept {
+  try {
+    Status blocked = Status::kOk;
+    const TraceRecord* rec = peek(blocked);
+    if (!rec) return blocked;
+    const auto* d = std::get_if<DataReadyRecord>(rec);
+    if (!d || d->line != line || (options_.match_timeouts && d->timeout_us != timeout_us)) {
+      CallDescription got;
+      got.kind = CallDescription::Kind::kDataReady;
+      got.index = line;
+      got.timeout_us = timeout_us;
+      return diverge(*rec, std::move(got));
+    }
+    clock_.advance_to(d->t_ns);
+    clock_.advance_to(d->done_ns);
+    if (d->status == Status::kOk) edge_ns = d->edge_ns;
+    const Status st = d->status;
+    consume();
+    return st;
+  } catch (...) {
+    return Status::kIoError;
+  }
+}
+
+Status ReplayBus::set_line(uint8_t line, bool active) noexcept {
+  try {
+    Status blocked = Status::kOk;
+    const TraceRecord* rec = peek(blocked);
+    if (!rec) return blocked;
+    const auto* o = std::get_if<OutputRecord>(rec);
+    if (!o || o->line != line || o->active != active) {
+      CallDescription got;
+      got.kind = CallDescription::Kind::kOutput;
+      got.index = line;
+      got.active = active;
+      return diverge(*rec, std::move(got));
+    }
+    clock_.advance_to(o->t_ns);
+    const Status st = o->status;
+    consume();
+    return st;
+  } catch (...) {
+    return Status::kIoError;
+  }
+}
+
+}  // namespace hal::trace

@@ -1,0 +1,324 @@
+// The trace file format: round trip, byte layout, and the reader's answer to
+// truncated and corrupted files.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "fakes.hpp"
+#include "hal/trace/format.hpp"
+
+using namespace hal::trace;
+using hal::Status;
+
+namespace {
+
+SpiRecord spi(int64_t t, uint8_t cs, std::vector<uint16_t> mosi, std::vector<uint16_t> miso, bool hold,
+              Status st = Status::kOk) {
+  SpiRecord s;
+  s.t_ns = t;
+  s.cs = cs;
+  s.hold_cs = hold;
+  s.status = st;
+  s.clock_hz = hold ? 1'000'000 : 2'000'000;
+  s.stall_us = 9;
+  s.mosi = std::move(mosi);
+  s.miso = std::move(miso);
+  return s;
+}
+
+Trace sample_trace() {
+  Trace t;
+  t.header.start_ns = -1'250'000'000;
+  t.header.created_unix_s = 1'700'000'000;
+  t.header.producer = "probe-fw 0.1.0";
+  t.header.description = "probe-fw --hal sim --samples s.csv --record x.trc";
+  t.records.push_back(OutputRecord{-1'249'000'000, 0, true, Status::kOk});
+  t.records.push_back(OutputRecord{-1'248'999'000, 0, false, Status::kOk});
+  t.records.push_back(spi(-1'100'000'001, 0, {0x5600}, {0xFFFF}, false));
+  t.records.push_back(spi(-1'099'990'000, 0, {0x0000}, {0x4040}, false));
+  t.records.push_back(DataReadyRecord{-5'000'000, -4'882'812, 0, Status::kOk, 10'000, -4'882'812});
+  std::vector<uint16_t> mosi(13, 0x0000), miso(13);
+  mosi[0] = 0x3E00;
+  for (size_t i = 0; i < 13; ++i) miso[i] = static_cast<uint16_t>(0x1000 + i * 0x111);
+  t.records.push_back(spi(-4'800'000, 1, mosi, miso, true));
+  t.records.push_back(spi(1, 1, {0xBE04}, {0x0000}, false, Status::kBusError));
+  t.records.push_back(DataReadyRecord{10, 10'000'010, 1, Status::kTimeout, 10'000, 0});
+  t.records.push_back(DataReadyRecord{20'000'000, 20'000'000, 0, Status::kEndOfStream, 0, 0});
+  return t;
+}
+
+void expect_same(const Trace& a, const Trace& b) {
+  EXPECT_EQ(a.header.version, b.header.version);
+  EXPECT_EQ(a.header.start_ns, b.header.start_ns);
+  EXPECT_EQ(a.header.created_unix_s, b.header.created_unix_s);
+  EXPECT_EQ(a.header.producer, b.header.producer);
+  EXPECT_EQ(a.header.description, b.header.description);
+  ASSERT_EQ(a.records.size(), b.records.size());
+  for (size_t i = 0; i < a.records.size(); ++i) EXPECT_TRUE(a.records[i] == b.records[i]) << "record " << i;
+}
+
+// Byte offsets where each record starts, and where the footer starts (last).
+std::vector<size_t> record_offsets(const Trace& t) {
+  std::vector<size_t> offs;
+  Trace partial;
+  partial.header = t.header;
+  for (const auto& r : t.records) {
+    offs.push_back(encode_trace(partial).size() - 17);  // minus the footer
+    partial.records.push_back(r);
+  }
+  offs.push_back(encode_trace(partial).size() - 17);
+  return offs;
+}
+
+}  // namespace
+
+TEST(TraceCrc, MatchesTheStandardCheckValue) {
+  const char* s = "123456789";
+  EXPECT_EQ(crc32_update(0, reinterpret_cast<const uint8_t*>(s), 9), 0xCBF43926u);
+  // Running in pieces gives the same as in one go.
+  uint32_t c = crc32_update(0, reinterpret_cast<const uint8_t*>(s), 4);
+  EXPECT_EQ(crc32_update(c, reinterpret_cast<const uint8_t*>(s) + 4, 5), 0xCBF43926u);
+}
+
+TEST(TraceFormat, RoundTripsEveryRecordKindInMemory) {
+  const Trace t = sample_trace();
+  const auto bytes = encode_trace(t);
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(bytes, back, err), LoadResult::kOk) << err.message;
+  expect_same(t, back);
+}
+
+TEST(TraceFormat, RoundTripsThroughAFile) {
+  const Trace t = sample_trace();
+  const std::string path = trace_test::temp_path("roundtrip.trc");
+  {
+    TraceWriter w;
+    TraceError err;
+    ASSERT_TRUE(w.open_file(path, t.header, err)) << err.message;
+    for (const auto& r : t.records) w.write(r);
+    ASSERT_TRUE(w.close(err)) << err.message;
+    EXPECT_EQ(w.stats().records_written, t.records.size());
+  }
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_file(path, back, err), LoadResult::kOk) << err.message;
+  expect_same(t, back);
+  std::remove(path.c_str());
+}
+
+TEST(TraceFormat, LayoutIsExplicitLittleEndian) {
+  Trace t;
+  t.header.start_ns = -2;  // FE FF FF FF FF FF FF FF
+  t.header.created_unix_s = 0x0102030405060708;
+  t.header.producer = "p";
+  t.header.description = "dd";
+  t.records.push_back(spi(0x1122334455667788, 3, {0x3E00}, {0xBEEF}, false));
+  const auto b = encode_trace(t);
+  const std::vector<uint8_t> expect = {
+      'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C', 1, 0, 0, 0,             // magic, version 1, reserved
+      0xFE, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,                  // start_ns
+      8, 7, 6, 5, 4, 3, 2, 1,                                          // created
+      1, 0, 'p', 2, 0, 0, 0, 'd', 'd',                                 // producer, description
+      1, 27, 0, 0, 0,                                                  // spi record, 27 bytes
+      0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11,                  // t_ns
+      3, 0, 0,                                                         // cs, flags, status
+      0x80, 0x84, 0x1E, 0x00, 9, 0, 0, 0, 1, 0, 0, 0,                  // 2 MHz, stall 9, 1 word
+      0x00, 0x3E, 0xEF, 0xBE,                                          // mosi, miso
+      0xFF, 12, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0,                       // footer, count 1
+  };
+  ASSERT_EQ(b.size(), expect.size() + 4);
+  EXPECT_TRUE(std::equal(expect.begin(), expect.end(), b.begin()));
+  const uint32_t crc = crc32_update(0, b.data(), b.size() - 4);
+  EXPECT_EQ(b[b.size() - 4], crc & 0xFF);
+  EXPECT_EQ(b[b.size() - 1], crc >> 24);
+}
+
+TEST(TraceFormat, WriterRefusesRecordsTheReaderWouldReject) {
+  std::vector<uint8_t> bytes;
+  TraceWriter w;
+  TraceError err;
+  ASSERT_TRUE(w.open_memory(bytes, {}, err));
+  w.write(spi(0, 0, {1, 2}, {3, 4}, false));  // two words, no hold_cs: two assertions
+  w.write(spi(0, 0, {}, {}, true));
+  w.write(spi(0, 0, {1, 2}, {3}, true));
+  w.write(spi(0, 0, {1}, {3}, false));
+  EXPECT_FALSE(w.close(err));
+  EXPECT_EQ(w.stats().records_rejected, 3u);
+  EXPECT_NE(err.message.find("3 invalid records"), std::string::npos) << err.message;
+  Trace back;
+  ASSERT_EQ(load_trace_memory(bytes, back, err), LoadResult::kOk) << err.message;
+  EXPECT_EQ(back.records.size(), 1u);
+}
+
+TEST(TraceReader, EveryTruncationIsAnErrorAndSalvageKeepsWholeRecords) {
+  const Trace t = sample_trace();
+  const auto bytes = encode_trace(t);
+  const auto offs = record_offsets(t);
+  const size_t header_end = offs.front();
+  for (size_t len = 0; len < bytes.size(); ++len) {
+    const std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(len));
+    Trace back;
+    TraceError err;
+    ASSERT_EQ(load_trace_memory(cut, back, err), LoadResult::kFailed) << "length " << len;
+    EXPECT_EQ(err.kind, TraceError::Kind::kTruncated) << "length " << len << ": " << err.message;
+    EXPECT_TRUE(back.records.empty());
+    EXPECT_EQ(err.message.find('\n'), std::string::npos);
+    EXPECT_NE(err.message.find(len == 0 ? "empty" : "truncated"), std::string::npos) << err.message;
+
+    TraceError serr;
+    const LoadResult r = load_trace_memory(cut, back, serr, LoadOptions{true});
+    if (len < header_end) {
+      EXPECT_EQ(r, LoadResult::kFailed) << "length " << len;
+      continue;
+    }
+    ASSERT_EQ(r, LoadResult::kSalvaged) << "length " << len;
+    size_t whole = 0;
+    while (whole + 1 < offs.size() && offs[whole + 1] <= len) ++whole;
+    ASSERT_EQ(back.records.size(), whole) << "length " << len;
+    for (size_t i = 0; i < whole; ++i) EXPECT_TRUE(back.records[i] == t.records[i]);
+    EXPECT_EQ(serr.record_index, whole);
+    EXPECT_NE(serr.message.find("salvaged " + std::to_string(whole) + " records"), std::string::npos)
+        << serr.message;
+  }
+}
+
+TEST(TraceReader, TruncationMessageNamesRecordAndByte) {
+  const Trace t = sample_trace();
+  const auto bytes = encode_trace(t);
+  const auto offs = record_offsets(t);
+  // Cut in the middle of record 5 (the burst).
+  const size_t len = offs[5] + 20;
+  const std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(len));
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(cut, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.record_index, 5u);
+  EXPECT_NE(err.message.find("record 5 at byte " + std::to_string(offs[5])), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("ends at byte " + std::to_string(len)), std::string::npos) << err.message;
+  // Cut exactly before the footer: no footer.
+  const std::vector<uint8_t> nofooter(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(offs.back()));
+  ASSERT_EQ(load_trace_memory(nofooter, back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("no footer"), std::string::npos) << err.message;
+}
+
+TEST(TraceReader, EverySingleBitFlipIsDetected) {
+  const Trace t = sample_trace();
+  const auto bytes = encode_trace(t);
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    for (int bit = 0; bit < 8; ++bit) {
+      auto bad = bytes;
+      bad[i] = static_cast<uint8_t>(bad[i] ^ (1u << bit));
+      Trace back;
+      TraceError err;
+      ASSERT_EQ(load_trace_memory(bad, back, err), LoadResult::kFailed) << "byte " << i << " bit " << bit;
+      EXPECT_FALSE(err.message.empty());
+      EXPECT_EQ(err.message.find('\n'), std::string::npos);
+      EXPECT_LE(err.byte_offset, bytes.size());
+    }
+  }
+}
+
+TEST(TraceReader, NamesBadMagicVersionCrcAndTrailingBytes) {
+  const auto good = encode_trace(sample_trace());
+  Trace back;
+  TraceError err;
+
+  auto b = good;
+  b[2] = 'X';
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadMagic);
+  EXPECT_NE(err.message.find("bad magic at byte 2"), std::string::npos) << err.message;
+
+  b = good;
+  b[8] = 2;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadVersion);
+  EXPECT_NE(err.message.find("version 2"), std::string::npos) << err.message;
+
+  b = good;
+  b[b.size() - 30] ^= 0x01;  // inside the last record's payload
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadCrc);
+  EXPECT_NE(err.message.find("CRC mismatch"), std::string::npos) << err.message;
+  // A corrupt file is not salvageable: its records are not to be trusted.
+  EXPECT_EQ(load_trace_memory(b, back, err, LoadOptions{true}), LoadResult::kFailed);
+
+  b = good;
+  b.push_back(0);
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadFooter);
+  EXPECT_NE(err.message.find("after the footer"), std::string::npos) << err.message;
+
+  const std::vector<uint8_t> text = {'t', '_', 's', ',', 'a'};
+  ASSERT_EQ(load_trace_memory(text, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadMagic);
+}
+
+TEST(TraceReader, UnknownRecordKindNamesRecordAndByte) {
+  const Trace t = sample_trace();
+  auto b = encode_trace(t);
+  const auto offs = record_offsets(t);
+  b[offs[3]] = 0x07;
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
+  EXPECT_EQ(err.record_index, 3u);
+  EXPECT_EQ(err.byte_offset, offs[3]);
+  EXPECT_NE(err.message.find("record 3 at byte " + std::to_string(offs[3]) + ": unknown record kind 0x07"),
+            std::string::npos)
+      << err.message;
+}
+
+TEST(TraceReader, MissingFileIsOneLine) {
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_file("/nonexistent/dir/x.trc", back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kIo);
+  EXPECT_NE(err.message.find("/nonexistent/dir/x.trc: cannot open"), std::string::npos) << err.message;
+}
+
+TEST(TraceWriter, DiskFullIsCountedAndWhatWasWrittenSalvages) {
+  const Trace t = sample_trace();
+  std::vector<uint8_t> disk;
+  TraceWriter w;
+  TraceError err;
+  // Room for the header and a little: the 64 KiB blocks fail part way.
+  ASSERT_TRUE(w.open_sink(std::make_unique<trace_test::FillingSink>(disk, 100'000), t.header, err)) << err.message;
+  const size_t total = 20'000;
+  for (size_t i = 0; i < total; ++i) w.write(t.records[i % t.records.size()]);
+  EXPECT_FALSE(w.close(err));
+  const auto& st = w.stats();
+  EXPECT_GE(st.write_errors, 1u);
+  EXPECT_GT(st.records_dropped, 0u);
+  EXPECT_EQ(st.records_written + st.records_dropped, total);
+  EXPECT_NE(err.message.find("No space left on device"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find(std::to_string(st.records_dropped) + " records lost"), std::string::npos)
+      << err.message;
+
+  Trace back;
+  ASSERT_EQ(load_trace_memory(disk, back, err, LoadOptions{true}), LoadResult::kSalvaged) << err.message;
+  EXPECT_GE(back.records.size(), st.records_written);
+  EXPECT_LT(back.records.size(), total);
+  for (size_t i = 0; i < back.records.size(); ++i) {
+    ASSERT_TRUE(back.records[i] == t.records[i % t.records.size()]) << i;
+  }
+}
+
+TEST(TraceWriter, UnwritableFileFailsAtOpen) {
+  TraceWriter w;
+  TraceError err;
+  EXPECT_FALSE(w.open_file("/nonexistent/dir/x.trc", {}, err));
+  EXPECT_NE(err.message.find("cannot create"), std::string::npos) << err.message;
+  if (std::FILE* f = std::fopen("/dev/full", "wb")) {
+    std::fclose(f);
+    EXPECT_FALSE(w.open_file("/dev/full", {}, err));
+    EXPECT_NE(err.message.find("cannot write trace header"), std::string::npos) << err.message;
+  }
+  // Writing to a writer that is not open drops, never crashes.
+  w.write(OutputRecord{});
+  EXPECT_EQ(w.stats().records_dropped, 1u);
+}
