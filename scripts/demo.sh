@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's first command: set up, build, simulate the thesis's case 1 on
 # the simulated board (two register-level ADIS16448s), run the firmware loop on
-# it, and print what the probe saw.
+# it, replay the recorded SPI trace, draw the thesis's sensor figures, and
+# print what the probe saw.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -24,6 +25,8 @@ else
   echo "replay output DIFFERS from the live run" >&2
   exit 1
 fi
+echo "== plots (thesis Fig 4.1.7-4.1.9) =="
+"$bin/probe-plot" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --out "$out/plots"
 echo "== first SPI transfers of the trace =="
 "$bin/probe-trace" dump "$out/case1.trc" | head -5
 echo "outputs in $out/"

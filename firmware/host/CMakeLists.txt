@@ -3,10 +3,7 @@
 add_library(probe_fw_host STATIC sim_board.cpp run.cpp)
 probe_target(probe_fw_host)
 target_include_directories(probe_fw_host PUBLIC include)
-target_link_libraries(probe_fw_host PUBLIC firmware hal_sim probe_io)
-if(TARGET hal_trace)
-  target_link_libraries(probe_fw_host PUBLIC hal_trace)
-endif()
+target_link_libraries(probe_fw_host PUBLIC firmware hal_sim hal_trace probe_io)
 
 add_executable(probe-fw main.cpp)
 probe_target(probe-fw)

@@ -10,7 +10,6 @@
 
 #include "fw_host/run.hpp"
 #include "fw_host/sim_board.hpp"
-#include "hal/trace/recorder.hpp"
 #include "hal/trace/replay.hpp"
 
 namespace {
@@ -18,33 +17,6 @@ namespace {
 int fail(const std::string& msg) {
   std::fprintf(stderr, "probe-fw: %s\n", msg.c_str());
   return 2;
-}
-
-// What a replay needs to know about the live run besides the SPI traffic,
-// kept in the trace header's description as "key=value" words.
-struct RunInfo {
-  double first_t_s = 0.0;        ///< ticks before this were boot ticks
-  bool drdy_line[firmware::kUnits] = {true, true};  ///< unit has a data-ready line
-};
-
-std::string describe(const RunInfo& info, const std::string& samples_path) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "probe-fw --hal sim samples=%s first_t_s=%.9g drdy=%d%d",
-                samples_path.c_str(), info.first_t_s, info.drdy_line[0] ? 1 : 0,
-                info.drdy_line[1] ? 1 : 0);
-  return buf;
-}
-
-RunInfo parse_description(const std::string& d) {
-  RunInfo info;
-  const size_t f = d.find(" first_t_s=");
-  if (f != std::string::npos) info.first_t_s = std::strtod(d.c_str() + f + 11, nullptr);
-  const size_t r = d.find(" drdy=");
-  if (r != std::string::npos && r + 8 <= d.size()) {
-    info.drdy_line[0] = d[r + 6] == '1';
-    info.drdy_line[1] = d[r + 7] == '1';
-  }
-  return info;
 }
 
 // Writes the --out rows; md_m from the sample CSV when there is one.
@@ -75,7 +47,7 @@ int replay(const std::string& trace_path, const std::string& out_path) {
   hal::trace::ReplayBus bus;
   hal::trace::TraceError terr;
   if (!bus.open(trace_path, terr)) return fail(terr.message);
-  const RunInfo info = parse_description(bus.header().description);
+  const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
   firmware::ImuPorts ports[firmware::kUnits];
   for (int u = 0; u < firmware::kUnits; ++u) {
     ports[u].spi = &bus.device(static_cast<uint8_t>(u));
@@ -128,59 +100,19 @@ int main(int argc, char** argv) {
   probe::CsvError err;
   if (!probe::read_sample_csv(samples_path, rows, err)) return fail(err.message);
 
-  fw_host::SimBoard board(rows);
-  RunInfo info;
-  info.first_t_s = rows.front().t_s;
-  firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
-  for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
-
-  // --record: every HAL call of the firmware goes through a recording
-  // decorator, so the trace holds exactly what the loop did.
-  hal::trace::TraceRecorder recorder(board.clock());
-  std::unique_ptr<hal::trace::RecordingSpiDevice> rec_spi[firmware::kUnits];
-  std::unique_ptr<hal::trace::RecordingDataReady> rec_drdy[firmware::kUnits];
-  std::unique_ptr<hal::trace::RecordingOutputLine> rec_reset[firmware::kUnits];
-  if (!record_path.empty()) {
-    hal::trace::TraceHeader header;
-    header.producer = "probe-fw 0.1.0";
-    header.description = describe(info, samples_path);
-    hal::trace::TraceError terr;
-    if (!recorder.open(record_path, header, terr)) return fail(terr.message);
-    for (int u = 0; u < firmware::kUnits; ++u) {
-      const auto line = static_cast<uint8_t>(u);
-      rec_spi[u] = std::make_unique<hal::trace::RecordingSpiDevice>(*ports[u].spi, recorder);
-      ports[u].spi = rec_spi[u].get();
-      if (ports[u].data_ready != nullptr) {
-        rec_drdy[u] = std::make_unique<hal::trace::RecordingDataReady>(*ports[u].data_ready, line, recorder);
-        ports[u].data_ready = rec_drdy[u].get();
-      }
-      if (ports[u].reset != nullptr) {
-        rec_reset[u] = std::make_unique<hal::trace::RecordingOutputLine>(*ports[u].reset, line, recorder);
-        ports[u].reset = rec_reset[u].get();
-      }
-    }
-  }
-
-  firmware::ProbeLoop loop(board.clock(), ports[0], ports[1]);
   OutWriter out;
   if (!out.open(out_path, err)) return fail(err.message);
-
   // md_m comes from the surface on a real probe; here the CSV's column plays
   // the surface's part and is passed through on the nearest row.
   fw_host::CsvSampleSource md_lookup(rows, 0);
-  fw_host::RunOptions opt;
-  opt.first_t_s = info.first_t_s;
-  opt.stop_after_t_s = rows.back().t_s + 2.0;
-  fw_host::RunReport report = fw_host::run_loop(
-      loop, board.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); });
-  for (int u = 0; u < firmware::kUnits; ++u) {
-    if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
+  fw_host::RunReport report;
+  std::string run_err;
+  if (!fw_host::run_sim(rows, record_path, "probe-fw --hal sim samples=" + samples_path,
+                        [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); }, report,
+                        run_err)) {
+    return fail(run_err);
   }
   if (!out.close(err)) return fail(err.message);
-  if (!record_path.empty()) {
-    hal::trace::TraceError terr;
-    if (!recorder.close(terr)) return fail(terr.message);
-  }
   fw_host::print_report(stdout, report);
   if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
   return 0;

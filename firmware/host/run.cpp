@@ -1,6 +1,11 @@
 #include "fw_host/run.hpp"
 
 #include <cinttypes>
+#include <cstdlib>
+#include <memory>
+
+#include "fw_host/sim_board.hpp"
+#include "hal/trace/recorder.hpp"
 
 namespace fw_host {
 
@@ -84,6 +89,81 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
     r.unit[u].last_error = loop.unit(u).last_error();
   }
   return r;
+}
+
+TraceRunInfo parse_trace_description(const std::string& d) {
+  TraceRunInfo info;
+  const size_t f = d.find(" first_t_s=");
+  if (f != std::string::npos) info.first_t_s = std::strtod(d.c_str() + f + 11, nullptr);
+  const size_t r = d.find(" drdy=");
+  if (r != std::string::npos && r + 8 <= d.size()) {
+    info.drdy_line[0] = d[r + 6] == '1';
+    info.drdy_line[1] = d[r + 7] == '1';
+  }
+  return info;
+}
+
+bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
+             const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
+             RunReport& report, std::string& err, const firmware::LoopSettings& settings) {
+  if (rows.empty()) {
+    err = "no samples";
+    return false;
+  }
+  SimBoard board(rows);
+  TraceRunInfo info;
+  info.first_t_s = rows.front().t_s;
+  firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
+  for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
+
+  hal::trace::TraceRecorder recorder(board.clock());
+  std::unique_ptr<hal::trace::RecordingSpiDevice> rec_spi[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingDataReady> rec_drdy[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingOutputLine> rec_reset[firmware::kUnits];
+  if (!trace_path.empty()) {
+    hal::trace::TraceHeader header;
+    header.producer = "probe-fw 0.1.0";
+    char keys[96];
+    std::snprintf(keys, sizeof keys, " first_t_s=%.9g drdy=%d%d", info.first_t_s,
+                  info.drdy_line[0] ? 1 : 0, info.drdy_line[1] ? 1 : 0);
+    header.description = description + keys;
+    hal::trace::TraceError terr;
+    if (!recorder.open(trace_path, header, terr)) {
+      err = terr.message;
+      return false;
+    }
+    for (int u = 0; u < firmware::kUnits; ++u) {
+      const auto line = static_cast<uint8_t>(u);
+      rec_spi[u] = std::make_unique<hal::trace::RecordingSpiDevice>(*ports[u].spi, recorder);
+      ports[u].spi = rec_spi[u].get();
+      if (ports[u].data_ready != nullptr) {
+        rec_drdy[u] = std::make_unique<hal::trace::RecordingDataReady>(*ports[u].data_ready, line, recorder);
+        ports[u].data_ready = rec_drdy[u].get();
+      }
+      if (ports[u].reset != nullptr) {
+        rec_reset[u] = std::make_unique<hal::trace::RecordingOutputLine>(*ports[u].reset, line, recorder);
+        ports[u].reset = rec_reset[u].get();
+      }
+    }
+  }
+
+  firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
+  RunOptions opt;
+  opt.loop = settings;
+  opt.first_t_s = info.first_t_s;
+  opt.stop_after_t_s = rows.back().t_s + 2.0;
+  report = run_loop(loop, board.clock(), opt, on_tick);
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
+  }
+  if (!trace_path.empty()) {
+    hal::trace::TraceError terr;
+    if (!recorder.close(terr)) {
+      err = terr.message;
+      return false;
+    }
+  }
+  return true;
 }
 
 void print_report(std::FILE* f, const RunReport& r) {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "probe/csv.hpp"
 
@@ -24,8 +25,11 @@ std::string slurp(const std::string& path) {
 }
 
 Result run(const std::string& args) {
+  // ctest runs each test in its own process, in parallel: name files per test.
   const std::string dir = ::testing::TempDir();
-  const std::string out = dir + "fw_cli_stdout.txt", err = dir + "fw_cli_stderr.txt";
+  const std::string tag = std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+                          "_" + std::to_string(getpid());
+  const std::string out = dir + "fw_cli_stdout_" + tag + ".txt", err = dir + "fw_cli_stderr_" + tag + ".txt";
   const std::string cmd = std::string(PROBE_FW_BIN) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(cmd.c_str());
   Result r;

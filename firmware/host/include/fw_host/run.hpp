@@ -46,6 +46,23 @@ probe::SampleRow to_row(const firmware::Tick& tick);
 RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOptions& opt,
                    const std::function<void(const firmware::Tick&)>& on_tick);
 
+/// The firmware on a simulated board fed from `rows`, as `probe-fw --hal sim
+/// --samples` runs it. With a non-empty `trace_path` every HAL call goes
+/// through a recording decorator into that SPI trace (header description
+/// `description` plus the keys a replay needs). False with `err` set when a
+/// file cannot be written.
+bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
+             const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
+             RunReport& report, std::string& err, const firmware::LoopSettings& settings = {});
+
+/// What a replay needs to know about the recorded run besides the SPI
+/// traffic, kept in the trace header's description as "key=value" words.
+struct TraceRunInfo {
+  double first_t_s = 0.0;                            ///< ticks before this were boot ticks
+  bool drdy_line[firmware::kUnits] = {true, true};   ///< unit had data-ready and reset lines
+};
+TraceRunInfo parse_trace_description(const std::string& description);
+
 /// Human-readable summary (units, counters, timing, events).
 void print_report(std::FILE* f, const RunReport& r);
 

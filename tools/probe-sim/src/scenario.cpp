@@ -1,0 +1,708 @@
+// Scenario files: TOML in, TOML out (README.md "Scenario files").
+#include "probe_sim/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#ifndef PROBE_SIM_SOURCE_SCENARIO_DIR
+#define PROBE_SIM_SOURCE_SCENARIO_DIR ""
+#endif
+
+namespace probe::sim {
+
+namespace {
+
+constexpr double kDt_s = 1.0 / 204.8;
+
+std::string fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  std::string s = buf;
+  // TOML floats need a '.' or exponent; integers print as e.g. "3" -> "3.0".
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+/// A TOML table being read: remembers the keys used, so unknown keys (typos)
+/// are reported, and names every problem as FILE: key 'a.b[2].c': reason.
+class Tab {
+ public:
+  Tab(const toml::table& t, std::string path, const std::string& file)
+      : t_(&t), path_(std::move(path)), file_(&file) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& why) const {
+    throw ScenarioError(*file_ + ": key '" + full(key) + "': " + why);
+  }
+  std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  bool has(const char* key) const { return t_->contains(key); }
+
+  const toml::node* get(const char* key) {
+    used_.insert(key);
+    return t_->get(key);
+  }
+
+  std::optional<double> opt_num(const char* key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    if (auto v = n->value_exact<double>()) return check_finite(key, *v);
+    if (auto v = n->value_exact<int64_t>()) return static_cast<double>(*v);
+    fail(key, "expected a number");
+  }
+  double num(const char* key, double def, double lo = -1e300, double hi = 1e300) {
+    const double v = opt_num(key).value_or(def);
+    if (v < lo || v > hi) {
+      std::ostringstream o;
+      o << "value " << v << " is out of range [" << lo << ", " << hi << "]";
+      fail(key, o.str());
+    }
+    return v;
+  }
+  void num_into(const char* key, double& dst, double scale, double lo = -1e300, double hi = 1e300) {
+    if (auto v = opt_num(key)) {
+      if (*v < lo || *v > hi) {
+        std::ostringstream o;
+        o << "value " << *v << " is out of range [" << lo << ", " << hi << "]";
+        fail(key, o.str());
+      }
+      dst = *v * scale;
+    }
+  }
+  int integer(const char* key, int def, int lo, int hi) {
+    const toml::node* n = get(key);
+    if (!n) return def;
+    auto v = n->value_exact<int64_t>();
+    if (!v) fail(key, "expected an integer");
+    if (*v < lo || *v > hi) fail(key, "value " + std::to_string(*v) + " is out of range [" +
+                                          std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(*v);
+  }
+  bool boolean(const char* key, bool def) {
+    const toml::node* n = get(key);
+    if (!n) return def;
+    auto v = n->value_exact<bool>();
+    if (!v) fail(key, "expected true or false");
+    return *v;
+  }
+  std::string str(const char* key, const std::string& def) {
+    const toml::node* n = get(key);
+    if (!n) return def;
+    auto v = n->value_exact<std::string>();
+    if (!v) fail(key, "expected a string");
+    return *v;
+  }
+  std::string choice(const char* key, const std::string& def, std::initializer_list<const char*> ok) {
+    const std::string v = str(key, def);
+    std::string list;
+    for (const char* o : ok) {
+      if (v == o) return v;
+      list += list.empty() ? std::string("'") + o + "'" : std::string(", '") + o + "'";
+    }
+    fail(key, "'" + v + "' is not one of " + list);
+  }
+  std::vector<double> numbers(const char* key, size_t n) {
+    const toml::node* nd = get(key);
+    std::vector<double> out;
+    if (!nd) return out;
+    const toml::array* a = nd->as_array();
+    if (!a || a->size() != n) fail(key, "expected an array of " + std::to_string(n) + " numbers");
+    for (const toml::node& e : *a) {
+      if (auto v = e.value_exact<double>()) out.push_back(check_finite(key, *v));
+      else if (auto w = e.value_exact<int64_t>()) out.push_back(static_cast<double>(*w));
+      else fail(key, "expected an array of " + std::to_string(n) + " numbers");
+    }
+    return out;
+  }
+  void vec_into(const char* key, Vec3& dst, double scale) {
+    auto v = numbers(key, 3);
+    if (!v.empty()) dst = {v[0] * scale, v[1] * scale, v[2] * scale};
+  }
+  Vec3 vec(const char* key, Vec3 def) {
+    vec_into(key, def, 1.0);
+    return def;
+  }
+  Vec3 direction(const char* key, Vec3 def) {
+    const Vec3 v = vec(key, def);
+    if (norm(v) == 0.0) fail(key, "direction must not be zero");
+    return v;
+  }
+  void arr6_into(const char* key, std::array<double, 6>& dst) {
+    auto v = numbers(key, 6);
+    for (size_t i = 0; i < v.size(); ++i) dst[i] = v[i];
+  }
+  /// 3x3 matrix as [[..],[..],[..]], or its diagonal as [a, b, c].
+  void mat_into(const char* key, Mat3& dst) {
+    const toml::node* nd = get(key);
+    if (!nd) return;
+    const toml::array* a = nd->as_array();
+    const char* why = "expected [[3 numbers] x 3] or a diagonal [3 numbers]";
+    if (!a || a->size() != 3) fail(key, why);
+    if (a->get(0)->is_array()) {
+      for (size_t r = 0; r < 3; ++r) {
+        const toml::array* row = a->get(r)->as_array();
+        if (!row || row->size() != 3) fail(key, why);
+        for (size_t c = 0; c < 3; ++c) {
+          auto v = row->get(c)->value<double>();
+          if (!v) fail(key, why);
+          dst.row[r][static_cast<int>(c)] = *v;
+        }
+      }
+    } else {
+      Vec3 d;
+      for (size_t i = 0; i < 3; ++i) {
+        auto v = a->get(i)->value<double>();
+        if (!v) fail(key, why);
+        d[static_cast<int>(i)] = *v;
+      }
+      dst = Mat3::diag(d);
+    }
+  }
+  std::optional<Tab> sub(const char* key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    const toml::table* t = n->as_table();
+    if (!t) fail(key, "expected a table");
+    return Tab(*t, full(key), *file_);
+  }
+  std::vector<Tab> tables(const char* key) {
+    std::vector<Tab> out;
+    const toml::node* n = get(key);
+    if (!n) return out;
+    const toml::array* a = n->as_array();
+    if (!a) fail(key, "expected an array of tables ([[" + std::string(key) + "]])");
+    for (size_t i = 0; i < a->size(); ++i) {
+      const toml::table* t = a->get(i)->as_table();
+      if (!t) fail(key, "expected an array of tables ([[" + std::string(key) + "]])");
+      out.emplace_back(*t, full(key) + "[" + std::to_string(i) + "]", *file_);
+    }
+    return out;
+  }
+  /// Report the first key that nobody asked for.
+  void done() const {
+    for (const auto& [k, v] : *t_) {
+      if (!used_.count(std::string(k.str()))) fail(std::string(k.str()), "unknown key");
+    }
+  }
+
+ private:
+  double check_finite(const char* key, double v) const {
+    if (!std::isfinite(v)) fail(key, "must be finite");
+    return v;
+  }
+  const toml::table* t_;
+  std::string path_;
+  const std::string* file_;
+  std::set<std::string> used_;
+};
+
+// ---- sensor parameter keys (shared by reader and writer) -------------------
+
+enum class SensorKind { kGyro, kAccel, kMag };
+
+/// Calls f(key, double&, scale, min) / f(key, Vec3&, scale) / f(key, array6&)
+/// / f(key, Mat3&) for every parameter of the sensor kind. `scale` converts the
+/// file's unit (named in the key) to the model's output unit.
+template <class F>
+void visit_sensor(SensorKind k, SensorSpec& s, F&& f) {
+  ChannelNoiseSpec& n = s.noise;
+  switch (k) {
+    case SensorKind::kGyro:
+      f("white_rms_dps", n.white_rms, 1.0);
+      f("arw_deg_per_sqrt_h", n.random_walk, 1.0 / 60.0);
+      f("bias_instability_deg_per_h", n.bias_instability, 1.0 / 3600.0);
+      f("rrw_deg_per_h_per_sqrt_h", n.rate_random_walk, 1.0 / 3600.0 / 60.0);
+      f("bias_dps", s.bias, 1.0);
+      f("turn_on_bias_sigma_dps", s.bias_sigma, 1.0);
+      f("tempco_dps_per_c", s.tempco, 1.0);
+      f("range_dps", s.range, 1.0);
+      f("lsb_dps", s.lsb, 1.0);
+      break;
+    case SensorKind::kAccel:
+      f("white_rms_mg", n.white_rms, 1e-3);
+      f("vrw_m_per_s_per_sqrt_h", n.random_walk, 1.0 / 60.0 / kG_mps2);
+      f("bias_instability_mg", n.bias_instability, 1e-3);
+      f("rrw_mg_per_sqrt_h", n.rate_random_walk, 1e-3 / 60.0);
+      f("bias_mg", s.bias, 1e-3);
+      f("turn_on_bias_sigma_mg", s.bias_sigma, 1e-3);
+      f("tempco_mg_per_c", s.tempco, 1e-3);
+      f("range_g", s.range, 1.0);
+      f("lsb_g", s.lsb, 1.0);
+      break;
+    case SensorKind::kMag:
+      f("white_rms_mgauss", n.white_rms, 1.0);
+      f("pink_mgauss", n.bias_instability, 1.0);
+      f("rrw_mgauss_per_sqrt_h", n.rate_random_walk, 1.0 / 60.0);
+      f("hard_iron_mgauss", s.hard_iron, 1.0);
+      f("hard_iron_sigma_mgauss", s.hard_iron_sigma, 1.0);
+      f("soft_iron", s.soft_iron);
+      f("soft_iron_sigma", s.soft_iron_sigma, 1.0);
+      f("tempco_mgauss_per_c", s.tempco, 1.0);
+      f("range_mgauss", s.range, 1.0);
+      f("lsb_mgauss", s.lsb, 1.0);
+      break;
+  }
+  f("flicker_tau_min_s", n.flicker_tau_min_s, 1.0);
+  f("flicker_tau_max_s", n.flicker_tau_max_s, 1.0);
+  f("scale_factor", s.scale_factor, 1.0);
+  f("scale_factor_sigma", s.scale_factor_sigma, 1.0);
+  f("misalignment_deg", s.misalignment_deg);
+  f("misalignment_sigma_deg", s.misalignment_sigma_deg, 1.0);
+}
+
+template <class F>
+void visit_temp(TempSpec& t, F&& f) {
+  f("ambient_c", t.ambient_c, 1.0);
+  f("self_heating_c", t.self_heating_c, 1.0);
+  f("self_heating_tau_s", t.self_heating_tau_s, 1.0);
+  f("reference_c", t.reference_c, 1.0);
+  f("white_rms_c", t.white_rms_c, 1.0);
+  f("lsb_c", t.lsb_c, 1.0);
+}
+
+template <class F>
+void visit_shock_model(ShockModelSpec& m, F&& f) {
+  f("accel_gain_g_per_n", m.accel_gain_g_per_n, 1.0);
+  f("accel_decay_length_m", m.accel_decay_length_m, 1.0);
+  f("accel_cross_axis", m.accel_cross_axis, 1.0);
+  f("accel_bias_shift_mg_per_kn", m.accel_bias_shift_mg_per_kn, 1.0);
+  f("gyro_gain_dps_per_n", m.gyro_gain_dps_per_n, 1.0);
+  f("gyro_decay_length_m", m.gyro_decay_length_m, 1.0);
+  f("torsion_fraction", m.torsion_fraction, 1.0);
+  f("rectified_angle_deg_per_kn", m.rectified_angle_deg_per_kn, 1.0);
+  f("rectified_duration_s", m.rectified_duration_s, 1.0);
+  f("gyro_bias_shift_dps_per_kn", m.gyro_bias_shift_dps_per_kn, 1.0);
+  f("bias_shift_recovery_s", m.bias_shift_recovery_s, 1.0);
+  f("mag_gain_mgauss_per_n", m.mag_gain_mgauss_per_n, 1.0);
+}
+
+/// Reader visitor: every key optional, overrides the current value.
+struct ReadVisitor {
+  Tab& t;
+  /// Signs matter only for these; every other scalar is a size and must be >= 0.
+  static bool is_signed(const std::string& k) {
+    return k.find("tempco") != std::string::npos || k.find("shift") != std::string::npos ||
+           k.find("rectified_angle") != std::string::npos || k.find("torsion") != std::string::npos;
+  }
+  void operator()(const char* k, double& v, double scale) {
+    t.num_into(k, v, scale, is_signed(k) ? -1e300 : 0.0);
+  }
+  void operator()(const char* k, Vec3& v, double scale) { t.vec_into(k, v, scale); }
+  void operator()(const char* k, std::array<double, 6>& v) { t.arr6_into(k, v); }
+  void operator()(const char* k, Mat3& v) { t.mat_into(k, v); }
+};
+
+/// Writer visitor: key = value in the file's unit.
+struct WriteVisitor {
+  std::ostringstream& o;
+  void operator()(const char* k, double& v, double scale) { o << k << " = " << fmt(v / scale) << "\n"; }
+  void operator()(const char* k, Vec3& v, double scale) {
+    o << k << " = [" << fmt(v.x / scale) << ", " << fmt(v.y / scale) << ", " << fmt(v.z / scale) << "]\n";
+  }
+  void operator()(const char* k, std::array<double, 6>& v) {
+    o << k << " = [";
+    for (size_t i = 0; i < 6; ++i) o << (i ? ", " : "") << fmt(v[i]);
+    o << "]\n";
+  }
+  void operator()(const char* k, Mat3& m) {
+    o << k << " = [";
+    for (size_t r = 0; r < 3; ++r) {
+      o << (r ? ", " : "") << "[" << fmt(m.row[r].x) << ", " << fmt(m.row[r].y) << ", " << fmt(m.row[r].z) << "]";
+    }
+    o << "]\n";
+  }
+};
+
+const char* kSensorNames[3] = {"gyro", "accel", "mag"};
+
+SensorSpec& sensor_of(UnitSpec& u, int k) { return k == 0 ? u.gyro : (k == 1 ? u.accel : u.mag); }
+
+void check_sensor(const Tab& t, SensorKind k, const SensorSpec& s) {
+  const ChannelNoiseSpec& n = s.noise;
+  const char* white = k == SensorKind::kGyro ? "white_rms_dps" : (k == SensorKind::kAccel ? "white_rms_mg" : "white_rms_mgauss");
+  const double arw_per_sample = n.random_walk / std::sqrt(kDt_s);
+  if (n.white_rms > 0.0 && n.white_rms < arw_per_sample * (1.0 - 1e-12)) {
+    std::ostringstream o;
+    o << "the white noise RMS is below the per-sample noise of the random walk at 204.8 Hz ("
+      << (k == SensorKind::kAccel ? arw_per_sample * 1e3 : arw_per_sample) << ")";
+    t.fail(white, o.str());
+  }
+  if (!(n.flicker_tau_min_s > kDt_s) || !(n.flicker_tau_max_s > n.flicker_tau_min_s)) {
+    t.fail("flicker_tau_min_s", "need 1/204.8 s < flicker_tau_min_s < flicker_tau_max_s");
+  }
+}
+
+void read_unit(Tab& imu, const char* key, std::array<UnitSpec, 2>& units, int first, int last) {
+  for (int k = 0; k < 3; ++k) {
+    if (auto s = imu.sub(kSensorNames[k])) {
+      for (int u = first; u <= last; ++u) {
+        ReadVisitor rv{*s};
+        visit_sensor(static_cast<SensorKind>(k), sensor_of(units[static_cast<size_t>(u)], k), rv);
+      }
+      s->done();
+      for (int u = first; u <= last; ++u) check_sensor(*s, static_cast<SensorKind>(k), sensor_of(units[static_cast<size_t>(u)], k));
+    }
+  }
+  if (auto s = imu.sub("temp")) {
+    for (int u = first; u <= last; ++u) {
+      ReadVisitor rv{*s};
+      visit_temp(units[static_cast<size_t>(u)].temp, rv);
+    }
+    s->done();
+  }
+  (void)key;
+}
+
+AxisSegment read_segment(Tab& m, double duration) {
+  AxisSegment seg;
+  seg.t0_s = m.num("start_s", 0.0, 0.0, 1e6);
+  if (!m.has("end_s")) m.fail("end_s", "missing");
+  seg.t1_s = m.num("end_s", 0.0, 0.0, 1e6);
+  if (seg.t1_s <= seg.t0_s) m.fail("end_s", "must be after start_s");
+  if (duration > 0.0 && seg.t1_s > duration + 1e-9) m.fail("end_s", "is after the end of the run (duration_s)");
+  if (!m.has("to")) m.fail("to", "missing");
+  seg.to = m.num("to", 0.0);
+  seg.blend = m.choice("blend", "quintic", {"quintic", "septic"}) == "septic" ? Blend::kSeptic : Blend::kQuintic;
+  return seg;
+}
+
+void check_disjoint(const Tab& t, const char* what, std::vector<AxisSegment>& segs) {
+  std::sort(segs.begin(), segs.end(), [](const AxisSegment& a, const AxisSegment& b) { return a.t0_s < b.t0_s; });
+  for (size_t i = 1; i < segs.size(); ++i) {
+    if (segs[i].t0_s < segs[i - 1].t1_s - 1e-12) {
+      t.fail("motion", std::string("two '") + what + "' segments overlap in time");
+    }
+  }
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& origin) {
+  toml::table root;
+  try {
+    root = toml::parse(text, origin);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw ScenarioError(origin + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+  Tab top(root, "", origin);
+  Scenario sc;
+  sc.source = origin;
+  sc.name = std::filesystem::path(origin).stem().string();
+
+  auto head = top.sub("scenario");
+  if (!head) top.fail("scenario", "missing [scenario] table");
+  sc.name = head->str("name", sc.name);
+  sc.description = head->str("description", "");
+  sc.kind = head->choice("kind", "rig", {"rig", "field"}) == "field" ? ScenarioKind::kField : ScenarioKind::kRig;
+  sc.duration_s = head->num("duration_s", sc.kind == ScenarioKind::kRig ? 59.0 : 0.0, 0.0, 1e6);
+  if (sc.kind == ScenarioKind::kRig && sc.duration_s <= 0.0) head->fail("duration_s", "must be > 0");
+  sc.earth_rate = head->boolean("earth_rate", true);
+  sc.latitude_deg = head->num("latitude_deg", sc.latitude_deg, -90.0, 90.0);
+  sc.md_stretch_m_per_km = head->num("md_stretch_m_per_km", 0.0, -2.5, 2.5);
+  sc.field_total_nT = head->num("earth_field_total_nT", sc.field_total_nT, 1.0, 1e6);
+  sc.field_horizontal_nT = head->num("earth_field_horizontal_nT", sc.field_horizontal_nT, 0.0, 1e6);
+  if (sc.field_horizontal_nT > sc.field_total_nT) head->fail("earth_field_horizontal_nT", "exceeds the total field");
+  head->done();
+
+  if (sc.kind == ScenarioKind::kRig) {
+    if (top.has("field")) top.fail("field", "only for kind = \"field\"");
+    if (auto r = top.sub("rig")) {
+      sc.rig.rho_a_m = r->num("imu_a_m", sc.rig.rho_a_m, 0.0, 100.0);
+      sc.rig.rho_b_m = r->num("imu_b_m", sc.rig.rho_b_m, 0.0, 100.0);
+      sc.rig.stage_dir_ned = r->direction("stage_direction_ned", sc.rig.stage_dir_ned);
+      sc.rig.inclination_deg.initial = r->num("initial_inclination_deg", 0.0, 0.0, 180.0);
+      sc.rig.azimuth_deg.initial = r->num("initial_azimuth_deg", 0.0);
+      sc.rig.stage_m.initial = r->num("initial_stage_m", 0.0);
+      r->done();
+    }
+    for (Tab& m : top.tables("motion")) {
+      const std::string axis = m.choice("axis", "", {"inclination", "azimuth", "stage"});
+      AxisSegment seg = read_segment(m, sc.duration_s);
+      if (axis == "inclination") {
+        if (seg.to < 0.0 || seg.to > 180.0) m.fail("to", "inclination must be in [0, 180]");
+        sc.rig.inclination_deg.segments.push_back(seg);
+      } else if (axis == "azimuth") {
+        sc.rig.azimuth_deg.segments.push_back(seg);
+      } else {
+        sc.rig.stage_m.segments.push_back(seg);
+      }
+      m.done();
+    }
+    check_disjoint(top, "inclination", sc.rig.inclination_deg.segments);
+    check_disjoint(top, "azimuth", sc.rig.azimuth_deg.segments);
+    check_disjoint(top, "stage", sc.rig.stage_m.segments);
+  } else {
+    if (top.has("rig")) top.fail("rig", "only for kind = \"rig\"");
+    if (top.has("motion")) top.fail("motion", "only for kind = \"rig\" (the field cart's motion is set by [field])");
+    if (auto f = top.sub("field")) {
+      FieldSpec& fs = sc.field;
+      fs.stations = f->integer("stations", fs.stations, 2, 100000);
+      fs.spacing_m = f->num("spacing_m", fs.spacing_m, 0.01, 1000.0);
+      fs.separation_m = f->num("separation_m", fs.separation_m, 0.0, 100.0);
+      fs.first_rest_s = f->num("first_rest_s", fs.first_rest_s, 0.0, 1e5);
+      fs.move_s = f->num("move_s", fs.move_s, 0.05, 1e5);
+      fs.rest_s = f->num("rest_s", fs.rest_s, 0.0, 1e5);
+      fs.path.heading0_deg = f->num("heading0_deg", fs.path.heading0_deg);
+      fs.path.turn_deg = f->num("turn_deg", fs.path.turn_deg, -180.0, 180.0);
+      fs.path.grade0_deg = f->num("grade0_deg", fs.path.grade0_deg, -30.0, 30.0);
+      fs.path.grade_amp_deg = f->num("grade_amp_deg", fs.path.grade_amp_deg, 0.0, 30.0);
+      fs.path.grade_wavelength_m = f->num("grade_wavelength_m", fs.path.grade_wavelength_m, 0.1, 1e6);
+      fs.gnss_horizontal_sigma_m = f->num("gnss_horizontal_sigma_m", fs.gnss_horizontal_sigma_m, 0.0, 100.0);
+      fs.gnss_vertical_sigma_m = f->num("gnss_vertical_sigma_m", fs.gnss_vertical_sigma_m, 0.0, 100.0);
+      fs.gnss_correlation_s = f->num("gnss_correlation_s", fs.gnss_correlation_s, 0.0, 1e6);
+      fs.roll_measure_sigma_m = f->num("roll_measure_sigma_m", fs.roll_measure_sigma_m, 0.0, 10.0);
+      f->done();
+    }
+    FieldSpec& fs = sc.field;
+    fs.path.length_m = fs.spacing_m * static_cast<double>(fs.stations - 1);
+    // The run: first rest, then (move, rest) per station; one more rest_s at the end.
+    sc.duration_s = fs.first_rest_s + static_cast<double>(fs.stations - 1) * (fs.move_s + fs.rest_s);
+  }
+
+  for (Tab& m : top.tables("magnet")) {
+    MagnetSpec mg;
+    const std::string frame = m.choice("frame", "sensor", {"sensor", "earth"});
+    mg.frame = frame == "earth" ? MagnetFrame::kEarth : MagnetFrame::kSensor;
+    const std::string unit = m.choice("unit", "b", {"a", "b"});
+    if (mg.frame == MagnetFrame::kEarth && m.has("unit")) m.fail("unit", "only for frame = \"sensor\"");
+    mg.anchor_unit = unit == "a" ? 0 : 1;
+    if (!m.has("position_m")) m.fail("position_m", "missing");
+    mg.position_m = m.vec("position_m", {});
+    if (mg.frame == MagnetFrame::kSensor && norm(mg.position_m) < 0.005) {
+      m.fail("position_m", "closer than 5 mm to the IMU");
+    }
+    mg.moment_dir = m.direction("moment_dir", mg.moment_dir);
+    mg.moment_am2 = m.num("moment_am2", mg.moment_am2, 0.0, 1e4);
+    mg.stack_count = m.integer("stack_count", 1, 1, 100);
+    mg.stack_pitch_m = m.num("stack_pitch_m", mg.stack_pitch_m, 0.0, 1.0);
+    mg.ramp_s = m.num("ramp_s", mg.ramp_s, 0.0, 1e5);
+    mg.approach_dir = m.vec("approach_dir", {});
+    mg.approach_distance_m = m.num("approach_distance_m", mg.approach_distance_m, 0.0, 1e3);
+    const bool has_window = m.has("start_s") || m.has("end_s");
+    if (m.has("station")) {
+      if (sc.kind != ScenarioKind::kField) m.fail("station", "only for kind = \"field\"");
+      if (has_window) m.fail("station", "give either station or start_s/end_s");
+      mg.station = m.integer("station", 0, 0, sc.field.stations - 1);
+      mg.windowed = true;
+    } else if (has_window) {
+      if (!m.has("start_s") || !m.has("end_s")) m.fail(m.has("start_s") ? "end_s" : "start_s", "missing");
+      mg.windowed = true;
+      mg.t_on_s = m.num("start_s", 0.0, 0.0, 1e6);
+      mg.t_off_s = m.num("end_s", 0.0, 0.0, 1e6);
+      if (mg.t_off_s <= mg.t_on_s) m.fail("end_s", "must be after start_s");
+    }
+    m.done();
+    sc.magnets.push_back(mg);
+  }
+
+  if (auto sm = top.sub("shock_model")) {
+    ReadVisitor rv{*sm};
+    visit_shock_model(sc.shock_model, rv);
+    if (sm->has("modes")) {
+      sc.shock_model.modes.clear();
+      for (Tab& md : sm->tables("modes")) {
+        ShockMode mode;
+        mode.freq_hz = md.num("freq_hz", mode.freq_hz, 0.1, 1e5);
+        mode.damping = md.num("damping", mode.damping, 1e-4, 0.99);
+        mode.weight = md.num("weight", mode.weight);
+        md.done();
+        sc.shock_model.modes.push_back(mode);
+      }
+    }
+    if (sc.shock_model.accel_decay_length_m <= 0.0) sm->fail("accel_decay_length_m", "must be > 0");
+    if (sc.shock_model.gyro_decay_length_m <= 0.0) sm->fail("gyro_decay_length_m", "must be > 0");
+    if (sc.shock_model.rectified_duration_s < 0.0) sm->fail("rectified_duration_s", "must be >= 0");
+    if (sc.shock_model.bias_shift_recovery_s < 0.0) sm->fail("bias_shift_recovery_s", "must be >= 0");
+    sm->done();
+  }
+  for (Tab& s : top.tables("shock")) {
+    ShockHit h;
+    if (!s.has("t_s")) s.fail("t_s", "missing");
+    h.t_s = s.num("t_s", 0.0, 0.0, 1e6);
+    if (!s.has("force_n")) s.fail("force_n", "missing");
+    h.force_n = s.num("force_n", 0.0, 0.0, 1e5);
+    h.distance_m[0] = s.num("distance_a_m", h.distance_m[0], 0.0, 100.0);
+    h.distance_m[1] = s.num("distance_b_m", h.distance_m[1], 0.0, 100.0);
+    h.direction = s.direction("direction", h.direction);
+    s.done();
+    sc.shocks.push_back(h);
+  }
+
+  if (auto imu = top.sub("imu")) {
+    read_unit(*imu, "imu", sc.units, 0, 1);  // [imu.gyro] etc.: both units
+    for (int u = 0; u < 2; ++u) {
+      if (auto one = imu->sub(u == 0 ? "a" : "b")) {
+        sc.units[static_cast<size_t>(u)].present = one->boolean("present", true);
+        read_unit(*one, u == 0 ? "a" : "b", sc.units, u, u);
+        one->done();
+      }
+    }
+    imu->done();
+  }
+  top.done();
+  return sc;
+}
+
+Scenario load_scenario_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), path);
+}
+
+namespace {
+std::string toml_str(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    if (c == '\n') {
+      o += "\\n";
+      continue;
+    }
+    o += c;
+  }
+  return o + "\"";
+}
+std::string vec_str(const Vec3& v) { return "[" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "]"; }
+const char* blend_str(Blend b) { return b == Blend::kSeptic ? "septic" : "quintic"; }
+}  // namespace
+
+std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
+  Scenario s = s_in;
+  std::ostringstream o;
+  o << "# probe-sim parameter set actually used (generated). Reproduce the run with\n"
+    << "#   probe-sim --scenario THIS_FILE --seed " << seed << " ...\n"
+    << "# Per-unit constants drawn from the seed are written as explicit values with\n"
+    << "# their sigmas set to 0, so this file reproduces them for any seed.\n"
+    << "# Source scenario: " << s.source << "\n\n";
+  o << "[scenario]\nname = " << toml_str(s.name) << "\ndescription = " << toml_str(s.description)
+    << "\nkind = \"" << (s.kind == ScenarioKind::kRig ? "rig" : "field") << "\"\n";
+  if (s.kind == ScenarioKind::kRig) o << "duration_s = " << fmt(s.duration_s) << "\n";
+  o << "earth_rate = " << (s.earth_rate ? "true" : "false") << "\nlatitude_deg = " << fmt(s.latitude_deg)
+    << "\nmd_stretch_m_per_km = " << fmt(s.md_stretch_m_per_km)
+    << "\nearth_field_total_nT = " << fmt(s.field_total_nT)
+    << "\nearth_field_horizontal_nT = " << fmt(s.field_horizontal_nT) << "\n\n";
+  if (s.kind == ScenarioKind::kRig) {
+    o << "[rig]\nimu_a_m = " << fmt(s.rig.rho_a_m) << "\nimu_b_m = " << fmt(s.rig.rho_b_m)
+      << "\nstage_direction_ned = " << vec_str(s.rig.stage_dir_ned)
+      << "\ninitial_inclination_deg = " << fmt(s.rig.inclination_deg.initial)
+      << "\ninitial_azimuth_deg = " << fmt(s.rig.azimuth_deg.initial)
+      << "\ninitial_stage_m = " << fmt(s.rig.stage_m.initial) << "\n\n";
+    auto axis = [&](const char* name, const AxisSpec& a) {
+      for (const AxisSegment& g : a.segments) {
+        o << "[[motion]]\naxis = \"" << name << "\"\nstart_s = " << fmt(g.t0_s) << "\nend_s = " << fmt(g.t1_s)
+          << "\nto = " << fmt(g.to) << "\nblend = \"" << blend_str(g.blend) << "\"\n\n";
+      }
+    };
+    axis("inclination", s.rig.inclination_deg);
+    axis("azimuth", s.rig.azimuth_deg);
+    axis("stage", s.rig.stage_m);
+  } else {
+    const FieldSpec& f = s.field;
+    o << "[field]\nstations = " << f.stations << "\nspacing_m = " << fmt(f.spacing_m)
+      << "\nseparation_m = " << fmt(f.separation_m) << "\nfirst_rest_s = " << fmt(f.first_rest_s)
+      << "\nmove_s = " << fmt(f.move_s) << "\nrest_s = " << fmt(f.rest_s)
+      << "\nheading0_deg = " << fmt(f.path.heading0_deg) << "\nturn_deg = " << fmt(f.path.turn_deg)
+      << "\ngrade0_deg = " << fmt(f.path.grade0_deg) << "\ngrade_amp_deg = " << fmt(f.path.grade_amp_deg)
+      << "\ngrade_wavelength_m = " << fmt(f.path.grade_wavelength_m)
+      << "\ngnss_horizontal_sigma_m = " << fmt(f.gnss_horizontal_sigma_m)
+      << "\ngnss_vertical_sigma_m = " << fmt(f.gnss_vertical_sigma_m)
+      << "\ngnss_correlation_s = " << fmt(f.gnss_correlation_s)
+      << "\nroll_measure_sigma_m = " << fmt(f.roll_measure_sigma_m) << "\n\n";
+  }
+  for (const MagnetSpec& m : s.magnets) {
+    o << "[[magnet]]\nframe = \"" << (m.frame == MagnetFrame::kSensor ? "sensor" : "earth") << "\"\n";
+    if (m.frame == MagnetFrame::kSensor) o << "unit = \"" << (m.anchor_unit == 0 ? "a" : "b") << "\"\n";
+    o << "position_m = " << vec_str(m.position_m) << "\nmoment_dir = " << vec_str(m.moment_dir)
+      << "\nmoment_am2 = " << fmt(m.moment_am2) << "\nstack_count = " << m.stack_count
+      << "\nstack_pitch_m = " << fmt(m.stack_pitch_m) << "\nramp_s = " << fmt(m.ramp_s)
+      << "\napproach_dir = " << vec_str(m.approach_dir)
+      << "\napproach_distance_m = " << fmt(m.approach_distance_m) << "\n";
+    if (m.station >= 0) {
+      o << "station = " << m.station << "\n";
+    } else if (m.windowed) {
+      o << "start_s = " << fmt(m.t_on_s) << "\nend_s = " << fmt(m.t_off_s) << "\n";
+    }
+    o << "\n";
+  }
+  o << "[shock_model]\n";
+  WriteVisitor wv{o};
+  visit_shock_model(s.shock_model, wv);
+  for (const ShockMode& m : s.shock_model.modes) {
+    o << "[[shock_model.modes]]\nfreq_hz = " << fmt(m.freq_hz) << "\ndamping = " << fmt(m.damping)
+      << "\nweight = " << fmt(m.weight) << "\n";
+  }
+  o << "\n";
+  for (const ShockHit& h : s.shocks) {
+    o << "[[shock]]\nt_s = " << fmt(h.t_s) << "\nforce_n = " << fmt(h.force_n)
+      << "\ndistance_a_m = " << fmt(h.distance_m[0]) << "\ndistance_b_m = " << fmt(h.distance_m[1])
+      << "\ndirection = " << vec_str(h.direction) << "\n\n";
+  }
+  for (int u = 0; u < 2; ++u) {
+    UnitSpec& us = s.units[static_cast<size_t>(u)];
+    const char* un = u == 0 ? "a" : "b";
+    o << "[imu." << un << "]\npresent = " << (us.present ? "true" : "false") << "\n\n";
+    for (int k = 0; k < 3; ++k) {
+      o << "[imu." << un << "." << kSensorNames[k] << "]\n";
+      visit_sensor(static_cast<SensorKind>(k), sensor_of(us, k), wv);
+      o << "\n";
+    }
+    o << "[imu." << un << ".temp]\n";
+    visit_temp(us.temp, wv);
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::vector<std::string> scenario_search_dirs() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("PROBE_SIM_SCENARIOS"); env && *env) dirs.emplace_back(env);
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) dirs.push_back((exe.parent_path().parent_path() / "share" / "probe-sim" / "scenarios").string());
+  if (std::string(PROBE_SIM_SOURCE_SCENARIO_DIR).size()) dirs.emplace_back(PROBE_SIM_SOURCE_SCENARIO_DIR);
+  return dirs;
+}
+
+std::string find_scenario(const std::string& name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool looks_like_path = name.find('/') != std::string::npos ||
+                               (name.size() > 5 && name.compare(name.size() - 5, 5, ".toml") == 0);
+  if (looks_like_path) {
+    if (!fs::is_regular_file(name, ec)) throw ScenarioError(name + ": no such scenario file");
+    return name;
+  }
+  for (const std::string& d : scenario_search_dirs()) {
+    const fs::path p = fs::path(d) / (name + ".toml");
+    if (fs::is_regular_file(p, ec)) return p.string();
+  }
+  std::string known;
+  for (const std::string& n : list_scenarios()) known += (known.empty() ? "" : ", ") + n;
+  throw ScenarioError("unknown scenario '" + name + "' (built in: " + known + "; or give a path to a .toml file)");
+}
+
+std::vector<std::string> list_scenarios() {
+  namespace fs = std::filesystem;
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const std::string& d : scenario_search_dirs()) {
+    if (!fs::is_directory(d, ec)) continue;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+    }
+    if (!names.empty()) break;
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace probe::sim
