@@ -1,0 +1,11 @@
+# Fuzz targets (libFuzzer + ASan/UBSan). They are built by run.sh with clang
+# straight from the sources, whatever compiler this tree is configured with;
+# ctest runs them for a bounded time (FUZZ_SECONDS, default 20 s per target)
+# and skips with a message when clang++ is missing.
+add_test(NAME fuzz_comms
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --work ${CMAKE_BINARY_DIR}/fuzz
+          fuzz_frame_receiver fuzz_command_parser)
+set_tests_properties(fuzz_comms PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 600
+  LABELS fuzz)
