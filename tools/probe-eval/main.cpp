@@ -1,0 +1,94 @@
+// probe-eval: the project's yardstick (DESIGN.md §6).
+//   probe-eval --scenario NAME --seed N [--json] [--out-dir DIR]
+//   probe-eval --samples S.csv --truth T.csv [--json] [--out-dir DIR]
+// Runs the whole chain (simulated chips fed from the samples, the driver, the
+// firmware loop) and scores every estimate against the truth.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "probe_eval/eval.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+int fail(const std::string& msg) {
+  std::fprintf(stderr, "probe-eval: %s\n", msg.c_str());
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"probe-eval: run the probe's whole chain on a scenario or recorded samples and score it"};
+  std::string scenario, samples_path, truth_path, out_dir;
+  long long seed = 0;
+  bool json = false;
+  auto* scen_opt = app.add_option("--scenario", scenario, "built-in scenario name or scenario .toml");
+  auto* seed_opt = app.add_option("--seed", seed, "noise seed for --scenario");
+  auto* samples_opt = app.add_option("--samples", samples_path, "sample CSV (DESIGN.md §5)");
+  auto* truth_opt = app.add_option("--truth", truth_path, "truth CSV for the samples");
+  app.add_flag("--json", json, "print the JSON object of DESIGN.md §6");
+  app.add_option("--out-dir", out_dir, "also write per-tick CSVs of every source and the truth");
+  scen_opt->excludes(samples_opt)->excludes(truth_opt);
+  seed_opt->needs(scen_opt);
+  samples_opt->needs(truth_opt);
+  truth_opt->needs(samples_opt);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    if (const auto nl = what.find('\n'); nl != std::string::npos) what.resize(nl);
+    return fail(what + " (see --help)");
+  }
+  if (scenario.empty() && samples_path.empty()) {
+    return fail("give --scenario NAME --seed N, or --samples S.csv --truth T.csv (see --help)");
+  }
+  if (!scenario.empty() && seed_opt->count() == 0) return fail("--scenario needs --seed N");
+
+  std::vector<probe::SampleRow> samples;
+  std::vector<probe::TruthRow> truth;
+  probe_eval::EvalResult result;
+  try {
+    if (!scenario.empty()) {
+      const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
+      probe::sim::Simulator sim(sc, static_cast<uint64_t>(seed));
+      samples.resize(sim.tick_count());
+      truth.resize(sim.tick_count());
+      for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
+      result.scenario = sc.name;
+      result.seed = seed;
+    } else {
+      probe::CsvError err;
+      if (!probe::read_sample_csv(samples_path, samples, err)) return fail(err.message);
+      if (!probe::read_truth_csv(truth_path, truth, err)) return fail(err.message);
+      std::string why;
+      if (!probe_eval::check_truth_matches(samples, truth, samples_path, truth_path, why)) return fail(why);
+    }
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  if (samples.empty()) return fail("no samples");
+
+  std::vector<probe_eval::TickEstimates> per_tick;
+  std::string err;
+  if (!probe_eval::evaluate(samples, truth, result, err, out_dir.empty() ? nullptr : &per_tick)) {
+    return fail(err);
+  }
+  if (!out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec) return fail(out_dir + ": cannot create: " + ec.message());
+    if (!probe_eval::write_ticks_csv(out_dir + "/ticks.csv", per_tick, truth, err)) return fail(err);
+  }
+  if (json) {
+    std::printf("%s\n", probe_eval::to_json(result).c_str());
+  } else {
+    std::fputs(probe_eval::to_table(result).c_str(), stdout);
+  }
+  return 0;
+}
