@@ -44,6 +44,38 @@ int16_t as_signed(uint16_t w) { return static_cast<int16_t>(w); }
 
 }  // namespace
 
+const char* describe_diag(uint16_t diag_stat, char* buf, size_t cap) {
+  if (buf == nullptr || cap == 0) return buf;
+  struct Bit {
+    uint16_t mask;
+    const char* name;
+  };
+  // PX4's ADIS16448-specific meanings; bits 12..10 are one group because the
+  // peers disagree on their order (adis16448.md §6).
+  static constexpr Bit kBits[] = {
+      {diag::kZAcclSelfTest, "z-accel self-test"}, {diag::kYAcclSelfTest, "y-accel self-test"},
+      {diag::kXAcclSelfTest, "x-accel self-test"}, {diag::kGyroSelfTestMask, "gyro self-test"},
+      {diag::kFlashChecksum, "flash checksum"},    {diag::kSelfTestError, "self-test error"},
+      {diag::kOverrange, "overrange"},             {diag::kSpiFailure, "spi failure"},
+      {diag::kFlashUpdateFail, "flash update"},    {diag::kBaroTest, "baro test"},
+      {diag::kMagTest, "mag test"},
+  };
+  size_t n = 0;
+  auto put = [&](const char* s) {
+    while (*s != '\0' && n + 1 < cap) buf[n++] = *s++;
+  };
+  bool any = false;
+  for (const Bit& b : kBits) {
+    if ((diag_stat & b.mask) == 0) continue;
+    if (any) put(", ");
+    put(b.name);
+    any = true;
+  }
+  if (!any) put("no error");
+  buf[n] = '\0';
+  return buf;
+}
+
 const char* to_string(State s) {
   switch (s) {
     case State::kIdle: return "idle";
@@ -327,7 +359,10 @@ void Adis16448::step_self_test() {
   const bool generic_only = (diag_stat & diag::kSelfTestError) != 0 && !mag_baro_selftest_failed_;
   if ((diag_stat & blocking) != 0 || generic_only) {
     ++counters_.self_test_failures;
-    set_error("self-test failed: DIAG_STAT ", diag_stat, diag_stat, "");
+    char what[128];
+    set_error("self-test failed: DIAG_STAT ", diag_stat, diag_stat, " (");
+    append(last_error_, describe_diag(diag_stat, what, sizeof what));
+    append(last_error_, ")");
     fail_bringup(nullptr);
     return;
   }

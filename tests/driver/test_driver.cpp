@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 
 #include "adis16448/adis16448.hpp"
 #include "hal/sim/adis16448_sim.hpp"
@@ -242,6 +243,30 @@ TEST(Driver, SelfTestFailureBlocksThenRetrySucceeds) {
   EXPECT_TRUE(rig.driver.running()) << rig.driver.last_error();
   EXPECT_EQ(rig.driver.counters().self_test_failures, 1u);
   EXPECT_EQ(rig.driver.counters().bringup_failures, 1u);
+}
+
+TEST(Driver, SelfTestFailureNamesTheFailingSensors) {
+  adis16448::Settings st;
+  st.max_bringup_attempts = 1;  // stop at the first failure to read its text
+  Rig rig(st);
+  rig.chip.faults().self_test_fails = true;
+  rig.driver.start();
+  rig.settle();
+  ASSERT_EQ(rig.driver.state(), State::kFailed);
+  const std::string e = rig.driver.last_error();
+  EXPECT_EQ(e.rfind("self-test failed: DIAG_STAT 0x", 0), 0u) << e;
+  EXPECT_NE(e.find("gyro self-test"), std::string::npos) << e;
+  EXPECT_NE(e.find("accel self-test"), std::string::npos) << e;
+}
+
+TEST(Driver, DescribesDiagStat) {
+  char buf[128];
+  EXPECT_STREQ(adis16448::describe_diag(0, buf, sizeof buf), "no error");
+  EXPECT_STREQ(adis16448::describe_diag(adis16448::diag::kNewMagBaro, buf, sizeof buf), "no error");
+  EXPECT_STREQ(adis16448::describe_diag(adis16448::diag::kSpiFailure | adis16448::diag::kMagTest, buf, sizeof buf),
+               "spi failure, mag test");
+  char tiny[6];
+  EXPECT_STREQ(adis16448::describe_diag(0xFFFF, tiny, sizeof tiny), "z-acc");  // cut, terminated
 }
 
 TEST(Driver, RecoversAfterATransientDeadPeriod) {

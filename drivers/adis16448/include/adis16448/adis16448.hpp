@@ -15,6 +15,7 @@
 // re-initialisation above `Settings::failure_threshold`. A unit whose bring-up
 // fails `max_bringup_attempts` times in a row is marked kFailed (an event the
 // firmware reports) and retried every `failed_retry_us`.
+#include <cstddef>
 #include <cstdint>
 
 #include "adis16448/registers.hpp"
@@ -38,6 +39,10 @@ struct Sample {
 /// Raw burst words XGYRO_OUT..TEMP_OUT and their conversion (exposed for tests
 /// and for tools that decode traces).
 void convert_burst(const uint16_t (&data)[burst::kDataWords], Sample& out);
+
+/// DIAG_STAT decoded to words ("z-accel self-test, spi failure"), written into
+/// `buf` (always terminated, cut short if it does not fit). Returns `buf`.
+const char* describe_diag(uint16_t diag_stat, char* buf, size_t cap);
 
 enum class State : uint8_t {
   kIdle,           ///< not started
@@ -187,7 +192,7 @@ class Adis16448 {
   bool mag_baro_selftest_failed_ = false;
   Event event_ = Event::kNone;
   Counters counters_{};
-  char last_error_[96] = "";
+  char last_error_[192] = "";
 };
 
 }  // namespace adis16448
