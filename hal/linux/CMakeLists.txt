@@ -1,0 +1,20 @@
+# hal_linux: the board backend (spidev, libgpiod v1, termios/RS485, SocketCAN,
+# the probe.toml loader). Host only: standard library, heap and exceptions
+# inside, none of them escaping through a hal:: interface call.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+find_package(tomlplusplus REQUIRED)
+
+add_library(hal_linux STATIC
+  src/sys.cpp
+  src/clock.cpp
+  src/spi.cpp
+  src/gpiod_v1.cpp
+  src/gpio.cpp
+  src/serial.cpp
+  src/can.cpp
+  src/config.cpp
+  src/board.cpp)
+probe_target(hal_linux)
+target_include_directories(hal_linux PUBLIC include)
+target_link_libraries(hal_linux PUBLIC hal PRIVATE PkgConfig::GPIOD tomlplusplus::tomlplusplus)
