@@ -11,6 +11,7 @@ packages=(
   qemu-system-arm
   clang libclang-rt-14-dev
   socat gnuplot-nox
+  libfuzzylite-dev fuzzylite
 )
 
 missing=()

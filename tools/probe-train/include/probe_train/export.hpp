@@ -1,0 +1,56 @@
+#pragma once
+// What probe-train writes: the generated C++ table (anfis::Table, consumed by
+// anfis/include/anfis/sugeno.hpp) and the MATLAB-style .fis file (read by
+// MATLAB's readfis and fuzzylite's FisImporter), and the fit that makes them.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "probe_train/dataset.hpp"
+#include "probe_train/fis.hpp"
+#include "probe_train/train.hpp"
+
+namespace probe_train {
+
+/// Everything that determines one model (one manifest line).
+struct FitSpec {
+  std::string data;  ///< CSV path (relative to the repo in the manifest) or synthetic:...
+  std::vector<std::string> inputs;
+  std::string target;
+  StructureOptions structure;
+  TrainOptions train;
+  std::uint64_t seed = 1;  ///< split and clustering subset
+  std::string name;        ///< C++ identifier: file name and symbol
+};
+
+struct FitOutcome {
+  Dataset data;
+  Eigen::Index train_rows = 0, validation_rows = 0;
+  StructureInfo structure;
+  TrainResult result;
+};
+
+/// The canonical command that reproduces `spec` (every option spelled out,
+/// no --out-dir): recorded in the generated files and used by --verify.
+std::string canonical_command(const FitSpec& spec);
+
+/// Loads the data (relative CSV paths against base_dir), splits 5:1, builds
+/// the initial structure and trains. Throws Error for data it cannot use.
+FitOutcome fit(const FitSpec& spec, const std::string& base_dir, const Progress& progress = {});
+
+/// Float printed so it round-trips (%.9g), as a C++ float literal ("2.0f").
+std::string float_literal(double v);
+
+/// Estimated float operations per call of anfis::Model (anfis/README.md).
+struct CallCost {
+  long flops = 0, divisions = 0;
+};
+CallCost call_cost(int inputs, int mfs, int rules);
+
+std::string header_text(const FitSpec& spec, const FitOutcome& out);
+std::string fis_text(const Fis& f);
+
+/// True if `name` is a C identifier (letters, digits, '_', not starting with a digit).
+bool valid_name(const std::string& name);
+
+}  // namespace probe_train

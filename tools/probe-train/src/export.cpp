@@ -1,0 +1,248 @@
+// Generated C++ tables and .fis export (formats: anfis/README.md).
+#include "probe_train/export.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+namespace probe_train {
+
+namespace {
+
+std::string g9(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(static_cast<float>(v)));
+  return buf;
+}
+// Shortest decimal (9 to 17 digits) that reads back as exactly the float's
+// value in double: fuzzylite (double) then evaluates the very parameters the
+// probe's float tables hold.
+std::string exact(double v) {
+  const double f = static_cast<double>(static_cast<float>(v));
+  char buf[64];
+  for (int p = 9; p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, f);
+    if (std::strtod(buf, nullptr) == f) break;
+  }
+  return buf;
+}
+std::string g6(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+std::string gshort(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+}  // namespace
+
+bool valid_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  if (name[0] >= '0' && name[0] <= '9') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
+
+std::string float_literal(double v) {
+  std::string s = g9(v);
+  if (s == "inf" || s == "-inf" || s == "nan" || s == "-nan") return "0.0f";  // never written: tables are finite
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s + "f";
+}
+
+std::string canonical_command(const FitSpec& spec) {
+  std::ostringstream o;
+  const bool grid = spec.structure.method == Method::kGrid;
+  o << "probe-train fit --data " << spec.data << " --inputs " << join(spec.inputs, ",") << " --target " << spec.target
+    << " --method " << (grid ? "grid" : "cluster");
+  if (grid) {
+    if (spec.structure.mfs_per_input > 0) o << " --mfs " << spec.structure.mfs_per_input;
+    else o << " --rules " << spec.structure.rules;
+  } else {
+    const ClusterOptions& c = spec.structure.cluster;
+    if (spec.structure.fixed_radius) o << " --radius " << gshort(c.radius);
+    if (!spec.structure.fixed_radius || spec.structure.rules > 0) o << " --rules " << spec.structure.rules;
+    const ClusterOptions d;
+    if (c.squash != d.squash) o << " --squash " << gshort(c.squash);
+    if (c.accept != d.accept) o << " --accept " << gshort(c.accept);
+    if (c.reject != d.reject) o << " --reject " << gshort(c.reject);
+    if (c.max_points != d.max_points) o << " --cluster-points " << c.max_points;
+  }
+  const TrainOptions& t = spec.train;
+  const TrainOptions d;
+  o << " --seed " << spec.seed << " --epochs " << t.epochs << " --patience " << t.patience;
+  if (t.step != d.step) o << " --step " << gshort(t.step);
+  if (t.ridge != d.ridge) o << " --ridge " << gshort(t.ridge);
+  if (t.fix_premise) o << " --fix-premise";
+  o << " --name " << spec.name;
+  return o.str();
+}
+
+CallCost call_cost(int inputs, int mfs, int rules) {
+  // Counted in anfis/src/membership.cpp and anfis/include/anfis/sugeno.hpp:
+  // per MF 3 (u, u^2) + 39 (bell: log2, exp2, 1/(1+t), compares) = 42 with 2
+  // divisions; per rule 2N mul + N+2 add + 1 (normalise); per input 5
+  // compares (finite, clamp); 5 at the end (division, guards).
+  CallCost c;
+  c.flops = 42L * mfs + static_cast<long>(rules) * (3L * inputs + 3L) + 5L * inputs + 5L;
+  c.divisions = 2L * mfs + 1L;
+  return c;
+}
+
+FitOutcome fit(const FitSpec& spec, const std::string& base_dir, const Progress& progress) {
+  if (!valid_name(spec.name)) throw Error("--name '" + spec.name + "' is not a C identifier (letters, digits, _)");
+  FitOutcome out;
+  out.data = load_data(spec.data, spec.inputs, spec.target, base_dir);
+  const auto n_in = static_cast<long long>(spec.inputs.size());
+  long long rules = spec.structure.rules;
+  if (spec.structure.method == Method::kGrid && spec.structure.mfs_per_input > 0) {
+    rules = 1;
+    for (long long j = 0; j < n_in; ++j) rules *= spec.structure.mfs_per_input;
+  }
+  const long long params = std::max(1LL, rules) * (n_in + 1);
+  // At least 2 training rows per consequent parameter, and 12 rows in all.
+  const long long min_train = std::max(10LL, 2 * params);
+  const long long min_rows = std::max(12LL, (min_train * 6 + 4) / 5);
+  check_usable(out.data, static_cast<Eigen::Index>(min_rows));
+  const Split split = split_5to1(out.data.rows(), spec.seed);
+  const Dataset tr = subset(out.data, split.train), va = subset(out.data, split.validation);
+  check_usable(tr, 1);
+  out.train_rows = tr.rows();
+  out.validation_rows = va.rows();
+  const Normaliser nz = make_normaliser(tr);
+  StructureOptions so = spec.structure;
+  so.seed = spec.seed;
+  Fis init = initial_structure(tr, nz, so, &out.structure);
+  if (tr.rows() < 2LL * init.rules() * (n_in + 1)) {
+    throw Error("too few rows in '" + out.data.source + "': " + std::to_string(tr.rows()) + " training rows for " +
+                std::to_string(init.rules() * (n_in + 1)) + " consequent parameters (need twice as many)");
+  }
+  out.result = train(init, nz, tr, va, spec.train, progress);
+  out.result.fis.name = spec.name;
+  return out;
+}
+
+std::string header_text(const FitSpec& spec, const FitOutcome& out) {
+  const Fis& f = out.result.fis;
+  const int n = f.inputs(), m = f.mfs(), r = f.rules();
+  const CallCost cost = call_cost(n, m, r);
+  std::ostringstream o;
+  o << "// Generated by probe-train \u2014 do not edit.\n";
+  o << "// Command: " << canonical_command(spec) << "\n";
+  o << "// Data: " << out.data.source << " (" << out.data.rows() << " rows, fnv1a64 " << out.data.fingerprint
+    << "); inputs " << join(f.input_names, ", ") << "; target " << f.output_name << "\n";
+  o << "// Split: 5:1 training/validation, rows shuffled with seed " << spec.seed << ": " << out.train_rows
+    << " training, " << out.validation_rows << " validation\n";
+  o << "// Structure: " << out.structure.description << " -> " << r << " rules, " << m << " membership functions\n";
+  o << "// Training: Jang's hybrid learning (least squares + gradient descent, initial step " << gshort(spec.train.step)
+    << "), best epoch " << out.result.best_epoch << " of " << out.result.epochs_run << " (" << out.result.stop_reason
+    << ")\n";
+  o << "// Training RMSE: " << g6(out.result.train_rmse) << "; validation RMSE: " << g6(out.result.validation_rmse)
+    << " (float parameters, target units)\n";
+  o << "// Trained range:";
+  for (int j = 0; j < n; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    o << (j ? ", " : " ") << f.input_names[uj] << " [" << g9(f.in_min[uj]) << ", " << g9(f.in_max[uj]) << "]";
+  }
+  o << "; target " << f.output_name << " [" << g9(f.out_min) << ", " << g9(f.out_max) << "], fallback (training mean) "
+    << g9(f.fallback) << "\n";
+  o << "// Cost per call: " << m << " bell MFs + " << r << " rules = ~" << cost.flops << " float operations, "
+    << cost.divisions << " of them divisions (anfis/README.md)\n";
+  o << "#pragma once\n\n#include \"anfis/sugeno.hpp\"\n\nnamespace anfis::models {\n\n";
+  const std::string tn = spec.name + "_table";
+  o << "/// " << spec.name << ": " << f.output_name << " = f(" << join(f.input_names, ", ")
+    << "), first-order Sugeno ANFIS, generalized bell MFs (thesis §4.1.2).\n";
+  o << "inline constexpr anfis::Table<" << n << ", " << m << ", " << r << "> " << tn << "{\n";
+  o << "    .in_min = {{";
+  for (int j = 0; j < n; ++j) o << (j ? ", " : "") << float_literal(f.in_min[static_cast<std::size_t>(j)]);
+  o << "}},\n    .in_max = {{";
+  for (int j = 0; j < n; ++j) o << (j ? ", " : "") << float_literal(f.in_max[static_cast<std::size_t>(j)]);
+  o << "}},\n    .mf = {{\n        // input, a, b, c: mu = 1/(1+|(x-c)/a|^(2b))\n";
+  for (int k = 0; k < m; ++k) {
+    const BellD& b = f.mf[static_cast<std::size_t>(k)];
+    o << "        {" << b.input << ", " << float_literal(b.a) << ", " << float_literal(b.b) << ", " << float_literal(b.c)
+      << "},  // in" << b.input + 1 << "mf" << f.local_index(k) << " (" << f.input_names[static_cast<std::size_t>(b.input)]
+      << ")\n";
+  }
+  o << "    }},\n    .antecedent = {{\n";
+  for (int i = 0; i < r; ++i) {
+    o << "        {{";
+    for (int j = 0; j < n; ++j) o << (j ? ", " : "") << f.antecedent[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    o << "}},  // rule " << i + 1 << "\n";
+  }
+  o << "    }},\n    .consequent = {{\n        // ";
+  for (int j = 0; j < n; ++j) o << "p_" << f.input_names[static_cast<std::size_t>(j)] << ", ";
+  o << "r: f = sum p x + r\n";
+  for (int i = 0; i < r; ++i) {
+    o << "        {{";
+    for (int j = 0; j <= n; ++j) o << (j ? ", " : "") << float_literal(f.consequent(i, j));
+    o << "}},  // rule " << i + 1 << "\n";
+  }
+  o << "    }},\n    .fallback = " << float_literal(f.fallback) << ",\n};\n\n";
+  o << "inline constexpr anfis::Model " << spec.name << "{" << tn << "};\n";
+  o << "static_assert(" << spec.name << ".valid(), \"" << spec.name << ": table outside what anfis::valid() accepts\");\n\n";
+  o << "}  // namespace anfis::models\n";
+  return o.str();
+}
+
+std::string fis_text(const Fis& f) {
+  const int n = f.inputs(), r = f.rules();
+  std::ostringstream o;
+  o << "[System]\n";
+  o << "Name='" << f.name << "'\n";
+  o << "Type='sugeno'\n";
+  o << "Version=2.0\n";
+  o << "NumInputs=" << n << "\n";
+  o << "NumOutputs=1\n";
+  o << "NumRules=" << r << "\n";
+  o << "AndMethod='prod'\n";
+  o << "OrMethod='probor'\n";
+  o << "ImpMethod='prod'\n";
+  o << "AggMethod='sum'\n";
+  o << "DefuzzMethod='wtaver'\n";
+  for (int j = 0; j < n; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    o << "\n[Input" << j + 1 << "]\n";
+    o << "Name='" << f.input_names[uj] << "'\n";
+    o << "Range=[" << exact(f.in_min[uj]) << " " << exact(f.in_max[uj]) << "]\n";
+    o << "NumMFs=" << f.mfs_of_input(j) << "\n";
+    for (int k = 0; k < f.mfs(); ++k) {
+      const BellD& b = f.mf[static_cast<std::size_t>(k)];
+      if (b.input != j) continue;
+      const int l = f.local_index(k);
+      o << "MF" << l << "='in" << j + 1 << "mf" << l << "':'gbellmf',[" << exact(b.a) << " " << exact(b.b) << " " << exact(b.c)
+        << "]\n";
+    }
+  }
+  o << "\n[Output1]\n";
+  o << "Name='" << f.output_name << "'\n";
+  o << "Range=[" << exact(f.out_min) << " " << exact(f.out_max) << "]\n";
+  o << "NumMFs=" << r << "\n";
+  for (int i = 0; i < r; ++i) {
+    o << "MF" << i + 1 << "='out1mf" << i + 1 << "':'linear',[";
+    for (int j = 0; j <= n; ++j) o << (j ? " " : "") << exact(f.consequent(i, j));
+    o << "]\n";
+  }
+  o << "\n[Rules]\n";
+  for (int i = 0; i < r; ++i) {
+    for (int j = 0; j < n; ++j) {
+      o << (j ? " " : "") << f.local_index(f.antecedent[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]);
+    }
+    o << ", " << i + 1 << " (1) : 1\n";
+  }
+  return o.str();
+}
+
+}  // namespace probe_train
