@@ -9,7 +9,44 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       settings_(settings),
       driver_a_(*a.spi, clock, a.reset, settings.driver),
       driver_b_(*b.spi, clock, b.reset, settings.driver),
-      drivers_{&driver_a_, &driver_b_} {}
+      drivers_{&driver_a_, &driver_b_} {
+  core_.init(settings.orientation);
+}
+
+fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
+  uint8_t bytes[fusion::calib::kBlobSize];
+  size_t n = 0;
+  if (storage != nullptr && storage->size() >= fusion::calib::kBlobSize &&
+      storage->read(0, bytes, fusion::calib::kBlobSize) == hal::Status::kOk) {
+    n = fusion::calib::kBlobSize;
+  }
+  calibration_ = fusion::calib::load(std::span<const uint8_t>(bytes, n));
+  return calibration_.status;
+}
+
+void ProbeLoop::fuse(Tick& out) {
+  fusion::ImuInput in[kUnits];
+  for (int u = 0; u < kUnits; ++u) {
+    if (!out.valid[u]) continue;
+    const adis16448::Sample& s = out.sample[u];
+    fusion::calib::ImuVectors raw, cal;
+    for (int k = 0; k < 3; ++k) {
+      raw.gyro_dps[static_cast<size_t>(k)] = s.gyro_dps[k];
+      raw.accel_g[static_cast<size_t>(k)] = s.accel_g[k];
+      raw.mag_mgauss[static_cast<size_t>(k)] = s.mag_mgauss[k];
+    }
+    const uint8_t bad = fusion::calib::apply(calibration_.set.unit[static_cast<size_t>(u)], raw, cal);
+    for (int k = 0; k < 3; ++k) {
+      in[u].gyro_dps[k] = cal.gyro_dps[static_cast<size_t>(k)];
+      in[u].accel_g[k] = cal.accel_g[static_cast<size_t>(k)];
+      in[u].mag_mgauss[k] = cal.mag_mgauss[static_cast<size_t>(k)];
+    }
+    in[u].temp_c = s.temp_c;
+    in[u].valid = bad == 0;
+  }
+  core_.update(in[0], in[1]);
+  out.fused = true;
+}
 
 int ProbeLoop::bring_up() {
   for (auto* d : drivers_) d->start(settings_.powered_for_us);
@@ -113,6 +150,9 @@ hal::Status ProbeLoop::step(Tick& out) {
     running += d.running() ? 1 : 0;
   }
   out.single_imu = running == 1;
+  out.calibration_flags = calibration_.flags;
+  if (edge_ns >= settings_.fusion_start_ns) fuse(out);
+  out.orientation = core_.output();
 
   const int64_t work = clock_.now_ns() - work_start;
   timing_.last_work_ns = work;

@@ -1,5 +1,15 @@
 # fusion: attitude sources, filters, position and well path (probe path).
 probe_path_library(fusion
   wellpath.cpp
+  angles.cpp
+  attitude.cpp
+  gyro_attitude.cpp
+  dual_acc.cpp
+  baseline_kf.cpp
+  orientation.cpp
+  calibration.cpp
   survey_qc.cpp)
 target_include_directories(fusion PUBLIC include)
+# Fixed-size Eigen (baseline KF; EIGEN_NO_MALLOC from probe_path_library).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+target_link_libraries(fusion PUBLIC Eigen3::Eigen)

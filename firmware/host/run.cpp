@@ -4,7 +4,10 @@
 #include <cstdlib>
 #include <memory>
 
+#include <cmath>
+
 #include "fw_host/sim_board.hpp"
+#include "hal/sim/lines.hpp"
 #include "hal/trace/recorder.hpp"
 
 namespace fw_host {
@@ -67,6 +70,10 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
   const double first = opt.first_t_s - 0.5 / 204.8;
   firmware::Tick tick;
   while (true) {
+    if (opt.stop_flag != nullptr && *opt.stop_flag != 0) {
+      r.end = hal::Status::kOk;
+      break;
+    }
     if (static_cast<double>(clock.now_ns()) * 1e-9 > opt.stop_after_t_s) {
       r.end = hal::Status::kTimeout;
       break;
@@ -91,6 +98,42 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
   return r;
 }
 
+static std::string describe_calibration(fusion::calib::BlobStatus status, const fusion::calib::LoadedCalibration& c) {
+  if (status == fusion::calib::BlobStatus::kMissing) return "missing: identity calibration in use";
+  if (status != fusion::calib::BlobStatus::kOk) {
+    return std::string("corrupt (") + fusion::calib::to_string(status) + "): identity calibration in use";
+  }
+  static const char* const kMethods[] = {"identity", "2d", "min/max", "ellipsoid"};
+  const auto m = static_cast<size_t>(c.set.method);
+  std::string units;
+  if (c.set.calibrated_units & 1u) units += "A";
+  if (c.set.calibrated_units & 2u) units += units.empty() ? "B" : "+B";
+  return std::string("ok (") + (m < 4 ? kMethods[m] : "?") + ", units " + (units.empty() ? "none" : units) + ")";
+}
+
+bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) {
+    err = path + ": cannot open calibration blob";
+    return false;
+  }
+  bytes.clear();
+  uint8_t buf[512];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) {
+    bytes.insert(bytes.end(), buf, buf + n);
+    if (bytes.size() > 4096) break;
+  }
+  std::fclose(f);
+  if (bytes.size() > 4096) {
+    err = path + ": not a calibration blob (larger than the 4 KiB storage)";
+    return false;
+  }
+  return true;
+}
+
+const char* sim_probe_calibration_path() { return PROBE_SIM_CALIBRATION_BLOB; }
+
 TraceRunInfo parse_trace_description(const std::string& d) {
   TraceRunInfo info;
   const size_t f = d.find(" first_t_s=");
@@ -105,7 +148,8 @@ TraceRunInfo parse_trace_description(const std::string& d) {
 
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
-             RunReport& report, std::string& err, const firmware::LoopSettings& settings) {
+             RunReport& report, std::string& err, const firmware::LoopSettings& settings_in,
+             const std::vector<uint8_t>* calibration_blob) {
   if (rows.empty()) {
     err = "no samples";
     return false;
@@ -147,12 +191,26 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
     }
   }
 
+  firmware::LoopSettings settings = settings_in;
+  // Before the first row the simulated chips repeat it while the probe boots:
+  // boot time, not data, so the fusion starts at the first row.
+  settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
   firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
+  hal::sim::SimNvStorage<4096> storage;
+  if (calibration_blob != nullptr) {
+    if (calibration_blob->size() > storage.size()) {
+      err = "calibration blob larger than the simulated storage";
+      return false;
+    }
+    storage.write(0, calibration_blob->data(), calibration_blob->size());
+  }
+  const fusion::calib::BlobStatus cal = loop.load_calibration(&storage);
   RunOptions opt;
   opt.loop = settings;
   opt.first_t_s = info.first_t_s;
   opt.stop_after_t_s = rows.back().t_s + 2.0;
   report = run_loop(loop, board.clock(), opt, on_tick);
+  report.calibration = describe_calibration(cal, loop.calibration());
   for (int u = 0; u < firmware::kUnits; ++u) {
     if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
   }
@@ -164,6 +222,42 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
     }
   }
   return true;
+}
+
+std::string estimate_header() {
+  std::string h;
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {
+    h += ",";
+    h += fusion::name(static_cast<fusion::AzimuthSource>(k));
+    h += "_azimuth_deg";
+  }
+  h += ",acc_a_inclination_deg,acc_b_inclination_deg";
+  h += ",kf_a_azimuth_deg,kf_a_inclination_deg,kf_b_azimuth_deg,kf_b_inclination_deg";
+  h += ",dual_acc_rate_dps,calibration_flags";
+  return h;
+}
+
+std::string estimate_cells(const firmware::Tick& tick) {
+  std::string s;
+  char buf[32];
+  auto cell = [&](bool valid, float v) {
+    s += ',';
+    if (valid && std::isfinite(v)) {
+      std::snprintf(buf, sizeof buf, "%.4f", static_cast<double>(v));
+      s += buf;
+    }
+  };
+  const fusion::OrientationOutput& o = tick.orientation;
+  for (const auto& a : o.azimuth) cell(a.valid, a.azimuth_deg);
+  for (const auto& i : o.inclination) cell(i.valid, i.inclination_deg);
+  cell(o.kf_a.valid, o.kf_a.azimuth_deg);
+  cell(o.kf_a.valid, o.kf_a.inclination_deg);
+  cell(o.kf_b.valid, o.kf_b.azimuth_deg);
+  cell(o.kf_b.valid, o.kf_b.inclination_deg);
+  cell(o.dual_acc.valid, o.dual_acc.perp_rate_dps);
+  std::snprintf(buf, sizeof buf, ",%u", static_cast<unsigned>(tick.calibration_flags));
+  s += buf;
+  return s;
 }
 
 void print_report(std::FILE* f, const RunReport& r) {
@@ -185,6 +279,7 @@ void print_report(std::FILE* f, const RunReport& r) {
       std::fprintf(f, "     last error: %s\n", r.unit[u].last_error.c_str());
     }
   }
+  if (!r.calibration.empty()) std::fprintf(f, "calibration: %s\n", r.calibration.c_str());
   for (const auto& e : r.events) std::fprintf(f, "event: %s\n", e.c_str());
 }
 

@@ -118,6 +118,24 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   EXPECT_NE(r.out.find("running"), std::string::npos) << r.out;
 }
 
+TEST(ProbeFwCli, LinuxBoardWithoutDevicesNamesTheMissingOne) {
+  // This machine has no spidev: the example config must fail on its first
+  // device with one line naming the config key and the path.
+  Result r = run(std::string("--hal linux --config ") + PROBE_EXAMPLE_CONFIG);
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("spi.a: /dev/spidev"), std::string::npos) << r.err;
+  const std::string bad = ::testing::TempDir() + "bad_probe.toml";
+  write_file(bad, "[geometry]\nd_m = 12\n");
+  r = run("--hal linux --config " + bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("bad_probe.toml"), std::string::npos) << r.err;
+  r = run("--hal linux");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
+}
+
 TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   const std::string dir = ::testing::TempDir();
   const std::string in = dir + "rr.csv", out = dir + "rr_out.csv", trc = dir + "rr.trc",

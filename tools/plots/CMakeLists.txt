@@ -7,5 +7,7 @@ target_link_libraries(probe-plot-prep PRIVATE probe_sim_core probe_io CLI11::CLI
 configure_file(probe-plot.in ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/probe-plot @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 add_custom_target(probe-plot ALL DEPENDS probe-plot-prep)
+configure_file(probe-plot-eval.in ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/probe-plot-eval @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 install(PROGRAMS ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/probe-plot DESTINATION bin)
 install(TARGETS probe-plot-prep RUNTIME DESTINATION bin)

@@ -61,11 +61,35 @@ nlohmann::json number_or_null(const std::optional<double>& v) {
 
 }  // namespace
 
+static bool keys_match_sources() {
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {
+    if (std::string(fusion::name(static_cast<fusion::AzimuthSource>(k))) != kAzimuthKeys[k]) return false;
+  }
+  for (size_t k = 0; k < fusion::kInclinationSourceCount; ++k) {
+    if (std::string(fusion::name(static_cast<fusion::InclinationSource>(k))) != kInclinationKeys[k]) return false;
+  }
+  return std::string(kAzimuthKeys[7]) == "kf_a" && std::string(kAzimuthKeys[8]) == "kf_b";
+}
+
 TickEstimates estimates_of(const firmware::Tick& tick) {
   TickEstimates e;
   e.t_s = static_cast<double>(tick.t_ns) * 1e-9;
-  // The estimates the firmware produces so far: none (the orientation core
-  // lands with issue 4's fusion work); every key stays invalid → null.
+  const fusion::OrientationOutput& o = tick.orientation;
+  // The seven sources in the order of fusion::AzimuthSource, which is the
+  // order of the JSON keys (checked below), then the baseline KFs; slf and
+  // slkf do not exist yet and stay invalid (null).
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {
+    e.azimuth_deg[k] = o.azimuth[k].azimuth_deg;
+    e.azimuth_valid[k] = o.azimuth[k].valid;
+  }
+  e.azimuth_deg[7] = o.kf_a.azimuth_deg;
+  e.azimuth_valid[7] = o.kf_a.valid;
+  e.azimuth_deg[8] = o.kf_b.azimuth_deg;
+  e.azimuth_valid[8] = o.kf_b.valid;
+  for (size_t k = 0; k < fusion::kInclinationSourceCount; ++k) {
+    e.inclination_deg[k] = o.inclination[k].inclination_deg;
+    e.inclination_valid[k] = o.inclination[k].valid;
+  }
   return e;
 }
 
@@ -90,7 +114,12 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 }
 
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
-              EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick) {
+              EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick,
+              const std::vector<uint8_t>* calibration_blob) {
+  if (!keys_match_sources()) {
+    err = "internal: fusion source names differ from the probe-eval keys";
+    return false;
+  }
   std::array<Accumulator, kAzimuthKeys.size()> az{};
   std::array<Accumulator, kInclinationKeys.size()> inc{};
   const bool present[2] = {samples.front().a.has_value(), samples.front().b.has_value()};
@@ -129,7 +158,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
     if (per_tick != nullptr) per_tick->push_back(e);
   };
 
-  if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err)) return false;
+  if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err, {}, calibration_blob)) return false;
   result.ticks = ticks;
   result.duration_s = ticks > 0 ? last_t - first_t + kTickS : 0.0;
   for (size_t k = 0; k < az.size(); ++k) result.azimuth[k] = az[k].score();
@@ -202,9 +231,11 @@ std::string to_table(const EvalResult& r) {
     s += buf;
   }
   std::snprintf(buf, sizeof buf,
-                "health: crc errors %llu, dropped samples %llu, overruns %llu, non-finite outputs %llu\n",
+                "health: crc errors %llu, dropped samples %llu, overruns %llu, non-finite outputs %llu\n"
+                "calibration: %s\n",
                 static_cast<unsigned long long>(r.crc_errors), static_cast<unsigned long long>(r.dropped_samples),
-                static_cast<unsigned long long>(r.overruns), static_cast<unsigned long long>(r.nan_outputs));
+                static_cast<unsigned long long>(r.overruns), static_cast<unsigned long long>(r.nan_outputs),
+                r.report.calibration.c_str());
   s += buf;
   return s;
 }

@@ -32,6 +32,10 @@ int main(int argc, char** argv) {
   auto* truth_opt = app.add_option("--truth", truth_path, "truth CSV for the samples");
   app.add_flag("--json", json, "print the JSON object of DESIGN.md §6");
   app.add_option("--out-dir", out_dir, "also write per-tick CSVs of every source and the truth");
+  std::string calib = fw_host::sim_probe_calibration_path();
+  app.add_option("--calib", calib,
+                 "calibration blob for the simulated board's storage, or 'none'; default: the simulated "
+                 "probe's calibration (what probe-sim's units need)");
   scen_opt->excludes(samples_opt)->excludes(truth_opt);
   seed_opt->needs(scen_opt);
   samples_opt->needs(truth_opt);
@@ -53,6 +57,7 @@ int main(int argc, char** argv) {
   std::vector<probe::SampleRow> samples;
   std::vector<probe::TruthRow> truth;
   probe_eval::EvalResult result;
+  std::string events_csv = "kind,unit,start_s,end_s\n";  // disturbances, for shading plots
   try {
     if (!scenario.empty()) {
       const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
@@ -62,6 +67,17 @@ int main(int argc, char** argv) {
       for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
       result.scenario = sc.name;
       result.seed = seed;
+      char line[96];
+      for (const auto& m : sc.magnets) {
+        if (!m.windowed) continue;
+        std::snprintf(line, sizeof line, "magnet,%c,%.3f,%.3f\n", m.anchor_unit == 0 ? 'a' : 'b', m.t_on_s,
+                      m.t_off_s);
+        events_csv += line;
+      }
+      for (const auto& h : sc.shocks) {
+        std::snprintf(line, sizeof line, "shock,ab,%.3f,%.3f\n", h.t_s, h.t_s + 0.1);
+        events_csv += line;
+      }
     } else {
       probe::CsvError err;
       if (!probe::read_sample_csv(samples_path, samples, err)) return fail(err.message);
@@ -76,7 +92,10 @@ int main(int argc, char** argv) {
 
   std::vector<probe_eval::TickEstimates> per_tick;
   std::string err;
-  if (!probe_eval::evaluate(samples, truth, result, err, out_dir.empty() ? nullptr : &per_tick)) {
+  std::vector<uint8_t> blob;
+  if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
+  if (!probe_eval::evaluate(samples, truth, result, err, out_dir.empty() ? nullptr : &per_tick,
+                            calib == "none" ? nullptr : &blob)) {
     return fail(err);
   }
   if (!out_dir.empty()) {
@@ -84,6 +103,10 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out_dir, ec);
     if (ec) return fail(out_dir + ": cannot create: " + ec.message());
     if (!probe_eval::write_ticks_csv(out_dir + "/ticks.csv", per_tick, truth, err)) return fail(err);
+    std::FILE* ev = std::fopen((out_dir + "/events.csv").c_str(), "wb");
+    if (ev == nullptr || std::fputs(events_csv.c_str(), ev) < 0 || std::fclose(ev) != 0) {
+      return fail(out_dir + "/events.csv: cannot write");
+    }
   }
   if (json) {
     std::printf("%s\n", probe_eval::to_json(result).c_str());

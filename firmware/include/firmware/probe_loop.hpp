@@ -4,11 +4,15 @@
 // degrades to one IMU (with a flag) when a unit fails. Backend-agnostic: it
 // sees only hal:: interfaces. Probe path: no heap, no exceptions.
 #include <cstdint>
+#include <climits>
 
 #include "adis16448/adis16448.hpp"
+#include "fusion/calibration.hpp"
+#include "fusion/orientation.hpp"
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
 #include "hal/spi.hpp"
+#include "hal/storage.hpp"
 
 namespace firmware {
 
@@ -30,6 +34,13 @@ struct LoopSettings {
   uint32_t bringup_timeout_us = 2'000'000;
   /// How long power has been applied when the loop starts.
   uint32_t powered_for_us = 0;
+  /// Orientation sources and the baseline KF (fusion/orientation.hpp).
+  fusion::OrientationCore::Settings orientation{};
+  /// Ticks before this time do not feed the fusion (default: every tick).
+  /// The simulated board sets it to the first sample row: before it the
+  /// simulated chips repeat that row while the probe boots, which is not
+  /// data (identical samples would teach the KF a zero noise level).
+  int64_t fusion_start_ns = INT64_MIN;
 };
 
 /// Loop timing statistics against the 4.8828 ms period.
@@ -52,6 +63,10 @@ struct Tick {
   int8_t primary = -1;            ///< unit whose data-ready paced this tick, −1 none
   bool single_imu = false;        ///< only one unit running (degraded mode)
   bool drdy_timeout = false;      ///< watchdog fired this tick
+  bool fused = false;             ///< the fusion ran this tick (see LoopSettings::fusion_start_ns)
+  /// Every azimuth/inclination source and the baseline KFs after this tick.
+  fusion::OrientationOutput orientation{};
+  uint8_t calibration_flags = 0;  ///< fusion::calib::CalibrationFlag bits of the calibration in use
 };
 
 /// Something the firmware reports upward (status/event messages later).
@@ -63,6 +78,12 @@ struct LoopEvent {
 class ProbeLoop {
  public:
   ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b, const LoopSettings& settings = {});
+
+  /// Load both units' calibration from its CRC-protected blob at offset 0 of
+  /// `storage` (null: no storage). A missing or corrupt blob leaves identity
+  /// calibration in use, flagged (Tick::calibration_flags) and reported.
+  fusion::calib::BlobStatus load_calibration(hal::NvStorage* storage);
+  const fusion::calib::LoadedCalibration& calibration() const { return calibration_; }
 
   /// Start both drivers and service them until both are running or have
   /// failed, or until bringup_timeout_us. Returns how many units run.
@@ -79,6 +100,7 @@ class ProbeLoop {
 
  private:
   int choose_primary();
+  void fuse(Tick& out);
 
   hal::Clock& clock_;
   ImuPorts ports_[kUnits];
@@ -87,6 +109,8 @@ class ProbeLoop {
   adis16448::Adis16448 driver_b_;
   adis16448::Adis16448* drivers_[kUnits];
   LoopTiming timing_{};
+  fusion::OrientationCore core_{};
+  fusion::calib::LoadedCalibration calibration_{};
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;
   int next_event_unit_ = 0;

@@ -7,6 +7,7 @@ namespace probe::sim {
 
 UnitSpec default_unit_spec(int unit) {
   UnitSpec u;
+  u.unit_seed = kDefaultUnitSeed[unit == 0 ? 0 : 1];
   // Gyro: Table 3.3.1 (0.27 deg/s RMS, ARW 0.66 deg/sqrt(h), 14.5 deg/h), +-1000
   // deg/s, 0.04 deg/s per LSB.
   SensorSpec& g = u.gyro;
@@ -55,9 +56,15 @@ UnitSpec default_unit_spec(int unit) {
 }
 
 namespace {
-void resolve_sensor(SensorSpec& s, uint64_t seed, const std::string& name) {
-  RandomStream r(seed, name + "/constants");
-  for (int i = 0; i < 3; ++i) s.bias[i] += s.bias_sigma * r.normal();
+// Unit constants come from the unit's identity (unit_seed), so one calibration
+// holds for every run of the probe; the stream name carries no slot letter, so
+// a unit keeps its errors if it is mounted in the other slot. The turn-on bias
+// is the run-to-run bias repeatability and comes from the run seed.
+void resolve_sensor(SensorSpec& s, uint64_t seed, uint64_t unit_seed, const std::string& slot,
+                    const std::string& sensor) {
+  RandomStream turn_on(seed, slot + "." + sensor + "/turn_on");
+  for (int i = 0; i < 3; ++i) s.bias[i] += s.bias_sigma * turn_on.normal();
+  RandomStream r(unit_seed, sensor + "/constants");
   for (int i = 0; i < 3; ++i) s.scale_factor[i] += s.scale_factor_sigma * r.normal();
   for (double& m : s.misalignment_deg) m += s.misalignment_sigma_deg * r.normal();
   for (int i = 0; i < 3; ++i) s.hard_iron[i] += s.hard_iron_sigma * r.normal();
@@ -85,9 +92,9 @@ const char* unit_name(int unit) { return unit == 0 ? "a" : "b"; }
 UnitSpec resolve_unit_spec(const UnitSpec& spec, uint64_t seed, int unit) {
   UnitSpec u = spec;
   const std::string n = unit_name(unit);
-  resolve_sensor(u.gyro, seed, n + ".gyro");
-  resolve_sensor(u.accel, seed, n + ".accel");
-  resolve_sensor(u.mag, seed, n + ".mag");
+  resolve_sensor(u.gyro, seed, u.unit_seed, n, "gyro");
+  resolve_sensor(u.accel, seed, u.unit_seed, n, "accel");
+  resolve_sensor(u.mag, seed, u.unit_seed, n, "mag");
   return u;
 }
 

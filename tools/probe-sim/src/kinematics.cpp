@@ -26,18 +26,29 @@ void fill_attitude(const Angles& a, BodyState& s) {
   s.du = a.dty * u_y + a.dtz * u_z;
   s.ddu = (a.dty * a.dty) * u_yy + (2.0 * a.dty * a.dtz) * u_yz + (a.dtz * a.dtz) * u_zz +
           a.ddty * u_y + a.ddtz * u_z;
+  if (a.roll != 0.0) {  // hand tumble: turn y_s, z_s about x_s (header)
+    const double cr = std::cos(a.roll), sr = std::sin(a.roll);
+    const Vec3 y = s.R.row[1], z = s.R.row[2];
+    s.R.row[1] = cr * y + sr * z;
+    s.R.row[2] = -sr * y + cr * z;
+  }
 }
 
 Vec3 body_rate_radps(const Angles& a) {
   // w_ned = tz' * (0,0,1) + ty' * y_s; projected on x_s, y_s, z_s (DESIGN §4).
-  return {-a.dtz * std::cos(a.ty), a.dty, -a.dtz * std::sin(a.ty)};
+  const Vec3 w{-a.dtz * std::cos(a.ty), a.dty, -a.dtz * std::sin(a.ty)};
+  if (a.roll == 0.0 && a.droll == 0.0) return w;
+  // Hand tumble: the rolled axes see w turned by -phi about x_s, plus phi' on x_s.
+  const double cr = std::cos(a.roll), sr = std::sin(a.roll);
+  return {w.x + a.droll, cr * w.y + sr * w.z, -sr * w.y + cr * w.z};
 }
 
 RigTrajectory::RigTrajectory(MotionAxis incl_deg, MotionAxis azi_deg, MotionAxis stage_m,
-                             Vec3 stage_dir_ned, double rho_a_m, double rho_b_m)
+                             Vec3 stage_dir_ned, double rho_a_m, double rho_b_m, MotionAxis roll_deg)
     : incl_deg_(std::move(incl_deg)),
       azi_deg_(std::move(azi_deg)),
       stage_m_(std::move(stage_m)),
+      roll_deg_(std::move(roll_deg)),
       stage_dir_(normalized(stage_dir_ned)),
       rho_{rho_a_m, rho_b_m} {}
 
@@ -50,6 +61,9 @@ BodyState RigTrajectory::eval(double t_s) const {
   a.tz = z.pos * kRadPerDeg;
   a.dtz = z.vel * kRadPerDeg;
   a.ddtz = z.acc * kRadPerDeg;
+  const AxisState r = roll_deg_.eval(t_s);
+  a.roll = r.pos * kRadPerDeg;
+  a.droll = r.vel * kRadPerDeg;
   BodyState s;
   s.t_s = t_s;
   fill_attitude(a, s);

@@ -83,6 +83,14 @@ class Tab {
                                           std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return static_cast<int>(*v);
   }
+  uint64_t unsigned_integer(const char* key, uint64_t def) {
+    const toml::node* n = get(key);
+    if (!n) return def;
+    auto v = n->value_exact<int64_t>();
+    if (!v) fail(key, "expected an integer");
+    if (*v < 0) fail(key, "must be >= 0");
+    return static_cast<uint64_t>(*v);
+  }
   bool boolean(const char* key, bool def) {
     const toml::node* n = get(key);
     if (!n) return def;
@@ -420,16 +428,19 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
       sc.rig.inclination_deg.initial = r->num("initial_inclination_deg", 0.0, 0.0, 180.0);
       sc.rig.azimuth_deg.initial = r->num("initial_azimuth_deg", 0.0);
       sc.rig.stage_m.initial = r->num("initial_stage_m", 0.0);
+      sc.rig.roll_deg.initial = r->num("initial_roll_deg", 0.0);
       r->done();
     }
     for (Tab& m : top.tables("motion")) {
-      const std::string axis = m.choice("axis", "", {"inclination", "azimuth", "stage"});
+      const std::string axis = m.choice("axis", "", {"inclination", "azimuth", "stage", "roll"});
       AxisSegment seg = read_segment(m, sc.duration_s);
       if (axis == "inclination") {
         if (seg.to < 0.0 || seg.to > 180.0) m.fail("to", "inclination must be in [0, 180]");
         sc.rig.inclination_deg.segments.push_back(seg);
       } else if (axis == "azimuth") {
         sc.rig.azimuth_deg.segments.push_back(seg);
+      } else if (axis == "roll") {
+        sc.rig.roll_deg.segments.push_back(seg);
       } else {
         sc.rig.stage_m.segments.push_back(seg);
       }
@@ -438,6 +449,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     check_disjoint(top, "inclination", sc.rig.inclination_deg.segments);
     check_disjoint(top, "azimuth", sc.rig.azimuth_deg.segments);
     check_disjoint(top, "stage", sc.rig.stage_m.segments);
+    check_disjoint(top, "roll", sc.rig.roll_deg.segments);
   } else {
     if (top.has("rig")) top.fail("rig", "only for kind = \"rig\"");
     if (top.has("motion")) top.fail("motion", "only for kind = \"rig\" (the field cart's motion is set by [field])");
@@ -540,6 +552,8 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     for (int u = 0; u < 2; ++u) {
       if (auto one = imu->sub(u == 0 ? "a" : "b")) {
         sc.units[static_cast<size_t>(u)].present = one->boolean("present", true);
+        sc.units[static_cast<size_t>(u)].unit_seed =
+            one->unsigned_integer("unit_seed", sc.units[static_cast<size_t>(u)].unit_seed);
         read_unit(*one, u == 0 ? "a" : "b", sc.units, u, u);
         one->done();
       }
@@ -580,8 +594,9 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
   std::ostringstream o;
   o << "# probe-sim parameter set actually used (generated). Reproduce the run with\n"
     << "#   probe-sim --scenario THIS_FILE --seed " << seed << " ...\n"
-    << "# Per-unit constants drawn from the seed are written as explicit values with\n"
-    << "# their sigmas set to 0, so this file reproduces them for any seed.\n"
+    << "# Per-unit constants (drawn from each unit's unit_seed, turn-on biases from the\n"
+    << "# run seed) are written as explicit values with their sigmas set to 0, so this\n"
+    << "# file reproduces them for any seed.\n"
     << "# Source scenario: " << s.source << "\n\n";
   o << "[scenario]\nname = " << toml_str(s.name) << "\ndescription = " << toml_str(s.description)
     << "\nkind = \"" << (s.kind == ScenarioKind::kRig ? "rig" : "field") << "\"\n";
@@ -595,7 +610,12 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
       << "\nstage_direction_ned = " << vec_str(s.rig.stage_dir_ned)
       << "\ninitial_inclination_deg = " << fmt(s.rig.inclination_deg.initial)
       << "\ninitial_azimuth_deg = " << fmt(s.rig.azimuth_deg.initial)
-      << "\ninitial_stage_m = " << fmt(s.rig.stage_m.initial) << "\n\n";
+      << "\ninitial_stage_m = " << fmt(s.rig.stage_m.initial);
+    // Hand tumble only: scenarios without roll keep their file as it was.
+    if (s.rig.roll_deg.initial != 0.0 || !s.rig.roll_deg.segments.empty()) {
+      o << "\ninitial_roll_deg = " << fmt(s.rig.roll_deg.initial);
+    }
+    o << "\n\n";
     auto axis = [&](const char* name, const AxisSpec& a) {
       for (const AxisSegment& g : a.segments) {
         o << "[[motion]]\naxis = \"" << name << "\"\nstart_s = " << fmt(g.t0_s) << "\nend_s = " << fmt(g.t1_s)
@@ -605,6 +625,7 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
     axis("inclination", s.rig.inclination_deg);
     axis("azimuth", s.rig.azimuth_deg);
     axis("stage", s.rig.stage_m);
+    axis("roll", s.rig.roll_deg);
   } else {
     const FieldSpec& f = s.field;
     o << "[field]\nstations = " << f.stations << "\nspacing_m = " << fmt(f.spacing_m)
@@ -649,7 +670,8 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
   for (int u = 0; u < 2; ++u) {
     UnitSpec& us = s.units[static_cast<size_t>(u)];
     const char* un = u == 0 ? "a" : "b";
-    o << "[imu." << un << "]\npresent = " << (us.present ? "true" : "false") << "\n\n";
+    o << "[imu." << un << "]\npresent = " << (us.present ? "true" : "false")
+      << "\nunit_seed = " << us.unit_seed << "\n\n";
     for (int k = 0; k < 3; ++k) {
       o << "[imu." << un << "." << kSensorNames[k] << "]\n";
       visit_sensor(static_cast<SensorKind>(k), sensor_of(us, k), wv);

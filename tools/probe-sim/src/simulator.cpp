@@ -43,7 +43,7 @@ Simulator::Simulator(const Scenario& scenario, uint64_t seed, SimOptions options
   if (sc_.kind == ScenarioKind::kRig) {
     traj_ = std::make_unique<RigTrajectory>(axis_of(sc_.rig.inclination_deg), axis_of(sc_.rig.azimuth_deg),
                                             axis_of(sc_.rig.stage_m), sc_.rig.stage_dir_ned, sc_.rig.rho_a_m,
-                                            sc_.rig.rho_b_m);
+                                            sc_.rig.rho_b_m, axis_of(sc_.rig.roll_deg));
   } else {
     traj_ = std::make_unique<CartTrajectory>(sc_.field.path, cart_arc(sc_.field), sc_.field.separation_m);
     RandomStream roll(seed, "field.roll_measure");

@@ -18,6 +18,8 @@ struct RunOptions {
   /// Stop when the simulated clock passes this (seconds), whatever happens:
   /// a run whose units never tick still ends.
   double stop_after_t_s = 1e300;
+  /// Set (e.g. by a SIGINT handler) to end the run after the current tick.
+  const volatile int* stop_flag = nullptr;
 };
 
 struct UnitReport {
@@ -34,6 +36,7 @@ struct RunReport {
   firmware::LoopTiming timing{};
   UnitReport unit[firmware::kUnits];
   std::vector<std::string> events;  ///< "t=1.234 s IMU B failed: PROD_ID ..." in order
+  std::string calibration;          ///< "ok (ellipsoid, A+B)", "missing: identity in use", ...
   hal::Status end = hal::Status::kOk;  ///< why the run ended
 };
 
@@ -51,9 +54,19 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
 /// through a recording decorator into that SPI trace (header description
 /// `description` plus the keys a replay needs). False with `err` set when a
 /// file cannot be written.
+/// `calibration_blob`: the bytes in the simulated board's non-volatile
+/// storage (null: erased storage, so identity calibration, flagged).
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
-             RunReport& report, std::string& err, const firmware::LoopSettings& settings = {});
+             RunReport& report, std::string& err, const firmware::LoopSettings& settings = {},
+             const std::vector<uint8_t>* calibration_blob = nullptr);
+
+/// The simulated probe's calibration (tools/probe-calib/sim_probe_calib.bin,
+/// computed by probe-calib from a tumble run of the simulated units): what the
+/// simulated board's storage holds unless told otherwise. False with `err`
+/// when the file cannot be read.
+bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err);
+const char* sim_probe_calibration_path();
 
 /// What a replay needs to know about the recorded run besides the SPI
 /// traffic, kept in the trace header's description as "key=value" words.
@@ -62,6 +75,11 @@ struct TraceRunInfo {
   bool drdy_line[firmware::kUnits] = {true, true};   ///< unit had data-ready and reset lines
 };
 TraceRunInfo parse_trace_description(const std::string& description);
+
+/// The estimate columns probe-fw --out appends after the sample-CSV columns
+/// (",mag_a_azimuth_deg,..."), and one tick's cells (empty where invalid).
+std::string estimate_header();
+std::string estimate_cells(const firmware::Tick& tick);
 
 /// Human-readable summary (units, counters, timing, events).
 void print_report(std::FILE* f, const RunReport& r);

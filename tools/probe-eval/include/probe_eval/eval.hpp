@@ -61,8 +61,10 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 
 /// Run the chain on `samples` and score it against `truth`. `per_tick`, when
 /// not null, receives every tick's estimates (for --out-dir).
+/// `calibration_blob`: what the simulated board's storage holds (null: erased).
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
-              EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick = nullptr);
+              EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick = nullptr,
+              const std::vector<uint8_t>* calibration_blob = nullptr);
 
 /// The JSON object (one line). Non-finite numbers are written as null.
 std::string to_json(const EvalResult& r);

@@ -23,9 +23,9 @@ namespace probe::sim {
 struct SensorSpec {
   ChannelNoiseSpec noise;
   Vec3 bias;                              ///< constant per-unit bias
-  double bias_sigma = 0.0;                ///< turn-on bias, drawn per run from the seed
+  double bias_sigma = 0.0;                ///< turn-on bias, drawn per run from the run seed
   Vec3 scale_factor;                      ///< fractional scale-factor error per axis
-  double scale_factor_sigma = 0.0;
+  double scale_factor_sigma = 0.0;        ///< drawn once per unit from its unit_seed
   std::array<double, 6> misalignment_deg{};  ///< xy, xz, yx, yz, zx, zy
   double misalignment_sigma_deg = 0.0;
   double tempco = 0.0;                    ///< bias temperature coefficient, unit/degC
@@ -47,8 +47,15 @@ struct TempSpec {
   double lsb_c = 0.07386;            ///< TEMP_OUT LSB, 0 LSB = 31 degC
 };
 
+/// Default unit identities (serials) of units A and B: the seed of the
+/// per-unit constants, so they are the same in every run of the probe.
+constexpr uint64_t kDefaultUnitSeed[2] = {16448001u, 16448002u};
+
 struct UnitSpec {
   bool present = true;
+  /// Identity of the physical unit (its serial): seeds the per-unit constants
+  /// drawn from the sigmas (scale factor, misalignment, hard and soft iron).
+  uint64_t unit_seed = 0;
   SensorSpec gyro, accel, mag;
   TempSpec temp;
 };
@@ -57,10 +64,11 @@ struct UnitSpec {
 /// datasheet ranges and LSBs, and the per-unit constants chosen in README.md.
 UnitSpec default_unit_spec(int unit);
 
-/// Draws the per-run constants (turn-on biases, sigma-drawn scale factor,
-/// misalignment, hard and soft iron) from the seed and returns the spec with
-/// them folded into the explicit values and the sigmas set to zero, so that
-/// writing it out and reading it back reproduces the run.
+/// Draws the unit's constants (sigma-drawn scale factor, misalignment, hard and
+/// soft iron) from `spec.unit_seed`, the same for every run of that unit, and
+/// the turn-on biases (run-to-run repeatability) from the run seed; returns the
+/// spec with them folded into the explicit values and the sigmas set to zero,
+/// so that writing it out and reading it back reproduces the run.
 UnitSpec resolve_unit_spec(const UnitSpec& spec, uint64_t seed, int unit);
 
 /// Ideal physical inputs of one unit at one tick.

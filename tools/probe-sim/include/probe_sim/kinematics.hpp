@@ -8,6 +8,12 @@
 // IMU i sits at p_ref + rho_i u. Sensor axes (both units aligned):
 //   x_s = u, z_s = (-cos ty cos tz, -cos ty sin tz, -sin ty), y_s = z_s x x_s
 //   = (sin tz, -cos tz, 0). Body rates w_s = (-tz' cos ty, ty', -tz' sin ty).
+// Hand tumble (calibration runs only): the probe may also be turned about its
+// own axis x_s by a roll angle phi (tool face). The rig's y_s, z_s are then
+// turned about x_s: y_s' = cos phi y_s + sin phi z_s, z_s' = -sin phi y_s +
+// cos phi z_s, and the body rate gains phi' about x_s. The IMUs sit on the
+// axis, so positions and accelerations do not change. With phi = 0 (every
+// rig and field scenario but `tumble`) nothing differs from DESIGN.md §4.
 // Everything here is analytic: values, first and second derivatives.
 #include <array>
 #include <memory>
@@ -26,6 +32,7 @@ struct Angles {
   double ty = 0.0, tz = 0.0;      ///< inclination theta_y, azimuth theta_z
   double dty = 0.0, dtz = 0.0;    ///< rad/s
   double ddty = 0.0, ddtz = 0.0;  ///< rad/s^2
+  double roll = 0.0, droll = 0.0; ///< hand-tumble roll about x_s, rad and rad/s
 };
 
 /// Kinematic state of the arm at one instant.
@@ -61,11 +68,11 @@ class Trajectory {
 class RigTrajectory final : public Trajectory {
  public:
   RigTrajectory(MotionAxis incl_deg, MotionAxis azi_deg, MotionAxis stage_m, Vec3 stage_dir_ned,
-                double rho_a_m, double rho_b_m);
+                double rho_a_m, double rho_b_m, MotionAxis roll_deg = MotionAxis());
   BodyState eval(double t_s) const override;
 
  private:
-  MotionAxis incl_deg_, azi_deg_, stage_m_;
+  MotionAxis incl_deg_, azi_deg_, stage_m_, roll_deg_;
   Vec3 stage_dir_;
   std::array<double, 2> rho_{};
 };

@@ -34,6 +34,8 @@ struct RigSpec {
   double rho_b_m = 1.0;   ///< IMU B
   Vec3 stage_dir_ned{1, 0, 0};
   AxisSpec inclination_deg, azimuth_deg, stage_m;
+  /// Hand tumble: roll of the probe about its own axis x_s (kinematics.hpp).
+  AxisSpec roll_deg;
 };
 
 struct FieldSpec {

@@ -1,0 +1,135 @@
+#include "fusion/gyro_attitude.hpp"
+
+#include <cmath>
+
+namespace fusion {
+
+Quatf quat_mul(const Quatf& a, const Quatf& b) {
+  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+
+Quatf quat_from_rotation_vector(const Vec3f& phi) {
+  const float a2 = dot(phi, phi);
+  if (!finite(a2)) return Quatf{};
+  if (a2 < 1.0e-6f) {  // |phi| < 1e-3 rad: cos(a/2) = 1 - a^2/8, sin(a/2)/a = 1/2 - a^2/48 (next terms < 1e-13)
+    const float k = 0.5f - a2 / 48.0f;
+    return {1.0f - a2 / 8.0f, k * phi.x, k * phi.y, k * phi.z};
+  }
+  const float a = std::sqrt(a2);
+  const float k = std::sin(0.5f * a) / a;
+  return {std::cos(0.5f * a), k * phi.x, k * phi.y, k * phi.z};
+}
+
+Quatf quat_from_ned_axes(const Vec3f& n, const Vec3f& e, const Vec3f& d) {
+  // R (body-to-NED) has rows n, e, d: R[i][j] = component j of NED axis i.
+  const float r00 = n.x, r01 = n.y, r02 = n.z, r10 = e.x, r11 = e.y, r12 = e.z, r20 = d.x, r21 = d.y, r22 = d.z;
+  const float tr = r00 + r11 + r22;
+  Quatf q;
+  if (tr > 0.0f) {
+    const float s = 2.0f * std::sqrt(1.0f + tr);
+    q = {0.25f * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s};
+  } else if (r00 > r11 && r00 > r22) {
+    const float s = 2.0f * std::sqrt(std::fmax(1.0f + r00 - r11 - r22, 1.0e-12f));
+    q = {(r21 - r12) / s, 0.25f * s, (r01 + r10) / s, (r02 + r20) / s};
+  } else if (r11 > r22) {
+    const float s = 2.0f * std::sqrt(std::fmax(1.0f + r11 - r00 - r22, 1.0e-12f));
+    q = {(r02 - r20) / s, (r01 + r10) / s, 0.25f * s, (r12 + r21) / s};
+  } else {
+    const float s = 2.0f * std::sqrt(std::fmax(1.0f + r22 - r00 - r11, 1.0e-12f));
+    q = {(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25f * s};
+  }
+  quat_normalise(q);
+  return q;
+}
+
+Vec3f quat_x_ned(const Quatf& q) {
+  return {1.0f - 2.0f * (q.y * q.y + q.z * q.z), 2.0f * (q.x * q.y + q.w * q.z), 2.0f * (q.x * q.z - q.w * q.y)};
+}
+Vec3f quat_y_ned(const Quatf& q) {
+  return {2.0f * (q.x * q.y - q.w * q.z), 1.0f - 2.0f * (q.x * q.x + q.z * q.z), 2.0f * (q.y * q.z + q.w * q.x)};
+}
+Vec3f quat_z_ned(const Quatf& q) {
+  return {2.0f * (q.x * q.z + q.w * q.y), 2.0f * (q.y * q.z - q.w * q.x), 1.0f - 2.0f * (q.x * q.x + q.y * q.y)};
+}
+Vec3f quat_ned_to_sensor(const Quatf& q, const Vec3f& v) {
+  return {dot(quat_x_ned(q), v), dot(quat_y_ned(q), v), dot(quat_z_ned(q), v)};
+}
+
+bool quat_normalise(Quatf& q) {
+  const float n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
+  if (!finite(n2) || !(n2 > 1.0e-12f)) {
+    q = Quatf{};
+    return false;
+  }
+  if (n2 != 1.0f) {
+    const float k = 1.0f / std::sqrt(n2);
+    q = {k * q.w, k * q.x, k * q.y, k * q.z};
+  }
+  if (q.w < 0.0f) q = {-q.w, -q.x, -q.y, -q.z};  // same rotation; keeps the sign canonical
+  return true;
+}
+
+void GyroIntegrator::init(const Settings& settings) {
+  *this = GyroIntegrator{};
+  s_ = settings;
+  if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f) || s_.dt_s > 1.0f) s_.dt_s = 1.0f / 204.8f;
+  if (!finite(s_.latitude_deg) || std::fabs(s_.latitude_deg) > 90.0f) s_.latitude_deg = 0.0f;
+  if (!finite(s_.declination_deg)) s_.declination_deg = 0.0f;
+  // Earth rate in the magnetic NED frame: true north lies at magnetic azimuth -declination.
+  const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(s_.declination_deg);
+  const float h = kEarthRate_dps_f * std::cos(lat);
+  earth_ned_dps_ = s_.earth_rate_compensation
+                       ? Vec3f{h * std::cos(dec), -h * std::sin(dec), -kEarthRate_dps_f * std::sin(lat)}
+                       : Vec3f{};
+}
+
+Vec3f GyroIntegrator::earth_rate_sensor_dps() const { return quat_ned_to_sensor(q_, earth_ned_dps_); }
+
+bool GyroIntegrator::start(const Vec3f& mean_accel_g, const Vec3f& mean_mag_mgauss, const Vec3f& mean_rate_dps) {
+  const AttitudeFix fix = attitude_fix(mean_accel_g, mean_mag_mgauss, 0.0f, s_.limits);
+  if (!fix.heading_frame_valid()) return false;
+  q_ = quat_from_ned_axes(fix.north, fix.east, fix.down);
+  bias_dps_ = (s_.bias_from_rest && finite(mean_rate_dps)) ? mean_rate_dps - earth_rate_sensor_dps() : Vec3f{};
+  if (!finite(bias_dps_)) bias_dps_ = Vec3f{};
+  have_prev_ = false;
+  started_ = true;
+  return true;
+}
+
+bool GyroIntegrator::step(const Vec3f& rate_dps) {
+  if (!started_ || !finite(rate_dps)) return false;
+  const Vec3f w_dps = rate_dps - bias_dps_ - earth_rate_sensor_dps();
+  const Vec3f w = kRadPerDeg_f * w_dps;
+  const float dt = s_.dt_s;
+  Vec3f phi;
+  if (have_prev_) {
+    phi = (0.5f * dt) * (prev_rate_radps_ + w) + (dt * dt / 12.0f) * cross(prev_rate_radps_, w);
+  } else {
+    phi = dt * w;
+  }
+  const Quatf before = q_;
+  q_ = quat_mul(q_, quat_from_rotation_vector(phi));
+  if (!quat_normalise(q_)) {
+    q_ = before;  // cannot happen for finite rates; keep the attitude rather than reset
+    return false;
+  }
+  prev_rate_radps_ = w;
+  last_rate_dps_ = w_dps;
+  have_prev_ = true;
+  return true;
+}
+
+void GyroIntegrator::mark_gap() {
+  have_prev_ = false;
+  if (started_) ++gap_ticks_;
+}
+
+RigAngles GyroIntegrator::angles() const {
+  RigAngles a = rig_angles_from_axes(quat_x_ned(q_), quat_y_ned(q_), s_.limits);
+  a.azimuth_deg = wrap360_deg(a.azimuth_deg + s_.declination_deg);
+  a.tool_azimuth_deg = wrap360_deg(a.tool_azimuth_deg + s_.declination_deg);
+  return a;
+}
+
+}  // namespace fusion

@@ -1,0 +1,96 @@
+#pragma once
+// Circular angle arithmetic in float for the probe path (DESIGN.md §3: every
+// azimuth average, difference and filter innovation is circular).
+//
+// All functions are total: a non-finite input gives a defined finite result
+// (documented per function) and never NaN/Inf.
+#include <cstddef>
+#include <cstdint>
+
+namespace fusion {
+
+inline constexpr float kPi_f = 3.14159265358979f;
+inline constexpr float kTwoPi_f = 6.28318530717959f;
+inline constexpr float kDegPerRad_f = 57.2957795130823f;
+inline constexpr float kRadPerDeg_f = 0.0174532925199433f;
+inline constexpr float kG_mps2_f = 9.80665f;  ///< m/s^2 per g (DESIGN.md §4)
+
+inline constexpr float deg_to_rad(float deg) { return deg * kRadPerDeg_f; }
+inline constexpr float rad_to_deg(float rad) { return rad * kDegPerRad_f; }
+
+/// True if x is neither NaN nor +-Inf (works with -ffast-math off and on the M4).
+bool finite(float x);
+
+/// Wrap to [0, 360). Exact for every finite input (fmod is exact); a tiny
+/// negative input that would round to 360 returns 0. Non-finite input: 0.
+float wrap360_deg(float deg);
+
+/// Wrap to (-180, 180]. Non-finite input: 0.
+float wrap180_deg(float deg);
+
+/// Circular difference a - b in (-180, 180]: 1 - 359 = +2. Non-finite: 0.
+float circular_diff_deg(float a_deg, float b_deg);
+
+/// Weighted circular mean by accumulating unit vectors (the mean direction
+/// of sum w_i (cos a_i, sin a_i)). Used by SLF (thesis §4.1.2) to average the
+/// seven azimuth sources: a weighted average of 359 and 1 is 0, not 180.
+class CircularMean {
+ public:
+  void reset();
+  /// Adds one angle with weight w >= 0. Non-finite or negative weights and
+  /// non-finite angles are ignored and counted in rejected().
+  void add(float angle_deg, float weight = 1.0f);
+  /// Mean in [0, 360) and the mean resultant length R in [0, 1]
+  /// (1 = all equal, 0 = balanced). Returns false (mean_deg = 0) when the sum
+  /// of weights is 0 or R < kMinResultant (directions cancel: no mean exists).
+  bool get(float& mean_deg, float* resultant = nullptr) const;
+  float weight_sum() const { return w_; }
+  uint32_t rejected() const { return rejected_; }
+
+  static constexpr float kMinResultant = 1.0e-4f;
+
+ private:
+  float c_ = 0.0f, s_ = 0.0f, w_ = 0.0f;
+  uint32_t rejected_ = 0;
+};
+
+/// One-call form of CircularMean over n angles and weights (weights may be
+/// nullptr: equal weights). Same return convention.
+bool circular_weighted_mean_deg(const float* angles_deg, const float* weights, std::size_t n,
+                                float& mean_deg, float* resultant = nullptr);
+
+/// Running mean and variance of an angle, for the KF's R from the first 1000
+/// samples (§4.1.3). Welford's algorithm on circular differences from the
+/// first sample, so a sequence dithering across 0/360 has the small variance
+/// it really has. Valid while the spread stays well inside +-180 deg about
+/// the first sample (true for a sensor at rest).
+class CircularStats {
+ public:
+  void reset();
+  void add(float angle_deg);  ///< non-finite input is ignored
+  uint32_t count() const { return n_; }
+  float mean_deg() const;      ///< [0, 360); 0 when empty
+  float variance_deg2() const; ///< population variance; 0 when n < 2
+  float stddev_deg() const;
+
+ private:
+  uint32_t n_ = 0;
+  float ref_deg_ = 0.0f, mean_ = 0.0f, m2_ = 0.0f;
+};
+
+/// The same for a linear quantity (rates, inclination).
+class LinearStats {
+ public:
+  void reset();
+  void add(float x);  ///< non-finite input is ignored
+  uint32_t count() const { return n_; }
+  float mean() const { return mean_; }
+  float variance() const;  ///< population variance; 0 when n < 2
+  float stddev() const;
+
+ private:
+  uint32_t n_ = 0;
+  float mean_ = 0.0f, m2_ = 0.0f;
+};
+
+}  // namespace fusion

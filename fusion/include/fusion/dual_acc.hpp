@@ -1,0 +1,159 @@
+#pragma once
+// Angular rate from two tri-axis accelerometers a distance D apart on one
+// rigid arm (thesis §4.1.1, eq 4.1.1-4.1.7; §3.3, eq 3.3.19, 3.3.25-3.3.26;
+// DESIGN.md §10). General form first, then how it reduces to the thesis.
+//
+// Both IMUs sit on the arm direction x_s = u at rho_A and rho_B = rho_A + D
+// from the centre of rotation. Their specific forces differ by D u'' (gravity
+// and any translation of the centre cancel), which in sensor axes, with the
+// body rate w and its derivative alpha, is
+//   (f_B - f_A)_x = -D (w_y^2 + w_z^2)          centripetal   (eq 4.1.2, 3.3.19)
+//   (f_B - f_A)_y =  D (alpha_z + w_x w_y)      tangential    (eq 3.3.25)
+//   (f_B - f_A)_z =  D (-alpha_y + w_x w_z)     tangential    (eq 3.3.26)
+// So the centripetal difference measures the rate PERPENDICULAR to the arm,
+// W^2 = w_y^2 + w_z^2 = theta_y'^2 + theta_z'^2 sin^2(theta_y) on the rig
+// (w_s = (-theta_z' cos ty, theta_y', -theta_z' sin ty), DESIGN.md §4). The
+// thesis's theta_y'^2 + theta_z'^2 is the horizontal-arm case (ty = 90 deg),
+// and its eq 3.3.25/3.3.26 (D theta_z'', D theta_y'') the same case without
+// the w_x cross terms and up to the axis signs of its figure. With the arm
+// vertical an azimuth rotation is a spin about the arm: it moves neither
+// accelerometer relative to the other, so no accelerometer method sees it.
+//
+// Choices (thesis ambiguous or silent):
+// * W = sqrt(|(f_B - f_A)_x| g / D) as eq 4.1.3 prints it (absolute value).
+//   The physical quantity -(f_B - f_A)_x/D is >= 0; negative values are noise.
+//   The signed value is exposed too (centripetal_radps2).
+// * Sign: W >= 0 carries no direction. The direction (and the split into
+//   azimuth and inclination rates, eq 4.1.4-4.1.7) comes from the ratio
+//   source's rig rates (theta_z'_r, theta_y'_r), generalised to any theta_y by
+//   doing the split in the perpendicular-rate plane:
+//     k = W / sqrt(theta_y'_r^2 + theta_z'_r^2 sin^2 ty),
+//     theta_z' = k theta_z'_r,  theta_y' = k theta_y'_r.
+//   At ty = 90 this is exactly eq 4.1.4-4.1.7 (gamma_Azi = theta_z'_r/sqrt(..)).
+//   It needs no division by sin(ty) when the source gives theta_z'_r directly
+//   (the magnetometer+gravity sources); sin(ty) is floored at
+//   sin(min_inclination_deg) so k theta_z'_r stays bounded (<= W/sin floor).
+// * Ratio source 1, integrated tangential accelerations: the state
+//   (w_y, w_z) is integrated from eq 3.3.25/3.3.26 in the general form above,
+//     w_z' = (f_B - f_A)_y g/D - w_x w_y,   w_y' = w_x w_z - (f_B - f_A)_z g/D,
+//   trapezoidal in the accelerations, with the rig's w_x = w_z cos ty / sin ty
+//   (y_s stays horizontal: no independent roll). Its azimuth rate
+//   theta_z'_r = -w_z / sin ty is ill-conditioned near vertical (flag
+//   kAccNearVertical; sin floored as above, and w_x taken as 0 there). It
+//   starts from rest (w = 0) when the sources start and is never reset (raw).
+// * Ratio sources 2 and 3, IMU A's / IMU B's magnetometer azimuth and gravity
+//   inclination: rates by a backward difference over `window` ticks (circular
+//   for the azimuth): a one-tick derivative of a 1-deg-noise angle is
+//   200 deg/s of noise. Window 20 ticks (0.098 s, lag 0.049 s) by default.
+// * The inclination whose sine the split needs is the gravity inclination of
+//   the specific force extrapolated to the centre of rotation,
+//   f_c = f_A - rho_A (f_B - f_A)/D, which has no rotational acceleration on
+//   the rig (either IMU's own gravity inclination is tilted by rho u'').
+// * A source's direction is undefined (rates 0, flag kAccNoDirection) when its
+//   perpendicular rate is below ratio_min_rate_dps (a 0/0 guard, 1 deg/s).
+// * Weak signal: below threshold_dps (140 deg/s, Kionix via the thesis §3.3)
+//   the centripetal term is weak against accelerometer noise; the source still
+//   integrates the RAW rate (issue 5 adds the ANFIS corrections) but is not
+//   valid (kAccBelowThreshold).
+#include <array>
+#include <cstdint>
+
+#include "fusion/vec3f.hpp"
+
+namespace fusion {
+
+struct DualAccGeometry {
+  float d_m = 0.6f;      ///< IMU A to IMU B along the arm
+  float rho_a_m = 0.4f;  ///< centre of rotation to IMU A (for f_c)
+};
+
+struct DualAccSample {
+  float centripetal_radps2 = 0.0f;  ///< -(f_B - f_A)_x g / D = w_y^2 + w_z^2 (signed, raw)
+  float perp_rate_dps = 0.0f;       ///< W = sqrt(|centripetal|), eq 4.1.3
+  float tangential_y_radps2 = 0.0f; ///< (f_B - f_A)_y g / D = alpha_z + w_x w_y
+  float tangential_z_radps2 = 0.0f; ///< (f_B - f_A)_z g / D = -alpha_y + w_x w_z
+  Vec3f centre_accel_g;             ///< f_c
+  float centre_inclination_deg = 0.0f;  ///< rig theta_y of f_c
+  bool centre_inclination_valid = false;
+  bool valid = false;               ///< finite inputs and geometry
+};
+
+DualAccSample dual_acc_sample(const Vec3f& accel_a_g, const Vec3f& accel_b_g, const DualAccGeometry& geometry);
+
+/// Why an accelerometer azimuth step did not produce a usable rate.
+// AccFlag bits (uint32_t constants, so they mix with plain masks without casts).
+inline constexpr uint32_t kAccNoDirection = 1u << 0;     ///< ratio source not moving / not available: rates 0
+inline constexpr uint32_t kAccBelowThreshold = 1u << 1;  ///< W < threshold: weak signal
+inline constexpr uint32_t kAccNearVertical = 1u << 2;    ///< sin(ty) below the floor: azimuth rate ill-conditioned
+inline constexpr uint32_t kAccRatioInvalid = 1u << 3;    ///< the ratio source has no rates this tick
+
+/// Rates the ratio factors come from (rig angle rates, deg/s).
+struct RatioRates {
+  float azimuth_rate_dps = 0.0f;
+  float inclination_rate_dps = 0.0f;
+  bool valid = false;
+};
+
+/// Ratio source 1: (w_y, w_z) from integrated tangential accelerations.
+class TangentialRate {
+ public:
+  void init(float dt_s, float min_sin);
+  void reset();  ///< back to rest (w = 0)
+  void mark_gap() { have_prev_ = false; }
+  void step(float tangential_y_radps2, float tangential_z_radps2, float inclination_deg);
+  RatioRates rates() const;  ///< theta_z'_r = -w_z / sin ty (floored), theta_y'_r = w_y
+  float w_y_radps() const { return wy_; }
+  float w_z_radps() const { return wz_; }
+
+ private:
+  float dt_s_ = 1.0f / 204.8f, min_sin_ = 0.05f;
+  float wy_ = 0.0f, wz_ = 0.0f, sin_ty_ = 1.0f;
+  float prev_ay_ = 0.0f, prev_az_ = 0.0f;
+  bool have_prev_ = false;
+};
+
+/// Ratio sources 2/3: rig rates of one IMU's magnetometer azimuth and gravity
+/// inclination by a backward difference over `window` ticks.
+class AngleRate {
+ public:
+  static constexpr uint32_t kMaxWindow = 64;
+  void init(float dt_s, uint32_t window);
+  void reset();
+  void push(float azimuth_deg, float inclination_deg);
+  RatioRates rates() const;
+
+ private:
+  std::array<float, kMaxWindow + 1> az_{}, inc_{};
+  uint32_t window_ = 20, head_ = 0, count_ = 0;
+  float dt_s_ = 1.0f / 204.8f;
+};
+
+/// One accelerometer azimuth (acc_tangential, acc_ratio_a, acc_ratio_b):
+/// splits W by a ratio source and integrates theta_z (and theta_y).
+class AccAzimuth {
+ public:
+  struct Settings {
+    float dt_s = 1.0f / 204.8f;
+    float threshold_dps = 140.0f;
+    float ratio_min_rate_dps = 1.0f;
+    float min_sin = 0.05233596f;  ///< sin(3 deg)
+  };
+  void init(const Settings& settings);
+  void start(float azimuth_deg, float inclination_deg);
+  void mark_gap() { have_prev_ = false; }
+  /// One tick; returns AccFlag bits. Integrates theta_z, theta_y by the trapezoid.
+  uint32_t step(float perp_rate_dps, const RatioRates& ratio, float inclination_deg);
+  bool started() const { return started_; }
+  float azimuth_deg() const { return azimuth_deg_; }        ///< [0, 360)
+  float inclination_deg() const { return inclination_deg_; }
+  float azimuth_rate_dps() const { return prev_dz_; }
+  float inclination_rate_dps() const { return prev_dy_; }
+
+ private:
+  Settings s_;
+  float azimuth_deg_ = 0.0f, inclination_deg_ = 0.0f;
+  float prev_dz_ = 0.0f, prev_dy_ = 0.0f;
+  bool have_prev_ = false, started_ = false;
+};
+
+}  // namespace fusion

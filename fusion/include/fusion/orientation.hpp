@@ -1,0 +1,242 @@
+#pragma once
+// OrientationCore: every azimuth and inclination source of thesis §2.2.4,
+// §3.3 and §4.1.1 for the two IMUs, plus the baseline KF (§4.1.3), per
+// 204.8 Hz tick. The Fusion shape (STYLE §9): Settings -> init -> update ->
+// output(), with flags saying why a source is not valid.
+//
+// The seven azimuth sources the SLF will weigh (§4.1.2, Fig 4.1.3):
+//   mag_a, mag_b          tilt-compensated magnetometer rig azimuth (attitude.hpp)
+//   gyro_a, gyro_b        quaternion gyro integration (gyro_attitude.hpp, eq 2.3)
+//   acc_tangential        dual-acc rate split by integrated tangential accelerations
+//   acc_ratio_a           ... split by IMU A's magnetometer+gravity angle rates
+//   acc_ratio_b           ... split by IMU B's (dual_acc.hpp, eq 4.1.2-4.1.7)
+// All azimuths are the RIG azimuth theta_z (heading of y_s, DESIGN.md §4,
+// defined with the arm vertical) plus declination_deg; the tool-axis azimuth
+// is given per unit too (undefined at vertical). Inclinations acc_a, acc_b
+// are the rig theta_y (0 = x_s up) with the MWD value (0 = x_s down) beside.
+//
+// Start-up: the first `init_samples` valid ticks of each unit must be at rest.
+// Their mean specific force and field give the initial attitude of that
+// unit's gyro source (and its turn-on gyro bias when gyro_bias_from_rest);
+// the accelerometer sources start when both units have started (acc_tangential
+// and acc_ratio_a from IMU A's initial azimuth, acc_ratio_b from IMU B's).
+// The KFs learn Q and R over their first kf_init_samples valid ticks.
+//
+// Units: a unit whose ImuInput.valid is false, or whose values are
+// non-finite or beyond the sanity limits, is absent for that tick; the other
+// unit's sources keep running (single-IMU mode) and sources needing both say
+// kSrcNeedsBothUnits. A source that cannot be computed holds its last value
+// (kSrcHeld); the accelerometer azimuths keep integrating their raw rate
+// below the 140 deg/s threshold but are not valid there. Every output is
+// finite for every input. Choices and measured numbers: fusion/README.md.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "fusion/attitude.hpp"
+#include "fusion/baseline_kf.hpp"
+#include "fusion/dual_acc.hpp"
+#include "fusion/gyro_attitude.hpp"
+
+namespace fusion {
+
+/// One IMU's calibrated sample, sensor axes (DESIGN.md §4 units).
+struct ImuInput {
+  float gyro_dps[3] = {0.0f, 0.0f, 0.0f};
+  float accel_g[3] = {0.0f, 0.0f, 0.0f};    ///< specific force, +1 g up at rest
+  float mag_mgauss[3] = {0.0f, 0.0f, 0.0f};  ///< calibrated (hard/soft iron removed)
+  float temp_c = 0.0f;
+  bool valid = false;  ///< false: the unit gave nothing this tick (or never)
+};
+
+enum class AzimuthSource : uint8_t { mag_a, mag_b, gyro_a, gyro_b, acc_tangential, acc_ratio_a, acc_ratio_b };
+inline constexpr std::size_t kAzimuthSourceCount = 7;
+/// "mag_a", ..., "acc_ratio_b" (the probe-eval JSON keys, DESIGN.md §6); "?" out of range.
+const char* name(AzimuthSource s);
+
+enum class InclinationSource : uint8_t { acc_a, acc_b };
+inline constexpr std::size_t kInclinationSourceCount = 2;
+const char* name(InclinationSource s);
+
+inline constexpr std::size_t kUnitA = 0, kUnitB = 1, kUnitCount = 2;
+
+/// Why a source is not valid (bit field). Bits in kSrcInformational do not
+/// invalidate; any other bit does.
+// SourceFlag bits (uint32_t constants, so they mix with plain masks without casts).
+inline constexpr uint32_t kSrcUnitMissing = 1u << 0;        ///< ImuInput.valid false for a unit the source needs
+inline constexpr uint32_t kSrcBadInput = 1u << 1;           ///< non-finite or out-of-limit values (unit treated as missing)
+inline constexpr uint32_t kSrcNeedsBothUnits = 1u << 2;     ///< a dual-IMU source with one unit absent
+inline constexpr uint32_t kSrcInitialising = 1u << 3;       ///< init window (rest) or KF learning not complete
+inline constexpr uint32_t kSrcNoGravity = 1u << 4;          ///< |f| too small: no down direction
+inline constexpr uint32_t kSrcNoField = 1u << 5;            ///< zero field, or no horizontal component
+inline constexpr uint32_t kSrcAxisVertical = 1u << 6;       ///< the axis whose heading is wanted is near vertical
+inline constexpr uint32_t kSrcHeld = 1u << 7;               ///< value held from the last valid tick
+inline constexpr uint32_t kSrcBelowRateThreshold = 1u << 8; ///< dual-acc: W below acc_rate_threshold_dps (weak signal)
+inline constexpr uint32_t kSrcNoRatioDirection = 1u << 9;   ///< dual-acc: the ratio source gives no direction this tick
+inline constexpr uint32_t kSrcNotStarted = 1u << 10;        ///< gyro: the rest window gave no attitude; retrying
+inline constexpr uint32_t kSrcNearVertical = 1u << 11;      ///< info: dual-acc azimuth rate ill-conditioned (theta_y small)
+inline constexpr uint32_t kSrcGap = 1u << 12;               ///< info, sticky: an integrated source missed ticks
+inline constexpr uint32_t kSrcDynamic = 1u << 13;           ///< info: tilt from the gyro-propagated gravity (accelerometer disturbed)
+inline constexpr uint32_t kSrcKfFloored = 1u << 14;         ///< info: a KF Q or R variance was floored
+inline constexpr uint32_t kSrcAccelDisturbed = 1u << 15;    ///< | |f| - 1 g | > accel_gate_g and no gyro-held gravity
+inline constexpr uint32_t kSrcInformational = kSrcNearVertical | kSrcGap | kSrcDynamic | kSrcKfFloored;
+inline constexpr bool flags_valid(uint32_t flags) { return (flags & ~kSrcInformational) == 0; }
+
+struct AzimuthOutput {
+  float azimuth_deg = 0.0f;  ///< [0, 360), true if declination is set
+  bool valid = false;
+  uint32_t flags = kSrcInitialising;
+};
+
+struct InclinationOutput {
+  float inclination_deg = 0.0f;      ///< rig theta_y, [0, 180], 0 = x_s up
+  float mwd_inclination_deg = 180.0f;///< 180 - theta_y, 0 = x_s (tool axis) down
+  bool valid = false;
+  uint32_t flags = kSrcUnitMissing;
+};
+
+struct KfOutput {
+  float azimuth_deg = 0.0f;      ///< rig theta_z, [0, 360)
+  float inclination_deg = 0.0f;  ///< rig theta_y, [0, 180]
+  bool valid = false;
+  uint32_t flags = kSrcInitialising;
+  float var_azimuth_deg2 = 0.0f, var_inclination_deg2 = 0.0f;  ///< P diagonal
+  float q_azimuth_deg2 = 0.0f, q_inclination_deg2 = 0.0f;      ///< constant Q (per tick)
+  float r_azimuth_deg2 = 0.0f, r_inclination_deg2 = 0.0f;      ///< constant R
+};
+
+/// The dual-accelerometer rate of this tick (dual_acc.hpp).
+struct DualAccOutput {
+  float perp_rate_dps = 0.0f;        ///< W = sqrt(w_y^2 + w_z^2) from |f_Bx - f_Ax|/D
+  float centripetal_radps2 = 0.0f;   ///< signed -(f_Bx - f_Ax) g/D
+  float tangential_y_radps2 = 0.0f;  ///< (f_By - f_Ay) g/D
+  float tangential_z_radps2 = 0.0f;  ///< (f_Bz - f_Az) g/D
+  float centre_inclination_deg = 0.0f;
+  bool valid = false;                ///< both units present; W above the threshold
+  uint32_t flags = kSrcNeedsBothUnits;
+};
+
+/// Per-unit extras (telemetry, borehole conventions, diagnostics).
+struct UnitOutput {
+  bool present = false;                 ///< usable input this tick
+  float tool_azimuth_deg = 0.0f;        ///< magnetometer azimuth of x_s (+declination)
+  bool tool_azimuth_valid = false;      ///< false near vertical (held) or without field
+  uint32_t tool_azimuth_flags = kSrcUnitMissing;
+  float gravity_toolface_deg = 0.0f;    ///< from the high side to z_s, clockwise looking along +x_s
+  bool gravity_toolface_valid = false;
+  float magnetic_toolface_deg = 0.0f;   ///< from the field's cross-axial projection to z_s
+  bool magnetic_toolface_valid = false;
+  float gyro_inclination_deg = 0.0f;    ///< gyro theta_y
+  float gyro_tool_azimuth_deg = 0.0f;
+  float field_mgauss = 0.0f, gravity_g = 0.0f, dip_deg = 0.0f;
+  float gyro_bias_dps[3] = {0.0f, 0.0f, 0.0f};  ///< turn-on bias from the rest window
+};
+
+struct OrientationOutput {
+  uint32_t tick = 0;  ///< updates so far
+  std::array<AzimuthOutput, kAzimuthSourceCount> azimuth{};
+  std::array<InclinationOutput, kInclinationSourceCount> inclination{};
+  KfOutput kf_a, kf_b;
+  DualAccOutput dual_acc;
+  std::array<UnitOutput, kUnitCount> unit{};
+
+  const AzimuthOutput& operator[](AzimuthSource s) const { return azimuth[static_cast<std::size_t>(s)]; }
+  const InclinationOutput& operator[](InclinationSource s) const {
+    return inclination[static_cast<std::size_t>(s)];
+  }
+};
+
+class OrientationCore {
+ public:
+  struct Settings {
+    // Geometry (§4.1.3): IMU A at rho_a_m, IMU B at rho_b_m from the centre of rotation, D apart.
+    float d_m = 0.6f;
+    float rho_a_m = 0.4f;
+    float rho_b_m = 1.0f;
+    float declination_deg = 0.0f;      ///< true = magnetic + declination, every azimuth
+    float dt_s = 1.0f / 204.8f;        ///< 4.8828125 ms (DESIGN.md §4)
+    float latitude_deg = 51.08f;       ///< for Earth-rate compensation (Calgary)
+    bool earth_rate_compensation = true;
+    bool gyro_bias_from_rest = true;   ///< gyro sources: subtract the rest-window mean rate
+    uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
+    uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
+    float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
+    float kf_min_r_deg2 = 1.0e-4f;
+    // Dual accelerometers (dual_acc.hpp).
+    float acc_rate_threshold_dps = 140.0f;   ///< W below: weak signal, not valid (Kionix, §3.3)
+    float acc_ratio_min_rate_dps = 1.0f;     ///< ratio source slower than this: no direction
+    float acc_min_inclination_deg = 3.0f;    ///< sin(theta_y) floor for the azimuth rate
+    uint32_t ratio_window_samples = 20;      ///< backward difference of the mag/gravity angles
+    // Attitude conditioning (attitude.hpp).
+    AttitudeLimits limits;
+    // Gravity for the tilt compensation. Each unit carries a gravity direction
+    // propagated by its gyro every tick and pulled towards the accelerometer
+    // (time constant gravity_tc_s) while that is trusted. The accelerometer is
+    // not trusted while | |f| - 1 g | > accel_gate_g (shock, saturation at
+    // 18 g, fast rotation) and for accel_settle_s after; then the inclinations
+    // report the carried gravity (kSrcDynamic, still valid) for at most
+    // gravity_hold_max_s, and hold after that (kSrcAccelDisturbed).
+    float accel_gate_g = 0.05f;
+    float gravity_hold_max_s = 2.0f;
+    /// After a gate trip the accelerometer must pass the gate this long
+    /// before it is trusted again: a disturbance perpendicular to gravity
+    /// changes |f| only to second order (0.3 g sideways is |f| = 1.044 g, a
+    /// 17 deg tilt), so single samples of a ringing shock slip through.
+    float accel_settle_s = 0.5f;
+    /// Time constant of the pull of the carried gravity towards the
+    /// accelerometer; the magnetometer azimuths use the carried gravity for
+    /// their tilt compensation (0: the raw accelerometer of the tick).
+    float gravity_tc_s = 0.5f;
+    /// The arm cannot roll about x_s (lab rig, field cart: y_s is horizontal,
+    /// DESIGN.md §4), so the carried gravity keeps a zero y_s component. Set
+    /// false for a free tool (borehole), where roll is real.
+    bool no_roll_constraint = true;
+    /// Scales the baseline KF's learned Q (1 = the thesis's Fig 4.1.11 filter).
+    /// The Fig 4.1.12 experiment ("the gyroscope error caused by the shocks
+    /// was known and put into the Q matrix") is a larger value; a test knob.
+    float kf_q_scale = 1.0f;
+    // Input sanity: beyond these the unit is treated as missing (kSrcBadInput).
+    float max_rate_dps = 2000.0f;     ///< ADIS16448 range 1000 deg/s
+    float max_accel_g = 50.0f;        ///< range 18 g
+    float max_field_mgauss = 10000.0f;///< range 1900 mgauss
+  };
+
+  enum class Status : uint8_t { kOk, kSettingsAdjusted };
+
+  /// Resets everything. Invalid settings (non-finite, D <= 0, dt outside
+  /// (0, 1] s, ...) are replaced by their defaults: kSettingsAdjusted.
+  Status init(const Settings& settings);
+  void update(const ImuInput& a, const ImuInput& b);
+  const OrientationOutput& output() const { return out_; }
+  const Settings& settings() const { return s_; }
+
+ private:
+  struct UnitState {
+    GyroIntegrator gyro;
+    BaselineKf kf;
+    AngleRate angle_rate;
+    Vec3f sum_f, sum_m, sum_w;
+    uint32_t init_count = 0;
+    bool gap = false;
+    float init_azimuth_deg = 0.0f, init_inclination_deg = 0.0f;
+    bool mag_ever_valid = false;
+    Vec3f down;               // gravity tracker: unit down in sensor axes
+    bool have_down = false;
+    uint32_t down_age = 0;    // ticks propagated by the gyro since the last good accelerometer
+    uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
+  };
+  bool usable(const ImuInput& in, uint32_t& flags) const;
+  void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix);
+  void update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b, const AttitudeFix& fa,
+                   const AttitudeFix& fb);
+
+  Settings s_;
+  OrientationOutput out_;
+  std::array<UnitState, kUnitCount> unit_{};
+  TangentialRate tangential_;
+  std::array<AccAzimuth, 3> acc_{};  // tangential, ratio_a, ratio_b
+  bool acc_started_ = false;
+  bool acc_gap_ = false;
+};
+
+}  // namespace fusion

@@ -1,0 +1,439 @@
+#include "fusion/orientation.hpp"
+
+#include <cmath>
+
+namespace fusion {
+
+const char* name(AzimuthSource s) {
+  switch (s) {
+    case AzimuthSource::mag_a: return "mag_a";
+    case AzimuthSource::mag_b: return "mag_b";
+    case AzimuthSource::gyro_a: return "gyro_a";
+    case AzimuthSource::gyro_b: return "gyro_b";
+    case AzimuthSource::acc_tangential: return "acc_tangential";
+    case AzimuthSource::acc_ratio_a: return "acc_ratio_a";
+    case AzimuthSource::acc_ratio_b: return "acc_ratio_b";
+  }
+  return "?";
+}
+
+const char* name(InclinationSource s) {
+  switch (s) {
+    case InclinationSource::acc_a: return "acc_a";
+    case InclinationSource::acc_b: return "acc_b";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr std::size_t idx(AzimuthSource s) { return static_cast<std::size_t>(s); }
+
+Vec3f vec(const float v[3]) { return {v[0], v[1], v[2]}; }
+
+bool positive_finite(float v, float max) { return finite(v) && v > 0.0f && v <= max; }
+
+// Hold the last value and add the reasons (the value stays what it was).
+void hold(AzimuthOutput& o, uint32_t reasons) {
+  o.flags = reasons | kSrcHeld;
+  o.valid = false;
+}
+
+void set(AzimuthOutput& o, float azimuth_deg, uint32_t info_flags) {
+  o.azimuth_deg = wrap360_deg(azimuth_deg);
+  o.flags = info_flags;
+  o.valid = flags_valid(info_flags);
+}
+
+uint32_t att_to_src(uint32_t att) {
+  uint32_t f = 0;
+  if (att & kAttNonFinite) f |= kSrcBadInput;
+  if (att & kAttNoGravity) f |= kSrcNoGravity;
+  if (att & (kAttNoField | kAttNoHorizontalField)) f |= kSrcNoField;
+  if (att & kAttDynamic) f |= kSrcDynamic;
+  return f;
+}
+
+}  // namespace
+
+OrientationCore::Status OrientationCore::init(const Settings& settings) {
+  const Settings def{};
+  Settings s = settings;
+  bool adjusted = false;
+  auto fix = [&adjusted](float& v, float d, bool ok) {
+    if (!ok) {
+      v = d;
+      adjusted = true;
+    }
+  };
+  fix(s.d_m, def.d_m, positive_finite(s.d_m, 100.0f) && s.d_m >= 0.01f);
+  fix(s.rho_a_m, def.rho_a_m, finite(s.rho_a_m) && std::fabs(s.rho_a_m) <= 100.0f);
+  fix(s.rho_b_m, s.rho_a_m + s.d_m, finite(s.rho_b_m) && std::fabs(s.rho_b_m) <= 100.0f);
+  fix(s.declination_deg, def.declination_deg, finite(s.declination_deg) && std::fabs(s.declination_deg) <= 180.0f);
+  fix(s.dt_s, def.dt_s, positive_finite(s.dt_s, 1.0f));
+  fix(s.latitude_deg, def.latitude_deg, finite(s.latitude_deg) && std::fabs(s.latitude_deg) <= 90.0f);
+  fix(s.kf_min_q_deg2, def.kf_min_q_deg2, positive_finite(s.kf_min_q_deg2, 1.0e6f));
+  fix(s.kf_min_r_deg2, def.kf_min_r_deg2, positive_finite(s.kf_min_r_deg2, 1.0e6f));
+  fix(s.acc_rate_threshold_dps, def.acc_rate_threshold_dps,
+      finite(s.acc_rate_threshold_dps) && s.acc_rate_threshold_dps >= 0.0f);
+  fix(s.acc_ratio_min_rate_dps, def.acc_ratio_min_rate_dps, positive_finite(s.acc_ratio_min_rate_dps, 1.0e4f));
+  fix(s.acc_min_inclination_deg, def.acc_min_inclination_deg, positive_finite(s.acc_min_inclination_deg, 45.0f));
+  fix(s.max_rate_dps, def.max_rate_dps, positive_finite(s.max_rate_dps, 1.0e6f));
+  fix(s.max_accel_g, def.max_accel_g, positive_finite(s.max_accel_g, 1.0e6f));
+  fix(s.max_field_mgauss, def.max_field_mgauss, positive_finite(s.max_field_mgauss, 1.0e8f));
+  fix(s.accel_gate_g, def.accel_gate_g, positive_finite(s.accel_gate_g, 100.0f));
+  fix(s.gravity_hold_max_s, def.gravity_hold_max_s, finite(s.gravity_hold_max_s) && s.gravity_hold_max_s >= 0.0f &&
+                                                        s.gravity_hold_max_s <= 60.0f);
+  fix(s.kf_q_scale, def.kf_q_scale, positive_finite(s.kf_q_scale, 1.0e12f));
+  fix(s.gravity_tc_s, def.gravity_tc_s, finite(s.gravity_tc_s) && s.gravity_tc_s >= 0.0f && s.gravity_tc_s <= 60.0f);
+  fix(s.accel_settle_s, def.accel_settle_s, finite(s.accel_settle_s) && s.accel_settle_s >= 0.0f && s.accel_settle_s <= 60.0f);
+  if (s.init_samples < 1) {
+    s.init_samples = def.init_samples;
+    adjusted = true;
+  }
+  if (s.kf_init_samples < 2) {
+    s.kf_init_samples = def.kf_init_samples;
+    adjusted = true;
+  }
+  if (s.ratio_window_samples < 1 || s.ratio_window_samples > AngleRate::kMaxWindow) {
+    s.ratio_window_samples = def.ratio_window_samples;
+    adjusted = true;
+  }
+  s_ = s;
+  out_ = OrientationOutput{};
+  unit_ = {};
+  acc_started_ = false;
+  acc_gap_ = false;
+
+  GyroIntegrator::Settings gs;
+  gs.dt_s = s_.dt_s;
+  gs.earth_rate_compensation = s_.earth_rate_compensation;
+  gs.latitude_deg = s_.latitude_deg;
+  gs.declination_deg = s_.declination_deg;
+  gs.bias_from_rest = s_.gyro_bias_from_rest;
+  gs.limits = s_.limits;
+  BaselineKf::Settings ks;
+  ks.init_samples = s_.kf_init_samples;
+  ks.dt_s = s_.dt_s;
+  ks.min_q_deg2 = s_.kf_min_q_deg2;
+  ks.min_r_deg2 = s_.kf_min_r_deg2;
+  ks.q_scale = s_.kf_q_scale;
+  for (auto& u : unit_) {
+    u.gyro.init(gs);
+    u.kf.init(ks);
+    u.angle_rate.init(s_.dt_s, s_.ratio_window_samples);
+  }
+  const float min_sin = std::sin(deg_to_rad(s_.acc_min_inclination_deg));
+  tangential_.init(s_.dt_s, min_sin);
+  AccAzimuth::Settings as;
+  as.dt_s = s_.dt_s;
+  as.threshold_dps = s_.acc_rate_threshold_dps;
+  as.ratio_min_rate_dps = s_.acc_ratio_min_rate_dps;
+  as.min_sin = min_sin;
+  for (auto& a : acc_) a.init(as);
+  return adjusted ? Status::kSettingsAdjusted : Status::kOk;
+}
+
+bool OrientationCore::usable(const ImuInput& in, uint32_t& flags) const {
+  flags = 0;
+  if (!in.valid) {
+    flags = kSrcUnitMissing;
+    return false;
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!finite(in.gyro_dps[i]) || std::fabs(in.gyro_dps[i]) > s_.max_rate_dps || !finite(in.accel_g[i]) ||
+        std::fabs(in.accel_g[i]) > s_.max_accel_g || !finite(in.mag_mgauss[i]) ||
+        std::fabs(in.mag_mgauss[i]) > s_.max_field_mgauss) {
+      flags = kSrcBadInput;
+      return false;
+    }
+  }
+  return true;
+}
+
+void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix) {
+  UnitState& st = unit_[u];
+  UnitOutput& uo = out_.unit[u];
+  AzimuthOutput& mag = out_.azimuth[u == kUnitA ? idx(AzimuthSource::mag_a) : idx(AzimuthSource::mag_b)];
+  AzimuthOutput& gyro = out_.azimuth[u == kUnitA ? idx(AzimuthSource::gyro_a) : idx(AzimuthSource::gyro_b)];
+  InclinationOutput& inc = out_.inclination[u];
+  KfOutput& kf = u == kUnitA ? out_.kf_a : out_.kf_b;
+  uo.present = ok;
+
+  fix = AttitudeFix{};
+  if (!ok) {
+    hold(mag, in_flags);
+    inc.flags = in_flags | kSrcHeld;
+    inc.valid = false;
+    uo.tool_azimuth_valid = false;
+    uo.tool_azimuth_flags = in_flags | kSrcHeld;
+    uo.gravity_toolface_valid = uo.magnetic_toolface_valid = false;
+    if (st.gyro.started()) {
+      st.gyro.mark_gap();
+      st.gap = true;
+      hold(gyro, in_flags | kSrcGap);
+    } else {
+      hold(gyro, in_flags | kSrcInitialising);
+    }
+    st.angle_rate.reset();
+    st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
+  } else {
+    const Vec3f f = vec(in.accel_g), m = vec(in.mag_mgauss), w = vec(in.gyro_dps);
+    const AttitudeFix raw = attitude_fix(f, m, s_.declination_deg, s_.limits);
+    // Gravity gate and tracker: a disturbed accelerometer gives no tilt; the
+    // last good down vector is carried by this unit's gyro instead
+    // (d' = d x w for a vector fixed in NED, in sensor axes).
+    const bool gate_ok = raw.inclination_valid() && std::fabs(raw.gravity_g - 1.0f) <= s_.accel_gate_g;
+    if (!gate_ok) {
+      st.accel_quiet = 0;
+    } else if (st.accel_quiet < 0xFFFFFFFFu) {
+      ++st.accel_quiet;
+    }
+    const bool accel_ok = gate_ok && static_cast<float>(st.accel_quiet) * s_.dt_s >= s_.accel_settle_s;
+    bool tracked = false;
+    if (st.have_down) {  // propagate every tick (gyro bias removed once known)
+      const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
+      Vec3f d = st.down + s_.dt_s * cross(st.down, wr);
+      // Rig (and field cart): y_s stays horizontal, the arm cannot roll, so
+      // gravity has no y_s component. Projecting it out removes what a
+      // shock's spurious gyro rotation about z_s or x_s would tilt
+      // (at the 73 deg dip of Calgary a tilt error e about north is an
+      // azimuth error of ~3.3 e).
+      if (s_.no_roll_constraint) d.y = 0.0f;
+      if (unit_vector(d, d)) {
+        st.down = d;
+      } else {
+        st.have_down = false;
+      }
+    }
+    if (accel_ok) {
+      // Complementary pull towards the accelerometer (time constant
+      // accel_settle_s), so one tilted sample that slips through the gate
+      // moves the carried gravity by only dt/tau of its error.
+      if (!st.have_down) {
+        st.down = raw.down;
+      } else {
+        const float k = s_.gravity_tc_s > s_.dt_s ? s_.dt_s / s_.gravity_tc_s : 1.0f;
+        Vec3f d = st.down + k * (raw.down - st.down);
+        if (!unit_vector(d, d)) d = raw.down;
+        st.down = d;
+      }
+      st.have_down = true;
+      st.down_age = 0;
+    } else if (st.have_down && static_cast<float>(st.down_age) * s_.dt_s < s_.gravity_hold_max_s) {
+      ++st.down_age;
+      tracked = true;
+    } else {
+      st.have_down = false;
+    }
+    // The magnetometer azimuths tilt-compensate with the carried gravity (the
+    // accelerometer smoothed by the gyro, gravity_tc_s) whenever there is one:
+    // 5 mg of accelerometer noise is a 0.3 deg tilt, i.e. ~1 deg of azimuth at
+    // a 73 deg dip, more than the magnetometer's own 0.85 deg.
+    const bool carried = st.have_down && (tracked || s_.gravity_tc_s > s_.dt_s);
+    fix = carried ? attitude_fix(-st.down, m, s_.declination_deg, s_.limits) : raw;
+    uint32_t base = att_to_src(fix.flags) & ~kSrcDynamic;
+    if (tracked) base |= kSrcDynamic;  // informational: tilt from the gyro-held gravity
+    const uint32_t disturbed = (!accel_ok && !tracked && raw.inclination_valid()) ? kSrcAccelDisturbed : 0u;
+    uo.field_mgauss = fix.field_mgauss;
+    uo.gravity_g = raw.gravity_g;
+    uo.dip_deg = fix.dip_deg;
+
+    // Magnetometer rig azimuth (heading of y_s).
+    const bool mag_ok = fix.rig_azimuth_valid() && disturbed == 0u;
+    if (mag_ok) {
+      set(mag, fix.rig_azimuth_deg, base & kSrcInformational);
+      st.mag_ever_valid = true;
+    } else {
+      hold(mag, base | disturbed | ((fix.flags & kAttRigAxisVertical) ? kSrcAxisVertical : 0u));
+    }
+    // Tool-axis azimuth (ill-conditioned near vertical: held).
+    if (fix.tool_azimuth_valid() && disturbed == 0u) {
+      uo.tool_azimuth_deg = fix.tool_azimuth_deg;
+      uo.tool_azimuth_valid = true;
+      uo.tool_azimuth_flags = base & kSrcInformational;
+    } else {
+      uo.tool_azimuth_valid = false;
+      uo.tool_azimuth_flags = base | disturbed | ((fix.flags & kAttToolVertical) ? kSrcAxisVertical : 0u) | kSrcHeld;
+    }
+    // Gravity inclination (both conventions): the accelerometer, or while it
+    // is disturbed its last good gravity carried by the gyro (kSrcDynamic).
+    if (accel_ok || tracked) {
+      const AttitudeFix& g = accel_ok ? raw : fix;  // the accelerometer itself when it is trusted
+      inc.inclination_deg = g.rig_inclination_deg;
+      inc.mwd_inclination_deg = g.mwd_inclination_deg;
+      inc.flags = tracked ? kSrcDynamic : 0u;
+      inc.valid = true;
+    } else {
+      inc.flags = (att_to_src(raw.flags) & ~kSrcDynamic) | (raw.inclination_valid() ? kSrcAccelDisturbed : 0u) | kSrcHeld;
+      inc.valid = false;
+    }
+    // Toolfaces (hold when undefined).
+    uo.gravity_toolface_valid = accel_ok && raw.gravity_toolface_valid();
+    if (uo.gravity_toolface_valid) uo.gravity_toolface_deg = raw.gravity_toolface_deg;
+    uo.magnetic_toolface_valid = fix.magnetic_toolface_valid();
+    if (uo.magnetic_toolface_valid) uo.magnetic_toolface_deg = fix.magnetic_toolface_deg;
+
+    // Gyro: rest window, then integration.
+    if (!st.gyro.started()) {
+      st.sum_f = st.sum_f + f;
+      st.sum_m = st.sum_m + m;
+      st.sum_w = st.sum_w + w;
+      ++st.init_count;
+      uint32_t gflags = kSrcInitialising;
+      if (st.init_count >= s_.init_samples) {
+        const float k = 1.0f / static_cast<float>(st.init_count);
+        if (st.gyro.start(k * st.sum_f, k * st.sum_m, k * st.sum_w)) {
+          const RigAngles a0 = st.gyro.angles();
+          st.init_azimuth_deg = wrap360_deg(a0.azimuth_deg - s_.declination_deg);  // magnetic
+          st.init_inclination_deg = a0.inclination_deg;
+          gflags = 0;
+        } else {
+          gflags = kSrcNotStarted;
+        }
+        st.sum_f = st.sum_m = st.sum_w = Vec3f{};
+        st.init_count = 0;
+      }
+      if (gflags != 0) {
+        gyro.azimuth_deg = mag.azimuth_deg;  // a finite placeholder
+        gyro.flags = gflags;
+        gyro.valid = false;
+      }
+    } else {
+      st.gyro.step(w);
+    }
+    if (st.gyro.started()) {
+      const RigAngles a = st.gyro.angles();
+      set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
+      if (a.flags & kAttRigAxisVertical) {
+        gyro.flags |= kSrcAxisVertical;  // value still the integrated one; flagged
+        gyro.valid = false;
+      }
+      uo.gyro_inclination_deg = a.inclination_deg;
+      uo.gyro_tool_azimuth_deg = a.tool_azimuth_deg;
+      const Vec3f b = st.gyro.bias_dps();
+      uo.gyro_bias_dps[0] = b.x;
+      uo.gyro_bias_dps[1] = b.y;
+      uo.gyro_bias_dps[2] = b.z;
+    }
+
+    // Baseline KF: the gyro source's calibrated rate once it has started.
+    const Vec3f rate = st.gyro.started() ? st.gyro.corrected_rate_dps() : w;
+    // Measurements: this unit's magnetometer azimuth source and gravity inclination.
+    st.kf.update(rate, true, mag.azimuth_deg, mag_ok, inc.inclination_deg, inc.valid);
+  }
+
+  // KF output (also when the unit is absent: prediction/holding state).
+  kf.azimuth_deg = st.kf.azimuth_deg();
+  kf.inclination_deg = st.kf.inclination_deg();
+  uint32_t kff = 0;
+  const uint32_t kfl = st.kf.flags();
+  if (kfl & kKfLearning) kff |= kSrcInitialising;
+  if (kfl & kKfFloored) kff |= kSrcKfFloored;
+  if (!ok) kff |= in_flags;
+  kf.flags = kff;
+  kf.valid = flags_valid(kff);
+  kf.var_azimuth_deg2 = st.kf.P()(BaselineKf::kAzimuth, BaselineKf::kAzimuth);
+  kf.var_inclination_deg2 = st.kf.P()(BaselineKf::kInclination, BaselineKf::kInclination);
+  kf.q_azimuth_deg2 = st.kf.Q()(BaselineKf::kAzimuth, BaselineKf::kAzimuth);
+  kf.q_inclination_deg2 = st.kf.Q()(BaselineKf::kInclination, BaselineKf::kInclination);
+  kf.r_azimuth_deg2 = st.kf.R()(0, 0);
+  kf.r_inclination_deg2 = st.kf.R()(1, 1);
+}
+
+void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b,
+                                  const AttitudeFix& fa, const AttitudeFix& fb) {
+  DualAccOutput& d = out_.dual_acc;
+  AzimuthOutput* outs[3] = {&out_.azimuth[idx(AzimuthSource::acc_tangential)],
+                            &out_.azimuth[idx(AzimuthSource::acc_ratio_a)],
+                            &out_.azimuth[idx(AzimuthSource::acc_ratio_b)]};
+  const bool both = ok_a && ok_b;
+
+  // Start when both gyro sources have their rest attitude.
+  if (!acc_started_ && unit_[kUnitA].gyro.started() && unit_[kUnitB].gyro.started()) {
+    const UnitState& ua = unit_[kUnitA];
+    const UnitState& ub = unit_[kUnitB];
+    acc_[0].start(ua.init_azimuth_deg, ua.init_inclination_deg);
+    acc_[1].start(ua.init_azimuth_deg, ua.init_inclination_deg);
+    acc_[2].start(ub.init_azimuth_deg, ub.init_inclination_deg);
+    tangential_.reset();
+    acc_started_ = true;
+  }
+
+  if (!both) {
+    const uint32_t why = kSrcNeedsBothUnits | (ok_a ? 0u : kSrcUnitMissing) | (ok_b ? 0u : kSrcUnitMissing);
+    d.valid = false;
+    d.flags = why;
+    d.perp_rate_dps = d.centripetal_radps2 = d.tangential_y_radps2 = d.tangential_z_radps2 = 0.0f;
+    tangential_.mark_gap();
+    for (auto& acc : acc_) acc.mark_gap();
+    for (auto& us : unit_) us.angle_rate.reset();
+    if (acc_started_) acc_gap_ = true;
+    for (auto* o : outs) hold(*o, why | (acc_started_ ? kSrcGap : kSrcInitialising));
+    return;
+  }
+
+  const DualAccGeometry geo{s_.d_m, s_.rho_a_m};
+  const DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), geo);
+  d.perp_rate_dps = ds.perp_rate_dps;
+  d.centripetal_radps2 = ds.centripetal_radps2;
+  d.tangential_y_radps2 = ds.tangential_y_radps2;
+  d.tangential_z_radps2 = ds.tangential_z_radps2;
+  if (ds.centre_inclination_valid) d.centre_inclination_deg = ds.centre_inclination_deg;
+  d.flags = ds.perp_rate_dps < s_.acc_rate_threshold_dps ? kSrcBelowRateThreshold : 0u;
+  if (!ds.valid) d.flags |= kSrcBadInput;
+  d.valid = flags_valid(d.flags);
+
+  // sin(theta_y) for the split: the centre's gravity inclination, else IMU A's.
+  float incl = ds.centre_inclination_valid ? ds.centre_inclination_deg
+                                           : (fa.inclination_valid() ? fa.rig_inclination_deg : fb.rig_inclination_deg);
+  if (!finite(incl)) incl = 0.0f;
+
+  if (!acc_started_) {
+    for (auto* o : outs) {
+      o->azimuth_deg = out_.azimuth[idx(AzimuthSource::mag_a)].azimuth_deg;
+      o->flags = kSrcInitialising;
+      o->valid = false;
+    }
+    return;
+  }
+
+  // Ratio sources 2/3: each unit's magnetometer azimuth, tilt-compensated with
+  // the centre-of-rotation gravity f_c (no centripetal term, unlike either
+  // IMU's own), and the inclination of f_c (dual_acc.hpp).
+  const bool centre_ok = ds.centre_inclination_valid &&
+                         std::fabs(norm(ds.centre_accel_g) - 1.0f) <= s_.accel_gate_g;
+  for (std::size_t u = 0; u < kUnitCount; ++u) {
+    const AttitudeFix fc = attitude_fix(ds.centre_accel_g, vec(u == kUnitA ? a.mag_mgauss : b.mag_mgauss), 0.0f, s_.limits);
+    if (centre_ok && fc.rig_azimuth_valid()) {
+      unit_[u].angle_rate.push(fc.rig_azimuth_deg, fc.rig_inclination_deg);
+    } else {
+      unit_[u].angle_rate.reset();
+    }
+  }
+  tangential_.step(ds.tangential_y_radps2, ds.tangential_z_radps2, incl);
+  const RatioRates ratios[3] = {tangential_.rates(), unit_[kUnitA].angle_rate.rates(),
+                                unit_[kUnitB].angle_rate.rates()};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const uint32_t af = acc_[i].step(ds.perp_rate_dps, ratios[i], incl);
+    uint32_t f = acc_gap_ ? kSrcGap : 0u;
+    if (af & kAccBelowThreshold) f |= kSrcBelowRateThreshold;
+    if (af & (kAccNoDirection | kAccRatioInvalid)) f |= kSrcNoRatioDirection;
+    if (af & kAccNearVertical) f |= kSrcNearVertical;
+    if (!ds.valid) f |= kSrcBadInput;
+    set(*outs[i], wrap360_deg(acc_[i].azimuth_deg() + s_.declination_deg), f);
+  }
+}
+
+void OrientationCore::update(const ImuInput& a, const ImuInput& b) {
+  ++out_.tick;
+  uint32_t fa_in = 0, fb_in = 0;
+  const bool ok_a = usable(a, fa_in);
+  const bool ok_b = usable(b, fb_in);
+  AttitudeFix fa, fb;
+  update_unit(kUnitA, a, ok_a, fa_in, fa);
+  update_unit(kUnitB, b, ok_b, fb_in, fb);
+  update_dual(ok_a, ok_b, a, b, fa, fb);
+}
+
+}  // namespace fusion

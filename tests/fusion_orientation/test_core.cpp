@@ -1,0 +1,250 @@
+// OrientationCore API: names, single-IMU mode, garbage input, settings, and
+// wrap-around at 0/360 in every source and in the KF innovation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "fusion/orientation.hpp"
+#include "helpers.hpp"
+
+using namespace fusion;
+
+namespace {
+void expect_finite(const OrientationOutput& o) {
+  for (const auto& a : o.azimuth) {
+    ASSERT_TRUE(std::isfinite(a.azimuth_deg));
+    ASSERT_GE(a.azimuth_deg, 0.0f);
+    ASSERT_LT(a.azimuth_deg, 360.0f);
+  }
+  for (const auto& i : o.inclination) {
+    ASSERT_TRUE(std::isfinite(i.inclination_deg));
+    ASSERT_TRUE(std::isfinite(i.mwd_inclination_deg));
+  }
+  for (const KfOutput* k : {&o.kf_a, &o.kf_b}) {
+    ASSERT_TRUE(std::isfinite(k->azimuth_deg));
+    ASSERT_TRUE(std::isfinite(k->inclination_deg));
+    ASSERT_TRUE(std::isfinite(k->var_azimuth_deg2));
+    ASSERT_TRUE(std::isfinite(k->var_inclination_deg2));
+  }
+  for (float v : {o.dual_acc.perp_rate_dps, o.dual_acc.centripetal_radps2, o.dual_acc.tangential_y_radps2,
+                  o.dual_acc.tangential_z_radps2, o.dual_acc.centre_inclination_deg})
+    ASSERT_TRUE(std::isfinite(v));
+  for (const auto& u : o.unit)
+    for (float v : {u.tool_azimuth_deg, u.gravity_toolface_deg, u.magnetic_toolface_deg, u.gyro_inclination_deg,
+                    u.gyro_tool_azimuth_deg, u.field_mgauss, u.gravity_g, u.dip_deg, u.gyro_bias_dps[0],
+                    u.gyro_bias_dps[1], u.gyro_bias_dps[2]})
+      ASSERT_TRUE(std::isfinite(v));
+}
+
+const char* kWrap = R"(
+[scenario]
+name = "wrap"
+kind = "rig"
+duration_s = 30.0
+[rig]
+initial_inclination_deg = 60.0
+initial_azimuth_deg = 350.0
+[[motion]]
+axis = "azimuth"
+start_s = 6.0
+end_s = 12.0
+to = 375.0
+[[motion]]
+axis = "azimuth"
+start_s = 16.0
+end_s = 24.0
+to = 340.0
+)";
+}  // namespace
+
+TEST(Core, SourceNamesAreTheProbeEvalKeys) {
+  const char* expect[] = {"mag_a", "mag_b", "gyro_a", "gyro_b", "acc_tangential", "acc_ratio_a", "acc_ratio_b"};
+  for (std::size_t i = 0; i < kAzimuthSourceCount; ++i)
+    EXPECT_STREQ(name(static_cast<AzimuthSource>(i)), expect[i]);
+  EXPECT_STREQ(name(static_cast<AzimuthSource>(7)), "?");
+  EXPECT_STREQ(name(InclinationSource::acc_a), "acc_a");
+  EXPECT_STREQ(name(InclinationSource::acc_b), "acc_b");
+}
+
+TEST(Core, SettingsAreValidated) {
+  OrientationCore core;
+  OrientationCore::Settings s;
+  EXPECT_EQ(core.init(s), OrientationCore::Status::kOk);
+  s.d_m = 0.0f;
+  s.dt_s = std::numeric_limits<float>::quiet_NaN();
+  s.ratio_window_samples = 1000;
+  EXPECT_EQ(core.init(s), OrientationCore::Status::kSettingsAdjusted);
+  EXPECT_FLOAT_EQ(core.settings().d_m, 0.6f);
+  EXPECT_FLOAT_EQ(core.settings().dt_s, 1.0f / 204.8f);
+  EXPECT_EQ(core.settings().ratio_window_samples, 20u);
+}
+
+TEST(Core, SingleImuModeKeepsTheOtherUnitGoing) {
+  for (int missing = 0; missing < 2; ++missing) {
+    probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 1,
+                              probe::sim::SimOptions::noiseless());
+    OrientationCore core;
+    core.init({});
+    probe::SampleRow row;
+    probe::TruthRow truth;
+    orient_test::ErrStats mag, mag_moving, gyro;  // magnetometers: exact at rest only
+    const AzimuthSource mag_ok = missing ? AzimuthSource::mag_a : AzimuthSource::mag_b;
+    const AzimuthSource gyro_ok = missing ? AzimuthSource::gyro_a : AzimuthSource::gyro_b;
+    const AzimuthSource mag_gone = missing ? AzimuthSource::mag_b : AzimuthSource::mag_a;
+    const AzimuthSource gyro_gone = missing ? AzimuthSource::gyro_b : AzimuthSource::gyro_a;
+    while (!sim.done()) {
+      sim.step(row, truth);
+      const ImuInput a = missing == 0 ? ImuInput{} : orient_test::to_input(row.a);
+      const ImuInput b = missing == 1 ? ImuInput{} : orient_test::to_input(row.b);
+      core.update(a, b);
+      const OrientationOutput& o = core.output();
+      expect_finite(o);
+      EXPECT_FALSE(o[mag_gone].valid);
+      EXPECT_TRUE(o[mag_gone].flags & kSrcUnitMissing);
+      EXPECT_FALSE(o[gyro_gone].valid);
+      for (AzimuthSource s : {AzimuthSource::acc_tangential, AzimuthSource::acc_ratio_a, AzimuthSource::acc_ratio_b}) {
+        EXPECT_FALSE(o[s].valid);
+        EXPECT_TRUE(o[s].flags & kSrcNeedsBothUnits);
+      }
+      EXPECT_FALSE(o.dual_acc.valid);
+      EXPECT_TRUE(o.dual_acc.flags & kSrcNeedsBothUnits);
+      const KfOutput& kf_gone = missing ? o.kf_b : o.kf_a;
+      const KfOutput& kf_ok = missing ? o.kf_a : o.kf_b;
+      EXPECT_FALSE(kf_gone.valid);
+      EXPECT_FALSE(o.inclination[missing ? 1 : 0].valid);
+      EXPECT_TRUE(o.inclination[missing ? 0 : 1].valid);
+      if (o.tick > 1000) {
+        ASSERT_TRUE(o[mag_ok].valid);
+        ASSERT_TRUE(o[gyro_ok].valid);
+        ASSERT_TRUE(kf_ok.valid);
+        const double t = truth.t_s;
+        const bool rest = t < 11.0 || (t > 21.0 && t < 40.0) || t > 50.0;  // 2 s to settle the carried gravity
+        const double em = orient_test::circ_err(o[mag_ok].azimuth_deg, truth.azimuth_deg);
+        if (rest) mag.add(em);
+        else mag_moving.add(em);
+        gyro.add(orient_test::circ_err(o[gyro_ok].azimuth_deg, truth.azimuth_deg));
+      }
+    }
+    std::printf("[single IMU, %c missing] %s max %.4f at rest (%.2f while the arm accelerates its IMU), %s max %.4f deg\n",
+                missing ? 'B' : 'A', name(mag_ok), mag.max_abs, mag_moving.max_abs, name(gyro_ok), gyro.max_abs);
+    EXPECT_LT(mag.max_abs, 0.01);
+    EXPECT_LT(gyro.max_abs, 0.01);
+  }
+}
+
+TEST(Core, UnitDropoutIsFlaggedAsGap) {
+  probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 1,
+                            probe::sim::SimOptions::noiseless());
+  OrientationCore core;
+  core.init({});
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  uint32_t k = 0;
+  bool saw_gap_flag = false;
+  while (!sim.done() && k < 3000) {
+    sim.step(row, truth);
+    ++k;
+    const bool drop = k > 1500 && k <= 1510;
+    core.update(orient_test::to_input(row.a), drop ? ImuInput{} : orient_test::to_input(row.b));
+    const OrientationOutput& o = core.output();
+    expect_finite(o);
+    if (drop) {
+      EXPECT_FALSE(o[AzimuthSource::gyro_b].valid);
+      EXPECT_TRUE(o[AzimuthSource::gyro_b].flags & kSrcHeld);
+      EXPECT_TRUE(o[AzimuthSource::gyro_a].valid);
+    }
+    if (k > 1510) {
+      EXPECT_TRUE(o[AzimuthSource::gyro_b].valid);  // back, with the informational gap bit
+      saw_gap_flag = saw_gap_flag || (o[AzimuthSource::gyro_b].flags & kSrcGap);
+    }
+  }
+  EXPECT_TRUE(saw_gap_flag);
+}
+
+TEST(Core, GarbageInputNeverGivesNaN) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float specials[] = {nan, inf, -inf, 0.0f, 1e30f, -1e30f, 3.4e38f, 1e-38f, -0.0f, 1999.0f, 17.9f, 1.0f};
+  std::mt19937 rng(4242);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(sizeof specials / sizeof specials[0]) - 1);
+  std::uniform_real_distribution<float> any(-2000.0f, 2000.0f);
+  std::bernoulli_distribution coin(0.5), mostly(0.9);
+  OrientationCore::Settings st;
+  st.init_samples = 50;  // start the integrators inside the garbage
+  st.kf_init_samples = 60;
+  OrientationCore core;
+  core.init(st);
+  uint32_t bad_seen = 0, missing_seen = 0;
+  for (int k = 0; k < 20000; ++k) {
+    ImuInput in[2];
+    for (auto& u : in) {
+      u.valid = mostly(rng);
+      for (int i = 0; i < 3; ++i) {
+        u.gyro_dps[i] = coin(rng) ? specials[pick(rng)] : any(rng);
+        u.accel_g[i] = coin(rng) ? specials[pick(rng)] : any(rng) / 100.0f;
+        u.mag_mgauss[i] = coin(rng) ? specials[pick(rng)] : any(rng);
+      }
+      if (k % 7 == 0)  // sometimes plausible all-zero or clean vectors
+        for (int i = 0; i < 3; ++i) u.gyro_dps[i] = u.accel_g[i] = u.mag_mgauss[i] = 0.0f;
+    }
+    core.update(in[0], in[1]);
+    const OrientationOutput& o = core.output();
+    expect_finite(o);
+    if (o[AzimuthSource::mag_a].flags & kSrcBadInput) ++bad_seen;
+    if (o[AzimuthSource::mag_a].flags & kSrcUnitMissing) ++missing_seen;
+    for (const auto& a : o.azimuth)
+      if (a.valid) {
+        ASSERT_TRUE(flags_valid(a.flags));
+      }
+  }
+  EXPECT_GT(bad_seen, 100u);
+  EXPECT_GT(missing_seen, 100u);
+}
+
+TEST(Core, WrapAroundZeroInEverySourceAndTheKf) {
+  // 350 -> 15 -> 340 deg through north, noiseless and with noise (the KF's innovation).
+  for (int noisy = 0; noisy < 2; ++noisy) {
+    const probe::sim::Scenario sc = orient_test::scenario_from_text(kWrap);
+    probe::sim::SimOptions opt = noisy ? probe::sim::SimOptions{} : probe::sim::SimOptions::noiseless();
+    probe::sim::Simulator sim(sc, 9011, opt);
+    const orient_test::MagCal ca = orient_test::MagCal::from(sim.resolved(), 0);
+    const orient_test::MagCal cb = orient_test::MagCal::from(sim.resolved(), 1);
+    OrientationCore core;
+    core.init({});
+    orient_test::ErrStats e[kAzimuthSourceCount], ekf[2], mag_rest[2];
+    probe::SampleRow row;
+    probe::TruthRow truth;
+    while (!sim.done()) {
+      sim.step(row, truth);
+      core.update(orient_test::to_input(row.a, noisy ? &ca : nullptr), orient_test::to_input(row.b, noisy ? &cb : nullptr));
+      const OrientationOutput& o = core.output();
+      if (o.tick <= 1000) continue;
+      for (std::size_t i = 0; i < 4; ++i) e[i].add(orient_test::circ_err(o.azimuth[i].azimuth_deg, truth.azimuth_deg));
+      const double t = truth.t_s;
+      if (t < 6.0 || (t > 14.0 && t < 16.0) || t > 26.0) {
+        mag_rest[0].add(orient_test::circ_err(o.azimuth[0].azimuth_deg, truth.azimuth_deg));
+        mag_rest[1].add(orient_test::circ_err(o.azimuth[1].azimuth_deg, truth.azimuth_deg));
+      }
+      ekf[0].add(orient_test::circ_err(o.kf_a.azimuth_deg, truth.azimuth_deg));
+      ekf[1].add(orient_test::circ_err(o.kf_b.azimuth_deg, truth.azimuth_deg));
+    }
+    std::printf("[wrap 350->15->340, %s] mag_a %.3f mag_b %.3f gyro_a %.3f gyro_b %.3f kf_a %.3f kf_b %.3f (max |err| deg)\n",
+                noisy ? "noise" : "noiseless", e[0].max_abs, e[1].max_abs, e[2].max_abs, e[3].max_abs, ekf[0].max_abs,
+                ekf[1].max_abs);
+    // The magnetometers are exact at rest; moving, their IMU's own acceleration
+    // tilts the gravity used for tilt compensation (physics, not wrap-around).
+    const double tol_mag = noisy ? 8.0 : 2.0, tol_gyro = noisy ? 2.0 : 0.01;
+    EXPECT_LT(e[0].max_abs, tol_mag);
+    EXPECT_LT(e[1].max_abs, tol_mag);
+    EXPECT_LT(e[2].max_abs, tol_gyro);
+    EXPECT_LT(e[3].max_abs, tol_gyro);
+    if (!noisy) {
+      EXPECT_LT(mag_rest[0].max_abs, 0.01);
+      EXPECT_LT(mag_rest[1].max_abs, 0.01);
+    }
+    EXPECT_LT(ekf[0].max_abs, noisy ? 5.0 : 1.0);
+    EXPECT_LT(ekf[1].max_abs, noisy ? 5.0 : 1.0);
+  }
+}
