@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The README's first command: set up, build, simulate the thesis's case 1 on
 # the simulated board (two register-level ADIS16448s), run the firmware loop on
-# it, replay the recorded SPI trace, draw the thesis's sensor figures, and
-# print what the probe saw.
+# it, replay the recorded SPI trace, score every azimuth source and the
+# baseline KFs with probe-eval, draw the thesis's figures, and print what the
+# probe saw.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -25,7 +26,13 @@ else
   echo "replay output DIFFERS from the live run" >&2
   exit 1
 fi
-echo "== plots (thesis Fig 4.1.7-4.1.9) =="
+echo "== probe-eval: every azimuth source and the baseline KFs against the truth =="
+"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --out-dir "$out/eval"
+"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --json >"$out/case1_eval.json"
+echo "== plots (thesis Fig 4.1.7-4.1.9, 4.1.11) =="
+# probe-eval knows the disturbance intervals when it simulates the scenario itself.
+"$bin/probe-eval" --scenario case1 --seed 1001 --out-dir "$out/eval" >/dev/null
+"$bin/probe-plot-eval" --dir "$out/eval" --title "case1 seed 1001"
 "$bin/probe-plot" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --out "$out/plots"
 echo "== first SPI transfers of the trace =="
 "$bin/probe-trace" dump "$out/case1.trc" | head -5

@@ -1,0 +1,111 @@
+// Issue 4's accuracy claims, measured through the whole chain as probe-eval
+// runs it (simulated chips → driver → firmware loop with the simulated
+// probe's committed calibration → fusion), on case1 with noise, seeds
+// 9001–9005 (not the demo's 1001, not used for any training).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "fw_host/run.hpp"
+#include "probe_eval/eval.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+size_t key(const char* name) {
+  for (size_t k = 0; k < probe_eval::kAzimuthKeys.size(); ++k) {
+    if (std::string(probe_eval::kAzimuthKeys[k]) == name) return k;
+  }
+  return 0;
+}
+
+struct EvalRun {
+  probe_eval::EvalResult result;
+  std::vector<probe_eval::TickEstimates> ticks;
+  std::vector<probe::TruthRow> truth;
+};
+
+EvalRun run_case1(uint64_t seed, const std::vector<uint8_t>* blob) {
+  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+  probe::sim::Simulator sim(sc, seed);
+  std::vector<probe::SampleRow> samples(sim.tick_count());
+  EvalRun r;
+  r.truth.resize(sim.tick_count());
+  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], r.truth[k]);
+  std::string err;
+  EXPECT_TRUE(probe_eval::evaluate(samples, r.truth, r.result, err, &r.ticks, blob)) << err;
+  return r;
+}
+
+// Mean signed azimuth error of one key over [t0, t1).
+double mean_error(const EvalRun& r, size_t k, double t0, double t1) {
+  double sum = 0.0;
+  size_t n = 0;
+  for (size_t i = 0; i < r.ticks.size() && i < r.truth.size(); ++i) {
+    const auto& e = r.ticks[i];
+    if (e.t_s < t0 || e.t_s >= t1 || !e.azimuth_valid[k]) continue;
+    double d = static_cast<double>(e.azimuth_deg[k]) - r.truth[i].azimuth_deg;
+    while (d > 180.0) d -= 360.0;
+    while (d <= -180.0) d += 360.0;
+    sum += d;
+    ++n;
+  }
+  return n ? sum / static_cast<double>(n) : 0.0;
+}
+
+TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  for (uint64_t seed = 9001; seed <= 9005; ++seed) {
+    const EvalRun r = run_case1(seed, &blob);
+    const auto& az = r.result.azimuth;
+    const auto rms = [&](const char* k) { return az[key(k)].rms.value_or(1e9); };
+    const auto mx = [&](const char* k) { return az[key(k)].max_abs.value_or(0.0); };
+    std::printf("seed %llu: mag_a %.2f/%.1f mag_b %.2f/%.1f gyro_a %.2f/%.1f gyro_b %.2f/%.1f "
+                "kf_a %.2f/%.1f kf_b %.2f/%.1f (RMS/max deg)\n",
+                static_cast<unsigned long long>(seed), rms("mag_a"), mx("mag_a"), rms("mag_b"), mx("mag_b"),
+                rms("gyro_a"), mx("gyro_a"), rms("gyro_b"), mx("gyro_b"), rms("kf_a"), mx("kf_a"), rms("kf_b"),
+                mx("kf_b"));
+    // The undisturbed IMU A's magnetometer stays at the noise level.
+    EXPECT_LE(rms("mag_a"), 1.5) << seed;
+    // The disturbed IMU B's magnetometer is tens of degrees off under the magnet.
+    EXPECT_GT(mx("mag_b"), 20.0) << seed;
+    // The integrated gyro azimuths drift after the hammer hits (13.6–14.4 s).
+    const size_t ga = key("gyro_a"), gb = key("gyro_b");
+    EXPECT_LT(std::fabs(mean_error(r, ga, 6.0, 13.0)), 1.0) << seed;
+    EXPECT_GT(std::fabs(mean_error(r, ga, 20.0, 40.0)), 3.0) << seed;
+    EXPECT_GT(std::fabs(mean_error(r, gb, 20.0, 40.0)), 2.0) << seed;
+    // The baseline KFs fail as in Fig 4.1.11: kf_a carries the shock error,
+    // kf_b is pulled by the magnet; both worse than at rest before them.
+    const size_t ka = key("kf_a"), kb = key("kf_b");
+    EXPECT_LT(std::fabs(mean_error(r, ka, 6.0, 13.0)), 1.0) << seed;
+    EXPECT_GT(mx("kf_a"), 3.0) << seed;
+    EXPECT_GT(mx("kf_b"), 10.0) << seed;
+    EXPECT_GT(std::fabs(mean_error(r, kb, 43.5, 46.0)), 5.0) << seed;
+    // And the chain stays healthy.
+    EXPECT_EQ(r.result.nan_outputs, 0u);
+    EXPECT_EQ(r.result.crc_errors, 0u);
+    EXPECT_EQ(r.result.dropped_samples, 0u);
+    EXPECT_EQ(r.result.report.calibration, "ok (ellipsoid, units A+B)");
+  }
+}
+
+TEST(EvalCase1, MissingOrCorruptCalibrationIsReportedAndShowsInTheMagnetometer) {
+  const EvalRun none = run_case1(9006, nullptr);
+  EXPECT_EQ(none.result.report.calibration, "missing: identity calibration in use");
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  blob[40] ^= 0x01;  // one bit in unit A's parameters: CRC mismatch
+  const EvalRun corrupt = run_case1(9006, &blob);
+  EXPECT_NE(corrupt.result.report.calibration.find("corrupt"), std::string::npos)
+      << corrupt.result.report.calibration;
+  // Identity calibration leaves the simulated hard/soft iron in: IMU A's
+  // magnetometer azimuth is clearly worse than with its calibration.
+  EXPECT_GT(none.result.azimuth[key("mag_a")].rms.value_or(0.0), 3.0);
+  EXPECT_EQ(none.result.nan_outputs, 0u);
+}
+
+}  // namespace
