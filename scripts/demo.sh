@@ -19,9 +19,9 @@ echo "== firmware on the simulated board =="
 echo "== replaying the recorded SPI trace =="
 "$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" | head -1
 # md_m reaches the probe from the surface, not over SPI, so a trace does not
-# hold it: compare the 21 sensor columns.
-if cmp -s <(cut -d, -f1-21 "$out/case1_fw.csv") <(cut -d, -f1-21 "$out/case1_replay.csv"); then
-  echo "replay output identical to the live run (all sensor columns, every tick)"
+# hold it: compare every other column.
+if cmp -s <(cut -d, -f1-21,23- "$out/case1_fw.csv") <(cut -d, -f1-21,23- "$out/case1_replay.csv"); then
+  echo "replay output identical to the live run (sensors and estimates, every tick)"
 else
   echo "replay output DIFFERS from the live run" >&2
   exit 1
