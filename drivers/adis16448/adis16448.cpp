@@ -222,31 +222,23 @@ bool Adis16448::write_register(uint8_t addr, uint16_t value) {
 
 void Adis16448::fail_bringup(const char* why) {
   ++counters_.bringup_failures;
-  if (why) {
-    last_error_[0] = '\0';
-    append(last_error_, why);
-  }
-  if (bringup_attempts_ < 255) ++bringup_attempts_;
-  if (bringup_attempts_ >= settings_.max_bringup_attempts) {
-    if (!was_failed_) {
-      ++counters_.unit_failures;
-      was_failed_ = true;
-      post(Event::kFailed);
-    }
-    enter(State::kFailed, settings_.failed_retry_us);
-    return;
-  }
-  // Try again from a reset.
-  enter(State::kPowerOn, 0);
+  retry_or_fail(why);
 }
 
 void Adis16448::fail_running(const char* why) {
   ++counters_.reinits;
+  post(Event::kReinit);
+  retry_or_fail(why);
+}
+
+void Adis16448::retry_or_fail(const char* why) {
   if (why) {
     last_error_[0] = '\0';
     append(last_error_, why);
   }
-  post(Event::kReinit);
+  // A re-init from running counts as an attempt too, so a unit that comes up
+  // but keeps failing ends in kFailed (attempts are forgiven after
+  // kGoodSamplesToForgive good samples).
   if (bringup_attempts_ < 255) ++bringup_attempts_;
   if (bringup_attempts_ >= settings_.max_bringup_attempts) {
     if (!was_failed_) {
@@ -257,7 +249,7 @@ void Adis16448::fail_running(const char* why) {
     enter(State::kFailed, settings_.failed_retry_us);
     return;
   }
-  enter(State::kPowerOn, 0);
+  enter(State::kPowerOn, 0);  // try again from a reset
 }
 
 void Adis16448::note_failure() {

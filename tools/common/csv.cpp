@@ -141,6 +141,19 @@ void format_number(std::string& s, double v) {
   s += buf;
 }
 
+// Closing is where a full disk shows: report it with the file's name.
+bool close_file(std::FILE*& f, const std::string& path, CsvError& err) {
+  if (!f) return true;
+  const bool bad = std::ferror(f) != 0;
+  const bool close_bad = std::fclose(f) != 0;
+  f = nullptr;
+  if (bad || close_bad) {
+    err.message = path + ": write error (disk full?)";
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
@@ -275,17 +288,7 @@ void SampleCsvWriter::write(const SampleRow& row, const std::string& extra_cells
   std::fwrite(s.data(), 1, s.size(), f_);
 }
 
-bool SampleCsvWriter::close(CsvError& err) {
-  if (!f_) return true;
-  const bool bad = std::ferror(f_) != 0;
-  const bool close_bad = std::fclose(f_) != 0;
-  f_ = nullptr;
-  if (bad || close_bad) {
-    err.message = path_ + ": write error (disk full?)";
-    return false;
-  }
-  return true;
-}
+bool SampleCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
 
 SampleCsvWriter::~SampleCsvWriter() {
   if (f_) std::fclose(f_);
@@ -316,17 +319,7 @@ void TruthCsvWriter::write(const TruthRow& r) {
   std::fwrite(s.data(), 1, s.size(), f_);
 }
 
-bool TruthCsvWriter::close(CsvError& err) {
-  if (!f_) return true;
-  const bool bad = std::ferror(f_) != 0;
-  const bool close_bad = std::fclose(f_) != 0;
-  f_ = nullptr;
-  if (bad || close_bad) {
-    err.message = path_ + ": write error (disk full?)";
-    return false;
-  }
-  return true;
-}
+bool TruthCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
 
 TruthCsvWriter::~TruthCsvWriter() {
   if (f_) std::fclose(f_);

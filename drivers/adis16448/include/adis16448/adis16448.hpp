@@ -155,6 +155,7 @@ class Adis16448 {
   void enter(State s, uint32_t wait_us);
   void fail_bringup(const char* why);
   void fail_running(const char* why);
+  void retry_or_fail(const char* why);
   void post(Event e);
   bool read_register(uint8_t addr, uint16_t& value, bool twice = true);
   bool write_register(uint8_t addr, uint16_t value);
