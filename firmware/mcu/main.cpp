@@ -162,7 +162,11 @@ void check_firmware_loop(Report& r, hal::Clock& wall) {
   g_bus.attach(1, &g_chip_b);
   firmware::ImuPorts a{&g_bus.device(0), &g_drdy_a, &g_reset_a};
   firmware::ImuPorts b{&g_bus.device(1), &g_drdy_b, &g_reset_b};
-  static firmware::ProbeLoop loop(g_sim_clock, a, b);
+  // The built-in source holds its t = 0 values while the probe boots: the
+  // fusion starts at t = 0, as on the host's simulated board.
+  firmware::LoopSettings settings;
+  settings.fusion_start_ns = 0;
+  static firmware::ProbeLoop loop(g_sim_clock, a, b, settings);
 
   const int64_t w0 = wall.now_ns();
   r.check(loop.bring_up() == 2, "firmware: both IMUs up on the simulated bus");
