@@ -1,0 +1,396 @@
+// probe-surface run as a binary: a byte stream built with the comms encoder
+// (telemetry, survey, status, event, garbage and one corrupted frame) is
+// decoded from a plain file and from a pty; CSV rows must equal the encoded
+// values, the WITS Level 0 output must match byte for byte.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <pty.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "comms/frame.hpp"
+#include "comms/messages.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Bytes = std::vector<uint8_t>;
+
+const char* const kBin = PROBE_SURFACE_BIN;
+
+template <class M>
+void append(comms::FrameSender& tx, const M& m, Bytes& out) {
+  uint8_t buf[comms::kMaxWireFrame];
+  const auto r = comms::encode_message(tx, m, buf, sizeof buf);
+  ASSERT_TRUE(r.ok());
+  out.insert(out.end(), buf, buf + r.size);
+}
+
+comms::Telemetry telemetry(int i, uint32_t flags) {
+  comms::Telemetry t;
+  t.t_us = 1'000'000'000ull + static_cast<uint64_t>(i) * 39'062ull;
+  t.tick = static_cast<uint32_t>(8 * i);
+  t.azimuth_deg = 12.345f + static_cast<float>(i);
+  t.inclination_deg = 7.0625f + 0.1f * static_cast<float>(i);
+  t.gravity_toolface_deg = 123.45f;
+  t.magnetic_toolface_deg = 301.7f - static_cast<float>(i);
+  t.rate_dps[0] = -0.125f;
+  t.rate_dps[1] = 1.0e-3f * static_cast<float>(i);
+  t.rate_dps[2] = 33.3f;
+  for (int k = 0; k < comms::kAzimuthSources; ++k)
+    t.weight[k] = 1.0f / 7.0f + 0.01f * static_cast<float>(k - 3);
+  t.slf_azimuth_deg = 12.3f + static_cast<float>(i);
+  t.flags = flags;
+  return t;
+}
+
+constexpr uint32_t kTelFlags = comms::health::kImuAValid | comms::health::kImuBValid |
+                               comms::health::kAzimuthValid | comms::health::kInclinationValid;
+
+comms::Survey survey_a() {
+  comms::Survey s;
+  s.t_us = 1'100'000'000ull;
+  s.station = 1;
+  s.md_m = 1000.0f;
+  s.inclination_deg = 10.0f;
+  s.azimuth_deg = 45.0f;
+  s.north_m = 50.25f;
+  s.east_m = 60.5f;
+  s.tvd_m = 990.75f;
+  s.gtotal_g = 1.0005f;
+  s.btotal_mgauss = 561.0f;
+  s.dip_deg = 73.2f;
+  s.gtotal_qc = comms::QcVerdict::kPass;
+  s.btotal_qc = comms::QcVerdict::kPass;
+  s.dip_qc = comms::QcVerdict::kFail;
+  s.flags = comms::survey_flags::kPositionValid | comms::survey_flags::kTrueAzimuth;
+  return s;
+}
+
+comms::Survey survey_b() {
+  comms::Survey s;
+  s.t_us = 1'200'000'000ull;
+  s.station = 2;
+  s.md_m = 1030.0f;
+  s.inclination_deg = 13.0f;
+  s.azimuth_deg = 45.0f;
+  s.gtotal_g = 0.999f;
+  s.btotal_mgauss = 560.0f;
+  s.dip_deg = 73.3f;
+  s.flags = comms::survey_flags::kRequested;  // magnetic azimuth, no position
+  return s;
+}
+
+struct Stream {
+  Bytes bytes;
+  std::vector<std::pair<uint16_t, comms::Telemetry>> telemetry;  ///< the ones that arrive intact
+};
+
+/// garbage | tel 0..2 | survey A | garbage | corrupted tel | status | event |
+/// tel (inclination not valid) | survey B | tel
+Stream build_stream() {
+  Stream s;
+  comms::FrameSender tx;
+  auto tel = [&](int i, uint32_t flags) {
+    const uint16_t seq = tx.next_seq();
+    const auto t = telemetry(i, flags);
+    append(tx, t, s.bytes);
+    s.telemetry.emplace_back(seq, t);
+  };
+  // Line noise before the first frame, ended by a delimiter: a COBS error.
+  for (const uint8_t b : {uint8_t{0x11}, uint8_t{0x22}, uint8_t{0x33}, uint8_t{0x00}}) s.bytes.push_back(b);
+  for (int i = 0; i < 3; ++i) tel(i, kTelFlags);
+  append(tx, survey_a(), s.bytes);
+  s.bytes.push_back(0x00);  // idle fill: not an error
+  s.bytes.push_back(0x00);
+  {
+    // One telemetry frame damaged on the line: one byte changed (never to 0x00).
+    Bytes frame;
+    append(tx, telemetry(3, kTelFlags), frame);
+    uint8_t& b = frame[40];
+    b = static_cast<uint8_t>(b ^ (b != 0x5A ? 0x5Au : 0x33u));
+    s.bytes.insert(s.bytes.end(), frame.begin(), frame.end());
+  }
+  comms::Status st;
+  st.t_us = 1'150'000'000ull;
+  st.ticks = 12345;
+  st.temp_c[0] = 85.5f;
+  st.temp_c[1] = 86.0f;
+  comms::set_text(st.build_version, "0.1.0-test");
+  append(tx, st, s.bytes);
+  comms::Event ev;
+  ev.t_us = 1'160'000'000ull;
+  ev.kind = comms::EventKind::kUnitFailed;
+  ev.unit = 1;
+  ev.code = 7;
+  comms::set_text(ev.text, "drdy timeout");
+  append(tx, ev, s.bytes);
+  tel(4, comms::health::kImuAValid | comms::health::kSingleImu);
+  append(tx, survey_b(), s.bytes);
+  tel(5, kTelFlags | comms::health::kShock);
+  return s;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("probe_surface_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void write_file(const fs::path& p, const Bytes& b) {
+  std::ofstream f(p, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream ss(text);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+/// Run the binary with `args`; stdout/stderr land in dir/stdout, dir/stderr.
+int run(const fs::path& dir, const std::string& args) {
+  const std::string cmd = std::string("'") + kBin + "' " + args + " >'" + (dir / "stdout").string() +
+                          "' 2>'" + (dir / "stderr").string() + "' </dev/null";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+float f(const std::string& s) { return std::strtof(s.c_str(), nullptr); }
+
+void check_telemetry_csv(const std::string& csv, const Stream& s) {
+  const auto rows = lines(csv);
+  ASSERT_EQ(rows.size(), 1 + s.telemetry.size()) << csv;
+  EXPECT_EQ(rows[0],
+            "seq,t_us,tick,azimuth_deg,inclination_deg,gravity_toolface_deg,magnetic_toolface_deg,"
+            "rate_x_dps,rate_y_dps,rate_z_dps,w_mag_a,w_mag_b,w_gyro_a,w_gyro_b,w_acc_tangential,"
+            "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health");
+  for (size_t r = 0; r < s.telemetry.size(); ++r) {
+    const auto& [seq, t] = s.telemetry[r];
+    const auto c = split(rows[r + 1]);
+    ASSERT_EQ(c.size(), 20u) << rows[r + 1];
+    EXPECT_EQ(std::stoul(c[0]), seq);
+    EXPECT_EQ(std::stoull(c[1]), t.t_us);
+    EXPECT_EQ(std::stoul(c[2]), t.tick);
+    EXPECT_EQ(f(c[3]), t.azimuth_deg);
+    EXPECT_EQ(f(c[4]), t.inclination_deg);
+    EXPECT_EQ(f(c[5]), t.gravity_toolface_deg);
+    EXPECT_EQ(f(c[6]), t.magnetic_toolface_deg);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(f(c[7 + static_cast<size_t>(k)]), t.rate_dps[k]);
+    for (int k = 0; k < comms::kAzimuthSources; ++k)
+      EXPECT_EQ(f(c[10 + static_cast<size_t>(k)]), t.weight[k]);
+    EXPECT_EQ(f(c[17]), t.slf_azimuth_deg);
+    EXPECT_EQ(std::stoul(c[18]), t.flags);
+  }
+}
+
+TEST(ProbeSurface, FileStreamDecodesEveryIntactFrame) {
+  const auto dir = temp_dir("file");
+  const Stream s = build_stream();
+  write_file(dir / "stream.bin", s.bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --csv '" + (dir / "tel.csv").string() +
+                         "' --surveys '" + (dir / "surveys.csv").string() + "' --wits0 '" +
+                         (dir / "out.wits").string() + "'"),
+            0)
+      << read_file(dir / "stderr");
+  ASSERT_EQ(s.telemetry.size(), 5u);
+  check_telemetry_csv(read_file(dir / "tel.csv"), s);
+
+  // Health flags by name; the frames after the corrupted one decode.
+  const auto rows = lines(read_file(dir / "tel.csv"));
+  EXPECT_EQ(split(rows[1]).back(), "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid");
+  EXPECT_EQ(split(rows[4]).back(), "imu_a_valid|single_imu");
+  EXPECT_EQ(split(rows[5]).back(), "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid|shock");
+
+  // Summary (stdout is not a terminal): the garbage (COBS) and the corrupted
+  // frame are counted, the corrupted frame's sequence number is one gap.
+  const std::string out = read_file(dir / "stdout");
+  EXPECT_NE(out.find("frames ok 9, bad 2 ("), std::string::npos) << out;
+  EXPECT_NE(out.find("cobs "), std::string::npos) << out;
+  EXPECT_NE(out.find("seq gaps 1 (missed 1, backwards 0)"), std::string::npos) << out;
+  EXPECT_NE(out.find("messages: telemetry 5, survey 2, status 1, event 1, ack 0, nack 0, malformed 0, unknown 0"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("event: unit-failed unit B code 7 \"drdy timeout\""), std::string::npos) << out;
+  EXPECT_NE(out.find("status: build 0.1.0-test, ticks 12345"), std::string::npos) << out;
+  EXPECT_EQ(read_file(dir / "stderr"), "");
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurface, Wits0RecordsForKnownSurveys) {
+  const auto dir = temp_dir("wits");
+  const Stream s = build_stream();
+  write_file(dir / "stream.bin", s.bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --wits0 '" + (dir / "out.wits").string() + "'"), 0);
+  // A: position valid, true azimuth (0715), toolface from the telemetry before
+  // it, first station (no DLS). B: magnetic azimuth (0714), no position, the
+  // telemetry before it has no valid inclination (no 0717), DLS 3°/30 m.
+  EXPECT_EQ(read_file(dir / "out.wits"),
+            "&&\r\n"
+            "07081000.00\r\n"
+            "0709990.75\r\n"
+            "071310.00\r\n"
+            "071545.00\r\n"
+            "0717123.45\r\n"
+            "071850.25\r\n"
+            "071960.50\r\n"
+            "!!\r\n"
+            "&&\r\n"
+            "07081030.00\r\n"
+            "071313.00\r\n"
+            "071445.00\r\n"
+            "07203.00\r\n"
+            "!!\r\n");
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurface, SurveyCsv) {
+  const auto dir = temp_dir("surveys");
+  const Stream s = build_stream();
+  write_file(dir / "stream.bin", s.bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --surveys '" + (dir / "s.csv").string() + "'"), 0);
+  const auto rows = lines(read_file(dir / "s.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0],
+            "seq,t_us,station,md_m,inclination_deg,azimuth_deg,azimuth_ref,north_m,east_m,tvd_m,"
+            "gtotal_g,btotal_mgauss,dip_deg,gtotal_qc,btotal_qc,dip_qc,requested,dls_deg_30m");
+  const auto a = split(rows[1]);
+  ASSERT_EQ(a.size(), 18u);
+  EXPECT_EQ(a[0], "3");
+  EXPECT_EQ(a[2], "1");
+  EXPECT_EQ(f(a[3]), 1000.0f);
+  EXPECT_EQ(a[6], "true");
+  EXPECT_EQ(f(a[7]), 50.25f);
+  EXPECT_EQ(f(a[8]), 60.5f);
+  EXPECT_EQ(f(a[9]), 990.75f);
+  EXPECT_EQ(f(a[10]), 1.0005f);
+  EXPECT_EQ(a[13], "pass");
+  EXPECT_EQ(a[15], "fail");
+  EXPECT_EQ(a[16], "0");
+  EXPECT_EQ(a[17], "");
+  const auto b = split(rows[2]);
+  ASSERT_EQ(b.size(), 18u);
+  EXPECT_EQ(b[6], "magnetic");
+  EXPECT_EQ(b[7], "");
+  EXPECT_EQ(b[8], "");
+  EXPECT_EQ(b[9], "");
+  EXPECT_EQ(b[13], "not-checked");
+  EXPECT_EQ(b[16], "1");
+  EXPECT_EQ(b[17], "3.0000");
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurface, Pty) {
+  const auto dir = temp_dir("pty");
+  const Stream s = build_stream();
+  int master = -1, slave = -1;
+  char name[256] = {};
+  ASSERT_EQ(::openpty(&master, &slave, name, nullptr, nullptr), 0);
+  // Raw before any byte arrives, so the line discipline changes nothing.
+  termios tio{};
+  ASSERT_EQ(::tcgetattr(slave, &tio), 0);
+  ::cfmakeraw(&tio);
+  ASSERT_EQ(::tcsetattr(slave, TCSANOW, &tio), 0);
+
+  const std::string out = (dir / "stdout").string();
+  const std::string csv = (dir / "tel.csv").string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO);
+    ::close(master);
+    ::close(slave);
+    ::execl(kBin, kBin, "--in", name, "--duration", "1", "--baud", "115200", "--csv", csv.c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Bytes in small chunks, as a line delivers them.
+  for (size_t i = 0; i < s.bytes.size(); i += 37) {
+    const size_t n = std::min<size_t>(37, s.bytes.size() - i);
+    ASSERT_EQ(::write(master, s.bytes.data() + i, n), static_cast<ssize_t>(n));
+    ::usleep(2000);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ::close(master);
+  ::close(slave);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << read_file(out);
+  check_telemetry_csv(read_file(csv), s);
+  const std::string text = read_file(out);
+  EXPECT_NE(text.find("frames ok 9, bad 2 ("), std::string::npos) << text;
+  EXPECT_NE(text.find("seq gaps 1 (missed 1, backwards 0)"), std::string::npos) << text;
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurface, Errors) {
+  const auto dir = temp_dir("errors");
+  EXPECT_EQ(run(dir, "--in '" + (dir / "missing.bin").string() + "'"), 1);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: cannot open " + (dir / "missing.bin").string() + ": No such file or directory\n");
+
+  EXPECT_EQ(run(dir, "--in '" + dir.string() + "'"), 1);
+  EXPECT_EQ(lines(read_file(dir / "stderr")).size(), 1u);
+
+  write_file(dir / "empty.bin", {});
+  EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "' --csv /nonexistent-dir/x.csv"), 1);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: cannot write /nonexistent-dir/x.csv: No such file or directory\n");
+
+  EXPECT_EQ(run(dir, "--csv x.csv"), 2);
+  EXPECT_EQ(lines(read_file(dir / "stderr")).size(), 1u);
+  EXPECT_EQ(run(dir, "--in x --bogus"), 2);
+  EXPECT_EQ(lines(read_file(dir / "stderr")).size(), 1u);
+  EXPECT_EQ(run(dir, "--in x --baud 1234"), 2);
+  EXPECT_NE(read_file(dir / "stderr").find("1234 is not a supported rate"), std::string::npos);
+
+  EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "' --send 'set-md 1234.5'"), 3);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: --send 'set-md 1234.5': not supported yet (the probe does not listen "
+            "for commands in this build)\n");
+
+  // An empty recording is not an error: nothing decoded.
+  EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "'"), 0);
+  EXPECT_NE(read_file(dir / "stdout").find("frames ok 0, bad 0"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,527 @@
+// probe-surface: decodes the probe's RS485 up-link at the surface (DESIGN.md §6, contract).
+//   probe-surface --in PATH [--csv OUT.csv] [--surveys OUT.csv] [--wits0 OUT] [--send CMD]
+//                 [--baud N] [--duration S]
+// PATH is a plain file (a recorded byte stream, read to EOF), a FIFO, a pty or a
+// serial device (raw 8N1 at --baud, read until --duration, SIGINT or hang-up).
+// Output formats: README.md. Every failure is one line on stderr and a non-zero
+// exit: 1 file or device problem, 2 bad arguments, 3 --send (not supported yet).
+#include <CLI/CLI.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <optional>
+#include <string>
+
+#include "comms/frame.hpp"
+#include "comms/messages.hpp"
+#include "fusion/wellpath.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadFile = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitUnsupported = 3;
+
+volatile sig_atomic_t g_stop = 0;
+void on_sigint(int) { g_stop = 1; }
+
+std::string one_line(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+void fail_line(const std::string& msg) {
+  std::fprintf(stderr, "probe-surface: %s\n", one_line(msg).c_str());
+}
+
+double d(float v) { return static_cast<double>(v); }
+
+std::optional<speed_t> baud_constant(long baud) {
+  switch (baud) {
+    case 9600: return B9600;
+    case 19200: return B19200;
+    case 38400: return B38400;
+    case 57600: return B57600;
+    case 115200: return B115200;
+    case 230400: return B230400;
+    case 460800: return B460800;
+    case 921600: return B921600;
+    default: return std::nullopt;
+  }
+}
+
+const char* qc_name(comms::QcVerdict v) {
+  switch (v) {
+    case comms::QcVerdict::kNotChecked: return "not-checked";
+    case comms::QcVerdict::kPass: return "pass";
+    case comms::QcVerdict::kFail: return "fail";
+  }
+  return "?";
+}
+
+/// health:: bit names in bit order (README.md "Telemetry CSV").
+constexpr const char* kHealthNames[] = {
+    "imu_a_valid", "imu_b_valid",         "single_imu",  "azimuth_valid", "inclination_valid",
+    "mag_disturbed", "shock",             "true_azimuth", "position_valid", "calibration_missing",
+    "calibrating", "overrun",             "imu_crc_errors", "non_finite_guarded",
+};
+static_assert(sizeof kHealthNames / sizeof kHealthNames[0] == 14);
+
+std::string health_text(uint32_t flags) {
+  std::string s;
+  for (unsigned bit = 0; bit < 14; ++bit) {
+    if ((flags & (1u << bit)) == 0) continue;
+    if (!s.empty()) s += '|';
+    s += kHealthNames[bit];
+  }
+  return s;
+}
+
+/// An output file; write errors are sticky and reported at close().
+class OutFile {
+ public:
+  bool open(const std::string& path) {
+    path_ = path;
+    f_ = std::fopen(path.c_str(), "wb");
+    return f_ != nullptr;
+  }
+  explicit operator bool() const { return f_ != nullptr; }
+  FILE* get() const { return f_; }
+  const std::string& path() const { return path_; }
+  /// False (errno set) when any write or the close failed.
+  bool close() {
+    if (f_ == nullptr) return true;
+    const bool bad = std::ferror(f_) != 0;
+    const int saved = errno;
+    const bool close_ok = std::fclose(f_) == 0;
+    f_ = nullptr;
+    if (bad) errno = saved;
+    return !bad && close_ok;
+  }
+  ~OutFile() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+
+ private:
+  FILE* f_ = nullptr;
+  std::string path_;
+};
+
+struct Counts {
+  uint32_t telemetry = 0, survey = 0, status = 0, event = 0, ack = 0, nack = 0;
+  uint32_t malformed = 0;  ///< good frame, payload does not parse as its message id
+  uint32_t unknown = 0;    ///< good frame with an id that is not an up-link message
+};
+
+class Decoder {
+ public:
+  OutFile csv, surveys, wits;
+
+  void start_files() {
+    if (csv) {
+      std::fputs(
+          "seq,t_us,tick,azimuth_deg,inclination_deg,gravity_toolface_deg,magnetic_toolface_deg,"
+          "rate_x_dps,rate_y_dps,rate_z_dps,w_mag_a,w_mag_b,w_gyro_a,w_gyro_b,w_acc_tangential,"
+          "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health\n",
+          csv.get());
+    }
+    if (surveys) {
+      std::fputs(
+          "seq,t_us,station,md_m,inclination_deg,azimuth_deg,azimuth_ref,north_m,east_m,tvd_m,"
+          "gtotal_g,btotal_mgauss,dip_deg,gtotal_qc,btotal_qc,dip_qc,requested,dls_deg_30m\n",
+          surveys.get());
+    }
+  }
+
+  void push(const uint8_t* data, size_t n) {
+    rx_.feed(data, n, [this](const comms::FrameView& f) { on_frame(f); });
+  }
+
+  const comms::RxCounters& rx() const { return rx_.counters(); }
+  const Counts& counts() const { return counts_; }
+
+  /// A few lines: link quality and the latest values. `lines` gets the count.
+  std::string view() const {
+    const auto& c = rx_.counters();
+    char buf[512];
+    std::string s;
+    std::snprintf(buf, sizeof buf,
+                  "link: %u bytes, frames ok %u, bad %u (cobs %u, crc %u, length %u, version %u, "
+                  "overflow %u), seq gaps %u (missed %u, backwards %u)\n",
+                  c.bytes, c.frames_ok, c.bad_frames(), c.cobs_errors, c.crc_errors,
+                  c.length_errors, c.version_errors, c.overflow_errors, c.seq_gaps,
+                  c.frames_missed, c.seq_backwards);
+    s += buf;
+    std::snprintf(buf, sizeof buf,
+                  "messages: telemetry %u, survey %u, status %u, event %u, ack %u, nack %u, "
+                  "malformed %u, unknown %u\n",
+                  counts_.telemetry, counts_.survey, counts_.status, counts_.event, counts_.ack,
+                  counts_.nack, counts_.malformed, counts_.unknown);
+    s += buf;
+    if (have_tel_) {
+      const auto& t = tel_;
+      std::snprintf(buf, sizeof buf,
+                    "telemetry: t %.3f s, azimuth %.2f deg, inclination %.2f deg, gtf %.2f deg, "
+                    "mtf %.2f deg, rates %.2f %.2f %.2f dps, flags 0x%04X %s\n",
+                    static_cast<double>(t.t_us) * 1e-6, d(t.azimuth_deg), d(t.inclination_deg),
+                    d(t.gravity_toolface_deg), d(t.magnetic_toolface_deg), d(t.rate_dps[0]),
+                    d(t.rate_dps[1]), d(t.rate_dps[2]), static_cast<unsigned>(t.flags),
+                    health_text(t.flags).c_str());
+    } else {
+      std::snprintf(buf, sizeof buf, "telemetry: none yet\n");
+    }
+    s += buf;
+    if (have_survey_) {
+      const auto& v = survey_;
+      std::snprintf(buf, sizeof buf,
+                    "survey: station %u, md %.2f m, inclination %.2f deg, azimuth %.2f deg, "
+                    "gtotal %.4f g (%s), btotal %.1f mgauss (%s), dip %.2f deg (%s)\n",
+                    static_cast<unsigned>(v.station), d(v.md_m), d(v.inclination_deg),
+                    d(v.azimuth_deg), d(v.gtotal_g), qc_name(v.gtotal_qc), d(v.btotal_mgauss),
+                    qc_name(v.btotal_qc), d(v.dip_deg), qc_name(v.dip_qc));
+      s += buf;
+    }
+    if (have_status_) {
+      const auto& st = status_;
+      std::snprintf(buf, sizeof buf,
+                    "status: build %s, ticks %u, overruns %u, imu crc errors %u/%u, temp %.1f/%.1f C, "
+                    "probe rx bad %u, tx dropped %u\n",
+                    st.build_version, st.ticks, st.overruns, st.imu[0].crc_errors,
+                    st.imu[1].crc_errors, d(st.temp_c[0]), d(st.temp_c[1]), st.rx_bad_frames,
+                    st.tx_frames_dropped);
+      s += buf;
+    }
+    if (have_event_) {
+      std::snprintf(buf, sizeof buf, "event: %s unit %s code %u \"%s\" at %.3f s\n",
+                    comms::to_string(event_.kind),
+                    event_.unit == 0 ? "A" : (event_.unit == 1 ? "B" : "-"),
+                    static_cast<unsigned>(event_.code), event_.text,
+                    static_cast<double>(event_.t_us) * 1e-6);
+      s += buf;
+    }
+    return s;
+  }
+
+ private:
+  void on_frame(const comms::FrameView& f) {
+    using comms::MessageId;
+    switch (static_cast<MessageId>(f.message_id)) {
+      case MessageId::kTelemetry: {
+        comms::Telemetry t;
+        if (!comms::parse_message(f, t)) break;
+        ++counts_.telemetry;
+        tel_ = t;
+        have_tel_ = true;
+        write_telemetry(f.seq, t);
+        return;
+      }
+      case MessageId::kSurvey: {
+        comms::Survey v;
+        if (!comms::parse_message(f, v)) break;
+        ++counts_.survey;
+        on_survey(f.seq, v);
+        return;
+      }
+      case MessageId::kStatus: {
+        comms::Status st;
+        if (!comms::parse_message(f, st)) break;
+        ++counts_.status;
+        status_ = st;
+        have_status_ = true;
+        return;
+      }
+      case MessageId::kEvent: {
+        comms::Event e;
+        if (!comms::parse_message(f, e)) break;
+        ++counts_.event;
+        event_ = e;
+        have_event_ = true;
+        return;
+      }
+      case MessageId::kAck: {
+        comms::Ack a;
+        if (!comms::parse_message(f, a)) break;
+        ++counts_.ack;
+        return;
+      }
+      case MessageId::kNack: {
+        comms::Nack n;
+        if (!comms::parse_message(f, n)) break;
+        ++counts_.nack;
+        return;
+      }
+      default:
+        ++counts_.unknown;
+        return;
+    }
+    ++counts_.malformed;
+  }
+
+  void write_telemetry(uint16_t seq, const comms::Telemetry& t) {
+    if (!csv) return;
+    FILE* o = csv.get();
+    std::fprintf(o, "%u,%llu,%u", static_cast<unsigned>(seq),
+                 static_cast<unsigned long long>(t.t_us), t.tick);
+    const float fields[] = {t.azimuth_deg,     t.inclination_deg, t.gravity_toolface_deg,
+                            t.magnetic_toolface_deg, t.rate_dps[0], t.rate_dps[1],
+                            t.rate_dps[2],     t.weight[0],       t.weight[1],
+                            t.weight[2],       t.weight[3],       t.weight[4],
+                            t.weight[5],       t.weight[6],       t.slf_azimuth_deg};
+    for (float v : fields) std::fprintf(o, ",%.9g", d(v));  // %.9g: the float round-trips
+    std::fprintf(o, ",%u,%s\n", t.flags, health_text(t.flags).c_str());
+  }
+
+  void on_survey(uint16_t seq, const comms::Survey& v) {
+    namespace wp = fusion::wellpath;
+    // DLS by minimum curvature from the previous station (none for the first,
+    // or when the depth did not increase).
+    std::optional<double> dls;
+    const wp::StationD here{d(v.md_m), d(v.inclination_deg), d(v.azimuth_deg)};
+    if (have_survey_) {
+      const wp::StationD prev{d(survey_.md_m), d(survey_.inclination_deg), d(survey_.azimuth_deg)};
+      wp::Step<double> step;
+      if (wp::step(wp::Method::kMinimumCurvature, prev, here, step) == wp::Status::kOk)
+        dls = step.dls_deg_30m;
+    }
+    survey_ = v;
+    have_survey_ = true;
+    const bool position = (v.flags & comms::survey_flags::kPositionValid) != 0;
+    const bool true_azi = (v.flags & comms::survey_flags::kTrueAzimuth) != 0;
+
+    if (surveys) {
+      FILE* o = surveys.get();
+      std::fprintf(o, "%u,%llu,%u,%.9g,%.9g,%.9g,%s,", static_cast<unsigned>(seq),
+                   static_cast<unsigned long long>(v.t_us), static_cast<unsigned>(v.station),
+                   d(v.md_m), d(v.inclination_deg), d(v.azimuth_deg), true_azi ? "true" : "magnetic");
+      if (position)
+        std::fprintf(o, "%.9g,%.9g,%.9g,", d(v.north_m), d(v.east_m), d(v.tvd_m));
+      else
+        std::fputs(",,,", o);
+      std::fprintf(o, "%.9g,%.9g,%.9g,%s,%s,%s,%d,", d(v.gtotal_g), d(v.btotal_mgauss),
+                   d(v.dip_deg), qc_name(v.gtotal_qc), qc_name(v.btotal_qc), qc_name(v.dip_qc),
+                   (v.flags & comms::survey_flags::kRequested) != 0 ? 1 : 0);
+      if (dls) std::fprintf(o, "%.4f", *dls);
+      std::fputc('\n', o);
+    }
+
+    if (wits) {
+      FILE* o = wits.get();
+      std::fputs("&&\r\n", o);
+      std::fprintf(o, "0708%.2f\r\n", d(v.md_m));
+      if (position) std::fprintf(o, "0709%.2f\r\n", d(v.tvd_m));
+      std::fprintf(o, "0713%.2f\r\n", d(v.inclination_deg));
+      std::fprintf(o, "%s%.2f\r\n", true_azi ? "0715" : "0714", d(v.azimuth_deg));
+      // The survey message has no toolface: the latest telemetry's gravity
+      // toolface, when that telemetry had a valid inclination.
+      if (have_tel_ && (tel_.flags & comms::health::kInclinationValid) != 0)
+        std::fprintf(o, "0717%.2f\r\n", d(tel_.gravity_toolface_deg));
+      if (position) {
+        std::fprintf(o, "0718%.2f\r\n", d(v.north_m));
+        std::fprintf(o, "0719%.2f\r\n", d(v.east_m));
+      }
+      if (dls) std::fprintf(o, "0720%.2f\r\n", *dls);
+      std::fputs("!!\r\n", o);
+      std::fflush(o);  // rig software may tail the file
+    }
+  }
+
+  comms::FrameReceiver rx_;
+  Counts counts_;
+  comms::Telemetry tel_{};
+  comms::Survey survey_{};
+  comms::Status status_{};
+  comms::Event event_{};
+  bool have_tel_ = false, have_survey_ = false, have_status_ = false, have_event_ = false;
+};
+
+/// Redraws the live view in place (stdout is a terminal).
+class LiveView {
+ public:
+  void draw(const std::string& text) {
+    if (lines_ > 0) std::printf("\x1b[%dA\x1b[J", lines_);
+    // Auto-wrap off while drawing: a long line stays one line, so moving
+    // up by the line count returns to the top of the view.
+    std::fputs("\x1b[?7l", stdout);
+    std::fputs(text.c_str(), stdout);
+    std::fputs("\x1b[?7h", stdout);
+    std::fflush(stdout);
+    lines_ = static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+  }
+
+ private:
+  int lines_ = 0;
+};
+
+int run(const std::string& in_path, long baud, double duration_s, Decoder& dec) {
+  const int fd = ::open(in_path.c_str(), O_RDONLY | O_NOCTTY);
+  if (fd < 0) {
+    fail_line("cannot open " + in_path + ": " + std::strerror(errno));
+    return kExitBadFile;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    fail_line(in_path + " is a directory, not a byte stream");
+    ::close(fd);
+    return kExitBadFile;
+  }
+  const bool tty = ::isatty(fd) == 1;
+  // A FIFO, socket or device is polled (live view, --duration, Ctrl-C);
+  // a regular file is read straight to EOF.
+  const bool polled = !S_ISREG(st.st_mode);
+  if (tty) {
+    termios tio{};
+    if (::tcgetattr(fd, &tio) != 0) {
+      fail_line("cannot read the line settings of " + in_path + ": " + std::strerror(errno));
+      ::close(fd);
+      return kExitBadFile;
+    }
+    ::cfmakeraw(&tio);
+    tio.c_cflag |= CREAD | CLOCAL;
+    tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS);
+    tio.c_cc[VMIN] = 0;
+    tio.c_cc[VTIME] = 0;
+    const speed_t speed = *baud_constant(baud);
+    // TCSANOW: keep bytes already waiting in the input queue.
+    if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0 ||
+        ::tcsetattr(fd, TCSANOW, &tio) != 0) {
+      fail_line("cannot set " + in_path + " to raw 8N1 at " + std::to_string(baud) +
+                " baud: " + std::strerror(errno));
+      ::close(fd);
+      return kExitBadFile;
+    }
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocked read/poll returns on Ctrl-C
+  ::sigaction(SIGINT, &sa, nullptr);
+
+  const bool live = ::isatty(STDOUT_FILENO) == 1;
+  LiveView view;
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  auto next_draw = start;
+  const bool timed = duration_s > 0.0;
+  const auto deadline = start + std::chrono::duration_cast<clock::duration>(
+                                    std::chrono::duration<double>(timed ? duration_s : 0.0));
+  uint8_t buf[4096];
+  int rc = kExitOk;
+  while (g_stop == 0) {
+    const auto now = clock::now();
+    if (timed && now >= deadline) break;
+    if (live && now >= next_draw) {
+      view.draw(dec.view());
+      next_draw = now + std::chrono::seconds(1);
+    }
+    if (polled || timed) {
+      auto until = live ? next_draw : now + std::chrono::milliseconds(200);
+      if (timed) until = std::min(until, deadline);
+      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count();
+      pollfd p{fd, POLLIN, 0};
+      const int pr = ::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 1)));
+      if (pr < 0) {
+        if (errno == EINTR) continue;
+        fail_line("cannot poll " + in_path + ": " + std::strerror(errno));
+        rc = kExitBadFile;
+        break;
+      }
+      if (pr == 0) continue;
+    }
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n > 0) {
+      dec.push(buf, static_cast<size_t>(n));
+      continue;
+    }
+    if (n == 0) break;  // end of file, or a tty that hung up (VMIN 0 after poll said readable)
+    if (errno == EINTR || errno == EAGAIN) continue;
+    if (tty && errno == EIO) break;  // pty master closed: the peer is gone
+    fail_line("cannot read " + in_path + ": " + std::strerror(errno));
+    rc = kExitBadFile;
+    break;
+  }
+  ::close(fd);
+  if (live) {
+    view.draw(dec.view());
+  } else {
+    std::fputs(dec.view().c_str(), stdout);
+  }
+  std::fflush(stdout);
+  return rc;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"probe-surface: decode the probe's RS485 up-link at the surface (live view, CSV, WITS Level 0)"};
+  std::string in_path, csv_path, surveys_path, wits_path, send_cmd;
+  long baud = 115200;
+  double duration_s = 0.0;
+  app.add_option("--in", in_path, "recorded byte stream (file), FIFO, pty or serial device")->required();
+  app.add_option("--csv", csv_path, "telemetry CSV, one row per telemetry frame");
+  app.add_option("--surveys", surveys_path, "survey CSV, one row per survey frame");
+  app.add_option("--wits0", wits_path, "WITS Level 0 record-07 blocks, one per survey");
+  app.add_option("--send", send_cmd, "send a command (not supported yet in this build)");
+  app.add_option("--baud", baud, "line rate for a tty (8N1)")
+      ->check([](const std::string& s) -> std::string {
+        char* end = nullptr;
+        const long v = std::strtol(s.c_str(), &end, 10);
+        if (end == s.c_str() || *end != '\0' || !baud_constant(v))
+          return s + " is not a supported rate (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)";
+        return {};
+      });
+  app.add_option("--duration", duration_s, "stop after S seconds (default: EOF, hang-up or Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    fail_line(std::string(e.what()) + " (see --help)");
+    return kExitUsage;
+  }
+  if (!send_cmd.empty() || app.count("--send") > 0) {
+    fail_line("--send '" + send_cmd +
+              "': not supported yet (the probe does not listen for commands in this build)");
+    return kExitUnsupported;
+  }
+  try {
+    Decoder dec;
+    const std::pair<OutFile*, const std::string*> outs[] = {
+        {&dec.csv, &csv_path}, {&dec.surveys, &surveys_path}, {&dec.wits, &wits_path}};
+    for (const auto& [file, path] : outs) {
+      if (path->empty()) continue;
+      if (!file->open(*path)) {
+        fail_line("cannot write " + *path + ": " + std::strerror(errno));
+        return kExitBadFile;
+      }
+    }
+    dec.start_files();
+    int rc = run(in_path, baud, duration_s, dec);
+    for (const auto& [file, path] : outs) {
+      if (!file->close()) {
+        fail_line("error writing " + *path + ": " + std::strerror(errno));
+        rc = kExitBadFile;
+      }
+    }
+    return rc;
+  } catch (const std::exception& e) {
+    fail_line(std::string("internal error: ") + e.what());
+    return kExitBadFile;
+  }
+}
