@@ -7,7 +7,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
-scripts/build.sh host
+# Only what the demo runs (scripts/test.sh builds everything).
+cmake --preset host >/dev/null
+cmake --build --preset host -j "$(nproc)" --target probe-sim probe-fw probe-trace probe-eval probe-plot probe-plot-prep
 bin=build/host/bin
 out=build/demo
 mkdir -p "$out"
