@@ -19,7 +19,8 @@ echo "== simulating case1 (seed 1001) =="
 echo "== firmware on the simulated board =="
 "$bin/probe-fw" --hal sim --samples "$out/case1_samples.csv" --out "$out/case1_fw.csv" --record "$out/case1.trc"
 echo "== replaying the recorded SPI trace =="
-"$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" | head -1
+"$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" >"$out/case1_replay.txt"
+head -1 "$out/case1_replay.txt"
 # md_m reaches the probe from the surface, not over SPI, so a trace does not
 # hold it: compare every other column.
 if cmp -s <(cut -d, -f1-21,23- "$out/case1_fw.csv") <(cut -d, -f1-21,23- "$out/case1_replay.csv"); then
@@ -37,5 +38,7 @@ echo "== plots (thesis Fig 4.1.7-4.1.9, 4.1.11) =="
 "$bin/probe-plot-eval" --dir "$out/eval" --title "case1 seed 1001"
 "$bin/probe-plot" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --out "$out/plots"
 echo "== first SPI transfers of the trace =="
-"$bin/probe-trace" dump "$out/case1.trc" | head -5
+# (into a file first: `| head` would end probe-trace with SIGPIPE under pipefail)
+"$bin/probe-trace" dump "$out/case1.trc" >"$out/case1_trace.txt"
+head -5 "$out/case1_trace.txt"
 echo "outputs in $out/"
