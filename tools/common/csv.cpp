@@ -156,30 +156,56 @@ bool close_file(std::FILE*& f, const std::string& path, CsvError& err) {
 
 }  // namespace
 
-bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
-  rows.clear();
+namespace {
+
+// The walk both readers share: open, check the header, split each non-empty
+// line, require at least `columns` cells, hand the cells to `parse_row`, and
+// at the end check for read errors and an empty file.
+template <typename ParseRow>
+bool read_rows(const std::string& path, const char* header, size_t columns, CsvError& err,
+               ParseRow&& parse_row) {
   FileCloser fc{std::fopen(path.c_str(), "rb")};
   if (!fc.f) {
     err.message = path + ": cannot open: " + std::strerror(errno);
     return false;
   }
-  if (!check_header(path, fc.f, kSampleHeader, kSampleColumns, true, err)) return false;
+  if (!check_header(path, fc.f, header, columns, true, err)) return false;
   std::string line;
   std::vector<std::string_view> cells;
   size_t line_no = 1;
+  size_t rows = 0;
   while (read_line(fc.f, line)) {
     ++line_no;
     if (trim(line).empty()) continue;
     split(line, cells);
-    if (cells.size() < kSampleColumns) {
-      err.message = where(path, line_no) + "has " + std::to_string(cells.size()) +
-                    " columns, expected " + std::to_string(kSampleColumns) + " (truncated row?)";
+    if (cells.size() < columns) {
+      err.message = where(path, line_no) + "has " + std::to_string(cells.size()) + " columns, expected " +
+                    std::to_string(columns) + " (truncated row?)";
       return false;
     }
+    if (!parse_row(line_no, cells)) return false;
+    ++rows;
+  }
+  if (std::ferror(fc.f)) {
+    err.message = path + ": read error";
+    return false;
+  }
+  if (rows == 0) {
+    err.message = path + ": no data rows after the header";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
+  rows.clear();
+  return read_rows(path, kSampleHeader, kSampleColumns, err,
+                   [&](size_t line_no, const std::vector<std::string_view>& cells) {
     SampleRow r;
     if (!parse_number(cells[0], r.t_s)) {
-      err.message = where(path, line_no) + "t_s is not a finite number: '" +
-                    std::string(trim(cells[0])) + "'";
+      err.message = where(path, line_no) + "t_s is not a finite number: '" + std::string(trim(cells[0])) + "'";
       return false;
     }
     if (!rows.empty() && !(r.t_s > rows.back().t_s)) {
@@ -192,45 +218,20 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
     if (!trim(cells[21]).empty()) {
       double md = 0.0;
       if (!parse_number(cells[21], md)) {
-        err.message = where(path, line_no) + "md_m is not a finite number: '" +
-                      std::string(trim(cells[21])) + "'";
+        err.message = where(path, line_no) + "md_m is not a finite number: '" + std::string(trim(cells[21])) + "'";
         return false;
       }
       r.md_m = md;
     }
     rows.push_back(r);
-  }
-  if (std::ferror(fc.f)) {
-    err.message = path + ": read error";
-    return false;
-  }
-  if (rows.empty()) {
-    err.message = path + ": no data rows after the header";
-    return false;
-  }
-  return true;
+    return true;
+  });
 }
 
 bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvError& err) {
   rows.clear();
-  FileCloser fc{std::fopen(path.c_str(), "rb")};
-  if (!fc.f) {
-    err.message = path + ": cannot open: " + std::strerror(errno);
-    return false;
-  }
-  if (!check_header(path, fc.f, kTruthHeader, kTruthColumns, true, err)) return false;
-  std::string line;
-  std::vector<std::string_view> cells;
-  size_t line_no = 1;
-  while (read_line(fc.f, line)) {
-    ++line_no;
-    if (trim(line).empty()) continue;
-    split(line, cells);
-    if (cells.size() < kTruthColumns) {
-      err.message = where(path, line_no) + "has " + std::to_string(cells.size()) +
-                    " columns, expected " + std::to_string(kTruthColumns) + " (truncated row?)";
-      return false;
-    }
+  return read_rows(path, kTruthHeader, kTruthColumns, err,
+                   [&](size_t line_no, const std::vector<std::string_view>& cells) {
     double v[kTruthColumns];
     for (size_t i = 0; i < kTruthColumns; ++i) {
       if (!parse_number(cells[i], v[i])) {
@@ -245,12 +246,8 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
       return false;
     }
     rows.push_back(r);
-  }
-  if (rows.empty()) {
-    err.message = path + ": no data rows after the header";
-    return false;
-  }
-  return true;
+    return true;
+  });
 }
 
 bool SampleCsvWriter::open(const std::string& path, const std::string& extra_header, CsvError& err) {
