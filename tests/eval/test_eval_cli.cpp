@@ -5,42 +5,17 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
+
+#include "test_common/run_tool.hpp"
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using Result = test_common::ToolResult;
+using test_common::slurp;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-std::string tmp(const std::string& name) {
-  return ::testing::TempDir() + "eval_" + std::to_string(getpid()) + "_" + name;
-}
-
-Result run(const std::string& bin, const std::string& args) {
-  const std::string out = tmp("stdout.txt"), err = tmp("stderr.txt");
-  const int status = std::system((bin + " " + args + " >" + out + " 2>" + err).c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-size_t lines(const std::string& s) {
-  size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+std::string tmp(const std::string& name) { return test_common::temp_path("eval_" + name); }
+Result run(const std::string& bin, const std::string& args) { return test_common::run_tool(bin, args); }
+size_t lines(const std::string& s) { return test_common::count_lines(s); }
 
 class EvalCli : public ::testing::Test {
  protected:

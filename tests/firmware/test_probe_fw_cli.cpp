@@ -5,45 +5,18 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "probe/csv.hpp"
 
+#include "test_common/run_tool.hpp"
+
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using Result = test_common::ToolResult;
+using test_common::slurp;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-Result run(const std::string& args) {
-  // ctest runs each test in its own process, in parallel: name files per test.
-  const std::string dir = ::testing::TempDir();
-  const std::string tag = std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-                          "_" + std::to_string(getpid());
-  const std::string out = dir + "fw_cli_stdout_" + tag + ".txt", err = dir + "fw_cli_stderr_" + tag + ".txt";
-  const std::string cmd = std::string(PROBE_FW_BIN) + " " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-size_t lines(const std::string& s) {
-  size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+Result run(const std::string& args) { return test_common::run_tool(PROBE_FW_BIN, args); }
+size_t lines(const std::string& s) { return test_common::count_lines(s); }
 
 void write_file(const std::string& path, const std::string& text) {
   std::ofstream f(path);
