@@ -26,7 +26,7 @@ endif()
 # Probe path: builds for the host and for the Cortex-M4F.
 add_subdirectory(hal)
 add_subdirectory(drivers/adis16448)
-foreach(dir fusion anfis comms/rs485)
+foreach(dir fusion anfis comms/rs485 comms/modbus comms/can)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

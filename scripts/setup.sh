@@ -11,6 +11,7 @@ packages=(
   qemu-system-arm
   clang libclang-rt-14-dev
   socat gnuplot-nox
+  libmodbus-dev mbpoll can-utils
   libfuzzylite-dev fuzzylite
 )
 

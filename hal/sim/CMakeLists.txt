@@ -6,3 +6,12 @@ probe_path_library(hal_sim
   builtin_source.cpp)
 target_include_directories(hal_sim PUBLIC include)
 target_link_libraries(hal_sim PUBLIC hal adis16448_regs)
+
+# hal_sim_can: the simulated CAN bus (struct can_frame over UDP multicast on
+# 127.0.0.1, shared by processes). Host only: sockets.
+if(PROBE_HOST)
+  add_library(hal_sim_can STATIC can_multicast.cpp)
+  probe_target(hal_sim_can)
+  target_include_directories(hal_sim_can PUBLIC include)
+  target_link_libraries(hal_sim_can PUBLIC hal)
+endif()

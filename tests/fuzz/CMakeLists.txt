@@ -9,3 +9,12 @@ set_tests_properties(fuzz_comms PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 600
   LABELS fuzz)
+
+# The Modbus RTU request parser and framer (comms/modbus): its own entry so it
+# runs beside fuzz_comms under ctest -j.
+add_test(NAME fuzz_modbus
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --work ${CMAKE_BINARY_DIR}/fuzz fuzz_modbus_request)
+set_tests_properties(fuzz_modbus PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 300
+  LABELS fuzz)

@@ -32,12 +32,14 @@ fi
 
 # target name -> its source and the library sources it is built against.
 comms_src=("$root"/comms/rs485/src/*.cpp)
+modbus_src=("$root"/comms/modbus/src/*.cpp)
 declare -A sources=(
   [fuzz_frame_receiver]="$here/fuzz_frame_receiver.cpp ${comms_src[*]}"
   [fuzz_command_parser]="$here/fuzz_command_parser.cpp ${comms_src[*]}"
+  [fuzz_modbus_request]="$here/fuzz_modbus_request.cpp ${modbus_src[*]}"
 )
-includes=(-I"$root/comms/rs485/include" -I"$root/hal/include")
-if [ ${#targets[@]} -eq 0 ]; then targets=(fuzz_frame_receiver fuzz_command_parser); fi
+includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include")
+if [ ${#targets[@]} -eq 0 ]; then targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request); fi
 
 mkdir -p "$work/artifacts"
 status=0
