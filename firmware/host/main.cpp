@@ -1,9 +1,12 @@
 // probe-fw: the probe firmware on the host.
 //   probe-fw --hal sim --samples S.csv [--out O.csv] [--record X.trc]
 //   probe-fw --hal sim --trace X.trc [--out O.csv]
+//   ... [--rs485 PATH [--baud N] [--rs485-mode stream]] [--realtime]
 // Brings up both simulated ADIS16448s (fed from the sample CSV) or replays a
 // recorded SPI trace, runs the 204.8 Hz loop on simulated time as fast as the
-// host allows, and writes one row per tick in the sample-CSV format.
+// host allows (or paced to the wall clock with --realtime), writes one row
+// per tick in the sample-CSV format, and runs the surface link on --rs485.
+// Options and exit codes: README.md.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <csignal>
@@ -11,6 +14,8 @@
 #include <cstdio>
 #include <string>
 
+#include "fw_host/link.hpp"
+#include "fw_host/tool_links.hpp"
 #include "fw_host/run.hpp"
 #include "fw_host/sim_board.hpp"
 #include "hal/linux/board.hpp"
@@ -22,6 +27,59 @@ namespace {
 int fail(const std::string& msg) {
   std::fprintf(stderr, "probe-fw: %s\n", msg.c_str());
   return 2;
+}
+
+constexpr int kExitUnsupported = 3;  ///< a mode this backend does not have (yet)
+
+// ---- The surface link (--rs485, --baud, --rs485-mode) ----------------------
+
+struct LinkArgs {
+  std::string path;            ///< --rs485; empty: no link
+  std::string mode = "stream"; ///< --rs485-mode
+  uint32_t baud = 115200;      ///< --baud
+};
+
+void add_link_options(CLI::App& app, LinkArgs& a) {
+  app.add_option("--rs485", a.path,
+                 "surface link: a tty or pty (raw 8N1 at --baud, commands read back), or a plain file "
+                 "the stream is written into (created if missing)");
+  app.add_option("--baud", a.baud, "--rs485 line rate (8N1), default 115200")
+      ->check([](const std::string& v) -> std::string {
+        char* end = nullptr;
+        const unsigned long n = std::strtoul(v.c_str(), &end, 10);
+        bool ok = end != v.c_str() && *end == '\0' && v[0] != '-';
+        if (ok) ok = std::find(std::begin(hal::linux_io::kSupportedBauds), std::end(hal::linux_io::kSupportedBauds),
+                               n) != std::end(hal::linux_io::kSupportedBauds);
+        return ok ? std::string() : v + " is not a supported rate (" + hal::linux_io::supported_bauds_text() + ")";
+      });
+  app.add_option("--rs485-mode", a.mode, "link protocol: stream (framed messages, default) or modbus")
+      ->check(CLI::IsMember({"stream", "modbus"}));
+}
+
+/// Opens the link when --rs485 was given: null link and 0 without it; a
+/// non-zero exit code (the line printed) when it cannot be opened.
+int open_link(const LinkArgs& a, std::unique_ptr<fw_host::HostLink>& link, bool azimuth_is_true) {
+  if (a.path.empty()) return 0;
+  fw_host::LinkOptions opt;
+  opt.path = a.path;
+  opt.baud = a.baud;
+  opt.link.build_version = PROBE_VERSION;
+  opt.link.azimuth_is_true = azimuth_is_true;
+  std::string err;
+  link = fw_host::HostLink::open(opt, err);
+  if (!link) return fail(err);
+  std::fprintf(stderr, "probe-fw: %s\n", link->description().c_str());
+  return 0;
+}
+
+/// After the run: the queue's tail to the line (≤ 1 s), then the summary.
+int close_link(std::unique_ptr<fw_host::HostLink>& link) {
+  if (!link) return 0;
+  std::string err;
+  const bool ok = link->finish(1000, err);
+  std::printf("%s\n", link->summary().c_str());
+  link.reset();  // closes the port: a pty peer sees the hang-up
+  return ok ? 0 : fail(err);
 }
 
 // Writes the --out rows; md_m from the sample CSV when there is one.
@@ -52,7 +110,7 @@ volatile int g_stop = 0;
 extern "C" void on_signal(int) { g_stop = 1; }
 
 // The board: devices from the config, the loop until SIGINT/SIGTERM.
-int run_linux(const std::string& config_path, const std::string& out_path) {
+int run_linux(const std::string& config_path, const std::string& out_path, bool realtime) {
   std::string err;
   const auto cfg = hal::linux_io::load_board_config(config_path, err);
   if (!cfg) return fail(err);
@@ -85,6 +143,21 @@ int run_linux(const std::string& config_path, const std::string& out_path) {
   fw_host::RunOptions opt;
   opt.first_t_s = -1e300;
   opt.stop_flag = &g_stop;
+  opt.realtime = realtime;  // the board's data-ready edges pace it anyway
+  // The surface link on the configured serial port, when there is one.
+  std::unique_ptr<firmware::SurfaceLink> link;
+  if (board->serial() != nullptr) {
+    firmware::LinkSettings ls;
+    ls.build_version = PROBE_VERSION;
+    ls.azimuth_is_true = settings.orientation.declination_deg != 0.0f;
+    link = std::make_unique<firmware::SurfaceLink>(board->serial(), ls);
+    opt.hooks.tick = [&](const firmware::Tick& tick, const firmware::ProbeLoop& l) {
+      link->on_tick(tick, firmware::link_inputs(l));
+    };
+    opt.hooks.event = [&](const firmware::LoopEvent& e, const firmware::ProbeLoop&, int64_t t_ns, const char* text) {
+      link->on_loop_event(e, t_ns, text);
+    };
+  }
   const fw_host::RunReport report =
       fw_host::run_loop(loop, board->clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
   if (!out.close(cerr)) return fail(cerr.message);
@@ -92,7 +165,8 @@ int run_linux(const std::string& config_path, const std::string& out_path) {
   return 0;
 }
 
-int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib) {
+int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib,
+           const LinkArgs& link_args, bool realtime) {
   hal::trace::ReplayBus bus;
   hal::trace::TraceError terr;
   if (!bus.open(trace_path, terr)) return fail(terr.message);
@@ -117,12 +191,18 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   OutWriter out;
   probe::CsvError err;
   if (!out.open(out_path, err)) return fail(err.message);
+  std::unique_ptr<fw_host::HostLink> link;
+  if (const int rc = open_link(link_args, link, false); rc != 0) return rc;
   fw_host::RunOptions opt;
   opt.first_t_s = info.first_t_s;
+  opt.realtime = realtime;
+  opt.stop_flag = &g_stop;
+  if (link) opt.hooks = link->hooks();
   const fw_host::RunReport report = fw_host::run_loop(
       loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
   if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
+  if (const int rc = close_link(link); rc != 0) return rc;
   if (bus.diverged()) return fail(bus.divergence()->message());
   if (bus.read_error()) return fail(bus.read_error()->message);
   if (!bus.finished()) {
@@ -150,21 +230,40 @@ int main(int argc, char** argv) {
   std::string calib = fw_host::sim_probe_calibration_path();
   app.add_option("--calib", calib,
                  "calibration blob in the simulated board's storage, or 'none' (erased storage); "
-                 "default: the simulated probe's calibration")
-;
+                 "default: the simulated probe's calibration");
+  LinkArgs link_args;
+  add_link_options(app, link_args);
+  fw_host::ToolLinkArgs tool_args;  // --modbus-address, --can (fw_host/tool_links.hpp)
+  fw_host::add_tool_link_options(app, tool_args);
+  bool realtime = false;
+  app.add_flag("--realtime", realtime,
+               "pace the simulated loop at 204.8 Hz of wall-clock time (HIL runs); default: as fast as possible");
+  app.footer(
+      "--rs485 PATH: a tty or pty is opened raw 8N1 at --baud (hal/linux serial; direction control is\n"
+      "reported on stderr) and commands are read from it; a regular or missing file receives the stream.\n"
+      "Exit codes: 0 done, 2 bad arguments or files, 3 a mode this build does not have\n"
+      "(--rs485-mode modbus or --can outside --hal sim --samples).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
     return fail(std::string(e.what()) + " (see --help)");
   }
+  const bool modbus_mode = link_args.mode == "modbus";
+  if ((modbus_mode || !tool_args.can.empty()) && (hal_name == "linux" || !trace_path.empty())) {
+    std::fprintf(stderr, "probe-fw: --rs485-mode modbus and --can run with --hal sim --samples only, for now\n");
+    return kExitUnsupported;
+  }
   if (hal_name == "linux") {
     if (config_path.empty()) return fail("--hal linux needs --config probe.toml (see hal/linux/probe.example.toml)");
     if (!samples_path.empty() || !trace_path.empty()) return fail("--hal linux reads the board, not --samples/--trace");
-    return run_linux(config_path, out_path);
+    if (!link_args.path.empty()) return fail("--hal linux takes the serial device from the config ([serial] device), not --rs485");
+    return run_linux(config_path, out_path, realtime);
   }
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
-  if (!trace_path.empty()) return replay(trace_path, out_path, calib);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime);
 
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
@@ -178,14 +277,28 @@ int main(int argc, char** argv) {
   std::vector<uint8_t> blob;
   std::string run_err;
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, run_err)) return fail(run_err);
+  std::unique_ptr<fw_host::HostLink> link;
+  if (const int rc = open_link(modbus_mode ? LinkArgs{} : link_args, link, false); rc != 0) return rc;
+  fw_host::SimRunExtras extras;
+  extras.realtime = realtime;
+  extras.stop_flag = &g_stop;
+  if (link) extras.hooks = link->hooks();
+  // Modbus slave on --rs485 (it paces the loop to the wall clock) and the CAN tool bus.
+  std::string tool_err;
+  const auto tools = fw_host::ToolLinks::open(tool_args, modbus_mode, link_args.path, link_args.baud, tool_err);
+  if (!tools) return fail(tool_err);
+  tools->describe(stderr);
+  extras.hooks = tools->chain(extras.hooks);
   fw_host::RunReport report;
   if (!fw_host::run_sim(rows, record_path, "probe-fw --hal sim samples=" + samples_path,
                         [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); }, report,
-                        run_err, {}, calib == "none" ? nullptr : &blob)) {
+                        run_err, {}, calib == "none" ? nullptr : &blob, extras)) {
     return fail(run_err);
   }
   if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
+  tools->summary(stdout);
+  if (const int rc = close_link(link); rc != 0) return rc;
   if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
   return 0;
 }

@@ -1,8 +1,10 @@
 #include "fw_host/run.hpp"
 
+#include <chrono>
 #include <cinttypes>
 #include <cstdlib>
 #include <memory>
+#include <thread>
 
 #include <cmath>
 
@@ -24,11 +26,15 @@ const char* event_name(adis16448::Event e) {
   return "";
 }
 
-void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r) {
+void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r, const LoopHooks& hooks) {
   for (firmware::LoopEvent e = loop.take_event(); e.event != adis16448::Event::kNone;
        e = loop.take_event()) {
     char buf[256];
     const auto& d = loop.unit(e.unit);
+    if (hooks.event) {
+      const bool good = e.event == adis16448::Event::kUp || e.event == adis16448::Event::kRecovered;
+      hooks.event(e, loop, clock.now_ns(), good ? "" : d.last_error());
+    }
     std::snprintf(buf, sizeof buf, "t=%.3f s IMU %c %s%s%s", static_cast<double>(clock.now_ns()) * 1e-9,
                   e.unit == 0 ? 'A' : 'B', event_name(e.event),
                   (e.event == adis16448::Event::kUp || e.event == adis16448::Event::kRecovered ||
@@ -65,10 +71,16 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
                    const std::function<void(const firmware::Tick&)>& on_tick) {
   RunReport r;
   r.units_up_at_start = loop.bring_up();
-  drain_events(loop, clock, r);
+  drain_events(loop, clock, r, opt.hooks);
   // Half a tick of tolerance so the sample at exactly first_t_s is kept.
   const double first = opt.first_t_s - 0.5 / 204.8;
   firmware::Tick tick;
+  // --realtime: tick k is released at wall0 + (t_k − t_0), so the simulated
+  // clock keeps pace with the wall clock (an absolute schedule: no drift).
+  using wall = std::chrono::steady_clock;
+  wall::time_point wall0{};
+  int64_t sim0_ns = 0;
+  bool paced = false;
   while (true) {
     if (opt.stop_flag != nullptr && *opt.stop_flag != 0) {
       r.end = hal::Status::kOk;
@@ -79,14 +91,27 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
       break;
     }
     const hal::Status s = loop.step(tick);
-    drain_events(loop, clock, r);
+    if (s == hal::Status::kOk && opt.realtime) {
+      if (!paced) {
+        paced = true;
+        wall0 = wall::now();
+        sim0_ns = tick.t_ns;
+      } else {
+        std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(tick.t_ns - sim0_ns));
+      }
+    }
+    drain_events(loop, clock, r, opt.hooks);
     if (s != hal::Status::kOk) {
       r.end = s;
       break;
     }
-    if (static_cast<double>(tick.t_ns) * 1e-9 < first) continue;
+    if (static_cast<double>(tick.t_ns) * 1e-9 < first) {
+      if (opt.hooks.boot_tick) opt.hooks.boot_tick(tick.t_ns);
+      continue;
+    }
     ++r.ticks;
     if (tick.single_imu) ++r.ticks_single_imu;
+    if (opt.hooks.tick) opt.hooks.tick(tick, loop);
     on_tick(tick);
   }
   r.timing = loop.timing();
@@ -149,7 +174,7 @@ TraceRunInfo parse_trace_description(const std::string& d) {
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
              RunReport& report, std::string& err, const firmware::LoopSettings& settings_in,
-             const std::vector<uint8_t>* calibration_blob) {
+             const std::vector<uint8_t>* calibration_blob, const SimRunExtras& extras) {
   if (rows.empty()) {
     err = "no samples";
     return false;
@@ -209,6 +234,9 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   opt.loop = settings;
   opt.first_t_s = info.first_t_s;
   opt.stop_after_t_s = rows.back().t_s + 2.0;
+  opt.realtime = extras.realtime;
+  opt.hooks = extras.hooks;
+  opt.stop_flag = extras.stop_flag;
   report = run_loop(loop, board.clock(), opt, on_tick);
   report.calibration = describe_calibration(cal, loop.calibration());
   for (int u = 0; u < firmware::kUnits; ++u) {
@@ -234,6 +262,7 @@ std::string estimate_header() {
   h += ",acc_a_inclination_deg,acc_b_inclination_deg";
   h += ",kf_a_azimuth_deg,kf_a_inclination_deg,kf_b_azimuth_deg,kf_b_inclination_deg";
   h += ",dual_acc_rate_dps,calibration_flags";
+  h += ",slf_azimuth_deg,slf_inclination_deg,slkf_azimuth_deg,slkf_inclination_deg";
   return h;
 }
 
@@ -257,6 +286,10 @@ std::string estimate_cells(const firmware::Tick& tick) {
   cell(o.dual_acc.valid, o.dual_acc.perp_rate_dps);
   std::snprintf(buf, sizeof buf, ",%u", static_cast<unsigned>(tick.calibration_flags));
   s += buf;
+  cell(tick.slf.azimuth_valid, tick.slf.azimuth_deg);
+  cell(tick.slf.inclination_valid, tick.slf.inclination_deg);
+  cell(tick.slkf.azimuth.valid, tick.slkf.azimuth.angle_deg);
+  cell(tick.slkf.inclination.valid, tick.slkf.inclination.angle_deg);
   return s;
 }
 

@@ -5,3 +5,8 @@ probe_test(test_probe_surface
 target_compile_definitions(test_probe_surface PRIVATE
   PROBE_SURFACE_BIN="$<TARGET_FILE:probe-surface>")
 add_dependencies(test_probe_surface probe-surface)
+
+# The --send command line (text → command), without the binary.
+probe_test(test_probe_surface_cmd
+  SOURCES test_command_text.cpp
+  LIBS probe_surface_cmd comms_rs485)

@@ -5,12 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <pty.h>
 #include <sys/wait.h>
 #include <termios.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "comms/commands.hpp"
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 
@@ -382,14 +386,171 @@ TEST(ProbeSurface, Errors) {
   EXPECT_EQ(run(dir, "--in x --baud 1234"), 2);
   EXPECT_NE(read_file(dir / "stderr").find("1234 is not a supported rate"), std::string::npos);
 
-  EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "' --send 'set-md 1234.5'"), 3);
-  EXPECT_EQ(read_file(dir / "stderr"),
-            "probe-surface: --send 'set-md 1234.5': not supported yet (the probe does not listen "
-            "for commands in this build)\n");
+  // --send talks to a tty: a recording cannot answer.
+  EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "' --send 'set-md 1234.5'"), 2);
+  EXPECT_EQ(read_file(dir / "stderr"), "probe-surface: --send needs a tty, pty or serial device to talk to; " +
+                                           (dir / "empty.bin").string() + " is not one\n");
+  // Bad command text is refused before anything is opened, one line each.
+  for (const char* bad : {"'set-md'", "'set-md abc'", "'set-md 30000'", "'launch'", "'set-ref 56125 95 0'",
+                          "'read-config nokey'", "'write-config protocol_version 2'", "'start-cal heat 10'",
+                          "'set-decimation 0'", "'ping 1'", "''"}) {
+    EXPECT_EQ(run(dir, "--in /nonexistent --send " + std::string(bad)), 2) << bad;
+    const std::string err = read_file(dir / "stderr");
+    EXPECT_EQ(lines(err).size(), 1u) << err;
+    EXPECT_EQ(err.rfind("probe-surface: --send ", 0), 0u) << err;
+  }
+  EXPECT_NE(read_file(dir / "stderr").find("empty command"), std::string::npos);
+  EXPECT_EQ(run(dir, "--in x --listen"), 2);
+  EXPECT_EQ(run(dir, "--in x --send ping --retries 99"), 2);
 
   // An empty recording is not an error: nothing decoded.
   EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "'"), 0);
   EXPECT_NE(read_file(dir / "stdout").find("frames ok 0, bad 0"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// ---- --send against a scripted probe on a pty --------------------------------
+
+/// What the fake probe does with each command frame it receives.
+enum class Answer { kAck, kNack, kIgnore, kAckWrongSeq };
+
+struct FakeProbeRun {
+  int exit_code = -1;
+  std::string out, err;
+  std::vector<comms::FrameView> commands;  ///< ids/seqs only (payload pointers not kept)
+  std::vector<std::vector<uint8_t>> payloads;
+};
+
+/// Runs probe-surface --send on a pty slave while this process plays the
+/// probe on the master: it streams a status frame (so the link is "up"), and
+/// answers the k-th command frame as `script[k]` says (kIgnore past the end).
+FakeProbeRun with_fake_probe(const fs::path& dir, const std::vector<std::string>& args,
+                             const std::vector<Answer>& script) {
+  FakeProbeRun run;
+  int master = -1, slave = -1;
+  char name[256] = {};
+  EXPECT_EQ(::openpty(&master, &slave, name, nullptr, nullptr), 0);
+  termios tio{};
+  ::tcgetattr(slave, &tio);
+  ::cfmakeraw(&tio);
+  ::tcsetattr(slave, TCSANOW, &tio);
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, STDOUT_FILENO);
+    ::dup2(e, STDERR_FILENO);
+    ::close(master);
+    ::close(slave);
+    std::vector<std::string> all = {kBin, "--in", name};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(kBin, argv.data());
+    ::_exit(127);
+  }
+  comms::FrameSender up;
+  auto send_up = [&](const auto& m) {
+    uint8_t buf[comms::kMaxWireFrame];
+    const auto r = comms::encode_message(up, m, buf, sizeof buf);
+    if (r.ok()) (void)!::write(master, buf, r.size);
+  };
+  comms::Status st;
+  comms::set_text(st.build_version, "fake");
+  send_up(st);  // the probe is up
+  comms::FrameReceiver rx;
+  size_t k = 0;
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      break;
+    }
+    pollfd p{master, POLLIN, 0};
+    if (::poll(&p, 1, 20) <= 0) continue;
+    uint8_t buf[256];
+    const ssize_t n = ::read(master, buf, sizeof buf);
+    for (ssize_t i = 0; i < n; ++i) {
+      if (!rx.push(buf[i])) continue;
+      const comms::FrameView f = rx.frame();
+      run.commands.push_back({f.version, f.message_id, f.seq, nullptr, f.length});
+      run.payloads.emplace_back(f.payload, f.payload + f.length);
+      const Answer a = k < script.size() ? script[k] : Answer::kIgnore;
+      ++k;
+      const comms::ParseResult pr = comms::parse_command(f);
+      if (a == Answer::kAck || a == Answer::kAckWrongSeq) {
+        comms::Command c = pr.command;
+        if (a == Answer::kAckWrongSeq) c.seq = static_cast<uint16_t>(c.seq + 100);
+        send_up(comms::make_ack(c, 1, 0.75f));
+      } else if (a == Answer::kNack) {
+        send_up(comms::make_nack(pr.command, comms::NackReason::kBusy));
+      }
+    }
+  }
+  if (run.exit_code < 0) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    ADD_FAILURE() << "probe-surface did not finish";
+  }
+  ::close(master);
+  ::close(slave);
+  run.out = read_file(out);
+  run.err = read_file(err);
+  return run;
+}
+
+TEST(ProbeSurfaceSend, AckedCommandPrintsTheAckAndExitsZero) {
+  const auto dir = temp_dir("send_ack");
+  const auto r = with_fake_probe(dir, {"--send", "set-d 0.75", "--send", "ping"}, {Answer::kAck, Answer::kAck});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.commands.size(), 2u);
+  EXPECT_EQ(r.commands[0].message_id, static_cast<uint8_t>(comms::MessageId::kSetD));
+  comms::SetD d;
+  ASSERT_EQ(comms::parse(r.payloads[0].data(), r.payloads[0].size(), d), comms::WireError::kNone);
+  EXPECT_EQ(d.d_m, 0.75f);
+  EXPECT_EQ(static_cast<uint16_t>(r.commands[1].seq - r.commands[0].seq), 1u);  // one sender, consecutive
+  EXPECT_NE(r.out.find("ack: set-d 0.75: seq " + std::to_string(r.commands[0].seq) + ", d_m = 0.75 (attempt 1 of 4"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("commands: 2 frames sent, acked 2, nacked 0, retries 0"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "");
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurfaceSend, RetriesOnTimeoutWithANewSequenceAndIgnoresStrayAcks) {
+  const auto dir = temp_dir("send_retry");
+  // 1st attempt: no answer; 2nd: an ack for another sequence (stray); 3rd: ack.
+  const auto r = with_fake_probe(dir, {"--send", "survey", "--timeout", "0.2"},
+                                 {Answer::kIgnore, Answer::kAckWrongSeq, Answer::kAck});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.commands.size(), 3u);
+  for (const auto& c : r.commands) EXPECT_EQ(c.message_id, static_cast<uint8_t>(comms::MessageId::kTakeSurvey));
+  EXPECT_NE(r.commands[0].seq, r.commands[1].seq);
+  EXPECT_NE(r.out.find("(attempt 3 of 4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("retries 2, stale replies 1"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurfaceSend, NackIsOneLineAndExitThree) {
+  const auto dir = temp_dir("send_nack");
+  const auto r = with_fake_probe(dir, {"--send", "start-cal mag 60", "--send", "ping"}, {Answer::kNack});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_EQ(r.commands.size(), 1u);  // no retry on a nack, and nothing after it
+  EXPECT_EQ(lines(r.err).size(), 1u) << r.err;
+  EXPECT_NE(r.err.find("probe-surface: nack: start-cal mag 60: seq"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("busy"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurfaceSend, NoReplyGivesUpAfterTheRetriesExitFour) {
+  const auto dir = temp_dir("send_silent");
+  const auto r = with_fake_probe(dir, {"--send", "ping", "--timeout", "0.1", "--retries", "2"}, {});
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_EQ(r.commands.size(), 3u);  // 1 + 2 retries
+  EXPECT_EQ(r.err, "probe-surface: --send 'ping': no reply after 3 attempts of 100 ms\n");
   fs::remove_all(dir);
 }
 

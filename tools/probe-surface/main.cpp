@@ -1,10 +1,12 @@
 // probe-surface: decodes the probe's RS485 up-link at the surface (DESIGN.md §6, contract).
-//   probe-surface --in PATH [--csv OUT.csv] [--surveys OUT.csv] [--wits0 OUT] [--send CMD]
-//                 [--baud N] [--duration S]
+//   probe-surface --in PATH [--csv OUT.csv] [--surveys OUT.csv] [--wits0 OUT] [--send CMD]...
+//                 [--listen] [--timeout S] [--retries N] [--baud N] [--duration S]
 // PATH is a plain file (a recorded byte stream, read to EOF), a FIFO, a pty or a
-// serial device (raw 8N1 at --baud, read until --duration, SIGINT or hang-up).
-// Output formats: README.md. Every failure is one line on stderr and a non-zero
-// exit: 1 file or device problem, 2 bad arguments, 3 --send (not supported yet).
+// serial device (raw 8N1 at --baud, read until --duration, SIGINT/SIGTERM or
+// hang-up). --send frames a command, writes it to the tty and waits for its
+// ack or nack (matched by sequence), retrying on timeout. Output formats and
+// exit codes: README.md. Every failure is one line on stderr and a non-zero
+// exit: 1 file or device problem, 2 bad arguments, 3 nacked, 4 no reply.
 #include <CLI/CLI.hpp>
 
 #include <fcntl.h>
@@ -21,9 +23,13 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "command_text.hpp"
+#include "comms/commands.hpp"
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "fusion/wellpath.hpp"
@@ -33,10 +39,11 @@ namespace {
 constexpr int kExitOk = 0;
 constexpr int kExitBadFile = 1;
 constexpr int kExitUsage = 2;
-constexpr int kExitUnsupported = 3;
+constexpr int kExitNacked = 3;
+constexpr int kExitNoReply = 4;
 
 volatile sig_atomic_t g_stop = 0;
-void on_sigint(int) { g_stop = 1; }
+void on_stop_signal(int) { g_stop = 1; }
 
 std::string one_line(std::string s) {
   std::replace(s.begin(), s.end(), '\n', ' ');
@@ -153,6 +160,14 @@ class Decoder {
   const comms::RxCounters& rx() const { return rx_.counters(); }
   const Counts& counts() const { return counts_; }
 
+  /// Acks and nacks received and not yet taken by the command sender.
+  struct Reply {
+    bool ack = false;
+    comms::Ack a{};
+    comms::Nack n{};
+  };
+  std::vector<Reply>& replies() { return replies_; }
+
   /// A few lines: link quality and the latest values. `lines` gets the count.
   std::string view() const {
     const auto& c = rx_.counters();
@@ -255,12 +270,14 @@ class Decoder {
         comms::Ack a;
         if (!comms::parse_message(f, a)) break;
         ++counts_.ack;
+        replies_.push_back({true, a, {}});
         return;
       }
       case MessageId::kNack: {
         comms::Nack n;
         if (!comms::parse_message(f, n)) break;
         ++counts_.nack;
+        replies_.push_back({false, {}, n});
         return;
       }
       default:
@@ -340,6 +357,7 @@ class Decoder {
 
   comms::FrameReceiver rx_;
   Counts counts_;
+  std::vector<Reply> replies_;
   comms::Telemetry tel_{};
   comms::Survey survey_{};
   comms::Status status_{};
@@ -365,101 +383,289 @@ class LiveView {
   int lines_ = 0;
 };
 
-int run(const std::string& in_path, long baud, double duration_s, Decoder& dec) {
-  const int fd = ::open(in_path.c_str(), O_RDONLY | O_NOCTTY);
-  if (fd < 0) {
-    fail_line("cannot open " + in_path + ": " + std::strerror(errno));
+/// The input: a file read to EOF, or a FIFO/tty that is polled.
+struct Input {
+  int fd = -1;
+  bool tty = false;
+  bool polled = false;  ///< poll before reading (anything but a regular file)
+  bool regular = false;
+  std::string path;
+  Input() = default;
+  Input(const Input&) = delete;
+  Input& operator=(const Input&) = delete;
+  ~Input() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+/// Open and configure PATH. `read_write`: --send talks back on a tty.
+int open_input(const std::string& path, long baud, bool read_write, Input& in) {
+  in.path = path;
+  // O_NONBLOCK only for talking: a write must never hang on a stuck line.
+  in.fd = ::open(path.c_str(), (read_write ? O_RDWR | O_NONBLOCK : O_RDONLY) | O_NOCTTY);
+  if (in.fd < 0) {
+    fail_line("cannot open " + path + ": " + std::strerror(errno));
     return kExitBadFile;
   }
   struct stat st {};
-  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
-    fail_line(in_path + " is a directory, not a byte stream");
-    ::close(fd);
+  if (::fstat(in.fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    fail_line(path + " is a directory, not a byte stream");
     return kExitBadFile;
   }
-  const bool tty = ::isatty(fd) == 1;
+  in.tty = ::isatty(in.fd) == 1;
+  in.regular = S_ISREG(st.st_mode);
   // A FIFO, socket or device is polled (live view, --duration, Ctrl-C);
   // a regular file is read straight to EOF.
-  const bool polled = !S_ISREG(st.st_mode);
-  if (tty) {
+  in.polled = !in.regular;
+  if (read_write && !in.tty) {
+    fail_line("--send needs a tty, pty or serial device to talk to; " + path + " is not one");
+    return kExitUsage;
+  }
+  if (in.tty) {
     termios tio{};
-    if (::tcgetattr(fd, &tio) != 0) {
-      fail_line("cannot read the line settings of " + in_path + ": " + std::strerror(errno));
-      ::close(fd);
+    if (::tcgetattr(in.fd, &tio) != 0) {
+      fail_line("cannot read the line settings of " + path + ": " + std::strerror(errno));
       return kExitBadFile;
     }
     ::cfmakeraw(&tio);
     tio.c_cflag |= CREAD | CLOCAL;
     tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS);
+    tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
     tio.c_cc[VMIN] = 0;
     tio.c_cc[VTIME] = 0;
     const speed_t speed = *baud_constant(baud);
     // TCSANOW: keep bytes already waiting in the input queue.
     if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0 ||
-        ::tcsetattr(fd, TCSANOW, &tio) != 0) {
-      fail_line("cannot set " + in_path + " to raw 8N1 at " + std::to_string(baud) +
+        ::tcsetattr(in.fd, TCSANOW, &tio) != 0) {
+      fail_line("cannot set " + path + " to raw 8N1 at " + std::to_string(baud) +
                 " baud: " + std::strerror(errno));
-      ::close(fd);
       return kExitBadFile;
     }
   }
+  return kExitOk;
+}
+
+using Clock = std::chrono::steady_clock;
+
+/// Reads and decodes; owns the live view and the --duration deadline.
+class Session {
+ public:
+  enum class End { kDone, kUntil, kEof, kStopped, kError };
+
+  Session(Input& in, Decoder& dec, double duration_s) : in_(in), dec_(dec) {
+    live_ = ::isatty(STDOUT_FILENO) == 1;
+    start_ = Clock::now();
+    next_draw_ = start_;
+    timed_ = duration_s > 0.0;
+    deadline_ = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timed_ ? duration_s : 0.0));
+  }
+
+  /// Read until `done()` holds, `until` passes, the input ends (EOF,
+  /// hang-up), --duration passes, or a stop signal.
+  End pump(std::optional<Clock::time_point> until, const std::function<bool()>& done) {
+    uint8_t buf[4096];
+    while (true) {
+      if (done && done()) return End::kDone;
+      if (g_stop != 0) return End::kStopped;
+      const auto now = Clock::now();
+      if (timed_ && now >= deadline_) return End::kStopped;
+      if (until && now >= *until) return End::kUntil;
+      if (live_ && now >= next_draw_) {
+        view_.draw(dec_.view());
+        next_draw_ = now + std::chrono::seconds(1);
+      }
+      if (in_.polled || timed_ || until) {
+        auto wake = live_ ? next_draw_ : now + std::chrono::milliseconds(200);
+        if (timed_) wake = std::min(wake, deadline_);
+        if (until) wake = std::min(wake, *until);
+        const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(wake - now).count();
+        pollfd p{in_.fd, POLLIN, 0};
+        const int pr = ::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 1)));
+        if (pr < 0) {
+          if (errno == EINTR) continue;
+          fail_line("cannot poll " + in_.path + ": " + std::strerror(errno));
+          return End::kError;
+        }
+        if (pr == 0) continue;
+      }
+      const ssize_t n = ::read(in_.fd, buf, sizeof buf);
+      if (n > 0) {
+        dec_.push(buf, static_cast<size_t>(n));
+        continue;
+      }
+      // End of file, a FIFO's writer gone, or a tty hang-up (VMIN 0 reads
+      // 0 when poll said readable only because of the hang-up).
+      if (n == 0) return End::kEof;
+      if (errno == EINTR || errno == EAGAIN) continue;
+      if (in_.tty && errno == EIO) return End::kEof;  // pty master closed: the peer is gone
+      fail_line("cannot read " + in_.path + ": " + std::strerror(errno));
+      return End::kError;
+    }
+  }
+
+  /// Write all of `data` within `timeout` (the fd is non-blocking).
+  bool write_all(const uint8_t* data, size_t len, Clock::duration timeout) {
+    const auto until = Clock::now() + timeout;
+    size_t done = 0;
+    while (done < len) {
+      const ssize_t n = ::write(in_.fd, data + done, len - done);
+      if (n > 0) {
+        done += static_cast<size_t>(n);
+        continue;
+      }
+      if (n < 0 && errno != EAGAIN && errno != EINTR) {
+        fail_line("cannot write to " + in_.path + ": " + std::strerror(errno));
+        return false;
+      }
+      const auto now = Clock::now();
+      if (now >= until) {
+        fail_line("cannot write to " + in_.path + ": the line took nothing for " +
+                  std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count()) + " ms");
+        return false;
+      }
+      pollfd p{in_.fd, POLLOUT, 0};
+      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count();
+      ::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 1)));
+    }
+    return true;
+  }
+
+  void final_view() {
+    if (live_) {
+      view_.draw(dec_.view());
+    } else {
+      std::fputs(dec_.view().c_str(), stdout);
+    }
+    std::fflush(stdout);
+  }
+
+ private:
+  Input& in_;
+  Decoder& dec_;
+  LiveView view_;
+  bool live_ = false;
+  bool timed_ = false;
+  Clock::time_point start_, next_draw_, deadline_;
+};
+
+struct SendOptions {
+  std::vector<std::string> commands;  ///< already checked by parse_command_text
+  double timeout_s = 1.0;             ///< per attempt
+  int retries = 3;                    ///< attempts after the first, on timeout
+};
+
+struct SendStats {
+  uint32_t frames_sent = 0, acked = 0, nacked = 0, retries = 0, stale = 0;
+};
+
+/// Send each command in turn and wait for its reply. kExitOk when all were
+/// acked; the exit code (line printed) otherwise.
+int send_commands(Session& session, Decoder& dec, const SendOptions& opt, SendStats& stats) {
+  const auto timeout = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opt.timeout_s));
+  // A fresh sequence per run (time and pid), so a late reply to an earlier
+  // run's command never matches one of ours.
+  const auto seed = static_cast<uint64_t>(Clock::now().time_since_epoch().count()) ^
+                    (static_cast<uint64_t>(::getpid()) << 16);
+  comms::FrameSender sender(static_cast<uint16_t>(seed ^ (seed >> 16) ^ (seed >> 32)));
+  // The probe is up once it sends anything (telemetry, or status once a
+  // second): wait for that, at most max(--timeout, 1.5 s: more than one
+  // status period), so the first attempt is not spent on a port that is
+  // still opening (its open flushes the input).
+  const uint32_t ok_before = dec.rx().frames_ok;
+  session.pump(Clock::now() + std::max<Clock::duration>(timeout, std::chrono::milliseconds(1500)),
+               [&] { return dec.rx().frames_ok > ok_before; });
+  for (const std::string& text : opt.commands) {
+    surface::CommandText ct = surface::parse_command_text(text);
+    std::vector<uint16_t> seqs;
+    std::optional<Decoder::Reply> reply;
+    const int attempts = opt.retries + 1;
+    int used = 0;  // attempts made
+    Clock::time_point sent_at{};
+    for (int attempt = 1; attempt <= attempts && !reply; ++attempt) {
+      used = attempt;
+      if (attempt > 1) ++stats.retries;
+      uint8_t frame[1 + comms::kMaxWireFrame];
+      frame[0] = 0x00;  // ends any partial frame the probe's receiver holds
+      ct.command.seq = sender.next_seq();
+      const comms::EncodeResult r = comms::encode_command(sender, ct.command, frame + 1, sizeof frame - 1);
+      if (!r.ok()) {
+        fail_line("--send '" + text + "': cannot encode: " + comms::to_string(r.error));
+        return kExitUsage;
+      }
+      seqs.push_back(ct.command.seq);
+      sent_at = Clock::now();
+      if (!session.write_all(frame, r.size + 1, timeout)) return kExitBadFile;
+      ++stats.frames_sent;
+      const auto match = [&]() {
+        auto& in = dec.replies();
+        for (auto it = in.begin(); it != in.end(); ++it) {
+          const uint8_t id = it->ack ? it->a.command_id : it->n.command_id;
+          const uint16_t seq = it->ack ? it->a.command_seq : it->n.command_seq;
+          if (id == static_cast<uint8_t>(ct.command.id) &&
+              std::find(seqs.begin(), seqs.end(), seq) != seqs.end()) {
+            reply = *it;
+            in.erase(it);
+            return true;
+          }
+        }
+        stats.stale += static_cast<uint32_t>(in.size());  // replies to someone else's commands
+        in.clear();
+        return false;
+      };
+      const Session::End end = session.pump(sent_at + timeout, match);
+      if (end == Session::End::kError) return kExitBadFile;
+      if (end == Session::End::kEof || end == Session::End::kStopped) {
+        if (reply) break;
+        fail_line("--send '" + text + "': the line ended before a reply (" +
+                  (end == Session::End::kEof ? std::string("hang-up or end of input") : std::string("stopped")) + ")");
+        return kExitNoReply;
+      }
+    }
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - sent_at).count();
+    if (!reply) {
+      fail_line("--send '" + text + "': no reply after " + std::to_string(attempts) + " attempts of " +
+                std::to_string(static_cast<int>(opt.timeout_s * 1000.0)) + " ms");
+      return kExitNoReply;
+    }
+    if (!reply->ack) {
+      ++stats.nacked;
+      fail_line("nack: " + text + ": " + surface::describe_nack(reply->n));
+      return kExitNacked;
+    }
+    ++stats.acked;
+    std::printf("ack: %s: %s (attempt %d of %d, %.1f ms)\n", text.c_str(),
+                surface::describe_ack(ct.command, reply->a).c_str(), used, attempts, ms);
+    std::fflush(stdout);
+  }
+  return kExitOk;
+}
+
+int run(const std::string& in_path, long baud, double duration_s, const SendOptions& send, bool listen,
+        Decoder& dec) {
+  Input in;
+  const bool sending = !send.commands.empty();
+  if (const int rc = open_input(in_path, baud, sending, in); rc != kExitOk) return rc;
 
   struct sigaction sa {};
-  sa.sa_handler = on_sigint;
+  sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: a blocked read/poll returns on Ctrl-C
   ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
 
-  const bool live = ::isatty(STDOUT_FILENO) == 1;
-  LiveView view;
-  using clock = std::chrono::steady_clock;
-  const auto start = clock::now();
-  auto next_draw = start;
-  const bool timed = duration_s > 0.0;
-  const auto deadline = start + std::chrono::duration_cast<clock::duration>(
-                                    std::chrono::duration<double>(timed ? duration_s : 0.0));
-  uint8_t buf[4096];
+  Session session(in, dec, duration_s);
   int rc = kExitOk;
-  while (g_stop == 0) {
-    const auto now = clock::now();
-    if (timed && now >= deadline) break;
-    if (live && now >= next_draw) {
-      view.draw(dec.view());
-      next_draw = now + std::chrono::seconds(1);
-    }
-    if (polled || timed) {
-      auto until = live ? next_draw : now + std::chrono::milliseconds(200);
-      if (timed) until = std::min(until, deadline);
-      const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count();
-      pollfd p{fd, POLLIN, 0};
-      const int pr = ::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 1)));
-      if (pr < 0) {
-        if (errno == EINTR) continue;
-        fail_line("cannot poll " + in_path + ": " + std::strerror(errno));
-        rc = kExitBadFile;
-        break;
-      }
-      if (pr == 0) continue;
-    }
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n > 0) {
-      dec.push(buf, static_cast<size_t>(n));
-      continue;
-    }
-    if (n == 0) break;  // end of file, or a tty that hung up (VMIN 0 after poll said readable)
-    if (errno == EINTR || errno == EAGAIN) continue;
-    if (tty && errno == EIO) break;  // pty master closed: the peer is gone
-    fail_line("cannot read " + in_path + ": " + std::strerror(errno));
-    rc = kExitBadFile;
-    break;
+  SendStats stats;
+  if (sending) rc = send_commands(session, dec, send, stats);
+  if (!sending || (listen && rc == kExitOk)) {
+    if (session.pump(std::nullopt, {}) == Session::End::kError) rc = kExitBadFile;
   }
-  ::close(fd);
-  if (live) {
-    view.draw(dec.view());
-  } else {
-    std::fputs(dec.view().c_str(), stdout);
+  session.final_view();
+  if (sending) {
+    std::printf("commands: %u frames sent, acked %u, nacked %u, retries %u, stale replies %u\n",
+                stats.frames_sent, stats.acked, stats.nacked, stats.retries, stats.stale);
+    std::fflush(stdout);
   }
-  std::fflush(stdout);
   return rc;
 }
 
@@ -467,14 +673,24 @@ int run(const std::string& in_path, long baud, double duration_s, Decoder& dec) 
 
 int main(int argc, char** argv) {
   CLI::App app{"probe-surface: decode the probe's RS485 up-link at the surface (live view, CSV, WITS Level 0)"};
-  std::string in_path, csv_path, surveys_path, wits_path, send_cmd;
+  std::string in_path, csv_path, surveys_path, wits_path;
   long baud = 115200;
   double duration_s = 0.0;
   app.add_option("--in", in_path, "recorded byte stream (file), FIFO, pty or serial device")->required();
   app.add_option("--csv", csv_path, "telemetry CSV, one row per telemetry frame");
   app.add_option("--surveys", surveys_path, "survey CSV, one row per survey frame");
   app.add_option("--wits0", wits_path, "WITS Level 0 record-07 blocks, one per survey");
-  app.add_option("--send", send_cmd, "send a command (not supported yet in this build)");
+  SendOptions send;
+  bool listen = false;
+  app.add_option("--send", send.commands,
+                 std::string("send a command and wait for its ack (repeat for several, in order): ") +
+                     surface::command_text_usage())
+      ->allow_extra_args(false);  // one command per --send: 'set-md 1' is one argument
+  app.add_option("--timeout", send.timeout_s, "--send: seconds to wait for each reply (default 1)")
+      ->check(CLI::Range(0.01, 60.0));
+  app.add_option("--retries", send.retries, "--send: attempts after the first when no reply comes (default 3)")
+      ->check(CLI::Range(0, 20));
+  app.add_flag("--listen", listen, "--send: keep decoding after the commands, as without --send");
   app.add_option("--baud", baud, "line rate for a tty (8N1)")
       ->check([](const std::string& s) -> std::string {
         char* end = nullptr;
@@ -495,10 +711,16 @@ int main(int argc, char** argv) {
     fail_line(std::string(e.what()) + " (see --help)");
     return kExitUsage;
   }
-  if (!send_cmd.empty() || app.count("--send") > 0) {
-    fail_line("--send '" + send_cmd +
-              "': not supported yet (the probe does not listen for commands in this build)");
-    return kExitUnsupported;
+  for (const std::string& text : send.commands) {
+    const surface::CommandText ct = surface::parse_command_text(text);
+    if (!ct.ok) {
+      fail_line("--send " + ct.error);
+      return kExitUsage;
+    }
+  }
+  if (listen && send.commands.empty()) {
+    fail_line("--listen goes with --send (without --send the stream is always decoded)");
+    return kExitUsage;
   }
   try {
     Decoder dec;
@@ -512,7 +734,7 @@ int main(int argc, char** argv) {
       }
     }
     dec.start_files();
-    int rc = run(in_path, baud, duration_s, dec);
+    int rc = run(in_path, baud, duration_s, send, listen, dec);
     for (const auto& [file, path] : outs) {
       if (!file->close()) {
         fail_line("error writing " + *path + ": " + std::strerror(errno));

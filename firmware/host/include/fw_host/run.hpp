@@ -11,6 +11,20 @@
 
 namespace fw_host {
 
+/// Hooks for what needs more than the tick (the surface link): the loop's
+/// counters and timing, and its events as they are taken.
+struct LoopHooks {
+  /// Each reported tick, before on_tick.
+  std::function<void(const firmware::Tick&, const firmware::ProbeLoop&)> tick;
+  /// Each boot tick (before first_t_s, not reported): the link still serves
+  /// commands while the probe boots.
+  std::function<void(int64_t t_ns)> boot_tick;
+  /// Each loop event (unit up, failed, ...) at simulated time `t_ns`; `text`
+  /// is the driver's last error (empty for up/recovered).
+  std::function<void(const firmware::LoopEvent&, const firmware::ProbeLoop&, int64_t t_ns, const char* text)>
+      event;
+};
+
 struct RunOptions {
   firmware::LoopSettings loop{};
   /// Ticks before this time (seconds) are boot ticks and not reported.
@@ -19,6 +33,17 @@ struct RunOptions {
   /// a run whose units never tick still ends.
   double stop_after_t_s = 1e300;
   /// Set (e.g. by a SIGINT handler) to end the run after the current tick.
+  const volatile int* stop_flag = nullptr;
+  /// Pace the loop at 204.8 Hz of wall-clock time (probe-fw --realtime, for
+  /// HIL runs against a live peer); otherwise as fast as the host can.
+  bool realtime = false;
+  LoopHooks hooks{};
+};
+
+/// What run_sim passes on to run_loop besides the rows.
+struct SimRunExtras {
+  bool realtime = false;
+  LoopHooks hooks{};
   const volatile int* stop_flag = nullptr;
 };
 
@@ -59,7 +84,7 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
              RunReport& report, std::string& err, const firmware::LoopSettings& settings = {},
-             const std::vector<uint8_t>* calibration_blob = nullptr);
+             const std::vector<uint8_t>* calibration_blob = nullptr, const SimRunExtras& extras = {});
 
 /// The simulated probe's calibration (tools/probe-calib/sim_probe_calib.bin,
 /// computed by probe-calib from a tumble run of the simulated units): what the

@@ -1,0 +1,80 @@
+#pragma once
+// The surface link on the host: opens what `probe-fw --rs485 PATH` names (a
+// tty/pty through hal/linux's serial port, or a plain file the stream is
+// written into), runs a firmware::SurfaceLink on it from the run loop's hooks,
+// and reports what it did. Host only.
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "firmware/surface_link.hpp"
+#include "fw_host/run.hpp"
+#include "hal/linux/serial.hpp"
+#include "hal/serial.hpp"
+
+namespace fw_host {
+
+/// A write-only "line" into a regular file: every byte is taken at once, so
+/// the file holds the whole stream (no drops). Reads find nothing.
+class FileSerialPort final : public hal::SerialPort {
+ public:
+  /// Creates or truncates `path`. nullptr with one line in `err` on failure.
+  static std::unique_ptr<FileSerialPort> open(const std::string& path, std::string& err);
+  ~FileSerialPort();
+  FileSerialPort(const FileSerialPort&) = delete;
+  FileSerialPort& operator=(const FileSerialPort&) = delete;
+
+  hal::Status write(const uint8_t* data, size_t len, size_t& written) override;
+  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) override;
+  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
+  /// False with `err` when a write failed or the close did.
+  bool close(std::string& err);
+
+ private:
+  explicit FileSerialPort(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  int fd_ = -1;
+  std::string path_;
+  int write_errno_ = 0;
+};
+
+struct LinkOptions {
+  std::string path;        ///< --rs485
+  uint32_t baud = 115200;  ///< --baud (ttys only)
+  firmware::LinkSettings link{};
+};
+
+/// The link, its port, and the hooks that drive it from run_loop.
+class HostLink {
+ public:
+  /// Opens the port. nullptr with one line in `err` (naming the path) on failure.
+  static std::unique_ptr<HostLink> open(const LinkOptions& opt, std::string& err);
+  ~HostLink();
+
+  /// Hooks for RunOptions/run_sim: every reported tick and loop event go to
+  /// the link.
+  LoopHooks hooks();
+  /// After the run: give the line up to `timeout_ms` to take what is still
+  /// queued (a pty peer that reads slowly), then close. False with `err`
+  /// when the file could not be written.
+  bool finish(uint32_t timeout_ms, std::string& err);
+
+  /// "rs485: PATH: file (the stream is written into it)" or the serial
+  /// port's description (rate, framing, direction and why).
+  const std::string& description() const { return description_; }
+  /// The end-of-run summary line (README "probe-fw"): frames queued by kind,
+  /// drops, command-link counters.
+  std::string summary() const;
+  const firmware::SurfaceLink& link() const { return *link_; }
+
+ private:
+  HostLink() = default;
+  std::unique_ptr<hal::linux_io::LinuxSerialPort> tty_;  // a tty/pty, or null
+  std::unique_ptr<FileSerialPort> file_;
+  hal::SerialPort* port_ = nullptr;
+  std::unique_ptr<firmware::SurfaceLink> link_;
+  std::string description_;
+  int64_t last_t_ns_ = 0;
+};
+
+}  // namespace fw_host

@@ -1,0 +1,199 @@
+#pragma once
+// The probe's end of the RS485/TTL surface link (comms/rs485/README.md has the
+// wire format). Once per loop tick the link
+//   1. reads what the surface sent (bounded, never waits), decodes frames,
+//      parses and applies commands and queues an ack or a nack for each;
+//   2. queues a survey if one was asked for (from this tick's estimates);
+//   3. queues telemetry every `telemetry_decimation` ticks while streaming,
+//      status every `status_period_s`, and events as they happen;
+//   4. drains the bounded TX queue into the port without blocking.
+// A slow or dead line never stalls the loop: frames that do not fit the queue
+// are dropped and counted (the surface sees the same loss as a sequence gap).
+//
+// Probe path (host and Cortex-M4F): no heap, no exceptions, float only.
+#include <cstddef>
+#include <cstdint>
+
+#include "comms/bandwidth.hpp"
+#include "comms/commands.hpp"
+#include "comms/frame.hpp"
+#include "comms/messages.hpp"
+#include "comms/tx_queue.hpp"
+#include "firmware/probe_loop.hpp"
+#include "hal/serial.hpp"
+
+namespace firmware {
+
+/// What the link needs from the loop besides the tick: timing and each unit's
+/// driver state and counters. `link_inputs(loop)` fills it from a ProbeLoop;
+/// tests fill it by hand.
+struct LinkInputs {
+  LoopTiming timing{};
+  comms::ImuCounters imu[kUnits]{};
+};
+LinkInputs link_inputs(const ProbeLoop& loop);
+
+/// Where telemetry's values come from. THE one place that chooses the
+/// azimuth/inclination source: today the baseline KF of IMU A
+/// (tick.orientation.kf_a, rig θz/θy); the SLF/SL-KF output and the seven
+/// source weights replace it here when the loop provides them. Health bits
+/// that only the tick knows are set here; `link_flags` (calibrating, true
+/// azimuth, overrun/CRC since the last frame...) are OR-ed in. A non-finite
+/// value is replaced by 0 and flagged kNonFiniteGuarded, so the frame is
+/// never refused by the serialiser.
+comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint32_t link_flags);
+
+/// Survey values from one tick (same source as telemetry). Position stays
+/// "not available" (flag clear) until the well path is computed on the probe.
+struct SurveyInputs {
+  uint16_t station = 0;
+  float md_m = 0.0f;
+  float gtotal_ref_g = 1.0f, gtotal_tol_g = 0.003f;
+  float btotal_ref_mgauss = 561.25f, btotal_tol_mgauss = 3.0f;
+  float dip_ref_deg = 73.31f, dip_tol_deg = 0.45f;
+  bool true_azimuth = false;
+  bool requested = true;
+};
+comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in);
+
+struct LinkSettings {
+  /// build_version in status (≤ 15 characters, truncated).
+  const char* build_version = "0.1.0";
+  /// The fusion applies a declination, so azimuths are true (health bit 7,
+  /// survey flag bit 1). The link does not change the fusion's settings.
+  bool azimuth_is_true = false;
+  /// Bytes read from the port per tick at most: bounds the work a flood of
+  /// garbage can cause (≈ 5.6 ms of line at 115200 baud per 4.9 ms tick, so
+  /// the real line never outruns it).
+  size_t rx_budget_bytes = 256;
+  /// Minimum time between two tx-overflow events (they would otherwise add
+  /// to the overflow they report).
+  uint32_t overflow_event_period_ms = 1000;
+};
+
+/// What the link did, for reports and tests. Never decremented.
+struct LinkCounters {
+  uint32_t commands_acked = 0;
+  uint32_t commands_nacked = 0;
+  uint32_t telemetry_queued = 0;  ///< accepted by the TX queue
+  uint32_t status_queued = 0;
+  uint32_t surveys_queued = 0;
+  uint32_t events_queued = 0;
+  uint32_t replies_queued = 0;    ///< acks + nacks accepted by the TX queue
+  uint32_t rx_read_errors = 0;    ///< port read() failed (hang-up, I/O error)
+  uint32_t tx_write_errors = 0;   ///< port write() failed
+  bool operator==(const LinkCounters&) const = default;
+};
+
+/// The settings the surface controls, as the loop should use them.
+struct LinkSettingsInEffect {
+  float md_m = 0.0f;             ///< last set-md (valid with md_valid)
+  bool md_valid = false;
+  float d_m = 0.6f;              ///< IMU separation
+  float btotal_mgauss = 561.25f; ///< geomagnetic reference
+  float dip_deg = 73.31f;
+  float declination_deg = 0.0f;
+  uint16_t telemetry_decimation = comms::kDefaultTelemetryDecimation;
+  bool streaming = true;
+};
+
+class SurfaceLink {
+ public:
+  using Queue = comms::DefaultTxQueue;
+
+  /// `port` may be null (no link: everything is queued and dropped there,
+  /// so the counters still tell what would have been sent).
+  explicit SurfaceLink(hal::SerialPort* port, const LinkSettings& settings = {});
+
+  /// Once per loop tick, in the loop's thread. Never blocks.
+  void on_tick(const Tick& tick, const LinkInputs& in);
+  /// A loop event (unit up, failed, recovered, re-init), queued now. `text`
+  /// may be null (≤ 23 characters are sent).
+  void on_loop_event(const LoopEvent& e, int64_t t_ns, const char* text = nullptr);
+  /// Read, decode and apply pending commands and drain the queue without a
+  /// tick (on_tick does this too). Commands that need a tick (take-survey)
+  /// are served at the next tick.
+  void service(int64_t t_ns);
+
+  // ---- Settings the loop reads -------------------------------------------
+  LinkSettingsInEffect settings() const;
+  const comms::ConfigStore& config() const { return config_; }
+  /// Incremented whenever a command changed a setting (set-md, set-d,
+  /// set-reference, decimation, streaming, write-config): the loop compares
+  /// it with the value it last applied.
+  uint32_t generation() const { return generation_; }
+  bool calibrating() const { return calibrating_; }
+  comms::CalibrationKind calibration_kind() const { return calibration_kind_; }
+
+  // ---- Link state, for reports and tests ---------------------------------
+  const LinkCounters& counters() const { return counters_; }
+  /// Command receiver counters since boot (not reset by reset-counters).
+  const comms::RxCounters& rx_counters() const { return rx_.counters(); }
+  const comms::TxCounters& tx_counters() const { return tx_.counters(); }
+  const Queue& tx_queue() const { return tx_; }
+  /// Sequence number the next up-link frame will carry.
+  uint16_t next_seq() const { return sender_.next_seq(); }
+  uint16_t surveys_taken() const { return station_; }
+
+ private:
+  template <class M>
+  bool queue(const M& m);
+  void begin(int64_t t_ns);
+  void queue_event(int64_t t_ns, comms::EventKind kind, uint8_t unit, uint16_t code, const char* text);
+  void read_commands(int64_t t_ns);
+  void handle(const comms::FrameView& f, int64_t t_ns);
+  /// Apply a parsed command: true with `ack` filled, false with `nack`.
+  bool apply(const comms::Command& c, int64_t t_ns, comms::Ack& ack, comms::Nack& nack);
+  void drain();
+  comms::Status make_status(int64_t t_ns, const LinkInputs& in) const;
+  void reset_counters();
+  void baseline_loop(const LinkInputs& in);
+  void track_health(const Tick& tick);
+
+  hal::SerialPort* port_;
+  LinkSettings settings_;
+  comms::FrameSender sender_{};
+  comms::FrameReceiver rx_{};
+  Queue tx_{};
+  comms::ConfigStore config_{};
+  LinkCounters counters_{};
+
+  // Surface-controlled state.
+  float md_m_ = 0.0f;
+  bool md_valid_ = false;
+  uint32_t generation_ = 0;
+  bool calibrating_ = false;
+  comms::CalibrationKind calibration_kind_ = comms::CalibrationKind::kMagnetometer;
+  int64_t calibration_end_ns_ = 0;
+  uint16_t calibration_duration_s_ = 0;
+  bool survey_pending_ = false;
+  uint16_t station_ = 0;
+
+  // Scheduling.
+  bool started_ = false;
+  uint32_t ticks_since_telemetry_ = UINT32_MAX;  ///< so the first tick sends
+  int64_t next_status_ns_ = 0;
+  int64_t last_overflow_event_ns_ = 0;
+  bool overflow_event_sent_ = false;
+  uint32_t dropped_reported_ = 0;
+
+  // Health since the last telemetry frame, and edge detection for events.
+  uint32_t overruns_seen_ = 0;
+  uint32_t crc_errors_seen_ = 0;
+  bool had_inputs_ = false;  ///< last_inputs_ holds a tick's loop counters
+  bool single_imu_ = false;
+  bool have_single_imu_ = false;
+  float temp_c_[kUnits] = {0.0f, 0.0f};
+
+  // reset-counters baselines: status reports counts since the last reset.
+  comms::RxCounters rx_base_{};
+  uint32_t tx_dropped_base_ = 0;
+  uint32_t nacked_base_ = 0;
+  uint32_t overruns_base_ = 0;
+  uint32_t missed_edges_base_ = 0;
+  comms::ImuCounters imu_base_[kUnits]{};
+  bool reset_pending_ = false;  ///< loop counters are baselined at the next tick
+  LinkInputs last_inputs_{};
+};
+
+}  // namespace firmware

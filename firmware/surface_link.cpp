@@ -1,0 +1,532 @@
+#include "firmware/surface_link.hpp"
+
+#include <cmath>
+
+
+namespace firmware {
+namespace {
+
+using comms::ConfigKey;
+using comms::MessageId;
+using comms::NackReason;
+
+uint64_t to_us(int64_t t_ns) { return t_ns > 0 ? static_cast<uint64_t>(t_ns / 1000) : 0u; }
+
+uint32_t clamp_u32(int64_t v) {
+  if (v < 0) return 0;
+  return v > static_cast<int64_t>(UINT32_MAX) ? UINT32_MAX : static_cast<uint32_t>(v);
+}
+
+/// A value that will be sent: non-finite becomes 0 and is flagged, because
+/// the serialiser refuses the whole frame for one NaN (DESIGN.md §3).
+float guard(float v, uint32_t& flags) {
+  if (std::isfinite(v)) return v;
+  flags |= comms::health::kNonFiniteGuarded;
+  return 0.0f;
+}
+
+float wrap_360(float a) {
+  if (a < 0.0f) a += 360.0f;
+  if (a >= 360.0f) a -= 360.0f;
+  return a >= 0.0f && a < 360.0f ? a : 0.0f;
+}
+
+/// The unit whose per-unit values (toolface, rates, fields) are reported: the
+/// one that paced the tick, else the first valid one; −1 none.
+int reporting_unit(const Tick& tick) {
+  if (tick.primary >= 0 && tick.primary < kUnits && tick.valid[tick.primary]) return tick.primary;
+  for (int u = 0; u < kUnits; ++u)
+    if (tick.valid[u]) return u;
+  return -1;
+}
+
+/// The azimuth/inclination the link reports (telemetry and surveys).
+/// SOURCE SWITCH: baseline KF of IMU A today (rig θz, θy); the SL-KF later.
+struct Attitude {
+  float azimuth_deg = 0.0f;
+  float inclination_deg = 0.0f;
+  bool valid = false;
+};
+Attitude reported_attitude(const Tick& tick) {
+  // The SL-KF (thesis §4.2) is the probe's answer; before it has started
+  // (no valid SLF angle yet) IMU A's baseline KF stands in.
+  const fusion::SlkfOutput& k = tick.slkf;
+  if (tick.fused && k.azimuth.valid && k.inclination.valid) {
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, true};
+  }
+  const fusion::KfOutput& kf = tick.orientation.kf_a;
+  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && tick.fused};
+}
+
+comms::ImuCounters minus(const comms::ImuCounters& now, const comms::ImuCounters& base) {
+  comms::ImuCounters d = now;
+  d.samples_ok -= base.samples_ok;
+  d.crc_errors -= base.crc_errors;
+  d.bus_errors -= base.bus_errors;
+  d.spi_failures -= base.spi_failures;
+  d.diag_errors -= base.diag_errors;
+  d.drdy_timeouts -= base.drdy_timeouts;
+  d.repeated_samples -= base.repeated_samples;
+  d.stuck_events -= base.stuck_events;
+  d.config_mismatches -= base.config_mismatches;
+  d.bringup_failures -= base.bringup_failures;
+  d.reinits -= base.reinits;
+  d.unit_failures -= base.unit_failures;
+  d.recoveries -= base.recoveries;
+  return d;
+}
+
+comms::QcVerdict qc(bool measured, float value, float ref, float tol) {
+  if (!measured || !std::isfinite(value)) return comms::QcVerdict::kNotChecked;
+  return std::fabs(value - ref) <= tol ? comms::QcVerdict::kPass : comms::QcVerdict::kFail;
+}
+
+/// Every config value, to tell whether a command changed anything.
+struct ConfigSnapshot {
+  float v[comms::kConfigKeyCount] = {};
+  explicit ConfigSnapshot(const comms::ConfigStore& c) {
+    for (uint8_t k = 1; k <= comms::kConfigKeyCount; ++k) c.read(k, v[k - 1]);
+  }
+  /// The first key whose value differs, 0 when none.
+  uint8_t first_difference(const ConfigSnapshot& o) const {
+    for (uint8_t k = 0; k < comms::kConfigKeyCount; ++k)
+      if (v[k] != o.v[k]) return static_cast<uint8_t>(k + 1);
+    return 0;
+  }
+};
+
+}  // namespace
+
+LinkInputs link_inputs(const ProbeLoop& loop) {
+  LinkInputs in;
+  in.timing = loop.timing();
+  for (int u = 0; u < kUnits; ++u) {
+    const adis16448::Adis16448& d = loop.unit(u);
+    const auto state = static_cast<uint8_t>(d.state());
+    const auto max_state = static_cast<uint8_t>(comms::ImuState::kFailed);
+    // adis16448::State and comms::ImuState list the states in the same order.
+    in.imu[u].state = static_cast<comms::ImuState>(state <= max_state ? state : max_state);
+    const adis16448::Counters& c = d.counters();
+    in.imu[u].samples_ok = c.samples_ok;
+    in.imu[u].crc_errors = c.crc_errors;
+    in.imu[u].bus_errors = c.bus_errors;
+    in.imu[u].spi_failures = c.spi_failures;
+    in.imu[u].diag_errors = c.diag_errors;
+    in.imu[u].drdy_timeouts = c.drdy_timeouts;
+    in.imu[u].repeated_samples = c.repeated_samples;
+    in.imu[u].stuck_events = c.stuck_events;
+    in.imu[u].config_mismatches = c.config_mismatches;
+    in.imu[u].bringup_failures = c.bringup_failures;
+    in.imu[u].reinits = c.reinits;
+    in.imu[u].unit_failures = c.unit_failures;
+    in.imu[u].recoveries = c.recoveries;
+  }
+  return in;
+}
+
+comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint32_t link_flags) {
+  namespace h = comms::health;
+  comms::Telemetry t;
+  uint32_t flags = link_flags & h::kAll;
+  t.t_us = to_us(tick.t_ns);
+  t.tick = tick_index;
+  if (tick.valid[0]) flags |= h::kImuAValid;
+  if (tick.valid[1]) flags |= h::kImuBValid;
+  if (tick.single_imu) flags |= h::kSingleImu;
+  if (tick.calibration_flags != 0) flags |= h::kCalibrationMissing;
+
+  const Attitude att = reported_attitude(tick);
+  if (att.valid) flags |= h::kAzimuthValid | h::kInclinationValid;
+  t.azimuth_deg = wrap_360(guard(att.azimuth_deg, flags));
+  t.inclination_deg = guard(att.inclination_deg, flags);
+
+  const int u = reporting_unit(tick);
+  if (u >= 0) {
+    const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];
+    if (uo.gravity_toolface_valid) t.gravity_toolface_deg = wrap_360(guard(uo.gravity_toolface_deg, flags));
+    if (uo.magnetic_toolface_valid) t.magnetic_toolface_deg = wrap_360(guard(uo.magnetic_toolface_deg, flags));
+    for (int k = 0; k < 3; ++k) t.rate_dps[k] = guard(tick.sample[u].gyro_dps[static_cast<size_t>(k)], flags);
+  }
+  // Shock: an accelerometer outside its gate this tick (fusion flags it on
+  // the inclination source it spoils).
+  for (const fusion::InclinationOutput& inc : tick.orientation.inclination) {
+    if ((inc.flags & (fusion::kSrcAccelDisturbed | fusion::kSrcDynamic)) != 0) flags |= h::kShock;
+    if ((inc.flags & fusion::kSrcBadInput) != 0) flags |= h::kNonFiniteGuarded;
+  }
+  // SLF weights (AzimuthSource order, all zero when the SLF has no azimuth)
+  // and the SLF azimuth. Magnetic disturbance: a valid magnetometer whose
+  // modelled error exceeds 3 deg (the SLF is deweighting it, Fig 4.1.10).
+  const fusion::SlfOutput& slf = tick.slf;
+  static_assert(comms::kAzimuthSources == static_cast<int>(fusion::kAzimuthSourceCount), "weight order");
+  for (size_t i = 0; i < fusion::kAzimuthSourceCount; ++i) {
+    t.weight[i] = guard(slf.azimuth_weight[i], flags);
+  }
+  t.slf_azimuth_deg = slf.azimuth_valid ? wrap_360(guard(slf.azimuth_deg, flags)) : 0.0f;
+  for (fusion::AzimuthSource m : {fusion::AzimuthSource::mag_a, fusion::AzimuthSource::mag_b}) {
+    const size_t i = static_cast<size_t>(m);
+    if (tick.orientation.azimuth[i].valid && slf.azimuth_error_deg[i] > 3.0f) flags |= h::kMagDisturbed;
+  }
+  t.flags = flags;
+  return t;
+}
+
+comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in) {
+  comms::Survey s;
+  uint32_t guarded = 0;
+  s.t_us = to_us(tick.t_ns);
+  s.station = in.station;
+  s.md_m = guard(in.md_m, guarded);
+  const Attitude att = reported_attitude(tick);
+  s.inclination_deg = guard(att.inclination_deg, guarded);
+  s.azimuth_deg = wrap_360(guard(att.azimuth_deg, guarded));
+  const int u = reporting_unit(tick);
+  const bool measured = u >= 0 && tick.orientation.unit[static_cast<size_t>(u)].present;
+  if (measured) {
+    const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];
+    s.gtotal_g = guard(uo.gravity_g, guarded);
+    s.btotal_mgauss = guard(uo.field_mgauss, guarded);
+    s.dip_deg = guard(uo.dip_deg, guarded);
+  }
+  const bool ok = measured && guarded == 0;
+  s.gtotal_qc = qc(ok, s.gtotal_g, in.gtotal_ref_g, in.gtotal_tol_g);
+  s.btotal_qc = qc(ok, s.btotal_mgauss, in.btotal_ref_mgauss, in.btotal_tol_mgauss);
+  s.dip_qc = qc(ok, s.dip_deg, in.dip_ref_deg, in.dip_tol_deg);
+  s.flags = 0;
+  if (in.requested) s.flags |= comms::survey_flags::kRequested;
+  if (in.true_azimuth) s.flags |= comms::survey_flags::kTrueAzimuth;
+  return s;
+}
+
+SurfaceLink::SurfaceLink(hal::SerialPort* port, const LinkSettings& settings)
+    : port_(port), settings_(settings) {}
+
+template <class M>
+bool SurfaceLink::queue(const M& m) {
+  uint8_t frame[comms::kMaxWireFrame];
+  const comms::EncodeResult r = comms::encode_message(sender_, m, frame, sizeof frame);
+  return tx_.push(r, frame);
+}
+
+void SurfaceLink::queue_event(int64_t t_ns, comms::EventKind kind, uint8_t unit, uint16_t code,
+                              const char* text) {
+  comms::Event e;
+  e.t_us = to_us(t_ns);
+  e.kind = kind;
+  e.unit = unit;
+  e.code = code;
+  comms::set_text(e.text, text != nullptr ? text : "");
+  if (queue(e)) ++counters_.events_queued;
+}
+
+void SurfaceLink::begin(int64_t t_ns) {
+  if (started_) return;
+  started_ = true;
+  // The first frame of every boot: the surface sees a restart even when the
+  // sequence happens to continue.
+  queue_event(t_ns, comms::EventKind::kBoot, comms::kNoUnit, comms::kFrameVersion, settings_.build_version);
+}
+
+void SurfaceLink::on_loop_event(const LoopEvent& e, int64_t t_ns, const char* text) {
+  comms::EventKind kind = comms::EventKind::kUnitUp;
+  switch (e.event) {
+    case adis16448::Event::kUp: kind = comms::EventKind::kUnitUp; break;
+    case adis16448::Event::kReinit: kind = comms::EventKind::kUnitReinit; break;
+    case adis16448::Event::kFailed: kind = comms::EventKind::kUnitFailed; break;
+    case adis16448::Event::kRecovered: kind = comms::EventKind::kUnitRecovered; break;
+    case adis16448::Event::kNone: return;
+  }
+  begin(t_ns);
+  const uint8_t unit = e.unit >= 0 && e.unit < kUnits ? static_cast<uint8_t>(e.unit) : comms::kNoUnit;
+  queue_event(t_ns, kind, unit, 0, text);
+  drain();
+}
+
+void SurfaceLink::service(int64_t t_ns) {
+  begin(t_ns);
+  read_commands(t_ns);
+  drain();
+}
+
+void SurfaceLink::on_tick(const Tick& tick, const LinkInputs& in) {
+  const int64_t t = tick.t_ns;
+  last_inputs_ = in;
+  begin(t);
+  if (!had_inputs_) {
+    if (tick.calibration_flags != 0)
+      queue_event(t, comms::EventKind::kCalibrationMissing, comms::kNoUnit, tick.calibration_flags,
+                  "identity calibration");
+    next_status_ns_ = t;  // the first status right away: the surface learns the build
+    overruns_seen_ = in.timing.overruns;
+    crc_errors_seen_ = in.imu[0].crc_errors + in.imu[1].crc_errors;
+  }
+  had_inputs_ = true;
+  if (reset_pending_) baseline_loop(in);
+
+  read_commands(t);
+  track_health(tick);
+
+  if (survey_pending_) {
+    survey_pending_ = false;
+    SurveyInputs si;
+    si.station = station_;
+    si.md_m = md_valid_ ? md_m_ : 0.0f;
+    si.gtotal_ref_g = config_.get(ConfigKey::kGTotalRefG);
+    si.gtotal_tol_g = config_.get(ConfigKey::kGTotalTolG);
+    si.btotal_ref_mgauss = config_.get(ConfigKey::kBTotalMgauss);
+    si.btotal_tol_mgauss = config_.get(ConfigKey::kBTotalTolMgauss);
+    si.dip_ref_deg = config_.get(ConfigKey::kDipDeg);
+    si.dip_tol_deg = config_.get(ConfigKey::kDipTolDeg);
+    si.true_azimuth = settings_.azimuth_is_true;
+    si.requested = true;
+    if (queue(survey_from_tick(tick, si))) ++counters_.surveys_queued;
+  }
+
+  // Telemetry: the first tick, then every `decimation` ticks while streaming.
+  const auto decimation = static_cast<uint32_t>(config_.get(ConfigKey::kTelemetryDecimation));
+  if (ticks_since_telemetry_ < UINT32_MAX) ++ticks_since_telemetry_;
+  if (config_.get(ConfigKey::kStreaming) != 0.0f && ticks_since_telemetry_ >= decimation) {
+    ticks_since_telemetry_ = 0;
+    uint32_t flags = 0;
+    if (calibrating_) flags |= comms::health::kCalibrating;
+    if (settings_.azimuth_is_true) flags |= comms::health::kTrueAzimuth;
+    if (in.timing.overruns != overruns_seen_) flags |= comms::health::kOverrun;
+    const uint32_t crc = in.imu[0].crc_errors + in.imu[1].crc_errors;
+    if (crc != crc_errors_seen_) flags |= comms::health::kCrcErrors;
+    overruns_seen_ = in.timing.overruns;
+    crc_errors_seen_ = crc;
+    if (queue(telemetry_from_tick(tick, in.timing.ticks, flags))) ++counters_.telemetry_queued;
+  }
+
+  if (t >= next_status_ns_) {
+    if (queue(make_status(t, in))) ++counters_.status_queued;
+    // Period in ms first: a float of seconds times 1e9 would lose the ns.
+    const auto period_ns =
+        static_cast<int64_t>(config_.get(ConfigKey::kStatusPeriodS) * 1000.0f) * 1'000'000;
+    next_status_ns_ += period_ns;
+    if (next_status_ns_ <= t) next_status_ns_ = t + period_ns;  // fell behind (a gap): no burst
+  }
+
+  // Frames dropped since the last report: one event, at most once a period.
+  const uint32_t dropped = tx_.counters().frames_dropped;
+  const int64_t period_ns = static_cast<int64_t>(settings_.overflow_event_period_ms) * 1'000'000;
+  if (dropped != dropped_reported_ && (!overflow_event_sent_ || t - last_overflow_event_ns_ >= period_ns)) {
+    const uint32_t n = dropped - dropped_reported_;
+    const uint32_t before = tx_.counters().frames_dropped;
+    queue_event(t, comms::EventKind::kTxOverflow, comms::kNoUnit,
+                static_cast<uint16_t>(n > 0xFFFF ? 0xFFFF : n), "tx queue full");
+    if (tx_.counters().frames_dropped == before) {  // the event itself got through
+      dropped_reported_ = dropped;
+      overflow_event_sent_ = true;
+      last_overflow_event_ns_ = t;
+    }
+  }
+  drain();
+}
+
+void SurfaceLink::track_health(const Tick& tick) {
+  for (int u = 0; u < kUnits; ++u)
+    if (tick.valid[u] && std::isfinite(tick.sample[u].temp_c)) temp_c_[u] = tick.sample[u].temp_c;
+  if (!have_single_imu_ || tick.single_imu != single_imu_) {
+    // Report the first state only when degraded; later, every change.
+    if (have_single_imu_ || tick.single_imu) {
+      queue_event(tick.t_ns, tick.single_imu ? comms::EventKind::kSingleImu : comms::EventKind::kDualImu,
+                  comms::kNoUnit, 0, tick.single_imu ? "one unit running" : "both units running");
+    }
+    have_single_imu_ = true;
+    single_imu_ = tick.single_imu;
+  }
+  if (calibrating_ && tick.t_ns >= calibration_end_ns_) {
+    calibrating_ = false;
+    queue_event(tick.t_ns, comms::EventKind::kCalibrationDone, comms::kNoUnit,
+                static_cast<uint16_t>(calibration_kind_), "capture complete");
+  }
+}
+
+void SurfaceLink::read_commands(int64_t t_ns) {
+  if (port_ == nullptr) return;
+  uint8_t buf[64];
+  size_t budget = settings_.rx_budget_bytes;
+  while (budget > 0) {
+    size_t got = 0;
+    const size_t want = budget < sizeof buf ? budget : sizeof buf;
+    const hal::Status s = port_->read(buf, want, got, 0);
+    if (s != hal::Status::kOk && s != hal::Status::kTimeout) {
+      ++counters_.rx_read_errors;
+      break;
+    }
+    if (got == 0) break;
+    if (got > want) got = want;
+    budget -= got;
+    rx_.feed(buf, got, [this, t_ns](const comms::FrameView& f) { handle(f, t_ns); });
+  }
+}
+
+void SurfaceLink::handle(const comms::FrameView& f, int64_t t_ns) {
+  // An up-link id arriving here is our own frame echoed (RS485 with receive
+  // during transmit) or another probe on the bus: answering would loop.
+  if (comms::is_up_message(f.message_id)) return;
+  const comms::ParseResult r = comms::parse_command(f);
+  comms::Ack ack;
+  comms::Nack nack = r.nack;
+  const bool ok = r.ok() && apply(r.command, t_ns, ack, nack);
+  bool queued = false;
+  if (ok) {
+    ++counters_.commands_acked;
+    queued = queue(ack);
+  } else {
+    ++counters_.commands_nacked;
+    queued = queue(nack);
+  }
+  if (queued) ++counters_.replies_queued;
+}
+
+bool SurfaceLink::apply(const comms::Command& c, int64_t t_ns, comms::Ack& ack, comms::Nack& nack) {
+  switch (c.id) {
+    case MessageId::kSetMeasuredDepth:
+      if (!md_valid_ || md_m_ != c.set_md.md_m) ++generation_;
+      md_m_ = c.set_md.md_m;
+      md_valid_ = true;
+      ack = comms::make_ack(c, 0, md_m_);
+      return true;
+    case MessageId::kTakeSurvey:
+      if (survey_pending_) {
+        nack = comms::make_nack(c, NackReason::kBusy);
+        return false;
+      }
+      survey_pending_ = true;
+      ++station_;
+      ack = comms::make_ack(c, 0, static_cast<float>(station_));
+      return true;
+    case MessageId::kStartCalibration: {
+      if (calibrating_) {
+        nack = comms::make_nack(c, NackReason::kBusy);
+        return false;
+      }
+      calibrating_ = true;
+      calibration_kind_ = c.start_calibration.kind;
+      calibration_duration_s_ = c.start_calibration.duration_s;
+      calibration_end_ns_ = t_ns + static_cast<int64_t>(calibration_duration_s_) * 1'000'000'000;
+      queue_event(t_ns, comms::EventKind::kCalibrationStarted, comms::kNoUnit,
+                  static_cast<uint16_t>(calibration_kind_), "capture started");
+      ack = comms::make_ack(c, 0, static_cast<float>(calibration_duration_s_));
+      return true;
+    }
+    case MessageId::kStopCalibration:
+      if (!calibrating_) {
+        nack = comms::make_nack(c, NackReason::kWrongState);
+        return false;
+      }
+      calibrating_ = false;
+      queue_event(t_ns, comms::EventKind::kCalibrationAborted, comms::kNoUnit,
+                  static_cast<uint16_t>(calibration_kind_), "capture stopped");
+      ack = comms::make_ack(c);
+      return true;
+    case MessageId::kResetCounters:
+      reset_counters();
+      queue_event(t_ns, comms::EventKind::kCountersReset, comms::kNoUnit, 0, "counters reset");
+      ack = comms::make_ack(c);
+      return true;
+    case MessageId::kPing:
+      ack = comms::make_ack(c);  // key 14, value: protocol version
+      return true;
+    case MessageId::kWriteConfig:
+      // The line rate is the port's (probe.toml / --baud): changing it from
+      // the link would cut the link that carries the command.
+      if (c.write_config.key == static_cast<uint8_t>(ConfigKey::kBaud)) {
+        nack = comms::make_nack(c, NackReason::kWrongState, c.write_config.key);
+        return false;
+      }
+      break;
+    default:
+      break;
+  }
+  // The configuration commands (set-d, set-reference, decimation, streaming,
+  // read/write-config): all-or-nothing in the store.
+  const ConfigSnapshot before(config_);
+  switch (config_.apply(c, ack, nack)) {
+    case comms::ConfigStore::Applied::kAck: {
+      const uint8_t changed = ConfigSnapshot(config_).first_difference(before);
+      if (changed != 0) {
+        ++generation_;
+        queue_event(t_ns, comms::EventKind::kConfigChanged, comms::kNoUnit, changed,
+                    comms::to_string(static_cast<ConfigKey>(changed)));
+      }
+      return true;
+    }
+    case comms::ConfigStore::Applied::kNack: return false;
+    case comms::ConfigStore::Applied::kNotConfig: break;
+  }
+  nack = comms::make_nack(c, NackReason::kUnknownCommand);
+  return false;
+}
+
+void SurfaceLink::reset_counters() {
+  rx_base_ = rx_.counters();
+  tx_dropped_base_ = tx_.counters().frames_dropped;
+  nacked_base_ = counters_.commands_nacked;
+  if (had_inputs_) {
+    baseline_loop(last_inputs_);
+  } else {
+    reset_pending_ = true;  // no tick yet: the loop's counters at the first one
+  }
+}
+
+void SurfaceLink::baseline_loop(const LinkInputs& in) {
+  reset_pending_ = false;
+  overruns_base_ = in.timing.overruns;
+  missed_edges_base_ = in.timing.missed_edges;
+  for (int u = 0; u < kUnits; ++u) imu_base_[u] = in.imu[u];
+}
+
+comms::Status SurfaceLink::make_status(int64_t t_ns, const LinkInputs& in) const {
+  comms::Status st;
+  st.t_us = to_us(t_ns);
+  for (int u = 0; u < kUnits; ++u) st.imu[u] = minus(in.imu[u], imu_base_[u]);
+  st.ticks = in.timing.ticks;
+  st.overruns = in.timing.overruns - overruns_base_;
+  st.missed_edges = in.timing.missed_edges - missed_edges_base_;
+  // The maxima are since boot: a maximum cannot be rebased.
+  st.max_work_us = clamp_u32(in.timing.max_work_ns / 1000);
+  st.max_jitter_us = clamp_u32(in.timing.max_edge_jitter_ns / 1000);
+  const comms::RxCounters rx = rx_.counters().since(rx_base_);
+  st.rx_frames_ok = rx.frames_ok;
+  st.rx_bad_frames = rx.bad_frames();
+  st.rx_seq_gaps = rx.seq_gaps;
+  st.tx_frames_dropped = tx_.counters().frames_dropped - tx_dropped_base_;
+  st.commands_nacked = counters_.commands_nacked - nacked_base_;
+  for (int u = 0; u < kUnits; ++u) st.temp_c[u] = temp_c_[u];
+  comms::set_text(st.build_version, settings_.build_version);
+  return st;
+}
+
+void SurfaceLink::drain() {
+  while (!tx_.empty()) {
+    const uint8_t* data = nullptr;
+    const size_t n = tx_.peek(data);
+    if (port_ == nullptr) {  // no line: the bytes go nowhere, nothing backs up
+      tx_.consume(n);
+      continue;
+    }
+    size_t written = 0;
+    const hal::Status s = port_->write(data, n, written);
+    if (written > n) written = n;
+    tx_.consume(written);
+    if (s != hal::Status::kOk) ++counters_.tx_write_errors;
+    if (s != hal::Status::kOk || written < n) break;
+  }
+}
+
+LinkSettingsInEffect SurfaceLink::settings() const {
+  LinkSettingsInEffect s;
+  s.md_m = md_m_;
+  s.md_valid = md_valid_;
+  s.d_m = config_.get(ConfigKey::kDM);
+  s.btotal_mgauss = config_.get(ConfigKey::kBTotalMgauss);
+  s.dip_deg = config_.get(ConfigKey::kDipDeg);
+  s.declination_deg = config_.get(ConfigKey::kDeclinationDeg);
+  s.telemetry_decimation = static_cast<uint16_t>(config_.get(ConfigKey::kTelemetryDecimation));
+  s.streaming = config_.get(ConfigKey::kStreaming) != 0.0f;
+  return s;
+}
+
+}  // namespace firmware

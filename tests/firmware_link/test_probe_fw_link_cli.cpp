@@ -1,0 +1,112 @@
+// probe-fw's link options as a user runs them: --rs485 into a file (the
+// stream decodes to the same telemetry as --out), --baud and --rs485-mode
+// validation, --realtime pacing, and paths that cannot be a link. (Modbus
+// mode has its own tests.)
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "comms/frame.hpp"
+#include "comms/messages.hpp"
+#include "probe/csv.hpp"
+#include "test_common/run_tool.hpp"
+
+namespace {
+
+using test_common::ToolResult;
+using test_common::slurp;
+
+ToolResult run(const std::string& args) { return test_common::run_tool(PROBE_FW_BIN, args); }
+
+/// A still, level probe: n rows at 204.8 Hz, both units.
+std::string samples(const std::string& name, int n) {
+  const std::string path = test_common::temp_path(name);
+  std::ofstream f(path);
+  f << probe::kSampleHeader << "\n";
+  for (int i = 0; i < n; ++i) {
+    char row[256];
+    std::snprintf(row, sizeof row, "%.9f,0.1,0.2,%.3f,0,0,1,160,0,-537,25,0.1,0.2,0.3,0,0,1,160,0,-537,25,\n",
+                  i / 204.8, 0.04 * (i % 7));
+    f << row;
+  }
+  return path;
+}
+
+TEST(ProbeFwLinkCli, StreamIntoAFileDecodesWholeAndMatchesOut) {
+  const std::string in = samples("s.csv", 600), stream = test_common::temp_path("stream.bin"),
+                    out = test_common::temp_path("o.csv");
+  const ToolResult r = run("--hal sim --samples " + in + " --rs485 " + stream + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("rs485: " + stream + ": file"), std::string::npos) << r.err;
+  const std::string bytes = slurp(stream);
+  ASSERT_FALSE(bytes.empty());
+  comms::FrameReceiver rx;
+  std::vector<comms::Telemetry> tel;
+  size_t status = 0, events = 0;
+  rx.feed(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), [&](const comms::FrameView& f) {
+    comms::Telemetry t;
+    comms::Status s;
+    comms::Event e;
+    if (comms::parse_message(f, t)) tel.push_back(t);
+    if (comms::parse_message(f, s)) ++status;
+    if (comms::parse_message(f, e)) ++events;
+  });
+  EXPECT_EQ(rx.counters().bad_frames(), 0u);
+  EXPECT_EQ(rx.counters().seq_gaps, 0u);
+  EXPECT_EQ(tel.size(), 75u);  // 600 ticks / 8
+  EXPECT_EQ(status, 3u);       // t = 0, 1, 2 s of 2.93 s
+  EXPECT_GE(events, 1u);       // boot (and unit-up)
+  // Tick for tick, the telemetry times are --out's rows 0, 8, 16...
+  std::vector<probe::SampleRow> rows;
+  probe::CsvError err;
+  ASSERT_TRUE(probe::read_sample_csv(out, rows, err)) << err.message;
+  ASSERT_EQ(rows.size(), 600u);
+  for (size_t k = 0; k < tel.size(); ++k)
+    EXPECT_NEAR(static_cast<double>(tel[k].t_us) * 1e-6, rows[8 * k].t_s, 2e-6) << k;
+  EXPECT_NE(r.out.find("link: queued " + std::to_string(rx.counters().frames_ok) + " frames (telemetry 75,"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("tx dropped 0 frames"), std::string::npos) << r.out;
+}
+
+TEST(ProbeFwLinkCli, BadLinkArgumentsAreOneLine) {
+  const std::string in = samples("s.csv", 10);
+  for (const char* baud : {"12345", "abc", "-9600", "115200x", "0"}) {
+    const ToolResult r = run("--hal sim --samples " + in + " --rs485 x.bin --baud " + std::string(baud));
+    EXPECT_EQ(r.code, 2) << baud;
+    EXPECT_EQ(test_common::count_lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find("is not a supported rate (9600, 19200"), std::string::npos) << r.err;
+  }
+  ToolResult r = run("--hal sim --samples " + in + " --rs485-mode fancy");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(test_common::count_lines(r.err), 1u) << r.err;
+  // A directory, or a device that is not a tty, is not a line.
+  r = run("--hal sim --samples " + in + " --rs485 " + ::testing::TempDir());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not a regular file, serial device or pty"), std::string::npos) << r.err;
+  r = run("--hal sim --samples " + in + " --rs485 /dev/null");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(test_common::count_lines(r.err), 1u) << r.err;
+  EXPECT_EQ(r.err.rfind("probe-fw: --rs485 /dev/null: ", 0), 0u) << r.err;
+  r = run("--hal sim --samples " + in + " --rs485 /nonexistent-dir/x.bin");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("cannot create"), std::string::npos) << r.err;
+}
+
+TEST(ProbeFwLinkCli, RealtimePacesTheLoopToTheWallClock) {
+  const std::string in = samples("s.csv", 205);  // 1 s of data
+  const auto t0 = std::chrono::steady_clock::now();
+  ToolResult r = run("--hal sim --samples " + in + " --realtime");
+  const double paced_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.code, 0) << r.err;
+  // 1 s of rows plus the boot ticks (≈ 0.9 s of simulated time) in wall time.
+  EXPECT_GT(paced_s, 1.7);
+  EXPECT_LT(paced_s, 10.0);
+  EXPECT_NE(r.out.find("ticks 205"), std::string::npos) << r.out;
+}
+
+}  // namespace
