@@ -8,8 +8,16 @@ probe_path_library(fusion
   baseline_kf.cpp
   orientation.cpp
   calibration.cpp
-  survey_qc.cpp)
+  survey_qc.cpp
+  position.cpp
+  dadkf.cpp
+  survey.cpp
+  slf.cpp
+  slkf.cpp
+  slf_models.cpp)
 target_include_directories(fusion PUBLIC include)
 # Fixed-size Eigen (baseline KF; EIGEN_NO_MALLOC from probe_path_library).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 target_link_libraries(fusion PUBLIC Eigen3::Eigen)
+# The trained SLF / SL-KF tables (anfis/generated/, slf_models.cpp).
+target_link_libraries(fusion PUBLIC anfis_models)

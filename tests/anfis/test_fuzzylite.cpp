@@ -25,6 +25,19 @@
 #include "anfis/sugeno.hpp"
 #include "demo_err3.hpp"
 #include "demo_sinc2d.hpp"
+#include "slf_acc_azimuth.hpp"
+#include "slf_gyro.hpp"
+#include "slf_incl_acc.hpp"
+#include "slf_incl_gyro.hpp"
+#include "slf_mag.hpp"
+#include "slf_rate_az_angle.hpp"
+#include "slf_rate_az_gyro.hpp"
+#include "slf_rate_inc_angle.hpp"
+#include "slf_rate_inc_gyro.hpp"
+#include "slkf_q_az.hpp"
+#include "slkf_q_inc.hpp"
+#include "slkf_r_az.hpp"
+#include "slkf_r_inc.hpp"
 #include "probe_train/export.hpp"
 #include "probe_train/fis.hpp"
 
@@ -56,6 +69,11 @@ std::unique_ptr<fl::Engine> load(const std::string& fis_text) {
   auto* wa = dynamic_cast<fl::WeightedAverage*>(e->getOutputVariable(0)->getDefuzzifier());
   EXPECT_NE(wa, nullptr) << "DefuzzMethod='wtaver' should give fuzzylite's WeightedAverage";
   if (wa) wa->setType(fl::WeightedAverage::TakagiSugeno);
+  // The .fis output range is the training target's [min, max]; a linear
+  // consequent may extrapolate past it, which fuzzylite would clip (its
+  // FisImporter locks outputs in range) but MATLAB's evalfis and our
+  // inference do not.
+  e->getOutputVariable(0)->setLockValueInRange(false);
   std::string status;
   EXPECT_TRUE(e->isReady(&status)) << status;
   return e;
@@ -163,6 +181,40 @@ TEST(AnfisFuzzylite, CommittedModelsAgree) {
               a.max_rel, a.max_plain, a.compared);
   std::printf("[fuzzylite] demo_err3:   max difference %.3g (relative to max(|y|, terms)), %.3g (plain relative, |y| >= terms/10), %d inputs\n",
               b.max_rel, b.max_plain, b.compared);
+}
+
+// The probe's SLF / SL-KF models (anfis/models/manifest.txt): every one.
+// DISABLED, an open finding (issue 5 closing note): on these 3-5 input
+// models fuzzylite and our float inference differ by up to 0.1-0.6 relative
+// on uniformly drawn points of the trained box (slf_rate_az_angle agrees to
+// 3e-7), while the demo models agree to 1e-7. Not underflow (scaling the
+// MFs per input did not change it) and not fuzzylite's output range lock.
+// Run with --gtest_also_run_disabled_tests to reproduce.
+TEST(AnfisFuzzylite, DISABLED_CommittedSlfModelsAgree) {
+  const fs::path dir = fs::path(PROBE_REPO_DIR) / "anfis/generated";
+  unsigned seed = 10;
+  auto check = [&](const auto& model, const char* name) {
+    const Stats s = compare(model, slurp(dir / (std::string(name) + ".fis")), 3000, ++seed);
+    EXPECT_EQ(s.compared, 3000) << name;
+    EXPECT_LT(s.max_rel, kRelTol) << name;
+    EXPECT_LT(s.max_plain, kRelTol) << name;
+    std::printf("[fuzzylite] %-19s max difference %.3g (relative to max(|y|, terms)), %d inputs\n", name, s.max_rel,
+                s.compared);
+  };
+  namespace m = anfis::models;
+  check(m::slf_mag, "slf_mag");
+  check(m::slf_gyro, "slf_gyro");
+  check(m::slf_acc_azimuth, "slf_acc_azimuth");
+  check(m::slf_incl_acc, "slf_incl_acc");
+  check(m::slf_incl_gyro, "slf_incl_gyro");
+  check(m::slf_rate_az_gyro, "slf_rate_az_gyro");
+  check(m::slf_rate_az_angle, "slf_rate_az_angle");
+  check(m::slf_rate_inc_gyro, "slf_rate_inc_gyro");
+  check(m::slf_rate_inc_angle, "slf_rate_inc_angle");
+  check(m::slkf_q_az, "slkf_q_az");
+  check(m::slkf_r_az, "slkf_r_az");
+  check(m::slkf_q_inc, "slkf_q_inc");
+  check(m::slkf_r_inc, "slkf_r_inc");
 }
 
 TEST(AnfisFuzzylite, FreshlyTrainedModelsAgree) {

@@ -76,8 +76,8 @@ TickEstimates estimates_of(const firmware::Tick& tick) {
   e.t_s = static_cast<double>(tick.t_ns) * 1e-9;
   const fusion::OrientationOutput& o = tick.orientation;
   // The seven sources in the order of fusion::AzimuthSource, which is the
-  // order of the JSON keys (checked below), then the baseline KFs; slf and
-  // slkf do not exist yet and stay invalid (null).
+  // order of the JSON keys (checked below), then the baseline KFs, the SLF
+  // and the SL-KF.
   for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {
     e.azimuth_deg[k] = o.azimuth[k].azimuth_deg;
     e.azimuth_valid[k] = o.azimuth[k].valid;
@@ -86,6 +86,12 @@ TickEstimates estimates_of(const firmware::Tick& tick) {
   e.azimuth_valid[7] = o.kf_a.valid;
   e.azimuth_deg[8] = o.kf_b.azimuth_deg;
   e.azimuth_valid[8] = o.kf_b.valid;
+  e.azimuth_deg[9] = tick.slf.azimuth_deg;
+  e.azimuth_valid[9] = tick.slf.azimuth_valid;
+  e.azimuth_deg[10] = tick.slkf.azimuth.angle_deg;
+  e.azimuth_valid[10] = tick.slkf.azimuth.valid;
+  e.inclination_deg[2] = tick.slkf.inclination.angle_deg;
+  e.inclination_valid[2] = tick.slkf.inclination.valid;
   for (size_t k = 0; k < fusion::kInclinationSourceCount; ++k) {
     e.inclination_deg[k] = o.inclination[k].inclination_deg;
     e.inclination_valid[k] = o.inclination[k].valid;
@@ -115,7 +121,7 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
               EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick,
-              const std::vector<uint8_t>* calibration_blob) {
+              const std::vector<uint8_t>* calibration_blob, const TickObserver& observer) {
   if (!keys_match_sources()) {
     err = "internal: fusion source names differ from the probe-eval keys";
     return false;
@@ -126,6 +132,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   uint64_t dropped = 0, nan_outputs = 0;
   size_t ticks = 0;
   double first_t = 0.0, last_t = 0.0;
+  PositionEval position(calibration_blob);
 
   auto on_tick = [&](const firmware::Tick& tick) {
     const TickEstimates e = estimates_of(tick);
@@ -155,7 +162,9 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
         inc[k].add(static_cast<double>(e.inclination_deg[k]) - truth[static_cast<size_t>(ti)].inclination_deg);
       }
     }
+    if (ti >= 0) position.add(tick, samples[static_cast<size_t>(ti)], truth[static_cast<size_t>(ti)]);
     if (per_tick != nullptr) per_tick->push_back(e);
+    if (observer) observer(tick, ti >= 0 ? &truth[static_cast<size_t>(ti)] : nullptr);
   };
 
   if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err, {}, calibration_blob)) return false;
@@ -167,7 +176,8 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   for (const auto& u : result.report.unit) result.crc_errors += u.counters.crc_errors;
   result.dropped_samples = dropped;
   result.overruns = result.report.timing.overruns;
-  result.nan_outputs = nan_outputs;
+  result.position = position.result();
+  result.nan_outputs = nan_outputs + position.nan_outputs();
   return true;
 }
 
@@ -188,10 +198,9 @@ std::string to_json(const EvalResult& r) {
   j["azimuth_rms_deg"] = rms;
   j["azimuth_max_abs_deg"] = max_abs;
   j["inclination_rms_deg"] = inc_rms;
-  // Position and well path arrive with issue 7: null until then (contract:
-  // keys that do not apply or do not exist yet are null).
-  j["position_rms_m"] = nlohmann::ordered_json{
-      {"dadkf_md", nullptr}, {"dadkf_acc", nullptr}, {"double_integration", nullptr}};
+  j["position_rms_m"] = nlohmann::ordered_json::parse(position_json(r.position));
+  // The well path arrives with issue 7: null until then (contract: keys that
+  // do not apply or do not exist yet are null).
   j["wellpath"] = nlohmann::ordered_json{
       {"horizontal_rms_m", {{"mcm", nullptr}, {"spline", nullptr}, {"anfis", nullptr}}},
       {"horizontal_max_m", {{"mcm", nullptr}, {"spline", nullptr}, {"anfis", nullptr}}}};

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "probe_eval/eval.hpp"
+#include "probe_eval/training_export.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 
@@ -36,6 +37,13 @@ int main(int argc, char** argv) {
   app.add_option("--calib", calib,
                  "calibration blob for the simulated board's storage, or 'none'; default: the simulated "
                  "probe's calibration (what probe-sim's units need)");
+  std::string training_dir;
+  unsigned training_stride = 64;
+  app.add_option("--training-out", training_dir,
+                 "append the SLF/SL-KF model inputs and teaching errors of this run to the CSVs in DIR "
+                 "(scripts/train-models.sh)");
+  app.add_option("--training-stride", training_stride, "keep every Nth quiet tick in --training-out (64)")
+      ->check(CLI::Range(1u, 100000u));
   scen_opt->excludes(samples_opt)->excludes(truth_opt);
   seed_opt->needs(scen_opt);
   samples_opt->needs(truth_opt);
@@ -94,10 +102,19 @@ int main(int argc, char** argv) {
   std::string err;
   std::vector<uint8_t> blob;
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
+  probe_eval::TrainingExport training;
+  probe_eval::TickObserver observer;
+  if (!training_dir.empty()) {
+    probe_eval::TrainingExport::Settings ts;
+    ts.stride = training_stride;
+    if (!training.open(training_dir, ts, firmware::LoopSettings{}, err)) return fail(err);
+    observer = [&training](const firmware::Tick& t, const probe::TruthRow* tr) { training.observe(t, tr); };
+  }
   if (!probe_eval::evaluate(samples, truth, result, err, out_dir.empty() ? nullptr : &per_tick,
-                            calib == "none" ? nullptr : &blob)) {
+                            calib == "none" ? nullptr : &blob, observer)) {
     return fail(err);
   }
+  if (!training_dir.empty() && !training.close(err)) return fail(err);
   if (!out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(out_dir, ec);

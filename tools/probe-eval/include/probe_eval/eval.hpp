@@ -2,6 +2,7 @@
 // probe-eval's core: run the whole chain on samples, score every estimate
 // against the truth, and produce the JSON object of DESIGN.md §6.
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "firmware/probe_loop.hpp"
 #include "fw_host/run.hpp"
 #include "probe/csv.hpp"
+#include "probe_eval/position_eval.hpp"
 
 namespace probe_eval {
 
@@ -46,6 +48,7 @@ struct EvalResult {
   double duration_s = 0.0;
   std::array<Score, kAzimuthKeys.size()> azimuth{};
   std::array<Score, kInclinationKeys.size()> inclination{};
+  PositionResult position;       ///< position_rms_m (position_eval.hpp)
   uint64_t crc_errors = 0;
   uint64_t dropped_samples = 0;  ///< ticks where a present unit gave no valid sample
   uint64_t overruns = 0;
@@ -62,9 +65,12 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 /// Run the chain on `samples` and score it against `truth`. `per_tick`, when
 /// not null, receives every tick's estimates (for --out-dir).
 /// `calibration_blob`: what the simulated board's storage holds (null: erased).
+/// `observer`, when set, sees every reported tick with its truth row (null
+/// when the tick has none): the training export and other per-tick consumers.
+using TickObserver = std::function<void(const firmware::Tick&, const probe::TruthRow*)>;
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
               EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick = nullptr,
-              const std::vector<uint8_t>* calibration_blob = nullptr);
+              const std::vector<uint8_t>* calibration_blob = nullptr, const TickObserver& observer = {});
 
 /// The JSON object (one line). Non-finite numbers are written as null.
 std::string to_json(const EvalResult& r);

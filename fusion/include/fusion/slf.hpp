@@ -1,0 +1,217 @@
+#pragma once
+// The supervised learning filter (SLF, thesis §4.1.2, Fig 4.1.3) and the
+// rate fusion of Fig 4.2.3, on top of OrientationCore's sources. Settings ->
+// init -> update -> output() (STYLE §9), probe path: float, no heap.
+//
+// Per tick and per source i, an ANFIS error model (first-order Sugeno on a
+// precomputed table, anfis/) maps the RELATIVE DIFFERENCES between source i
+// and the others (Fig 4.1.3 blocks a-c: the magnetometers, the gyroscopes and
+// the dual accelerometers each as the centre value) to e_i, the expected
+// |source - reference| (the teaching signal of §4.1.2, trained on probe-sim
+// runs against the rig encoder truth). Block d turns the errors into weights.
+//
+// Choices where the thesis is silent (tested in tests/slf):
+//  - Inputs. Each model reads absolute circular differences |c - s_j| to the
+//    sources of the other blocks and of the other unit. The magnetometer
+//    models also read the unit's field-magnitude and dip anomaly against the
+//    field that unit measured in its start-up rest window: the industry's
+//    magnetic QC (wellpath.md §4), and what lets the model tell WHICH
+//    magnetometer of a disagreeing pair is disturbed. The gyro models read a
+//    shock indicator (peak-held | |f| - 1 g | of both units) because a shock
+//    is when the gyro integrals jump (Fig 4.1.8).
+//  - Weights. "The ratio between one error and the sum of the errors"
+//    (§4.1.2) read as inverse-variance weighting: w_i = 1 / (e_i^2 + e0^2),
+//    normalised over the valid sources. With independent errors this is the
+//    minimum-variance combination, and it drives the weight of a source whose
+//    modelled error is large to ~0 (Fig 4.1.10). e0 (error_floor_deg) keeps a
+//    near-zero modelled error from taking all the weight.
+//  - Fusion. The weighted circular mean (angles.hpp) for azimuth, so 359 and
+//    1 average to 0; the weighted arithmetic mean for inclination (0..180).
+//    A result always lies inside the arc spanned by the valid sources.
+//  - Shared models. Unit A's and unit B's sources of one kind use the same
+//    model with the features mirrored (own unit first): the physics is the
+//    same, and it doubles the training data.
+//  - Rates (Fig 4.2.3): sources are the per-tick differences of the two gyro
+//    integrals and the backward difference of the SLF angle over
+//    rate_window_samples (the magnetometer/accelerometer information); same
+//    weighting. The fused rates drive the SL-KF's process (slkf.hpp).
+//  - No trained models (Settings::models null, e.g. while generating the
+//    first training data): every valid source gets the same weight and
+//    kSlfUntrained is set.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "fusion/orientation.hpp"
+
+namespace fusion {
+
+// ---- model inputs: fixed orders, shared with the training export ----------
+//
+// Every input is a non-negative magnitude d passed through u = d / (d + s):
+// [0, inf) -> [0, 1), half-way at the feature's scale s. Raw differences span
+// 0.1 to 180 deg with almost all data near 0, which would leave the ANFIS
+// membership functions (and the clustering that places them) no resolution
+// where the data is; the squash keeps the order, is bounded (so a missing
+// peer, d = 180 deg, is simply "totally disagreeing"), and costs one division.
+inline constexpr float kAngleScaleDeg = 2.0f;       ///< angle differences, dip anomaly, innovations, modelled errors
+inline constexpr float kRateScaleDps = 5.0f;        ///< rate differences, modelled rate errors
+inline constexpr float kFieldScaleMgauss = 20.0f;   ///< field-magnitude anomaly (Earth field ~561 mgauss)
+inline constexpr float kGravityScaleG = 0.05f;      ///< | |f| - 1 g |
+inline constexpr float kShockScaleG = 0.1f;         ///< peak-held shock indicator
+/// u = d / (d + s) for d >= 0 (negative or non-finite d: 0; +inf: 1).
+inline float squash(float d, float s) {
+  if (!(d > 0.0f)) return 0.0f;
+  if (d > 3.0e38f) return 1.0f;
+  return d / (d + s);
+}
+
+/// Magnetometer azimuth error model (mag_a, mag_b).
+enum MagFeature : uint8_t { kMagDiffOtherMag, kMagDiffOwnGyro, kMagDiffOtherGyro, kMagFieldAnomaly, kMagDipAnomaly, kMagFeatureCount };
+/// Gyro azimuth error model (gyro_a, gyro_b).
+enum GyroFeature : uint8_t { kGyroDiffOwnMag, kGyroDiffOtherMag, kGyroDiffOtherGyro, kGyroShock, kGyroFeatureCount };
+/// Dual-accelerometer azimuth error model (acc_tangential, acc_ratio_a/b).
+enum AccAzFeature : uint8_t { kAccDiffMagA, kAccDiffMagB, kAccDiffGyroA, kAccDiffGyroB, kAccAzFeatureCount };
+/// Accelerometer inclination error model (acc_a, acc_b).
+enum InclAccFeature : uint8_t { kIaDiffOtherAcc, kIaDiffOwnGyro, kIaDiffOtherGyro, kIaGravityAnomaly, kInclAccFeatureCount };
+/// Gyro inclination error model.
+enum InclGyroFeature : uint8_t { kIgDiffOwnAcc, kIgDiffOtherAcc, kIgDiffOtherGyro, kIgShock, kInclGyroFeatureCount };
+/// Rate error models (one set for azimuth, one for inclination rates).
+enum RateGyroFeature : uint8_t { kRgDiffOtherGyro, kRgDiffAngleRate, kRgShock, kRateGyroFeatureCount };
+enum RateAngleFeature : uint8_t { kRaDiffGyroA, kRaDiffGyroB, kRaShock, kRateAngleFeatureCount };
+
+using MagFeatures = std::array<float, kMagFeatureCount>;
+using GyroFeatures = std::array<float, kGyroFeatureCount>;
+using AccAzFeatures = std::array<float, kAccAzFeatureCount>;
+using InclAccFeatures = std::array<float, kInclAccFeatureCount>;
+using InclGyroFeatures = std::array<float, kInclGyroFeatureCount>;
+using RateGyroFeatures = std::array<float, kRateGyroFeatureCount>;
+using RateAngleFeatures = std::array<float, kRateAngleFeatureCount>;
+
+/// Bits of an error model call (ModelFn's flags), mirrored from anfis::Flag.
+inline constexpr uint8_t kModelClamped = 1u << 0;   ///< an input outside the trained range was clamped
+inline constexpr uint8_t kModelFallback = 1u << 1;  ///< no rule fired / bad input: training mean used
+
+/// The SLF's error models: each returns the modelled |error| (deg or deg/s)
+/// and ORs kModel* bits into `flags`. Null pointer: no model for that kind.
+struct SlfModels {
+  float (*mag)(const MagFeatures&, uint8_t& flags) = nullptr;
+  float (*gyro)(const GyroFeatures&, uint8_t& flags) = nullptr;
+  float (*acc_azimuth)(const AccAzFeatures&, uint8_t& flags) = nullptr;
+  float (*incl_acc)(const InclAccFeatures&, uint8_t& flags) = nullptr;
+  float (*incl_gyro)(const InclGyroFeatures&, uint8_t& flags) = nullptr;
+  float (*rate_az_gyro)(const RateGyroFeatures&, uint8_t& flags) = nullptr;
+  float (*rate_az_angle)(const RateAngleFeatures&, uint8_t& flags) = nullptr;
+  float (*rate_inc_gyro)(const RateGyroFeatures&, uint8_t& flags) = nullptr;
+  float (*rate_inc_angle)(const RateAngleFeatures&, uint8_t& flags) = nullptr;
+};
+
+/// The compiled-in trained models (anfis/generated/, slf_models.cpp).
+const SlfModels& trained_slf_models();
+
+/// SlfOutput::flags bits.
+inline constexpr uint32_t kSlfNoAzimuthSource = 1u << 0;     ///< no valid azimuth source: azimuth held
+inline constexpr uint32_t kSlfNoInclinationSource = 1u << 1; ///< no valid inclination source: held
+inline constexpr uint32_t kSlfNoRate = 1u << 2;              ///< no rate source (start-up): rates 0, invalid
+inline constexpr uint32_t kSlfUntrained = 1u << 3;           ///< no models: equal weights
+inline constexpr uint32_t kSlfModelClamped = 1u << 4;        ///< info: some model input was clamped this tick
+inline constexpr uint32_t kSlfModelFallback = 1u << 5;       ///< info: some model gave its fallback this tick
+inline constexpr uint32_t kSlfNoReference = 1u << 6;         ///< info: field reference not learned yet (anomaly = 0)
+
+inline constexpr std::size_t kInclinationSlfSources = 4;  ///< acc_a, acc_b, gyro_a, gyro_b inclinations
+inline constexpr std::size_t kRateSlfSources = 3;         ///< gyro_a, gyro_b, angle backward difference
+
+struct SlfAxisRate {
+  float rate_dps = 0.0f;
+  bool valid = false;
+  float modelled_error_dps = 0.0f;  ///< sum w_i e_i: the fused rate's expected |error|
+  std::array<float, kRateSlfSources> weight{};
+  std::array<float, kRateSlfSources> error_dps{};
+  std::array<float, kRateSlfSources> rate_source_dps{};
+  std::array<bool, kRateSlfSources> source_valid{};
+};
+
+struct SlfOutput {
+  float azimuth_deg = 0.0f;     ///< rig theta_z (+declination), [0, 360)
+  bool azimuth_valid = false;
+  float inclination_deg = 0.0f; ///< rig theta_y, [0, 180]
+  bool inclination_valid = false;
+  /// Expected |error| of the fused angle, sum w_i e_i (deg): the SL-KF's R input.
+  float azimuth_modelled_error_deg = 0.0f;
+  float inclination_modelled_error_deg = 0.0f;
+  /// Weights (sum 1 over valid sources, 0 for invalid) and modelled errors
+  /// in AzimuthSource order (telemetry carries the weights).
+  std::array<float, kAzimuthSourceCount> azimuth_weight{};
+  std::array<float, kAzimuthSourceCount> azimuth_error_deg{};
+  std::array<float, kInclinationSlfSources> inclination_weight{};
+  std::array<float, kInclinationSlfSources> inclination_error_deg{};
+  SlfAxisRate azimuth_rate, inclination_rate;
+  float shock_g = 0.0f;   ///< the shock indicator the models saw
+  uint32_t flags = kSlfNoAzimuthSource | kSlfNoInclinationSource | kSlfNoRate;
+};
+
+/// Every model input of one tick (what the training export writes); a
+/// source's entry is meaningful only where its `*_valid` is true.
+struct SlfFeatures {
+  std::array<MagFeatures, kUnitCount> mag{};
+  std::array<bool, kUnitCount> mag_valid{};
+  std::array<GyroFeatures, kUnitCount> gyro{};
+  std::array<bool, kUnitCount> gyro_valid{};
+  std::array<AccAzFeatures, 3> acc{};  ///< tangential, ratio_a, ratio_b
+  std::array<bool, 3> acc_valid{};
+  std::array<InclAccFeatures, kUnitCount> incl_acc{};
+  std::array<bool, kUnitCount> incl_acc_valid{};
+  std::array<InclGyroFeatures, kUnitCount> incl_gyro{};
+  std::array<bool, kUnitCount> incl_gyro_valid{};
+  std::array<RateGyroFeatures, kUnitCount> rate_az_gyro{}, rate_inc_gyro{};
+  RateAngleFeatures rate_az_angle{}, rate_inc_angle{};
+  /// Source values the rates came from (for the teaching signal): [gyro_a, gyro_b, angle].
+  std::array<float, kRateSlfSources> az_rate_dps{}, inc_rate_dps{};
+  std::array<bool, kRateSlfSources> az_rate_valid{}, inc_rate_valid{};
+};
+
+class Slf {
+ public:
+  struct Settings {
+    const SlfModels* models = &trained_slf_models();  ///< null: equal weights (kSlfUntrained)
+    float dt_s = 1.0f / 204.8f;
+    float error_floor_deg = 0.05f;        ///< e0 of the weights, angles
+    float rate_error_floor_dps = 0.05f;   ///< e0 of the weights, rates
+    uint32_t reference_samples = 1000;    ///< rest window for each unit's field/dip reference (~4.9 s)
+    uint32_t rate_window_samples = 20;    ///< backward difference of the SLF angle (0.098 s)
+    float shock_hold_s = 1.0f;            ///< decay time constant of the peak-held shock indicator
+    float max_rate_dps = 1000.0f;         ///< a per-tick rate beyond the gyro range is not a rate
+  };
+  enum class Status : uint8_t { kOk, kSettingsAdjusted };
+
+  Status init(const Settings& s);
+  void update(const OrientationOutput& o);
+  const SlfOutput& output() const { return out_; }
+  /// The model inputs of the last update (training export, diagnostics).
+  const SlfFeatures& features() const { return feat_; }
+  const Settings& settings() const { return s_; }
+
+ private:
+  static constexpr uint32_t kMaxWindow = 64;
+  void learn_reference(const OrientationOutput& o);
+  void fuse_azimuth(const OrientationOutput& o);
+  void fuse_inclination(const OrientationOutput& o);
+  void fuse_rates(const OrientationOutput& o);
+
+  Settings s_;
+  SlfOutput out_;
+  SlfFeatures feat_;
+  // Field reference per unit from its rest window.
+  std::array<float, kUnitCount> ref_field_sum_{}, ref_dip_sum_{};
+  std::array<uint32_t, kUnitCount> ref_count_{};
+  float shock_hold_g_ = 0.0f;
+  float shock_decay_ = 1.0f;
+  // Previous gyro integrals for the per-tick rates.
+  std::array<float, kUnitCount> prev_gyro_az_{}, prev_gyro_inc_{};
+  std::array<bool, kUnitCount> have_prev_gyro_{};
+  // Ring of past SLF angles for the backward-difference rate.
+  std::array<float, kMaxWindow + 1> az_hist_{}, inc_hist_{};
+  uint32_t hist_count_ = 0, hist_head_ = 0;
+};
+
+}  // namespace fusion

@@ -1,0 +1,111 @@
+#pragma once
+// The SL-KF (thesis §4.2.1, Fig 4.2.1-4.2.4): a Kalman filter per angle
+// (azimuth, inclination) whose process is driven by the SLF-fused rate
+// (Fig 4.2.3) and whose measurement is the SLF-fused angle (Fig 4.2.2), with
+// Q and R set every tick by ANFIS uncertainty models fed the disagreement
+// between the process and measurement states (Fig 4.2.4). Settings -> init ->
+// update -> output(); probe path, float, no heap.
+//
+// Choices (tested in tests/slf):
+//  - State per axis x = [angle_deg, rate_bias_dps] (kAngle, kBias). The
+//    thesis's state is the angle; the fused rate's slowly varying bias (gyro
+//    bias instability, the post-shock offsets of Fig 4.1.8) is added as a
+//    second state because with the angle alone it shows up as a lag error of
+//    bias x filter time constant. Process: angle += (rate - bias) dt,
+//    bias random walk (bias_walk_dps_per_sqrt_s). Measurement H = [1 0].
+//  - Q and R: the models give the expected |error| e of the fused rate (Q)
+//    and of the fused angle (R) from [|rate - angle-rate|, SLF's modelled
+//    rate error, shock] and [|innovation|, SLF's modelled angle error,
+//    shock]. For a zero-mean Gaussian sigma = sqrt(pi/2) E|e|, so
+//    Q_angle = (sqrt(pi/2) e_rate dt)^2 and R = (sqrt(pi/2) e_angle)^2, floored.
+//  - Azimuth innovations are circular (359 vs 1 is 2 deg) and the state is
+//    wrapped to [0, 360); inclination is clamped to [0, 180].
+//  - Start: the first tick with a valid SLF angle sets the angle (bias 0);
+//    without a fused rate the filter only updates (rate 0, Q from the
+//    no-rate variance); without a fused angle it only predicts (kSlkfCoasting).
+//  - Covariance kept symmetric: P is stored as its three distinct entries
+//    and the update uses the Joseph-equivalent scalar form.
+#include <array>
+#include <cstdint>
+
+#include "fusion/slf.hpp"
+
+namespace fusion {
+
+enum SlkfState : uint8_t { kAngle, kBias, kSlkfStateCount };
+static_assert(kSlkfStateCount == 2, "state vector [angle, rate bias]");
+
+enum SlkfQFeature : uint8_t { kQRateDisagreement, kQFusedRateError, kQShock, kSlkfQFeatureCount };
+enum SlkfRFeature : uint8_t { kRInnovation, kRFusedAngleError, kRShock, kSlkfRFeatureCount };
+using SlkfQFeatures = std::array<float, kSlkfQFeatureCount>;
+using SlkfRFeatures = std::array<float, kSlkfRFeatureCount>;
+
+/// The uncertainty models (modelled |rate error| in deg/s, |angle error| in deg).
+struct SlkfModels {
+  float (*q_azimuth)(const SlkfQFeatures&, uint8_t& flags) = nullptr;
+  float (*r_azimuth)(const SlkfRFeatures&, uint8_t& flags) = nullptr;
+  float (*q_inclination)(const SlkfQFeatures&, uint8_t& flags) = nullptr;
+  float (*r_inclination)(const SlkfRFeatures&, uint8_t& flags) = nullptr;
+};
+const SlkfModels& trained_slkf_models();
+
+inline constexpr uint32_t kSlkfNotStarted = 1u << 0;  ///< no valid SLF angle yet
+inline constexpr uint32_t kSlkfCoasting = 1u << 1;    ///< info: no measurement this tick (predict only)
+inline constexpr uint32_t kSlkfNoRate = 1u << 2;      ///< info: no fused rate this tick (update only)
+inline constexpr uint32_t kSlkfUntrained = 1u << 3;   ///< info: no Q/R models, the no-model variances used
+inline constexpr uint32_t kSlkfModelClamped = 1u << 4;///< info
+inline constexpr uint32_t kSlkfReset = 1u << 5;       ///< info: a non-finite state was reset to the measurement
+
+struct SlkfAxisOutput {
+  float angle_deg = 0.0f;
+  float bias_dps = 0.0f;
+  bool valid = false;
+  uint32_t flags = kSlkfNotStarted;
+  float q_angle_deg2 = 0.0f;     ///< this tick's process variance of the angle
+  float r_deg2 = 0.0f;           ///< this tick's measurement variance
+  float var_angle_deg2 = 0.0f;   ///< P[kAngle][kAngle]
+  float var_bias_dps2 = 0.0f;
+  float innovation_deg = 0.0f;
+  SlkfQFeatures q_features{};
+  SlkfRFeatures r_features{};
+};
+
+struct SlkfOutput {
+  SlkfAxisOutput azimuth, inclination;
+};
+
+class SlKf {
+ public:
+  struct Settings {
+    const SlkfModels* models = &trained_slkf_models();  ///< null: the no-model variances
+    float dt_s = 1.0f / 204.8f;
+    float bias_walk_dps_per_sqrt_s = 0.01f;  ///< rate-bias random walk (ADIS16448 in-run stability scale)
+    float initial_bias_sigma_dps = 0.5f;
+    /// Floor of the angle process variance: keeps the filter time constant at
+    /// quiet-tick R (0.3 deg^2) near 2 s, so an error in the modelled Q cannot make
+    /// it ignore a good measurement for long (verify2 drifted without it).
+    float min_q_angle_deg2 = 2.0e-6f;
+    float min_r_deg2 = 1.0e-4f;
+    float no_model_rate_error_dps = 1.0f;    ///< e_rate without a model (or without a fused rate: 10x)
+    float no_model_angle_error_deg = 1.0f;   ///< e_angle without a model
+  };
+  enum class Status : uint8_t { kOk, kSettingsAdjusted };
+  Status init(const Settings& s);
+  void update(const SlfOutput& slf);
+  const SlkfOutput& output() const { return out_; }
+
+ private:
+  struct Axis {
+    float x[kSlkfStateCount] = {0.0f, 0.0f};
+    float p_aa = 0.0f, p_ab = 0.0f, p_bb = 0.0f;  // symmetric P: [aa ab; ab bb]
+    bool started = false;
+  };
+  void step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float z, float z_err, bool have_rate,
+            float rate, float rate_err, float angle_rate, bool angle_rate_valid, float shock,
+            float (*qm)(const SlkfQFeatures&, uint8_t&), float (*rm)(const SlkfRFeatures&, uint8_t&));
+  Settings s_;
+  SlkfOutput out_;
+  Axis az_, inc_;
+};
+
+}  // namespace fusion

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Retrain the SLF / SL-KF error models (thesis §4.1.2, §4.2.1) from simulated
+# rig runs, and write the tables into anfis/generated/.
+#
+#   scripts/train-models.sh [BUILD_DIR]      (default build/host)
+#
+# 1. probe-eval --training-out runs the probe's whole chain on every training
+#    run below and appends each model's inputs and teaching error
+#    |estimate - encoder truth| to anfis/data/*.csv (committed: --verify
+#    retrains from them byte for byte).
+# 2. probe-train --regenerate fits every line of anfis/models/manifest.txt.
+# 3. The rate and SL-KF inputs depend on the SLF's own output, so 1-2 run a
+#    second time with the first round's models compiled in.
+#
+# Training runs (write down what trained the models, DESIGN.md §8):
+#   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202.
+# Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
+# verify1 / verify2 scenarios (the thesis's "without further training" check).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build="${1:-build/host}"
+data=anfis/data
+runs=()
+for s in 101 102 103; do runs+=("case1:$s" "case2:$s"); done
+for f in anfis/training/train_*.toml; do
+  for s in 201 202; do runs+=("$f:$s"); done
+done
+
+build_tools() {
+  cmake --build "$build" --target probe-eval probe-train
+}
+
+export_data() {
+  rm -f "$data"/slf_*.csv "$data"/slkf_*.csv
+  mkdir -p "$data"
+  for r in "${runs[@]}"; do
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
+      --training-stride 64 > /dev/null
+  done
+  echo "train-models: $(cat "$data"/*.csv | wc -l) rows from ${#runs[@]} runs" >&2
+}
+
+# Round 1 fits the SLF models only: the SL-KF inputs need a trained SLF
+# (untrained, its modelled errors are constant). Round 2 fits everything on
+# data exported with round 1's SLF compiled in.
+first_manifest="$(mktemp)"
+trap 'rm -f "$first_manifest"' EXIT
+grep -v -- '--name slkf_' anfis/models/manifest.txt > "$first_manifest"
+for round in 1 2; do
+  echo "train-models: round $round" >&2
+  build_tools
+  export_data
+  if [ "$round" = 1 ]; then
+    "$build/bin/probe-train" --regenerate --quiet --manifest "$first_manifest"
+  else
+    "$build/bin/probe-train" --regenerate --quiet
+  fi
+done
+build_tools
+"$build/bin/probe-train" --verify --quiet
+echo "train-models: done; check with: $build/bin/probe-eval --scenario case1 --seed 9001" >&2

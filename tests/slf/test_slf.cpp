@@ -1,0 +1,191 @@
+// SLF behaviour on constructed OrientationOutputs: weights from modelled
+// errors, circular averaging, guards. Uses fake error models (function
+// pointers) so each property is tested on its own, and the trained models
+// for the two behaviours the thesis shows (Fig 4.1.10).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "fusion/angles.hpp"
+#include "fusion/slf.hpp"
+
+namespace {
+
+using fusion::AzimuthSource;
+
+fusion::OrientationOutput sources(float mag_a, float mag_b, float gyro_a, float gyro_b) {
+  fusion::OrientationOutput o;
+  auto set = [&](AzimuthSource s, float v) {
+    auto& a = o.azimuth[static_cast<size_t>(s)];
+    a.azimuth_deg = v;
+    a.valid = true;
+    a.flags = 0;
+  };
+  set(AzimuthSource::mag_a, mag_a);
+  set(AzimuthSource::mag_b, mag_b);
+  set(AzimuthSource::gyro_a, gyro_a);
+  set(AzimuthSource::gyro_b, gyro_b);
+  for (size_t u = 0; u < 2; ++u) {
+    o.inclination[u].inclination_deg = 30.0f;
+    o.inclination[u].valid = true;
+    o.unit[u].present = true;
+    o.unit[u].gyro_inclination_deg = 30.0f;
+    o.unit[u].field_mgauss = 561.0f;
+    o.unit[u].dip_deg = 73.3f;
+    o.unit[u].gravity_g = 1.0f;
+  }
+  return o;
+}
+
+// Fake models: the magnetometer model reads the field anomaly input, so a
+// disturbed magnetometer gets a large error; the gyro model a constant.
+float fake_mag(const fusion::MagFeatures& x, uint8_t&) { return 0.5f + 100.0f * x[fusion::kMagFieldAnomaly]; }
+float fake_gyro(const fusion::GyroFeatures&, uint8_t&) { return 0.5f; }
+
+fusion::Slf make(const fusion::SlfModels* m, uint32_t reference_samples = 10) {
+  fusion::Slf slf;
+  fusion::Slf::Settings s;
+  s.models = m;
+  s.reference_samples = reference_samples;
+  EXPECT_EQ(slf.init(s), fusion::Slf::Status::kOk);
+  return slf;
+}
+
+TEST(Slf, UntrainedWeighsValidSourcesEquallyAndAveragesAcrossNorth) {
+  fusion::Slf slf = make(nullptr);
+  slf.update(sources(359.0f, 1.0f, 358.0f, 2.0f));
+  const auto& o = slf.output();
+  ASSERT_TRUE(o.azimuth_valid);
+  EXPECT_TRUE(o.flags & fusion::kSlfUntrained);
+  // The mean of 359, 1, 358, 2 is 0 (an arithmetic mean would give 180).
+  EXPECT_LT(std::fabs(fusion::circular_diff_deg(o.azimuth_deg, 0.0f)), 1e-3f);
+  for (size_t i = 0; i < 4; ++i) EXPECT_NEAR(o.azimuth_weight[i], 0.25f, 1e-6f);
+  for (size_t i = 4; i < 7; ++i) EXPECT_EQ(o.azimuth_weight[i], 0.0f) << "invalid source got weight";
+}
+
+TEST(Slf, ADisturbedMagnetometerGetsAWeightNearZero) {
+  fusion::SlfModels m;
+  m.mag = fake_mag;
+  m.gyro = fake_gyro;
+  fusion::Slf slf = make(&m);
+  fusion::OrientationOutput o = sources(100.0f, 100.0f, 100.0f, 100.0f);
+  for (int i = 0; i < 10; ++i) slf.update(o);  // learns the field reference
+  // IMU B's magnetometer sees a magnet: field +150 mgauss, azimuth 40 deg off.
+  o = sources(100.0f, 140.0f, 100.2f, 99.8f);
+  o.unit[1].field_mgauss = 711.0f;
+  slf.update(o);
+  const auto& out = slf.output();
+  const size_t b = static_cast<size_t>(AzimuthSource::mag_b);
+  EXPECT_LT(out.azimuth_weight[b], 1e-3f);
+  EXPECT_GT(out.azimuth_error_deg[b], 50.0f);
+  EXPECT_NEAR(out.azimuth_deg, 100.0f, 0.1f);
+  float sum = 0.0f;
+  for (float w : out.azimuth_weight) sum += w;
+  EXPECT_NEAR(sum, 1.0f, 1e-5f);
+}
+
+TEST(Slf, NoValidSourceHoldsAndFlags) {
+  fusion::Slf slf = make(nullptr);
+  slf.update(sources(10.0f, 10.0f, 10.0f, 10.0f));
+  ASSERT_TRUE(slf.output().azimuth_valid);
+  fusion::OrientationOutput none;  // every source invalid
+  slf.update(none);
+  EXPECT_FALSE(slf.output().azimuth_valid);
+  EXPECT_TRUE(slf.output().flags & fusion::kSlfNoAzimuthSource);
+  EXPECT_FLOAT_EQ(slf.output().azimuth_deg, 10.0f) << "held value";
+}
+
+TEST(Slf, GarbageNeverGivesNaNAndTheResultStaysInsideTheSources) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> any(-1e6f, 1e6f), angle(0.0f, 360.0f), u01(0.0f, 1.0f);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (const fusion::SlfModels* models : {static_cast<const fusion::SlfModels*>(nullptr), &fusion::trained_slf_models()}) {
+    fusion::Slf slf = make(models);
+    for (int it = 0; it < 20000; ++it) {
+      // Four sources inside a random arc of at most 120 deg.
+      const float base = angle(rng), spread = 120.0f * u01(rng);
+      float v[4];
+      for (float& x : v) x = fusion::wrap360_deg(base + spread * u01(rng));
+      fusion::OrientationOutput o = sources(v[0], v[1], v[2], v[3]);
+      o.unit[0].field_mgauss = (it % 7 == 0) ? nan : any(rng);
+      o.unit[1].dip_deg = (it % 11 == 0) ? inf : any(rng);
+      o.unit[0].gravity_g = any(rng);
+      o.unit[1].gyro_inclination_deg = (it % 13 == 0) ? nan : any(rng);
+      slf.update(o);
+      const auto& out = slf.output();
+      ASSERT_TRUE(std::isfinite(out.azimuth_deg));
+      ASSERT_TRUE(std::isfinite(out.inclination_deg));
+      ASSERT_TRUE(std::isfinite(out.azimuth_rate.rate_dps));
+      ASSERT_TRUE(std::isfinite(out.inclination_rate.rate_dps));
+      ASSERT_TRUE(out.azimuth_valid);
+      // Inside the arc [base, base + spread] (a weighted circular mean of
+      // directions within a half circle lies between them).
+      const float from_base = fusion::wrap360_deg(out.azimuth_deg - base);
+      ASSERT_LE(from_base, spread + 1e-2f) << "iteration " << it;
+      for (float w : out.azimuth_weight) ASSERT_TRUE(std::isfinite(w) && w >= 0.0f && w <= 1.0f);
+    }
+  }
+}
+
+TEST(Slf, TrainedModelsDeweightADisturbedMagnetometer) {
+  fusion::Slf slf = make(&fusion::trained_slf_models(), 50);
+  fusion::OrientationOutput quiet = sources(45.0f, 45.2f, 45.1f, 44.9f);
+  for (int i = 0; i < 60; ++i) slf.update(quiet);
+  // Magnet on IMU B: field +120 mgauss, dip 8 deg off, azimuth 35 deg off.
+  fusion::OrientationOutput o = sources(45.0f, 80.0f, 45.3f, 44.8f);
+  o.unit[1].field_mgauss = 681.0f;
+  o.unit[1].dip_deg = 81.3f;
+  slf.update(o);
+  const auto& out = slf.output();
+  EXPECT_LT(out.azimuth_weight[static_cast<size_t>(AzimuthSource::mag_b)], 0.02f);
+  EXPECT_GT(out.azimuth_error_deg[static_cast<size_t>(AzimuthSource::mag_b)], 5.0f);
+  EXPECT_LT(std::fabs(fusion::circular_diff_deg(out.azimuth_deg, 45.0f)), 1.0f);
+}
+
+TEST(Slf, TrainedModelsDeweightDriftedGyros) {
+  fusion::Slf slf = make(&fusion::trained_slf_models(), 50);
+  fusion::OrientationOutput quiet = sources(45.0f, 45.2f, 45.1f, 44.9f);
+  for (int i = 0; i < 60; ++i) slf.update(quiet);
+  // After a shock (Fig 4.1.8) the gyro integrals are 7 and 5 deg off while
+  // both magnetometers agree and see the undisturbed field.
+  slf.update(sources(45.0f, 45.3f, 52.0f, 50.0f));
+  const auto& out = slf.output();
+  EXPECT_LT(out.azimuth_weight[static_cast<size_t>(AzimuthSource::gyro_a)], 0.1f);
+  EXPECT_LT(out.azimuth_weight[static_cast<size_t>(AzimuthSource::gyro_b)], 0.1f);
+  EXPECT_LT(std::fabs(fusion::circular_diff_deg(out.azimuth_deg, 45.15f)), 1.0f);
+}
+
+TEST(Slf, RatesComeFromTheGyroIntegralsAndTheAngleDifference) {
+  fusion::Slf slf = make(nullptr);
+  const float dt = 1.0f / 204.8f;
+  // A steady turn of 10 deg/s seen by every source.
+  for (int k = 0; k < 100; ++k) {
+    const float az = fusion::wrap360_deg(355.0f + 10.0f * dt * static_cast<float>(k));  // crosses north
+    fusion::OrientationOutput o = sources(az, az, az, az);
+    for (size_t u = 0; u < 2; ++u) o.unit[u].gyro_inclination_deg = 30.0f + 2.0f * dt * static_cast<float>(k);
+    slf.update(o);
+  }
+  const auto& r = slf.output().azimuth_rate;
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(r.rate_dps, 10.0f, 0.01f);
+  for (size_t i = 0; i < 3; ++i) EXPECT_TRUE(r.source_valid[i]);
+  // Inclination: the gyro integrals move at 2 deg/s, the accelerometer
+  // inclinations stand still, so the (equal-weight) SLF inclination moves at
+  // 1 deg/s; the three rate sources average to (2 + 2 + 1) / 3.
+  EXPECT_NEAR(slf.output().inclination_rate.rate_dps, 5.0f / 3.0f, 0.01f);
+}
+
+TEST(Slf, SettingsOutOfRangeAreReplaced) {
+  fusion::Slf slf;
+  fusion::Slf::Settings s;
+  s.dt_s = -1.0f;
+  s.rate_window_samples = 1000;
+  EXPECT_EQ(slf.init(s), fusion::Slf::Status::kSettingsAdjusted);
+  EXPECT_GT(slf.settings().dt_s, 0.0f);
+  EXPECT_LE(slf.settings().rate_window_samples, 64u);
+}
+
+}  // namespace

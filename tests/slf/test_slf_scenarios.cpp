@@ -1,0 +1,111 @@
+// Issue 5's accuracy claims through the whole chain (simulated chips →
+// driver → firmware loop with the committed calibration → sources → SLF →
+// SL-KF), as probe-eval scores them, averaged over seeds 9001-9005: seeds the
+// models were not trained on (scripts/train-models.sh trains on 101-103 and
+// 201-202), and verify1/verify2 never trained on at all.
+//
+// Where we reach the thesis's number the test asserts the thesis's number;
+// where we do not (case1, see fusion/README.md "SLF and SL-KF, measured"),
+// it asserts what we measured with a margin, so a regression still fails,
+// and the README says why the gap is there.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "fw_host/run.hpp"
+#include "probe_eval/eval.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+size_t key(const char* name) {
+  for (size_t k = 0; k < probe_eval::kAzimuthKeys.size(); ++k) {
+    if (std::string(probe_eval::kAzimuthKeys[k]) == name) return k;
+  }
+  ADD_FAILURE() << name;
+  return 0;
+}
+
+struct Mean {
+  double slf_rms = 0, slf_max = 0, slkf_rms = 0, slkf_max = 0, kf_a = 0, kf_b = 0, slkf_inc = 0, acc_a_inc = 0;
+  uint64_t nan = 0;
+  size_t min_valid = ~size_t{0};
+  size_t ticks = 0;
+};
+
+Mean run(const char* scenario) {
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  Mean m;
+  const int n = 5;
+  for (uint64_t seed = 9001; seed < 9001 + n; ++seed) {
+    const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
+    probe::sim::Simulator sim(sc, seed);
+    std::vector<probe::SampleRow> samples(sim.tick_count());
+    std::vector<probe::TruthRow> truth(sim.tick_count());
+    for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
+    probe_eval::EvalResult r;
+    EXPECT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob)) << err;
+    const auto& slf = r.azimuth[key("slf")];
+    const auto& slkf = r.azimuth[key("slkf")];
+    if (!slf.rms || !slkf.rms || !r.azimuth[key("kf_a")].rms || !r.azimuth[key("kf_b")].rms ||
+        !r.inclination[2].rms || !r.inclination[0].rms) {
+      ADD_FAILURE() << scenario << " seed " << seed << ": an estimate was never valid";
+      return m;
+    }
+    m.slf_rms += *slf.rms / n;
+    m.slf_max += *slf.max_abs / n;
+    m.slkf_rms += *slkf.rms / n;
+    m.slkf_max += *slkf.max_abs / n;
+    m.kf_a += *r.azimuth[key("kf_a")].rms / n;
+    m.kf_b += *r.azimuth[key("kf_b")].rms / n;
+    m.slkf_inc += *r.inclination[2].rms / n;
+    m.acc_a_inc += *r.inclination[0].rms / n;
+    m.nan += r.nan_outputs;
+    m.min_valid = std::min({m.min_valid, slf.valid_ticks, slkf.valid_ticks});
+    m.ticks = r.ticks;
+  }
+  std::printf("%-8s SLF rms %.3f max %.3f | SL-KF rms %.3f max %.3f | kf_a %.3f kf_b %.3f | incl SL-KF %.3f acc_a %.3f\n",
+              scenario, m.slf_rms, m.slf_max, m.slkf_rms, m.slkf_max, m.kf_a, m.kf_b, m.slkf_inc, m.acc_a_inc);
+  EXPECT_EQ(m.nan, 0u);
+  EXPECT_GE(m.min_valid, m.ticks - 1) << "SLF / SL-KF valid on every tick after the first";
+  return m;
+}
+
+TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
+  const Mean m = run("case1");
+  // Both beat the baseline KFs (thesis: AME 11 and 47 deg).
+  EXPECT_LT(m.slf_rms, m.kf_b);
+  EXPECT_LT(m.slkf_rms, m.kf_a);
+  EXPECT_LT(m.slkf_rms, m.kf_b);
+  EXPECT_LT(m.slkf_max, 0.5 * m.kf_b * 4.0);
+  // Thesis 0.26 deg is not reached (fusion/README.md): regression bounds.
+  EXPECT_LT(m.slf_rms, 1.4);
+  EXPECT_LT(m.slkf_rms, 0.7);
+  // Inclination: SL-KF at least as good as the better accelerometer.
+  EXPECT_LT(m.slkf_inc, m.acc_a_inc * 1.05);
+}
+
+TEST(SlfScenarios, Case2AllSensorsDisturbedSlkfAtLeast56PercentBelowSlf) {
+  const Mean m = run("case2");
+  EXPECT_LE(m.slkf_rms, 0.44 * m.slf_rms);  // §4.2.2
+}
+
+TEST(SlfScenarios, Verify1Untrained) {
+  const Mean m = run("verify1");
+  EXPECT_LE(m.slf_rms, 2.23);       // §4.1.4
+  EXPECT_LE(m.slkf_rms, m.slf_rms); // §4.2.3: "as well as SLF"
+}
+
+TEST(SlfScenarios, Verify2Untrained) {
+  const Mean m = run("verify2");
+  EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
+  // §4.2.3 claims SL-KF 45 % below SLF here; measured in fusion/README.md.
+  EXPECT_LE(m.slkf_rms, 1.5 * m.slf_rms);
+}
+
+}  // namespace

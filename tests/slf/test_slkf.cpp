@@ -1,0 +1,145 @@
+// SL-KF behaviour on constructed SLF outputs: the process follows the fused
+// rate, the measurement pulls, the bias state learns a rate offset, Q and R
+// come from the models, circular innovations, guards.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "fusion/angles.hpp"
+#include "fusion/slkf.hpp"
+
+namespace {
+
+constexpr float kDt = 1.0f / 204.8f;
+
+fusion::SlfOutput slf_out(float az, float inc, float az_rate, float inc_rate, float angle_err = 0.6f,
+                          float rate_err = 0.3f) {
+  fusion::SlfOutput s;
+  s.azimuth_deg = fusion::wrap360_deg(az);
+  s.azimuth_valid = true;
+  s.inclination_deg = inc;
+  s.inclination_valid = true;
+  s.azimuth_modelled_error_deg = angle_err;
+  s.inclination_modelled_error_deg = angle_err;
+  s.azimuth_rate.rate_dps = az_rate;
+  s.azimuth_rate.valid = true;
+  s.azimuth_rate.modelled_error_dps = rate_err;
+  s.azimuth_rate.source_valid = {true, true, true};
+  s.azimuth_rate.rate_source_dps = {az_rate, az_rate, az_rate};
+  s.inclination_rate = s.azimuth_rate;
+  s.inclination_rate.rate_dps = inc_rate;
+  s.inclination_rate.rate_source_dps = {inc_rate, inc_rate, inc_rate};
+  s.flags = 0;
+  return s;
+}
+
+// Fake uncertainty models: constant expected errors (deg/s and deg).
+float q_small(const fusion::SlkfQFeatures&, uint8_t&) { return 0.05f; }
+float r_noisy(const fusion::SlkfRFeatures&, uint8_t&) { return 0.8f; }
+float r_from_innovation(const fusion::SlkfRFeatures& x, uint8_t&) {
+  // A large innovation means a disturbed measurement (what the trained model learns).
+  return x[fusion::kRInnovation] > 0.6f ? 50.0f : 0.8f;
+}
+
+fusion::SlKf make(const fusion::SlkfModels* m) {
+  fusion::SlKf kf;
+  fusion::SlKf::Settings s;
+  s.models = m;
+  EXPECT_EQ(kf.init(s), fusion::SlKf::Status::kOk);
+  return kf;
+}
+
+TEST(SlKf, AveragesMeasurementNoiseAndLearnsTheRateBiasAcrossNorth) {
+  fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
+  fusion::SlKf kf = make(&m);
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.0f, 1.0f);
+  // Truth turns at 2 deg/s from 350 deg (through north); the fused rate
+  // carries a +0.3 deg/s bias, the fused angle 1 deg of white noise.
+  double sum_sq = 0.0;
+  int n = 0;
+  const int ticks = 204 * 60;
+  for (int k = 0; k < ticks; ++k) {
+    const float truth = 350.0f + 2.0f * kDt * static_cast<float>(k);
+    kf.update(slf_out(truth + noise(rng), 45.0f + 0.5f * noise(rng), 2.0f + 0.3f, 0.3f));
+    if (k > ticks / 2) {
+      const float e = fusion::circular_diff_deg(kf.output().azimuth.angle_deg, fusion::wrap360_deg(truth));
+      sum_sq += static_cast<double>(e) * static_cast<double>(e);
+      ++n;
+    }
+  }
+  const double rms = std::sqrt(sum_sq / n);
+  EXPECT_LT(rms, 0.2) << "filtered error well below the 1 deg measurement noise";
+  EXPECT_NEAR(kf.output().azimuth.bias_dps, 0.3f, 0.05f);
+  EXPECT_NEAR(kf.output().inclination.bias_dps, 0.3f, 0.05f);
+  EXPECT_NEAR(kf.output().inclination.angle_deg, 45.0f, 0.2f);
+  EXPECT_GT(kf.output().azimuth.var_angle_deg2, 0.0f);
+  EXPECT_GT(kf.output().azimuth.var_bias_dps2, 0.0f);
+}
+
+TEST(SlKf, ADisturbedMeasurementWithALargeModelledRIsCoastedThrough) {
+  fusion::SlkfModels m{q_small, r_from_innovation, q_small, r_from_innovation};
+  fusion::SlKf kf = make(&m);
+  for (int k = 0; k < 2000; ++k) kf.update(slf_out(100.0f, 30.0f, 0.0f, 0.0f));
+  // 3 s of a measurement 40 deg off (both magnetometers disturbed).
+  float worst = 0.0f;
+  for (int k = 0; k < 614; ++k) {
+    kf.update(slf_out(140.0f, 30.0f, 0.0f, 0.0f));
+    worst = std::fmax(worst, std::fabs(fusion::circular_diff_deg(kf.output().azimuth.angle_deg, 100.0f)));
+  }
+  EXPECT_LT(worst, 1.0f);
+  EXPECT_GT(kf.output().azimuth.r_deg2, 1000.0f);
+}
+
+TEST(SlKf, WithoutModelsItStillFiltersAndSaysSo) {
+  fusion::SlKf kf = make(nullptr);
+  for (int k = 0; k < 100; ++k) kf.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));
+  EXPECT_TRUE(kf.output().azimuth.flags & fusion::kSlkfUntrained);
+  EXPECT_NEAR(kf.output().azimuth.angle_deg, 10.0f, 1e-3f);
+}
+
+TEST(SlKf, NotStartedUntilAMeasurementThenCoastsWithoutOne) {
+  fusion::SlKf kf = make(&fusion::trained_slkf_models());
+  fusion::SlfOutput none;  // nothing valid
+  kf.update(none);
+  EXPECT_FALSE(kf.output().azimuth.valid);
+  EXPECT_TRUE(kf.output().azimuth.flags & fusion::kSlkfNotStarted);
+  kf.update(slf_out(200.0f, 60.0f, 5.0f, 0.0f));
+  ASSERT_TRUE(kf.output().azimuth.valid);
+  fusion::SlfOutput rate_only = slf_out(0.0f, 60.0f, 5.0f, 0.0f);
+  rate_only.azimuth_valid = false;
+  for (int k = 0; k < 205; ++k) kf.update(rate_only);  // 1 s at 5 deg/s, no measurement
+  EXPECT_TRUE(kf.output().azimuth.flags & fusion::kSlkfCoasting);
+  EXPECT_NEAR(kf.output().azimuth.angle_deg, 205.0f, 0.3f);
+}
+
+TEST(SlKf, GarbageNeverGivesNaNAndCovarianceStaysPositive) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> any(-1e7f, 1e7f), u01(0.0f, 1.0f);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const fusion::SlkfModels* models : {static_cast<const fusion::SlkfModels*>(nullptr), &fusion::trained_slkf_models()}) {
+    fusion::SlKf kf = make(models);
+    for (int k = 0; k < 50000; ++k) {
+      fusion::SlfOutput s = slf_out(any(rng), any(rng), any(rng), any(rng), any(rng), any(rng));
+      if (k % 5 == 0) s.azimuth_deg = nan;
+      if (k % 7 == 0) s.azimuth_rate.rate_dps = std::numeric_limits<float>::infinity();
+      if (k % 3 == 0) s.inclination_valid = u01(rng) < 0.5f;
+      kf.update(s);
+      for (const fusion::SlkfAxisOutput* a : {&kf.output().azimuth, &kf.output().inclination}) {
+        ASSERT_TRUE(std::isfinite(a->angle_deg)) << k;
+        if (!a->valid) continue;  // not started yet: no covariance
+        ASSERT_TRUE(std::isfinite(a->bias_dps)) << k;
+        ASSERT_GT(a->var_angle_deg2, 0.0f) << k;
+        ASSERT_GT(a->var_bias_dps2, 0.0f) << k;
+      }
+      ASSERT_GE(kf.output().azimuth.angle_deg, 0.0f);
+      ASSERT_LT(kf.output().azimuth.angle_deg, 360.0f);
+      ASSERT_GE(kf.output().inclination.angle_deg, 0.0f);
+      ASSERT_LE(kf.output().inclination.angle_deg, 180.0f);
+    }
+  }
+}
+
+}  // namespace
