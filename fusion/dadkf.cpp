@@ -1,0 +1,539 @@
+#include "fusion/dadkf.hpp"
+
+#include <cmath>
+
+namespace fusion {
+
+namespace {
+
+using Block6 = Eigen::Matrix<float, dad::kBlock, dad::kBlock>;
+using Vec6 = Eigen::Matrix<float, dad::kBlock, 1>;
+
+constexpr float kMinVar = 1.0e-12f;
+constexpr float kMaxVar = 1.0e12f;
+
+// F^1 X F^1^T for F^1 = [I dt I; 0 I] (eq 5.1.19) on a 6x6 block, from its
+// 3x3 blocks: no multiplications by the zeros and ones of F^1.
+Block6 f1_x_f1t(const Block6& X, float dt) {
+  Block6 Y = X;
+  Y.topRows<3>() += dt * X.bottomRows<3>();
+  Block6 Z = Y;
+  Z.leftCols<3>() += dt * Y.rightCols<3>();
+  return Z;
+}
+
+bool usable_dt(float dt) { return finite(dt) && dt > 0.0f && dt <= 1.0f; }
+
+float clamp_var(float v) {
+  if (!finite(v) || v < kMinVar) return kMinVar;
+  return v > kMaxVar ? kMaxVar : v;
+}
+
+}  // namespace
+
+DadKf::HMat DadKf::measurement_matrix() {
+  HMat H = HMat::Zero();
+  for (int i = 0; i < dad::kMeas; ++i) H(i, dad::kMeasState[i]) = 1.0f;
+  return H;
+}
+
+DadKf::StateMat DadKf::process_noise(const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
+  StateMat Q = StateMat::Zero();
+  const float va[3] = {var_a.x, var_a.y, var_a.z}, vb[3] = {var_b.x, var_b.y, var_b.z};
+  const float g_p = 0.5f * dt * dt, g_v = dt;  // G = [dt^2/2; dt] per axis (eq 5.1.16)
+  for (int j = 0; j < 3; ++j) {
+    const int pa = dad::kPaN + j, vA = dad::kVaN + j, pb = dad::kPbN + j, vB = dad::kVbN + j;
+    const int dp = dad::kDpN + j, dv = dad::kDvN + j;
+    const float qa[2][2] = {{va[j] * g_p * g_p, va[j] * g_p * g_v}, {va[j] * g_v * g_p, va[j] * g_v * g_v}};
+    const float qb[2][2] = {{vb[j] * g_p * g_p, vb[j] * g_p * g_v}, {vb[j] * g_v * g_p, vb[j] * g_v * g_v}};
+    const int ia[2] = {pa, vA}, ib[2] = {pb, vB}, id[2] = {dp, dv};
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) {
+        Q(ia[r], ia[c]) = qa[r][c];
+        Q(ib[r], ib[c]) = qb[r][c];
+        Q(ia[r], id[c]) = qa[r][c];    // cov(w_A, w_A - w_B) = Q_A
+        Q(id[c], ia[r]) = qa[r][c];
+        Q(ib[r], id[c]) = -qb[r][c];   // cov(w_B, w_A - w_B) = -Q_B
+        Q(id[c], ib[r]) = -qb[r][c];
+        Q(id[r], id[c]) = qa[r][c] + qb[r][c];
+      }
+    }
+    Q(dp, dp) += rigid_var;
+    Q(dv, dv) += rigid_var / (dt * dt);
+  }
+  return Q;
+}
+
+void DadKf::predict_dense(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
+  Block6 F1 = Block6::Identity();
+  F1.topRightCorner<3, 3>() = dt * Eigen::Matrix3f::Identity();
+  StateMat F = StateMat::Zero();
+  F.block<6, 6>(dad::kBlockA, dad::kBlockA) = F1;
+  F.block<6, 6>(dad::kBlockB, dad::kBlockB) = F1;
+  F.block<6, 6>(dad::kBlockD, dad::kBlockA) = F1;   // eq 5.1.18 third block row, same-tick form
+  F.block<6, 6>(dad::kBlockD, dad::kBlockB) = -F1;
+  Eigen::Matrix<float, dad::kBlock, 3> G1 = Eigen::Matrix<float, dad::kBlock, 3>::Zero();
+  G1.topRows<3>() = (0.5f * dt * dt) * Eigen::Matrix3f::Identity();
+  G1.bottomRows<3>() = dt * Eigen::Matrix3f::Identity();
+  Eigen::Matrix<float, dad::kStates, 6> G = Eigen::Matrix<float, dad::kStates, 6>::Zero();
+  G.block<6, 3>(dad::kBlockA, 0) = G1;
+  G.block<6, 3>(dad::kBlockB, 3) = G1;
+  G.block<6, 3>(dad::kBlockD, 0) = G1;
+  G.block<6, 3>(dad::kBlockD, 3) = -G1;
+  Eigen::Matrix<float, 6, 1> u;
+  u(0) = aa.x;
+  u(1) = aa.y;
+  u(2) = aa.z;
+  u(3) = ab.x;
+  u(4) = ab.y;
+  u(5) = ab.z;
+  const StateVec xn = F.lazyProduct(x) + G.lazyProduct(u);
+  x = xn;
+  const StateMat FP = F.lazyProduct(P);
+  const StateMat Pn = FP.lazyProduct(F.transpose()) + Q;
+  P = 0.5f * (Pn + Pn.transpose());  // through a temporary (STYLE §7)
+}
+
+void DadKf::predict_blocks(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
+  using dad::kBlockA;
+  using dad::kBlockB;
+  using dad::kBlockD;
+  const float h = 0.5f * dt * dt;
+  const float a[2][3] = {{aa.x, aa.y, aa.z}, {ab.x, ab.y, ab.z}};
+  const int base[2] = {kBlockA, kBlockB};
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const int p = base[i] + j, v = base[i] + 3 + j;
+      x(p) += x(v) * dt + a[i][j] * h;
+      x(v) += a[i][j] * dt;
+    }
+  }
+  for (int k = 0; k < dad::kBlock; ++k) x(kBlockD + k) = x(kBlockA + k) - x(kBlockB + k);
+
+  const Block6 Paa = P.block<6, 6>(kBlockA, kBlockA), Pab = P.block<6, 6>(kBlockA, kBlockB);
+  const Block6 Pba = P.block<6, 6>(kBlockB, kBlockA), Pbb = P.block<6, 6>(kBlockB, kBlockB);
+  const Block6 Naa = f1_x_f1t(Paa, dt), Nbb = f1_x_f1t(Pbb, dt), Nab = f1_x_f1t(Pab, dt);
+  const Block6 Nad = f1_x_f1t(Paa - Pab, dt), Nbd = f1_x_f1t(Pba - Pbb, dt);
+  const Block6 Ndd = f1_x_f1t(Paa - Pab - Pba + Pbb, dt);
+  StateMat Pn;
+  Pn.block<6, 6>(kBlockA, kBlockA) = Naa;
+  Pn.block<6, 6>(kBlockB, kBlockB) = Nbb;
+  Pn.block<6, 6>(kBlockA, kBlockB) = Nab;
+  Pn.block<6, 6>(kBlockB, kBlockA) = Nab.transpose();
+  Pn.block<6, 6>(kBlockA, kBlockD) = Nad;
+  Pn.block<6, 6>(kBlockD, kBlockA) = Nad.transpose();
+  Pn.block<6, 6>(kBlockB, kBlockD) = Nbd;
+  Pn.block<6, 6>(kBlockD, kBlockB) = Nbd.transpose();
+  Pn.block<6, 6>(kBlockD, kBlockD) = Ndd;
+  Pn += Q;
+  P = 0.5f * (Pn + Pn.transpose());
+}
+
+namespace {
+
+// K^T = S^-1 (H P), column by column (vector right-hand sides: see header).
+bool solve_gain_t(const DadKf::MeasMat& S, const Eigen::Matrix<float, dad::kMeas, dad::kStates>& HP,
+                  Eigen::Matrix<float, dad::kMeas, dad::kStates>& Kt) {
+  const Eigen::LDLT<DadKf::MeasMat> ldlt(S);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
+  const DadKf::MeasVec d = ldlt.vectorD();
+  for (int i = 0; i < dad::kMeas; ++i) {
+    if (!(d(i) > 0.0f) || !finite(d(i))) return false;
+  }
+  for (int c = 0; c < dad::kStates; ++c) {
+    const DadKf::MeasVec rhs = HP.col(c);
+    DadKf::MeasVec sol = rhs;
+    ldlt.solveInPlace(sol);  // into a plain vector: solving into a Block takes a malloc path
+    Kt.col(c) = sol;
+  }
+  return Kt.allFinite();
+}
+
+}  // namespace
+
+bool DadKf::update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
+  const HMat H = measurement_matrix();
+  const Eigen::Matrix<float, dad::kMeas, dad::kStates> HP = H.lazyProduct(P);
+  const MeasMat S = HP.lazyProduct(H.transpose()) + MeasMat(r.asDiagonal());
+  Eigen::Matrix<float, dad::kMeas, dad::kStates> Kt;
+  if (!solve_gain_t(S, HP, Kt)) return false;
+  const Eigen::Matrix<float, dad::kStates, dad::kMeas> K = Kt.transpose();
+  const MeasVec nu = z - H.lazyProduct(x);
+  const StateVec xn = x + K.lazyProduct(nu);
+  x = xn;
+  const StateMat IKH = StateMat::Identity() - K.lazyProduct(H);
+  const StateMat Pn = IKH.lazyProduct(P);  // eq 5.1.28
+  P = 0.5f * (Pn + Pn.transpose());
+  return true;
+}
+
+bool DadKf::update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
+  // H is a selection: H P = rows of P, H P H^T = the selected sub-matrix.
+  Eigen::Matrix<float, dad::kMeas, dad::kStates> HP;
+  MeasMat S;
+  MeasVec nu;
+  for (int i = 0; i < dad::kMeas; ++i) {
+    const int si = dad::kMeasState[i];
+    HP.row(i) = P.row(si);
+    for (int j = 0; j < dad::kMeas; ++j) S(i, j) = P(si, dad::kMeasState[j]);
+    S(i, i) += r(i);
+    nu(i) = z(i) - x(si);
+  }
+  Eigen::Matrix<float, dad::kMeas, dad::kStates> Kt;
+  if (!solve_gain_t(S, HP, Kt)) return false;
+  const StateVec xn = x + Kt.transpose().lazyProduct(nu);
+  x = xn;
+  const StateMat Pn = P - Kt.transpose().lazyProduct(HP);  // (I - K H) P with K H P = K (H P)
+  P = 0.5f * (Pn + Pn.transpose());
+  return true;
+}
+
+DadKf::Status DadKf::init(const Settings& settings) {
+  const Settings def;
+  s_ = settings;
+  bool adjusted = false;
+  auto fix = [&adjusted](float& v, float d, float lo, float hi) {
+    if (!finite(v) || v < lo || v > hi) {
+      v = d;
+      adjusted = true;
+    }
+  };
+  fix(s_.d_m, def.d_m, 1.0e-3f, 100.0f);
+  fix(s_.rho_a_m, def.rho_a_m, 0.0f, 1.0e4f);
+  fix(s_.rho_b_m, def.rho_b_m, 0.0f, 1.0e4f);
+  fix(s_.dt_s, def.dt_s, 1.0e-5f, 1.0f);
+  fix(s_.accel_sigma_mps2, def.accel_sigma_mps2, 1.0e-5f, 1.0e3f);
+  fix(s_.angle_sigma_deg, def.angle_sigma_deg, 1.0e-4f, 90.0f);
+  fix(s_.rigid_sigma_m, def.rigid_sigma_m, 1.0e-7f, 1.0f);
+  fix(s_.q_gain, def.q_gain, 0.0f, 1.0e6f);
+  fix(s_.ref_noise_m, def.ref_noise_m, 0.0f, 1.0f);
+  fix(s_.r_gain, def.r_gain, 0.0f, 1.0e6f);
+  fix(s_.shock_threshold_m, def.shock_threshold_m, 0.0f, 1.0e3f);
+  fix(s_.max_accel_g, def.max_accel_g, 0.1f, 1.0e3f);
+  fix(s_.min_arc_rad, def.min_arc_rad, 0.0f, 1.0f);
+  fix(s_.md_min_info_rad2, def.md_min_info_rad2, 0.0f, 1.0e6f);
+  fix(s_.md_gate_fraction, def.md_gate_fraction, 0.0f, 100.0f);
+  fix(s_.acc_gate_fraction, def.acc_gate_fraction, 0.0f, 100.0f);
+  fix(s_.acc_rate_consistency, def.acc_rate_consistency, 0.0f, 100.0f);
+  fix(s_.acc_dual_min_info, def.acc_dual_min_info, 0.0f, 1.0e9f);
+  fix(s_.acc_shock_g, def.acc_shock_g, 0.0f, 100.0f);
+  fix(s_.acc_shock_holdoff_s, def.acc_shock_holdoff_s, 0.0f, 1.0e4f);
+  quiet_s_ = 1.0e9f;
+  if (s_.md_window_ticks < 1 || s_.md_window_ticks > 100000) {
+    s_.md_window_ticks = def.md_window_ticks;
+    adjusted = true;
+  }
+  fix(s_.md_memory_rad2, def.md_memory_rad2, 0.0f, 1.0e6f);
+  fix(s_.acc_memory, def.acc_memory, 0.0f, 1.0e6f);
+  fix(s_.acc_min_info, def.acc_min_info, 0.0f, 1.0e6f);
+  fix(s_.acc_min_rate_dps, def.acc_min_rate_dps, 0.0f, 1.0e4f);
+  fix(s_.rho_max_m, def.rho_max_m, 1.0e-3f, 1.0e5f);
+  if (s_.mode != Mode::kMeasuredDepth && s_.mode != Mode::kAccelerometers) {
+    s_.mode = def.mode;
+    adjusted = true;
+  }
+  if (s_.acc_radius != AccRadius::kDualAcc && s_.acc_radius != AccRadius::kSingleAccA &&
+      s_.acc_radius != AccRadius::kSingleAccEach) {
+    s_.acc_radius = def.acc_radius;
+    adjusted = true;
+  }
+  out_ = DadKfOutput{};
+  x_.setZero();
+  P_.setIdentity();
+  started_ = false;
+  have_md_ref_ = false;
+  md_ref_age_ = 0;
+  resets_ = 0;
+  RadiusEstimator::Settings ra;
+  ra.prior_m = s_.rho_a_m;
+  ra.rho_max_m = s_.rho_max_m;
+  RadiusEstimator::Settings rb = ra;
+  rb.prior_m = s_.rho_b_m;
+  if (s_.mode == Mode::kMeasuredDepth) {
+    ra.memory = s_.md_memory_rad2;
+    ra.min_info = s_.md_min_info_rad2;
+    ra.gate_fraction = s_.md_gate_fraction;
+    ra.gate_after_info = 2.0f * s_.md_min_info_rad2;
+  } else {
+    ra.memory = rb.memory = s_.acc_memory;
+    ra.min_info = rb.min_info = s_.acc_min_info;
+    ra.gate_fraction = rb.gate_fraction = s_.acc_gate_fraction;
+    ra.gate_after_info = rb.gate_after_info = 2.0f * s_.acc_min_info;
+  }
+  rho_a_est_.init(ra);
+  rho_b_est_.init(rb);
+  dual_.init(s_.rho_a_m, s_.d_m, s_.acc_dual_min_info, s_.rho_max_m);
+  return adjusted ? Status::kSettingsAdjusted : Status::kOk;
+}
+
+void DadKf::start(const DadKfInput& in) {
+  const Vec3f u = arm_direction(in.inclination_deg, in.azimuth_deg);
+  const Vec3f pa = s_.rho_a_m * u, pb = s_.rho_b_m * u;  // eq 5.1.13 x_c
+  polar_a_.reset(pa);
+  polar_b_.reset(pb);
+  x_.setZero();
+  const float pav[3] = {pa.x, pa.y, pa.z}, pbv[3] = {pb.x, pb.y, pb.z};
+  for (int j = 0; j < 3; ++j) {
+    x_(dad::kPaN + j) = pav[j];
+    x_(dad::kPbN + j) = pbv[j];
+    x_(dad::kDpN + j) = pav[j] - pbv[j];
+  }
+  // P0: A and B independent, the differences consistent with them.
+  const float sig = deg_to_rad(s_.angle_sigma_deg);
+  const float vpa = clamp_var(s_.rho_a_m * s_.rho_a_m * sig * sig + 1.0e-6f);
+  const float vpb = clamp_var(s_.rho_b_m * s_.rho_b_m * sig * sig + 1.0e-6f);
+  const float vv = 1.0e-4f;  // (1 cm/s)^2: at rest
+  const float rig = s_.rigid_sigma_m * s_.rigid_sigma_m;
+  P_.setZero();
+  for (int j = 0; j < 3; ++j) {
+    const float v[2][2] = {{vpa, vpb}, {vv, vv}};
+    for (int k = 0; k < 2; ++k) {  // k = 0 position, 1 velocity
+      const int a = dad::kPaN + 3 * k + j, b = dad::kPbN + 3 * k + j, d = dad::kDpN + 3 * k + j;
+      P_(a, a) = v[k][0];
+      P_(b, b) = v[k][1];
+      P_(a, d) = P_(d, a) = v[k][0];
+      P_(b, d) = P_(d, b) = -v[k][1];
+      P_(d, d) = v[k][0] + v[k][1] + rig;
+    }
+  }
+  prev_inc_deg_ = in.inclination_deg;
+  prev_azi_deg_ = wrap360_deg(in.azimuth_deg);
+  u_prev_ = u;
+  have_md_ref_ = false;
+  if (in.md_valid && std::isfinite(in.md_m) && std::fabs(in.md_m) < 1.0e6) {
+    md_ref_m_ = in.md_m;
+    u_md_ref_ = u;
+    md_ref_age_ = 0;
+    have_md_ref_ = true;
+  }
+  started_ = true;
+  const bool dual = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kDualAcc;
+  if (!(dual ? dual_.estimated() : rho_a_est_.estimated())) out_.flags |= kDadRadiusPrior;
+}
+
+void DadKf::update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb, bool ok_a, bool ok_b,
+                          const Vec3f& u) {
+  if (s_.mode == Mode::kMeasuredDepth) {
+    // Eq 5.1.7 over windows: dS = md difference, arc = chord angle swept.
+    ++md_ref_age_;
+    const bool md_ok = in.md_valid && std::isfinite(in.md_m) && std::fabs(in.md_m) < 1.0e6;
+    if (!md_ok) {
+      out_.flags |= kDadNoDepth;
+      return;
+    }
+    if (!have_md_ref_) {
+      md_ref_m_ = in.md_m;
+      u_md_ref_ = u;
+      md_ref_age_ = 0;
+      have_md_ref_ = true;
+      return;
+    }
+    if (md_ref_age_ < s_.md_window_ticks) return;
+    const float ds = static_cast<float>(in.md_m - md_ref_m_);
+    const float arc = chord_angle_rad(u_md_ref_, u);
+    if (std::fabs(ds) < 1.0e3f && arc >= s_.min_arc_rad) {
+      rho_a_est_.add(std::fabs(ds), arc);  // LS form of rho = dS / arc
+    }
+    md_ref_m_ = in.md_m;
+    u_md_ref_ = u;
+    md_ref_age_ = 0;
+    return;
+  }
+  // Accelerometers (eq 5.1.8 / 5.1.9), only while the arm turns fast enough
+  // for the centripetal term to be seen.
+  // A hit rings at tens of g and for a while after; the rig's rotation adds
+  // a few hundredths of a g. Ticks within acc_shock_holdoff_s of a tick with
+  // | |f| - 1 g | > acc_shock_g on either unit are not used.
+  const bool hit = (ok_a && std::fabs(norm(fa) - 1.0f) > s_.acc_shock_g) ||
+                   (ok_b && std::fabs(norm(fb) - 1.0f) > s_.acc_shock_g);
+  if (hit) quiet_s_ = 0.0f;
+  const float dt = usable_dt(in.dt_s) ? in.dt_s : s_.dt_s;
+  if (quiet_s_ < s_.acc_shock_holdoff_s) {
+    quiet_s_ += dt;
+    return;
+  }
+  const float w2 = perpendicular_rate2_radps2(in.inclination_deg, in.azimuth_rate_dps, in.inclination_rate_dps);
+  const float w_min = deg_to_rad(s_.acc_min_rate_dps);
+  if (!(w2 >= w_min * w_min) || !ok_a) return;
+  const float ax_a = along_arm_accel_mps2(fa.x, in.inclination_deg);
+  switch (s_.acc_radius) {
+    case AccRadius::kDualAcc: {
+      if (!ok_b) return;
+      const float ax_b = along_arm_accel_mps2(fb.x, in.inclination_deg);
+      // (rho + D)/rho = a_xB/a_xA  <=>  -a_xA = rho * (-(a_xB - a_xA)/D)
+      const float w2_acc = -(ax_b - ax_a) / s_.d_m;
+      const float noise = 2.0f * s_.accel_sigma_mps2 / s_.d_m;
+      if (std::fabs(w2_acc - w2) > s_.acc_rate_consistency * w2 + noise) return;  // a hit, not a rotation
+      // The along-arm (gravity removed) and the y_s components (no gravity
+      // on the rig: y_s is horizontal) of the rotational accelerations.
+      dual_.add(ax_a, ax_b);
+      dual_.add(kG_mps2_f * fa.y, kG_mps2_f * fb.y);
+      break;
+    }
+    case AccRadius::kSingleAccA:
+      rho_a_est_.add(-ax_a, w2);  // eq 5.1.8: -a_x = rho w_perp^2
+      break;
+    case AccRadius::kSingleAccEach:
+      rho_a_est_.add(-ax_a, w2);
+      if (ok_b) rho_b_est_.add(-along_arm_accel_mps2(fb.x, in.inclination_deg), w2);
+      break;
+  }
+}
+
+void DadKf::update(const DadKfInput& in) {
+  ++out_.tick;
+  out_.flags = (out_.flags & kDadReset);
+  const float dt = usable_dt(in.dt_s) ? in.dt_s : s_.dt_s;
+  const Vec3f fa{in.accel_a_g[0], in.accel_a_g[1], in.accel_a_g[2]};
+  const Vec3f fb{in.accel_b_g[0], in.accel_b_g[1], in.accel_b_g[2]};
+  const bool fin_a = finite(fa), fin_b = finite(fb);
+  if ((in.a_valid && !fin_a) || (in.b_valid && !fin_b) || !usable_dt(in.dt_s)) out_.flags |= kDadBadInput;
+  const bool ok_a = in.a_valid && fin_a && max_abs(fa) <= s_.max_accel_g;
+  const bool ok_b = in.b_valid && fin_b && max_abs(fb) <= s_.max_accel_g;
+  if (!ok_a) out_.flags |= kDadAccelMissingA;
+  if (!ok_b) out_.flags |= kDadAccelMissingB;
+  bool angles_ok = in.angles_valid && finite(in.azimuth_deg) && finite(in.inclination_deg) &&
+                   in.inclination_deg >= -1.0f && in.inclination_deg <= 181.0f;
+  if (in.angles_valid && !angles_ok) out_.flags |= kDadBadInput;
+  if (!started_) {
+    if (!angles_ok) {
+      out_.flags |= kDadNotStarted | kDadNoAngles;
+      publish(false);
+      return;
+    }
+    start(in);
+    publish(true);
+    return;
+  }
+
+  const float g0 = kG_mps2_f;
+  const float miss_var = (s_.max_accel_g * g0) * (s_.max_accel_g * g0);
+  const float base_var = s_.accel_sigma_mps2 * s_.accel_sigma_mps2;
+  if (!angles_ok) {
+    // No attitude: the accelerations cannot be rotated; coast on the velocity.
+    out_.flags |= kDadNoAngles;
+    const Vec3f big{miss_var, miss_var, miss_var};
+    predict_blocks(x_, P_, Vec3f{}, Vec3f{}, dt, process_noise(big, big, s_.rigid_sigma_m * s_.rigid_sigma_m, dt));
+    publish(false);
+    return;
+  }
+
+  const float inc = in.inclination_deg, azi = wrap360_deg(in.azimuth_deg);
+  const RigAxes axes = rig_axes(inc, azi);
+  const Vec3f u = axes.x_s;
+  const Vec3f acc_a = ok_a ? kinematic_accel_ned_mps2(fa, axes) : Vec3f{};
+  const Vec3f acc_b = ok_b ? kinematic_accel_ned_mps2(fb, axes) : Vec3f{};
+
+  // Radii and the polar positions (eq 5.1.7-5.1.15).
+  update_radius(in, fa, fb, ok_a, ok_b, u);
+  const bool dual = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kDualAcc;
+  const bool own_b = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kSingleAccEach;
+  const bool have_a = dual ? dual_.estimated() : rho_a_est_.estimated();
+  const float rho_a = dual ? dual_.rho_m() : rho_a_est_.rho_m();
+  float rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.d_m;
+  if (!have_a || (own_b && !rho_b_est_.estimated())) out_.flags |= kDadRadiusPrior;
+  if (!have_a && !own_b) rho_b = s_.rho_b_m;
+  polar_a_.add(polar_displacement(rho_a, u_prev_, u));
+  polar_b_.add(polar_displacement(rho_b, u_prev_, u));
+  const Vec3f za = polar_a_.value(), zb = polar_b_.value();
+
+  // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
+  const Vec3f dref = -s_.d_m * u;
+  const float h = 0.5f * dt * dt;
+  const Vec3f dp_pred{
+      x_(dad::kDpN) + (x_(dad::kVaN) - x_(dad::kVbN)) * dt + (acc_a.x - acc_b.x) * h,
+      x_(dad::kDpE) + (x_(dad::kVaE) - x_(dad::kVbE)) * dt + (acc_a.y - acc_b.y) * h,
+      x_(dad::kDpD) + (x_(dad::kVaD) - x_(dad::kVbD)) * dt + (acc_a.z - acc_b.z) * h};
+  const Vec3f e_proc = dp_pred - dref;
+  const Vec3f e_meas = (za - zb) - dref;
+  const float ep[3] = {e_proc.x, e_proc.y, e_proc.z};
+  if (max_abs(e_proc) > s_.shock_threshold_m) out_.flags |= kDadShock;
+
+  // Q from the process disagreement: the acceleration error that would make
+  // e_proc in one tick, 2 e / dt^2, shared by both IMUs.
+  float qv[3];
+  for (int j = 0; j < 3; ++j) {
+    // Only the part of |e_proc| above the reference's own tick-to-tick noise.
+    float excess = std::fabs(ep[j]) - s_.ref_noise_m;
+    if (excess < 0.0f) excess = 0.0f;
+    const float e_acc = 2.0f * excess / (dt * dt);
+    qv[j] = clamp_var(base_var + s_.q_gain * e_acc * e_acc);
+  }
+  Vec3f var_a{qv[0], qv[1], qv[2]}, var_b = var_a;
+  if (!ok_a) var_a = Vec3f{miss_var, miss_var, miss_var};
+  if (!ok_b) var_b = Vec3f{miss_var, miss_var, miss_var};
+  predict_blocks(x_, P_, acc_a, acc_b, dt, process_noise(var_a, var_b, s_.rigid_sigma_m * s_.rigid_sigma_m, dt));
+
+  // R from the measurement disagreement.
+  const float sig = deg_to_rad(s_.angle_sigma_deg);
+  const float em[3] = {e_meas.x, e_meas.y, e_meas.z};
+  MeasVec z, r;
+  const float zav[3] = {za.x, za.y, za.z}, zbv[3] = {zb.x, zb.y, zb.z}, drv[3] = {dref.x, dref.y, dref.z};
+  for (int j = 0; j < 3; ++j) {
+    const float e2 = s_.r_gain * em[j] * em[j];
+    z(dad::kZaN + j) = zav[j];
+    z(dad::kZbN + j) = zbv[j];
+    z(dad::kZdN + j) = drv[j];
+    r(dad::kZaN + j) = clamp_var(rho_a * rho_a * sig * sig + 1.0e-8f + e2);
+    r(dad::kZbN + j) = clamp_var(rho_b * rho_b * sig * sig + 1.0e-8f + e2);
+    r(dad::kZdN + j) = clamp_var(s_.d_m * s_.d_m * sig * sig + 1.0e-8f + e2);
+  }
+  bool updated = update_blocks(x_, P_, z, r);
+  if (!updated) out_.flags |= kDadSolveFailed;
+
+  // Guard: never NaN/Inf; an absurd state restarts at the measurement.
+  if (!x_.allFinite() || !P_.allFinite() || x_.cwiseAbs().maxCoeff() > 1.0e7f) {
+    DadKfInput restart = in;
+    restart.md_valid = false;
+    const Vec3f keep_a = za, keep_b = zb;
+    start(restart);
+    polar_a_.reset(keep_a);
+    polar_b_.reset(keep_b);
+    const float ka[3] = {keep_a.x, keep_a.y, keep_a.z}, kb[3] = {keep_b.x, keep_b.y, keep_b.z};
+    for (int j = 0; j < 3; ++j) {
+      x_(dad::kPaN + j) = ka[j];
+      x_(dad::kPbN + j) = kb[j];
+      x_(dad::kDpN + j) = ka[j] - kb[j];
+    }
+    ++resets_;
+    out_.flags |= kDadReset;
+    updated = false;
+  }
+  for (int j = 0; j < 3; ++j) {
+    out_.e_proc_m[j] = ep[j];
+    out_.e_meas_m[j] = em[j];
+  }
+  for (int i = 0; i < dad::kMeas; ++i) out_.r_diag[i] = r(i);
+  out_.q_accel_var_a = max_abs(var_a);
+  out_.q_accel_var_b = max_abs(var_b);
+  out_.rho_a_m = rho_a;
+  out_.rho_b_m = rho_b;
+  prev_inc_deg_ = inc;
+  prev_azi_deg_ = azi;
+  u_prev_ = u;
+  publish(updated);
+}
+
+void DadKf::publish(bool updated) {
+  out_.valid = started_ && updated;
+  if (!started_) out_.flags |= kDadNotStarted;
+  for (int j = 0; j < 3; ++j) {
+    out_.pos_a_ned_m[j] = x_(dad::kPaN + j);
+    out_.vel_a_ned_mps[j] = x_(dad::kVaN + j);
+    out_.pos_b_ned_m[j] = x_(dad::kPbN + j);
+    out_.vel_b_ned_mps[j] = x_(dad::kVbN + j);
+    out_.dpos_ned_m[j] = x_(dad::kDpN + j);
+    out_.dvel_ned_mps[j] = x_(dad::kDvN + j);
+  }
+  const Vec3f za = polar_a_.value(), zb = polar_b_.value();
+  out_.polar_a_ned_m[0] = za.x;
+  out_.polar_a_ned_m[1] = za.y;
+  out_.polar_a_ned_m[2] = za.z;
+  out_.polar_b_ned_m[0] = zb.x;
+  out_.polar_b_ned_m[1] = zb.y;
+  out_.polar_b_ned_m[2] = zb.z;
+  for (int i = 0; i < dad::kStates; ++i) out_.p_diag[i] = P_(i, i);
+  out_.resets = resets_;
+}
+
+}  // namespace fusion

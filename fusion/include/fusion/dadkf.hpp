@@ -1,0 +1,253 @@
+#pragma once
+// DAD-KF: the dual-acceleration-difference Kalman filter for lab-scale
+// positions of both IMUs (thesis §5.1.2, eq 5.1.16-5.1.28). The Fusion shape
+// (STYLE §9): Settings -> init -> update -> output(), with flags.
+//
+// State (18, NED, m and m/s; named indices in `dad::`):
+//   p_A, v_A   IMU A position and velocity          (eq 5.1.17, F^1)
+//   p_B, v_B   IMU B position and velocity          (F^2)
+//   dp, dv     their differences A - B              (third block row of F)
+//
+// Process (eq 5.1.16, 5.1.19), per tick dt, per IMU i:
+//   p_i <- p_i + v_i dt + a_i dt^2/2,   v_i <- v_i + a_i dt
+// with the input U = a_i: the IMU's specific force rotated to NED with the
+// fused attitude and gravity removed (position.hpp). F^1 = F^2 is eq 5.1.19,
+// G = [dt^2/2 I; dt I].
+//
+// Discretisation of eq 5.1.18 (DESIGN.md §10). Printed literally, the third
+// block row [I, -I, 0] makes the difference states the difference of the
+// PREVIOUS A and B states, i.e. one tick behind (v dt ~ 1.5 mm at 0.3 m/s)
+// and with no dynamics of their own. We keep the thesis's meaning - dp, dv
+// are the A - B position and velocity differences - at the SAME tick: the
+// third block row is [F^1, -F^1, 0] with input G (a_A - a_B), so after every
+// prediction (dp, dv) = (p_A - p_B, v_A - v_B) of the predicted states. The
+// process noise keeps that relation (Q_dd = Q_A + Q_B, Q_Ad = Q_A, Q_Bd =
+// -Q_B) plus a small independent variance `rigid_sigma_m` (arm flex and
+// mounting), which also keeps P positive definite rather than of rank 12.
+//
+// Measurements (H selects 9 of 18 states, R diagonal):
+//   p_A, p_B   the polar positions of eq 5.1.13-5.1.15 (position.hpp), with
+//              the radius from measured depth (eq 5.1.7, mode kMeasuredDepth,
+//              "dadkf_md") or from the accelerometers (eq 5.1.9 or eq 5.1.8,
+//              mode kAccelerometers, "dadkf_acc"); IMU B at rho_A + D, or at
+//              its own eq 5.1.8 radius (AccRadius::kSingleAccEach).
+//   dp         the dual-acceleration-difference reference (eq 5.1.22-5.1.24):
+//              dp_ref = -D u(ty, tz) (A is D nearer the centre than B, so A - B
+//              points inwards; the thesis prints the magnitude D u).
+//
+// Q and R every tick from the DAD reference (eq 5.1.22-5.1.24, Fig 5.1.2):
+//   e_proc = (p_A - p_B)^- - dp_ref   the process model's disagreement (the
+//            predicted states' separation against the known rigid arm: shocks
+//            and saturated accelerometers show up here)
+//   e_meas = (z_A - z_B)   - dp_ref   the measurement model's disagreement
+//   Q_i per axis j: acceleration variance accel_sigma^2 + q_gain (2 e_x /
+//            dt^2)^2 with e_x = max(0, |e_proc,j| - ref_noise_m) (the
+//            acceleration error that would cause the excess in one tick),
+//            through G, for both IMUs;
+//   R per axis j: (rho_i angle_sigma)^2 + r_gain e_meas,j^2 for p_A, p_B;
+//            (D angle_sigma)^2 + r_gain e_meas,j^2 for dp.
+// A large e_proc (a hit) therefore hands the estimate to the measurement for
+// that tick; a large e_meas hands it to the accelerations.
+//
+// Numerics. The covariance is symmetrised through a temporary after every
+// predict and update (STYLE §7); the gain comes from an LDLT factorisation
+// of S solved column by column (no inverse, and no Eigen matrix-RHS solve,
+// whose blocking code references malloc; for the same reason every
+// matrix-matrix product is a lazyProduct, and the M4 object file is checked
+// to reference no malloc). predict_blocks/update_blocks use
+// the block structure of F and H (F P F^T from 3x3 blocks with F^1 = [I dt I;
+// 0 I], no products with H); predict_dense/update_dense are the textbook
+// forms, kept as the reference the tests compare against on random data.
+// Cost per tick (block form, counted, not measured on the M4): predict ~1k
+// flops (F P F^T from 3x3 block adds, plus Q and the symmetrisation), update
+// (9 measurements) ~5k multiply-adds (the 18 LDLT solves and K (H P)),
+// against ~12k + ~15k for the dense form.
+// A non-finite or absurd state resets the filter to the measurement (kDadReset).
+#include <cstdint>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "fusion/position.hpp"
+
+namespace fusion {
+
+namespace dad {
+/// State indices (NED components n, e, d).
+enum State : int {
+  kPaN = 0, kPaE, kPaD, kVaN, kVaE, kVaD,
+  kPbN, kPbE, kPbD, kVbN, kVbE, kVbD,
+  kDpN, kDpE, kDpD, kDvN, kDvE, kDvD,
+  kStates
+};
+inline constexpr int kBlockA = kPaN, kBlockB = kPbN, kBlockD = kDpN, kBlock = 6;
+/// Measurement indices: polar p_A, polar p_B, the DAD reference for dp.
+enum Meas : int { kZaN = 0, kZaE, kZaD, kZbN, kZbE, kZbD, kZdN, kZdE, kZdD, kMeas };
+static_assert(kStates == 18 && kMeas == 9, "eq 5.1.17: 18 states");
+static_assert(kBlockB == kBlockA + kBlock && kBlockD == kBlockB + kBlock, "block layout");
+/// The state each measurement observes (H is this selection).
+inline constexpr int kMeasState[kMeas] = {kPaN, kPaE, kPaD, kPbN, kPbE, kPbD, kDpN, kDpE, kDpD};
+}  // namespace dad
+
+/// One tick of input, independent of who produced the angles.
+struct DadKfInput {
+  float azimuth_deg = 0.0f;          ///< fused rig azimuth theta_z, deg
+  float inclination_deg = 0.0f;      ///< fused rig inclination theta_y, deg (0 = arm up)
+  float azimuth_rate_dps = 0.0f;     ///< theta_z', deg/s (eq 5.1.8)
+  float inclination_rate_dps = 0.0f; ///< theta_y', deg/s
+  bool angles_valid = false;
+  float accel_a_g[3] = {0.0f, 0.0f, 0.0f};  ///< IMU A specific force, sensor axes, g
+  float accel_b_g[3] = {0.0f, 0.0f, 0.0f};
+  float gyro_a_dps[3] = {0.0f, 0.0f, 0.0f}; ///< calibrated body rates (diagnostic)
+  float gyro_b_dps[3] = {0.0f, 0.0f, 0.0f};
+  bool a_valid = false, b_valid = false;
+  /// Measured depth (on the rig: arc length of IMU A). double, as in
+  /// wellpath.hpp: float resolves only ~0.5 mm at 5 km; only md differences
+  /// are used, computed in double and then taken to float.
+  double md_m = 0.0;
+  bool md_valid = false;             ///< false on ticks without a depth reading
+  float dt_s = 1.0f / 204.8f;
+};
+
+// DadKf flag bits.
+inline constexpr uint32_t kDadNotStarted = 1u << 0;     ///< no valid angles yet
+inline constexpr uint32_t kDadNoAngles = 1u << 1;       ///< this tick's angles invalid: prediction only
+inline constexpr uint32_t kDadAccelMissingA = 1u << 2;  ///< IMU A accel invalid/saturated: zero input, Q inflated
+inline constexpr uint32_t kDadAccelMissingB = 1u << 3;
+inline constexpr uint32_t kDadNoDepth = 1u << 4;        ///< md mode: no md on this tick (radius held)
+inline constexpr uint32_t kDadRadiusPrior = 1u << 5;    ///< radius not yet estimated: the geometry prior is used
+inline constexpr uint32_t kDadShock = 1u << 6;          ///< info: |e_proc| above shock_threshold_m (Q inflated)
+inline constexpr uint32_t kDadReset = 1u << 7;          ///< sticky: a non-finite result forced a reset
+inline constexpr uint32_t kDadBadInput = 1u << 8;       ///< non-finite / absurd input values this tick
+inline constexpr uint32_t kDadSolveFailed = 1u << 9;    ///< S not positive definite: update skipped
+inline constexpr uint32_t kDadInformational = kDadShock | kDadRadiusPrior | kDadNoDepth;
+
+struct DadKfOutput {
+  uint32_t tick = 0;
+  bool valid = false;               ///< started and this tick updated without error
+  uint32_t flags = kDadNotStarted;
+  float pos_a_ned_m[3] = {}, vel_a_ned_mps[3] = {};
+  float pos_b_ned_m[3] = {}, vel_b_ned_mps[3] = {};
+  float dpos_ned_m[3] = {}, dvel_ned_mps[3] = {};
+  float polar_a_ned_m[3] = {}, polar_b_ned_m[3] = {};  ///< the measurements (eq 5.1.13-5.1.15)
+  float rho_a_m = 0.0f, rho_b_m = 0.0f;                ///< radii in use
+  float e_proc_m[3] = {}, e_meas_m[3] = {};            ///< DAD disagreements (eq 5.1.22-5.1.24)
+  float p_diag[dad::kStates] = {};                     ///< P diagonal after the update
+  float q_accel_var_a = 0.0f, q_accel_var_b = 0.0f;    ///< this tick's acceleration variance (max axis), (m/s^2)^2
+  float r_diag[dad::kMeas] = {};                       ///< this tick's R
+  uint32_t resets = 0;
+};
+
+class DadKf {
+ public:
+  using StateVec = Eigen::Matrix<float, dad::kStates, 1>;
+  using StateMat = Eigen::Matrix<float, dad::kStates, dad::kStates>;
+  using MeasVec = Eigen::Matrix<float, dad::kMeas, 1>;
+  using MeasMat = Eigen::Matrix<float, dad::kMeas, dad::kMeas>;
+  using HMat = Eigen::Matrix<float, dad::kMeas, dad::kStates>;
+  static_assert(sizeof(StateMat) == dad::kStates * dad::kStates * sizeof(float), "fixed-size, no heap");
+  static_assert(sizeof(MeasMat) == dad::kMeas * dad::kMeas * sizeof(float), "fixed-size, no heap");
+
+  enum class Mode : uint8_t { kMeasuredDepth, kAccelerometers };
+  enum class AccRadius : uint8_t {
+    kDualAcc,        ///< eq 5.1.9 for A, B at rho_A + D
+    kSingleAccA,     ///< eq 5.1.8 with IMU A, B at rho_A + D
+    kSingleAccEach,  ///< eq 5.1.8 for each IMU with its own accelerometer
+  };
+
+  struct Settings {
+    Mode mode = Mode::kMeasuredDepth;
+    AccRadius acc_radius = AccRadius::kDualAcc;
+    // Geometry (§4.1.3, DESIGN.md §4). rho_a/rho_b give the initial
+    // positions (eq 5.1.13 x_c = rho u(ty0, tz0)) and the radius prior until
+    // the radius has been estimated; D is the DAD reference (eq 5.1.22).
+    float d_m = 0.6f;
+    float rho_a_m = 0.4f;
+    float rho_b_m = 1.0f;
+    float dt_s = 1.0f / 204.8f;      ///< used when the input's dt_s is unusable
+    // Noise model.
+    float accel_sigma_mps2 = 0.1f;   ///< base acceleration error (gravity removal with ~0.5 deg of attitude error)
+    float angle_sigma_deg = 0.5f;    ///< fused angle error: R floor (rho sigma)^2
+    float rigid_sigma_m = 1.0e-4f;   ///< independent dp process noise per tick (arm flex)
+    float q_gain = 1.0f;             ///< scales the e_proc part of Q
+    /// Tick-to-tick noise of the DAD reference and of the predicted
+    /// separation in quiet running (case1 through the chain: median |e_proc|
+    /// 40 um, 95th percentile 90 um): only |e_proc| beyond this inflates Q.
+    float ref_noise_m = 2.0e-4f;
+    float r_gain = 1.0f;             ///< scales the e_meas part of R
+    float shock_threshold_m = 0.002f;///< |e_proc| above: kDadShock
+    float max_accel_g = 17.5f;       ///< beyond (ADIS16448 range 18 g): saturated, input dropped
+    // Radius estimation (position.hpp RadiusEstimator).
+    /// md mode: eq 5.1.7 is taken over windows of at least this many ticks
+    /// (dS = md difference, arc = chord angle of the arm direction), so the
+    /// per-tick angle noise does not inflate the arc (and sparse md works).
+    uint32_t md_window_ticks = 20;
+    float min_arc_rad = 1.0e-3f;     ///< md mode: a window sweeping less carries no radius information
+    float md_memory_rad2 = 0.0f;     ///< md LS forgetting (0: none)
+    float md_min_info_rad2 = 2.0e-3f;///< md LS: sum arc^2 before the estimate replaces the prior
+    float md_gate_fraction = 0.2f;   ///< md LS outlier gate (a shock's spurious rotation)
+    float acc_gate_fraction = 1.0f;  ///< acc LS outlier gate
+    /// acc mode, eq 5.1.9: the dual-accelerometer w^2 must agree with the
+    /// fused rates' w_perp^2 within this fraction (plus the noise of one
+    /// tick), else the tick is a shock or saturation and is not used.
+    float acc_rate_consistency = 0.5f;
+    float acc_shock_g = 0.1f;        ///< acc radius: | |f| - 1 g | above this is a hit ...
+    float acc_shock_holdoff_s = 0.5f;///< ... and the radius takes no samples for this long after it
+    float acc_dual_min_info = 2.0f;  ///< eq 5.1.9 regression: sum a_B^2 (m/s^2)^2 before it replaces the prior
+    float acc_memory = 0.0f;         ///< acc LS forgetting (0: none)
+    float acc_min_info = 0.5f;       ///< acc LS: sum x^2 (rad/s)^4 before the estimate replaces the prior
+    float acc_min_rate_dps = 5.0f;   ///< acc radius samples need w_perp above this
+    float rho_max_m = 1000.0f;
+  };
+
+  enum class Status : uint8_t { kOk, kSettingsAdjusted };
+
+  Status init(const Settings& settings);
+  void update(const DadKfInput& in);
+  const DadKfOutput& output() const { return out_; }
+  const Settings& settings() const { return s_; }
+  const StateVec& x() const { return x_; }
+  const StateMat& P() const { return P_; }
+
+  // --- the filter steps, exposed for the block-vs-dense tests ---
+  /// Process noise for per-axis acceleration variances of A and B (m/s^2)^2
+  /// and the independent dp variance (m^2), with the structure described above.
+  static StateMat process_noise(const Vec3f& accel_var_a, const Vec3f& accel_var_b, float rigid_var_m2, float dt_s);
+  /// x <- F x + G u, P <- F P F^T + Q; dense matrices (eq 5.1.25).
+  static void predict_dense(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
+                            const StateMat& Q);
+  /// The same from the blocks of F (equal up to rounding).
+  static void predict_blocks(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
+                             const StateMat& Q);
+  /// Eq 5.1.26-5.1.28 with the explicit H and R = diag(r): dense. False if S
+  /// is not positive definite (nothing changed).
+  static bool update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
+  /// The same using that H is a selection (gathers instead of products).
+  static bool update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
+  static HMat measurement_matrix();
+
+ private:
+  void start(const DadKfInput& in);
+  void update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb, bool acc_a_ok, bool acc_b_ok,
+                     const Vec3f& u);
+  void publish(bool updated);
+
+  Settings s_;
+  DadKfOutput out_;
+  StateVec x_ = StateVec::Zero();
+  StateMat P_ = StateMat::Identity();
+  bool started_ = false;
+  float prev_inc_deg_ = 0.0f, prev_azi_deg_ = 0.0f;
+  Vec3f u_prev_;
+  KahanVec3 polar_a_, polar_b_;
+  RadiusEstimator rho_a_est_, rho_b_est_;
+  DualAccRadius dual_;
+  float quiet_s_ = 1.0e9f;  // time since the last hit (acc radius)
+  double md_ref_m_ = 0.0;           // md window start (eq 5.1.7)
+  Vec3f u_md_ref_;
+  uint32_t md_ref_age_ = 0;
+  bool have_md_ref_ = false;
+  uint32_t resets_ = 0;
+};
+
+}  // namespace fusion
