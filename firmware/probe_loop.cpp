@@ -11,6 +11,12 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       driver_b_(*b.spi, clock, b.reset, settings.driver),
       drivers_{&driver_a_, &driver_b_} {
   core_.init(settings.orientation);
+  fusion::Slf::Settings slf = settings.slf;
+  slf.dt_s = core_.settings().dt_s;
+  slf_.init(slf);
+  fusion::SlKf::Settings slkf = settings.slkf;
+  slkf.dt_s = core_.settings().dt_s;
+  slkf_.init(slkf);
 }
 
 fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
@@ -45,6 +51,8 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].valid = bad == 0;
   }
   core_.update(in[0], in[1]);
+  slf_.update(core_.output());
+  slkf_.update(slf_.output());
   out.fused = true;
 }
 
@@ -153,6 +161,8 @@ hal::Status ProbeLoop::step(Tick& out) {
   out.calibration_flags = calibration_.flags;
   if (edge_ns >= settings_.fusion_start_ns) fuse(out);
   out.orientation = core_.output();
+  out.slf = slf_.output();
+  out.slkf = slkf_.output();
 
   const int64_t work = clock_.now_ns() - work_start;
   timing_.last_work_ns = work;

@@ -9,6 +9,8 @@
 #include "adis16448/adis16448.hpp"
 #include "fusion/calibration.hpp"
 #include "fusion/orientation.hpp"
+#include "fusion/slf.hpp"
+#include "fusion/slkf.hpp"
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
 #include "hal/spi.hpp"
@@ -36,6 +38,10 @@ struct LoopSettings {
   uint32_t powered_for_us = 0;
   /// Orientation sources and the baseline KF (fusion/orientation.hpp).
   fusion::OrientationCore::Settings orientation{};
+  /// The supervised learning filter and the SL-KF on top of the sources
+  /// (fusion/slf.hpp, fusion/slkf.hpp; default: the compiled-in models).
+  fusion::Slf::Settings slf{};
+  fusion::SlKf::Settings slkf{};
   /// Ticks before this time do not feed the fusion (default: every tick).
   /// The simulated board sets it to the first sample row: before it the
   /// simulated chips repeat that row while the probe boots, which is not
@@ -66,6 +72,9 @@ struct Tick {
   bool fused = false;             ///< the fusion ran this tick (see LoopSettings::fusion_start_ns)
   /// Every azimuth/inclination source and the baseline KFs after this tick.
   fusion::OrientationOutput orientation{};
+  /// SLF (fused azimuth, inclination, rates, weights) and SL-KF after this tick.
+  fusion::SlfOutput slf{};
+  fusion::SlkfOutput slkf{};
   uint8_t calibration_flags = 0;  ///< fusion::calib::CalibrationFlag bits of the calibration in use
 };
 
@@ -110,6 +119,8 @@ class ProbeLoop {
   adis16448::Adis16448* drivers_[kUnits];
   LoopTiming timing_{};
   fusion::OrientationCore core_{};
+  fusion::Slf slf_{};
+  fusion::SlKf slkf_{};
   fusion::calib::LoadedCalibration calibration_{};
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;
