@@ -40,24 +40,6 @@ int reporting_unit(const Tick& tick) {
   return -1;
 }
 
-/// The azimuth/inclination the link reports (telemetry and surveys).
-/// SOURCE SWITCH: baseline KF of IMU A today (rig θz, θy); the SL-KF later.
-struct Attitude {
-  float azimuth_deg = 0.0f;
-  float inclination_deg = 0.0f;
-  bool valid = false;
-};
-Attitude reported_attitude(const Tick& tick) {
-  // The SL-KF (thesis §4.2) is the probe's answer; before it has started
-  // (no valid SLF angle yet) IMU A's baseline KF stands in.
-  const fusion::SlkfOutput& k = tick.slkf;
-  if (tick.fused && k.azimuth.valid && k.inclination.valid) {
-    return {k.azimuth.angle_deg, k.inclination.angle_deg, true};
-  }
-  const fusion::KfOutput& kf = tick.orientation.kf_a;
-  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && tick.fused};
-}
-
 comms::ImuCounters minus(const comms::ImuCounters& now, const comms::ImuCounters& base) {
   comms::ImuCounters d = now;
   d.samples_ok -= base.samples_ok;
@@ -97,6 +79,18 @@ struct ConfigSnapshot {
 
 }  // namespace
 
+ReportedAttitude reported_attitude(const Tick& tick) {
+  // The SL-KF (thesis §4.2) is the probe's answer; before it has started
+  // (no valid SLF angle yet) IMU A's baseline KF stands in.
+  const fusion::SlkfOutput& k = tick.slkf;
+  if (tick.fused && k.azimuth.valid && k.inclination.valid) {
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, true};
+  }
+  const fusion::KfOutput& kf = tick.orientation.kf_a;
+  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && tick.fused};
+}
+
+
 LinkInputs link_inputs(const ProbeLoop& loop) {
   LinkInputs in;
   in.timing = loop.timing();
@@ -135,7 +129,7 @@ comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint
   if (tick.single_imu) flags |= h::kSingleImu;
   if (tick.calibration_flags != 0) flags |= h::kCalibrationMissing;
 
-  const Attitude att = reported_attitude(tick);
+  const ReportedAttitude att = reported_attitude(tick);
   if (att.valid) flags |= h::kAzimuthValid | h::kInclinationValid;
   t.azimuth_deg = wrap_360(guard(att.azimuth_deg, flags));
   t.inclination_deg = guard(att.inclination_deg, flags);
@@ -176,7 +170,7 @@ comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in) {
   s.t_us = to_us(tick.t_ns);
   s.station = in.station;
   s.md_m = guard(in.md_m, guarded);
-  const Attitude att = reported_attitude(tick);
+  const ReportedAttitude att = reported_attitude(tick);
   s.inclination_deg = guard(att.inclination_deg, guarded);
   s.azimuth_deg = wrap_360(guard(att.azimuth_deg, guarded));
   const int u = reporting_unit(tick);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "firmware/surface_link.hpp"
 #include "hal/linux/sys.hpp"
 
 namespace fw_host {
@@ -30,12 +31,12 @@ modbus::ProbeValues to_probe_values(const firmware::Tick& tick, uint32_t tick_in
   modbus::ProbeValues v;
   v.tick = tick_index;
   v.t_ms = tick.t_ns > 0 ? static_cast<uint32_t>((tick.t_ns / 1'000'000) & 0xFFFF'FFFFll) : 0u;
-  // Azimuth and inclination: baseline KF of IMU A for now (see header).
-  const fusion::KfOutput& kf = tick.orientation.kf_a;
-  v.azimuth_deg = kf.azimuth_deg;
-  v.azimuth_valid = kf.valid;
-  v.inclination_deg = kf.inclination_deg;
-  v.inclination_valid = kf.valid;
+  // Azimuth and inclination: what every link reports (surface_link.hpp).
+  const firmware::ReportedAttitude att = firmware::reported_attitude(tick);
+  v.azimuth_deg = att.azimuth_deg;
+  v.azimuth_valid = att.valid;
+  v.inclination_deg = att.inclination_deg;
+  v.inclination_valid = att.valid;
   // Per-unit values from the unit that paced the tick (A when both run).
   const int u = tick.primary >= 0 && tick.primary < firmware::kUnits ? tick.primary : 0;
   const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];

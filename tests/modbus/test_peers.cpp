@@ -193,9 +193,9 @@ TEST_F(ModbusPeers, LibmodbusReadsTheMapAndWritesHoldingRegisters) {
   const uint32_t tick = u32(r, in::kTick);
   ASSERT_LT(tick, ref_.rows.size());
   const auto& row = ref_.rows[tick];
-  ASSERT_FALSE(row.at("kf_a_azimuth_deg").empty()) << "the reference is valid at tick " << tick;
-  EXPECT_LE(std::abs(cdeg_diff(r[in::kAzimuth], cdeg_of(row.at("kf_a_azimuth_deg")))), 1) << "tick " << tick;
-  EXPECT_LE(std::abs(static_cast<int>(r[in::kInclination]) - cdeg_of(row.at("kf_a_inclination_deg"))), 1);
+  ASSERT_FALSE(row.at("slkf_azimuth_deg").empty()) << "the reference is valid at tick " << tick;
+  EXPECT_LE(std::abs(cdeg_diff(r[in::kAzimuth], cdeg_of(row.at("slkf_azimuth_deg")))), 1) << "tick " << tick;
+  EXPECT_LE(std::abs(static_cast<int>(r[in::kInclination]) - cdeg_of(row.at("slkf_inclination_deg"))), 1);
   EXPECT_NEAR(static_cast<int16_t>(r[in::kTempA]) / 100.0, std::stod(row.at("a_temp_c")), 0.006);
   EXPECT_NEAR(u32(r, in::kTimeMs), std::stod(row.at("t_s")) * 1000.0, 1.0);
   EXPECT_NE(r[in::kStatus] & modbus::status::kImuAValid, 0);
@@ -346,7 +346,7 @@ TEST_F(ModbusPeers, MbpollReadsInputRegisters) {
   const uint32_t tick = static_cast<uint32_t>(regs[in::kTick + 1] << 16 | regs[in::kTick + 2]);
   ASSERT_LT(tick, ref_.rows.size());
   EXPECT_LE(std::abs(cdeg_diff(static_cast<int>(regs[in::kAzimuth + 1]),
-                               cdeg_of(ref_.rows[tick].at("kf_a_azimuth_deg")))), 1);
+                               cdeg_of(ref_.rows[tick].at("slkf_azimuth_deg")))), 1);
   // A write through mbpoll (holding register 3 = PDU 2 = D) and a refused one.
   auto w = run_tool("timeout 5 mbpoll", "-m rtu -b 115200 -P none -a 1 -r 3 -t 4 -1 -o 1 " + ptys_.b() + " 650");
   EXPECT_EQ(w.code, 0) << w.out << w.err;

@@ -7,7 +7,7 @@
 
 namespace {
 
-firmware::Tick tick_with_kf() {
+firmware::Tick tick_with_slkf() {
   firmware::Tick t;
   t.t_ns = 12'345'678'901;
   t.valid[0] = t.valid[1] = true;
@@ -16,8 +16,11 @@ firmware::Tick tick_with_kf() {
   t.sample[0].gyro_dps[2] = -2.25f;
   t.sample[0].temp_c = 25.0f;
   t.sample[1].temp_c = 26.5f;
-  t.orientation.kf_a.azimuth_deg = 211.5f;
-  t.orientation.kf_a.inclination_deg = 33.25f;
+  t.fused = true;
+  t.slkf.azimuth.angle_deg = 211.5f;  // the SL-KF is what is reported
+  t.slkf.inclination.angle_deg = 33.25f;
+  t.slkf.azimuth.valid = t.slkf.inclination.valid = true;
+  t.orientation.kf_a.azimuth_deg = 100.0f;  // before the SL-KF starts only
   t.orientation.kf_a.valid = true;
   t.orientation.kf_b.azimuth_deg = 10.0f;  // must not be used
   t.orientation.kf_b.valid = true;
@@ -37,8 +40,8 @@ firmware::Tick tick_with_kf() {
 
 }  // namespace
 
-TEST(ProbeValues, AzimuthAndInclinationComeFromKfA) {
-  const modbus::ProbeValues v = fw_host::to_probe_values(tick_with_kf(), 41, {});
+TEST(ProbeValues, AzimuthAndInclinationComeFromTheSlkf) {
+  const modbus::ProbeValues v = fw_host::to_probe_values(tick_with_slkf(), 41, {});
   EXPECT_EQ(v.tick, 41u);
   EXPECT_EQ(v.t_ms, 12345u);
   EXPECT_FLOAT_EQ(v.azimuth_deg, 211.5f);
@@ -52,7 +55,8 @@ TEST(ProbeValues, AzimuthAndInclinationComeFromKfA) {
 }
 
 TEST(ProbeValues, InvalidKfAndMissingUnitStayInvalid) {
-  firmware::Tick t = tick_with_kf();
+  firmware::Tick t = tick_with_slkf();
+  t.slkf.azimuth.valid = false;
   t.orientation.kf_a.valid = false;
   t.valid[1] = false;
   t.single_imu = true;
@@ -75,7 +79,7 @@ TEST(ProbeValues, InvalidKfAndMissingUnitStayInvalid) {
 }
 
 TEST(ProbeValues, UnitBPacesTheTickWhenAIsDown) {
-  firmware::Tick t = tick_with_kf();
+  firmware::Tick t = tick_with_slkf();
   t.primary = 1;
   t.valid[0] = false;
   const modbus::ProbeValues v = fw_host::to_probe_values(t, 0, {});

@@ -33,14 +33,24 @@ struct LinkInputs {
 };
 LinkInputs link_inputs(const ProbeLoop& loop);
 
-/// Where telemetry's values come from. THE one place that chooses the
-/// azimuth/inclination source: today the baseline KF of IMU A
-/// (tick.orientation.kf_a, rig θz/θy); the SLF/SL-KF output and the seven
-/// source weights replace it here when the loop provides them. Health bits
+/// Where telemetry's values come from: azimuth/inclination from
+/// reported_attitude(), the SLF azimuth and its seven source weights from
+/// tick.slf (kMagDisturbed when a valid magnetometer's modelled error
+/// exceeds 3 deg). Health bits
 /// that only the tick knows are set here; `link_flags` (calibrating, true
 /// azimuth, overrun/CRC since the last frame...) are OR-ed in. A non-finite
 /// value is replaced by 0 and flagged kNonFiniteGuarded, so the frame is
 /// never refused by the serialiser.
+/// The azimuth/inclination the probe reports on every link (telemetry,
+/// surveys, Modbus, CAN): the SL-KF (thesis §4.2), or IMU A's baseline KF
+/// until the SL-KF has started. The one place that picks the source.
+struct ReportedAttitude {
+  float azimuth_deg = 0.0f;      ///< rig θz (+declination), [0, 360)
+  float inclination_deg = 0.0f;  ///< rig θy
+  bool valid = false;
+};
+ReportedAttitude reported_attitude(const Tick& tick);
+
 comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint32_t link_flags);
 
 /// Survey values from one tick (same source as telemetry). Position stays

@@ -29,9 +29,9 @@ struct LoopHealth {
 };
 
 /// THE one place that chooses what the Modbus registers (and the CAN
-/// telemetry, which is built from these values) show. Today azimuth and
-/// inclination come from the baseline KF of IMU A (tick.orientation.kf_a,
-/// rig θz/θy); switch to the SLF/SL-KF output here. Toolfaces, fields and
+/// telemetry, which is built from these values) show. Azimuth and
+/// inclination are firmware::reported_attitude(): the SL-KF, or IMU A's
+/// baseline KF before the SL-KF has started (rig θz/θy). Toolfaces, fields and
 /// rates come from the primary unit (IMU A when both run). `tick_index`
 /// counts the ticks reported so far, starting at 0.
 modbus::ProbeValues to_probe_values(const firmware::Tick& tick, uint32_t tick_index, const LoopHealth& health);
