@@ -65,6 +65,12 @@ std::string slurp(const fs::path& p) {
 }
 
 std::unique_ptr<fl::Engine> load(const std::string& fis_text) {
+  // fuzzylite treats an activation degree below its machine epsilon (1e-6
+  // by default) as zero and skips the rule; MATLAB's evalfis, our trainer and
+  // our inference keep it. A rule far from a point can still matter when its
+  // linear consequent is large (slf_rate_az_gyro rule 3: 2536 x1 + ...), so
+  // compare like with like.
+  fl::fuzzylite::setMachEps(1e-300);
   std::unique_ptr<fl::Engine> e(fl::FisImporter().fromString(fis_text));
   auto* wa = dynamic_cast<fl::WeightedAverage*>(e->getOutputVariable(0)->getDefuzzifier());
   EXPECT_NE(wa, nullptr) << "DefuzzMethod='wtaver' should give fuzzylite's WeightedAverage";
@@ -184,13 +190,7 @@ TEST(AnfisFuzzylite, CommittedModelsAgree) {
 }
 
 // The probe's SLF / SL-KF models (anfis/models/manifest.txt): every one.
-// DISABLED, an open finding (issue 5 closing note): on these 3-5 input
-// models fuzzylite and our float inference differ by up to 0.1-0.6 relative
-// on uniformly drawn points of the trained box (slf_rate_az_angle agrees to
-// 3e-7), while the demo models agree to 1e-7. Not underflow (scaling the
-// MFs per input did not change it) and not fuzzylite's output range lock.
-// Run with --gtest_also_run_disabled_tests to reproduce.
-TEST(AnfisFuzzylite, DISABLED_CommittedSlfModelsAgree) {
+TEST(AnfisFuzzylite, CommittedSlfModelsAgree) {
   const fs::path dir = fs::path(PROBE_REPO_DIR) / "anfis/generated";
   unsigned seed = 10;
   auto check = [&](const auto& model, const char* name) {
