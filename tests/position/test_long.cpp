@@ -1,6 +1,6 @@
 // The DAD-KF over a 24-hour simulated run: 17,694,720 ticks at 204.8 Hz of
 // the synthetic rig (sweeping arm, hits every 10 min, md gaps every 5 min),
-// replayed as fast as the host allows (~1.5 min per mode). The covariance
+// replayed as fast as the host allows (~1.5-2 min per mode). The covariance
 // must stay exactly symmetric and positive definite, the state finite, with
 // no reset, and the positions on the rig.
 //
