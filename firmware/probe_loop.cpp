@@ -56,6 +56,13 @@ void ProbeLoop::fuse(Tick& out) {
   out.fused = true;
 }
 
+bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
+  const float before = core_.settings().declination_deg;
+  if (!core_.set_runtime(d_m, declination_deg)) return false;
+  slkf_.shift_azimuth(declination_deg - before);
+  return true;
+}
+
 int ProbeLoop::bring_up() {
   for (auto* d : drivers_) d->start(settings_.powered_for_us);
   const int64_t deadline = clock_.now_ns() + static_cast<int64_t>(settings_.bringup_timeout_us) * 1000;

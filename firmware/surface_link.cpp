@@ -523,4 +523,30 @@ LinkSettingsInEffect SurfaceLink::settings() const {
   return s;
 }
 
+bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied) {
+  const LinkSettingsInEffect s = link.settings();
+  if (!applied.primed || link.generation() == applied.generation) {
+    if (!applied.primed) {
+      applied = {true, link.generation(), s.d_m, s.declination_deg};
+    }
+    return false;
+  }
+  applied.generation = link.generation();
+  const fusion::OrientationCore::Settings& now = loop.orientation_settings();
+  float d_m = now.d_m, declination_deg = now.declination_deg;
+  bool changed = false;
+  if (s.d_m != applied.d_m) {
+    d_m = s.d_m;
+    changed = true;
+  }
+  if (s.declination_deg != applied.declination_deg) {
+    declination_deg = s.declination_deg;
+    changed = true;
+  }
+  applied.d_m = s.d_m;
+  applied.declination_deg = s.declination_deg;
+  // The link validated the values before acking; the loop checks again.
+  return changed && loop.set_runtime(d_m, declination_deg);
+}
+
 }  // namespace firmware

@@ -76,12 +76,23 @@ void GyroIntegrator::init(const Settings& settings) {
   if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f) || s_.dt_s > 1.0f) s_.dt_s = 1.0f / 204.8f;
   if (!finite(s_.latitude_deg) || std::fabs(s_.latitude_deg) > 90.0f) s_.latitude_deg = 0.0f;
   if (!finite(s_.declination_deg)) s_.declination_deg = 0.0f;
+  update_earth_rate();
+}
+
+void GyroIntegrator::update_earth_rate() {
   // Earth rate in the magnetic NED frame: true north lies at magnetic azimuth -declination.
   const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(s_.declination_deg);
   const float h = kEarthRate_dps_f * std::cos(lat);
   earth_ned_dps_ = s_.earth_rate_compensation
                        ? Vec3f{h * std::cos(dec), -h * std::sin(dec), -kEarthRate_dps_f * std::sin(lat)}
                        : Vec3f{};
+}
+
+bool GyroIntegrator::set_declination(float declination_deg) {
+  if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return false;
+  s_.declination_deg = declination_deg;
+  update_earth_rate();
+  return true;
 }
 
 Vec3f GyroIntegrator::earth_rate_sensor_dps() const { return quat_ned_to_sensor(q_, earth_ned_dps_); }

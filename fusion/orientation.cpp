@@ -425,6 +425,16 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   }
 }
 
+bool OrientationCore::set_runtime(float d_m, float declination_deg) {
+  if (!finite(d_m) || d_m < 0.01f || d_m > 100.0f) return false;
+  if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return false;
+  s_.d_m = d_m;
+  s_.rho_b_m = s_.rho_a_m + d_m;
+  s_.declination_deg = declination_deg;
+  for (UnitState& u : unit_) u.gyro.set_declination(declination_deg);
+  return true;
+}
+
 void OrientationCore::update(const ImuInput& a, const ImuInput& b) {
   ++out_.tick;
   uint32_t fa_in = 0, fb_in = 0;

@@ -37,6 +37,12 @@ SlKf::Status SlKf::init(const Settings& s) {
   return st;
 }
 
+void SlKf::shift_azimuth(float delta_deg) {
+  if (!finite(delta_deg) || !az_.started) return;
+  az_.x[kAngle] = wrap360_deg(az_.x[kAngle] + delta_deg);
+  out_.azimuth.angle_deg = az_.x[kAngle];
+}
+
 void SlKf::update(const SlfOutput& slf) {
   const SlkfModels* m = s_.models;
   step(az_, out_.azimuth, true, slf.azimuth_valid, slf.azimuth_deg, slf.azimuth_modelled_error_deg,

@@ -98,9 +98,10 @@ HostLink::~HostLink() = default;
 
 LoopHooks HostLink::hooks() {
   LoopHooks k;
-  k.tick = [this](const firmware::Tick& tick, const firmware::ProbeLoop& loop) {
+  k.tick = [this](const firmware::Tick& tick, firmware::ProbeLoop& loop) {
     last_t_ns_ = tick.t_ns;
     link_->on_tick(tick, firmware::link_inputs(loop));
+    firmware::apply_link_settings(*link_, loop, applied_);
   };
   k.boot_tick = [this](int64_t t_ns) {
     last_t_ns_ = t_ns;

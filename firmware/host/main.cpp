@@ -151,8 +151,9 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     ls.build_version = PROBE_VERSION;
     ls.azimuth_is_true = settings.orientation.declination_deg != 0.0f;
     link = std::make_unique<firmware::SurfaceLink>(board->serial(), ls);
-    opt.hooks.tick = [&](const firmware::Tick& tick, const firmware::ProbeLoop& l) {
+    opt.hooks.tick = [&, applied = firmware::AppliedLinkSettings{}](const firmware::Tick& tick, firmware::ProbeLoop& l) mutable {
       link->on_tick(tick, firmware::link_inputs(l));
+      firmware::apply_link_settings(*link, l, applied);
     };
     opt.hooks.event = [&](const firmware::LoopEvent& e, const firmware::ProbeLoop&, int64_t t_ns, const char* text) {
       link->on_loop_event(e, t_ns, text);

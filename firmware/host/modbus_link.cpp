@@ -158,7 +158,9 @@ void ModbusLink::after_request() {
       case modbus::holding::kSlaveAddress: effect = "answering on it from the next request"; break;
       case modbus::holding::kDecimation: effect = "input registers refresh at this rate now"; break;
       case modbus::holding::kBaudCode: effect = "stored; the port keeps its rate until the next start"; break;
-      default: effect = "stored; the loop has no runtime setter yet, used at the next start"; break;
+      case modbus::holding::kDMm:
+      case modbus::holding::kDeclination: effect = "handed to the loop at the next tick"; break;
+      default: effect = "stored (survey QC reference)"; break;
     }
     std::fprintf(stderr, "probe-fw: modbus: holding register %u (%s) = %u: %s\n", static_cast<unsigned>(a),
                  holding_name(a), static_cast<unsigned>(regs_.holding(a)), effect);

@@ -248,3 +248,40 @@ TEST(Core, WrapAroundZeroInEverySourceAndTheKf) {
     EXPECT_LT(ekf[1].max_abs, noisy ? 5.0 : 1.0);
   }
 }
+
+// set-d / set-reference while running (OrientationCore::set_runtime): every
+// azimuth source turns with a new declination at once, a new D changes the
+// dual-accelerometer rate as sqrt(|f_B - f_A| g / D), bad values change nothing.
+TEST(Core, RuntimeDeclinationAndSeparation) {
+  probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 1,
+                            probe::sim::SimOptions::noiseless());
+  OrientationCore core;
+  core.init({});
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  auto tick = [&] {
+    sim.step(row, truth);
+    core.update(orient_test::to_input(row.a), orient_test::to_input(row.b));
+  };
+  while (truth.t_s < 10.0) tick();  // at rest, every source started
+  const OrientationOutput before = core.output();
+  ASSERT_TRUE(before[AzimuthSource::mag_a].valid && before[AzimuthSource::gyro_b].valid);
+  EXPECT_FALSE(core.set_runtime(0.0f, 10.0f)) << "D = 0";
+  EXPECT_FALSE(core.set_runtime(0.6f, 200.0f)) << "declination beyond 180";
+  EXPECT_FALSE(core.set_runtime(std::numeric_limits<float>::quiet_NaN(), 0.0f));
+  EXPECT_EQ(core.settings().declination_deg, 0.0f) << "a refused change changes nothing";
+  ASSERT_TRUE(core.set_runtime(0.6f, 14.5f));
+  tick();
+  const OrientationOutput after = core.output();
+  for (AzimuthSource s : {AzimuthSource::mag_a, AzimuthSource::mag_b, AzimuthSource::gyro_a, AzimuthSource::gyro_b}) {
+    EXPECT_NEAR(circular_diff_deg(after[s].azimuth_deg, before[s].azimuth_deg), 14.5f, 0.05f) << name(s);
+  }
+  // During the first rotation (11-19 s) the dual-acc rate scales with 1/sqrt(D).
+  while (truth.t_s < 15.0) tick();
+  const float w06 = core.output().dual_acc.perp_rate_dps;
+  ASSERT_GT(w06, 1.0f);
+  ASSERT_TRUE(core.set_runtime(0.3f, 14.5f));
+  tick();
+  EXPECT_NEAR(core.output().dual_acc.perp_rate_dps / w06, std::sqrt(2.0f), 0.05f);
+  EXPECT_EQ(core.settings().rho_b_m, core.settings().rho_a_m + 0.3f);
+}

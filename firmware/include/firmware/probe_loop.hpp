@@ -104,6 +104,12 @@ class ProbeLoop {
 
   const adis16448::Adis16448& unit(int i) const { return *drivers_[i]; }
   const LoopTiming& timing() const { return timing_; }
+  /// Apply what the surface set (set-d, set-reference): IMU separation and
+  /// declination, from the next tick on (fusion::OrientationCore::set_runtime);
+  /// the SL-KF's azimuth turns with the declination. False (nothing changed)
+  /// for values out of range.
+  bool set_runtime(float d_m, float declination_deg);
+  const fusion::OrientationCore::Settings& orientation_settings() const { return core_.settings(); }
   /// Pop one pending event (unit failed, recovered...), kNone if none.
   LoopEvent take_event();
 

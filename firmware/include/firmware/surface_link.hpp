@@ -70,7 +70,8 @@ struct LinkSettings {
   /// build_version in status (≤ 15 characters, truncated).
   const char* build_version = "0.1.0";
   /// The fusion applies a declination, so azimuths are true (health bit 7,
-  /// survey flag bit 1). The link does not change the fusion's settings.
+  /// survey flag bit 1). The fusion takes D and the declination from the
+  /// link through apply_link_settings().
   bool azimuth_is_true = false;
   /// Bytes read from the port per tick at most: bounds the work a flood of
   /// garbage can cause (≈ 5.6 ms of line at 115200 baud per 4.9 ms tick, so
@@ -205,5 +206,20 @@ class SurfaceLink {
   bool reset_pending_ = false;  ///< loop counters are baselined at the next tick
   LinkInputs last_inputs_{};
 };
+
+/// What apply_link_settings() has already handed over.
+struct AppliedLinkSettings {
+  bool primed = false;        ///< the link's start values are recorded
+  uint32_t generation = 0;
+  float d_m = 0.0f;           ///< the link's values when last looked at
+  float declination_deg = 0.0f;
+};
+/// Hand what the surface set (set-d, set-reference's declination) to the
+/// loop, once per change. The first call only records the link's values: the
+/// loop keeps its own configuration (probe.toml) until the surface changes
+/// one, and then only that one is handed over. True when the loop took new
+/// values. Measured depth and the field reference stay with the link
+/// (surveys, QC).
+bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied);
 
 }  // namespace firmware

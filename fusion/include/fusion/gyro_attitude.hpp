@@ -60,6 +60,11 @@ class GyroIntegrator {
   };
 
   void init(const Settings& settings);
+  /// Change the declination while running (a set-reference command): the
+  /// outputs turn with it and the Earth-rate vector is recomputed; the
+  /// integrated attitude and the turn-on bias are kept. Non-finite or
+  /// |d| > 180: ignored, false.
+  bool set_declination(float declination_deg);
   /// Starts from the mean specific force and field at rest (and the mean
   /// rate, for the bias). Returns false (not started) if they give no attitude.
   bool start(const Vec3f& mean_accel_g, const Vec3f& mean_mag_mgauss, const Vec3f& mean_rate_dps);
@@ -81,6 +86,7 @@ class GyroIntegrator {
 
  private:
   Vec3f earth_rate_sensor_dps() const;
+  void update_earth_rate();
   Settings s_;
   Quatf q_;
   Vec3f earth_ned_dps_;

@@ -206,6 +206,14 @@ class OrientationCore {
   /// Resets everything. Invalid settings (non-finite, D <= 0, dt outside
   /// (0, 1] s, ...) are replaced by their defaults: kSettingsAdjusted.
   Status init(const Settings& settings);
+  /// The settings the surface may change while the probe runs (set-d,
+  /// set-reference): IMU separation D (rho_b follows as rho_a + D) and the
+  /// declination, taken from the next update on without a restart. Every
+  /// azimuth source turns with the declination at once; the baseline KFs
+  /// see it as a step in their measurement and converge to it. Out of range
+  /// (D outside [0.01, 100] m, |declination| > 180, non-finite): nothing
+  /// changes, false.
+  bool set_runtime(float d_m, float declination_deg);
   void update(const ImuInput& a, const ImuInput& b);
   const OrientationOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }

@@ -92,6 +92,9 @@ class SlKf {
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
   Status init(const Settings& s);
   void update(const SlfOutput& slf);
+  /// Turn the azimuth state by `delta_deg` (a declination change: every
+  /// source turned with it, so the filter does too instead of seeing a step).
+  void shift_azimuth(float delta_deg);
   const SlkfOutput& output() const { return out_; }
 
  private:

@@ -75,6 +75,7 @@ class HostLink {
   std::unique_ptr<firmware::SurfaceLink> link_;
   std::string description_;
   int64_t last_t_ns_ = 0;
+  firmware::AppliedLinkSettings applied_;  // what the surface set, handed to the loop
 };
 
 }  // namespace fw_host

@@ -14,8 +14,9 @@ namespace fw_host {
 /// Hooks for what needs more than the tick (the surface link): the loop's
 /// counters and timing, and its events as they are taken.
 struct LoopHooks {
-  /// Each reported tick, before on_tick.
-  std::function<void(const firmware::Tick&, const firmware::ProbeLoop&)> tick;
+  /// Each reported tick, before on_tick. The loop is mutable so a link can
+  /// apply what the surface set (firmware::apply_link_settings).
+  std::function<void(const firmware::Tick&, firmware::ProbeLoop&)> tick;
   /// Each boot tick (before first_t_s, not reported): the link still serves
   /// commands while the probe boots.
   std::function<void(int64_t t_ns)> boot_tick;

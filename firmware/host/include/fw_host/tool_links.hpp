@@ -48,11 +48,15 @@ class ToolLinks {
   CanLink* can() { return can_.get(); }
 
  private:
-  void on_tick(const firmware::Tick& tick, const firmware::ProbeLoop& loop);
+  /// Also hands a Modbus write of D or the declination to the loop.
+  void on_tick(const firmware::Tick& tick, firmware::ProbeLoop& loop);
 
   std::unique_ptr<ModbusLink> modbus_;
   std::unique_ptr<CanLink> can_;
   uint32_t ticks_ = 0;
+  // The Modbus D / declination holding registers as last handed to the loop.
+  bool mb_primed_ = false;
+  uint16_t mb_d_mm_ = 0, mb_declination_ = 0;
 };
 
 }  // namespace fw_host
