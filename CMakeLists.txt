@@ -35,6 +35,7 @@ add_subdirectory(firmware)
 
 if(PROBE_HOST)
   add_subdirectory(tools)
+  add_subdirectory(bench)
   if(BUILD_TESTING)
     add_subdirectory(tests)
   endif()

@@ -1,0 +1,133 @@
+#!/usr/bin/env bash
+# bench.sh [HOST_BUILD_DIR] [M4_BUILD_DIR]: issue 8's budget numbers.
+# Builds bench_probe (host, default build/host) and, when arm-none-eabi-g++
+# exists, the Cortex-M4F image (default build/cortex-m4); runs the benchmark,
+# reads the image's size and its qemu stack line, and writes
+# build/bench/bench.md and build/bench/bench.json (see bench/README.md).
+# Needs only bash, cmake, ninja and awk. BENCH_JOBS sets the build's -j (1).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+host_dir=${1:-build/host}
+m4_dir=${2:-build/cortex-m4}
+jobs=${BENCH_JOBS:-1}
+out=build/bench
+mkdir -p "$out"
+log="$out/bench.log"
+: >"$log"
+
+fail() { echo "bench.sh: $*" >&2; exit 1; }
+command -v awk >/dev/null || fail "awk not found"
+
+# --- host: configure (preset when it is the preset's dir), build, run --------
+if [[ ! -f "$host_dir/CMakeCache.txt" ]]; then
+  if [[ "$host_dir" == build/host ]]; then
+    cmake --preset host >>"$log"
+  else
+    cmake -S . -B "$host_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >>"$log"
+  fi
+fi
+cmake --build "$host_dir" --target bench_probe -j "$jobs" >>"$log" 2>&1 ||
+  fail "building bench_probe in $host_dir failed (Google Benchmark installed? see $log)"
+bench_exe="$host_dir/bin/bench_probe"
+[[ -x "$bench_exe" ]] || fail "$bench_exe missing"
+echo "bench.sh: running $bench_exe" >&2
+"$bench_exe" --benchmark_format=json >"$out/bench_probe.json" 2>>"$log" || fail "bench_probe failed (see $log)"
+
+# Google Benchmark's JSON has one "key": value per line: pick name, cpu_time
+# (ns) and the replay's x_realtime counter.
+host_lines=$(awk '
+  /"name":/ { n = $0; sub(/.*"name": *"/, "", n); sub(/".*/, "", n) }
+  /"cpu_time":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); t[n] = v }
+  /"time_unit":/ { u = $0; sub(/.*: *"/, "", u); sub(/".*/, "", u); unit[n] = u }
+  /"x_realtime":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); x = v }
+  END {
+    f["ns"] = 1; f["us"] = 1e3; f["ms"] = 1e6; f["s"] = 1e9
+    for (k in t) if (k != "BM_ReplayCase1/real_time") printf "stage %s %.1f\n", k, t[k] * f[unit[k]]
+    if (x != "") printf "x %.1f\n", x
+  }' "$out/bench_probe.json" | sort)
+x_realtime=$(awk '$1 == "x" { print $2 }' <<<"$host_lines")
+[[ -n "$x_realtime" ]] || fail "no x_realtime in $out/bench_probe.json"
+
+# --- Cortex-M4F image: size and stack high-water mark ------------------------
+flash=null ram=null ram_static=null stack=null stack_of=null
+m4_note="arm-none-eabi-g++ not found: image not built"
+if command -v arm-none-eabi-g++ >/dev/null; then
+  if [[ ! -f "$m4_dir/CMakeCache.txt" ]]; then
+    if [[ "$m4_dir" == build/cortex-m4 ]]; then
+      cmake --preset cortex-m4 >>"$log"
+    else
+      cmake -S . -B "$m4_dir" -G Ninja --toolchain cmake/arm-none-eabi.cmake \
+        -DCMAKE_BUILD_TYPE=MinSizeRel >>"$log"
+    fi
+  fi
+  cmake --build "$m4_dir" --target probe-m4.elf -j "$jobs" >>"$log" 2>&1 ||
+    fail "building probe-m4.elf failed (see $log)"
+  elf=$(find "$m4_dir" -name probe-m4.elf -type f | head -n 1)
+  [[ -n "$elf" ]] || fail "probe-m4.elf not found under $m4_dir"
+  read -r text data bss _ < <(arm-none-eabi-size "$elf" | awk 'NR == 2')
+  flash=$((text + data))
+  ram=$((data + bss))
+  # The linker script reserves the main stack as a NOLOAD section that size
+  # counts in bss: report it apart too.
+  stack_of=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".stack" { print $2 }')
+  stack_of=${stack_of:-0}
+  ram_static=$((ram - stack_of))
+  m4_note="$elf"
+  if command -v qemu-system-arm >/dev/null; then
+    qemu_out=$(timeout 60 qemu-system-arm -M mps2-an386 -nographic \
+      -semihosting-config enable=on,target=native -kernel "$elf" 2>&1 || true)
+    printf '%s\n' "$qemu_out" >>"$log"
+    line=$(grep -E '^stack: [0-9]+ of [0-9]+' <<<"$qemu_out" | tail -n 1 || true)
+    if [[ -n "$line" ]]; then
+      stack=$(awk '{ print $2 }' <<<"$line")
+    fi
+  fi
+fi
+
+# --- bench.json ---------------------------------------------------------------
+key_of() {  # BM_OrientationCore -> orientation_core
+  sed -E 's/^BM_//; s/([a-z0-9])([A-Z])/\1_\2/g' <<<"$1" | tr 'A-Z' 'a-z'
+}
+{
+  printf '{\n  "m4f": {\n'
+  printf '    "instructions_per_tick": {"quiet": null, "disturbed": null, "stages": {}},\n'
+  printf '    "instructions_note": "not measured yet: nothing counts qemu -icount instructions per tick",\n'
+  printf '    "flash_bytes": %s,\n    "ram_bytes": %s,\n' "$flash" "$ram"
+  printf '    "ram_excluding_stack_bytes": %s,\n    "stack_reserved_bytes": %s,\n' "$ram_static" "$stack_of"
+  printf '    "stack_bytes": %s\n  },\n' "$stack"
+  printf '  "host": {\n    "replay_x_realtime": %s,\n    "stages_ns": {' "$x_realtime"
+  sep=""
+  while read -r kind name ns; do
+    [[ "$kind" == stage ]] || continue
+    printf '%s\n      "%s": %s' "$sep" "$(key_of "$name")" "$ns"
+    sep=","
+  done <<<"$host_lines"
+  printf '\n    }\n  }\n}\n'
+} >"$out/bench.json"
+
+# --- bench.md -----------------------------------------------------------------
+{
+  echo "# Probe budget ($(date -u +%Y-%m-%dT%H:%MZ), scripts/bench.sh)"
+  echo
+  echo "| measure | value | goal |"
+  echo "|---|---|---|"
+  echo "| M4F instructions per tick, quiet | not measured yet | ≤ 80 000 |"
+  echo "| M4F instructions per tick, disturbed | not measured yet | ≤ 80 000 |"
+  echo "| M4F flash (text+data) | ${flash} B | ≤ 131 072 B |"
+  echo "| M4F static RAM (data+bss, incl. the reserved stack) | ${ram} B | ≤ 32 768 B |"
+  echo "| M4F static RAM without the stack reservation | ${ram_static} B | |"
+  echo "| M4F stack high-water (painted) | ${stack} of ${stack_of} B | |"
+  echo "| host replay, case1 seed 1001 | ${x_realtime}× real time | ≥ 2000× |"
+  echo
+  echo "| host stage (one call, cpu time) | ns |"
+  echo "|---|---|"
+  while read -r kind name ns; do
+    [[ "$kind" == stage ]] && echo "| ${name#BM_} | $ns |"
+  done <<<"$host_lines"
+  echo
+  echo "M4F image: ${m4_note}. Instructions per tick (quiet, disturbed, per stage) are"
+  echo "not measured yet: nothing counts qemu -icount instructions around a tick or a stage"
+  echo "(bench.json has null there). The stack figure is the painted high-water mark the"
+  echo "image prints under qemu. Host times: $bench_exe on this machine, cpu time per call."
+} >"$out/bench.md"
+cat "$out/bench.md"
