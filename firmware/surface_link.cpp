@@ -523,30 +523,29 @@ LinkSettingsInEffect SurfaceLink::settings() const {
   return s;
 }
 
-bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied) {
-  const LinkSettingsInEffect s = link.settings();
-  if (!applied.primed || link.generation() == applied.generation) {
-    if (!applied.primed) {
-      applied = {true, link.generation(), s.d_m, s.declination_deg};
-    }
-    return false;
+HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg) {
+  if (!applied.primed) {
+    applied.primed = true;
+    applied.d_m = d_m;
+    applied.declination_deg = declination_deg;
+    return HandOver::kUnchanged;
   }
-  applied.generation = link.generation();
   const fusion::OrientationCore::Settings& now = loop.orientation_settings();
-  float d_m = now.d_m, declination_deg = now.declination_deg;
-  bool changed = false;
-  if (s.d_m != applied.d_m) {
-    d_m = s.d_m;
-    changed = true;
-  }
-  if (s.declination_deg != applied.declination_deg) {
-    declination_deg = s.declination_deg;
-    changed = true;
-  }
-  applied.d_m = s.d_m;
-  applied.declination_deg = s.declination_deg;
+  const bool new_d = d_m != applied.d_m, new_dec = declination_deg != applied.declination_deg;
+  applied.d_m = d_m;
+  applied.declination_deg = declination_deg;
+  if (!new_d && !new_dec) return HandOver::kUnchanged;
   // The link validated the values before acking; the loop checks again.
-  return changed && loop.set_runtime(d_m, declination_deg);
+  return loop.set_runtime(new_d ? d_m : now.d_m, new_dec ? declination_deg : now.declination_deg)
+             ? HandOver::kApplied
+             : HandOver::kRefused;
+}
+
+bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied) {
+  if (applied.primed && link.generation() == applied.generation) return false;
+  applied.generation = link.generation();
+  const LinkSettingsInEffect s = link.settings();
+  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg) == HandOver::kApplied;
 }
 
 }  // namespace firmware

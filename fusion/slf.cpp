@@ -206,7 +206,6 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
   if (mean.get(az)) {
     out_.azimuth_deg = az;
     out_.azimuth_valid = true;
-    flags &= ~kSlfNoAzimuthSource;
     out_.flags &= ~kSlfNoAzimuthSource;
   } else {
     // No source, or directions that cancel: hold the last fused value.

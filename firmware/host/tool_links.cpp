@@ -58,20 +58,16 @@ void ToolLinks::on_tick(const firmware::Tick& tick, firmware::ProbeLoop& loop) {
     modbus_->pace_and_service(tick.t_ns);
     // A master wrote D (mm) or the declination (0.01 deg, i16): hand the
     // changed one to the loop (the others keep the loop's configuration).
-    const uint16_t d_mm = modbus_->registers().holding(modbus::holding::kDMm);
-    const uint16_t dec = modbus_->registers().holding(modbus::holding::kDeclination);
-    if (mb_primed_ && (d_mm != mb_d_mm_ || dec != mb_declination_)) {
+    const float d_m = static_cast<float>(modbus_->registers().holding(modbus::holding::kDMm)) * 0.001f;
+    const float dec_deg =
+        static_cast<float>(static_cast<int16_t>(modbus_->registers().holding(modbus::holding::kDeclination))) * 0.01f;
+    const firmware::HandOver handed = firmware::hand_over_runtime(loop, mb_applied_, d_m, dec_deg);
+    if (handed != firmware::HandOver::kUnchanged) {
       const fusion::OrientationCore::Settings& now = loop.orientation_settings();
-      const float d_m = d_mm != mb_d_mm_ ? static_cast<float>(d_mm) * 0.001f : now.d_m;
-      const float dec_deg = dec != mb_declination_ ? static_cast<float>(static_cast<int16_t>(dec)) * 0.01f
-                                                   : now.declination_deg;
-      const bool ok = loop.set_runtime(d_m, dec_deg);
-      std::fprintf(stderr, "probe-fw: modbus: D %.3f m, declination %.2f deg %s\n", static_cast<double>(d_m),
-                   static_cast<double>(dec_deg), ok ? "in use from the next tick" : "refused by the loop");
+      std::fprintf(stderr, "probe-fw: modbus: D %.3f m, declination %.2f deg %s\n", static_cast<double>(now.d_m),
+                   static_cast<double>(now.declination_deg),
+                   handed == firmware::HandOver::kApplied ? "in use from the next tick" : "refused by the loop");
     }
-    mb_primed_ = true;
-    mb_d_mm_ = d_mm;
-    mb_declination_ = dec;
   }
   if (can_) can_->on_tick(to_probe_values(tick, index, h));
 }

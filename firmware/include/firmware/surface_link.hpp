@@ -222,4 +222,10 @@ struct AppliedLinkSettings {
 /// (surveys, QC).
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied);
 
+/// The step every link shares (the RS485 link above, Modbus holding
+/// registers): given the D and declination a link holds now, hand the ones
+/// that changed since the last call to the loop; the first call only records.
+enum class HandOver : uint8_t { kUnchanged, kApplied, kRefused };
+HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg);
+
 }  // namespace firmware

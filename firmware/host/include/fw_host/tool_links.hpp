@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "firmware/surface_link.hpp"
 #include "fw_host/can_link.hpp"
 #include "fw_host/modbus_link.hpp"
 #include "fw_host/run.hpp"
@@ -55,8 +56,7 @@ class ToolLinks {
   std::unique_ptr<CanLink> can_;
   uint32_t ticks_ = 0;
   // The Modbus D / declination holding registers as last handed to the loop.
-  bool mb_primed_ = false;
-  uint16_t mb_d_mm_ = 0, mb_declination_ = 0;
+  firmware::AppliedLinkSettings mb_applied_;
 };
 
 }  // namespace fw_host
