@@ -37,8 +37,9 @@ DadKf::HMat DadKf::measurement_matrix() {
   return H;
 }
 
-DadKf::StateMat DadKf::process_noise(const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
-  StateMat Q = StateMat::Zero();
+void DadKf::add_process_noise(StateMat& P, const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
+  // Only the nonzeros of Q: per axis the 2x2 blocks of A, B, their
+  // differences and the cross terms (both triangles, the same value).
   const float va[3] = {var_a.x, var_a.y, var_a.z}, vb[3] = {var_b.x, var_b.y, var_b.z};
   const float g_p = 0.5f * dt * dt, g_v = dt;  // G = [dt^2/2; dt] per axis (eq 5.1.16)
   for (int j = 0; j < 3; ++j) {
@@ -49,18 +50,23 @@ DadKf::StateMat DadKf::process_noise(const Vec3f& var_a, const Vec3f& var_b, flo
     const int ia[2] = {pa, vA}, ib[2] = {pb, vB}, id[2] = {dp, dv};
     for (int r = 0; r < 2; ++r) {
       for (int c = 0; c < 2; ++c) {
-        Q(ia[r], ia[c]) = qa[r][c];
-        Q(ib[r], ib[c]) = qb[r][c];
-        Q(ia[r], id[c]) = qa[r][c];    // cov(w_A, w_A - w_B) = Q_A
-        Q(id[c], ia[r]) = qa[r][c];
-        Q(ib[r], id[c]) = -qb[r][c];   // cov(w_B, w_A - w_B) = -Q_B
-        Q(id[c], ib[r]) = -qb[r][c];
-        Q(id[r], id[c]) = qa[r][c] + qb[r][c];
+        P(ia[r], ia[c]) += qa[r][c];
+        P(ib[r], ib[c]) += qb[r][c];
+        P(ia[r], id[c]) += qa[r][c];    // cov(w_A, w_A - w_B) = Q_A
+        P(id[c], ia[r]) += qa[r][c];
+        P(ib[r], id[c]) -= qb[r][c];    // cov(w_B, w_A - w_B) = -Q_B
+        P(id[c], ib[r]) -= qb[r][c];
+        P(id[r], id[c]) += qa[r][c] + qb[r][c];
       }
     }
-    Q(dp, dp) += rigid_var;
-    Q(dv, dv) += rigid_var / (dt * dt);
+    P(dp, dp) += rigid_var;
+    P(dv, dv) += rigid_var / (dt * dt);
   }
+}
+
+DadKf::StateMat DadKf::process_noise(const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
+  StateMat Q = StateMat::Zero();
+  add_process_noise(Q, var_a, var_b, rigid_var, dt);
   return Q;
 }
 
@@ -94,7 +100,7 @@ void DadKf::predict_dense(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f
   P = 0.5f * (Pn + Pn.transpose());  // through a temporary (STYLE §7)
 }
 
-void DadKf::predict_blocks(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
+void DadKf::predict_moments(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt) {
   using dad::kBlockA;
   using dad::kBlockB;
   using dad::kBlockD;
@@ -110,23 +116,53 @@ void DadKf::predict_blocks(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3
   }
   for (int k = 0; k < dad::kBlock; ++k) x(kBlockD + k) = x(kBlockA + k) - x(kBlockB + k);
 
-  const Block6 Paa = P.block<6, 6>(kBlockA, kBlockA), Pab = P.block<6, 6>(kBlockA, kBlockB);
-  const Block6 Pba = P.block<6, 6>(kBlockB, kBlockA), Pbb = P.block<6, 6>(kBlockB, kBlockB);
-  const Block6 Naa = f1_x_f1t(Paa, dt), Nbb = f1_x_f1t(Pbb, dt), Nab = f1_x_f1t(Pab, dt);
-  const Block6 Nad = f1_x_f1t(Paa - Pab, dt), Nbd = f1_x_f1t(Pba - Pbb, dt);
-  const Block6 Ndd = f1_x_f1t(Paa - Pab - Pba + Pbb, dt);
-  StateMat Pn;
-  Pn.block<6, 6>(kBlockA, kBlockA) = Naa;
-  Pn.block<6, 6>(kBlockB, kBlockB) = Nbb;
-  Pn.block<6, 6>(kBlockA, kBlockB) = Nab;
-  Pn.block<6, 6>(kBlockB, kBlockA) = Nab.transpose();
-  Pn.block<6, 6>(kBlockA, kBlockD) = Nad;
-  Pn.block<6, 6>(kBlockD, kBlockA) = Nad.transpose();
-  Pn.block<6, 6>(kBlockB, kBlockD) = Nbd;
-  Pn.block<6, 6>(kBlockD, kBlockB) = Nbd.transpose();
-  Pn.block<6, 6>(kBlockD, kBlockD) = Ndd;
-  Pn += Q;
-  P = 0.5f * (Pn + Pn.transpose());
+  // F P F^T in place. On the A/B part F is blockdiag(F^1, F^1) with F^1 =
+  // [I dt I; 0 I]: add dt x the velocity rows to the position rows, then the
+  // same on the columns (the velocity rows/columns are unchanged by F). The
+  // D rows [F^1, -F^1, 0] do not read the old D states: the new D rows are
+  // the new A rows minus the new B rows, and likewise the D-D block.
+  constexpr int kAB = 2 * dad::kBlock;
+  constexpr int kPos[6] = {dad::kPaN, dad::kPaE, dad::kPaD, dad::kPbN, dad::kPbE, dad::kPbD};
+  for (int p : kPos) {
+    for (int c = 0; c < kAB; ++c) P(p, c) += dt * P(p + 3, c);
+  }
+  for (int p : kPos) {
+    for (int r = 0; r < kAB; ++r) P(r, p) += dt * P(r, p + 3);
+  }
+  for (int k = 0; k < dad::kBlock; ++k) {
+    for (int c = 0; c < kAB; ++c) {
+      const float d = P(kBlockA + k, c) - P(kBlockB + k, c);
+      P(kBlockD + k, c) = d;
+      P(c, kBlockD + k) = d;
+    }
+  }
+  for (int k = 0; k < dad::kBlock; ++k) {
+    for (int l = 0; l < dad::kBlock; ++l) {
+      P(kBlockD + k, kBlockD + l) = P(kBlockD + k, kBlockA + l) - P(kBlockD + k, kBlockB + l);
+    }
+  }
+}
+
+namespace {
+// Exactly symmetric from the lower triangle (STYLE §7: P stays symmetric).
+void mirror_lower(DadKf::StateMat& P) {
+  for (int b = 0; b < dad::kStates; ++b) {
+    for (int a = b + 1; a < dad::kStates; ++a) P(b, a) = P(a, b);
+  }
+}
+}  // namespace
+
+void DadKf::predict_blocks(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
+  predict_moments(x, P, aa, ab, dt);
+  P += Q;
+  mirror_lower(P);
+}
+
+void DadKf::predict_sparse(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const Vec3f& var_a,
+                           const Vec3f& var_b, float rigid_var) {
+  predict_moments(x, P, aa, ab, dt);
+  add_process_noise(P, var_a, var_b, rigid_var, dt);
+  mirror_lower(P);
 }
 
 namespace {
@@ -168,24 +204,41 @@ bool DadKf::update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasV
 }
 
 bool DadKf::update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
-  // H is a selection: H P = rows of P, H P H^T = the selected sub-matrix.
-  Eigen::Matrix<float, dad::kMeas, dad::kStates> HP;
-  MeasMat S;
-  MeasVec nu;
+  // H is a selection and R is diagonal, so the batch update of eq
+  // 5.1.26-5.1.28 equals nine scalar updates in turn (the measurements are
+  // independent given the state): for measurement i on state s,
+  //   S = P(s,s) + r_i,  k = P(:,s) / S,  x += k (z_i - x_s),  P -= k P(s,:).
+  // No factorisation and no 18x9 gain: 9 x 171 multiply-adds on the lower
+  // triangle, mirrored once, against ~5k for the batch form (LDLT of S, 18
+  // solves, K (H P)) - what fits the DAD-KF into the M4 budget (issue 8).
+  // Each scalar update is a complete update by itself, so if a later S is
+  // not positive (P not positive semi-definite) the filter stops there with
+  // the measurements taken so far and returns false; a first S that fails
+  // (or a non-finite r) leaves x and P unchanged.
   for (int i = 0; i < dad::kMeas; ++i) {
-    const int si = dad::kMeasState[i];
-    HP.row(i) = P.row(si);
-    for (int j = 0; j < dad::kMeas; ++j) S(i, j) = P(si, dad::kMeasState[j]);
-    S(i, i) += r(i);
-    nu(i) = z(i) - x(si);
+    if (!(r(i) > 0.0f) || !finite(r(i))) return false;
   }
-  Eigen::Matrix<float, dad::kMeas, dad::kStates> Kt;
-  if (!solve_gain_t(S, HP, Kt)) return false;
-  const StateVec xn = x + Kt.transpose().lazyProduct(nu);
-  x = xn;
-  const StateMat Pn = P - Kt.transpose().lazyProduct(HP);  // (I - K H) P with K H P = K (H P)
-  P = 0.5f * (Pn + Pn.transpose());
-  return true;
+  float c[dad::kStates];
+  bool ok = true;
+  for (int i = 0; i < dad::kMeas && ok; ++i) {
+    const int s = dad::kMeasState[i];
+    const float S = P(s, s) + r(i);  // H P H^T + R for this measurement
+    if (!(S > 0.0f) || !finite(S)) {
+      ok = false;
+      break;
+    }
+    const float inv_s = 1.0f / S;
+    const float nu = z(i) - x(s);
+    // Column s of the symmetric P from its lower triangle (the half kept current).
+    for (int a = 0; a < dad::kStates; ++a) c[a] = a >= s ? P(a, s) : P(s, a);
+    for (int a = 0; a < dad::kStates; ++a) x(a) += c[a] * inv_s * nu;
+    for (int b = 0; b < dad::kStates; ++b) {
+      const float kb = c[b] * inv_s;
+      for (int a = b; a < dad::kStates; ++a) P(a, b) -= c[a] * kb;  // lower triangle (column-major)
+    }
+  }
+  mirror_lower(P);
+  return ok;
 }
 
 DadKf::Status DadKf::init(const Settings& settings) {
@@ -413,7 +466,7 @@ void DadKf::update(const DadKfInput& in) {
     // No attitude: the accelerations cannot be rotated; coast on the velocity.
     out_.flags |= kDadNoAngles;
     const Vec3f big{miss_var, miss_var, miss_var};
-    predict_blocks(x_, P_, Vec3f{}, Vec3f{}, dt, process_noise(big, big, s_.rigid_sigma_m * s_.rigid_sigma_m, dt));
+    predict_sparse(x_, P_, Vec3f{}, Vec3f{}, dt, big, big, s_.rigid_sigma_m * s_.rigid_sigma_m);
     publish(false);
     return;
   }
@@ -462,7 +515,7 @@ void DadKf::update(const DadKfInput& in) {
   Vec3f var_a{qv[0], qv[1], qv[2]}, var_b = var_a;
   if (!ok_a) var_a = Vec3f{miss_var, miss_var, miss_var};
   if (!ok_b) var_b = Vec3f{miss_var, miss_var, miss_var};
-  predict_blocks(x_, P_, acc_a, acc_b, dt, process_noise(var_a, var_b, s_.rigid_sigma_m * s_.rigid_sigma_m, dt));
+  predict_sparse(x_, P_, acc_a, acc_b, dt, var_a, var_b, s_.rigid_sigma_m * s_.rigid_sigma_m);
 
   // R from the measurement disagreement.
   const float sig = deg_to_rad(s_.angle_sigma_deg);

@@ -41,12 +41,18 @@ TEST(DadKfBlocks, PredictEqualsDenseOnRandomData) {
     const DadKf::StateMat P = random_spd(rng);
     const Vec3f aa{u(rng) * 5, u(rng) * 5, u(rng) * 5}, ab{u(rng) * 5, u(rng) * 5, u(rng) * 5};
     const float dt = trial % 2 ? 1.0f / 204.8f : 0.05f + 0.2f * std::fabs(u(rng));
-    const DadKf::StateMat Q = DadKf::process_noise(Vec3f{std::fabs(u(rng)), 0.3f, 2.0f},
-                                                   Vec3f{0.1f, std::fabs(u(rng)), 0.7f}, 1e-6f, dt);
-    DadKf::StateVec xd = x, xb = x;
-    DadKf::StateMat Pd = P, Pb = P;
+    const Vec3f var_a{std::fabs(u(rng)), 0.3f, 2.0f};
+    const Vec3f var_b{0.1f, std::fabs(u(rng)), 0.7f};
+    const DadKf::StateMat Q = DadKf::process_noise(var_a, var_b, 1e-6f, dt);
+    DadKf::StateVec xd = x, xb = x, xs = x;
+    DadKf::StateMat Pd = P, Pb = P, Ps = P;
     DadKf::predict_dense(xd, Pd, aa, ab, dt, Q);
     DadKf::predict_blocks(xb, Pb, aa, ab, dt, Q);
+    // What update() runs: Q added from its nonzeros.
+    DadKf::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
+    EXPECT_EQ(xs, xb) << trial;
+    EXPECT_LT(rel_diff(Pd, Ps), 1e-5) << trial;
+    EXPECT_EQ(Ps, Ps.transpose());
     EXPECT_LT((xd - xb).cwiseAbs().maxCoeff(), 1e-5f) << trial;
     EXPECT_LT(rel_diff(Pd, Pb), 1e-5) << trial;
     EXPECT_EQ(Pb, Pb.transpose());  // exactly symmetric

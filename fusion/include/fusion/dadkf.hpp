@@ -58,10 +58,13 @@
 // the block structure of F and H (F P F^T from 3x3 blocks with F^1 = [I dt I;
 // 0 I], no products with H); predict_dense/update_dense are the textbook
 // forms, kept as the reference the tests compare against on random data.
-// Cost per tick (block form, counted, not measured on the M4): predict ~1k
-// flops (F P F^T from 3x3 block adds, plus Q and the symmetrisation), update
-// (9 measurements) ~5k multiply-adds (the 18 LDLT solves and K (H P)),
-// against ~12k + ~15k for the dense form.
+// update_blocks processes the nine measurements as scalar updates in turn
+// (R is diagonal, H a selection: equal to the batch form up to rounding),
+// keeping the lower triangle of P and mirroring it once.
+// Cost per tick (block form): predict ~1k flops (F P F^T from 3x3 block
+// adds, plus Q and the symmetrisation), update ~1.7k multiply-adds (9 x the
+// 171 of a symmetric rank-1 downdate), against ~12k + ~15k for the dense
+// form; measured on the M4 image: bench/README.md.
 // A non-finite or absurd state resets the filter to the measurement (kDadReset).
 #include <cstdint>
 
@@ -216,17 +219,24 @@ class DadKf {
   /// x <- F x + G u, P <- F P F^T + Q; dense matrices (eq 5.1.25).
   static void predict_dense(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
                             const StateMat& Q);
-  /// The same from the blocks of F (equal up to rounding).
+  /// The same from the blocks of F, in place (equal up to rounding).
   static void predict_blocks(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
                              const StateMat& Q);
+  /// predict_blocks with Q added from its nonzeros (what update() uses):
+  /// equals predict_blocks(..., process_noise(var_a, var_b, rigid_var, dt)).
+  static void predict_sparse(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt,
+                             const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2);
   /// Eq 5.1.26-5.1.28 with the explicit H and R = diag(r): dense. False if S
   /// is not positive definite (nothing changed).
   static bool update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
-  /// The same using that H is a selection (gathers instead of products).
+  /// The same as nine scalar updates (H a selection, R diagonal), in place.
   static bool update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
   static HMat measurement_matrix();
 
  private:
+  /// x <- F x + G u and P <- F P F^T (lower triangle current), no Q.
+  static void predict_moments(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt);
+  static void add_process_noise(StateMat& P, const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2, float dt);
   void start(const DadKfInput& in);
   void update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb, bool acc_a_ok, bool acc_b_ok,
                      const Vec3f& u);
