@@ -2,3 +2,10 @@
 add_library(probe_io STATIC csv.cpp)
 probe_target(probe_io)
 target_include_directories(probe_io PUBLIC include)
+
+# probe_sample_pack: the sample CSV as a binary sample pack for the Cortex-M4
+# image (format and reader in hal/sim/sample_pack.hpp): packer, file reader.
+add_library(probe_sample_pack STATIC sample_pack.cpp)
+probe_target(probe_sample_pack)
+target_include_directories(probe_sample_pack PUBLIC include)
+target_link_libraries(probe_sample_pack PUBLIC probe_io hal_sim)

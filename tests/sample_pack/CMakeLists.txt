@@ -1,0 +1,9 @@
+# The sample pack (hal/sim/sample_pack.hpp, tools/common's packer) against the
+# CSV path it must reproduce (fw_host::CsvSampleSource), and probe-samples.
+probe_test(test_sample_pack
+  SOURCES test_sample_pack.cpp test_end_to_end.cpp test_probe_samples_cli.cpp
+  LIBS probe_sample_pack probe_fw_host adis16448 test_common)
+# The CLI tests run the real binary: its path is baked in, and it must be
+# built before the tests run.
+target_compile_definitions(test_sample_pack PRIVATE PROBE_SAMPLES_BIN="$<TARGET_FILE:probe-samples>")
+add_dependencies(test_sample_pack probe-samples)
