@@ -8,6 +8,14 @@ namespace fusion {
 
 namespace {
 constexpr float kSqrtHalfPi = 1.25331414f;  // sigma / E|e| for a zero-mean Gaussian
+
+// Peak-hold with release: `held` follows `e` up at once and decays towards
+// it by `decay` (exp(-dt/release), 0 = no hold) per tick.
+float hold(float& held, float e, float decay) {
+  const float released = held * decay;
+  held = e > released ? e : released;
+  return held;
+}
 }
 
 SlKf::Status SlKf::init(const Settings& s) {
@@ -31,6 +39,15 @@ SlKf::Status SlKf::init(const Settings& s) {
   fix(s_.min_r_deg2, def.min_r_deg2);
   fix(s_.no_model_rate_error_dps, def.no_model_rate_error_dps);
   fix(s_.no_model_angle_error_deg, def.no_model_angle_error_deg);
+  auto decay = [&](float& release_s) -> float {
+    if (!finite(release_s) || release_s < 0.0f || release_s > 100.0f) {
+      release_s = def.r_release_s;
+      st = Status::kSettingsAdjusted;
+    }
+    return release_s > 0.0f ? std::exp(-s_.dt_s / release_s) : 0.0f;
+  };
+  r_decay_ = decay(s_.r_release_s);
+  q_decay_ = decay(s_.q_release_s);
   out_ = SlkfOutput{};
   az_ = Axis{};
   inc_ = Axis{};
@@ -99,6 +116,7 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   } else {
     flags |= kSlkfUntrained;
   }
+  e_rate = hold(a.e_rate_held, e_rate, q_decay_);
   const float sq = kSqrtHalfPi * e_rate * dt;
   float q_angle = sq * sq;
   if (!(q_angle >= s_.min_q_angle_deg2)) q_angle = s_.min_q_angle_deg2;
@@ -130,6 +148,7 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
     } else {
       flags |= kSlkfUntrained;
     }
+    e_angle = hold(a.e_angle_held, e_angle, r_decay_);
     const float sr = kSqrtHalfPi * e_angle;
     r = sr * sr;
     if (!(r >= s_.min_r_deg2)) r = s_.min_r_deg2;

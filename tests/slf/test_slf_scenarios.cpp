@@ -12,12 +12,15 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <string>
 
 #include "fw_host/run.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
+#include "fusion/angles.hpp"
+#include "fusion/slkf.hpp"
 
 namespace {
 
@@ -104,8 +107,48 @@ TEST(SlfScenarios, Verify1Untrained) {
 TEST(SlfScenarios, Verify2Untrained) {
   const Mean m = run("verify2");
   EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
-  // §4.2.3 claims SL-KF 45 % below SLF here; measured in fusion/README.md.
-  EXPECT_LE(m.slkf_rms, 1.5 * m.slf_rms);
+  // §4.2.3 claims SL-KF 45 % below SLF here; measured 38 % (fusion/README.md).
+  EXPECT_LE(m.slkf_rms, 0.7 * m.slf_rms);
+}
+
+// The SL-KF must not amplify rounding: R's model reads the filter's own
+// innovation, and without the hold on R (SlKf::Settings::r_release_s) 2e-5
+// deg of noise on the SLF azimuth moved the SL-KF azimuth by 0.19 deg on
+// case1 (and the M4 build parted from the host's by 0.4 deg). Seed 9006 is
+// not trained on.
+TEST(SlfScenarios, SlkfDoesNotAmplifyRoundingOfItsInputs) {
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+  probe::sim::Simulator sim(sc, 9006);
+  std::vector<probe::SampleRow> samples(sim.tick_count());
+  std::vector<probe::TruthRow> truth(sim.tick_count());
+  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
+  std::vector<fusion::SlfOutput> slf;
+  probe_eval::EvalResult r;
+  ASSERT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob,
+                                   [&](const firmware::Tick& t, const probe::TruthRow*) {
+                                     if (t.fused) slf.push_back(t.slf);
+                                   }))
+      << err;
+  ASSERT_GT(slf.size(), 10000u);
+  fusion::SlKf a, b;
+  ASSERT_EQ(a.init({}), fusion::SlKf::Status::kOk);
+  ASSERT_EQ(b.init({}), fusion::SlKf::Status::kOk);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> noise(-1e-5f, 1e-5f);
+  float worst = 0.0f;
+  for (const fusion::SlfOutput& o : slf) {
+    fusion::SlfOutput p = o;
+    p.azimuth_deg = fusion::wrap360_deg(p.azimuth_deg + noise(rng));
+    a.update(o);
+    b.update(p);
+    worst = std::fmax(worst, std::fabs(fusion::circular_diff_deg(a.output().azimuth.angle_deg,
+                                                                 b.output().azimuth.angle_deg)));
+  }
+  std::printf("SL-KF azimuth moved by at most %.2g deg for 1e-5 deg of input noise\n", worst);
+  EXPECT_LT(worst, 1e-3f);
 }
 
 }  // namespace

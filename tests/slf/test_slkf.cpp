@@ -93,6 +93,40 @@ TEST(SlKf, ADisturbedMeasurementWithALargeModelledRIsCoastedThrough) {
   EXPECT_GT(kf.output().azimuth.r_deg2, 1000.0f);
 }
 
+// A model whose answer jumps: 9 deg on one tick in 50, 0.1 deg otherwise.
+int g_r_calls = 0;
+float r_spiky(const fusion::SlkfRFeatures&, uint8_t&) { return (g_r_calls++ % 50) == 0 ? 9.0f : 0.1f; }
+
+TEST(SlKf, ModelledMeasurementErrorRisesAtOnceAndIsReleasedSlowly) {
+  fusion::SlkfModels m{q_small, r_spiky, q_small, r_noisy};
+  fusion::SlKf kf;
+  fusion::SlKf::Settings s;
+  s.models = &m;
+  ASSERT_EQ(kf.init(s), fusion::SlKf::Status::kOk);
+  ASSERT_GT(s.r_release_s, 0.0f) << "the default holds R";
+  g_r_calls = 0;
+  const float sr_spike = 1.25331414f * 9.0f, sr_quiet = 1.25331414f * 0.1f;
+  kf.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));  // the spike: taken at once
+  EXPECT_NEAR(kf.output().azimuth.r_deg2, sr_spike * sr_spike, 1e-3f);
+  // Then the model says 0.1 deg, and R's sigma falls by exp(-dt / 0.25 s) per tick.
+  for (int k = 1; k <= 20; ++k) {
+    kf.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));
+    const float want = sr_spike * std::exp(-kDt * static_cast<float>(k) / s.r_release_s);
+    EXPECT_NEAR(std::sqrt(kf.output().azimuth.r_deg2), want, 1e-3f * want) << k;
+  }
+  // Without the hold (release 0) R follows the model tick by tick.
+  fusion::SlKf raw;
+  s.r_release_s = 0.0f;
+  ASSERT_EQ(raw.init(s), fusion::SlKf::Status::kOk);
+  g_r_calls = 0;
+  raw.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));
+  raw.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));
+  EXPECT_NEAR(raw.output().azimuth.r_deg2, sr_quiet * sr_quiet, 1e-6f);
+  // A release time out of range is replaced by the default and reported.
+  s.r_release_s = -1.0f;
+  EXPECT_EQ(raw.init(s), fusion::SlKf::Status::kSettingsAdjusted);
+}
+
 TEST(SlKf, WithoutModelsItStillFiltersAndSaysSo) {
   fusion::SlKf kf = make(nullptr);
   for (int k = 0; k < 100; ++k) kf.update(slf_out(10.0f, 20.0f, 0.0f, 0.0f));

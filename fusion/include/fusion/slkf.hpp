@@ -88,6 +88,16 @@ class SlKf {
     float min_r_deg2 = 1.0e-4f;
     float no_model_rate_error_dps = 1.0f;    ///< e_rate without a model (or without a fused rate: 10x)
     float no_model_angle_error_deg = 1.0f;   ///< e_angle without a model
+    /// Release time of the modelled errors (s; 0: none). A model's error may
+    /// rise at once but falls at most by exp(-dt/release) per tick. Why: R's
+    /// model reads |innovation|, which the filter's own state sets; a model
+    /// answer that jumps tick to tick (R was seen to go 26 -> 0.008 deg^2 in
+    /// one tick) closes a loop that made the estimate depend on the inputs'
+    /// rounding (2e-5 deg of SLF noise moved the SL-KF azimuth by 0.19 deg,
+    /// and the M4 and host builds parted by that much). Held errors keep a
+    /// shock's large R for a moment after the shock, as a careful operator would.
+    float r_release_s = 0.25f;  // chosen on the training scenarios (best of 0-4 s; verify never looked at)
+    float q_release_s = 0.0f;
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
   Status init(const Settings& s);
@@ -101,12 +111,14 @@ class SlKf {
   struct Axis {
     float x[kSlkfStateCount] = {0.0f, 0.0f};
     float p_aa = 0.0f, p_ab = 0.0f, p_bb = 0.0f;  // symmetric P: [aa ab; ab bb]
+    float e_rate_held = 0.0f, e_angle_held = 0.0f;  // released modelled errors (Settings::*_release_s)
     bool started = false;
   };
   void step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float z, float z_err, bool have_rate,
             float rate, float rate_err, float angle_rate, bool angle_rate_valid, float shock,
             float (*qm)(const SlkfQFeatures&, uint8_t&), float (*rm)(const SlkfRFeatures&, uint8_t&));
   Settings s_;
+  float r_decay_ = 0.0f, q_decay_ = 0.0f;  // per-tick factors of the release times
   SlkfOutput out_;
   Axis az_, inc_;
 };
