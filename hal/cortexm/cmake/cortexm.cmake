@@ -9,10 +9,16 @@
 #     The image lands in ${CMAKE_BINARY_DIR}/bin with a .map beside it.
 #
 #   cortexm_add_qemu_test(NAME <test> IMAGE <target> EXPECT <file>
-#                         [EXIT_CODE <n>] [TIMEOUT <s>] [ICOUNT <shift>|OFF])
+#                         [EXIT_CODE <n>] [TIMEOUT <s>] [ICOUNT <shift>|OFF]
+#                         [SERIAL_EXPECT <hexfile> | SERIAL_FILE] [SEMIHOST_ARGS <arg...>])
 #     Runs the image in qemu-system-arm -M mps2-an386 with semihosting and
 #     checks its exit status and that the lines of <file> appear in order in
 #     its output (run_qemu.cmake). ICOUNT defaults to 0: see README.md.
+#     SERIAL_EXPECT: UART0 (qemu's serial 0) goes to a file
+#     (<build dir>/<test>.serial), which must equal the bytes written in hex
+#     in <hexfile> exactly. SERIAL_FILE: the same file, not compared (keeps
+#     a binary stream off the console). SEMIHOST_ARGS: the semihosting command line
+#     (SYS_GET_CMDLINE), joined by spaces; no commas in an argument.
 
 # Paths are taken from the function's own directory: the functions run in
 # their callers' directory scopes, where variables set here are not visible.
@@ -53,7 +59,8 @@ function(cortexm_add_image target)
 endfunction()
 
 function(cortexm_add_qemu_test)
-  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT" "")
+  cmake_parse_arguments(PARSE_ARGV 0 arg "SERIAL_FILE" "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT;SERIAL_EXPECT"
+                        "SEMIHOST_ARGS")
   if(NOT DEFINED arg_EXIT_CODE)
     set(arg_EXIT_CODE 0)
   endif()
@@ -67,11 +74,25 @@ function(cortexm_add_qemu_test)
     message(WARNING "qemu-system-arm or timeout not found: test ${arg_NAME} not added")
     return()
   endif()
+  set(extra "")
+  if(arg_SERIAL_EXPECT)
+    list(APPEND extra -DSERIAL_EXPECT=${arg_SERIAL_EXPECT}
+                      -DSERIAL_OUT=${CMAKE_CURRENT_BINARY_DIR}/${arg_NAME}.serial)
+  elseif(arg_SERIAL_FILE)
+    list(APPEND extra -DSERIAL_OUT=${CMAKE_CURRENT_BINARY_DIR}/${arg_NAME}.serial)
+  endif()
+  if(arg_SEMIHOST_ARGS)
+    # qemu's option syntax: ",arg=a,arg=b"; a ';' list would not survive add_test.
+    list(TRANSFORM arg_SEMIHOST_ARGS PREPEND "arg=")
+    list(JOIN arg_SEMIHOST_ARGS "," semihost_args)
+    list(APPEND extra -DSEMIHOST_ARGS=${semihost_args})
+  endif()
   add_test(NAME ${arg_NAME}
     COMMAND ${CMAKE_COMMAND}
             -DQEMU=${CORTEXM_QEMU} -DTIMEOUT_CMD=${CORTEXM_TIMEOUT}
             -DIMAGE=$<TARGET_FILE:${arg_IMAGE}> -DEXPECT=${arg_EXPECT}
             -DEXIT_CODE=${arg_EXIT_CODE} -DTIMEOUT=${arg_TIMEOUT} -DICOUNT=${arg_ICOUNT}
+            ${extra}
             -P ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/run_qemu.cmake)
   # ctest's own limit is only a backstop behind `timeout` inside the script.
   math(EXPR backstop "${arg_TIMEOUT} + 15")

@@ -7,6 +7,12 @@
 # EXPECT (blank lines and lines starting with # skipped) appears as a whole
 # output line, in that order; other output lines may come between. A line
 # "re:<regex>" matches any output line the CMake regex matches instead.
+#
+# Optional: -DSERIAL_EXPECT=<hexfile> -DSERIAL_OUT=<file>: qemu's serial port
+# 0 (UART0) writes to <file> (-serial file:, so nothing of it reaches
+# stdout; the monitor is turned off), which must then hold exactly the bytes
+# listed in <hexfile> (hex pairs, any whitespace, '#' to end of line a
+# comment). -DSEMIHOST_ARGS=arg=a,arg=b: the semihosting command line.
 cmake_minimum_required(VERSION 3.25)
 foreach(v QEMU TIMEOUT_CMD IMAGE EXPECT EXIT_CODE TIMEOUT)
   if(NOT DEFINED ${v})
@@ -14,9 +20,20 @@ foreach(v QEMU TIMEOUT_CMD IMAGE EXPECT EXIT_CODE TIMEOUT)
   endif()
 endforeach()
 
+set(semihosting enable=on,target=native)
+if(SEMIHOST_ARGS)
+  string(APPEND semihosting ",${SEMIHOST_ARGS}")
+endif()
 set(cmd ${TIMEOUT_CMD} --kill-after=5 ${TIMEOUT}
         ${QEMU} -M mps2-an386 -nographic
-        -semihosting-config enable=on,target=native)
+        -semihosting-config ${semihosting})
+if(SERIAL_EXPECT AND NOT SERIAL_OUT)
+  message(FATAL_ERROR "run_qemu: SERIAL_EXPECT needs SERIAL_OUT")
+endif()
+if(SERIAL_OUT)
+  file(REMOVE ${SERIAL_OUT})  # a stale file must not pass for this run's
+  list(APPEND cmd -serial file:${SERIAL_OUT} -monitor none)
+endif()
 if(NOT ICOUNT STREQUAL "OFF" AND NOT ICOUNT STREQUAL "")
   # Deterministic time: 2^ICOUNT ns of virtual time per instruction, no
   # coupling to the host clock (align=off), idle time skipped (sleep=off).
@@ -80,6 +97,44 @@ while(NOT want STREQUAL "")
     break()
   endif()
 endwhile()
+
+# Serial output: byte for byte. file(READ ... HEX) gives lowercase pairs.
+if(SERIAL_EXPECT)
+  file(READ ${SERIAL_EXPECT} want_hex)
+  string(REGEX REPLACE "#[^\n]*" "" want_hex "${want_hex}")
+  string(REGEX REPLACE "[ \t\r\n]" "" want_hex "${want_hex}")
+  string(TOLOWER "${want_hex}" want_hex)
+  if(NOT want_hex MATCHES "^([0-9a-f][0-9a-f])*$")
+    message(FATAL_ERROR "run_qemu: ${SERIAL_EXPECT} is not a list of hex byte pairs")
+  endif()
+  if(NOT EXISTS ${SERIAL_OUT})
+    list(APPEND failures "no serial output file ${SERIAL_OUT}")
+  else()
+    file(READ ${SERIAL_OUT} got_hex HEX)
+    string(LENGTH "${want_hex}" want_n)
+    string(LENGTH "${got_hex}" got_n)
+    math(EXPR want_n "${want_n} / 2")
+    math(EXPR got_n "${got_n} / 2")
+    message("serial: ${got_n} bytes (expected ${want_n})")
+    if(NOT got_hex STREQUAL want_hex)
+      set(i 0)
+      while(i LESS want_n AND i LESS got_n)
+        math(EXPR at "${i} * 2")
+        string(SUBSTRING "${want_hex}" ${at} 2 w)
+        string(SUBSTRING "${got_hex}" ${at} 2 g)
+        if(NOT w STREQUAL g)
+          break()
+        endif()
+        math(EXPR i "${i} + 1")
+      endwhile()
+      if(i LESS want_n AND i LESS got_n)
+        list(APPEND failures "serial output differs at byte ${i}: 0x${g}, expected 0x${w}")
+      else()
+        list(APPEND failures "serial output is ${got_n} bytes, expected ${want_n} (equal up to byte ${i})")
+      endif()
+    endif()
+  endif()
+endif()
 
 if(failures)
   list(JOIN failures "\n  " report)

@@ -22,3 +22,30 @@ cortexm_add_qemu_test(NAME cortexm.clock_icount IMAGE cortexm-clock.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/clock_test_icount.expected ICOUNT 10 TIMEOUT 30)
 cortexm_add_qemu_test(NAME cortexm.clock_host IMAGE cortexm-clock.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/clock_test_host.expected ICOUNT OFF TIMEOUT 30)
+
+# CmsdkUart: every byte value and a text line out of UART0 into a file,
+# compared byte for byte; read() timeouts; write() on a stuck transmitter.
+cortexm_add_image(cortexm-uart.elf SOURCES uart_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.uart IMAGE cortexm-uart.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/uart_test.expected
+  SERIAL_EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/uart_test.serial.hex TIMEOUT 30)
+
+# TickScheduler: 2048 ticks at 204.8 Hz = 10 s exactly against CMSDK timer 0,
+# fractional reload, missed ticks reported. The 10 s are polled (Idle::kSpin,
+# see README.md "WFI and icount"): about 30 s of wall time at shift=0.
+cortexm_add_image(cortexm-tick.elf SOURCES tick_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.tick IMAGE cortexm-tick.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/tick_test.expected TIMEOUT 180)
+
+# Watchdog: petted for 1 s it stays quiet; then a hung loop ends through the
+# NMI with exit status 7 (kExitWatchdog).
+cortexm_add_image(cortexm-watchdog.elf SOURCES watchdog_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.watchdog IMAGE cortexm-watchdog.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/watchdog_test.expected EXIT_CODE 7 TIMEOUT 60)
+
+# Semihosting file input: the command line names a data file, read through
+# FileReader; a missing file fails cleanly.
+cortexm_add_image(cortexm-semihost-file.elf SOURCES semihost_file_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.semihost_file IMAGE cortexm-semihost-file.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/semihost_file_test.expected TIMEOUT 30
+  SEMIHOST_ARGS semihost_file_test ${CMAKE_CURRENT_SOURCE_DIR}/semihost_input.csv)

@@ -12,6 +12,7 @@ enum ExitCode : int {
   kExitAbort = 4,      ///< abort(), pure virtual call
   kExitSyscall = 5,    ///< a newlib syscall stub was reached
   kExitHeap = 6,       ///< operator delete reached (the image has no heap)
+  kExitWatchdog = 7,   ///< the watchdog expired (cortexm::Watchdog not petted)
 };
 
 /// Print "FATAL: <what>" and exit with `code`.
