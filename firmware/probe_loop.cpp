@@ -17,6 +17,11 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   fusion::SlKf::Settings slkf = settings.slkf;
   slkf.dt_s = core_.settings().dt_s;
   slkf_.init(slkf);
+  fusion::DadKf::Settings dad = settings.dadkf;
+  dad.d_m = core_.settings().d_m;
+  dad.dt_s = core_.settings().dt_s;
+  dadkf_.init(dad);
+  survey_.init(settings.survey);
 }
 
 fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
@@ -31,6 +36,10 @@ fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
 }
 
 void ProbeLoop::fuse(Tick& out) {
+  // Stage costs on the work clock (none: every stamp 0, so every cost 0).
+  hal::Clock* wc = settings_.work_clock;
+  auto stamp = [wc]() -> int64_t { return wc != nullptr ? wc->now_ns() : 0; };
+  const int64_t t0 = stamp();
   fusion::ImuInput in[kUnits];
   for (int u = 0; u < kUnits; ++u) {
     if (!out.valid[u]) continue;
@@ -50,10 +59,101 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].temp_c = s.temp_c;
     in[u].valid = bad == 0;
   }
+  const int64_t t1 = stamp();
   core_.update(in[0], in[1]);
+  const int64_t t2 = stamp();
   slf_.update(core_.output());
+  const int64_t t3 = stamp();
   slkf_.update(slf_.output());
+  const int64_t t4 = stamp();
   out.fused = true;
+  out.costs.calibration_ns = t1 - t0;
+  out.costs.orientation_ns = t2 - t1;
+  out.costs.slf_ns = t3 - t2;
+  out.costs.slkf_ns = t4 - t3;
+  position(out, in);
+}
+
+void ProbeLoop::position(Tick& out, const fusion::ImuInput in[kUnits]) {
+  hal::Clock* wc = settings_.work_clock;
+  auto stamp = [wc]() -> int64_t { return wc != nullptr ? wc->now_ns() : 0; };
+  const int64_t t0 = stamp();
+
+  // The angles every position stage uses: the reported attitude (the SL-KF,
+  // IMU A's baseline KF until it has started; surface_link's
+  // reported_attitude() makes the same choice), so positions and the
+  // telemetry never disagree about the direction of the arm.
+  const fusion::SlkfOutput& k = slkf_.output();
+  const fusion::KfOutput& kf = core_.output().kf_a;
+  const bool slkf_ok = k.azimuth.valid && k.inclination.valid;
+  const float azi = slkf_ok ? k.azimuth.angle_deg : kf.azimuth_deg;
+  const float inc = slkf_ok ? k.inclination.angle_deg : kf.inclination_deg;
+  const bool angles_ok = slkf_ok || kf.valid;
+  // The unit whose gyro gives the rig rates and the still test: the primary,
+  // or the other one when the primary gave nothing this tick.
+  int u = out.primary >= 0 ? out.primary : 0;
+  if (!in[u].valid) u = 1 - u;
+
+  if (settings_.run_dadkf) {
+    fusion::DadKfInput d;
+    d.azimuth_deg = azi;
+    d.inclination_deg = inc;
+    d.angles_valid = angles_ok;
+    if (in[u].valid) {
+      fusion::BaselineKf::rig_rates_dps(fusion::Vec3f{in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]},
+                                        inc, d.azimuth_rate_dps, d.inclination_rate_dps);
+    }
+    for (int j = 0; j < 3; ++j) {
+      d.accel_a_g[j] = in[0].accel_g[j];
+      d.accel_b_g[j] = in[1].accel_g[j];
+      d.gyro_a_dps[j] = in[0].gyro_dps[j];
+      d.gyro_b_dps[j] = in[1].gyro_dps[j];
+    }
+    d.a_valid = in[0].valid;
+    d.b_valid = in[1].valid;
+    double md = 0.0;
+    if (settings_.depth != nullptr && settings_.depth->md_at(out.t_ns, md)) {
+      d.md_m = md;
+      d.md_valid = true;
+    } else if (pending_md_) {
+      d.md_m = pending_md_m_;
+      d.md_valid = true;
+    }
+    pending_md_ = false;
+    d.dt_s = core_.settings().dt_s;
+    if (have_position_tick_) {
+      const int64_t dt = out.t_ns - last_position_ns_;
+      if (dt > 0 && dt < 1'000'000'000) d.dt_s = static_cast<float>(static_cast<double>(dt) * 1e-9);
+    }
+    dadkf_.update(d);
+  }
+  last_position_ns_ = out.t_ns;
+  have_position_tick_ = true;
+  out.dadkf = dadkf_.output();
+  const int64_t t1 = stamp();
+
+  fusion::SurveyInput si;
+  si.inc_deg = inc;
+  si.azi_deg = azi;
+  si.angles_valid = angles_ok;
+  si.imu_valid = in[u].valid;
+  for (int j = 0; j < 3; ++j) {
+    si.gyro_dps[j] = in[u].gyro_dps[j];
+    si.accel_g[j] = in[u].accel_g[j];
+  }
+  out.survey_made = survey_.update(si);
+  if (out.survey_made) out.survey = survey_.result();
+  const int64_t t2 = stamp();
+  out.costs.dadkf_ns = t1 - t0;
+  out.costs.survey_ns = t2 - t1;
+}
+
+bool ProbeLoop::set_measured_depth(double md_m, bool take_survey) {
+  if (!(md_m >= 0.0) || md_m > 1.0e6) return false;  // also rejects NaN
+  pending_md_m_ = md_m;
+  pending_md_ = true;
+  if (take_survey) survey_.request(md_m);
+  return true;
 }
 
 bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
@@ -153,7 +253,7 @@ hal::Status ProbeLoop::step(Tick& out) {
   }
   out.t_ns = edge_ns;
 
-  const int64_t work_start = clock_.now_ns();
+  const int64_t work_start = work_now();
   int running = 0;
   for (int i = 0; i < kUnits; ++i) {
     adis16448::Adis16448& d = *drivers_[i];
@@ -165,13 +265,18 @@ hal::Status ProbeLoop::step(Tick& out) {
     running += d.running() ? 1 : 0;
   }
   out.single_imu = running == 1;
+  const int64_t read_end = work_now();
   out.calibration_flags = calibration_.flags;
   if (edge_ns >= settings_.fusion_start_ns) fuse(out);
   out.orientation = core_.output();
   out.slf = slf_.output();
   out.slkf = slkf_.output();
 
-  const int64_t work = clock_.now_ns() - work_start;
+  const int64_t work = work_now() - work_start;
+  if (settings_.work_clock != nullptr) {
+    out.costs.read_ns = read_end - work_start;
+    out.costs.total_ns = work;
+  }
   timing_.last_work_ns = work;
   if (work > timing_.max_work_ns) timing_.max_work_ns = work;
   if (work > kPeriodNs) ++timing_.overruns;

@@ -21,3 +21,15 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 target_link_libraries(fusion PUBLIC Eigen3::Eigen)
 # The trained SLF / SL-KF tables (anfis/generated/, slf_models.cpp).
 target_link_libraries(fusion PUBLIC anfis_models)
+# On the Cortex-M4F image (MinSizeRel, -Os) the per-tick filters are built
+# -O2: Eigen's fixed-size code and the ANFIS loops rely on inlining that -Os
+# withholds. Measured on probe-m4.elf (qemu -icount, instructions per tick,
+# bench/README.md); the rest of the image stays -Os for flash. GCC takes the
+# last -O on the command line, and per-source options come after the
+# configuration's.
+if(NOT PROBE_HOST)
+  set_source_files_properties(
+    angles.cpp attitude.cpp gyro_attitude.cpp dual_acc.cpp baseline_kf.cpp orientation.cpp
+    calibration.cpp position.cpp dadkf.cpp slf.cpp slkf.cpp slf_models.cpp
+    PROPERTIES COMPILE_OPTIONS "-O2")
+endif()

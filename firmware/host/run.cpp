@@ -220,6 +220,9 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   // Before the first row the simulated chips repeat it while the probe boots:
   // boot time, not data, so the fusion starts at the first row.
   settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
+  // md_m comes from the surface on a probe; the CSV's column plays its part.
+  CsvDepthInput depth(rows);
+  if (settings.depth == nullptr) settings.depth = &depth;
   firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
   hal::sim::SimNvStorage<4096> storage;
   if (calibration_blob != nullptr) {

@@ -14,14 +14,11 @@
 
 #include "adis16448/registers.hpp"
 #include "cortexm/format.hpp"
-#include "firmware/probe_loop.hpp"
-#include "hal/sim/adis16448_sim.hpp"
-#include "hal/sim/clock.hpp"
-#include "hal/sim/lines.hpp"
-#include "hal/sim/sample.hpp"
 #include "cortexm/semihost.hpp"
 #include "cortexm/stack.hpp"
 #include "cortexm/systick_clock.hpp"
+#include "cortexm/tick_scheduler.hpp"
+#include "mission.hpp"
 #include "hal/clock.hpp"
 
 namespace {
@@ -132,75 +129,55 @@ void check_clock(Report& r, hal::Clock& clock) {
   semihost::write_line(t.c_str());
 }
 
-// The simulated board lives in static storage: no heap, and the stack stays
-// small. One second of a 10 deg/s turn about sensor z.
-hal::sim::BuiltinSource g_source(10.0f, 1.0f, 25.0f);
-hal::sim::SimClock g_sim_clock(-1'250'000'000);
-hal::sim::Adis16448Sim g_chip_a(g_source);
-hal::sim::Adis16448Sim g_chip_b(g_source);
-hal::sim::SimSpiBus g_bus(g_sim_clock);
-hal::sim::SimDataReady g_drdy_a(g_sim_clock, g_chip_a);
-hal::sim::SimDataReady g_drdy_b(g_sim_clock, g_chip_b);
-hal::sim::SimResetLine g_reset_a(g_sim_clock, g_chip_a);
-hal::sim::SimResetLine g_reset_b(g_sim_clock, g_chip_b);
-
-void print_sample(char unit, const adis16448::Sample& s) {
-  Text<160> t;
-  t.chr(unit).str(" t_ms=").dec(s.t_ns / 1'000'000);
-  t.str(" gyro");
-  for (float v : s.gyro_dps) t.chr(' ').fixed(v, 2);
-  t.str(" accel");
-  for (float v : s.accel_g) t.chr(' ').fixed(v, 4);
-  t.str(" mag");
-  for (float v : s.mag_mgauss) t.chr(' ').fixed(v, 2);
-  t.str(" temp ").fixed(s.temp_c, 2);
-  semihost::write_line(t.c_str());
-}
-
-void check_firmware_loop(Report& r, hal::Clock& wall) {
-  g_bus.attach(0, &g_chip_a);
-  g_bus.attach(1, &g_chip_b);
-  firmware::ImuPorts a{&g_bus.device(0), &g_drdy_a, &g_reset_a};
-  firmware::ImuPorts b{&g_bus.device(1), &g_drdy_b, &g_reset_b};
-  // The built-in source holds its t = 0 values while the probe boots: the
-  // fusion starts at t = 0, as on the host's simulated board.
-  firmware::LoopSettings settings;
-  settings.fusion_start_ns = 0;
-  static firmware::ProbeLoop loop(g_sim_clock, a, b, settings);
-
-  const int64_t w0 = wall.now_ns();
-  r.check(loop.bring_up() == 2, "firmware: both IMUs up on the simulated bus");
-  firmware::Tick tick;
-  uint32_t ticks = 0, both_valid = 0;
-  while (loop.step(tick) == hal::Status::kOk) {
-    if (tick.t_ns < 0) continue;  // boot ticks before the source's t = 0
-    ++ticks;
-    both_valid += (tick.valid[0] && tick.valid[1]) ? 1u : 0u;
-    if (ticks <= 2 || ticks == 205) {
-      print_sample('A', tick.sample[0]);
-      print_sample('B', tick.sample[1]);
+// The value after `flag` on the semihosting command line (qemu
+// -semihosting-config ...,arg=probe-m4,arg=--samples,arg=PATH), or null.
+// `argv` points into `buf`, split in place at the spaces.
+struct Args {
+  char buf[512];
+  const char* argv[16];
+  int argc = 0;
+  void load() {
+    const int32_t n = semihost::get_cmdline(buf, sizeof buf);
+    if (n <= 0) return;
+    char* p = buf;
+    while (*p != '\0' && argc < 16) {
+      while (*p == ' ') *p++ = '\0';
+      if (*p == '\0') break;
+      argv[argc++] = p;
+      while (*p != '\0' && *p != ' ') ++p;
     }
   }
-  const int64_t w1 = wall.now_ns();
-  Text<96> t;
-  t.str("firmware: ticks ").dec(ticks).str(" both valid ").dec(both_valid);
-  semihost::write_line(t.c_str());
-  r.check(ticks == 205 && both_valid == 205, "firmware: 205 ticks in 1 s, every one with both IMUs");
-  const auto& ca = loop.unit(0).counters();
-  const auto& cb = loop.unit(1).counters();
-  r.check(ca.crc_errors + cb.crc_errors + ca.bus_errors + cb.bus_errors == 0,
-          "firmware: no CRC or bus errors");
-  r.check(g_chip_a.violations().total() + g_chip_b.violations().total() == 0,
-          "firmware: no SPI protocol violations seen by the chips");
-  r.check(loop.timing().overruns == 0, "firmware: no loop overruns");
-  t.clear();
-  t.str("firmware: ").dec(w1 - w0).str(" ns on the M4 clock for bring-up and the run");
-  semihost::write_line(t.c_str());
-}
+  const char* value(const char* flag) const {
+    for (int i = 0; i + 1 < argc; ++i) {
+      const char* a = argv[i];
+      const char* f = flag;
+      while (*a != '\0' && *a == *f) ++a, ++f;
+      if (*a == '\0' && *f == '\0') return argv[i + 1];
+    }
+    return nullptr;
+  }
+};
 
 }  // namespace
 
 int main() {
+  static Args args;
+  args.load();
+  const char* samples = args.value("--samples");
+  if (samples != nullptr) {
+    // The mission: the whole firmware on a sample pack, paced by SysTick.
+    semihost::write_line("probe-m4: Cortex-M4F on qemu mps2-an386, mission mode");
+    static cortexm::TickScheduler scheduler;
+    scheduler.start();
+    const int rc = mcu::run_mission(samples, args.value("--calib"), scheduler);
+    Text<96> t;
+    t.str("stack: ").dec(cortexm::stack_high_water_bytes()).str(" of ").dec(cortexm::stack_size_bytes());
+    t.str(" bytes used");
+    semihost::write_line(t.c_str());
+    semihost::write_line(rc == 0 ? "mission: PASS" : "mission: FAIL");
+    return rc;
+  }
+
   cortexm::SysTickClock clock;
   clock.start();
   semihost::write_line("probe-m4: Cortex-M4F on qemu mps2-an386");
@@ -210,7 +187,11 @@ int main() {
   check_burst_crc(r, clock);
   print_example_values();
   check_clock(r, clock);
-  check_firmware_loop(r, clock);
+  // Then the firmware itself, on the built-in source (1 s), paced by the
+  // SysTick scheduler (which takes SysTick over from the clock above).
+  static cortexm::TickScheduler scheduler;
+  scheduler.start();
+  r.check(mcu::run_mission(nullptr, nullptr, scheduler) == 0, "firmware: the loop on the built-in source");
 
   Text<96> t;
   t.str("stack: ").dec(cortexm::stack_high_water_bytes()).str(" of ").dec(cortexm::stack_size_bytes());

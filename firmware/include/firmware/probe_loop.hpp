@@ -8,9 +8,11 @@
 
 #include "adis16448/adis16448.hpp"
 #include "fusion/calibration.hpp"
+#include "fusion/dadkf.hpp"
 #include "fusion/orientation.hpp"
 #include "fusion/slf.hpp"
 #include "fusion/slkf.hpp"
+#include "fusion/survey.hpp"
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
 #include "hal/spi.hpp"
@@ -26,6 +28,20 @@ struct ImuPorts {
   hal::SpiDevice* spi = nullptr;
   hal::DataReadyInput* data_ready = nullptr;
   hal::OutputLine* reset = nullptr;
+};
+
+/// Where the loop gets a measured-depth reading for a tick (DAD-KF, thesis
+/// eq 5.1.7). On a probe the depth comes from the surface (set-md, see
+/// ProbeLoop::set_measured_depth); on the host's simulated board and on the
+/// qemu image it comes from the sample rows' md_m column, through this.
+class DepthInput {
+ protected:
+  ~DepthInput() = default;  // not owned through this interface (no deleting destructor on the MCU)
+
+ public:
+  /// The depth belonging to the sample at `t_ns` (the tick's data-ready
+  /// edge); false when there is no reading for it.
+  virtual bool md_at(int64_t t_ns, double& md_m) = 0;
 };
 
 struct LoopSettings {
@@ -47,6 +63,34 @@ struct LoopSettings {
   /// simulated chips repeat that row while the probe boots, which is not
   /// data (identical samples would teach the KF a zero noise level).
   int64_t fusion_start_ns = INT64_MIN;
+  /// The DAD-KF on the reported angles (thesis §5.1.2; default: measured-depth
+  /// mode, which holds its geometry prior until depth readings arrive).
+  fusion::DadKf::Settings dadkf{};
+  bool run_dadkf = true;
+  /// Survey stations on measured-depth events (fusion/survey.hpp).
+  fusion::SurveyTaker::Settings survey{};
+  /// Depth readings per tick (null: only ProbeLoop::set_measured_depth).
+  DepthInput* depth = nullptr;
+  /// The clock the loop's own work is measured on (LoopTiming::max_work_ns,
+  /// Tick::costs). Null: the HAL clock, which on a simulated or replayed
+  /// backend is bus time, not CPU time. The qemu image passes its SysTick
+  /// clock (under -icount shift=0 one ns is one instruction); the host may
+  /// pass a steady clock.
+  hal::Clock* work_clock = nullptr;
+};
+
+/// What each stage of one tick cost on LoopSettings::work_clock, ns (0
+/// without a work clock). `read_ns` includes whatever the SPI device does
+/// inside its transfers (on the simulated board: the simulated chips).
+struct StageCosts {
+  int64_t read_ns = 0;          ///< driver service + burst reads of both units
+  int64_t calibration_ns = 0;   ///< calib::apply for both units
+  int64_t orientation_ns = 0;   ///< every azimuth/inclination source and both baseline KFs
+  int64_t slf_ns = 0;
+  int64_t slkf_ns = 0;
+  int64_t dadkf_ns = 0;
+  int64_t survey_ns = 0;
+  int64_t total_ns = 0;         ///< from the start of the read to the end of the survey stage
 };
 
 /// Loop timing statistics against the 4.8828 ms period.
@@ -76,6 +120,12 @@ struct Tick {
   fusion::SlfOutput slf{};
   fusion::SlkfOutput slkf{};
   uint8_t calibration_flags = 0;  ///< fusion::calib::CalibrationFlag bits of the calibration in use
+  /// DAD-KF positions of both IMUs after this tick (thesis §5.1.2).
+  fusion::DadKfOutput dadkf{};
+  /// A survey station was completed this tick (`survey` holds it).
+  bool survey_made = false;
+  fusion::SurveyResult survey{};
+  StageCosts costs{};
 };
 
 /// Something the firmware reports upward (status/event messages later).
@@ -109,6 +159,13 @@ class ProbeLoop {
   /// the SL-KF's azimuth turns with the declination. False (nothing changed)
   /// for values out of range.
   bool set_runtime(float d_m, float declination_deg);
+  /// A depth reading from the surface (set-md): used by the DAD-KF on the
+  /// next tick (when LoopSettings::depth gives none for it), and, when
+  /// `take_survey`, a measured-depth event that starts a survey station.
+  /// False for a non-finite or negative depth (nothing changed).
+  bool set_measured_depth(double md_m, bool take_survey);
+  const fusion::DadKf& dadkf() const { return dadkf_; }
+  const fusion::SurveyTaker& survey() const { return survey_; }
   const fusion::OrientationCore::Settings& orientation_settings() const { return core_.settings(); }
   /// Pop one pending event (unit failed, recovered...), kNone if none.
   LoopEvent take_event();
@@ -116,6 +173,8 @@ class ProbeLoop {
  private:
   int choose_primary();
   void fuse(Tick& out);
+  void position(Tick& out, const fusion::ImuInput in[kUnits]);
+  int64_t work_now() const { return settings_.work_clock != nullptr ? settings_.work_clock->now_ns() : clock_.now_ns(); }
 
   hal::Clock& clock_;
   ImuPorts ports_[kUnits];
@@ -127,6 +186,12 @@ class ProbeLoop {
   fusion::OrientationCore core_{};
   fusion::Slf slf_{};
   fusion::SlKf slkf_{};
+  fusion::DadKf dadkf_{};
+  fusion::SurveyTaker survey_{};
+  double pending_md_m_ = 0.0;
+  bool pending_md_ = false;
+  int64_t last_position_ns_ = 0;
+  bool have_position_tick_ = false;
   fusion::calib::LoadedCalibration calibration_{};
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;

@@ -35,6 +35,23 @@ class CsvSampleSource final : public hal::sim::SampleSource {
   double half_tick_s_;
 };
 
+/// The sample CSV's md_m column as the loop's depth input (the surface's
+/// part on the simulated board): the md of the row the tick's sample came from.
+class CsvDepthInput final : public firmware::DepthInput {
+ public:
+  CsvDepthInput(const std::vector<probe::SampleRow>& rows) : rows_(rows), lookup_(rows, 0) {}
+  bool md_at(int64_t t_ns, double& md_m) override {
+    const long i = lookup_.row_at(t_ns);
+    if (i < 0 || !rows_[static_cast<size_t>(i)].md_m) return false;
+    md_m = *rows_[static_cast<size_t>(i)].md_m;
+    return true;
+  }
+
+ private:
+  const std::vector<probe::SampleRow>& rows_;
+  CsvSampleSource lookup_;
+};
+
 /// The whole simulated board. Units absent from the CSV get no chip (their
 /// chip select reads 0x0000, as an unpopulated board would).
 class SimBoard {
