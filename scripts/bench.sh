@@ -74,24 +74,52 @@ if command -v arm-none-eabi-g++ >/dev/null; then
   ram_static=$((ram - stack_of))
   m4_note="$elf"
   if command -v qemu-system-arm >/dev/null; then
-    qemu_out=$(timeout 60 qemu-system-arm -M mps2-an386 -nographic \
-      -semihosting-config enable=on,target=native -kernel "$elf" 2>&1 || true)
+    # The mission on case1 seed 1001 (bench_probe's input): the image counts
+    # instructions per stage on its SysTick clock, one ns per instruction
+    # under -icount shift=0 (firmware/mcu/README.md).
+    cmake --build "$host_dir" --target probe-sim probe-samples -j "$jobs" >>"$log" 2>&1 ||
+      fail "building probe-sim/probe-samples in $host_dir failed (see $log)"
+    "$host_dir/bin/probe-sim" --scenario case1 --seed 1001 --samples "$out/case1.csv" \
+      --truth "$out/case1_truth.csv" >>"$log" 2>&1 || fail "probe-sim failed (see $log)"
+    "$host_dir/bin/probe-samples" pack --in "$out/case1.csv" --out "$out/case1.psmp" >>"$log" 2>&1 ||
+      fail "probe-samples failed (see $log)"
+    calib_blob=tools/probe-calib/sim_probe_calib.bin
+    qemu_out=$(timeout 600 qemu-system-arm -M mps2-an386 -nographic -monitor none \
+      -serial "file:$out/m4_stream.bin" \
+      -semihosting-config "enable=on,target=native,arg=probe-m4,arg=--samples,arg=$out/case1.psmp,arg=--calib,arg=$calib_blob" \
+      -icount shift=0,align=off,sleep=off -kernel "$elf" 2>&1 || true)
     printf '%s\n' "$qemu_out" >>"$log"
+    grep -q '^mission: PASS' <<<"$qemu_out" || fail "the image's mission run failed (see $log)"
     line=$(grep -E '^stack: [0-9]+ of [0-9]+' <<<"$qemu_out" | tail -n 1 || true)
     if [[ -n "$line" ]]; then
       stack=$(awk '{ print $2 }' <<<"$line")
     fi
+    line=$(grep -E '^m4 instructions_per_tick ' <<<"$qemu_out" || true)
+    if [[ -n "$line" ]]; then
+      read -r _ _ _ instr_quiet _ instr_disturbed _ instr_max <<<"$line"
+    fi
+    m4_stages=$(grep -E '^m4 stage ' <<<"$qemu_out" || true)
+    m4_ticks=$(grep -E '^mission: end ' <<<"$qemu_out" || true)
   fi
 fi
+instr_quiet=${instr_quiet:-null} instr_disturbed=${instr_disturbed:-null} instr_max=${instr_max:-null}
+m4_stages=${m4_stages:-}
 
-# --- bench.json ---------------------------------------------------------------
 key_of() {  # BM_OrientationCore -> orientation_core
   sed -E 's/^BM_//; s/([a-z0-9])([A-Z])/\1_\2/g' <<<"$1" | tr 'A-Z' 'a-z'
 }
 {
   printf '{\n  "m4f": {\n'
-  printf '    "instructions_per_tick": {"quiet": null, "disturbed": null, "stages": {}},\n'
-  printf '    "instructions_note": "not measured yet: nothing counts qemu -icount instructions per tick",\n'
+  printf '    "instructions_per_tick": {"quiet": %s, "disturbed": %s, "max": %s, "stages": {' \
+    "$instr_quiet" "$instr_disturbed" "$instr_max"
+  sep=""
+  while read -r _ _ name _ q _ d _ m _; do
+    [[ -n "$name" ]] || continue
+    printf '%s\n      "%s": {"quiet": %s, "disturbed": %s, "max": %s}' "$sep" "$name" "$q" "$d" "$m"
+    sep=","
+  done <<<"$m4_stages"
+  printf '\n    }},\n'
+  printf '    "instructions_note": "means over the fused ticks of case1 seed 1001 (disturbed: telemetry flags mag_disturbed or shock); sim_chips is the simulated ADIS16448s inside the SPI transfers, not counted in total",\n'
   printf '    "flash_bytes": %s,\n    "ram_bytes": %s,\n' "$flash" "$ram"
   printf '    "ram_excluding_stack_bytes": %s,\n    "stack_reserved_bytes": %s,\n' "$ram_static" "$stack_of"
   printf '    "stack_bytes": %s\n  },\n' "$stack"
@@ -111,8 +139,9 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo
   echo "| measure | value | goal |"
   echo "|---|---|---|"
-  echo "| M4F instructions per tick, quiet | not measured yet | ≤ 80 000 |"
-  echo "| M4F instructions per tick, disturbed | not measured yet | ≤ 80 000 |"
+  echo "| M4F instructions per tick, quiet (mean) | ${instr_quiet} | ≤ 80 000 |"
+  echo "| M4F instructions per tick, disturbed (mean) | ${instr_disturbed} | ≤ 80 000 |"
+  echo "| M4F instructions per tick, worst tick | ${instr_max} | |"
   echo "| M4F flash (text+data) | ${flash} B | ≤ 131 072 B |"
   echo "| M4F static RAM (data+bss, incl. the reserved stack) | ${ram} B | ≤ 32 768 B |"
   echo "| M4F static RAM without the stack reservation | ${ram_static} B | |"
@@ -125,9 +154,16 @@ key_of() {  # BM_OrientationCore -> orientation_core
     [[ "$kind" == stage ]] && echo "| ${name#BM_} | $ns |"
   done <<<"$host_lines"
   echo
-  echo "M4F image: ${m4_note}. Instructions per tick (quiet, disturbed, per stage) are"
-  echo "not measured yet: nothing counts qemu -icount instructions around a tick or a stage"
-  echo "(bench.json has null there). The stack figure is the painted high-water mark the"
-  echo "image prints under qemu. Host times: $bench_exe on this machine, cpu time per call."
+  echo "| M4F stage (instructions per tick) | quiet | disturbed | max |"
+  echo "|---|---|---|---|"
+  while read -r _ _ name _ q _ d _ m _; do
+    [[ -n "$name" ]] && echo "| $name | $q | $d | $m |"
+  done <<<"$m4_stages"
+  echo
+  echo "M4F image: ${m4_note}, run on case1 seed 1001 (${m4_ticks#mission: end }) under"
+  echo "qemu -icount shift=0, where one ns of its SysTick clock is one instruction."
+  echo "sim_chips (the register-level simulated ADIS16448s compiled into the image) is"
+  echo "not part of total: a board has real chips. The stack figure is the painted"
+  echo "high-water mark of that run. Host times: $bench_exe on this machine, cpu time per call."
 } >"$out/bench.md"
 cat "$out/bench.md"
