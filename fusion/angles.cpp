@@ -13,6 +13,19 @@ bool finite(float x) {
 }
 
 float wrap360_deg(float deg) {
+  // Fast paths, bit-identical to the fmod path below: nearly every angle is
+  // at most one turn out, and newlib's fmodf (a bit-by-bit remainder loop)
+  // was a large part of the M4's per-tick cost. In [360, 720) the one-turn
+  // subtraction is exact (Sterbenz: the operands are within a factor of
+  // two), as fmod is; in (-360, 0) fmod returns its
+  // input, so both paths add 360 to the same value (-360 itself is left to
+  // fmod, which gives -0).
+  if (deg >= 0.0f && deg < 360.0f) return deg;
+  if (deg > -360.0f && deg < 0.0f) {
+    const float w = deg + 360.0f;
+    return w >= 360.0f ? 0.0f : w;  // -tiny + 360 rounds to 360
+  }
+  if (deg >= 360.0f && deg < 720.0f) return deg - 360.0f;
   if (!finite(deg)) return 0.0f;
   float w = std::fmod(deg, 360.0f);
   if (w < 0.0f) w += 360.0f;

@@ -7,20 +7,9 @@ namespace fusion {
 namespace {
 
 using Block6 = Eigen::Matrix<float, dad::kBlock, dad::kBlock>;
-using Vec6 = Eigen::Matrix<float, dad::kBlock, 1>;
 
 constexpr float kMinVar = 1.0e-12f;
 constexpr float kMaxVar = 1.0e12f;
-
-// F^1 X F^1^T for F^1 = [I dt I; 0 I] (eq 5.1.19) on a 6x6 block, from its
-// 3x3 blocks: no multiplications by the zeros and ones of F^1.
-Block6 f1_x_f1t(const Block6& X, float dt) {
-  Block6 Y = X;
-  Y.topRows<3>() += dt * X.bottomRows<3>();
-  Block6 Z = Y;
-  Z.leftCols<3>() += dt * Y.rightCols<3>();
-  return Z;
-}
 
 bool usable_dt(float dt) { return finite(dt) && dt > 0.0f && dt <= 1.0f; }
 

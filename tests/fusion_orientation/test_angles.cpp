@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
+#include <vector>
 
 #include "fusion/angles.hpp"
 
@@ -20,6 +23,33 @@ TEST(Angles, Wrap360) {
   EXPECT_LT(big, 360.0f);
   EXPECT_EQ(wrap360_deg(std::numeric_limits<float>::quiet_NaN()), 0.0f);
   EXPECT_EQ(wrap360_deg(std::numeric_limits<float>::infinity()), 0.0f);
+}
+
+// The fast paths of wrap360_deg must give bit for bit what the plain fmod
+// form gives (they exist only for speed on the M4).
+float wrap360_reference(float deg) {
+  if (!std::isfinite(deg)) return 0.0f;
+  float w = std::fmod(deg, 360.0f);
+  if (w < 0.0f) w += 360.0f;
+  if (w >= 360.0f) w = 0.0f;
+  return w;
+}
+
+TEST(Angles, Wrap360FastPathsEqualTheFmodForm) {
+  std::mt19937 rng(360);
+  std::uniform_real_distribution<float> wide(-1000.0f, 1000.0f), tiny(-1e-5f, 1e-5f);
+  std::vector<float> xs = {0.0f, -0.0f, 360.0f, -360.0f, 720.0f, -720.0f, 359.99997f, -359.99997f,
+                           719.99994f, -719.99994f, 1e-30f, -1e-30f, -1e-8f, 360.00003f, -360.00003f};
+  for (int i = 0; i < 200000; ++i) xs.push_back(wide(rng));
+  for (int i = 0; i < 20000; ++i) {
+    xs.push_back(tiny(rng));
+    xs.push_back(360.0f + tiny(rng));
+    xs.push_back(-360.0f + tiny(rng));
+  }
+  for (float x : xs) {
+    const float a = wrap360_deg(x), b = wrap360_reference(x);
+    ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << x << ": " << a << " vs " << b;
+  }
 }
 
 TEST(Angles, CircularDifference) {
