@@ -15,6 +15,15 @@ if(CMAKE_CROSSCOMPILING)
   set(PROBE_HOST OFF)
   # Tests in the cross build run images under qemu (hal/cortexm, firmware/mcu).
   enable_testing()
+  # Static stack data beside every object: <obj>.su (frame per function) and
+  # <obj>.ci (call graph + frames, VCG), read by scripts/stack-usage.sh.
+  # Neither flag changes the generated code (hal/cortexm/README.md, "Static
+  # stack analysis").
+  option(PROBE_STACK_USAGE "write .su/.ci stack data for scripts/stack-usage.sh" ON)
+  if(PROBE_STACK_USAGE)
+    add_compile_options($<$<COMPILE_LANGUAGE:C,CXX>:-fstack-usage>
+                        $<$<COMPILE_LANGUAGE:C,CXX>:-fcallgraph-info=su>)
+  endif()
 else()
   set(PROBE_HOST ON)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

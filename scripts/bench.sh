@@ -2,8 +2,10 @@
 # bench.sh [HOST_BUILD_DIR] [M4_BUILD_DIR]: issue 8's budget numbers.
 # Builds bench_probe (host, default build/host) and, when arm-none-eabi-g++
 # exists, the Cortex-M4F image (default build/cortex-m4); runs the benchmark,
-# reads the image's size and its qemu stack line, and writes
-# build/bench/bench.md and build/bench/bench.json (see bench/README.md).
+# reads the image's size, its qemu stack line and its static worst stack
+# chain (scripts/stack-usage.sh, from the .ci files PROBE_STACK_USAGE writes),
+# and writes build/bench/bench.md and build/bench/bench.json (see
+# bench/README.md).
 # Needs only bash, cmake, ninja and awk. BENCH_JOBS sets the build's -j (1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -50,6 +52,7 @@ x_realtime=$(awk '$1 == "x" { print $2 }' <<<"$host_lines")
 
 # --- Cortex-M4F image: size and stack high-water mark ------------------------
 flash=null ram=null ram_static=null stack=null stack_of=null
+stack_static=null stack_nested=null stack_chain=null
 m4_note="arm-none-eabi-g++ not found: image not built"
 if command -v arm-none-eabi-g++ >/dev/null; then
   if [[ ! -f "$m4_dir/CMakeCache.txt" ]]; then
@@ -73,6 +76,15 @@ if command -v arm-none-eabi-g++ >/dev/null; then
   stack_of=${stack_of:-0}
   ram_static=$((ram - stack_of))
   m4_note="$elf"
+  # Static worst case from the compiler's .ci call graphs (PROBE_STACK_USAGE,
+  # hal/cortexm/README.md "Static stack analysis").
+  if su=$(scripts/stack-usage.sh "$m4_dir" --elf "$elf" --summary 2>>"$log"); then
+    stack_static=$(sed -n 's/^worst_bytes=//p' <<<"$su")
+    stack_nested=$(sed -n 's/^nested_bytes=//p' <<<"$su")
+    stack_chain=$(sed -n 's/^worst_chain=//p' <<<"$su")
+  else
+    echo "bench.sh: scripts/stack-usage.sh found no stack data in $m4_dir (see $log)" >&2
+  fi
   if command -v qemu-system-arm >/dev/null; then
     # The mission on case1 seed 1001 (bench_probe's input): the image counts
     # instructions per stage on its SysTick clock, one ns per instruction
@@ -105,6 +117,12 @@ fi
 instr_quiet=${instr_quiet:-null} instr_disturbed=${instr_disturbed:-null} instr_max=${instr_max:-null}
 m4_stages=${m4_stages:-}
 
+json_str() {  # a JSON string, or null for "null"
+  if [[ "$1" == null ]]; then echo null; return; fi
+  local s=${1//\\/\\\\}
+  s=${s//\"/\\\"}
+  printf '"%s"' "$s"
+}
 key_of() {  # BM_OrientationCore -> orientation_core
   sed -E 's/^BM_//; s/([a-z0-9])([A-Z])/\1_\2/g' <<<"$1" | tr 'A-Z' 'a-z'
 }
@@ -122,7 +140,9 @@ key_of() {  # BM_OrientationCore -> orientation_core
   printf '    "instructions_note": "means over the fused ticks of case1 seed 1001 (disturbed: telemetry flags mag_disturbed or shock); sim_chips is the simulated ADIS16448s inside the SPI transfers, not counted in total",\n'
   printf '    "flash_bytes": %s,\n    "ram_bytes": %s,\n' "$flash" "$ram"
   printf '    "ram_excluding_stack_bytes": %s,\n    "stack_reserved_bytes": %s,\n' "$ram_static" "$stack_of"
-  printf '    "stack_bytes": %s\n  },\n' "$stack"
+  printf '    "stack_bytes": %s,\n' "$stack"
+  printf '    "stack_static_worst_bytes": %s,\n    "stack_static_nested_bytes": %s,\n' "$stack_static" "$stack_nested"
+  printf '    "stack_worst_chain": %s\n  },\n' "$(json_str "$stack_chain")"
   printf '  "host": {\n    "replay_x_realtime": %s,\n    "stages_ns": {' "$x_realtime"
   sep=""
   while read -r kind name ns; do
@@ -146,6 +166,7 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo "| M4F static RAM (data+bss, incl. the reserved stack) | ${ram} B | ≤ 32 768 B |"
   echo "| M4F static RAM without the stack reservation | ${ram_static} B | |"
   echo "| M4F stack high-water (painted) | ${stack} of ${stack_of} B | |"
+  echo "| M4F stack, static worst chain from Reset_Handler (.ci; + nested exceptions) | ${stack_static} B (${stack_nested} B) | ≤ ${stack_of} B |"
   echo "| host replay, case1 seed 1001 | ${x_realtime}× real time | ≥ 2000× |"
   echo
   echo "| host stage (one call, cpu time) | ns |"
@@ -165,5 +186,10 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo "sim_chips (the register-level simulated ADIS16448s compiled into the image) is"
   echo "not part of total: a board has real chips. The stack figure is the painted"
   echo "high-water mark of that run. Host times: $bench_exe on this machine, cpu time per call."
+  if [[ "$stack_chain" != null ]]; then
+    echo
+    echo "Static worst stack chain (scripts/stack-usage.sh; frames in bytes, ? = no stack"
+    echo "data, counted 0): $stack_chain"
+  fi
 } >"$out/bench.md"
 cat "$out/bench.md"

@@ -1,15 +1,28 @@
 # probe-m4.elf: the Cortex-M4F image, and its qemu test (ctest --preset cortex-m4).
-# Stack: 12 KiB. The painted high-water mark with the whole loop (driver,
-# calibration, sources, SLF, SL-KF) is 4.3 KiB (scripts/bench.sh); 12 KiB
-# keeps ~3x headroom and brings static RAM (stack + .data + .bss, 9 KiB) to
-# ~21 KiB, inside issue 8's 32 KiB. Re-measure when a stage joins the loop.
+# Stack: 12 KiB. Painted high-water mark on case1 5.9 KiB (scripts/bench.sh),
+# the static worst chain the same (probe-m4.stack-static below; 7.1 KiB with
+# the exception handlers nested on it, hal/cortexm/README.md "Static stack
+# analysis"). Static RAM (stack + .data + .bss) 28.8 KiB, inside issue 8's
+# 32 KiB. Re-measure when a stage joins the loop.
+set(PROBE_M4_STACK_SIZE 0x3000)
 cortexm_add_image(probe-m4.elf
-  STACK_SIZE 0x3000
+  STACK_SIZE ${PROBE_M4_STACK_SIZE}
   SOURCES main.cpp mission.cpp
   LIBRARIES firmware hal_sim hal adis16448_regs)
 cortexm_add_qemu_test(NAME probe-m4 IMAGE probe-m4.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/expected_output.txt
   EXIT_CODE 0 TIMEOUT 60 ICOUNT 0 SERIAL_FILE)
+
+# The static worst case (scripts/stack-usage.sh, from the .ci call graphs the
+# compiler writes with PROBE_STACK_USAGE): the chain from Reset_Handler, and
+# that chain with the exception handlers nested on it (also counting the
+# library functions' prologues), must fit the reserved stack.
+if(PROBE_STACK_USAGE)
+  add_test(NAME probe-m4.stack-static
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/stack-usage.sh ${CMAKE_BINARY_DIR}
+            --elf $<TARGET_FILE:probe-m4.elf> --limit ${PROBE_M4_STACK_SIZE})
+  set_tests_properties(probe-m4.stack-static PROPERTIES TIMEOUT 120 LABELS stack)
+endif()
 
 # The image against the host build on 60 s of case1 (host_compare.sh): needs
 # the host preset's tools (scripts/test.sh builds it first); skipped without.
