@@ -30,6 +30,10 @@ target_link_libraries(fusion PUBLIC anfis_models)
 if(NOT PROBE_HOST)
   set_source_files_properties(
     angles.cpp attitude.cpp gyro_attitude.cpp dual_acc.cpp baseline_kf.cpp orientation.cpp
-    calibration.cpp position.cpp dadkf.cpp slf.cpp slkf.cpp slf_models.cpp
+    calibration.cpp position.cpp slf.cpp slkf.cpp slf_models.cpp
     PROPERTIES COMPILE_OPTIONS "-O2")
+  # The DAD-KF's 18x18 loops gain 6 % at -O3 for no flash (24.3k -> 22.8k
+  # instructions per tick); slf_models.cpp at -O3 saved 2.6k more for 13 KiB
+  # of flash (the 13 model loops unrolled), left at -O2.
+  set_source_files_properties(dadkf.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
