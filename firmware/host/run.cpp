@@ -266,6 +266,8 @@ std::string estimate_header() {
   h += ",kf_a_azimuth_deg,kf_a_inclination_deg,kf_b_azimuth_deg,kf_b_inclination_deg";
   h += ",dual_acc_rate_dps,calibration_flags";
   h += ",slf_azimuth_deg,slf_inclination_deg,slkf_azimuth_deg,slkf_inclination_deg";
+  // The firmware loop's DAD-KF positions (NED, m, relative to the rig centre).
+  h += ",dadkf_a_north_m,dadkf_a_east_m,dadkf_a_down_m,dadkf_b_north_m,dadkf_b_east_m,dadkf_b_down_m";
   return h;
 }
 
@@ -293,6 +295,8 @@ std::string estimate_cells(const firmware::Tick& tick) {
   cell(tick.slf.inclination_valid, tick.slf.inclination_deg);
   cell(tick.slkf.azimuth.valid, tick.slkf.azimuth.angle_deg);
   cell(tick.slkf.inclination.valid, tick.slkf.inclination.angle_deg);
+  for (float v : tick.dadkf.pos_a_ned_m) cell(tick.dadkf.valid, v);
+  for (float v : tick.dadkf.pos_b_ned_m) cell(tick.dadkf.valid, v);
   return s;
 }
 

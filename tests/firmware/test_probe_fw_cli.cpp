@@ -1,10 +1,12 @@
 // probe-fw as a user runs it: clear one-line errors, non-zero exits, output.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "probe/csv.hpp"
 
@@ -89,6 +91,35 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   ASSERT_TRUE(probe::read_sample_csv(out, rows, err)) << err.message;
   EXPECT_EQ(rows.size(), 500u);
   EXPECT_NE(r.out.find("running"), std::string::npos) << r.out;
+
+  // The loop's DAD-KF positions are the last six columns: at rest, A and B
+  // sit at their geometry radii (0.4 m and 1.0 m from the rig centre).
+  std::istringstream lines_in(slurp(out));
+  std::string header, row, last;
+  std::getline(lines_in, header);
+  while (std::getline(lines_in, row)) last = row;
+  auto split = [](const std::string& line) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    return cells;
+  };
+  const auto names = split(header), cells = split(last);
+  ASSERT_EQ(names.size(), cells.size());
+  ASSERT_GE(names.size(), 6u);
+  const size_t a = names.size() - 6;
+  EXPECT_EQ(names[a], "dadkf_a_north_m");
+  EXPECT_EQ(names[a + 5], "dadkf_b_down_m");
+  double ra = 0.0, rb = 0.0;
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_FALSE(cells[a + k].empty()) << names[a + k];
+    ASSERT_FALSE(cells[a + 3 + k].empty()) << names[a + 3 + k];
+    ra += std::stod(cells[a + k]) * std::stod(cells[a + k]);
+    rb += std::stod(cells[a + 3 + k]) * std::stod(cells[a + 3 + k]);
+  }
+  EXPECT_NEAR(std::sqrt(ra), 0.4, 0.02);
+  EXPECT_NEAR(std::sqrt(rb), 1.0, 0.02);
 }
 
 TEST(ProbeFwCli, LinuxBoardWithoutDevicesNamesTheMissingOne) {
