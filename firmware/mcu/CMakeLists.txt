@@ -35,3 +35,13 @@ if(PROBE_QEMU_ARM)
             ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin ${CMAKE_CURRENT_BINARY_DIR}/host_compare)
   set_tests_properties(probe-m4.host-compare PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
+
+# Commands over the image's UART (qemu -serial pty) while it runs case1
+# (commands_test.sh): ping, set-decimation 4 and read-config d_m are acked and
+# the decimation takes effect.
+if(PROBE_QEMU_ARM)
+  add_test(NAME probe-m4.commands
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/commands_test.sh $<TARGET_FILE:probe-m4.elf> ${PROBE_HOST_BIN_DIR}
+            ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin ${CMAKE_CURRENT_BINARY_DIR}/commands)
+  set_tests_properties(probe-m4.commands PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+endif()
