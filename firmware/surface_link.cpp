@@ -191,6 +191,23 @@ comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in) {
   return s;
 }
 
+comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in) {
+  comms::Survey s = survey_from_tick(tick, in);
+  uint32_t guarded = 0;
+  const fusion::SurveyResult& r = tick.survey;
+  s.md_m = guard(static_cast<float>(r.station.md_m), guarded);
+  s.inclination_deg = guard(r.station.inc_deg, guarded);
+  s.azimuth_deg = wrap_360(guard(r.station.azi_deg, guarded));
+  const bool placed = (r.flags & (fusion::kSurveyRejected | fusion::kSurveyNoAngles)) == 0;
+  if (placed) {
+    s.north_m = guard(static_cast<float>(r.position.north_m), guarded);
+    s.east_m = guard(static_cast<float>(r.position.east_m), guarded);
+    s.tvd_m = guard(static_cast<float>(r.position.tvd_m), guarded);
+    if (guarded == 0) s.flags |= comms::survey_flags::kPositionValid;
+  }
+  return s;
+}
+
 SurfaceLink::SurfaceLink(hal::SerialPort* port, const LinkSettings& settings)
     : port_(port), settings_(settings) {}
 
@@ -273,6 +290,20 @@ void SurfaceLink::on_tick(const Tick& tick, const LinkInputs& in) {
     si.true_azimuth = settings_.azimuth_is_true;
     si.requested = true;
     if (queue(survey_from_tick(tick, si))) ++counters_.surveys_queued;
+  }
+  // A station the loop completed for a measured-depth event (set-md).
+  if (tick.survey_made) {
+    SurveyInputs si;
+    si.station = ++station_;
+    si.gtotal_ref_g = config_.get(ConfigKey::kGTotalRefG);
+    si.gtotal_tol_g = config_.get(ConfigKey::kGTotalTolG);
+    si.btotal_ref_mgauss = config_.get(ConfigKey::kBTotalMgauss);
+    si.btotal_tol_mgauss = config_.get(ConfigKey::kBTotalTolMgauss);
+    si.dip_ref_deg = config_.get(ConfigKey::kDipDeg);
+    si.dip_tol_deg = config_.get(ConfigKey::kDipTolDeg);
+    si.true_azimuth = settings_.azimuth_is_true;
+    si.requested = false;
+    if (queue(survey_from_station(tick, si))) ++counters_.surveys_queued;
   }
 
   // Telemetry: the first tick, then every `decimation` ticks while streaming.
@@ -545,7 +576,14 @@ bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSe
   if (applied.primed && link.generation() == applied.generation) return false;
   applied.generation = link.generation();
   const LinkSettingsInEffect s = link.settings();
-  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg) == HandOver::kApplied;
+  bool taken = false;
+  if (s.md_valid && (!applied.md_valid || s.md_m != applied.md_m)) {
+    // A new depth from the surface: a measured-depth event.
+    applied.md_valid = true;
+    applied.md_m = s.md_m;
+    taken = loop.set_measured_depth(static_cast<double>(s.md_m), true);
+  }
+  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg) == HandOver::kApplied || taken;
 }
 
 }  // namespace firmware

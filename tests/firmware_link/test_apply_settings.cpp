@@ -69,7 +69,8 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
     port.rx.insert(port.rx.end(), out, out + r.size);
   };
   float az_before = 0.0f, az_after = 0.0f;
-  int took = 0;
+  int took = 0, stations = 0;
+  double station_md = -1.0;
   bool md_sent = false, ref_sent = false, d_sent = false;
   fw_host::RunOptions opt;
   opt.first_t_s = rows.front().t_s;
@@ -77,10 +78,15 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
   opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
     link.on_tick(tick, firmware::link_inputs(l));
     took += firmware::apply_link_settings(link, l, applied) ? 1 : 0;
+    if (tick.survey_made) {
+      ++stations;
+      station_md = tick.survey.station.md_m;
+    }
     const double t = static_cast<double>(tick.t_ns) * 1e-9;
     if (t > 7.0 && !md_sent) {
-      // set-md changes the link's generation but neither D nor declination:
-      // the loop's own D (0.5, not the link's default 0.6) must stay.
+      // set-md is a measured-depth event (a depth reading and a survey
+      // station for the loop) but changes neither D nor declination: the
+      // loop's own D (0.5, not the link's default 0.6) must stay.
       comms::Command c;
       c.id = comms::MessageId::kSetMeasuredDepth;
       c.set_md.md_m = 12.0f;
@@ -107,7 +113,9 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
   };
   fw_host::run_loop(loop, board.clock(), opt, [](const firmware::Tick&) {});
   ASSERT_TRUE(d_sent);
-  EXPECT_EQ(took, 2) << "the declination and D changes, not set-md";
+  EXPECT_EQ(took, 3) << "set-md (a station), the declination change and the D change";
+  EXPECT_EQ(stations, 1) << "one station for the one set-md, from the still window after it";
+  EXPECT_DOUBLE_EQ(station_md, 12.0);
   EXPECT_FLOAT_EQ(loop.orientation_settings().declination_deg, 12.5f);
   EXPECT_FLOAT_EQ(loop.orientation_settings().d_m, 0.75f);
   EXPECT_FLOAT_EQ(loop.orientation_settings().rho_b_m, loop.orientation_settings().rho_a_m + 0.75f);

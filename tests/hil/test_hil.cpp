@@ -291,10 +291,23 @@ TEST(Hil, RealtimeCase1ThroughSocat) {
   EXPECT_NE(so.find("d_m = 0.6"), std::string::npos);
   // Values: the telemetry is probe-fw --out's SL-KF, tick for tick.
   EXPECT_EQ(check_telemetry_against_out(dir / "tel.csv", dir / "O.csv"), telemetry);
+  // take-survey's row (requested), and the station set-md started if the
+  // loop found its still window before the run ended (not requested; the
+  // first station of the path, tied on at tvd = md).
   const CsvTable sv = read_csv(dir / "sv.csv");
-  ASSERT_EQ(sv.rows.size(), 1u);
-  EXPECT_EQ(sv.rows[0][sv.col.at("md_m")], "1234.5");
-  EXPECT_EQ(sv.rows[0][sv.col.at("requested")], "1");
+  ASSERT_GE(sv.rows.size(), 1u);
+  ASSERT_LE(sv.rows.size(), 2u);
+  int requested = 0;
+  for (const auto& row : sv.rows) {
+    EXPECT_EQ(row[sv.col.at("md_m")], "1234.5");
+    if (row[sv.col.at("requested")] == "1") {
+      ++requested;
+    } else {
+      EXPECT_EQ(row[sv.col.at("tvd_m")], "1234.5");
+      EXPECT_EQ(row[sv.col.at("north_m")], "0");
+    }
+  }
+  EXPECT_EQ(requested, 1);
   fs::remove_all(dir);
 }
 

@@ -208,6 +208,7 @@ const char* non_finite_in(const firmware::Tick& t) {
 
 struct FrameCounts {
   uint64_t telemetry = 0, survey = 0, status = 0, event = 0, ack = 0, nack = 0, other = 0;
+  uint64_t stations = 0;  // survey frames of set-md stations (position valid), counted in survey too
   uint64_t total() const { return telemetry + survey + status + event + ack + nack + other; }
 };
 
@@ -323,7 +324,11 @@ class CountingPort final : public hal::SerialPort {
           fin(v, "survey value");
         if (fin.bad() != nullptr) return bad(fin.bad());
         if (m.station != frames_.survey) return bad("survey station out of order");
-        if ((m.flags & comms::survey_flags::kRequested) == 0) return bad("survey not flagged requested");
+        // take-survey's frame says requested; a set-md station says where it is.
+        const bool requested = (m.flags & comms::survey_flags::kRequested) != 0;
+        const bool placed = (m.flags & comms::survey_flags::kPositionValid) != 0;
+        if (requested == placed) return bad("survey neither a request nor a placed station");
+        if (placed) ++frames_.stations;
         return;
       }
       case comms::MessageId::kEvent: {
@@ -545,7 +550,8 @@ void run_soak(const SoakOptions& opt) {
     if (g >= 0 && g % n == survey_at && static_cast<uint64_t>(g) + survey_room < opt.ticks) {
       double md = 0.0;
       if (board.depth().md_of(g, md)) {
-        if (!l.set_measured_depth(md, true)) problems.add(k, "set_measured_depth refused");
+        // set-md (a measured-depth event: the link hands it to the loop,
+        // which takes a station) and take-survey (the tick's estimate).
         port.send_survey_request(static_cast<float>(md));
         ++surveys_requested;
         if (survey_pending) problems.add(k, "previous survey request still pending");
@@ -687,7 +693,8 @@ void run_soak(const SoakOptions& opt) {
   EXPECT_EQ(fc.telemetry, (opt.ticks + comms::kDefaultTelemetryDecimation - 1) / comms::kDefaultTelemetryDecimation);
   EXPECT_NEAR(static_cast<double>(fc.status), sim_s, 1.0);  // one a second
   EXPECT_EQ(fc.event, 3u);                                   // boot, IMU A up, IMU B up
-  EXPECT_EQ(fc.survey, surveys_requested);
+  EXPECT_EQ(fc.survey, 2 * surveys_requested);  // take-survey's frame and the station's
+  EXPECT_EQ(fc.stations, surveys_requested);
   EXPECT_EQ(fc.ack, 2 * surveys_requested);
   EXPECT_EQ(lc.commands_acked, port.commands_sent());
   EXPECT_EQ(lc.commands_nacked, 0u);

@@ -65,6 +65,11 @@ struct SurveyInputs {
   bool requested = true;
 };
 comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in);
+/// The survey message of a station the loop completed this tick
+/// (Tick::survey_made): the station's md and its still-window averaged
+/// angles, the well path position after it (survey_flags::kPositionValid
+/// unless the path refused the station), QC of this tick's measurements.
+comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in);
 
 struct LinkSettings {
   /// build_version in status (≤ 15 characters, truncated).
@@ -213,13 +218,18 @@ struct AppliedLinkSettings {
   uint32_t generation = 0;
   float d_m = 0.0f;           ///< the link's values when last looked at
   float declination_deg = 0.0f;
+  bool md_valid = false;      ///< the last set-md handed to the loop
+  float md_m = 0.0f;
 };
 /// Hand what the surface set (set-d, set-reference's declination) to the
 /// loop, once per change. The first call only records the link's values: the
 /// loop keeps its own configuration (probe.toml) until the surface changes
 /// one, and then only that one is handed over. True when the loop took new
-/// values. Measured depth and the field reference stay with the link
-/// (surveys, QC).
+/// values. A new set-md depth is a measured-depth event: it goes to the loop
+/// as a depth reading and a survey station request
+/// (ProbeLoop::set_measured_depth(md, true)); the station is framed when the
+/// loop has made it (SurfaceLink::on_tick, survey_from_station). The field
+/// reference stays with the link (QC).
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied);
 
 /// The step every link shares (the RS485 link above, Modbus holding
