@@ -208,6 +208,20 @@ comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in) {
   return s;
 }
 
+SurveyInputs SurfaceLink::survey_inputs(uint16_t station, bool requested) const {
+  SurveyInputs si;
+  si.station = station;
+  si.gtotal_ref_g = config_.get(ConfigKey::kGTotalRefG);
+  si.gtotal_tol_g = config_.get(ConfigKey::kGTotalTolG);
+  si.btotal_ref_mgauss = config_.get(ConfigKey::kBTotalMgauss);
+  si.btotal_tol_mgauss = config_.get(ConfigKey::kBTotalTolMgauss);
+  si.dip_ref_deg = config_.get(ConfigKey::kDipDeg);
+  si.dip_tol_deg = config_.get(ConfigKey::kDipTolDeg);
+  si.true_azimuth = settings_.azimuth_is_true;
+  si.requested = requested;
+  return si;
+}
+
 SurfaceLink::SurfaceLink(hal::SerialPort* port, const LinkSettings& settings)
     : port_(port), settings_(settings) {}
 
@@ -278,32 +292,14 @@ void SurfaceLink::on_tick(const Tick& tick, const LinkInputs& in) {
 
   if (survey_pending_) {
     survey_pending_ = false;
-    SurveyInputs si;
-    si.station = station_;
+    SurveyInputs si = survey_inputs(station_, true);
     si.md_m = md_valid_ ? md_m_ : 0.0f;
-    si.gtotal_ref_g = config_.get(ConfigKey::kGTotalRefG);
-    si.gtotal_tol_g = config_.get(ConfigKey::kGTotalTolG);
-    si.btotal_ref_mgauss = config_.get(ConfigKey::kBTotalMgauss);
-    si.btotal_tol_mgauss = config_.get(ConfigKey::kBTotalTolMgauss);
-    si.dip_ref_deg = config_.get(ConfigKey::kDipDeg);
-    si.dip_tol_deg = config_.get(ConfigKey::kDipTolDeg);
-    si.true_azimuth = settings_.azimuth_is_true;
-    si.requested = true;
     if (queue(survey_from_tick(tick, si))) ++counters_.surveys_queued;
   }
   // A station the loop completed for a measured-depth event (set-md).
   if (tick.survey_made) {
-    SurveyInputs si;
-    si.station = ++station_;
-    si.gtotal_ref_g = config_.get(ConfigKey::kGTotalRefG);
-    si.gtotal_tol_g = config_.get(ConfigKey::kGTotalTolG);
-    si.btotal_ref_mgauss = config_.get(ConfigKey::kBTotalMgauss);
-    si.btotal_tol_mgauss = config_.get(ConfigKey::kBTotalTolMgauss);
-    si.dip_ref_deg = config_.get(ConfigKey::kDipDeg);
-    si.dip_tol_deg = config_.get(ConfigKey::kDipTolDeg);
-    si.true_azimuth = settings_.azimuth_is_true;
-    si.requested = false;
-    if (queue(survey_from_station(tick, si))) ++counters_.surveys_queued;
+    ++station_;
+    if (queue(survey_from_station(tick, survey_inputs(station_, false)))) ++counters_.surveys_queued;
   }
 
   // Telemetry: the first tick, then every `decimation` ticks while streaming.

@@ -183,6 +183,8 @@ class SurfaceLink {
   int64_t calibration_end_ns_ = 0;
   uint16_t calibration_duration_s_ = 0;
   bool survey_pending_ = false;
+  /// The QC references and flags of a survey frame, from the link's config.
+  SurveyInputs survey_inputs(uint16_t station, bool requested) const;
   uint16_t station_ = 0;
 
   // Scheduling.
