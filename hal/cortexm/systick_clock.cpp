@@ -47,6 +47,10 @@ constexpr uint32_t kCountFlag = 1u << 16;  // CSR.COUNTFLAG, cleared by reading 
 // out); 64-bit accesses take two instructions, hence the masking.
 volatile uint64_t g_periods = 0;
 volatile uint64_t g_last = 0;
+// The low word of g_periods, kept beside it for lock-free polling (one
+// 32-bit load is never torn; reading half of the uint64 through a cast
+// would break strict aliasing).
+volatile uint32_t g_periods_low = 0;
 // The schedule: N / 2^shift counts per period. Set by start() only.
 uint32_t g_num = scs::kSystMax + 1;
 unsigned g_shift = 0;
@@ -60,6 +64,7 @@ bool consume_period_end() {
   if ((scs::reg(scs::kSystCsr) & kCountFlag) == 0) return false;
   const uint64_t n = g_periods + 1;
   g_periods = n;
+  g_periods_low = static_cast<uint32_t>(n);
   // Period n is running (its reload has happened); program the one after.
   scs::reg(scs::kSystRvr) = period_length(n + 1) - 1;
   return true;
@@ -86,6 +91,7 @@ void start(uint32_t num, unsigned shift) {
   g_num = num;
   g_shift = shift;
   g_periods = 0;
+  g_periods_low = 0;
   g_last = 0;
   scs::reg(scs::kSystRvr) = period_length(0) - 1;
   // Any write clears the counter (and COUNTFLAG); the next count reloads
@@ -122,8 +128,7 @@ uint64_t counts() {
 }
 
 uint32_t periods_low32() {
-  // Little-endian: the low word is first. One LDR, so never torn.
-  return *reinterpret_cast<const volatile uint32_t*>(&g_periods);
+  return g_periods_low;  // one LDR, so never torn
 }
 
 uint64_t periods() {

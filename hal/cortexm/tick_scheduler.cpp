@@ -45,16 +45,16 @@ uint32_t TickScheduler::wait_for_tick() {
     // even when PRIMASK masks it (ARMv7-M B1.5.19); the exception then runs
     // when PRIMASK is restored (or, if the caller had interrupts masked,
     // periods() consumes COUNTFLAG itself on the next pass).
-    const uint32_t primask = systick::mask_irqs();
+    const uint32_t masked = systick::mask_irqs();
     const uint64_t now = systick::periods();
     if (now != last_tick_) {
       const uint64_t n = now - last_tick_;
       last_tick_ = now;
-      systick::restore_irqs(primask);
+      systick::restore_irqs(masked);
       return n > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(n);
     }
     asm volatile("dsb\n\twfi" ::: "memory");
-    systick::restore_irqs(primask);
+    systick::restore_irqs(masked);
   }
 }
 

@@ -147,7 +147,7 @@ TEST(SlfScenarios, SlkfDoesNotAmplifyRoundingOfItsInputs) {
     worst = std::fmax(worst, std::fabs(fusion::circular_diff_deg(a.output().azimuth.angle_deg,
                                                                  b.output().azimuth.angle_deg)));
   }
-  std::printf("SL-KF azimuth moved by at most %.2g deg for 1e-5 deg of input noise\n", worst);
+  std::printf("SL-KF azimuth moved by at most %.2g deg for 1e-5 deg of input noise\n", static_cast<double>(worst));
   EXPECT_LT(worst, 1e-3f);
 }
 
