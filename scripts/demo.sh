@@ -22,9 +22,14 @@ echo "== replaying the recorded SPI trace =="
 "$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" >"$out/case1_replay.txt"
 head -1 "$out/case1_replay.txt"
 # md_m reaches the probe from the surface, not over SPI, so a trace does not
-# hold it: compare every other column.
-if cmp -s <(cut -d, -f1-21,23- "$out/case1_fw.csv") <(cut -d, -f1-21,23- "$out/case1_replay.csv"); then
-  echo "replay output identical to the live run (sensors and estimates, every tick)"
+# hold it, nor the DAD-KF positions that use it (dadkf_*): compare every
+# other column.
+without_depth() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) keep[i] = ($i != "md_m" && $i !~ /^dadkf_/) }
+           { s = ""; for (i = 1; i <= NF; i++) if (keep[i]) s = s $i ","; print s }' "$1"
+}
+if cmp -s <(without_depth "$out/case1_fw.csv") <(without_depth "$out/case1_replay.csv"); then
+  echo "replay output identical to the live run (sensors and estimates, every tick; md_m and dadkf_* need the depth)"
 else
   echo "replay output DIFFERS from the live run" >&2
   exit 1
