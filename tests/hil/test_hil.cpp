@@ -114,6 +114,7 @@ class Proc {
   std::string out() const { return slurp(out_); }
   std::string err() const { return slurp(err_); }
   double elapsed_s() const { return std::chrono::duration<double>(elapsed_).count(); }
+  pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;
@@ -233,6 +234,20 @@ size_t check_telemetry_against_out(const fs::path& tel_csv, const fs::path& out_
   return checked;
 }
 
+// True once process `pid` holds `path` (a pty link) open. probe-surface
+// flushes its tty when it opens it (TCIOFLUSH, hal/linux serial.cpp), so a
+// frame written before that is gone: start the probe only after this.
+bool has_open(pid_t pid, const fs::path& path) {
+  std::error_code ec;
+  const fs::path target = fs::canonical(path, ec);
+  if (ec) return false;
+  for (const auto& fd : fs::directory_iterator(fs::path("/proc") / std::to_string(pid) / "fd", ec)) {
+    std::error_code e2;
+    if (fs::read_symlink(fd.path(), e2) == target) return true;
+  }
+  return false;
+}
+
 fs::path start_socat(const fs::path& dir, std::unique_ptr<Proc>& socat) {
   // -T 3: socat ends 3 s after the last byte (the probe's exit), closing both
   // masters, so probe-surface sees the hang-up and finishes.
@@ -258,6 +273,8 @@ TEST(Hil, RealtimeCase1ThroughSocat) {
                 "--surveys", (dir / "sv.csv").string(), "--send", "ping", "--send", "set-md 1234.5", "--send",
                 "survey", "--send", "read-config d_m", "--listen", "--duration", "120"},
                dir / "surface.out", dir / "surface.err");
+  ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
+      << "probe-surface did not open its end of the line";
   Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
            "--realtime", "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
@@ -320,6 +337,8 @@ TEST(Hil, FastRunThroughSocat) {
   Proc surface({kBin + "/probe-surface", "--in", (dir / "B").string(), "--csv", (dir / "tel.csv").string(),
                 "--duration", "60"},
                dir / "surface.out", dir / "surface.err");
+  ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
+      << "probe-surface did not open its end of the line";
   Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
            "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
@@ -405,6 +424,8 @@ TEST(Hil, FaultyLine) {
     sargs.push_back(c);
   }
   Proc surface(sargs, dir / "surface.out", dir / "surface.err");
+  ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
+      << "probe-surface did not open its end of the line";
   Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
            "--realtime", "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
