@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 1 of 21 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.3892; validation RMSE: 0.392247 (float parameters, target units)
 // Trained range: rate_disagreement_dps [0, 0.858299971], fused_rate_error_dps [4.33200004e-10, 0.800800025], shock_g [0.0749199986, 0.994700015]; target err_dps [4.00499994e-05, 14.1999998], fallback (training mean) 0.241209
-// Cost per call: 15 bell MFs + 5 rules = ~710 float operations, 31 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -96,6 +96,79 @@ TEST(AnfisInference, NonIntegerSlope) {
   expect_rel(wbar[1], 2.0 / 19.0);
 }
 
+// Model C: the b = 2 fast path (Model::slope2(), probe-train --fixed-slope 2).
+// Two inputs, two rules, every b = 2 so mu = 1/(1 + u^4).
+//   rule 1: x1 is A1 (a=1, c=0) and x2 is B1 (a=2, c=0) -> f1 = x1 + x2
+//   rule 2: x1 is A2 (a=1, c=1) and x2 is B2 (a=2, c=2) -> f2 = 2 x1 - x2 + 5
+constexpr anfis::Table<2, 4, 2> kTableC{
+    .in_min = {{-2.0f, -4.0f}},
+    .in_max = {{3.0f, 6.0f}},
+    .mf = {{{0, 1.0f, 2.0f, 0.0f}, {0, 1.0f, 2.0f, 1.0f}, {1, 2.0f, 2.0f, 0.0f}, {1, 2.0f, 2.0f, 2.0f}}},
+    .antecedent = {{{{0, 2}}, {{1, 3}}}},
+    .consequent = {{{{1.0f, 1.0f, 0.0f}}, {{2.0f, -1.0f, 5.0f}}}},
+    .fallback = 0.5f,
+};
+constexpr anfis::Model kModelC{kTableC};
+static_assert(kModelC.valid());
+static_assert(kModelC.slope2(), "every b == 2: the fast layer 1");
+static_assert(!kModelA.slope2() && !kModelB.slope2(), "b = 1, b = 1.5: the general layer 1");
+
+TEST(AnfisInference, SlopeTwoFastPathByHand) {
+  // x = (2, -2): rule 1: u = 2 -> 1/17, u = -1 -> 1/2, w1 = 1/34;
+  // rule 2: u = 1 -> 1/2, u = -2 -> 1/17, w2 = 1/34: wbar = (1/2, 1/2).
+  // f1 = 0, f2 = 4 + 2 + 5 = 11 -> y = 5.5.
+  std::array<float, 2> wbar{};
+  anfis::Output o = kModelC.evaluate({2.0f, -2.0f}, wbar);
+  EXPECT_EQ(o.flags, 0);
+  expect_rel(o.y, 5.5);
+  expect_rel(wbar[0], 0.5);
+  // x = (0, 1): rule 1: 1 * 1/(1 + 1/16) = 16/17; rule 2: u = -1 -> 1/2,
+  // u = -1/2 -> 16/17: w2 = 8/17. wbar = (2/3, 1/3); f1 = 1, f2 = 4 -> y = 2.
+  o = kModelC.evaluate({0.0f, 1.0f}, wbar);
+  expect_rel(o.y, 2.0);
+  expect_rel(wbar[1], 1.0 / 3.0);
+}
+
+TEST(AnfisInference, SlopeTwoFastPathEqualsTheGeneralBell) {
+  // The fast layer 1 must be the same function as bell_of_square with b = 2
+  // (which the fuzzylite cross-check covers): compare on random inputs,
+  // including far outside the MFs (u^4 overflowing to Inf must give mu = 0,
+  // never NaN).
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<float> xin(-2.0f, 3.0f), yin(-4.0f, 6.0f);
+  for (int k = 0; k < 20000; ++k) {
+    const float x1 = xin(rng), x2 = yin(rng);
+    std::array<float, 2> wbar{};
+    const anfis::Output o = kModelC.evaluate({x1, x2}, wbar);
+    // The general formula, evaluated in double from the same table.
+    double w[2], f[2];
+    for (int i = 0; i < 2; ++i) {
+      const auto& m1 = kTableC.mf[kTableC.antecedent[i][0]];
+      const auto& m2 = kTableC.mf[kTableC.antecedent[i][1]];
+      const double u1 = (x1 - m1.c) / m1.a, u2 = (x2 - m2.c) / m2.a;
+      const double b1 = static_cast<double>(anfis::bell_of_square(static_cast<float>(u1 * u1), 2.0f));
+      const double b2 = static_cast<double>(anfis::bell_of_square(static_cast<float>(u2 * u2), 2.0f));
+      w[i] = b1 * b2;
+      const auto& p = kTableC.consequent[i];
+      f[i] = p[0] * x1 + p[1] * x2 + p[2];
+    }
+    const double want = (w[0] * f[0] + w[1] * f[1]) / (w[0] + w[1]);
+    ASSERT_NEAR(o.y, want, 1e-5 * std::max(1.0, std::fabs(want))) << x1 << ", " << x2;
+    ASSERT_NEAR(wbar[0], w[0] / (w[0] + w[1]), 1e-5);
+  }
+  // A table whose MF is so narrow that u^4 overflows: mu = 0 there, the
+  // other rule carries the output, and nothing is NaN.
+  anfis::Table<2, 4, 2> narrow = kTableC;
+  narrow.mf[1].a = 1.0e-12f;
+  const anfis::Model model{narrow};
+  ASSERT_TRUE(model.slope2());
+  std::array<float, 2> wbar{};
+  const anfis::Output o = model.evaluate({3.0f, 0.0f}, wbar);
+  EXPECT_TRUE(std::isfinite(o.y));
+  EXPECT_EQ(wbar[1], 0.0f);
+  expect_rel(o.y, 3.0);  // rule 1 alone: f1 = 3 + 0
+}
+
 TEST(AnfisInference, ClampsOutsideTheTrainedRange) {
   // x = (10, 2) is clamped to (3, 2): rule 1: u = 3 -> 1/10, u = 1 -> 1/2,
   // w1 = 1/20; rule 2: u = 2 -> 1/5, u = 0 -> 1, w2 = 1/5; wbar = (0.2, 0.8);

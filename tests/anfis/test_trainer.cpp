@@ -107,6 +107,34 @@ TEST(ProbeTrainHybrid, RecoversAKnownSugenoSystem) {
   EXPECT_LT(out.result.log.back().train_rmse, 0.2 * out.result.log.front().train_rmse);
 }
 
+TEST(ProbeTrainHybrid, FixedSlopeKeepsBAndStillLearns) {
+  // --fixed-slope 2: every b stays exactly 2 (the probe's fast layer 1)
+  // while a and c are trained; the known system is still recovered well, and
+  // the header says so in its command line and cost line.
+  pt::FitSpec spec;
+  spec.data = "synthetic:sugeno2x4:seed=11:n=1200";
+  spec.inputs = {"x1", "x2"};
+  spec.target = "y";
+  spec.structure.method = pt::Method::kGrid;
+  spec.structure.rules = 4;
+  spec.train.epochs = 300;
+  spec.train.patience = 300;
+  spec.train.fixed_slope = 2.0;
+  spec.name = "recover_b2";
+  const pt::FitOutcome out = pt::fit(spec, "");
+  for (const pt::BellD& b : out.result.fis.mf) EXPECT_EQ(b.b, 2.0);
+  const pt::Dataset held = sample_reference(2000, 99);
+  double sd = 0.0;
+  const double mean = held.y.mean();
+  for (Eigen::Index i = 0; i < held.rows(); ++i) sd += (held.y(i) - mean) * (held.y(i) - mean);
+  sd = std::sqrt(sd / static_cast<double>(held.rows()));
+  EXPECT_LT(pt::rmse(out.result.fis, held.x, held.y), 0.05 * sd);
+  EXPECT_LT(out.result.log.back().train_rmse, 0.5 * out.result.log.front().train_rmse) << "a and c must still move";
+  const std::string h = pt::header_text(spec, out);
+  EXPECT_NE(h.find("--fixed-slope 2"), std::string::npos);
+  EXPECT_NE(h.find("with b = 2"), std::string::npos);
+}
+
 TEST(ProbeTrainHybrid, ExactForAPlane) {
   // A plane is one linear consequent: any rule base fits it exactly.
   pt::FitSpec spec;

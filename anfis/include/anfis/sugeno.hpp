@@ -111,7 +111,9 @@ constexpr bool valid(const Table<N, M, R>& t) {
 ///   static_assert(model.valid());
 ///   anfis::Output o = model.evaluate({x1, x2});
 /// Cost per call (float ops, counted in anfis/README.md):
-///   M * (2 div + 16 mul + 17 add + 4 cmp)  +  R * (2N mul + N+2 add)  +  1 div.
+///   M * (2 div + 16 mul + 17 add + 4 cmp)  +  R * (2N mul + N+2 add)  +  1 div,
+/// and with every b == 2 (slope2(), probe-train --fixed-slope 2) layer 1 is
+///   M * (1 div + 3 mul + 2 add).
 template <std::size_t N, std::size_t M, std::size_t R>
 class Model {
  public:
@@ -121,12 +123,18 @@ class Model {
   static constexpr std::size_t kRules = R;
 
   constexpr explicit Model(const TableType& t) : t_(t), valid_(anfis::valid(t)) {
-    for (std::size_t m = 0; m < M; ++m) inv_a_[m] = valid_ ? 1.0f / t.mf[m].a : 0.0f;
+    for (std::size_t m = 0; m < M; ++m) {
+      inv_a_[m] = valid_ ? 1.0f / t.mf[m].a : 0.0f;
+      if (t.mf[m].b != 2.0f) slope2_ = false;
+    }
   }
 
   /// False if the table failed valid(): evaluate() then always returns the
   /// fallback (0 if even that is not finite) with kRejected.
   constexpr bool valid() const { return valid_; }
+  /// True when every MF has b == 2 exactly (probe-train --fixed-slope 2):
+  /// layer 1 is then mu = 1/(1 + v*v), v = u^2, with no log2/exp2.
+  constexpr bool slope2() const { return slope2_; }
   constexpr const TableType& table() const { return t_; }
 
   Output evaluate(const std::array<float, N>& x) const {
@@ -163,10 +171,23 @@ class Model {
     }
     // Layer 1: every MF once (grid partitions share MFs between rules).
     std::array<float, M> mu;
-    for (std::size_t m = 0; m < M; ++m) {
-      const Bell& b = t_.mf[m];
-      const float u = (x[b.input] - b.c) * inv_a_[m];
-      mu[m] = bell_of_square(u * u, b.b);
+    if (slope2_) {
+      // b = 2: |u|^(2b) = (u^2)^2, four basic operations and a division,
+      // exact where bell_of_square carries its ~1e-6 log2/exp2 error (tested
+      // against it). v*v overflows to +Inf only far outside the MF, where
+      // 1/(1 + Inf) = 0 is the right mu.
+      for (std::size_t m = 0; m < M; ++m) {
+        const Bell& b = t_.mf[m];
+        const float u = (x[b.input] - b.c) * inv_a_[m];
+        const float v = u * u;
+        mu[m] = 1.0f / (1.0f + v * v);
+      }
+    } else {
+      for (std::size_t m = 0; m < M; ++m) {
+        const Bell& b = t_.mf[m];
+        const float u = (x[b.input] - b.c) * inv_a_[m];
+        mu[m] = bell_of_square(u * u, b.b);
+      }
     }
     // Layers 2-5: w_i = prod mu (layer 2), f_i (eq 4.1.8/4.1.9),
     // y = sum w_i f_i / sum w_i (eq 4.1.10, 4.1.11, layer 5).
@@ -203,6 +224,7 @@ class Model {
  private:
   TableType t_;
   bool valid_;
+  bool slope2_ = true;
   std::array<float, M> inv_a_{};
 };
 

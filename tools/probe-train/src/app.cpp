@@ -87,6 +87,10 @@ void add_fit_options(CLI::App& a, FitArgs& f, bool with_out_dir) {
       ->check(CLI::Range(0.0, 1.0))
       ->default_val(dt.ridge);
   a.add_flag("--fix-premise", f.spec.train.fix_premise, "least squares only: keep the initial membership functions");
+  a.add_option("--fixed-slope", f.spec.train.fixed_slope,
+               "keep every MF's slope b at this value (a and c are still trained); 2 is the slope the probe "
+               "evaluates without log2/exp2")
+      ->check(CLI::Range(0.5, 5.0));
   a.add_option("--name", f.spec.name, "model name: C identifier, file names NAME.hpp and NAME.fis")->required();
   if (with_out_dir) a.add_option("--out-dir", f.out_dir, "folder to write NAME.hpp and NAME.fis into")->required();
   a.add_flag("--quiet", f.quiet, "no progress line per epoch");

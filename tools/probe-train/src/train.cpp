@@ -397,6 +397,9 @@ TrainResult train(const Fis& init, const Normaliser& nz, const Dataset& train_se
   TrainResult res;
   Fis cur = init;
   cur.fallback = 0.0;  // mean target in normalised units
+  if (opt.fixed_slope > 0.0) {
+    for (BellD& b : cur.mf) b.b = opt.fixed_slope;
+  }
   Fis best = cur;
   double best_val = std::numeric_limits<double>::infinity();
   double k = opt.step;
@@ -434,7 +437,7 @@ TrainResult train(const Fis& init, const Normaliser& nz, const Dataset& train_se
         const double dldb = u != 0.0 ? -one_minus * det::log(u * u) : 0.0;
         const double common = -2.0 * e * gsum[m];  // dE/d ln mu_m
         grad[3 * m + 0] += common * dlda;
-        grad[3 * m + 1] += common * dldb;
+        if (!(opt.fixed_slope > 0.0)) grad[3 * m + 1] += common * dldb;  // fixed b: no component
         grad[3 * m + 2] += common * dldc;
       }
     }
@@ -488,7 +491,7 @@ TrainResult train(const Fis& init, const Normaliser& nz, const Dataset& train_se
     for (std::size_t m = 0; m < nm; ++m) {
       BellD& b = cur.mf[m];
       b.a = std::clamp(b.a - eta * grad[3 * m + 0], opt.min_a, opt.max_a);
-      b.b = std::clamp(b.b - eta * grad[3 * m + 1], opt.min_b, opt.max_b);
+      if (!(opt.fixed_slope > 0.0)) b.b = std::clamp(b.b - eta * grad[3 * m + 1], opt.min_b, opt.max_b);
       b.c = std::clamp(b.c - eta * grad[3 * m + 2], opt.min_c, opt.max_c);
     }
   }

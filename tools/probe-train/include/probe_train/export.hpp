@@ -45,7 +45,8 @@ std::string float_literal(double v);
 struct CallCost {
   long flops = 0, divisions = 0;
 };
-CallCost call_cost(int inputs, int mfs, int rules);
+/// slope2: every b == 2, layer 1 without log2/exp2 (anfis::Model::slope2()).
+CallCost call_cost(int inputs, int mfs, int rules, bool slope2 = false);
 
 std::string header_text(const FitSpec& spec, const FitOutcome& out);
 std::string fis_text(const Fis& f);

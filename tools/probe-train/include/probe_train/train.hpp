@@ -55,6 +55,10 @@ struct TrainOptions {
   double step_decrease = 0.9;  ///< k *= this after two consecutive increase-decrease oscillations
   double ridge = 1e-8;     ///< LSE regularisation, relative to the mean diagonal of the normal matrix
   bool fix_premise = false;  ///< least squares only (no gradient step)
+  /// > 0: every MF's slope b is set to this and not trained (a and c still
+  /// are). 2 is the initial slope of both structures and the one the probe
+  /// evaluates without log2/exp2 (anfis::Model::slope2(), anfis/README.md).
+  double fixed_slope = 0.0;
   double min_a = 0.01;     ///< bounds of the premise parameters in normalised input units [0,1]
   double max_a = 2.0;
   double min_b = 0.5, max_b = 5.0;
