@@ -50,6 +50,10 @@ uint64_t mul_div(uint64_t a, uint64_t b, uint64_t c, uint64_t& rem) {
   const uint64_t mid = (ll >> 32) + (lh & 0xFFFF'FFFFu) + (hl & 0xFFFF'FFFFu);
   const uint64_t lo = (ll & 0xFFFF'FFFFu) | (mid << 32);
   const uint64_t hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
+  if (hi == 0) {  // the product fits in 64 bits (every tick of a run under ~5 years)
+    rem = lo % c;
+    return lo / c;
+  }
   uint64_t r = hi % c;
   uint64_t q = 0;
   for (int bit = 63; bit >= 0; --bit) {
