@@ -131,6 +131,12 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
   as.ratio_min_rate_dps = s_.acc_ratio_min_rate_dps;
   as.min_sin = min_sin;
   for (auto& a : acc_) a.init(as);
+  AccCorrection::Settings cs = s_.acc_correction_settings;
+  cs.d_m = s_.d_m;
+  cs.rho_a_m = s_.rho_a_m;
+  cs.dt_s = s_.dt_s;
+  if (!corr_.init(cs)) adjusted = true;
+  s_.acc_correction_settings = corr_.settings();
   return adjusted ? Status::kSettingsAdjusted : Status::kOk;
 }
 
@@ -151,7 +157,8 @@ bool OrientationCore::usable(const ImuInput& in, uint32_t& flags) const {
   return true;
 }
 
-void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix) {
+void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
+                                  const Vec3f* dyn_g) {
   UnitState& st = unit_[u];
   UnitOutput& uo = out_.unit[u];
   AzimuthOutput& mag = out_.azimuth[u == kUnitA ? idx(AzimuthSource::mag_a) : idx(AzimuthSource::mag_b)];
@@ -179,7 +186,10 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
   } else {
     const Vec3f f = vec(in.accel_g), m = vec(in.mag_mgauss), w = vec(in.gyro_dps);
-    const AttitudeFix raw = attitude_fix(f, m, s_.declination_deg, s_.limits);
+    // With a trusted acceleration correction the accelerometer's gravity is
+    // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity
+    // alone, so the rig's own motion no longer tilts or untrusts it.
+    const AttitudeFix raw = attitude_fix(dyn_g != nullptr ? f - *dyn_g : f, m, s_.declination_deg, s_.limits);
     // Gravity gate and tracker: a disturbed accelerometer gives no tilt; the
     // last good down vector is carried by this unit's gyro instead
     // (d' = d x w for a vector fixed in NED, in sensor axes).
@@ -236,7 +246,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     if (tracked) base |= kSrcDynamic;  // informational: tilt from the gyro-held gravity
     const uint32_t disturbed = (!accel_ok && !tracked && raw.inclination_valid()) ? kSrcAccelDisturbed : 0u;
     uo.field_mgauss = fix.field_mgauss;
-    uo.gravity_g = raw.gravity_g;
+    uo.gravity_g = dyn_g != nullptr ? norm(f) : raw.gravity_g;  // |f| itself (the SLF's shock indicator)
     uo.dip_deg = fix.dip_deg;
 
     // Magnetometer rig azimuth (heading of y_s).
@@ -374,13 +384,29 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   }
 
   const DualAccGeometry geo{s_.d_m, s_.rho_a_m};
-  const DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), geo);
+  DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), geo);
+  // Acceleration correction (acc_correction.hpp): trusted, its W and
+  // tangential terms replace the raw ones; untrusted below the threshold
+  // (where the raw W is accelerometer noise and bias) they are integrated
+  // too, but the sources stay invalid (kSrcBelowRateThreshold). At or above
+  // the threshold and untrusted, the raw values as before.
+  const AccCorrectionOutput& co = out_.acc_correction;
+  const bool corr_trusted = s_.acc_correction && s_.acc_correction_dual_acc && co.trusted;
+  const bool use_corr = s_.acc_correction && s_.acc_correction_dual_acc && co.features_valid && ds.valid &&
+                        (co.trusted || ds.perp_rate_dps < s_.acc_rate_threshold_dps);
+  if (use_corr) {
+    ds.centripetal_radps2 = -co.k_radps2.x;
+    ds.perp_rate_dps = co.perp_rate_dps;
+    ds.tangential_y_radps2 = co.k_radps2.y;
+    ds.tangential_z_radps2 = co.k_radps2.z;
+  }
+  d.corrected = use_corr;
   d.perp_rate_dps = ds.perp_rate_dps;
   d.centripetal_radps2 = ds.centripetal_radps2;
   d.tangential_y_radps2 = ds.tangential_y_radps2;
   d.tangential_z_radps2 = ds.tangential_z_radps2;
   if (ds.centre_inclination_valid) d.centre_inclination_deg = ds.centre_inclination_deg;
-  d.flags = ds.perp_rate_dps < s_.acc_rate_threshold_dps ? kSrcBelowRateThreshold : 0u;
+  d.flags = (ds.perp_rate_dps < s_.acc_rate_threshold_dps && !(use_corr && corr_trusted)) ? kSrcBelowRateThreshold : 0u;
   if (!ds.valid) d.flags |= kSrcBadInput;
   d.valid = flags_valid(d.flags);
 
@@ -417,12 +443,40 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   for (std::size_t i = 0; i < 3; ++i) {
     const uint32_t af = acc_[i].step(ds.perp_rate_dps, ratios[i], incl);
     uint32_t f = acc_gap_ ? kSrcGap : 0u;
-    if (af & kAccBelowThreshold) f |= kSrcBelowRateThreshold;
-    if (af & (kAccNoDirection | kAccRatioInvalid)) f |= kSrcNoRatioDirection;
+    const bool trusted_here = use_corr && corr_trusted;
+    if ((af & kAccBelowThreshold) && !trusted_here) f |= kSrcBelowRateThreshold;
+    // A trusted W below the ratio sources' minimum rate is a confident "not
+    // turning": the rate is ~0 whatever its direction, so the missing
+    // direction does not invalidate (the integrator adds ~0 either way).
+    const bool still = trusted_here && ds.perp_rate_dps < s_.acc_ratio_min_rate_dps;
+    if ((af & (kAccNoDirection | kAccRatioInvalid)) && !still) f |= kSrcNoRatioDirection;
     if (af & kAccNearVertical) f |= kSrcNearVertical;
     if (!ds.valid) f |= kSrcBadInput;
     set(*outs[i], wrap360_deg(acc_[i].azimuth_deg() + s_.declination_deg), f);
   }
+}
+
+// The correction runs before the units (their gravity gates use its a_dyn),
+// on this tick's samples and the previous tick's carried gravity (Err2/Err3).
+void OrientationCore::update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b) {
+  if (!s_.acc_correction) {
+    out_.acc_correction = AccCorrectionOutput{};
+    return;
+  }
+  AccCorrectionInput ci;
+  ci.valid_a = ok_a;
+  ci.valid_b = ok_b;
+  ci.accel_a_g = vec(a.accel_g);
+  ci.accel_b_g = vec(b.accel_g);
+  const UnitState& ua = unit_[kUnitA];
+  const UnitState& ub = unit_[kUnitB];
+  ci.rate_a_dps = ua.gyro.started() ? vec(a.gyro_dps) - ua.gyro.bias_dps() : vec(a.gyro_dps);
+  ci.rate_b_dps = ub.gyro.started() ? vec(b.gyro_dps) - ub.gyro.bias_dps() : vec(b.gyro_dps);
+  ci.up_valid = ua.have_down && ub.have_down;
+  ci.up_a = -ua.down;
+  ci.up_b = -ub.down;
+  corr_.update(ci);
+  out_.acc_correction = corr_.output();
 }
 
 bool OrientationCore::set_runtime(float d_m, float declination_deg) {
@@ -431,6 +485,8 @@ bool OrientationCore::set_runtime(float d_m, float declination_deg) {
   s_.d_m = d_m;
   s_.rho_b_m = s_.rho_a_m + d_m;
   s_.declination_deg = declination_deg;
+  s_.acc_correction_settings.d_m = d_m;
+  corr_.set_geometry(d_m, s_.rho_a_m);
   for (UnitState& u : unit_) u.gyro.set_declination(declination_deg);
   return true;
 }
@@ -441,8 +497,11 @@ void OrientationCore::update(const ImuInput& a, const ImuInput& b) {
   const bool ok_a = usable(a, fa_in);
   const bool ok_b = usable(b, fb_in);
   AttitudeFix fa, fb;
-  update_unit(kUnitA, a, ok_a, fa_in, fa);
-  update_unit(kUnitB, b, ok_b, fb_in, fb);
+  update_correction(ok_a, ok_b, a, b);
+  const AccCorrectionOutput& co = out_.acc_correction;
+  const bool corr_ok = s_.acc_correction && co.trusted;
+  update_unit(kUnitA, a, ok_a, fa_in, fa, corr_ok ? &co.dyn_a_g : nullptr);
+  update_unit(kUnitB, b, ok_b, fb_in, fb, corr_ok ? &co.dyn_b_g : nullptr);
   update_dual(ok_a, ok_b, a, b, fa, fb);
 }
 

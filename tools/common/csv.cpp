@@ -14,6 +14,7 @@ const char* const kSampleHeader =
     "b_temp_c,md_m";
 const char* const kTruthHeader =
     "t_s,azimuth_deg,inclination_deg,a_n_m,a_e_m,a_d_m,b_n_m,b_e_m,b_d_m";
+const char* const kTruthDynHeader = "a_dyn_x_g,a_dyn_y_g,a_dyn_z_g,b_dyn_x_g,b_dyn_y_g,b_dyn_z_g";
 
 namespace {
 
@@ -230,6 +231,19 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
 
 bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvError& err) {
   rows.clear();
+  // The extension columns are read only when the header names them right
+  // after the contract's columns (other extra columns stay ignored).
+  bool dyn_cols = false;
+  {
+    FileCloser hc{std::fopen(path.c_str(), "rb")};
+    std::string first;
+    if (hc.f && read_line(hc.f, first)) {
+      const std::string want = std::string(kTruthHeader) + "," + kTruthDynHeader;
+      std::string_view got = trim(first);
+      if (got.size() >= 3 && static_cast<unsigned char>(got[0]) == 0xEF) got.remove_prefix(3);
+      dyn_cols = got.substr(0, want.size()) == want && (got.size() == want.size() || got[want.size()] == ',');
+    }
+  }
   return read_rows(path, kTruthHeader, kTruthColumns, err,
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
     double v[kTruthColumns];
@@ -241,6 +255,16 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
       }
     }
     TruthRow r{v[0], v[1], v[2], {v[3], v[4], v[5]}, {v[6], v[7], v[8]}};
+    if (dyn_cols && cells.size() >= kTruthColumns + 6) {
+      double dv[6];
+      bool all = true;
+      for (size_t i = 0; i < 6; ++i) all = all && parse_number(cells[kTruthColumns + i], dv[i]);
+      if (all) {
+        r.have_dyn = true;
+        r.a_dyn_g = {dv[0], dv[1], dv[2]};
+        r.b_dyn_g = {dv[3], dv[4], dv[5]};
+      }
+    }
     if (!rows.empty() && !(r.t_s > rows.back().t_s)) {
       err.message = where(path, line_no) + "time does not increase";
       return false;
@@ -298,7 +322,7 @@ bool TruthCsvWriter::open(const std::string& path, CsvError& err) {
     err.message = path + ": cannot create: " + std::strerror(errno);
     return false;
   }
-  std::fprintf(f_, "%s\n", kTruthHeader);
+  std::fprintf(f_, "%s,%s\n", kTruthHeader, kTruthDynHeader);
   return true;
 }
 
@@ -311,6 +335,13 @@ void TruthCsvWriter::write(const TruthRow& r) {
                    r.b_ned_m[0], r.b_ned_m[1], r.b_ned_m[2]}) {
     s += ',';
     format_number(s, x);
+  }
+  // Extension columns (empty cells when unknown).
+  for (const auto* v : {&r.a_dyn_g, &r.b_dyn_g}) {
+    for (double x : *v) {
+      s += ',';
+      if (r.have_dyn) format_number(s, x);
+    }
   }
   s += '\n';
   std::fwrite(s.data(), 1, s.size(), f_);

@@ -121,7 +121,8 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
               EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick,
-              const std::vector<uint8_t>* calibration_blob, const TickObserver& observer) {
+              const std::vector<uint8_t>* calibration_blob, const TickObserver& observer,
+              const firmware::LoopSettings& loop) {
   if (!keys_match_sources()) {
     err = "internal: fusion source names differ from the probe-eval keys";
     return false;
@@ -133,6 +134,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   size_t ticks = 0;
   double first_t = 0.0, last_t = 0.0;
   PositionEval position(calibration_blob);
+  WellpathEval wellpath;
 
   auto on_tick = [&](const firmware::Tick& tick) {
     const TickEstimates e = estimates_of(tick);
@@ -162,12 +164,15 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
         inc[k].add(static_cast<double>(e.inclination_deg[k]) - truth[static_cast<size_t>(ti)].inclination_deg);
       }
     }
-    if (ti >= 0) position.add(tick, samples[static_cast<size_t>(ti)], truth[static_cast<size_t>(ti)]);
+    if (ti >= 0) {
+      position.add(tick, samples[static_cast<size_t>(ti)], truth[static_cast<size_t>(ti)]);
+      wellpath.add(tick, samples[static_cast<size_t>(ti)], truth[static_cast<size_t>(ti)]);
+    }
     if (per_tick != nullptr) per_tick->push_back(e);
     if (observer) observer(tick, ti >= 0 ? &truth[static_cast<size_t>(ti)] : nullptr);
   };
 
-  if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err, {}, calibration_blob)) return false;
+  if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err, loop, calibration_blob)) return false;
   result.ticks = ticks;
   result.duration_s = ticks > 0 ? last_t - first_t + kTickS : 0.0;
   for (size_t k = 0; k < az.size(); ++k) result.azimuth[k] = az[k].score();
@@ -177,7 +182,8 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   result.dropped_samples = dropped;
   result.overruns = result.report.timing.overruns;
   result.position = position.result();
-  result.nan_outputs = nan_outputs + position.nan_outputs();
+  result.wellpath = wellpath.finish();
+  result.nan_outputs = nan_outputs + position.nan_outputs() + result.wellpath.nan_outputs;
   return true;
 }
 
@@ -199,11 +205,8 @@ std::string to_json(const EvalResult& r) {
   j["azimuth_max_abs_deg"] = max_abs;
   j["inclination_rms_deg"] = inc_rms;
   j["position_rms_m"] = nlohmann::ordered_json::parse(position_json(r.position));
-  // The well path arrives with issue 7: null until then (contract: keys that
-  // do not apply or do not exist yet are null).
-  j["wellpath"] = nlohmann::ordered_json{
-      {"horizontal_rms_m", {{"mcm", nullptr}, {"spline", nullptr}, {"anfis", nullptr}}},
-      {"horizontal_max_m", {{"mcm", nullptr}, {"spline", nullptr}, {"anfis", nullptr}}}};
+  // Issue 7 (wellpath_eval.hpp): field runs; null keys where it does not apply.
+  j["wellpath"] = nlohmann::ordered_json::parse(wellpath_json(r.wellpath));
   j["health"] = nlohmann::ordered_json{{"crc_errors", r.crc_errors},
                                        {"dropped_samples", r.dropped_samples},
                                        {"overruns", r.overruns},
@@ -239,6 +242,7 @@ std::string to_table(const EvalResult& r) {
     }
     s += buf;
   }
+  s += wellpath_table(r.wellpath);
   std::snprintf(buf, sizeof buf,
                 "health: crc errors %llu, dropped samples %llu, overruns %llu, non-finite outputs %llu\n"
                 "calibration: %s\n",

@@ -39,9 +39,17 @@ int main(int argc, char** argv) {
                  "probe's calibration (what probe-sim's units need)");
   std::string training_dir;
   unsigned training_stride = 64;
+  bool no_acc_correction = false;
+  app.add_flag("--no-acc-correction", no_acc_correction,
+               "run the orientation sources without the dynamic-acceleration correction (the behaviour before "
+               "issue 5's correction; fusion/acc_correction.hpp)");
   app.add_option("--training-out", training_dir,
                  "append the SLF/SL-KF model inputs and teaching errors of this run to the CSVs in DIR "
                  "(scripts/train-models.sh)");
+  std::string wellpath_training_dir;
+  app.add_option("--wellpath-training-out", wellpath_training_dir,
+                 "append this field run's well-path ANFIS training rows to DIR/wellpath_*.csv "
+                 "(tools/probe-eval/include/probe_eval/wellpath_eval.hpp)");
   app.add_option("--training-stride", training_stride, "keep every Nth quiet tick in --training-out (64)")
       ->check(CLI::Range(1u, 100000u));
   scen_opt->excludes(samples_opt)->excludes(truth_opt);
@@ -102,19 +110,25 @@ int main(int argc, char** argv) {
   std::string err;
   std::vector<uint8_t> blob;
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
+  firmware::LoopSettings loop{};
+  loop.orientation.acc_correction = !no_acc_correction;
   probe_eval::TrainingExport training;
   probe_eval::TickObserver observer;
   if (!training_dir.empty()) {
     probe_eval::TrainingExport::Settings ts;
     ts.stride = training_stride;
-    if (!training.open(training_dir, ts, firmware::LoopSettings{}, err)) return fail(err);
+    if (!training.open(training_dir, ts, loop, err)) return fail(err);
     observer = [&training](const firmware::Tick& t, const probe::TruthRow* tr) { training.observe(t, tr); };
   }
   if (!probe_eval::evaluate(samples, truth, result, err, out_dir.empty() ? nullptr : &per_tick,
-                            calib == "none" ? nullptr : &blob, observer)) {
+                            calib == "none" ? nullptr : &blob, observer, loop)) {
     return fail(err);
   }
   if (!training_dir.empty() && !training.close(err)) return fail(err);
+  if (!wellpath_training_dir.empty() &&
+      !probe_eval::write_wellpath_training(wellpath_training_dir, result.wellpath, err)) {
+    return fail(err);
+  }
   if (!out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(out_dir, ec);

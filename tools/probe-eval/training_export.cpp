@@ -31,6 +31,10 @@ constexpr FileSpec kFiles[] = {
     {"slkf_r_az.csv", "innovation_deg,fused_angle_error_deg,shock_g,err_deg"},
     {"slkf_q_inc.csv", "rate_disagreement_dps,fused_rate_error_dps,shock_g,err_dps"},
     {"slkf_r_inc.csv", "innovation_deg,fused_angle_error_deg,shock_g,err_deg"},
+    // fusion::AccCorrFeature order (fusion/acc_correction.hpp), not squashed.
+    {"acc_corr_x.csv", "err1_g,err2_g,perp_rate_dps,resid_g"},
+    {"acc_corr_y.csv", "err1_g,err2_g,perp_rate_dps,resid_g"},
+    {"acc_corr_z.csv", "err1_g,err2_g,perp_rate_dps,resid_g"},
 };
 
 float circ_abs(double a, double b) {
@@ -71,6 +75,7 @@ bool TrainingExport::open(const std::string& dir, const Settings& s, const firmw
   fusion::Slf::Settings ss = loop.slf;
   ss.dt_s = loop.orientation.dt_s;
   shadow_.init(ss);
+  d_m_ = loop.orientation.d_m;
   return true;
 }
 
@@ -88,6 +93,19 @@ void TrainingExport::row(File f, const float* x, int n, float target) {
 void TrainingExport::observe(const firmware::Tick& tick, const probe::TruthRow* truth) {
   if (!tick.fused) return;
   shadow_.update(tick.orientation);
+  // Acceleration correction: independent of the SLF (scripts/train-models.sh round 1).
+  const fusion::AccCorrectionOutput& ac = tick.orientation.acc_correction;
+  if (truth != nullptr && truth->have_dyn && ac.features_valid && ac.trusted &&
+      (corr_tick_++ % s_.event_stride) == 0) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double true_diff = truth->b_dyn_g[j] - truth->a_dyn_g[j];
+      const float kg = j == 0 ? ac.k_gyro_radps2.x : (j == 1 ? ac.k_gyro_radps2.y : ac.k_gyro_radps2.z);
+      const double resid = true_diff - static_cast<double>(d_m_ * kg / fusion::kG_mps2_f);
+      const float target = static_cast<float>(std::fmax(-fusion::kResidualClip_g, std::fmin(fusion::kResidualClip_g, resid)));
+      row(static_cast<File>(kAccCorrX + static_cast<int>(j)), ac.features[j].data(),
+          static_cast<int>(fusion::kAccCorrFeatureCount), target);
+    }
+  }
   const fusion::SlfOutput& so = shadow_.output();
   if (so.azimuth_valid != tick.slf.azimuth_valid ||
       (so.azimuth_valid && so.azimuth_deg != tick.slf.azimuth_deg)) {

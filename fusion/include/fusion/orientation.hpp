@@ -33,6 +33,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "fusion/acc_correction.hpp"
 #include "fusion/attitude.hpp"
 #include "fusion/baseline_kf.hpp"
 #include "fusion/dual_acc.hpp"
@@ -112,8 +113,11 @@ struct DualAccOutput {
   float tangential_y_radps2 = 0.0f;  ///< (f_By - f_Ay) g/D
   float tangential_z_radps2 = 0.0f;  ///< (f_Bz - f_Az) g/D
   float centre_inclination_deg = 0.0f;
-  bool valid = false;                ///< both units present; W above the threshold
+  bool valid = false;                ///< both units present; W above the threshold (or corrected)
   uint32_t flags = kSrcNeedsBothUnits;
+  /// The values above come from the acceleration correction (acc_correction.hpp:
+  /// trusted this tick, or below the threshold where the raw value is noise).
+  bool corrected = false;
 };
 
 /// Per-unit extras (telemetry, borehole conventions, diagnostics).
@@ -138,6 +142,7 @@ struct OrientationOutput {
   std::array<InclinationOutput, kInclinationSourceCount> inclination{};
   KfOutput kf_a, kf_b;
   DualAccOutput dual_acc;
+  AccCorrectionOutput acc_correction;  ///< issue 5's dynamic-acceleration correction (acc_correction.hpp)
   std::array<UnitOutput, kUnitCount> unit{};
 
   const AzimuthOutput& operator[](AzimuthSource s) const { return azimuth[static_cast<std::size_t>(s)]; }
@@ -167,6 +172,25 @@ class OrientationCore {
     float acc_ratio_min_rate_dps = 1.0f;     ///< ratio source slower than this: no direction
     float acc_min_inclination_deg = 3.0f;    ///< sin(theta_y) floor for the azimuth rate
     uint32_t ratio_window_samples = 20;      ///< backward difference of the mag/gravity angles
+    /// Dynamic-acceleration correction (thesis §3.3.2, acc_correction.hpp).
+    /// On: while the correction is trusted, (1) the dual-acc sources take W
+    /// and the tangential terms from the corrected accelerations and are
+    /// valid below acc_rate_threshold_dps (at rest, W ~ 0, a missing ratio
+    /// direction no longer invalidates: the rate is zero either way); below
+    /// the threshold and untrusted they integrate the corrected (gyro-based)
+    /// values, not the noise-dominated raw ones, and stay invalid; (2) each
+    /// unit's gravity gate and pull use f - a_dyn instead of f. Off: the
+    /// behaviour before issue 5's correction (raw accelerations everywhere).
+    bool acc_correction = true;
+    /// Part (1) above, separately: OFF by default. Measured (issue 5 report):
+    /// with an accurate corrected W the integrated dual-acc azimuths are still
+    /// 37-120 deg RMS on case1 (the ratio-source split loses the rate near
+    /// vertical and on ticks without a direction), and flagging them valid
+    /// took the SLF from 1.2 to 4.8 deg RMS with the current tables. Turn on
+    /// once that split is fixed (tests/acc_correction DISABLED_ test).
+    bool acc_correction_dual_acc = false;
+    /// Geometry (d_m, rho_a_m) and dt are taken from the fields above.
+    AccCorrection::Settings acc_correction_settings{};
     // Attitude conditioning (attitude.hpp).
     AttitudeLimits limits;
     // Gravity for the tilt compensation. Each unit carries a gravity direction
@@ -234,7 +258,9 @@ class OrientationCore {
     uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
   };
   bool usable(const ImuInput& in, uint32_t& flags) const;
-  void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix);
+  void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
+                   const Vec3f* dyn_g);
+  void update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b);
   void update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b, const AttitudeFix& fa,
                    const AttitudeFix& fb);
 
@@ -242,6 +268,7 @@ class OrientationCore {
   OrientationOutput out_;
   std::array<UnitState, kUnitCount> unit_{};
   TangentialRate tangential_;
+  AccCorrection corr_;
   std::array<AccAzimuth, 3> acc_{};  // tangential, ratio_a, ratio_b
   bool acc_started_ = false;
   bool acc_gap_ = false;

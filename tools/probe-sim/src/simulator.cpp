@@ -153,6 +153,11 @@ void Simulator::step(SampleRow& row, TruthRow& truth) {
       pb += gnss_err_m_;
     }
   }
+  // Dynamic acceleration of each unit in its sensor axes, g (truth extension
+  // columns, DESIGN.md §5): the acceleration-correction teaching signal.
+  truth.have_dyn = true;
+  truth.a_dyn_g = ((1.0 / kG_mps2) * (s.R * s.unit_acc_mps2(0))).to_array();
+  truth.b_dyn_g = ((1.0 / kG_mps2) * (s.R * s.unit_acc_mps2(1))).to_array();
   truth.a_ned_m = pa.to_array();
   truth.b_ned_m = pb.to_array();
   prev_t_s_ = t;

@@ -33,11 +33,20 @@ struct TruthRow {
   double inclination_deg = 0.0;
   std::array<double, 3> a_ned_m{};
   std::array<double, 3> b_ned_m{};
+  /// Dynamic (gravity-free) acceleration of each IMU in its own sensor axes,
+  /// g: the extension columns a_dyn_x_g..b_dyn_z_g after b_d_m (the
+  /// acceleration-correction teaching signal, thesis §3.3.2). False when the
+  /// file has no such columns.
+  bool have_dyn = false;
+  std::array<double, 3> a_dyn_g{};
+  std::array<double, 3> b_dyn_g{};
 };
 
 /// The exact headers of the contract.
 extern const char* const kSampleHeader;
 extern const char* const kTruthHeader;
+/// The truth CSV's extension columns (written after kTruthHeader, read when present).
+extern const char* const kTruthDynHeader;
 
 struct CsvError {
   std::string message;  ///< one line: "FILE:LINE: reason"

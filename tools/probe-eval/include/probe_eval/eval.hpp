@@ -11,6 +11,7 @@
 #include "fw_host/run.hpp"
 #include "probe/csv.hpp"
 #include "probe_eval/position_eval.hpp"
+#include "probe_eval/wellpath_eval.hpp"
 
 namespace probe_eval {
 
@@ -49,6 +50,7 @@ struct EvalResult {
   std::array<Score, kAzimuthKeys.size()> azimuth{};
   std::array<Score, kInclinationKeys.size()> inclination{};
   PositionResult position;       ///< position_rms_m (position_eval.hpp)
+  WellpathResult wellpath;       ///< wellpath (wellpath_eval.hpp): field runs
   uint64_t crc_errors = 0;
   uint64_t dropped_samples = 0;  ///< ticks where a present unit gave no valid sample
   uint64_t overruns = 0;
@@ -70,7 +72,8 @@ bool check_truth_matches(const std::vector<probe::SampleRow>& samples,
 using TickObserver = std::function<void(const firmware::Tick&, const probe::TruthRow*)>;
 bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<probe::TruthRow>& truth,
               EvalResult& result, std::string& err, std::vector<TickEstimates>* per_tick = nullptr,
-              const std::vector<uint8_t>* calibration_blob = nullptr, const TickObserver& observer = {});
+              const std::vector<uint8_t>* calibration_blob = nullptr, const TickObserver& observer = {},
+              const firmware::LoopSettings& loop = {});
 
 /// The JSON object (one line). Non-finite numbers are written as null.
 std::string to_json(const EvalResult& r);

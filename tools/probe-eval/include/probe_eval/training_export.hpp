@@ -10,6 +10,12 @@
 // while something is happening (shock indicator above 0.02 g, a field anomaly
 // above 5 mgauss, or a magnetometer error above 5 deg), so the short disturbances
 // are not drowned by the quiet stretches and the files stay small.
+//
+// Acceleration correction (fusion/acc_correction.hpp, thesis §3.3.2): per
+// axis, the three model inputs of the tick and the teaching residual
+// (a_B - a_A)_j - D k_gyro_j / g from the truth's dynamic-acceleration
+// columns, on every event_stride-th tick where the correction is trusted
+// (the regime where its output is used), into acc_corr_{x,y,z}.csv.
 #include <cstdio>
 #include <string>
 
@@ -42,7 +48,7 @@ class TrainingExport {
  private:
   enum File : int {
     kMag, kGyro, kAccAz, kInclAcc, kInclGyro, kRateAzGyro, kRateAzAngle, kRateIncGyro, kRateIncAngle,
-    kQAz, kRAz, kQInc, kRInc, kFileCount
+    kQAz, kRAz, kQInc, kRInc, kAccCorrX, kAccCorrY, kAccCorrZ, kFileCount
   };
   void row(File f, const float* x, int n, float target);
   Settings s_;
@@ -52,6 +58,8 @@ class TrainingExport {
   bool have_prev_truth_ = false;
   double prev_truth_az_ = 0.0, prev_truth_inc_ = 0.0;
   bool diverged_ = false;
+  float d_m_ = 0.6f;              // IMU separation of the loop (the residual's D)
+  unsigned long corr_tick_ = 0;
 };
 
 }  // namespace probe_eval

@@ -1,0 +1,73 @@
+// probe-eval's "wellpath" on field65 (thesis §5.2.4, Fig 5.2.9-5.2.10) on
+// seeds 9001-9005, which trained nothing (scripts/train-models.sh trains on
+// 201-210): the two-level ANFIS beats the spline without the magnetic
+// disturbances (Fig 5.2.10's red dashed line: IMU B's stations) and is far
+// below the spline on the disturbed IMU A. A rig run keeps the keys null.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "fw_host/run.hpp"
+#include "probe_eval/eval.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+probe_eval::EvalResult run(const std::string& scenario, uint64_t seed) {
+  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
+  probe::sim::Simulator sim(sc, seed);
+  std::vector<probe::SampleRow> samples(sim.tick_count());
+  std::vector<probe::TruthRow> truth(sim.tick_count());
+  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  probe_eval::EvalResult r;
+  EXPECT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob)) << err;
+  return r;
+}
+
+TEST(WellpathField65, TwoLevelAnfisBeatsTheUndisturbedSpline) {
+  double anfis = 0.0, undisturbed = 0.0, spline = 0.0, anfis_max = 0.0, undisturbed_max = 0.0;
+  const uint64_t seeds[] = {9001, 9002, 9003, 9004, 9005};
+  for (uint64_t seed : seeds) {
+    const probe_eval::EvalResult r = run("field65", seed);
+    const probe_eval::WellpathResult& w = r.wellpath;
+    ASSERT_TRUE(w.applies);
+    EXPECT_EQ(w.stations.size(), 65u);
+    ASSERT_TRUE(w.anfis.rms_m && w.spline.rms_m && w.spline_undisturbed.rms_m && w.mcm.rms_m);
+    EXPECT_EQ(r.nan_outputs, 0u);
+    // Per seed: the magnets ruin IMU A's spline; the two-level filter is far below it.
+    EXPECT_LT(*w.anfis.rms_m, 0.25 * *w.spline.rms_m) << "seed " << seed;
+    EXPECT_LT(*w.anfis.max_m, 0.25 * *w.spline.max_m) << "seed " << seed;
+    // The magnet stations (10, 30, 50) go to IMU B.
+    ASSERT_EQ(w.anfis_weight_a.size(), w.stations.size());
+    for (size_t k : {10u, 30u, 50u}) EXPECT_LT(w.anfis_weight_a[k], 0.2f) << "seed " << seed << " station " << k;
+    anfis += *w.anfis.rms_m;
+    undisturbed += *w.spline_undisturbed.rms_m;
+    spline += *w.spline.rms_m;
+    anfis_max += *w.anfis.max_m;
+    undisturbed_max += *w.spline_undisturbed.max_m;
+  }
+  const double n = 5.0;
+  RecordProperty("anfis_rms_mean_m", std::to_string(anfis / n));
+  RecordProperty("spline_undisturbed_rms_mean_m", std::to_string(undisturbed / n));
+  RecordProperty("spline_rms_mean_m", std::to_string(spline / n));
+  // Fig 5.2.10: below the spline without the azimuth deviation.
+  EXPECT_LT(anfis / n, undisturbed / n);
+  EXPECT_LT(anfis_max / n, undisturbed_max / n);
+  EXPECT_LT(anfis / n, 0.1 * spline / n);
+}
+
+TEST(WellpathField65, RigScenarioKeepsWellpathNull) {
+  const probe_eval::EvalResult r = run("case1", 9001);
+  EXPECT_FALSE(r.wellpath.applies);
+  const std::string j = probe_eval::to_json(r);
+  EXPECT_NE(j.find("\"wellpath\":{\"horizontal_rms_m\":{\"mcm\":null,\"spline\":null,\"anfis\":null"),
+            std::string::npos)
+      << j;
+}
+
+}  // namespace
