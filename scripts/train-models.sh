@@ -16,6 +16,11 @@
 #   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202.
 # Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
 # verify1 / verify2 scenarios (the thesis's "without further training" check).
+# Well-path two-level ANFIS (thesis §5.2.2-5.2.3, manifest lines wellpath_*):
+#   field65 seeds 201-210 and anfis/training/wellpath_field_*.toml seeds
+#   201-205, exported with probe-eval --wellpath-training-out into
+#   anfis/data/wellpath_*.csv (the station angles come from the magnetometers
+#   and accelerometers, not the SLF, so the same rows come out in both rounds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build/host}"
@@ -26,12 +31,18 @@ for f in anfis/training/train_*.toml; do
   for s in 201 202; do runs+=("$f:$s"); done
 done
 
+wellpath_runs=()
+for s in 201 202 203 204 205 206 207 208 209 210; do wellpath_runs+=("field65:$s"); done
+for f in anfis/training/wellpath_field_*.toml; do
+  for s in 201 202 203 204 205; do wellpath_runs+=("$f:$s"); done
+done
+
 build_tools() {
   cmake --build "$build" --target probe-eval probe-train
 }
 
 export_data() {
-  rm -f "$data"/slf_*.csv "$data"/slkf_*.csv
+  rm -f "$data"/slf_*.csv "$data"/slkf_*.csv "$data"/acc_corr_*.csv
   mkdir -p "$data"
   for r in "${runs[@]}"; do
     "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
@@ -40,7 +51,17 @@ export_data() {
   echo "train-models: $(cat "$data"/*.csv | wc -l) rows from ${#runs[@]} runs" >&2
 }
 
-# Round 1 fits the SLF models only: the SL-KF inputs need a trained SLF
+export_wellpath_data() {
+  rm -f "$data"/wellpath_*.csv
+  mkdir -p "$data"
+  for r in "${wellpath_runs[@]}"; do
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --wellpath-training-out "$data" > /dev/null
+  done
+  echo "train-models: $(cat "$data"/wellpath_*.csv | wc -l) well-path rows from ${#wellpath_runs[@]} runs" >&2
+}
+
+# Round 1 fits the SLF models and the acceleration-correction models
+# (acc_corr_*: their inputs do not depend on the SLF): the SL-KF inputs need a trained SLF
 # (untrained, its modelled errors are constant). Round 2 fits everything on
 # data exported with round 1's SLF compiled in.
 first_manifest="$(mktemp)"
@@ -50,6 +71,7 @@ for round in 1 2; do
   echo "train-models: round $round" >&2
   build_tools
   export_data
+  export_wellpath_data
   if [ "$round" = 1 ]; then
     "$build/bin/probe-train" --regenerate --quiet --manifest "$first_manifest"
   else

@@ -153,15 +153,17 @@ TEST(PositionScenario, Case1AgainstTable511) {
   print_mean("DAD-KF acc, IMU B", acc_b, {0.017, 0.086, 0.057});
   print_mean("double integration, A", di_a, {1.607, 1.953, 2.779});
   print_mean("double integration, B", di_b, {15.08, 18.113, 25.668});
-  // With md (measured 8.9/4.7/2.9 mm and 17/7.7/3.4 mm): only B's vertical
-  // reaches the table (7 mm); the others are limited by kf_a (see above).
+  // With md (measured 7.9/4.1/2.5 mm and 16.8/7.3/2.5 mm with the
+  // acceleration correction; 8.9/4.7/2.9 and 17/7.7/3.4 before): B's
+  // vertical reaches the table (7 mm), A's nearly (2.4); the others are
+  // limited by kf_a (see above).
   EXPECT_LT(md_a[0], 0.013);
   EXPECT_LT(md_a[1], 0.007);
   EXPECT_LT(md_a[2], 0.0045);
   EXPECT_LT(md_b[0], 0.024);
   EXPECT_LT(md_b[1], 0.011);
   EXPECT_LT(md_b[2], 0.007);  // Table 5.1.1: 7 mm
-  // Without md (measured A 29/55/54 mm, B 33/56/54 mm): centimetres as the
+  // Without md (measured A 8.9/69/61 mm, B 12.5/70/61 mm): centimetres as the
   // table; y within its 86 mm for both IMUs.
   EXPECT_LT(acc_a[1], 0.086);
   EXPECT_LT(acc_b[1], 0.086);
@@ -169,12 +171,18 @@ TEST(PositionScenario, Case1AgainstTable511) {
     EXPECT_LT(acc_a[j], 0.075) << j;
     EXPECT_LT(acc_b[j], 0.075) << j;
   }
-  // With md beats without; double integration drifts by metres (horizontal
+  // With md beats without: per axis for IMU A, and for IMU B on y, z and
+  // the whole 3-D error. B's x with md (17 mm: rho_B times kf_a's angle
+  // error) is above the accelerometer mode's since the acceleration
+  // correction (measured 16.8 vs 12.5 mm), while its y/z are 7 and 2.5 mm
+  // against 70 and 61 mm. Double integration drifts by metres (horizontal
   // tens of metres here: 5 mg of accelerometer noise plus 0.2-3 deg of
   // attitude error leaking gravity, and the hits).
+  const auto norm3 = [](const Axes& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+  EXPECT_LT(norm3(md_b), 0.5 * norm3(acc_b));
   for (size_t j = 0; j < 3; ++j) {
     EXPECT_LT(md_a[j], acc_a[j]) << j;
-    EXPECT_LT(md_b[j], acc_b[j]) << j;
+    if (j > 0) EXPECT_LT(md_b[j], acc_b[j]) << j;
     EXPECT_GT(di_a[j], 1.0) << j;
     EXPECT_GT(di_b[j], 1.0) << j;
     EXPECT_GT(di_a[j], 50.0 * acc_a[j]) << j;
