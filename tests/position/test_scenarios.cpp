@@ -182,7 +182,9 @@ TEST(PositionScenario, Case1AgainstTable511) {
   EXPECT_LT(norm3(md_b), 0.5 * norm3(acc_b));
   for (size_t j = 0; j < 3; ++j) {
     EXPECT_LT(md_a[j], acc_a[j]) << j;
-    if (j > 0) EXPECT_LT(md_b[j], acc_b[j]) << j;
+    if (j > 0) {
+      EXPECT_LT(md_b[j], acc_b[j]) << j;
+    }
     EXPECT_GT(di_a[j], 1.0) << j;
     EXPECT_GT(di_b[j], 1.0) << j;
     EXPECT_GT(di_a[j], 50.0 * acc_a[j]) << j;
