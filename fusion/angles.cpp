@@ -5,27 +5,10 @@
 
 namespace fusion {
 
-bool finite(float x) {
-  // Bit test instead of std::isfinite, so it also holds under -ffinite-math-only.
-  uint32_t bits = 0;
-  std::memcpy(&bits, &x, sizeof bits);
-  return (bits & 0x7F800000u) != 0x7F800000u;
-}
+namespace detail {
 
-float wrap360_deg(float deg) {
-  // Fast paths, bit-identical to the fmod path below: nearly every angle is
-  // at most one turn out, and newlib's fmodf (a bit-by-bit remainder loop)
-  // was a large part of the M4's per-tick cost. In [360, 720) the one-turn
-  // subtraction is exact (Sterbenz: the operands are within a factor of
-  // two), as fmod is; in (-360, 0) fmod returns its
-  // input, so both paths add 360 to the same value (-360 itself is left to
-  // fmod, which gives -0).
-  if (deg >= 0.0f && deg < 360.0f) return deg;
-  if (deg > -360.0f && deg < 0.0f) {
-    const float w = deg + 360.0f;
-    return w >= 360.0f ? 0.0f : w;  // -tiny + 360 rounds to 360
-  }
-  if (deg >= 360.0f && deg < 720.0f) return deg - 360.0f;
+// The rest of wrap360_deg (angles.hpp has the in-line cases).
+float wrap360_far(float deg) {
   if (!finite(deg)) return 0.0f;
   float w = std::fmod(deg, 360.0f);
   if (w < 0.0f) w += 360.0f;
@@ -33,17 +16,7 @@ float wrap360_deg(float deg) {
   return w;
 }
 
-float wrap180_deg(float deg) {
-  const float w = wrap360_deg(deg);
-  return w > 180.0f ? w - 360.0f : w;
-}
-
-float circular_diff_deg(float a_deg, float b_deg) {
-  if (!finite(a_deg) || !finite(b_deg)) return 0.0f;
-  // Wrap both first: a - b of two huge finite angles could overflow or lose
-  // everything; two values in [0, 360) differ by less than 360 exactly.
-  return wrap180_deg(wrap360_deg(a_deg) - wrap360_deg(b_deg));
-}
+}  // namespace detail
 
 void CircularMean::reset() { *this = CircularMean{}; }
 

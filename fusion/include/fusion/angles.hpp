@@ -4,6 +4,7 @@
 //
 // All functions are total: a non-finite input gives a defined finite result
 // (documented per function) and never NaN/Inf.
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 
@@ -19,17 +20,49 @@ inline constexpr float deg_to_rad(float deg) { return deg * kRadPerDeg_f; }
 inline constexpr float rad_to_deg(float rad) { return rad * kDegPerRad_f; }
 
 /// True if x is neither NaN nor +-Inf (works with -ffast-math off and on the M4).
-bool finite(float x);
+/// A bit test instead of std::isfinite, so it also holds under
+/// -ffinite-math-only. Inline: it guards nearly every filter input, and as an
+/// out-of-line call it was 3.7 % of the host replay.
+inline bool finite(float x) {
+  const auto bits = std::bit_cast<uint32_t>(x);
+  return (bits & 0x7F800000u) != 0x7F800000u;
+}
+
+namespace detail {
+/// wrap360_deg beyond one turn either way (fmod) and non-finite input.
+float wrap360_far(float deg);
+}  // namespace detail
 
 /// Wrap to [0, 360). Exact for every finite input (fmod is exact); a tiny
 /// negative input that would round to 360 returns 0. Non-finite input: 0.
-float wrap360_deg(float deg);
+/// The common cases, at most one turn out, are inline and bit-identical to
+/// the fmod path (angles.cpp): in [360, 720) the one-turn subtraction is
+/// exact (Sterbenz: the operands are within a factor of two), as fmod is; in
+/// (-360, 0) fmod returns its input, so both paths add 360 to the same value
+/// (-360 itself is left to fmod, which gives -0).
+inline float wrap360_deg(float deg) {
+  if (deg >= 0.0f && deg < 360.0f) return deg;
+  if (deg > -360.0f && deg < 0.0f) {
+    const float w = deg + 360.0f;
+    return w >= 360.0f ? 0.0f : w;  // -tiny + 360 rounds to 360
+  }
+  if (deg >= 360.0f && deg < 720.0f) return deg - 360.0f;
+  return detail::wrap360_far(deg);
+}
 
 /// Wrap to (-180, 180]. Non-finite input: 0.
-float wrap180_deg(float deg);
+inline float wrap180_deg(float deg) {
+  const float w = wrap360_deg(deg);
+  return w > 180.0f ? w - 360.0f : w;
+}
 
 /// Circular difference a - b in (-180, 180]: 1 - 359 = +2. Non-finite: 0.
-float circular_diff_deg(float a_deg, float b_deg);
+/// Both are wrapped first: a - b of two huge finite angles could overflow or
+/// lose everything; two values in [0, 360) differ by less than 360 exactly.
+inline float circular_diff_deg(float a_deg, float b_deg) {
+  if (!finite(a_deg) || !finite(b_deg)) return 0.0f;
+  return wrap180_deg(wrap360_deg(a_deg) - wrap360_deg(b_deg));
+}
 
 /// Weighted circular mean by accumulating unit vectors (the mean direction
 /// of sum w_i (cos a_i, sin a_i)). Used by SLF (thesis §4.1.2) to average the
