@@ -57,7 +57,16 @@ void TangentialRate::reset() {
   have_prev_ = false;
 }
 
+void TangentialRate::hold(float inclination_deg) {
+  have_prev_ = false;
+  if (!holding_) held_tz_ = -wz_ / sin_ty_;
+  holding_ = true;
+  sin_ty_ = clamp_sin(inclination_deg, min_sin_, nullptr);
+  wz_ = bound(-held_tz_ * sin_ty_, kMaxRate_radps);
+}
+
 void TangentialRate::step(float ty, float tz, float inclination_deg) {
+  holding_ = false;
   if (!finite(ty) || !finite(tz)) {
     have_prev_ = false;
     return;
@@ -82,6 +91,21 @@ void TangentialRate::step(float ty, float tz, float inclination_deg) {
   prev_ay_ = ay;
   prev_az_ = az;
   have_prev_ = true;
+}
+
+void TangentialRate::constrain_magnitude(float perp_rate_dps) {
+  // Eq 4.1.3 gives |w_perp| = W without integration; the tangential terms
+  // (eq 3.3.25/3.3.26) give its direction by integration, which drifts. Keep
+  // the direction of the integrated state and take its length from W.
+  const float w = finite(perp_rate_dps) && perp_rate_dps > 0.0f ? deg_to_rad(bound(perp_rate_dps, kMaxRate_dps)) : 0.0f;
+  const float n = std::sqrt(wy_ * wy_ + wz_ * wz_);
+  if (!(w > 0.0f) || !(n > 1.0e-9f) || !finite(n)) {
+    wy_ = wz_ = 0.0f;  // at rest, or no direction yet: from rest
+    return;
+  }
+  const float k = w / n;
+  wy_ *= k;
+  wz_ *= k;
 }
 
 RatioRates TangentialRate::rates() const {
@@ -133,6 +157,10 @@ void AccAzimuth::start(float azimuth_deg, float inclination_deg) {
   azimuth_deg_ = wrap360_deg(azimuth_deg);
   inclination_deg_ = finite(inclination_deg) ? inclination_deg : 0.0f;
   prev_dz_ = prev_dy_ = 0.0f;
+  last_gz_ = last_gy_ = 0.0f;
+  direction_age_s_ = 1.0e9f;
+  filt_rz_ = filt_ry_ = 0.0f;
+  have_filt_ = false;
   have_prev_ = false;
   started_ = true;
 }
@@ -143,21 +171,91 @@ uint32_t AccAzimuth::step(float perp_rate_dps, const RatioRates& ratio, float in
   const float w = finite(perp_rate_dps) && perp_rate_dps > 0.0f ? bound(perp_rate_dps, kMaxRate_dps) : 0.0f;
   if (w < s_.threshold_dps) flags |= kAccBelowThreshold;
   bool floored = false;
-  const float s = clamp_sin(inclination_deg, s_.min_sin, &floored);
+  (void)clamp_sin(inclination_deg, s_.min_sin, &floored);
   if (floored) flags |= kAccNearVertical;
-  float dz = 0.0f, dy = 0.0f;
+  // The split uses the TRUE sine, not the floored one: with the floor, an
+  // azimuth-dominated motion below 3 deg was given W / sin(3 deg) instead of
+  // W / sin(ty) (too small), and the error went into the integral for good.
+  // Where the true split gain is beyond 1/min_sin the azimuth is declared
+  // unobservable instead (below).
+  const float s = clamp_sin(inclination_deg, 1.0e-6f, nullptr);
+  const float max_gain = 1.0f / s_.min_sin;
+  direction_age_s_ = direction_age_s_ < 1.0e9f ? direction_age_s_ + s_.dt_s : direction_age_s_;
+  float gz = 0.0f, gy = 0.0f;  // dz = gz W, dy = gy W
+  bool have_dir = false, no_az_rate = false;
   if (!ratio.valid) {
-    flags |= kAccRatioInvalid | kAccNoDirection;
+    flags |= kAccRatioInvalid;
+    // No rates this tick (a reset backward difference, a shock): the
+    // direction of the rig's motion does not jump, so the last direction
+    // splits W for up to direction_hold_s. Adding a zero rate while the arm
+    // moves (the old behaviour) loses that motion from the integral forever.
+    if (direction_age_s_ <= s_.direction_hold_s) {
+      gz = last_gz_;
+      gy = last_gy_;
+      have_dir = true;
+      flags |= kAccDirectionHeld;
+    } else {
+      flags |= kAccNoDirection;
+    }
   } else {
-    const float rz = bound(ratio.azimuth_rate_dps, kMaxRate_dps);
-    const float ry = bound(ratio.inclination_rate_dps, kMaxRate_dps);
+    float rz = bound(ratio.azimuth_rate_dps, kMaxRate_dps);
+    float ry = bound(ratio.inclination_rate_dps, kMaxRate_dps);
+    if (s_.direction_tc_s > 0.0f) {
+      if (have_filt_) {
+        const float a = s_.dt_s / (s_.direction_tc_s + s_.dt_s);
+        filt_rz_ += a * (rz - filt_rz_);
+        filt_ry_ += a * (ry - filt_ry_);
+      } else {
+        filt_rz_ = rz;
+        filt_ry_ = ry;
+        have_filt_ = true;
+      }
+      rz = filt_rz_;
+      ry = filt_ry_;
+    }
     const float perp_r = std::sqrt(ry * ry + (rz * s) * (rz * s));  // |w_perp| of the source
-    if (!(perp_r >= s_.ratio_min_rate_dps)) {
+    // The ratio source sees the azimuth turn but the arm is near vertical:
+    // the turn is (nearly) a spin about the arm, invisible to the
+    // accelerometers (|rz| / perp_r = 1/sin ty beyond 1/min_sin), whatever W.
+    if (std::fabs(rz) >= s_.ratio_min_rate_dps && std::fabs(rz) > max_gain * perp_r) {
+      flags |= kAccAzimuthUnobservable;
+    }
+    const bool inconsistent = s_.consistency_rel >= 0.0f && w > s_.consistency_abs_dps &&
+                              std::fabs(perp_r - w) > s_.consistency_rel * w + s_.consistency_abs_dps;
+    if (inconsistent && direction_age_s_ <= s_.direction_hold_s) {
+      gz = last_gz_;
+      gy = last_gy_;
+      have_dir = true;
+      flags |= kAccDirectionHeld;
+    } else if (inconsistent || !(perp_r >= s_.ratio_min_rate_dps)) {
       flags |= kAccNoDirection;
     } else {
-      const float k = w / perp_r;  // eq 4.1.4-4.1.7 in the perpendicular-rate plane
-      dz = bound(k * rz, kMaxRate_dps);
-      dy = bound(k * ry, kMaxRate_dps);
+      // eq 4.1.4-4.1.7 in the perpendicular-rate plane: k = W / perp_r.
+      gz = rz / perp_r;
+      gy = ry / perp_r;
+      // Pure inclination motion: the ratio source's azimuth rate is within
+      // its resolution of zero, and W is all inclination. Hold the azimuth
+      // rather than scale the ratio noise by W / perp_r.
+      no_az_rate = std::fabs(rz) < s_.ratio_min_rate_dps;
+      have_dir = true;
+      last_gz_ = gz;
+      last_gy_ = gy;
+      direction_age_s_ = 0.0f;
+    }
+  }
+  float dz = 0.0f, dy = 0.0f;
+  if (have_dir) {
+    dy = bound(w * gy, kMaxRate_dps);
+    if ((flags & kAccAzimuthUnobservable) || std::fabs(gz) > max_gain) {
+      // |gz| = |rz| / sqrt(ry^2 + rz^2 sin^2 ty) <= 1/sin ty: beyond 1/min_sin
+      // the azimuth part of W (theta_z' sin ty) is too small to be divided
+      // out; an azimuth turn about a vertical arm is a spin the two
+      // accelerometers do not see at all (dual_acc.hpp).
+      flags |= kAccAzimuthUnobservable;
+    } else if (no_az_rate) {
+      flags |= kAccNoAzimuthRate;
+    } else {
+      dz = bound(w * gz, kMaxRate_dps);
     }
   }
   const float dt = s_.dt_s;

@@ -78,6 +78,8 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
       finite(s.acc_rate_threshold_dps) && s.acc_rate_threshold_dps >= 0.0f);
   fix(s.acc_ratio_min_rate_dps, def.acc_ratio_min_rate_dps, positive_finite(s.acc_ratio_min_rate_dps, 1.0e4f));
   fix(s.acc_min_inclination_deg, def.acc_min_inclination_deg, positive_finite(s.acc_min_inclination_deg, 45.0f));
+  fix(s.acc_ratio_direction_tc_s, def.acc_ratio_direction_tc_s,
+      finite(s.acc_ratio_direction_tc_s) && s.acc_ratio_direction_tc_s >= 0.0f && s.acc_ratio_direction_tc_s <= 10.0f);
   fix(s.max_rate_dps, def.max_rate_dps, positive_finite(s.max_rate_dps, 1.0e6f));
   fix(s.max_accel_g, def.max_accel_g, positive_finite(s.max_accel_g, 1.0e6f));
   fix(s.max_field_mgauss, def.max_field_mgauss, positive_finite(s.max_field_mgauss, 1.0e8f));
@@ -130,7 +132,13 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
   as.threshold_dps = s_.acc_rate_threshold_dps;
   as.ratio_min_rate_dps = s_.acc_ratio_min_rate_dps;
   as.min_sin = min_sin;
-  for (auto& a : acc_) a.init(as);
+  acc_[0].init(as);  // the integrated tangential direction is smooth already: no low-pass (no lag)
+  if (s_.acc_correction && s_.acc_correction_dual_acc) {
+    as.direction_tc_s = s_.acc_ratio_direction_tc_s;
+    as.consistency_rel = 0.5f;  // |perp_r - W| > 0.5 W + 3 deg/s: disturbed magnetometer
+  }
+  acc_[1].init(as);
+  acc_[2].init(as);
   AccCorrection::Settings cs = s_.acc_correction_settings;
   cs.d_m = s_.d_m;
   cs.rho_a_m = s_.rho_a_m;
@@ -392,8 +400,11 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   // the threshold and untrusted, the raw values as before.
   const AccCorrectionOutput& co = out_.acc_correction;
   const bool corr_trusted = s_.acc_correction && s_.acc_correction_dual_acc && co.trusted;
-  const bool use_corr = s_.acc_correction && s_.acc_correction_dual_acc && co.features_valid && ds.valid &&
-                        (co.trusted || ds.perp_rate_dps < s_.acc_rate_threshold_dps);
+  // Untrusted means the accelerometers disagree with the kinematics (shock
+  // ringing, settling): a raw W above the threshold is then the shock (case1:
+  // 200-240 deg/s for 20 deg/s of rotation), so the corrected (kinematic)
+  // values are taken at any W; the sources stay invalid on those ticks.
+  const bool use_corr = s_.acc_correction && s_.acc_correction_dual_acc && co.features_valid && ds.valid;
   if (use_corr) {
     ds.centripetal_radps2 = -co.k_radps2.x;
     ds.perp_rate_dps = co.perp_rate_dps;
@@ -413,6 +424,21 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   // sin(theta_y) for the split: the centre's gravity inclination, else IMU A's.
   float incl = ds.centre_inclination_valid ? ds.centre_inclination_deg
                                            : (fa.inclination_valid() ? fa.rig_inclination_deg : fb.rig_inclination_deg);
+  // With the correction on: the units' carried-gravity inclinations instead
+  // (gyro-propagated, pulled to f - a_dyn). f_c is free of rotational
+  // acceleration only while both accelerometers are clean: a hammer hit
+  // rings differently at the two units, and f_c amplifies that
+  // (1 + rho_A/D = 1.67 times IMU A's): 60-100 deg inclination jumps on case1.
+  const bool dacc = s_.acc_correction && s_.acc_correction_dual_acc;
+  if (dacc) {
+    const InclinationOutput& ia = out_.inclination[kUnitA];
+    const InclinationOutput& ib = out_.inclination[kUnitB];
+    const bool va = finite(ia.inclination_deg) && !(ia.flags & (kSrcUnitMissing | kSrcBadInput | kSrcNoGravity));
+    const bool vb = finite(ib.inclination_deg) && !(ib.flags & (kSrcUnitMissing | kSrcBadInput | kSrcNoGravity));
+    if (va && vb) incl = 0.5f * (ia.inclination_deg + ib.inclination_deg);
+    else if (va) incl = ia.inclination_deg;
+    else if (vb) incl = ib.inclination_deg;
+  }
   if (!finite(incl)) incl = 0.0f;
 
   if (!acc_started_) {
@@ -430,6 +456,21 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   const bool centre_ok = ds.centre_inclination_valid &&
                          std::fabs(norm(ds.centre_accel_g) - 1.0f) <= s_.accel_gate_g;
   for (std::size_t u = 0; u < kUnitCount; ++u) {
+    if (dacc) {
+      // The unit's own magnetometer azimuth and inclination outputs: tilt by
+      // the carried gravity (smooth, still right through a shock), not by the
+      // tick's f_c, whose accelerometer noise (x1.67) made the 20-tick rates
+      // +-30 deg/s of noise on a 20 deg/s rig motion: the split direction
+      // was random. The declination is a constant offset: no rate.
+      const AzimuthOutput& m = out_.azimuth[u == kUnitA ? idx(AzimuthSource::mag_a) : idx(AzimuthSource::mag_b)];
+      const InclinationOutput& in = out_.inclination[u];
+      if (m.valid && in.valid) {
+        unit_[u].angle_rate.push(m.azimuth_deg, in.inclination_deg);
+      } else {
+        unit_[u].angle_rate.reset();
+      }
+      continue;
+    }
     const AttitudeFix fc = attitude_fix(ds.centre_accel_g, vec(u == kUnitA ? a.mag_mgauss : b.mag_mgauss), 0.0f, s_.limits);
     if (centre_ok && fc.rig_azimuth_valid()) {
       unit_[u].angle_rate.push(fc.rig_azimuth_deg, fc.rig_inclination_deg);
@@ -437,13 +478,21 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
       unit_[u].angle_rate.reset();
     }
   }
-  tangential_.step(ds.tangential_y_radps2, ds.tangential_z_radps2, incl);
+  const bool trusted_here = use_corr && corr_trusted;
+  if (dacc && !trusted_here) {
+    // Untrusted (shock, settling) the tangential terms are ringing, not
+    // rotation: integrating them left case1's state at 130 deg/s for good.
+    // Hold the state; the direction resumes from it when trusted again.
+    tangential_.hold(incl);
+  } else {
+    tangential_.step(ds.tangential_y_radps2, ds.tangential_z_radps2, incl);
+    if (trusted_here) tangential_.constrain_magnitude(ds.perp_rate_dps);
+  }
   const RatioRates ratios[3] = {tangential_.rates(), unit_[kUnitA].angle_rate.rates(),
                                 unit_[kUnitB].angle_rate.rates()};
   for (std::size_t i = 0; i < 3; ++i) {
     const uint32_t af = acc_[i].step(ds.perp_rate_dps, ratios[i], incl);
     uint32_t f = acc_gap_ ? kSrcGap : 0u;
-    const bool trusted_here = use_corr && corr_trusted;
     if ((af & kAccBelowThreshold) && !trusted_here) f |= kSrcBelowRateThreshold;
     // A trusted W below the ratio sources' minimum rate is a confident "not
     // turning": the rate is ~0 whatever its direction, so the missing
@@ -451,9 +500,12 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
     const bool still = trusted_here && ds.perp_rate_dps < s_.acc_ratio_min_rate_dps;
     if ((af & (kAccNoDirection | kAccRatioInvalid)) && !still) f |= kSrcNoRatioDirection;
     if (af & kAccNearVertical) f |= kSrcNearVertical;
+    if (af & kAccAzimuthUnobservable) f |= kSrcAzimuthUnobservable | kSrcHeld;
+    if (af & kAccNoAzimuthRate) f |= kSrcNoAzimuthRate;
     if (!ds.valid) f |= kSrcBadInput;
     set(*outs[i], wrap360_deg(acc_[i].azimuth_deg() + s_.declination_deg), f);
   }
+
 }
 
 // The correction runs before the units (their gravity gates use its a_dyn),

@@ -51,6 +51,23 @@
 //   the rig (either IMU's own gravity inclination is tilted by rho u'').
 // * A source's direction is undefined (rates 0, flag kAccNoDirection) when its
 //   perpendicular rate is below ratio_min_rate_dps (a 0/0 guard, 1 deg/s).
+// * The split with the corrected accelerations (issue 5; measured in the
+//   issue 5 report, case1/verify1 seeds 9001-9005). W was right; the
+//   azimuth was lost in the split:
+//   - the floored sine: the split now uses the true sin(ty); where the gain
+//     |theta_z'_r| / perp_r (<= 1/sin ty) exceeds 1/min_sin the azimuth is
+//     not observable (a spin about a near-vertical arm): held, flagged
+//     kAccAzimuthUnobservable, never divided out;
+//   - ticks without ratio rates added 0 while the arm moved: the last
+//     direction is reused for direction_hold_s (kAccDirectionHeld);
+//   - noisy ratio rates shrink the split (E[cos] of a noisy direction):
+//     low-passed over direction_tc_s, and a source whose own perpendicular
+//     rate disagrees with W (consistency_*) gives no direction that tick;
+//   - pure inclination motion (|theta_z'_r| below ratio_min_rate_dps): the
+//     azimuth is held, kAccNoAzimuthRate, not fed W times the ratio noise;
+//   - the tangential state: |w| constrained to W (constrain_magnitude) and,
+//     on untrusted ticks, the rig rates held (hold), not the shock ringing
+//     integrated.
 // * Weak signal: below threshold_dps (140 deg/s, Kionix via the thesis §3.3)
 //   the centripetal term is weak against accelerometer noise; the source still
 //   integrates the RAW rate (issue 5 adds the ANFIS corrections) but is not
@@ -86,6 +103,17 @@ inline constexpr uint32_t kAccNoDirection = 1u << 0;     ///< ratio source not m
 inline constexpr uint32_t kAccBelowThreshold = 1u << 1;  ///< W < threshold: weak signal
 inline constexpr uint32_t kAccNearVertical = 1u << 2;    ///< sin(ty) below the floor: azimuth rate ill-conditioned
 inline constexpr uint32_t kAccRatioInvalid = 1u << 3;    ///< the ratio source has no rates this tick
+/// The ratio source had no rates this tick; its last direction (at most
+/// Settings::direction_hold_s old) split W instead. Informational.
+inline constexpr uint32_t kAccDirectionHeld = 1u << 4;
+/// The azimuth rate is not observable from the accelerations: the split would
+/// divide W by sin(ty) below the floor (arm near vertical, azimuth-dominated
+/// motion). Azimuth held (rate 0); the inclination rate is still integrated.
+inline constexpr uint32_t kAccAzimuthUnobservable = 1u << 5;
+/// The ratio source's azimuth rate is below ratio_min_rate_dps while it moves
+/// (pure inclination motion): the azimuth is held, not fed the ratio noise.
+/// Informational: a held azimuth is the right value then.
+inline constexpr uint32_t kAccNoAzimuthRate = 1u << 6;
 
 /// Rates the ratio factors come from (rig angle rates, deg/s).
 struct RatioRates {
@@ -100,7 +128,17 @@ class TangentialRate {
   void init(float dt_s, float min_sin);
   void reset();  ///< back to rest (w = 0)
   void mark_gap() { have_prev_ = false; }
+  /// An untrusted tick (shock, settling): no integration. The RIG rates
+  /// (theta_z', theta_y') are held, not (w_y, w_z): w_z = -theta_z' sin ty
+  /// turns with the inclination, and a held w_z would resume as a wrong
+  /// direction that the integration never corrects (an integration constant).
+  void hold(float inclination_deg);
   void step(float tangential_y_radps2, float tangential_z_radps2, float inclination_deg);
+  /// Magnitude constraint from the centripetal term: |(w_y, w_z)| = W (eq 4.1.3).
+  /// The integrated tangential accelerations keep only the DIRECTION, so their
+  /// drift cannot grow without bound; at rest (W ~ 0) the state returns to 0.
+  /// Call after step() with a trusted (corrected) W only.
+  void constrain_magnitude(float perp_rate_dps);
   RatioRates rates() const;  ///< theta_z'_r = -w_z / sin ty (floored), theta_y'_r = w_y
   float w_y_radps() const { return wy_; }
   float w_z_radps() const { return wz_; }
@@ -109,7 +147,8 @@ class TangentialRate {
   float dt_s_ = 1.0f / 204.8f, min_sin_ = 0.05f;
   float wy_ = 0.0f, wz_ = 0.0f, sin_ty_ = 1.0f;
   float prev_ay_ = 0.0f, prev_az_ = 0.0f;
-  bool have_prev_ = false;
+  float held_tz_ = 0.0f;  // rig azimuth rate held through untrusted ticks (rad/s)
+  bool have_prev_ = false, holding_ = false;
 };
 
 /// Ratio sources 2/3: rig rates of one IMU's magnetometer azimuth and gravity
@@ -137,10 +176,30 @@ class AccAzimuth {
     float threshold_dps = 140.0f;
     float ratio_min_rate_dps = 1.0f;
     float min_sin = 0.05233596f;  ///< sin(3 deg)
+    /// Ticks without ratio rates (shock, a reset backward difference) reuse
+    /// the last direction for at most this long: the rig's direction of
+    /// motion changes slowly, a zero rate while the arm moves is always wrong.
+    float direction_hold_s = 0.5f;
+    /// First-order low-pass of the ratio rates before the split (0: none).
+    /// The magnetometer+gravity rates carry ~10 deg/s of noise on a
+    /// 20 deg/s rig motion: a split by the raw direction shrinks and flips
+    /// the azimuth rate (E[cos] of a noisy angle), a bias the integral keeps.
+    float direction_tc_s = 0.0f;
+    /// A ratio source whose own perpendicular rate disagrees with W by more
+    /// than consistency_rel W + consistency_abs_dps (W above the latter) gives
+    /// no direction this tick (the held one is used): both measure |w_perp|,
+    /// so a disagreement is a disturbed magnetometer, not motion. <0: off.
+    float consistency_rel = -1.0f;
+    float consistency_abs_dps = 3.0f;
   };
   void init(const Settings& settings);
   void start(float azimuth_deg, float inclination_deg);
-  void mark_gap() { have_prev_ = false; }
+  /// Missed ticks: no trapezoid across the gap, and no held direction (its age is unknown).
+  void mark_gap() {
+    have_prev_ = false;
+    direction_age_s_ = 1.0e9f;
+    have_filt_ = false;
+  }
   /// One tick; returns AccFlag bits. Integrates theta_z, theta_y by the trapezoid.
   uint32_t step(float perp_rate_dps, const RatioRates& ratio, float inclination_deg);
   bool started() const { return started_; }
@@ -153,6 +212,10 @@ class AccAzimuth {
   Settings s_;
   float azimuth_deg_ = 0.0f, inclination_deg_ = 0.0f;
   float prev_dz_ = 0.0f, prev_dy_ = 0.0f;
+  float last_gz_ = 0.0f, last_gy_ = 0.0f;  // last split gains rz/perp_r, ry/perp_r
+  float direction_age_s_ = 1.0e9f;         // since the last ratio direction
+  float filt_rz_ = 0.0f, filt_ry_ = 0.0f;   // low-passed ratio rates (direction_tc_s)
+  bool have_filt_ = false;
   bool have_prev_ = false, started_ = false;
 };
 

@@ -80,7 +80,10 @@ inline constexpr uint32_t kSrcGap = 1u << 12;               ///< info, sticky: a
 inline constexpr uint32_t kSrcDynamic = 1u << 13;           ///< info: tilt from the gyro-propagated gravity (accelerometer disturbed)
 inline constexpr uint32_t kSrcKfFloored = 1u << 14;         ///< info: a KF Q or R variance was floored
 inline constexpr uint32_t kSrcAccelDisturbed = 1u << 15;    ///< | |f| - 1 g | > accel_gate_g and no gyro-held gravity
-inline constexpr uint32_t kSrcInformational = kSrcNearVertical | kSrcGap | kSrcDynamic | kSrcKfFloored;
+inline constexpr uint32_t kSrcAzimuthUnobservable = 1u << 16; ///< dual-acc: azimuth rate not observable from the accelerations (arm near vertical): held
+inline constexpr uint32_t kSrcNoAzimuthRate = 1u << 17;     ///< info: dual-acc: pure inclination motion, azimuth held (right value)
+inline constexpr uint32_t kSrcInformational =
+    kSrcNearVertical | kSrcGap | kSrcDynamic | kSrcKfFloored | kSrcNoAzimuthRate;
 inline constexpr bool flags_valid(uint32_t flags) { return (flags & ~kSrcInformational) == 0; }
 
 struct AzimuthOutput {
@@ -172,6 +175,9 @@ class OrientationCore {
     float acc_ratio_min_rate_dps = 1.0f;     ///< ratio source slower than this: no direction
     float acc_min_inclination_deg = 3.0f;    ///< sin(theta_y) floor for the azimuth rate
     uint32_t ratio_window_samples = 20;      ///< backward difference of the mag/gravity angles
+    /// With acc_correction_dual_acc: low-pass time constant of the mag/gravity
+    /// ratio rates before the split (AccAzimuth::Settings::direction_tc_s).
+    float acc_ratio_direction_tc_s = 0.25f;
     /// Dynamic-acceleration correction (thesis §3.3.2, acc_correction.hpp).
     /// On: while the correction is trusted, (1) the dual-acc sources take W
     /// and the tangential terms from the corrected accelerations and are
@@ -182,12 +188,14 @@ class OrientationCore {
     /// unit's gravity gate and pull use f - a_dyn instead of f. Off: the
     /// behaviour before issue 5's correction (raw accelerations everywhere).
     bool acc_correction = true;
-    /// Part (1) above, separately: OFF by default. Measured (issue 5 report):
-    /// with an accurate corrected W the integrated dual-acc azimuths are still
-    /// 37-120 deg RMS on case1 (the ratio-source split loses the rate near
-    /// vertical and on ticks without a direction), and flagging them valid
-    /// took the SLF from 1.2 to 4.8 deg RMS with the current tables. Turn on
-    /// once that split is fixed (tests/acc_correction DISABLED_ test).
+    /// Part (1) above, separately: OFF by default. With the split fixed
+    /// (dual_acc.hpp) acc_ratio_a is 3 deg RMS on case1, 1 deg on verify1
+    /// (seeds 9001-9005), but acc_ratio_b (magnet-disturbed direction) is
+    /// 18/6 deg and acc_tangential 31/4 deg, and with the current SLF tables
+    /// (trained on the old, never-valid sources) the SLF gets worse (case1
+    /// 1.15 -> 2.12 deg). Flip only after a retrain shows no regression.
+    /// On, it also takes the split's inclination and the ratio sources'
+    /// angles from the units' carried gravity instead of f_c.
     bool acc_correction_dual_acc = false;
     /// Geometry (d_m, rho_a_m) and dt are taken from the fields above.
     AccCorrection::Settings acc_correction_settings{};
