@@ -304,6 +304,9 @@ DadKf::Status DadKf::init(const Settings& settings) {
   }
   rho_a_est_.init(ra);
   rho_b_est_.init(rb);
+  // DualAccRadius never forgets; RadiusEstimator does with memory > 0.
+  const bool dual = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kDualAcc;
+  constant_radius_ = dual || ra.memory == 0.0f;
   dual_.init(s_.rho_a_m, s_.d_m, s_.acc_dual_min_info, s_.rho_max_m);
   return adjusted ? Status::kSettingsAdjusted : Status::kOk;
 }
@@ -313,6 +316,9 @@ void DadKf::start(const DadKfInput& in) {
   const Vec3f pa = s_.rho_a_m * u, pb = s_.rho_b_m * u;  // eq 5.1.13 x_c
   polar_a_.reset(pa);
   polar_b_.reset(pb);
+  xc_a_ = pa;
+  xc_b_ = pb;
+  u0_ = u;
   x_.setZero();
   const float pav[3] = {pa.x, pa.y, pa.z}, pbv[3] = {pb.x, pb.y, pb.z};
   for (int j = 0; j < 3; ++j) {
@@ -406,9 +412,17 @@ void DadKf::update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb
       const float w2_acc = -(ax_b - ax_a) / s_.d_m;
       const float noise = 2.0f * s_.accel_sigma_mps2 / s_.d_m;
       if (std::fabs(w2_acc - w2) > s_.acc_rate_consistency * w2 + noise) return;  // a hit, not a rotation
-      // The along-arm (gravity removed) and the y_s components (no gravity
-      // on the rig: y_s is horizontal) of the rotational accelerations.
-      dual_.add(ax_a, ax_b);
+      // Eq 5.1.9 on the y_s components only: y_s is horizontal on the rig,
+      // so f_y carries no gravity and a_yA / a_yB = rho / (rho + D) holds
+      // with no attitude in it. The along-arm components are not used: each
+      // needs gravity removed with the fused inclination (g0 cos ty), and
+      // the error of that (SL-KF: 0.1-0.4 deg during the rotations, i.e.
+      // 0.02-0.07 m/s^2 at the horizontal) is as large as the centripetal
+      // signal itself (rho_A w^2 ~ 0.02 m/s^2 at 11 deg/s); it is common to
+      // both units, pulls k = a_A/a_B towards 1 and the radius up (case1
+      // with SL-KF angles: dadkf_acc y/z 0.13 m with them, 0.043 m without;
+      // issue 7). The gate above uses the along-arm DIFFERENCE, in which
+      // gravity cancels.
       dual_.add(kG_mps2_f * fa.y, kG_mps2_f * fb.y);
       break;
     }
@@ -475,8 +489,23 @@ void DadKf::update(const DadKfInput& in) {
   float rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.d_m;
   if (!have_a || (own_b && !rho_b_est_.estimated())) out_.flags |= kDadRadiusPrior;
   if (!have_a && !own_b) rho_b = s_.rho_b_m;
-  polar_a_.add(polar_displacement(rho_a, u_prev_, u));
-  polar_b_.add(polar_displacement(rho_b, u_prev_, u));
+  // Eq 5.1.13-5.1.15 with one radius telescope to x_c + rho (u_t - u_0).
+  // When the radius model is one constant for the run (no forgetting: the
+  // rig), the whole sweep is scaled by the current, best estimate. Summing
+  // rho_t (u_t - u_t-1) instead integrates the estimate's history: the
+  // first rotation stays at the early radius, the way back at the later
+  // one, and their difference (3 mm on case1) stays in the position of
+  // both IMUs for the rest of the run (issue 7). With forgetting the radius
+  // is meant to vary along the track (a sequence of arcs, §5.1.1) and the
+  // literal sum is kept. Cost: the same few flops as the sum.
+  if (constant_radius_) {
+    const Vec3f sweep = u - u0_;
+    polar_a_.reset(xc_a_ + rho_a * sweep);
+    polar_b_.reset(xc_b_ + rho_b * sweep);
+  } else {
+    polar_a_.add(polar_displacement(rho_a, u_prev_, u));
+    polar_b_.add(polar_displacement(rho_b, u_prev_, u));
+  }
   const Vec3f za = polar_a_.value(), zb = polar_b_.value();
 
   // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
@@ -531,6 +560,8 @@ void DadKf::update(const DadKfInput& in) {
     start(restart);
     polar_a_.reset(keep_a);
     polar_b_.reset(keep_b);
+    xc_a_ = keep_a;
+    xc_b_ = keep_b;
     const float ka[3] = {keep_a.x, keep_a.y, keep_a.z}, kb[3] = {keep_b.x, keep_b.y, keep_b.z};
     for (int j = 0; j < 3; ++j) {
       x_(dad::kPaN + j) = ka[j];

@@ -56,20 +56,22 @@ ChainRun run(const std::string& scenario, uint64_t seed, double stretch_m_per_km
   probe_eval::TickObserver obs;
   if (diag != nullptr) {
     std::fprintf(diag,
-                 "t_s,azi_true,inc_true,azi_kf,inc_kf,ta_n,ta_e,ta_d,tb_n,tb_e,tb_d,md_a_n,md_a_e,md_a_d,md_b_n,"
+                 "t_s,azi_true,inc_true,azi_fed,inc_fed,ta_n,ta_e,ta_d,tb_n,tb_e,tb_d,md_a_n,md_a_e,md_a_d,md_b_n,"
                  "md_b_e,md_b_d,pol_a_n,pol_a_e,pol_a_d,acc_a_n,acc_a_e,acc_a_d,acc_b_n,acc_b_e,acc_b_d,"
                  "rho_md,rho_acc,flags_md,flags_acc,eproc_n,eproc_e,eproc_d,qa\n");
     obs = [&](const firmware::Tick& tick, const probe::TruthRow* tr) {
       if (tr == nullptr) return;
       const size_t i = static_cast<size_t>(tr - truth.data());
       mirror.add(tick, samples[i], *tr);
+      const float no_gyro[3] = {0.0f, 0.0f, 0.0f};
+      const probe_eval::PositionAngles fed = probe_eval::position_angles(tick, no_gyro);
       const auto& m = mirror.dadkf_md().output();
       const auto& a = mirror.dadkf_acc().output();
       std::fprintf(diag,
                    "%.4f,%.3f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,"
                    "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%u,%u,%.6f,%.6f,%.6f,%.4g\n",
-                   tr->t_s, tr->azimuth_deg, tr->inclination_deg, double(tick.orientation.kf_a.azimuth_deg),
-                   double(tick.orientation.kf_a.inclination_deg), tr->a_ned_m[0], tr->a_ned_m[1], tr->a_ned_m[2],
+                   tr->t_s, tr->azimuth_deg, tr->inclination_deg, double(fed.azimuth_deg),
+                   double(fed.inclination_deg), tr->a_ned_m[0], tr->a_ned_m[1], tr->a_ned_m[2],
                    tr->b_ned_m[0], tr->b_ned_m[1], tr->b_ned_m[2], double(m.pos_a_ned_m[0]),
                    double(m.pos_a_ned_m[1]), double(m.pos_a_ned_m[2]), double(m.pos_b_ned_m[0]),
                    double(m.pos_b_ned_m[1]), double(m.pos_b_ned_m[2]), double(m.polar_a_ned_m[0]),
@@ -134,10 +136,17 @@ void print_mean(const char* what, const Axes& m, const Axes& thesis) {
 }
 
 // Everything below: means over seeds 9001-9005 of the per-run RMS.
-// The fused angle fed to the position filters is kf_a today
-// (probe_eval::position_angles); its azimuth error after the hammer hits
-// (3 deg for seconds, ~0.65 deg for the rest of the run) is what limits the
-// md-mode errors to millimetres-to-centimetres: rho_A * 1 deg = 7 mm.
+// The fused angle fed to the position filters is the reported attitude
+// (probe_eval::position_angles: the SL-KF, kf_a until it has started), as
+// the firmware loop feeds its DAD-KF. The polar measurement is rho u(angles),
+// so the md-mode errors are rho times the angle errors (rho_A * 1 deg = 7 mm):
+// the SL-KF's 1 deg during rotation 1 (hits, magnet) and its inclination's
+// +0.16..0.33 deg at the vertical rests (a magnitude from noisy f_y, f_z is
+// biased up; it shows as north at the vertical) are what is left.
+// Before issue 7 (kf_a, the polar sum integrating the radius history, eq
+// 5.1.9 with the along-arm components): case1 md A 7.9/4.1/2.5 mm, B
+// 16.8/7.3/2.5 mm, acc A 8.9/69/61 mm, B 12.5/70/61 mm; case2 md A
+// 18/14/11 mm, B 42/24/11 mm.
 // AccurateAnglesMeetTable511 shows the filter meets the table with accurate
 // angles, the condition the thesis states for it.
 
@@ -153,38 +162,34 @@ TEST(PositionScenario, Case1AgainstTable511) {
   print_mean("DAD-KF acc, IMU B", acc_b, {0.017, 0.086, 0.057});
   print_mean("double integration, A", di_a, {1.607, 1.953, 2.779});
   print_mean("double integration, B", di_b, {15.08, 18.113, 25.668});
-  // With md (measured 7.9/4.1/2.5 mm and 16.8/7.3/2.5 mm with the
-  // acceleration correction; 8.9/4.7/2.9 and 17/7.7/3.4 before): B's
-  // vertical reaches the table (7 mm), A's nearly (2.4); the others are
-  // limited by kf_a (see above).
-  EXPECT_LT(md_a[0], 0.013);
-  EXPECT_LT(md_a[1], 0.007);
-  EXPECT_LT(md_a[2], 0.0045);
-  EXPECT_LT(md_b[0], 0.024);
-  EXPECT_LT(md_b[1], 0.011);
-  EXPECT_LT(md_b[2], 0.007);  // Table 5.1.1: 7 mm
-  // Without md (measured A 8.9/69/61 mm, B 12.5/70/61 mm): centimetres as the
-  // table; y within its 86 mm for both IMUs.
-  EXPECT_LT(acc_a[1], 0.086);
-  EXPECT_LT(acc_b[1], 0.086);
-  for (size_t j = 0; j < 3; ++j) {
-    EXPECT_LT(acc_a[j], 0.075) << j;
-    EXPECT_LT(acc_b[j], 0.075) << j;
+  // With md, measured twice while fusion/orientation.cpp and dual_acc.cpp
+  // were being changed (issue 7, 2026-12-13): A 2.9/2.1/1.7 mm, B
+  // 6.5/3.6/2.0 mm, then A 3.4/0.6/0.7 mm, B 7.8/2.5/1.9 mm (per seed A x
+  // 3.3-3.5 mm). Within Table 5.1.1 on every axis but A's x (3 mm; A's y
+  // in the first measurement): that is the SL-KF's inclination at the
+  // vertical rests (see above). Bounds hold both measurements.
+  EXPECT_LT(md_a[0], 0.004);
+  EXPECT_LT(md_a[1], 0.0028);
+  EXPECT_LT(md_a[2], 0.0024);  // Table 5.1.1: 2.4 mm
+  EXPECT_LT(md_b[0], 0.009);   // Table 5.1.1: 8 mm
+  EXPECT_LT(md_b[1], 0.0045);
+  EXPECT_LT(md_b[2], 0.003);
+  // Without md (measured A 10/43/41 mm, B 11/44/42 mm; per seed y 28-61 mm):
+  // within the table on every axis (A 19/86/55, B 17/86/57 mm).
+  EXPECT_LT(acc_a[0], 0.019);
+  EXPECT_LT(acc_b[0], 0.017);
+  for (size_t j = 1; j < 3; ++j) {
+    EXPECT_LT(acc_a[j], 0.055) << j;
+    EXPECT_LT(acc_b[j], 0.057) << j;
   }
-  // With md beats without: per axis for IMU A, and for IMU B on y, z and
-  // the whole 3-D error. B's x with md (17 mm: rho_B times kf_a's angle
-  // error) is above the accelerometer mode's since the acceleration
-  // correction (measured 16.8 vs 12.5 mm), while its y/z are 7 and 2.5 mm
-  // against 70 and 61 mm. Double integration drifts by metres (horizontal
-  // tens of metres here: 5 mg of accelerometer noise plus 0.2-3 deg of
-  // attitude error leaking gravity, and the hits).
+  // With md beats without, per axis for both IMUs. Double integration
+  // drifts by metres (horizontal tens of metres here: 5 mg of accelerometer
+  // noise plus the attitude error leaking gravity, and the hits).
   const auto norm3 = [](const Axes& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
   EXPECT_LT(norm3(md_b), 0.5 * norm3(acc_b));
   for (size_t j = 0; j < 3; ++j) {
     EXPECT_LT(md_a[j], acc_a[j]) << j;
-    if (j > 0) {
-      EXPECT_LT(md_b[j], acc_b[j]) << j;
-    }
+    EXPECT_LT(md_b[j], acc_b[j]) << j;
     EXPECT_GT(di_a[j], 1.0) << j;
     EXPECT_GT(di_b[j], 1.0) << j;
     EXPECT_GT(di_a[j], 50.0 * acc_a[j]) << j;
@@ -203,23 +208,25 @@ TEST(PositionScenario, Case2AgainstTable512) {
   std::printf("  DAD-KF acc, IMU B        n %.4f e %.4f d %.4f m\n", acc_b[0], acc_b[1], acc_b[2]);
   std::printf("  double integration, A    n %.2f e %.2f d %.2f m\n", di_a[0], di_a[1], di_a[2]);
   std::printf("  double integration, B    n %.2f e %.2f d %.2f m\n", di_b[0], di_b[1], di_b[2]);
-  // Measured A 19/14/11 mm, B 42/23/12 mm against 7/6.5/2.4 and 17/16/7 mm:
-  // case2's magnet sits 0.32 m from IMU A, so kf_a (A's magnetometer) is
-  // disturbed too, as the thesis's "orientation angles are incorrect".
-  EXPECT_LT(md_a[0], 0.028);
-  EXPECT_LT(md_a[1], 0.021);
-  EXPECT_LT(md_a[2], 0.016);
-  EXPECT_LT(md_b[0], 0.060);
-  EXPECT_LT(md_b[1], 0.034);
-  EXPECT_LT(md_b[2], 0.016);
-  // Case 2's errors are larger than case 1's, as in Table 5.1.2.
-  const Collected c1 = collect("case1");
-  const Axes md_a1 = mean_axes(c1.md_a);
-  EXPECT_GT(md_a[0], md_a1[0]);
-  EXPECT_GT(md_a[1], md_a1[1]);
+  // Measured A 4.2/4.2/3.4 mm, B 10.0/6.9/3.4 mm, then (orientation
+  // changes in flight, see case1) A 3.3/1.3/1.5 mm, B 7.9/1.9/2.5 mm,
+  // against 7/6.5/2.4 and 17.3/16.3/7 mm: within Table 5.1.2's second row
+  // (A's vertical only in the second measurement). Case2's magnet sits
+  // 0.32 m from IMU A; the SL-KF's azimuth is ~2 deg off during rotation 1
+  // (kf_a's 7 deg: 18/14/11 mm before issue 7).
+  EXPECT_LT(md_a[0], 0.0055);
+  EXPECT_LT(md_a[1], 0.0055);
+  EXPECT_LT(md_a[2], 0.0045);
+  EXPECT_LT(md_b[0], 0.013);
+  EXPECT_LT(md_b[1], 0.009);
+  EXPECT_LT(md_b[2], 0.0045);
+  // The thesis's case 2 is worse than case 1 because its angles were; with
+  // the SL-KF it no longer is on every axis (A x 3.3 vs 3.4 mm), so that
+  // comparison is not asserted any more (issue 7).
+  // Without md (measured A 9/34/32 mm, B 11/36/33 mm).
   for (size_t j = 0; j < 3; ++j) {
-    EXPECT_LT(acc_a[j], 0.1) << j;
-    EXPECT_LT(acc_b[j], 0.1) << j;
+    EXPECT_LT(acc_a[j], 0.05) << j;
+    EXPECT_LT(acc_b[j], 0.05) << j;
     EXPECT_GT(di_a[j], 1.0) << j;
     EXPECT_GT(di_b[j], 1.0) << j;
   }
@@ -295,8 +302,10 @@ TEST(PositionScenario, AccurateAnglesMeetTable511) {
     EXPECT_LT(a[j], ta[j]) << j;  // Table 5.1.1, with md
     EXPECT_LT(b[j], tb[j]) << j;
   }
-  EXPECT_LT(xa[1], 0.086);
-  EXPECT_LT(xb[1], 0.086);
+  // Without md (measured 11/43/41 mm for both IMUs: the radius from the
+  // gravity-free y_s components of eq 5.1.9; 11/63/57 mm before issue 7).
+  EXPECT_LT(xa[1], 0.055);
+  EXPECT_LT(xb[1], 0.055);
 }
 
 }  // namespace

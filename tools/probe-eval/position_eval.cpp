@@ -8,16 +8,23 @@
 
 namespace probe_eval {
 
-PositionAngles position_angles(const firmware::Tick& tick, const float gyro_a_dps[3]) {
-  // The source: IMU A's baseline KF (the best fused angle there is today).
-  const fusion::KfOutput& kf = tick.orientation.kf_a;
+PositionAngles position_angles(const firmware::Tick& tick, const float gyro_dps[3], AngleSource source) {
   PositionAngles p;
-  p.azimuth_deg = kf.azimuth_deg;
-  p.inclination_deg = kf.inclination_deg;
-  p.valid = kf.valid && tick.fused;
+  const fusion::SlkfOutput& k = tick.slkf;
+  const fusion::KfOutput& kf = tick.orientation.kf_a;
+  const bool slkf_ok = k.azimuth.valid && k.inclination.valid;
+  const bool use_slkf = source == AngleSource::kSlkf || (source == AngleSource::kReported && slkf_ok);
+  if (use_slkf) {
+    p.azimuth_deg = k.azimuth.angle_deg;
+    p.inclination_deg = k.inclination.angle_deg;
+    p.valid = slkf_ok && tick.fused;
+  } else {
+    p.azimuth_deg = kf.azimuth_deg;
+    p.inclination_deg = kf.inclination_deg;
+    p.valid = kf.valid && tick.fused;
+  }
   float dz = 0.0f, dy = 0.0f;
-  fusion::BaselineKf::rig_rates_dps(fusion::Vec3f{gyro_a_dps[0], gyro_a_dps[1], gyro_a_dps[2]}, p.inclination_deg,
-                                    dz, dy);
+  fusion::BaselineKf::rig_rates_dps(fusion::Vec3f{gyro_dps[0], gyro_dps[1], gyro_dps[2]}, p.inclination_deg, dz, dy);
   p.azimuth_rate_dps = dz;
   p.inclination_rate_dps = dy;
   return p;
@@ -36,7 +43,8 @@ fusion::DadKf::Settings PositionEval::acc_settings() {
 }
 
 PositionEval::PositionEval(const std::vector<uint8_t>* blob, const fusion::DadKf::Settings& md,
-                           const fusion::DadKf::Settings& acc) {
+                           const fusion::DadKf::Settings& acc, AngleSource source)
+    : source_(source) {
   cal_ = fusion::calib::CalibrationSet::identity();
   if (blob != nullptr && !blob->empty()) {
     const fusion::calib::LoadedCalibration lc = fusion::calib::load(std::span<const uint8_t>(*blob));
@@ -101,7 +109,7 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
   in.a_valid = ok[0];
   in.b_valid = ok[1];
   // Rates from IMU A's gyro, or B's when A gave nothing this tick.
-  const PositionAngles ang = position_angles(tick, ok[0] || !ok[1] ? in.gyro_a_dps : in.gyro_b_dps);
+  const PositionAngles ang = position_angles(tick, ok[0] || !ok[1] ? in.gyro_a_dps : in.gyro_b_dps, source_);
   in.azimuth_deg = ang.azimuth_deg;
   in.inclination_deg = ang.inclination_deg;
   in.azimuth_rate_dps = ang.azimuth_rate_dps;

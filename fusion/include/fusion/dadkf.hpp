@@ -26,10 +26,13 @@
 // mounting), which also keeps P positive definite rather than of rank 12.
 //
 // Measurements (H selects 9 of 18 states, R diagonal):
-//   p_A, p_B   the polar positions of eq 5.1.13-5.1.15 (position.hpp), with
+//   p_A, p_B   the polar positions of eq 5.1.13-5.1.15 (position.hpp; with a
+//              constant-radius model the telescoped x_c + rho (u - u0), the
+//              whole sweep at the current radius - see update()), with
 //              the radius from measured depth (eq 5.1.7, mode kMeasuredDepth,
 //              "dadkf_md") or from the accelerometers (eq 5.1.9 or eq 5.1.8,
-//              mode kAccelerometers, "dadkf_acc"); IMU B at rho_A + D, or at
+//              mode kAccelerometers, "dadkf_acc"; eq 5.1.9 from the
+//              gravity-free y_s components); IMU B at rho_A + D, or at
 //              its own eq 5.1.8 radius (AccRadius::kSingleAccEach).
 //   dp         the dual-acceleration-difference reference (eq 5.1.22-5.1.24):
 //              dp_ref = -D u(ty, tz) (A is D nearer the centre than B, so A - B
@@ -250,6 +253,8 @@ class DadKf {
   float prev_inc_deg_ = 0.0f, prev_azi_deg_ = 0.0f;
   Vec3f u_prev_;
   KahanVec3 polar_a_, polar_b_;
+  Vec3f xc_a_, xc_b_, u0_;     // eq 5.1.13 x_c and the arm direction at x_c
+  bool constant_radius_ = true;  // the radius model has no forgetting: x_c + rho (u - u0)
   RadiusEstimator rho_a_est_, rho_b_est_;
   DualAccRadius dual_;
   float quiet_s_ = 1.0e9f;  // time since the last hit (acc radius)

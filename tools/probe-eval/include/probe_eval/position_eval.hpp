@@ -25,11 +25,32 @@ struct PositionAngles {
   bool valid = false;
 };
 
-/// THE one place that chooses the angle source for the position filters:
-/// the best fused angle available. Now the baseline KF of IMU A (kf_a),
-/// rates from IMU A's calibrated gyro projected on the rig axes
-/// (BaselineKf::rig_rates_dps). Switch to SL-KF here when it lands.
-PositionAngles position_angles(const firmware::Tick& tick, const float gyro_a_dps[3]);
+/// Which fused attitude feeds the position filters.
+enum class AngleSource : uint8_t {
+  /// The firmware's choice (firmware/probe_loop.cpp position(), and
+  /// surface_link's reported_attitude()): the SL-KF, IMU A's baseline KF
+  /// until the SL-KF has started. The thesis feeds the SL-KF angles to the
+  /// position filters (§5.1.3: "orientation angles ... calculated based on
+  /// the design introduced in Section 4.1"); the default.
+  kReported,
+  kKfA,  ///< IMU A's baseline KF only (what this evaluation used before issue 7)
+  kSlkf, ///< the SL-KF only (invalid until it has started)
+};
+
+/// THE one place that chooses the angle source for the position filters.
+/// Rates from the given calibrated gyro projected on the rig axes with the
+/// chosen inclination (BaselineKf::rig_rates_dps), as the firmware loop does.
+///
+/// Why the reported attitude (issue 7, seeds 9001-9005, md mode): the polar
+/// measurement is rho u(ty, tz), so its error is rho times the angle error
+/// (x: rho cos ty cos tz d ty - rho sin ty sin tz d tz, and so on; 1 deg at
+/// IMU A = 7 mm). kf_a's azimuth is 2.5 deg off during rotation 1 (hits,
+/// magnet) and 0.6 deg for the rest of the horizontal rest; the SL-KF's
+/// 1.1 and 0.14 deg. A per-axis mix (SL-KF azimuth, kf_a inclination) was
+/// measured and is no better in md mode (z 2.5 against 1.7 mm), and would
+/// make the positions disagree with the reported attitude.
+PositionAngles position_angles(const firmware::Tick& tick, const float gyro_dps[3],
+                               AngleSource source = AngleSource::kReported);
 
 /// RMS per NED axis of one estimator, IMU A and B; empty when never valid.
 struct PositionScore {
@@ -52,7 +73,8 @@ class PositionEval {
   /// the firmware loop does before its fusion.
   explicit PositionEval(const std::vector<uint8_t>* calibration_blob = nullptr,
                         const fusion::DadKf::Settings& md = md_settings(),
-                        const fusion::DadKf::Settings& acc = acc_settings());
+                        const fusion::DadKf::Settings& acc = acc_settings(),
+                        AngleSource source = AngleSource::kReported);
   void add(const firmware::Tick& tick, const probe::SampleRow& sample, const probe::TruthRow& truth);
   /// All null when the run is not a rig run (the truth's IMU A does not
   /// start at rho_A u(theta0) from its origin: a field run's origin is the
@@ -80,6 +102,7 @@ class PositionEval {
     PositionScore score() const;
   };
   fusion::calib::CalibrationSet cal_;
+  AngleSource source_ = AngleSource::kReported;
   fusion::DadKf md_, acc_;
   fusion::DoubleIntegrator di_[2];
   bool di_started_ = false;
