@@ -11,6 +11,9 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       driver_b_(*b.spi, clock, b.reset, settings.driver),
       drivers_{&driver_a_, &driver_b_} {
   core_.init(settings.orientation);
+  fusion::ShockGate::Settings gate = settings.shock_gate;
+  gate.dt_s = core_.settings().dt_s;
+  shock_.init(gate);
   fusion::Slf::Settings slf = settings.slf;
   slf.dt_s = core_.settings().dt_s;
   slf_.init(slf);
@@ -59,6 +62,8 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].temp_c = s.temp_c;
     in[u].valid = bad == 0;
   }
+  shock_.update(in[0], in[1]);
+  out.shock_gate = shock_.output();
   const int64_t t1 = stamp();
   core_.update(in[0], in[1]);
   const int64_t t2 = stamp();

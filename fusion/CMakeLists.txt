@@ -17,7 +17,8 @@ probe_path_library(fusion
   slf_models.cpp
   acc_correction.cpp
   acc_corr_models.cpp
-  wellpath_anfis.cpp)
+  wellpath_anfis.cpp
+  shock_gate.cpp)
 target_include_directories(fusion PUBLIC include)
 # Fixed-size Eigen (baseline KF; EIGEN_NO_MALLOC from probe_path_library).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -33,7 +34,7 @@ target_link_libraries(fusion PUBLIC anfis_models)
 if(NOT PROBE_HOST)
   set_source_files_properties(
     angles.cpp attitude.cpp gyro_attitude.cpp dual_acc.cpp baseline_kf.cpp orientation.cpp
-    calibration.cpp position.cpp slf.cpp slkf.cpp slf_models.cpp acc_correction.cpp acc_corr_models.cpp
+    calibration.cpp position.cpp slf.cpp slkf.cpp slf_models.cpp acc_correction.cpp acc_corr_models.cpp shock_gate.cpp
     PROPERTIES COMPILE_OPTIONS "-O2")
   # The DAD-KF's 18x18 loops gain 6 % at -O3 for no flash (24.3k -> 22.8k
   # instructions per tick); slf_models.cpp at -O3 saved 2.6k more for 13 KiB

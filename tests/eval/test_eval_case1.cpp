@@ -4,6 +4,7 @@
 // 9001–9005 (not the demo's 1001, not used for any training).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "fw_host/run.hpp"
@@ -26,7 +27,7 @@ struct EvalRun {
   std::vector<probe::TruthRow> truth;
 };
 
-EvalRun run_case1(uint64_t seed, const std::vector<uint8_t>* blob) {
+EvalRun run_case1(uint64_t seed, const std::vector<uint8_t>* blob, const firmware::LoopSettings& loop = {}) {
   const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
   probe::sim::Simulator sim(sc, seed);
   std::vector<probe::SampleRow> samples(sim.tick_count());
@@ -34,7 +35,7 @@ EvalRun run_case1(uint64_t seed, const std::vector<uint8_t>* blob) {
   r.truth.resize(sim.tick_count());
   for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], r.truth[k]);
   std::string err;
-  EXPECT_TRUE(probe_eval::evaluate(samples, r.truth, r.result, err, &r.ticks, blob)) << err;
+  EXPECT_TRUE(probe_eval::evaluate(samples, r.truth, r.result, err, &r.ticks, blob, {}, loop)) << err;
   return r;
 }
 
@@ -58,8 +59,13 @@ TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
   std::vector<uint8_t> blob;
   std::string err;
   ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  // The thesis's baseline sees the raw gyro rates through the hits: the
+  // shock gate (fusion/shock_gate.hpp) off. ShockGateRemovesTheGyroSteps
+  // below runs the same seeds with it on.
+  firmware::LoopSettings raw_gyros;
+  raw_gyros.shock_gate.enabled = false;
   for (uint64_t seed = 9001; seed <= 9005; ++seed) {
-    const EvalRun r = run_case1(seed, &blob);
+    const EvalRun r = run_case1(seed, &blob, raw_gyros);
     const auto& az = r.result.azimuth;
     const auto rms = [&](const char* k) { return az[key(k)].rms.value_or(1e9); };
     const auto mx = [&](const char* k) { return az[key(k)].max_abs.value_or(0.0); };
@@ -91,6 +97,34 @@ TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
     EXPECT_EQ(r.result.crc_errors, 0u);
     EXPECT_EQ(r.result.dropped_samples, 0u);
     EXPECT_EQ(r.result.report.calibration, "ok (ellipsoid, units A+B)");
+  }
+}
+
+TEST(EvalCase1, ShockGateRemovesTheGyroSteps) {
+  // With the gate (the default) the three hits (13.6-14.4 s) step the
+  // integrated gyro azimuths by 0.6-0.8 deg (the held pre-shock rate while
+  // the rig accelerates, and the drift) where the raw rates step them by
+  // 3.3-4.4 deg. The persistent bias shift per hit (the simulator's 0.14
+  // deg/s per kN) stays: that drift is the SLF's and SL-KF's to handle.
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  firmware::LoopSettings raw_gyros;
+  raw_gyros.shock_gate.enabled = false;
+  for (uint64_t seed = 9001; seed <= 9003; ++seed) {
+    const EvalRun gated = run_case1(seed, &blob);
+    const EvalRun raw = run_case1(seed, &blob, raw_gyros);
+    for (const char* k : {"gyro_a", "gyro_b"}) {
+      const size_t g = key(k);
+      const double step_gated = mean_error(gated, g, 14.7, 14.9) - mean_error(gated, g, 13.3, 13.5);
+      const double step_raw = mean_error(raw, g, 14.7, 14.9) - mean_error(raw, g, 13.3, 13.5);
+      std::printf("seed %llu %s: step across the hits %.2f deg gated, %.2f raw\n",
+                  static_cast<unsigned long long>(seed), k, step_gated, step_raw);
+      EXPECT_LT(std::fabs(step_gated), 1.0) << seed << " " << k;
+      EXPECT_LT(std::fabs(step_gated), 0.3 * std::fabs(step_raw)) << seed << " " << k;
+      EXPECT_GT(std::fabs(step_raw), 2.0) << seed << " " << k;
+    }
+    EXPECT_EQ(gated.result.nan_outputs, 0u);
   }
 }
 

@@ -9,4 +9,5 @@ probe_test(test_fusion_orientation
     test_dual_acc.cpp
     test_core.cpp
     test_case1.cpp
+    test_shock_gate.cpp
   LIBS fusion probe_sim_core)

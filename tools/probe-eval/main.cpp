@@ -40,9 +40,18 @@ int main(int argc, char** argv) {
   std::string training_dir;
   unsigned training_stride = 64;
   bool no_acc_correction = false;
+  bool no_shock_gate = false;
+  app.add_flag("--no-shock-gate", no_shock_gate,
+               "feed the sources the raw gyro rates through shocks (fusion/shock_gate.hpp off: the thesis's "
+               "baseline behaviour)");
   app.add_flag("--no-acc-correction", no_acc_correction,
                "run the orientation sources without the dynamic-acceleration correction (the behaviour before "
                "issue 5's correction; fusion/acc_correction.hpp)");
+  // Default: the OrientationCore's own setting; "--acc-correction-dual-acc=false" turns it off.
+  bool acc_correction_dual_acc = firmware::LoopSettings{}.orientation.acc_correction_dual_acc;
+  app.add_flag("--acc-correction-dual-acc", acc_correction_dual_acc,
+               "feed the corrected dynamic accelerations into the dual-accelerometer azimuth sources "
+               "(OrientationCore::Settings::acc_correction_dual_acc; =false to turn off)");
   app.add_option("--training-out", training_dir,
                  "append the SLF/SL-KF model inputs and teaching errors of this run to the CSVs in DIR "
                  "(scripts/train-models.sh)");
@@ -112,6 +121,8 @@ int main(int argc, char** argv) {
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
   firmware::LoopSettings loop{};
   loop.orientation.acc_correction = !no_acc_correction;
+  loop.shock_gate.enabled = !no_shock_gate;
+  loop.orientation.acc_correction_dual_acc = acc_correction_dual_acc;
   probe_eval::TrainingExport training;
   probe_eval::TickObserver observer;
   if (!training_dir.empty()) {

@@ -10,6 +10,7 @@
 #include "fusion/calibration.hpp"
 #include "fusion/dadkf.hpp"
 #include "fusion/orientation.hpp"
+#include "fusion/shock_gate.hpp"
 #include "fusion/slf.hpp"
 #include "fusion/slkf.hpp"
 #include "fusion/survey.hpp"
@@ -54,6 +55,10 @@ struct LoopSettings {
   uint32_t powered_for_us = 0;
   /// Orientation sources and the baseline KF (fusion/orientation.hpp).
   fusion::OrientationCore::Settings orientation{};
+  /// Bridges both gyros' rates across a shock, before every source
+  /// (fusion/shock_gate.hpp; enabled = false: the raw rates, as the thesis's
+  /// baseline sources see them).
+  fusion::ShockGate::Settings shock_gate{};
   /// The supervised learning filter and the SL-KF on top of the sources
   /// (fusion/slf.hpp, fusion/slkf.hpp; default: the compiled-in models).
   fusion::Slf::Settings slf{};
@@ -116,6 +121,7 @@ struct Tick {
   bool fused = false;             ///< the fusion ran this tick (see LoopSettings::fusion_start_ns)
   /// Every azimuth/inclination source and the baseline KFs after this tick.
   fusion::OrientationOutput orientation{};
+  fusion::ShockGateOutput shock_gate{};  ///< what the shock gate did to this tick's gyro rates
   /// SLF (fused azimuth, inclination, rates, weights) and SL-KF after this tick.
   fusion::SlfOutput slf{};
   fusion::SlkfOutput slkf{};
@@ -183,6 +189,7 @@ class ProbeLoop {
   adis16448::Adis16448 driver_b_;
   adis16448::Adis16448* drivers_[kUnits];
   LoopTiming timing_{};
+  fusion::ShockGate shock_{};
   fusion::OrientationCore core_{};
   fusion::Slf slf_{};
   fusion::SlKf slkf_{};
