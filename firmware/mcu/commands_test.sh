@@ -32,8 +32,11 @@ if [ -z "$pts" ]; then
   kill "$qemu" 2> /dev/null
   exit 1
 fi
-timeout 60 "$bin/probe-surface" --in "$pts" --send ping --send "set-decimation 4" --send "read-config d_m" \
-  --listen --duration 30 --csv tel.csv > surface.log 2>&1
+# --duration is only a backstop: probe-surface ends at the pty's hang-up when
+# the image exits. 30 s was too short on a loaded 2-core machine (the 59 s
+# mission under -icount ran longer than that, and the run lost frames).
+timeout 200 "$bin/probe-surface" --in "$pts" --send ping --send "set-decimation 4" --send "read-config d_m" \
+  --listen --duration 150 --csv tel.csv > surface.log 2>&1
 wait "$qemu"
 qrc=$?
 cat surface.log
