@@ -315,14 +315,19 @@ SampleCsvWriter::~SampleCsvWriter() {
   if (f_) std::fclose(f_);
 }
 
-bool TruthCsvWriter::open(const std::string& path, CsvError& err) {
+bool TruthCsvWriter::open(const std::string& path, CsvError& err, bool with_dyn) {
+  with_dyn_ = with_dyn;
   path_ = path;
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) {
     err.message = path + ": cannot create: " + std::strerror(errno);
     return false;
   }
-  std::fprintf(f_, "%s,%s\n", kTruthHeader, kTruthDynHeader);
+  if (with_dyn_) {
+    std::fprintf(f_, "%s,%s\n", kTruthHeader, kTruthDynHeader);
+  } else {
+    std::fprintf(f_, "%s\n", kTruthHeader);
+  }
   return true;
 }
 
@@ -336,11 +341,13 @@ void TruthCsvWriter::write(const TruthRow& r) {
     s += ',';
     format_number(s, x);
   }
-  // Extension columns (empty cells when unknown).
-  for (const auto* v : {&r.a_dyn_g, &r.b_dyn_g}) {
-    for (double x : *v) {
-      s += ',';
-      if (r.have_dyn) format_number(s, x);
+  // Extension columns (empty cells when unknown), only when asked for.
+  if (with_dyn_) {
+    for (const auto* v : {&r.a_dyn_g, &r.b_dyn_g}) {
+      for (double x : *v) {
+        s += ',';
+        if (r.have_dyn) format_number(s, x);
+      }
     }
   }
   s += '\n';

@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   app.add_option("--truth", truth, "truth CSV to write");
   app.add_option("--trace", trace, "also write the SPI trace of the firmware reading the simulated chips");
   app.add_flag("--noiseless", noiseless, "ideal sensors, no magnets, no shocks: the pure physics");
+  bool truth_dyn = false;
+  app.add_flag("--truth-dyn", truth_dyn,
+               "append the extension columns a_dyn_x_g..b_dyn_z_g (each IMU's dynamic acceleration, g) to the "
+               "truth CSV; without it the header is exactly DESIGN.md's");
   app.add_flag("--list", list, "list the built-in scenarios and exit");
   try {
     app.parse(argc, argv);
@@ -73,7 +77,7 @@ int main(int argc, char** argv) {
     probe::SampleCsvWriter sw;
     probe::TruthCsvWriter tw;
     if (!sw.open(samples, "", err)) return fail(err.message);
-    if (!tw.open(truth, err)) return fail(err.message);
+    if (!tw.open(truth, err, truth_dyn)) return fail(err.message);
     {
       const std::string params_path = samples + ".params.toml";
       std::ofstream p(params_path);

@@ -76,7 +76,9 @@ class SampleCsvWriter {
 
 class TruthCsvWriter {
  public:
-  bool open(const std::string& path, CsvError& err);
+  /// with_dyn: also the extension columns kTruthDynHeader (probe-sim
+  /// --truth-dyn); without, the header is exactly DESIGN.md §5's.
+  bool open(const std::string& path, CsvError& err, bool with_dyn = false);
   void write(const TruthRow& row);
   bool close(CsvError& err);
   ~TruthCsvWriter();
@@ -84,6 +86,7 @@ class TruthCsvWriter {
  private:
   std::FILE* f_ = nullptr;
   std::string path_;
+  bool with_dyn_ = false;
 };
 
 }  // namespace probe
