@@ -230,6 +230,169 @@ bool DadKf::update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const Meas
   return ok;
 }
 
+namespace dad {
+
+void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float var_b, float rigid_var) {
+  float* x = kf.x;
+  auto& P = kf.P;
+  const float h = 0.5f * dt * dt;
+  x[kAxPa] += x[kAxVa] * dt + aa * h;
+  x[kAxVa] += aa * dt;
+  x[kAxPb] += x[kAxVb] * dt + ab * h;
+  x[kAxVb] += ab * dt;
+  x[kAxDp] = x[kAxPa] - x[kAxPb];  // same-tick difference states (header)
+  x[kAxDv] = x[kAxVa] - x[kAxVb];
+  // F P F^T on the A/B part (F^1 = [1 dt; 0 1] per IMU): position rows +=
+  // dt x velocity rows, then the same on the columns.
+  constexpr int kAB = kAxDp;
+  for (int p : {kAxPa, kAxPb}) {
+    for (int c = 0; c < kAB; ++c) P[p][c] += dt * P[p + 1][c];
+  }
+  for (int p : {kAxPa, kAxPb}) {
+    for (int r = 0; r < kAB; ++r) P[r][p] += dt * P[r][p + 1];
+  }
+  // The D rows [F^1, -F^1, 0] do not read the old D states.
+  for (int k = 0; k < 2; ++k) {
+    for (int c = 0; c < kAB; ++c) P[kAxDp + k][c] = P[kAxPa + k][c] - P[kAxPb + k][c];
+  }
+  for (int k = 0; k < 2; ++k) {
+    for (int l = 0; l < 2; ++l) P[kAxDp + k][kAxDp + l] = P[kAxDp + k][kAxPa + l] - P[kAxDp + k][kAxPb + l];
+  }
+  // Q (add_process_noise for one axis), on the lower triangle.
+  const float g[2] = {h, dt};  // G = [dt^2/2; dt] (eq 5.1.16)
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 2; ++c) {
+      const float qa = var_a * g[r] * g[c], qb = var_b * g[r] * g[c];
+      if (c <= r) {
+        P[kAxPa + r][kAxPa + c] += qa;
+        P[kAxPb + r][kAxPb + c] += qb;
+        P[kAxDp + r][kAxDp + c] += qa + qb;
+      }
+      P[kAxDp + c][kAxPa + r] += qa;  // cov(w_A - w_B, w_A) = Q_A
+      P[kAxDp + c][kAxPb + r] -= qb;  // cov(w_A - w_B, w_B) = -Q_B
+    }
+  }
+  P[kAxDp][kAxDp] += rigid_var;
+  P[kAxDv][kAxDv] += rigid_var / (dt * dt);
+  for (int c = 0; c < kAxisStates; ++c) {
+    for (int r = c + 1; r < kAxisStates; ++r) P[c][r] = P[r][c];
+  }
+}
+
+bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
+  // Scalar updates in turn, as update_blocks: S = P(s,s) + r, k = P(:,s)/S.
+  float* x = kf.x;
+  auto& P = kf.P;
+  bool ok = true;
+  for (int i = 0; i < 3; ++i) {
+    const int s = kAxisMeasState[i];
+    const float S = P[s][s] + r[i];
+    if (!(S > 0.0f) || !finite(S)) {
+      ok = false;
+      break;
+    }
+    const float inv_s = 1.0f / S;
+    const float nu = z[i] - x[s];
+    float c[kAxisStates];
+    for (int a = 0; a < kAxisStates; ++a) c[a] = P[a][s];  // P is symmetric on entry to each step
+    for (int a = 0; a < kAxisStates; ++a) x[a] += c[a] * inv_s * nu;
+    for (int b = 0; b < kAxisStates; ++b) {
+      const float kb = c[b] * inv_s;
+      for (int a = b; a < kAxisStates; ++a) {
+        P[a][b] -= c[a] * kb;
+        P[b][a] = P[a][b];
+      }
+    }
+  }
+  return ok;
+}
+
+}  // namespace dad
+
+namespace {
+
+dad::AxisKf axis_of(const DadKf::StateVec& x, const DadKf::StateMat& P, int j) {
+  dad::AxisKf a;
+  for (int k = 0; k < dad::kAxisStates; ++k) {
+    a.x[k] = x(dad::full_index(j, k));
+    for (int l = 0; l < dad::kAxisStates; ++l) a.P[k][l] = P(dad::full_index(j, k), dad::full_index(j, l));
+  }
+  return a;
+}
+
+void put_axes(const dad::AxisKf (&axes)[dad::kAxes], DadKf::StateVec& x, DadKf::StateMat& P) {
+  P.setZero();
+  for (int j = 0; j < dad::kAxes; ++j) {
+    for (int k = 0; k < dad::kAxisStates; ++k) {
+      x(dad::full_index(j, k)) = axes[j].x[k];
+      for (int l = 0; l < dad::kAxisStates; ++l) P(dad::full_index(j, k), dad::full_index(j, l)) = axes[j].P[k][l];
+    }
+  }
+}
+
+}  // namespace
+
+void DadKf::predict_axes(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const Vec3f& var_a,
+                         const Vec3f& var_b, float rigid_var) {
+  dad::AxisKf axes[dad::kAxes];
+  const float ua[3] = {aa.x, aa.y, aa.z}, ub[3] = {ab.x, ab.y, ab.z};
+  const float qa[3] = {var_a.x, var_a.y, var_a.z}, qb[3] = {var_b.x, var_b.y, var_b.z};
+  for (int j = 0; j < dad::kAxes; ++j) {
+    axes[j] = axis_of(x, P, j);
+    dad::axis_predict(axes[j], ua[j], ub[j], dt, qa[j], qb[j], rigid_var);
+  }
+  put_axes(axes, x, P);
+}
+
+bool DadKf::update_axes(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
+  for (int i = 0; i < dad::kMeas; ++i) {
+    if (!(r(i) > 0.0f) || !finite(r(i))) return false;
+  }
+  dad::AxisKf axes[dad::kAxes];
+  bool ok = true;
+  for (int j = 0; j < dad::kAxes; ++j) {
+    axes[j] = axis_of(x, P, j);
+    const float zj[3] = {z(dad::kZaN + j), z(dad::kZbN + j), z(dad::kZdN + j)};
+    const float rj[3] = {r(dad::kZaN + j), r(dad::kZbN + j), r(dad::kZdN + j)};
+    if (!dad::axis_update(axes[j], zj, rj)) ok = false;
+  }
+  put_axes(axes, x, P);
+  return ok;
+}
+
+DadKf::StateVec DadKf::x() const {
+  StateVec x;
+  StateMat P;
+  put_axes(axis_, x, P);
+  return x;
+}
+
+DadKf::StateMat DadKf::P() const {
+  StateVec x;
+  StateMat P;
+  put_axes(axis_, x, P);
+  return P;
+}
+
+void DadKf::reset_axes() {
+  for (auto& a : axis_) a = dad::AxisKf{};
+  for (auto& a : axis_) {
+    for (int k = 0; k < dad::kAxisStates; ++k) a.P[k][k] = 1.0f;
+  }
+}
+
+bool DadKf::axes_finite() const {
+  for (const auto& a : axis_) {
+    for (int k = 0; k < dad::kAxisStates; ++k) {
+      if (!finite(a.x[k]) || std::fabs(a.x[k]) > 1.0e7f) return false;
+      for (int l = 0; l <= k; ++l) {
+        if (!finite(a.P[k][l])) return false;
+      }
+    }
+  }
+  return true;
+}
+
 DadKf::Status DadKf::init(const Settings& settings) {
   const Settings def;
   s_ = settings;
@@ -280,8 +443,7 @@ DadKf::Status DadKf::init(const Settings& settings) {
     adjusted = true;
   }
   out_ = DadKfOutput{};
-  x_.setZero();
-  P_.setIdentity();
+  reset_axes();
   started_ = false;
   have_md_ref_ = false;
   md_ref_age_ = 0;
@@ -319,29 +481,28 @@ void DadKf::start(const DadKfInput& in) {
   xc_a_ = pa;
   xc_b_ = pb;
   u0_ = u;
-  x_.setZero();
   const float pav[3] = {pa.x, pa.y, pa.z}, pbv[3] = {pb.x, pb.y, pb.z};
-  for (int j = 0; j < 3; ++j) {
-    x_(dad::kPaN + j) = pav[j];
-    x_(dad::kPbN + j) = pbv[j];
-    x_(dad::kDpN + j) = pav[j] - pbv[j];
-  }
-  // P0: A and B independent, the differences consistent with them.
+  // P0: A and B independent, the differences consistent with them; no
+  // cross-axis terms (what makes the per-axis form exact).
   const float sig = deg_to_rad(s_.angle_sigma_deg);
   const float vpa = clamp_var(s_.rho_a_m * s_.rho_a_m * sig * sig + 1.0e-6f);
   const float vpb = clamp_var(s_.rho_b_m * s_.rho_b_m * sig * sig + 1.0e-6f);
   const float vv = 1.0e-4f;  // (1 cm/s)^2: at rest
   const float rig = s_.rigid_sigma_m * s_.rigid_sigma_m;
-  P_.setZero();
-  for (int j = 0; j < 3; ++j) {
+  for (int j = 0; j < dad::kAxes; ++j) {
+    dad::AxisKf& ax = axis_[j];
+    ax = dad::AxisKf{};
+    ax.x[dad::kAxPa] = pav[j];
+    ax.x[dad::kAxPb] = pbv[j];
+    ax.x[dad::kAxDp] = pav[j] - pbv[j];
     const float v[2][2] = {{vpa, vpb}, {vv, vv}};
     for (int k = 0; k < 2; ++k) {  // k = 0 position, 1 velocity
-      const int a = dad::kPaN + 3 * k + j, b = dad::kPbN + 3 * k + j, d = dad::kDpN + 3 * k + j;
-      P_(a, a) = v[k][0];
-      P_(b, b) = v[k][1];
-      P_(a, d) = P_(d, a) = v[k][0];
-      P_(b, d) = P_(d, b) = -v[k][1];
-      P_(d, d) = v[k][0] + v[k][1] + rig;
+      const int a = dad::kAxPa + k, b = dad::kAxPb + k, d = dad::kAxDp + k;
+      ax.P[a][a] = v[k][0];
+      ax.P[b][b] = v[k][1];
+      ax.P[a][d] = ax.P[d][a] = v[k][0];
+      ax.P[b][d] = ax.P[d][b] = -v[k][1];
+      ax.P[d][d] = v[k][0] + v[k][1] + rig;
     }
   }
   prev_inc_deg_ = in.inclination_deg;
@@ -468,8 +629,7 @@ void DadKf::update(const DadKfInput& in) {
   if (!angles_ok) {
     // No attitude: the accelerations cannot be rotated; coast on the velocity.
     out_.flags |= kDadNoAngles;
-    const Vec3f big{miss_var, miss_var, miss_var};
-    predict_sparse(x_, P_, Vec3f{}, Vec3f{}, dt, big, big, s_.rigid_sigma_m * s_.rigid_sigma_m);
+    for (auto& ax : axis_) dad::axis_predict(ax, 0.0f, 0.0f, dt, miss_var, miss_var, s_.rigid_sigma_m * s_.rigid_sigma_m);
     publish(false);
     return;
   }
@@ -511,10 +671,11 @@ void DadKf::update(const DadKfInput& in) {
   // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
   const Vec3f dref = -s_.d_m * u;
   const float h = 0.5f * dt * dt;
-  const Vec3f dp_pred{
-      x_(dad::kDpN) + (x_(dad::kVaN) - x_(dad::kVbN)) * dt + (acc_a.x - acc_b.x) * h,
-      x_(dad::kDpE) + (x_(dad::kVaE) - x_(dad::kVbE)) * dt + (acc_a.y - acc_b.y) * h,
-      x_(dad::kDpD) + (x_(dad::kVaD) - x_(dad::kVbD)) * dt + (acc_a.z - acc_b.z) * h};
+  auto dp_next = [&](int j, float da) {
+    const float* x = axis_[j].x;
+    return x[dad::kAxDp] + (x[dad::kAxVa] - x[dad::kAxVb]) * dt + da * h;
+  };
+  const Vec3f dp_pred{dp_next(0, acc_a.x - acc_b.x), dp_next(1, acc_a.y - acc_b.y), dp_next(2, acc_a.z - acc_b.z)};
   const Vec3f e_proc = dp_pred - dref;
   const Vec3f e_meas = (za - zb) - dref;
   const float ep[3] = {e_proc.x, e_proc.y, e_proc.z};
@@ -533,27 +694,30 @@ void DadKf::update(const DadKfInput& in) {
   Vec3f var_a{qv[0], qv[1], qv[2]}, var_b = var_a;
   if (!ok_a) var_a = Vec3f{miss_var, miss_var, miss_var};
   if (!ok_b) var_b = Vec3f{miss_var, miss_var, miss_var};
-  predict_sparse(x_, P_, acc_a, acc_b, dt, var_a, var_b, s_.rigid_sigma_m * s_.rigid_sigma_m);
-
-  // R from the measurement disagreement.
+  // Predict and update, axis by axis (the per-axis form: header).
   const float sig = deg_to_rad(s_.angle_sigma_deg);
   const float em[3] = {e_meas.x, e_meas.y, e_meas.z};
-  MeasVec z, r;
+  const float ua[3] = {acc_a.x, acc_a.y, acc_a.z}, ub[3] = {acc_b.x, acc_b.y, acc_b.z};
+  const float qa[3] = {var_a.x, var_a.y, var_a.z}, qb[3] = {var_b.x, var_b.y, var_b.z};
   const float zav[3] = {za.x, za.y, za.z}, zbv[3] = {zb.x, zb.y, zb.z}, drv[3] = {dref.x, dref.y, dref.z};
-  for (int j = 0; j < 3; ++j) {
+  const float rigid_var = s_.rigid_sigma_m * s_.rigid_sigma_m;
+  bool updated = true;
+  float r[dad::kMeas];
+  for (int j = 0; j < dad::kAxes; ++j) {
+    dad::axis_predict(axis_[j], ua[j], ub[j], dt, qa[j], qb[j], rigid_var);
+    // R from the measurement disagreement.
     const float e2 = s_.r_gain * em[j] * em[j];
-    z(dad::kZaN + j) = zav[j];
-    z(dad::kZbN + j) = zbv[j];
-    z(dad::kZdN + j) = drv[j];
-    r(dad::kZaN + j) = clamp_var(rho_a * rho_a * sig * sig + 1.0e-8f + e2);
-    r(dad::kZbN + j) = clamp_var(rho_b * rho_b * sig * sig + 1.0e-8f + e2);
-    r(dad::kZdN + j) = clamp_var(s_.d_m * s_.d_m * sig * sig + 1.0e-8f + e2);
+    r[dad::kZaN + j] = clamp_var(rho_a * rho_a * sig * sig + 1.0e-8f + e2);
+    r[dad::kZbN + j] = clamp_var(rho_b * rho_b * sig * sig + 1.0e-8f + e2);
+    r[dad::kZdN + j] = clamp_var(s_.d_m * s_.d_m * sig * sig + 1.0e-8f + e2);
+    const float zj[3] = {zav[j], zbv[j], drv[j]};
+    const float rj[3] = {r[dad::kZaN + j], r[dad::kZbN + j], r[dad::kZdN + j]};
+    if (!dad::axis_update(axis_[j], zj, rj)) updated = false;
   }
-  bool updated = update_blocks(x_, P_, z, r);
   if (!updated) out_.flags |= kDadSolveFailed;
 
   // Guard: never NaN/Inf; an absurd state restarts at the measurement.
-  if (!x_.allFinite() || !P_.allFinite() || x_.cwiseAbs().maxCoeff() > 1.0e7f) {
+  if (!axes_finite()) {
     DadKfInput restart = in;
     restart.md_valid = false;
     const Vec3f keep_a = za, keep_b = zb;
@@ -563,10 +727,10 @@ void DadKf::update(const DadKfInput& in) {
     xc_a_ = keep_a;
     xc_b_ = keep_b;
     const float ka[3] = {keep_a.x, keep_a.y, keep_a.z}, kb[3] = {keep_b.x, keep_b.y, keep_b.z};
-    for (int j = 0; j < 3; ++j) {
-      x_(dad::kPaN + j) = ka[j];
-      x_(dad::kPbN + j) = kb[j];
-      x_(dad::kDpN + j) = ka[j] - kb[j];
+    for (int j = 0; j < dad::kAxes; ++j) {
+      axis_[j].x[dad::kAxPa] = ka[j];
+      axis_[j].x[dad::kAxPb] = kb[j];
+      axis_[j].x[dad::kAxDp] = ka[j] - kb[j];
     }
     ++resets_;
     out_.flags |= kDadReset;
@@ -576,7 +740,7 @@ void DadKf::update(const DadKfInput& in) {
     out_.e_proc_m[j] = ep[j];
     out_.e_meas_m[j] = em[j];
   }
-  for (int i = 0; i < dad::kMeas; ++i) out_.r_diag[i] = r(i);
+  for (int i = 0; i < dad::kMeas; ++i) out_.r_diag[i] = r[i];
   out_.q_accel_var_a = max_abs(var_a);
   out_.q_accel_var_b = max_abs(var_b);
   out_.rho_a_m = rho_a;
@@ -590,13 +754,15 @@ void DadKf::update(const DadKfInput& in) {
 void DadKf::publish(bool updated) {
   out_.valid = started_ && updated;
   if (!started_) out_.flags |= kDadNotStarted;
-  for (int j = 0; j < 3; ++j) {
-    out_.pos_a_ned_m[j] = x_(dad::kPaN + j);
-    out_.vel_a_ned_mps[j] = x_(dad::kVaN + j);
-    out_.pos_b_ned_m[j] = x_(dad::kPbN + j);
-    out_.vel_b_ned_mps[j] = x_(dad::kVbN + j);
-    out_.dpos_ned_m[j] = x_(dad::kDpN + j);
-    out_.dvel_ned_mps[j] = x_(dad::kDvN + j);
+  for (int j = 0; j < dad::kAxes; ++j) {
+    const dad::AxisKf& ax = axis_[j];
+    out_.pos_a_ned_m[j] = ax.x[dad::kAxPa];
+    out_.vel_a_ned_mps[j] = ax.x[dad::kAxVa];
+    out_.pos_b_ned_m[j] = ax.x[dad::kAxPb];
+    out_.vel_b_ned_mps[j] = ax.x[dad::kAxVb];
+    out_.dpos_ned_m[j] = ax.x[dad::kAxDp];
+    out_.dvel_ned_mps[j] = ax.x[dad::kAxDv];
+    for (int k = 0; k < dad::kAxisStates; ++k) out_.p_diag[dad::full_index(j, k)] = ax.P[k][k];
   }
   const Vec3f za = polar_a_.value(), zb = polar_b_.value();
   out_.polar_a_ned_m[0] = za.x;
@@ -605,7 +771,6 @@ void DadKf::publish(bool updated) {
   out_.polar_b_ned_m[0] = zb.x;
   out_.polar_b_ned_m[1] = zb.y;
   out_.polar_b_ned_m[2] = zb.z;
-  for (int i = 0; i < dad::kStates; ++i) out_.p_diag[i] = P_(i, i);
   out_.resets = resets_;
 }
 

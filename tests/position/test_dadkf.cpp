@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -94,6 +95,87 @@ TEST(DadKfBlocks, UpdateEqualsDenseOnRandomData) {
   EXPECT_FLOAT_EQ(H.sum(), static_cast<float>(dad::kMeas));
   EXPECT_EQ(H(dad::kZbE, dad::kPbE), 1.0f);
   EXPECT_EQ(H(dad::kZdD, dad::kDpD), 1.0f);
+}
+
+/// A random SPD covariance with no cross-axis terms (the structure the
+/// filter's P always has: dadkf.hpp, per-axis form).
+DadKf::StateMat random_axis_spd(std::mt19937& rng) {
+  DadKf::StateMat P = random_spd(rng);
+  for (int a = 0; a < dad::kStates; ++a) {
+    for (int b = 0; b < dad::kStates; ++b) {
+      if (a % 3 != b % 3) P(a, b) = 0.0f;  // full_index(j, k) = 3 k + j: the axis is index % 3
+    }
+  }
+  return P;
+}
+
+float max_cross_axis(const DadKf::StateMat& P) {
+  float m = 0.0f;
+  for (int a = 0; a < dad::kStates; ++a) {
+    for (int b = 0; b < dad::kStates; ++b) {
+      if (a % 3 != b % 3) m = std::max(m, std::fabs(P(a, b)));
+    }
+  }
+  return m;
+}
+
+// The 18-state forms keep a P without cross-axis terms free of them (so the
+// filter decouples by axis), and the per-axis form equals them.
+TEST(DadKfAxes, PredictAxesEqualsTheEighteenStateForms) {
+  std::mt19937 rng(5117);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int trial = 0; trial < 200; ++trial) {
+    DadKf::StateVec x;
+    for (int i = 0; i < dad::kStates; ++i) x(i) = u(rng);
+    const DadKf::StateMat P = random_axis_spd(rng);
+    const Vec3f aa{u(rng) * 5, u(rng) * 5, u(rng) * 5}, ab{u(rng) * 5, u(rng) * 5, u(rng) * 5};
+    const float dt = trial % 2 ? 1.0f / 204.8f : 0.05f + 0.2f * std::fabs(u(rng));
+    const Vec3f var_a{std::fabs(u(rng)), 0.3f, 2.0f}, var_b{0.1f, std::fabs(u(rng)), 0.7f};
+    DadKf::StateVec xd = x, xs = x, xa = x;
+    DadKf::StateMat Pd = P, Ps = P, Pa = P;
+    DadKf::predict_dense(xd, Pd, aa, ab, dt, DadKf::process_noise(var_a, var_b, 1e-6f, dt));
+    DadKf::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
+    DadKf::predict_axes(xa, Pa, aa, ab, dt, var_a, var_b, 1e-6f);
+    EXPECT_EQ(max_cross_axis(Ps), 0.0f) << trial;
+    EXPECT_LT(max_cross_axis(Pd), 1e-7f) << trial;
+    EXPECT_LT((xa - xs).cwiseAbs().maxCoeff(), 1e-6f * (1.0f + xs.cwiseAbs().maxCoeff())) << trial;
+    EXPECT_LT(rel_diff(Ps, Pa), 1e-5) << trial;
+    EXPECT_LT(rel_diff(Pd, Pa), 1e-5) << trial;
+    EXPECT_EQ(Pa, Pa.transpose());
+  }
+}
+
+TEST(DadKfAxes, UpdateAxesEqualsTheEighteenStateForms) {
+  std::mt19937 rng(6065);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int trial = 0; trial < 200; ++trial) {
+    DadKf::StateVec x;
+    for (int i = 0; i < dad::kStates; ++i) x(i) = u(rng);
+    const DadKf::StateMat P = random_axis_spd(rng);
+    DadKf::MeasVec z, r;
+    for (int i = 0; i < dad::kMeas; ++i) {
+      z(i) = u(rng);
+      r(i) = 1e-4f + 0.01f * std::fabs(u(rng));
+    }
+    DadKf::StateVec xd = x, xb = x, xa = x;
+    DadKf::StateMat Pd = P, Pb = P, Pa = P;
+    ASSERT_TRUE(DadKf::update_dense(xd, Pd, z, r));
+    ASSERT_TRUE(DadKf::update_blocks(xb, Pb, z, r));
+    ASSERT_TRUE(DadKf::update_axes(xa, Pa, z, r));
+    EXPECT_LT(max_cross_axis(Pb), 1e-7f) << trial;
+    EXPECT_LT(max_cross_axis(Pd), 1e-7f) << trial;
+    EXPECT_LT((xa - xb).cwiseAbs().maxCoeff(), 2e-4f * (1.0f + xb.cwiseAbs().maxCoeff())) << trial;
+    EXPECT_LT((xa - xd).cwiseAbs().maxCoeff(), 2e-4f * (1.0f + xd.cwiseAbs().maxCoeff())) << trial;
+    EXPECT_LT(rel_diff(Pb, Pa), 2e-4) << trial;
+    EXPECT_LT(rel_diff(Pd, Pa), 2e-4) << trial;
+    EXPECT_EQ(Pa, Pa.transpose());
+  }
+  // A non-positive innovation variance is refused and leaves the filter as it was.
+  DadKf::StateVec x = DadKf::StateVec::Zero();
+  DadKf::StateMat P = -DadKf::StateMat::Identity();
+  const DadKf::MeasVec z = DadKf::MeasVec::Ones(), r = DadKf::MeasVec::Constant(1e-3f);
+  EXPECT_FALSE(DadKf::update_axes(x, P, z, r));
+  EXPECT_EQ(x, DadKf::StateVec::Zero());
 }
 
 TEST(DadKfBlocks, UpdateRefusesIndefiniteInnovation) {

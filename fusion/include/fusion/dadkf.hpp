@@ -64,10 +64,19 @@
 // update_blocks processes the nine measurements as scalar updates in turn
 // (R is diagonal, H a selection: equal to the batch form up to rounding),
 // keeping the lower triangle of P and mirroring it once.
-// Cost per tick (block form): predict ~1k flops (F P F^T from 3x3 block
-// adds, plus Q and the symmetrisation), update ~1.7k multiply-adds (9 x the
-// 171 of a symmetric rank-1 downdate), against ~12k + ~15k for the dense
-// form; measured on the M4 image: bench/README.md.
+//
+// Per-axis form (what update() runs). F, G and H act on each NED axis alone
+// (F^1 = [I dt I; 0 I] is dt times the identity per axis), Q and R are
+// diagonal across axes (the per-axis variances above), and P0 has no
+// cross-axis terms (start()). So P never gains a cross-axis covariance:
+// the 18-state filter is exactly three independent 6-state filters, one
+// per axis j on (p_A,j, v_A,j, p_B,j, v_B,j, dp_j, dv_j) (`dad::AxisState`),
+// each with the 2x2 F^1 blocks and three scalar measurements. predict_axes
+// / update_axes run that form on an 18-state x, P (the tests compare them
+// with the block and dense forms on random data); the filter itself keeps
+// only the three 6x6 blocks (432 B instead of 1296 B of P). Cost per tick:
+// 3 x (~70 flops predict + 3 x 27 multiply-adds update), ~15x less than
+// the 18-state block form; measured on the M4 image: bench/README.md.
 // A non-finite or absurd state resets the filter to the measurement (kDadReset).
 #include <cstdint>
 
@@ -93,6 +102,30 @@ static_assert(kStates == 18 && kMeas == 9, "eq 5.1.17: 18 states");
 static_assert(kBlockB == kBlockA + kBlock && kBlockD == kBlockB + kBlock, "block layout");
 /// The state each measurement observes (H is this selection).
 inline constexpr int kMeasState[kMeas] = {kPaN, kPaE, kPaD, kPbN, kPbE, kPbD, kDpN, kDpE, kDpD};
+
+/// The sub-state of one NED axis in the per-axis form (see the header comment).
+enum AxisState : int { kAxPa = 0, kAxVa, kAxPb, kAxVb, kAxDp, kAxDv, kAxisStates };
+inline constexpr int kAxes = 3;
+static_assert(kAxisStates * kAxes == kStates, "three per-axis filters make the 18 states");
+/// The 18-state index of axis j's sub-state k: kPaN + j, kVaN + j, ... kDvN + j.
+constexpr int full_index(int axis, int k) { return 3 * k + axis; }
+static_assert(full_index(1, kAxVb) == kVbE && full_index(2, kAxDp) == kDpD, "axis layout");
+/// The axis sub-states the three measurements of one axis observe (z_A, z_B, dp_ref).
+inline constexpr int kAxisMeasState[3] = {kAxPa, kAxPb, kAxDp};
+
+/// One axis's filter: state and covariance (P exactly symmetric, row-major).
+struct AxisKf {
+  float x[kAxisStates] = {};
+  float P[kAxisStates][kAxisStates] = {};
+};
+/// x <- F x + G u and P <- F P F^T + Q for one axis (u_a, u_b the NED
+/// accelerations of A and B on this axis; var_* as process_noise()).
+void axis_predict(AxisKf& kf, float accel_a, float accel_b, float dt_s, float var_a, float var_b,
+                  float rigid_var_m2);
+/// The axis's three scalar measurements in turn (z, r in kAxisMeasState
+/// order). False if an innovation variance is not positive (the update stops
+/// there; a first failure leaves the filter unchanged).
+bool axis_update(AxisKf& kf, const float z[3], const float r[3]);
 }  // namespace dad
 
 /// One tick of input, independent of who produced the angles.
@@ -212,8 +245,10 @@ class DadKf {
   void update(const DadKfInput& in);
   const DadKfOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }
-  const StateVec& x() const { return x_; }
-  const StateMat& P() const { return P_; }
+  /// The 18-state vector and covariance, assembled from the three axis
+  /// filters (cross-axis covariances are exactly zero).
+  StateVec x() const;
+  StateMat P() const;
 
   // --- the filter steps, exposed for the block-vs-dense tests ---
   /// Process noise for per-axis acceleration variances of A and B (m/s^2)^2
@@ -235,6 +270,13 @@ class DadKf {
   /// The same as nine scalar updates (H a selection, R diagonal), in place.
   static bool update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
   static HMat measurement_matrix();
+  /// predict_sparse / update_blocks in the per-axis form (what update()
+  /// runs): the axis blocks of x and P are filtered on their own and the
+  /// cross-axis terms of P are set to zero. Equal to the 18-state forms
+  /// when P has no cross-axis covariance, which the filter never creates.
+  static void predict_axes(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt,
+                           const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2);
+  static bool update_axes(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
 
  private:
   /// x <- F x + G u and P <- F P F^T (lower triangle current), no Q.
@@ -247,8 +289,9 @@ class DadKf {
 
   Settings s_;
   DadKfOutput out_;
-  StateVec x_ = StateVec::Zero();
-  StateMat P_ = StateMat::Identity();
+  void reset_axes();
+  bool axes_finite() const;
+  dad::AxisKf axis_[dad::kAxes];
   bool started_ = false;
   float prev_inc_deg_ = 0.0f, prev_azi_deg_ = 0.0f;
   Vec3f u_prev_;
