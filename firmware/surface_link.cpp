@@ -204,6 +204,9 @@ comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in) {
     s.east_m = guard(static_cast<float>(r.position.east_m), guarded);
     s.tvd_m = guard(static_cast<float>(r.position.tvd_m), guarded);
     if (guarded == 0) s.flags |= comms::survey_flags::kPositionValid;
+    uint32_t dls_guarded = 0;
+    s.dls_deg_30m = guard(r.dls_deg_30m, dls_guarded);
+    if (r.dls_valid && dls_guarded == 0) s.flags |= comms::survey_flags::kDlsValid;
   }
   return s;
 }

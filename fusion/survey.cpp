@@ -124,6 +124,7 @@ void SurveyTaker::finish(const CircularStats& az, const LinearStats& inc, uint32
   r.inc_std_deg = inc.stddev();
   r.azi_std_deg = az.stddev_deg();
   r.samples = az.count();
+  const bool had_station = path_.started();
   if (!path_.started()) {
     const wellpath::Position tie{s_.tie_north_m, s_.tie_east_m, s_.tie_tvd_from_md ? md_m_ : s_.tie_tvd_m};
     r.path_status = path_.reset(r.station, tie);
@@ -133,6 +134,7 @@ void SurveyTaker::finish(const CircularStats& az, const LinearStats& inc, uint32
   if (r.path_status != wellpath::Status::kOk) flags |= kSurveyRejected;
   r.position = path_.position();
   r.dls_deg_30m = r.path_status == wellpath::Status::kOk ? path_.dls_deg_30m() : 0.0f;
+  r.dls_valid = had_station && r.path_status == wellpath::Status::kOk;
   r.flags = flags;
   result_ = r;
 }

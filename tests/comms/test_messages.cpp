@@ -46,7 +46,8 @@ Survey sample_survey() {
   s.gtotal_qc = QcVerdict::kPass;
   s.btotal_qc = QcVerdict::kFail;
   s.dip_qc = QcVerdict::kNotChecked;
-  s.flags = survey_flags::kPositionValid | survey_flags::kRequested;
+  s.flags = survey_flags::kPositionValid | survey_flags::kRequested | survey_flags::kDlsValid;
+  s.dls_deg_30m = 2.75f;
   return s;
 }
 
@@ -131,6 +132,40 @@ TEST(Messages, DefaultsRoundTrip) {
   expect_round_trip(Event{});
 }
 
+// Extension 1 of the survey (dls_deg_30m at offset 50): a 50-byte payload
+// from a probe built before it still parses, with the field at its default;
+// a payload ending inside the field does not.
+TEST(Messages, SurveyExtensionReadsTheOlderFormAndRefusesAPartialField) {
+  static_assert(base_wire_size<Survey>() == 50 && wire_size<Survey>() == 54);
+  static_assert(base_wire_size<Telemetry>() == wire_size<Telemetry>(), "not extended");
+  uint8_t b[64];
+  const Survey s = sample_survey();
+  ASSERT_EQ(serialise(s, b, sizeof b), 54u);
+  float dls = 0.0f;
+  std::memcpy(&dls, b + 50, 4);  // little-endian host
+  EXPECT_EQ(dls, 2.75f);
+  Survey full;
+  EXPECT_EQ(parse(b, 54, full), WireError::kNone);
+  EXPECT_EQ(full, s);
+  // The older form: the same first 50 bytes, with bit 3 clear as such a probe sends.
+  b[49] = static_cast<uint8_t>(b[49] & ~survey_flags::kDlsValid);
+  Survey old_form;
+  EXPECT_EQ(parse(b, 50, old_form), WireError::kNone);
+  EXPECT_EQ(old_form.dls_deg_30m, 0.0f);
+  EXPECT_EQ(old_form.flags & survey_flags::kDlsValid, 0);
+  EXPECT_EQ(old_form.md_m, s.md_m);
+  EXPECT_EQ(old_form.dip_qc, s.dip_qc);
+  for (size_t len : {size_t{49}, size_t{51}, size_t{52}, size_t{53}, size_t{55}}) {
+    Survey out = sample_survey();
+    EXPECT_EQ(parse(b, len, out), WireError::kShort) << len;
+    EXPECT_EQ(out, sample_survey()) << "unchanged, " << len;
+  }
+  // A non-finite DLS is refused both ways.
+  Survey bad = s;
+  bad.dls_deg_30m = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(serialise(bad, b, sizeof b), 0u);
+}
+
 TEST(Messages, TelemetryIsLittleEndianAtDocumentedOffsets) {
   const Telemetry t = sample_telemetry();
   uint8_t b[128];
@@ -168,7 +203,7 @@ TEST(Messages, ParseRejectsNonFiniteBadEnumAndBadText) {
   uint8_t b[256];
   Survey s = sample_survey();
   const size_t n = serialise(s, b, sizeof b);
-  ASSERT_EQ(n, 50u);
+  ASSERT_EQ(n, 54u);
   Survey out = sample_survey();
   out.station = 1;
   const Survey before = out;

@@ -57,6 +57,7 @@ TEST(Survey, StationsFromStillWindowsFollowMinimumCurvature) {
     EXPECT_NEAR(r.position.north_m, ref.position().north_m, 0.01);
     EXPECT_NEAR(r.position.tvd_m, ref.position().tvd_m, 0.01);
     EXPECT_NEAR(r.dls_deg_30m, ref.dls_deg_30m(), 0.05f);
+    EXPECT_EQ(r.dls_valid, k > 0) << "the first station has no interval";
   }
   EXPECT_NEAR(st.result().dls_deg_30m, 10.0f, 0.05f);  // 10 deg of build per 30 m
   EXPECT_NEAR(st.result().position.east_m, 0.0, 0.05);

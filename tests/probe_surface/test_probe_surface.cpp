@@ -320,6 +320,45 @@ TEST(ProbeSurface, SurveyCsv) {
   fs::remove_all(dir);
 }
 
+// The survey's DLS: the probe's own when the frame carries it (flag bit 3),
+// computed at the surface from the previous station for a probe that sends
+// the older 50-byte survey (extension 1 absent).
+TEST(ProbeSurface, SurveyCsvPrefersTheProbesDlsAndReadsTheOlderSurvey) {
+  const auto dir = temp_dir("surveys_dls");
+  Bytes bytes;
+  comms::FrameSender tx;
+  comms::Survey a = survey_a();
+  a.flags = static_cast<uint8_t>(a.flags & ~comms::survey_flags::kDlsValid);
+  append(tx, a, bytes);
+  comms::Survey b = survey_b();  // 30 m on, inc 10 -> 13: 3.0 deg/30 m by minimum curvature
+  b.flags = comms::survey_flags::kDlsValid | comms::survey_flags::kPositionValid;
+  b.dls_deg_30m = 4.5f;  // what the probe's path says (its own stations): not the surface's 3.0
+  append(tx, b, bytes);
+  {
+    // A third station from an older probe: the first 50 bytes only.
+    comms::Survey c = survey_b();
+    c.md_m = 1060.0f;
+    c.inclination_deg = 19.0f;  // 6 deg of build in 30 m: 6.0 deg/30 m
+    uint8_t payload[64];
+    ASSERT_EQ(comms::serialise(c, payload, sizeof payload), 54u);
+    uint8_t frame[comms::kMaxWireFrame];
+    const auto r = comms::encode_frame(static_cast<uint8_t>(comms::MessageId::kSurvey), tx.next_seq(), payload,
+                                       comms::base_wire_size<comms::Survey>(), frame, sizeof frame);
+    ASSERT_TRUE(r.ok());
+    bytes.insert(bytes.end(), frame, frame + r.size);
+  }
+  write_file(dir / "stream.bin", bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --surveys '" + (dir / "s.csv").string() + "'"), 0);
+  const auto rows = lines(read_file(dir / "s.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(split(rows[1])[17], "");
+  EXPECT_EQ(split(rows[2])[17], "4.5000");
+  const auto c = split(rows[3]);
+  EXPECT_EQ(f(c[3]), 1060.0f) << "the 50-byte survey decodes";
+  EXPECT_EQ(c[17], "6.0000");
+  fs::remove_all(dir);
+}
+
 TEST(ProbeSurface, Pty) {
   const auto dir = temp_dir("pty");
   const Stream s = build_stream();

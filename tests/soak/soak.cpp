@@ -328,6 +328,11 @@ class CountingPort final : public hal::SerialPort {
         const bool requested = (m.flags & comms::survey_flags::kRequested) != 0;
         const bool placed = (m.flags & comms::survey_flags::kPositionValid) != 0;
         if (requested == placed) return bad("survey neither a request nor a placed station");
+        // The probe's DLS comes with every placed station after the first.
+        const bool dls = (m.flags & comms::survey_flags::kDlsValid) != 0;
+        if (dls && (!placed || !std::isfinite(m.dls_deg_30m) || m.dls_deg_30m < 0.0f))
+          return bad("survey DLS flagged without a station, or not a dogleg severity");
+        if (placed && dls != (frames_.stations > 0)) return bad("survey DLS flag: first station has none, later ones have one");
         if (placed) ++frames_.stations;
         return;
       }

@@ -303,11 +303,15 @@ class Decoder {
 
   void on_survey(uint16_t seq, const comms::Survey& v) {
     namespace wp = fusion::wellpath;
-    // DLS by minimum curvature from the previous station (none for the first,
-    // or when the depth did not increase).
+    // DLS: the probe's own (survey flag bit 3: over its stations, in its
+    // path's arithmetic), else - a probe built before the field - by minimum
+    // curvature from the previous station received (none for the first, or
+    // when the depth did not increase).
     std::optional<double> dls;
     const wp::StationD here{d(v.md_m), d(v.inclination_deg), d(v.azimuth_deg)};
-    if (have_survey_) {
+    if ((v.flags & comms::survey_flags::kDlsValid) != 0) {
+      dls = d(v.dls_deg_30m);
+    } else if (have_survey_) {
       const wp::StationD prev{d(survey_.md_m), d(survey_.inclination_deg), d(survey_.azimuth_deg)};
       wp::Step<double> step;
       if (wp::step(wp::Method::kMinimumCurvature, prev, here, step) == wp::Status::kOk)

@@ -46,7 +46,8 @@ struct SurveyResult {
   uint32_t sequence = 0;               ///< stations made so far (accepted or not)
   wellpath::Station station{};         ///< md, averaged inc and azi
   wellpath::Position position{};       ///< of the path after this station (unchanged if rejected)
-  float dls_deg_30m = 0.0f;
+  float dls_deg_30m = 0.0f;            ///< of the interval ending at this station
+  bool dls_valid = false;              ///< a previous station exists and this one was accepted
   float inc_std_deg = 0.0f, azi_std_deg = 0.0f;  ///< spread over the window
   uint32_t samples = 0;                ///< ticks averaged
   wellpath::Status path_status = wellpath::Status::kOk;

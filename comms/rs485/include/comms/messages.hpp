@@ -106,7 +106,8 @@ namespace survey_flags {
 inline constexpr uint8_t kPositionValid = 1u << 0;  ///< north/east/tvd are meaningful
 inline constexpr uint8_t kTrueAzimuth = 1u << 1;    ///< declination applied
 inline constexpr uint8_t kRequested = 1u << 2;      ///< taken on a take-survey command
-inline constexpr uint8_t kAll = 0x07;
+inline constexpr uint8_t kDlsValid = 1u << 3;       ///< dls_deg_30m is meaningful (extension 1)
+inline constexpr uint8_t kAll = 0x0F;
 }  // namespace survey_flags
 
 /// One survey station (on a measured-depth event or a take-survey command).
@@ -127,6 +128,9 @@ struct Survey {
   QcVerdict btotal_qc = QcVerdict::kNotChecked;
   QcVerdict dip_qc = QcVerdict::kNotChecked;
   uint8_t flags = 0;             ///< survey_flags:: bits
+  // Extension 1 (not sent by probes built before it: the 50-byte form
+  // parses with it 0 and kDlsValid clear).
+  float dls_deg_30m = 0.0f;      ///< dogleg severity from the previous station (the probe's path); valid with kDlsValid
   bool operator==(const Survey&) const = default;
 };
 template <class Io, LayoutOf<Survey> M>
@@ -146,6 +150,8 @@ constexpr void layout(Io& io, M& m) {
   io.e8(m.btotal_qc);
   io.e8(m.dip_qc);
   io.u8(m.flags);
+  if (!io.extension()) return;
+  io.f32(m.dls_deg_30m);
 }
 
 /// Driver state of one IMU as reported (adis16448::State order).
@@ -330,7 +336,7 @@ constexpr void layout(Io& io, M& m) {
 
 // Payload sizes: pinned here and in README.md.
 static_assert(wire_size<Telemetry>() == 76);
-static_assert(wire_size<Survey>() == 50);
+static_assert(wire_size<Survey>() == 54 && base_wire_size<Survey>() == 50);
 static_assert(wire_size<Status>() == 8 + 2 * 53 + 10 * 4 + 8 + 16);
 static_assert(wire_size<Status>() == 178);
 static_assert(wire_size<Event>() == 36);

@@ -8,6 +8,14 @@
 // `wire_size<M>()` (a constexpr walk with a counting Io) pins each size in a
 // static_assert.
 //
+// Messages grow only at their end. A field added after a message's first
+// release is listed behind `if (!io.extension()) return;` in its layout:
+// the writer always writes it; the reader reads it when the payload goes
+// on, and when the payload ends exactly there (a sender built before the
+// field existed) it stops and leaves the rest at their defaults. So a new
+// surface reads an old probe, and the frame version stays 1. A payload
+// that ends inside a field is still kShort.
+//
 // Floats travel as IEEE-754 binary32 bit patterns. Non-finite values are
 // refused in both directions: the probe never sends NaN/Inf, and a NaN that
 // arrives is a malformed message.
@@ -77,6 +85,9 @@ class Writer {
       byte(ended ? uint8_t{0} : static_cast<uint8_t>(s[i]));
     }
   }
+
+  /// A later extension starts here (see the header comment): always written.
+  constexpr bool extension() { return true; }
 
   constexpr size_t size() const { return n_; }
   constexpr bool ok() const { return error_ == WireError::kNone; }
@@ -156,6 +167,10 @@ class Reader {
     }
   }
 
+  /// A later extension starts here: false (stop, the rest keep their
+  /// defaults) when the payload ends exactly at this point.
+  constexpr bool extension() { return !(ok() && n_ == len_); }
+
   /// After the layout: the payload must have been consumed exactly.
   constexpr bool finish() {
     if (n_ != len_) fail(WireError::kShort);
@@ -189,6 +204,45 @@ class Reader {
   size_t error_offset_ = 0;
   size_t field_start_ = 0;
 };
+
+namespace detail {
+/// Counts the bytes a layout reads before its first extension point.
+class BaseCounter {
+ public:
+  static constexpr bool kReading = false;
+  constexpr void u8(uint8_t) { add(1); }
+  constexpr void u16(uint16_t) { add(2); }
+  constexpr void u32(uint32_t) { add(4); }
+  constexpr void u64(uint64_t) { add(8); }
+  constexpr void f32(float) { add(4); }
+  template <class E>
+  constexpr void e8(E) { add(1); }
+  template <size_t N>
+  constexpr void text(const char (&)[N]) { add(N); }
+  constexpr bool extension() {
+    stopped_ = true;
+    return false;
+  }
+  constexpr size_t size() const { return n_; }
+
+ private:
+  constexpr void add(size_t n) {
+    if (!stopped_) n_ += n;
+  }
+  size_t n_ = 0;
+  bool stopped_ = false;
+};
+}  // namespace detail
+
+/// Size of message M as first released: the fields before its first
+/// extension point (= wire_size<M>() for a message never extended).
+template <class M>
+constexpr size_t base_wire_size() {
+  detail::BaseCounter c;
+  const M m{};
+  layout(c, m);
+  return c.size();
+}
 
 /// Serialised size of message M, from its layout (use in static_assert).
 template <class M>
