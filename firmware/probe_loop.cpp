@@ -164,6 +164,7 @@ bool ProbeLoop::set_measured_depth(double md_m, bool take_survey) {
 bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
   const float before = core_.settings().declination_deg;
   if (!core_.set_runtime(d_m, declination_deg)) return false;
+  slf_.shift_azimuth(declination_deg - before);
   slkf_.shift_azimuth(declination_deg - before);
   return true;
 }

@@ -88,6 +88,7 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
                                                         s.gravity_hold_max_s <= 60.0f);
   fix(s.kf_q_scale, def.kf_q_scale, positive_finite(s.kf_q_scale, 1.0e12f));
   fix(s.gravity_tc_s, def.gravity_tc_s, finite(s.gravity_tc_s) && s.gravity_tc_s >= 0.0f && s.gravity_tc_s <= 60.0f);
+  fix(s.field_tc_s, def.field_tc_s, finite(s.field_tc_s) && s.field_tc_s >= 0.0f && s.field_tc_s <= 60.0f);
   fix(s.accel_settle_s, def.accel_settle_s, finite(s.accel_settle_s) && s.accel_settle_s >= 0.0f && s.accel_settle_s <= 60.0f);
   if (s.init_samples < 1) {
     s.init_samples = def.init_samples;
@@ -165,6 +166,31 @@ bool OrientationCore::usable(const ImuInput& in, uint32_t& flags) const {
   return true;
 }
 
+Vec3f OrientationCore::carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const {
+  if (!(s_.field_tc_s > s_.dt_s)) return m;
+  // A reading far below any real field (the ADIS16448's LSB is 0.14 mgauss,
+  // the Earth's field 250-650 mgauss) is not a field to carry: it goes to
+  // the attitude fix as it is (which refuses it), and carrying restarts.
+  constexpr float kMinField_mgauss = 1.0f;
+  if (!(norm(m) >= kMinField_mgauss)) {
+    st.have_field = false;
+    return m;
+  }
+  if (!st.have_field) {
+    st.field = m;
+    st.have_field = true;
+    return m;
+  }
+  // Turned by the gyro (bias removed once known), then pulled towards the
+  // magnetometer: a first-order complementary filter per axis.
+  const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
+  const Vec3f turned = st.field + s_.dt_s * cross(st.field, wr);
+  const Vec3f b = turned + (s_.dt_s / s_.field_tc_s) * (m - turned);
+  const float nb = norm(b);
+  st.field = finite(b) && nb >= kMinField_mgauss && nb <= 2.0f * s_.max_field_mgauss ? b : m;
+  return st.field;
+}
+
 void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
                                   const Vec3f* dyn_g) {
   UnitState& st = unit_[u];
@@ -192,8 +218,10 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     }
     st.angle_rate.reset();
     st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
+    st.have_field = false;  // a gap: the carried field restarts at the next sample
   } else {
-    const Vec3f f = vec(in.accel_g), m = vec(in.mag_mgauss), w = vec(in.gyro_dps);
+    const Vec3f f = vec(in.accel_g), m_raw = vec(in.mag_mgauss), w = vec(in.gyro_dps);
+    const Vec3f m = carry_field(st, m_raw, w);
     // With a trusted acceleration correction the accelerometer's gravity is
     // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity
     // alone, so the rig's own motion no longer tilts or untrusts it.

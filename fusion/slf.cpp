@@ -117,8 +117,15 @@ void Slf::learn_reference(const OrientationOutput& o) {
   }
 }
 
+void Slf::shift_azimuth(float delta_deg) {
+  if (!finite(delta_deg)) return;
+  for (float& a : az_hist_) a = wrap360_deg(a + delta_deg);
+  for (float& a : prev_gyro_az_) a = wrap360_deg(a + delta_deg);
+  out_.azimuth_deg = wrap360_deg(out_.azimuth_deg + delta_deg);
+}
+
 void Slf::update(const OrientationOutput& o) {
-  out_.flags &= ~(kSlfModelClamped | kSlfModelFallback | kSlfUntrained | kSlfNoReference);
+  out_.flags &= ~(kSlfModelClamped | kSlfModelFallback | kSlfUntrained | kSlfNoReference | kSlfPeerFloor);
   learn_reference(o);
   // Shock indicator: peak-held | |f| - 1 g | over both units (decays with shock_hold_s).
   float shock_now = 0.0f;
@@ -158,6 +165,7 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
       f[kMagDipAnomaly] = 0.0f;
       flags |= kSlfNoReference;
     }
+    f[kMagShock] = squash(shock_hold_g_, kShockScaleG);
     feat_.mag_valid[u] = c.valid;
     const std::size_t idx = static_cast<std::size_t>(u == 0 ? AzimuthSource::mag_a : AzimuthSource::mag_b);
     valid[idx] = c.valid;
@@ -171,6 +179,8 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
     f[kGyroDiffOtherMag] = peer_diff(c, u == 0 ? o[AzimuthSource::mag_b] : o[AzimuthSource::mag_a]);
     f[kGyroDiffOtherGyro] = peer_diff(c, *gyro[v]);
     f[kGyroShock] = squash(shock_hold_g_, kShockScaleG);
+    f[kGyroOwnMagAnomaly] = feat_.mag[u][kMagFieldAnomaly];
+    f[kGyroOtherMagAnomaly] = feat_.mag[v][kMagFieldAnomaly];
     feat_.gyro_valid[u] = c.valid;
     const std::size_t idx = static_cast<std::size_t>(u == 0 ? AzimuthSource::gyro_a : AzimuthSource::gyro_b);
     valid[idx] = c.valid;
@@ -195,6 +205,11 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
     if (usable) err[idx] = call(m ? m->acc_azimuth : nullptr, f, flags);
   }
 
+  if (s_.peer_floor && m != nullptr) {
+    std::array<float, kAzimuthSourceCount> angle{};
+    for (std::size_t i = 0; i < kAzimuthSourceCount; ++i) angle[i] = o.azimuth[i].azimuth_deg;
+    if (apply_peer_floor(angle, valid, err)) flags |= kSlfPeerFloor;
+  }
   out_.azimuth_error_deg = err;
   out_.azimuth_modelled_error_deg =
       weights_from_errors(err, valid, s_.error_floor_deg, out_.azimuth_weight);

@@ -43,15 +43,21 @@ float run(const std::array<float, N>& x, uint8_t& flags) {
   return o.y > 0.0f ? o.y : 0.0f;
 }
 
+/// The azimuth error models: trained on the squashed error (slf.hpp).
+template <const auto& kModel, std::size_t N>
+float run_squashed(const std::array<float, N>& x, uint8_t& flags) {
+  return unsquash_error(run<kModel, N>(x, flags));
+}
+
 }  // namespace
 
 const SlfModels& trained_slf_models() {
 #ifdef PROBE_HAVE_SLF_MODELS
   namespace m = anfis::models;
   static constexpr SlfModels kModels{
-      &run<m::slf_mag, kMagFeatureCount>,
-      &run<m::slf_gyro, kGyroFeatureCount>,
-      &run<m::slf_acc_azimuth, kAccAzFeatureCount>,
+      &run_squashed<m::slf_mag, kMagFeatureCount>,
+      &run_squashed<m::slf_gyro, kGyroFeatureCount>,
+      &run_squashed<m::slf_acc_azimuth, kAccAzFeatureCount>,
       &run<m::slf_incl_acc, kInclAccFeatureCount>,
       &run<m::slf_incl_gyro, kInclGyroFeatureCount>,
       &run<m::slf_rate_az_gyro, kRateGyroFeatureCount>,

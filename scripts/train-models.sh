@@ -38,6 +38,10 @@ for f in anfis/training/wellpath_field_*.toml; do
 done
 
 build_tools() {
+  # The model bindings pick the tables up with __has_include, which the
+  # build's dependency scan does not track: a table that appeared, vanished
+  # or changed its input count must recompile them.
+  touch fusion/slf_models.cpp fusion/acc_corr_models.cpp fusion/wellpath_anfis.cpp
   cmake --build "$build" --target probe-eval probe-train
 }
 

@@ -62,8 +62,13 @@ TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
   // The thesis's baseline sees the raw gyro rates through the hits: the
   // shock gate (fusion/shock_gate.hpp) off. ShockGateRemovesTheGyroSteps
   // below runs the same seeds with it on.
+  // Likewise the raw magnetometer of each tick (no gyro-carried field,
+  // OrientationCore::Settings::field_tc_s = 0): the KF's R comes from the
+  // rest window's scatter, as the thesis's did, and a carried field's
+  // smaller scatter would make it a different filter.
   firmware::LoopSettings raw_gyros;
   raw_gyros.shock_gate.enabled = false;
+  raw_gyros.orientation.field_tc_s = 0.0f;
   for (uint64_t seed = 9001; seed <= 9005; ++seed) {
     const EvalRun r = run_case1(seed, &blob, raw_gyros);
     const auto& az = r.result.azimuth;

@@ -36,6 +36,7 @@ Case1Result run_case1(uint64_t seed, float kf_q_scale) {
   OrientationCore core;
   OrientationCore::Settings st;
   st.kf_q_scale = kf_q_scale;
+  st.field_tc_s = 0.0f;  // the thesis's sources: the raw magnetometer of each tick
   core.init(st);
   Case1Result r;
   probe::SampleRow row;

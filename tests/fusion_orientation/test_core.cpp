@@ -285,3 +285,61 @@ TEST(Core, RuntimeDeclinationAndSeparation) {
   EXPECT_NEAR(core.output().dual_acc.perp_rate_dps / w06, std::sqrt(2.0f), 0.05f);
   EXPECT_EQ(core.settings().rho_b_m, core.settings().rho_a_m + 0.3f);
 }
+
+// The gyro-carried magnetic field (Settings::field_tc_s): at rest it cuts the
+// magnetometer azimuth noise by averaging; turning, the gyro turns the
+// carried vector, so it does not lag the way a plain low-pass would (at
+// 22.5 deg/s a 0.25 s low-pass lags ~5.6 deg).
+TEST(Core, CarriedFieldCutsMagnetometerNoiseWithoutLag) {
+  const char* kTurn = R"(
+[scenario]
+name = "turn"
+kind = "rig"
+duration_s = 24.0
+[rig]
+initial_inclination_deg = 70.0
+initial_azimuth_deg = 30.0
+[[motion]]
+axis = "azimuth"
+start_s = 12.0
+end_s = 16.0
+to = 120.0
+)";
+  struct Run {
+    orient_test::ErrStats rest, turn;
+  };
+  auto run = [&](float field_tc_s, bool noisy) {
+    const probe::sim::Scenario sc = orient_test::scenario_from_text(kTurn);
+    probe::sim::Simulator sim(sc, 9017, noisy ? probe::sim::SimOptions{} : probe::sim::SimOptions::noiseless());
+    const orient_test::MagCal ca = orient_test::MagCal::from(sim.resolved(), 0);
+    const orient_test::MagCal cb = orient_test::MagCal::from(sim.resolved(), 1);
+    OrientationCore core;
+    OrientationCore::Settings s;
+    s.field_tc_s = field_tc_s;
+    EXPECT_EQ(core.init(s), OrientationCore::Status::kOk);
+    Run r;
+    probe::SampleRow row;
+    probe::TruthRow truth;
+    while (!sim.done()) {
+      sim.step(row, truth);
+      core.update(orient_test::to_input(row.a, &ca), orient_test::to_input(row.b, &cb));
+      const AzimuthOutput& m = core.output()[AzimuthSource::mag_a];
+      if (!m.valid || truth.t_s < 6.0) continue;
+      const double e = orient_test::circ_err(m.azimuth_deg, truth.azimuth_deg);
+      if (truth.t_s > 12.5 && truth.t_s < 15.5) r.turn.add(e);
+      if (truth.t_s < 11.5 || truth.t_s > 17.0) r.rest.add(e);
+    }
+    return r;
+  };
+  const Run raw = run(0.0f, true), carried = run(0.25f, true);
+  const Run raw0 = run(0.0f, false), carried0 = run(0.25f, false);
+  std::printf("[carried field] mag_a rest RMS raw %.3f carried %.3f; turning max |err| noiseless raw %.3f carried %.3f\n",
+              raw.rest.rms(), carried.rest.rms(), raw0.turn.max_abs, carried0.turn.max_abs);
+  ASSERT_GT(raw.rest.n, 1000u);
+  ASSERT_GT(carried0.turn.n, 500u);
+  // 0.85 -> 0.33 deg measured: the magnetometer's white noise averages
+  // away; what stays is the tilt's share (carried gravity, gravity_tc_s).
+  EXPECT_LT(carried.rest.rms(), raw.rest.rms() / 2.0);
+  EXPECT_LT(carried0.turn.max_abs, raw0.turn.max_abs + 0.2) << "no lag while turning";
+  EXPECT_LT(carried.turn.rms(), raw.turn.rms()) << "and still less noise while turning";
+}

@@ -143,7 +143,9 @@ TEST(ProbeSimMagnet, ApproachAndRemovalAreSmooth) {
     peak = std::max(peak, norm(d));
     max_step = std::max(max_step, norm(d - d0));
   }
-  EXPECT_GT(peak, 300.0);
+  // One of the six stacked magnets (0.425 A m^2) 16 cm from IMU B along the
+  // arm, moment across it: B = m / r^3 = 0.425e-7 / 0.16^3 T = 104 mgauss.
+  EXPECT_NEAR(peak, 103.8, 5.0);
   EXPECT_LT(max_step, 0.15 * peak);  // brought in over 0.5 s, not switched on
 }
 

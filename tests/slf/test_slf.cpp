@@ -189,3 +189,42 @@ TEST(Slf, SettingsOutOfRangeAreReplaced) {
 }
 
 }  // namespace
+
+// The peer bound (fusion/slf.hpp apply_peer_floor).
+TEST(SlfPeerFloor, RaisesAnOutlierTheModelsMissedButNotAGoodSource) {
+  using A = std::array<float, 5>;
+  using V = std::array<bool, 5>;
+  const V all{true, true, true, true, true};
+  // Source 4 is 27 deg from the other four, which agree, but modelled at 0.1.
+  {
+    const A angle{90.0f, 90.2f, 89.9f, 90.1f, 63.0f};
+    A err{0.3f, 0.3f, 0.5f, 0.5f, 0.1f};
+    EXPECT_TRUE(fusion::apply_peer_floor(angle, all, err));
+    EXPECT_NEAR(err[4], 27.0f - 0.5f, 0.15f);  // second smallest of |diff| - e_peer
+    EXPECT_FLOAT_EQ(err[0], 0.3f);             // the agreeing sources keep their models' errors
+    EXPECT_FLOAT_EQ(err[2], 0.5f);
+  }
+  // A good source (0) with one peer (1) 38 deg off whose own error is
+  // underestimated: one peer alone never raises it.
+  {
+    const A angle{45.0f, 83.0f, 45.3f, 44.8f, 45.1f};
+    A err{0.2f, 2.0f, 0.4f, 0.4f, 0.4f};
+    fusion::apply_peer_floor(angle, all, err);
+    EXPECT_FLOAT_EQ(err[0], 0.2f);
+    EXPECT_GT(err[1], 30.0f);  // the bad one is raised by its four disagreeing peers
+  }
+  // Across north: 359.9 and 0.1 are 0.2 deg apart.
+  {
+    const A angle{359.9f, 0.1f, 0.0f, 359.8f, 0.2f};
+    A err{0.15f, 0.15f, 0.15f, 0.15f, 0.15f};
+    EXPECT_FALSE(fusion::apply_peer_floor(angle, all, err));
+  }
+  // Fewer than three valid peers: no bound.
+  {
+    const A angle{10.0f, 50.0f, 90.0f, 0.0f, 0.0f};
+    const V three{true, true, true, false, false};
+    A err{0.1f, 0.1f, 0.1f, 0.1f, 0.1f};
+    EXPECT_FALSE(fusion::apply_peer_floor(angle, three, err));
+    EXPECT_FLOAT_EQ(err[0], 0.1f);
+  }
+}

@@ -90,6 +90,10 @@ TickEstimates estimates_of(const firmware::Tick& tick) {
   e.azimuth_valid[9] = tick.slf.azimuth_valid;
   e.azimuth_deg[10] = tick.slkf.azimuth.angle_deg;
   e.azimuth_valid[10] = tick.slkf.azimuth.valid;
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {
+    e.slf_weight[k] = tick.slf.azimuth_weight[k];
+    e.slf_modelled_error_deg[k] = tick.slf.azimuth_error_deg[k];
+  }
   e.inclination_deg[2] = tick.slkf.inclination.angle_deg;
   e.inclination_valid[2] = tick.slkf.inclination.valid;
   for (size_t k = 0; k < fusion::kInclinationSourceCount; ++k) {
@@ -263,6 +267,9 @@ bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& 
   std::fprintf(f, "t_s,truth_azimuth_deg,truth_inclination_deg");
   for (const char* k : kAzimuthKeys) std::fprintf(f, ",%s_azimuth_deg,%s_azimuth_err_deg", k, k);
   for (const char* k : kInclinationKeys) std::fprintf(f, ",%s_inclination_deg", k);
+  // After the estimates: the SLF's weight and modelled error per source.
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) std::fprintf(f, ",slf_w_%s", kAzimuthKeys[k]);
+  for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) std::fprintf(f, ",slf_err_%s_deg", kAzimuthKeys[k]);
   std::fprintf(f, "\n");
   for (const TickEstimates& e : ticks) {
     const long ti = truth_index(truth, e.t_s);
@@ -284,6 +291,8 @@ bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& 
         std::fprintf(f, ",");
       }
     }
+    for (float w : e.slf_weight) std::fprintf(f, ",%.5f", static_cast<double>(std::isfinite(w) ? w : 0.0f));
+    for (float m : e.slf_modelled_error_deg) std::fprintf(f, ",%.4f", static_cast<double>(std::isfinite(m) ? m : 0.0f));
     std::fprintf(f, "\n");
   }
   const bool bad = std::ferror(f) != 0;

@@ -52,6 +52,19 @@ int main(int argc, char** argv) {
   app.add_flag("--acc-correction-dual-acc", acc_correction_dual_acc,
                "feed the corrected dynamic accelerations into the dual-accelerometer azimuth sources "
                "(OrientationCore::Settings::acc_correction_dual_acc; =false to turn off)");
+  float field_tc_s = firmware::LoopSettings{}.orientation.field_tc_s;
+  app.add_option("--field-tc", field_tc_s,
+                 "time constant of the gyro-carried magnetic field the magnetometer sources use, s "
+                 "(OrientationCore::Settings::field_tc_s; 0: the raw magnetometer of each tick)")
+      ->check(CLI::Range(0.0f, 60.0f));
+  float slkf_q_release_s = fusion::SlKf::Settings{}.q_release_s;
+  app.add_option("--slkf-q-release", slkf_q_release_s,
+                 "release time of the SL-KF's modelled rate error, s (fusion/slkf.hpp Settings::q_release_s)")
+      ->check(CLI::Range(0.0f, 60.0f));
+  bool no_peer_floor = false;
+  app.add_flag("--no-peer-floor", no_peer_floor,
+               "SLF azimuth weights from the error models alone, without the peer bound on each modelled error "
+               "(fusion/slf.hpp apply_peer_floor: the thesis's Fig 4.1.3 block d as printed)");
   app.add_option("--training-out", training_dir,
                  "append the SLF/SL-KF model inputs and teaching errors of this run to the CSVs in DIR "
                  "(scripts/train-models.sh)");
@@ -123,6 +136,9 @@ int main(int argc, char** argv) {
   loop.orientation.acc_correction = !no_acc_correction;
   loop.shock_gate.enabled = !no_shock_gate;
   loop.orientation.acc_correction_dual_acc = acc_correction_dual_acc;
+  loop.orientation.field_tc_s = field_tc_s;
+  loop.slf.peer_floor = !no_peer_floor;
+  loop.slkf.q_release_s = slkf_q_release_s;
   probe_eval::TrainingExport training;
   probe_eval::TickObserver observer;
   if (!training_dir.empty()) {

@@ -18,9 +18,9 @@ struct FileSpec {
 // order (each squashed to u = d/(d+s), slf.hpp; the names give d's unit),
 // then the teaching signal in its own unit (not squashed).
 constexpr FileSpec kFiles[] = {
-    {"slf_mag.csv", "d_other_mag_deg,d_own_gyro_deg,d_other_gyro_deg,field_anomaly_mgauss,dip_anomaly_deg,err_deg"},
-    {"slf_gyro.csv", "d_own_mag_deg,d_other_mag_deg,d_other_gyro_deg,shock_g,err_deg"},
-    {"slf_acc_azimuth.csv", "d_mag_a_deg,d_mag_b_deg,d_gyro_a_deg,d_gyro_b_deg,err_deg"},
+    {"slf_mag.csv", "d_other_mag_deg,d_own_gyro_deg,d_other_gyro_deg,field_anomaly_mgauss,dip_anomaly_deg,shock_g,err_sq"},
+    {"slf_gyro.csv", "d_own_mag_deg,d_other_mag_deg,d_other_gyro_deg,shock_g,own_mag_anomaly_mgauss,other_mag_anomaly_mgauss,err_sq"},
+    {"slf_acc_azimuth.csv", "d_mag_a_deg,d_mag_b_deg,d_gyro_a_deg,d_gyro_b_deg,err_sq"},
     {"slf_incl_acc.csv", "d_other_acc_deg,d_own_gyro_deg,d_other_gyro_deg,gravity_anomaly_g,err_deg"},
     {"slf_incl_gyro.csv", "d_own_acc_deg,d_other_acc_deg,d_other_gyro_deg,shock_g,err_deg"},
     {"slf_rate_az_gyro.csv", "d_other_gyro_dps,d_angle_rate_dps,shock_g,err_dps"},
@@ -147,11 +147,13 @@ void TrainingExport::observe(const firmware::Tick& tick, const probe::TruthRow* 
                                         fusion::AzimuthSource::acc_ratio_b};
   for (std::size_t u = 0; u < 2; ++u) {
     if (f.mag_valid[u]) {
-      row(kMag, f.mag[u].data(), fusion::kMagFeatureCount, circ_abs(o[mag[u]].azimuth_deg, truth->azimuth_deg));
+      // Azimuth error models learn the squashed error (fusion/slf.hpp, squashed_error).
+      row(kMag, f.mag[u].data(), fusion::kMagFeatureCount,
+          fusion::squashed_error(circ_abs(o[mag[u]].azimuth_deg, truth->azimuth_deg)));
     }
     if (f.gyro_valid[u]) {
       row(kGyro, f.gyro[u].data(), fusion::kGyroFeatureCount,
-          circ_abs(o[gyro[u]].azimuth_deg, truth->azimuth_deg));
+          fusion::squashed_error(circ_abs(o[gyro[u]].azimuth_deg, truth->azimuth_deg)));
     }
     if (f.incl_acc_valid[u]) {
       row(kInclAcc, f.incl_acc[u].data(), fusion::kInclAccFeatureCount,
@@ -172,7 +174,8 @@ void TrainingExport::observe(const firmware::Tick& tick, const probe::TruthRow* 
   }
   for (std::size_t k = 0; k < 3; ++k) {
     if (f.acc_valid[k]) {
-      row(kAccAz, f.acc[k].data(), fusion::kAccAzFeatureCount, circ_abs(o[acc[k]].azimuth_deg, truth->azimuth_deg));
+      row(kAccAz, f.acc[k].data(), fusion::kAccAzFeatureCount,
+          fusion::squashed_error(circ_abs(o[acc[k]].azimuth_deg, truth->azimuth_deg)));
     }
   }
   if (have_rate && f.az_rate_valid[2]) {

@@ -219,6 +219,15 @@ class OrientationCore {
     /// accelerometer; the magnetometer azimuths use the carried gravity for
     /// their tilt compensation (0: the raw accelerometer of the tick).
     float gravity_tc_s = 0.5f;
+    /// The same for the magnetic field: each unit carries its field vector
+    /// in sensor axes, turned by its gyro every tick (b' = b x w, as the
+    /// gravity) and pulled towards the magnetometer with this time constant
+    /// (0: the raw magnetometer of the tick). The ADIS16448's 2.4 mgauss of
+    /// white noise per axis is 0.85 deg of azimuth per tick at B_h = 161
+    /// mgauss; averaged over ~2 tau/dt ticks it is ~0.1 deg, and because the
+    /// gyro turns the carried vector there is no lag while the arm turns.
+    /// A real field change (a magnet) reaches the source with this lag.
+    float field_tc_s = 0.25f;
     /// The arm cannot roll about x_s (lab rig, field cart: y_s is horizontal,
     /// DESIGN.md §4), so the carried gravity keeps a zero y_s component. Set
     /// false for a free tool (borehole), where roll is real.
@@ -264,7 +273,10 @@ class OrientationCore {
     bool have_down = false;
     uint32_t down_age = 0;    // ticks propagated by the gyro since the last good accelerometer
     uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
+    Vec3f field;              // carried magnetic field, sensor axes, mgauss (field_tc_s)
+    bool have_field = false;
   };
+  Vec3f carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const;
   bool usable(const ImuInput& in, uint32_t& flags) const;
   void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
                    const Vec3f* dyn_g);

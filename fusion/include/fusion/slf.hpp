@@ -39,6 +39,7 @@
 //    first training data): every valid source gets the same weight and
 //    kSlfUntrained is set.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -66,10 +67,37 @@ inline float squash(float d, float s) {
   return d / (d + s);
 }
 
+/// The azimuth error models (mag, gyro, acc_azimuth) learn and return the
+/// squashed error u = e / (e + kAngleScaleDeg), not e itself: the weights
+/// are 1/(e^2 + e0^2)^2, so what decides the fusion is whether a source is
+/// 0.2 or 4 deg off, while |error| in training spans 0 to 180 deg and a
+/// least-squares fit on e spends its few rules on the large errors (the
+/// magnetometer model's RMSE on e was 3.7 deg). On u every octave near the
+/// scale counts about the same. unsquash_error inverts it (u clamped below
+/// 1: at most ~400 deg, far beyond any weight that matters).
+inline float squashed_error(float e_deg) { return squash(e_deg, kAngleScaleDeg); }
+inline float unsquash_error(float u) {
+  if (!(u > 0.0f)) return 0.0f;
+  if (u > 0.995f) u = 0.995f;
+  return kAngleScaleDeg * u / (1.0f - u);
+}
+
 /// Magnetometer azimuth error model (mag_a, mag_b).
-enum MagFeature : uint8_t { kMagDiffOtherMag, kMagDiffOwnGyro, kMagDiffOtherGyro, kMagFieldAnomaly, kMagDipAnomaly, kMagFeatureCount };
-/// Gyro azimuth error model (gyro_a, gyro_b).
-enum GyroFeature : uint8_t { kGyroDiffOwnMag, kGyroDiffOtherMag, kGyroDiffOtherGyro, kGyroShock, kGyroFeatureCount };
+/// kMagShock (the peak-held shock indicator, as the gyro model's): after a
+/// hit an undisturbed magnetometer can be off by 1-2 deg for a second
+/// (its tilt compensation uses gravity carried through the hit), which the
+/// field and dip anomalies do not show; without it the model cannot tell
+/// that case from "the gyros have drifted" (both: every peer disagrees).
+enum MagFeature : uint8_t {
+  kMagDiffOtherMag, kMagDiffOwnGyro, kMagDiffOtherGyro, kMagFieldAnomaly, kMagDipAnomaly, kMagShock, kMagFeatureCount
+};
+/// Gyro azimuth error model (gyro_a, gyro_b). The two magnetometers' field
+/// anomalies (squashed, as kMagFieldAnomaly) say which of the differences to
+/// them measures the gyro's own drift: the one to an undisturbed magnetometer.
+enum GyroFeature : uint8_t {
+  kGyroDiffOwnMag, kGyroDiffOtherMag, kGyroDiffOtherGyro, kGyroShock, kGyroOwnMagAnomaly, kGyroOtherMagAnomaly,
+  kGyroFeatureCount
+};
 /// Dual-accelerometer azimuth error model (acc_tangential, acc_ratio_a/b).
 enum AccAzFeature : uint8_t { kAccDiffMagA, kAccDiffMagB, kAccDiffGyroA, kAccDiffGyroB, kAccAzFeatureCount };
 /// Accelerometer inclination error model (acc_a, acc_b).
@@ -117,6 +145,48 @@ inline constexpr uint32_t kSlfUntrained = 1u << 3;           ///< no models: equ
 inline constexpr uint32_t kSlfModelClamped = 1u << 4;        ///< info: some model input was clamped this tick
 inline constexpr uint32_t kSlfModelFallback = 1u << 5;       ///< info: some model gave its fallback this tick
 inline constexpr uint32_t kSlfNoReference = 1u << 6;         ///< info: field reference not learned yet (anomaly = 0)
+inline constexpr uint32_t kSlfPeerFloor = 1u << 7;           ///< info: a modelled azimuth error was raised to its peer bound
+
+/// The peer bound on modelled errors (our addition to Fig 4.1.3, block d).
+/// For any two sources s, p and the truth t, |s - p| <= |s - t| + |p - t|,
+/// so a source's error is at least |s - p| - e_p for every peer p. An ANFIS
+/// model that has not seen a source's failure mode (the dual-accelerometer
+/// sources are rarely valid in training, and a hit can make one valid and
+/// 27 deg off for a few ticks) may model a small error for it, and the
+/// inverse-variance weights then hand it the fused azimuth. Each modelled
+/// error e_s is therefore raised to the SECOND smallest of
+/// (circular |s - p| - e_p) over its valid peers, using the models' own e_p,
+/// and only when at least three peers are valid: one peer whose own error is
+/// underestimated (a disturbed magnetometer) can then never raise a good
+/// source, and the bound only says what two peers agree on. Returns true if
+/// some error was raised.
+template <std::size_t N>
+bool apply_peer_floor(const std::array<float, N>& angle_deg, const std::array<bool, N>& valid,
+                      std::array<float, N>& err) {
+  const std::array<float, N> e0 = err;
+  bool raised = false;
+  for (std::size_t s = 0; s < N; ++s) {
+    if (!valid[s]) continue;
+    float lo1 = 3.0e38f, lo2 = 3.0e38f;  // the two smallest bounds
+    int peers = 0;
+    for (std::size_t p = 0; p < N; ++p) {
+      if (p == s || !valid[p]) continue;
+      ++peers;
+      const float b = std::fabs(circular_diff_deg(angle_deg[s], angle_deg[p])) - (e0[p] > 0.0f ? e0[p] : 0.0f);
+      if (b < lo1) {
+        lo2 = lo1;
+        lo1 = b;
+      } else if (b < lo2) {
+        lo2 = b;
+      }
+    }
+    if (peers >= 3 && finite(lo2) && lo2 > err[s]) {
+      err[s] = lo2;
+      raised = true;
+    }
+  }
+  return raised;
+}
 
 inline constexpr std::size_t kInclinationSlfSources = 4;  ///< acc_a, acc_b, gyro_a, gyro_b inclinations
 inline constexpr std::size_t kRateSlfSources = 3;         ///< gyro_a, gyro_b, angle backward difference
@@ -181,11 +251,18 @@ class Slf {
     uint32_t rate_window_samples = 20;    ///< backward difference of the SLF angle (0.098 s)
     float shock_hold_s = 1.0f;            ///< decay time constant of the peak-held shock indicator
     float max_rate_dps = 1000.0f;         ///< a per-tick rate beyond the gyro range is not a rate
+    bool peer_floor = true;               ///< apply_peer_floor to the azimuth errors (false: the thesis's block d alone)
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
 
   Status init(const Settings& s);
   void update(const OrientationOutput& o);
+  /// Every azimuth source turned by `delta_deg` at once (a declination
+  /// change): the SLF's own azimuth history and the previous gyro azimuths
+  /// turn with them, so the per-tick rates (backward differences) see no
+  /// step. Without it the angle-rate source reads 12.5 deg in 0.1 s as
+  /// 128 deg/s and the SL-KF integrates part of it.
+  void shift_azimuth(float delta_deg);
   const SlfOutput& output() const { return out_; }
   /// The model inputs of the last update (training export, diagnostics).
   const SlfFeatures& features() const { return feat_; }

@@ -30,6 +30,8 @@ struct TickEstimates {
   std::array<bool, kAzimuthKeys.size()> azimuth_valid{};
   std::array<float, kInclinationKeys.size()> inclination_deg{};
   std::array<bool, kInclinationKeys.size()> inclination_valid{};
+  /// The SLF's weight and modelled |error| of each azimuth source (fusion::AzimuthSource order).
+  std::array<float, fusion::kAzimuthSourceCount> slf_weight{}, slf_modelled_error_deg{};
 };
 
 /// Pull the estimates out of a firmware tick.
