@@ -88,6 +88,7 @@ Slf::Status Slf::init(const Settings& s) {
   fix(s_.rate_error_floor_dps, def.rate_error_floor_dps,
       finite(s_.rate_error_floor_dps) && s_.rate_error_floor_dps > 0.0f);
   fix(s_.shock_hold_s, def.shock_hold_s, finite(s_.shock_hold_s) && s_.shock_hold_s > 0.0f);
+  fix(s_.shock_dose_threshold_g, def.shock_dose_threshold_g, finite(s_.shock_dose_threshold_g) && s_.shock_dose_threshold_g >= 0.0f);
   fix(s_.max_rate_dps, def.max_rate_dps, finite(s_.max_rate_dps) && s_.max_rate_dps > 0.0f);
   if (s_.rate_window_samples < 1 || s_.rate_window_samples > kMaxWindow) {
     s_.rate_window_samples = def.rate_window_samples;
@@ -99,6 +100,7 @@ Slf::Status Slf::init(const Settings& s) {
   ref_dip_sum_ = {};
   ref_count_ = {};
   shock_hold_g_ = 0.0f;
+  shock_dose_gs_ = 0.0f;
   shock_decay_ = std::exp(-s_.dt_s / s_.shock_hold_s);
   have_prev_gyro_ = {};
   hist_count_ = 0;
@@ -135,6 +137,8 @@ void Slf::update(const OrientationOutput& o) {
   shock_hold_g_ = std::fmax(shock_now, shock_hold_g_ * shock_decay_);
   if (!finite(shock_hold_g_)) shock_hold_g_ = 0.0f;
   out_.shock_g = shock_hold_g_;
+  const float over = shock_now - s_.shock_dose_threshold_g;
+  if (over > 0.0f && finite(over) && shock_dose_gs_ < 1.0e6f) shock_dose_gs_ += (over < 1.0e3f ? over : 1.0e3f) * s_.dt_s;
   fuse_azimuth(o);
   fuse_inclination(o);
   fuse_rates(o);
@@ -181,6 +185,7 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
     f[kGyroShock] = squash(shock_hold_g_, kShockScaleG);
     f[kGyroOwnMagAnomaly] = feat_.mag[u][kMagFieldAnomaly];
     f[kGyroOtherMagAnomaly] = feat_.mag[v][kMagFieldAnomaly];
+    f[kGyroShockDose] = squash(shock_dose_gs_, kShockDoseScaleGs);
     feat_.gyro_valid[u] = c.valid;
     const std::size_t idx = static_cast<std::size_t>(u == 0 ? AzimuthSource::gyro_a : AzimuthSource::gyro_b);
     valid[idx] = c.valid;

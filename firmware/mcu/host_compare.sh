@@ -65,12 +65,12 @@ done
 # consequents cancel large coefficients (slf_mag has +-3000 beside 10s).
 # Measured with the session-5 tables: weights 0.0103 apart at a rest
 # (t = 29 s), the SLF azimuth 0.0136 deg, the reported azimuth 0.0024 deg.
-# Session 6's tables: weights 0.0008, the SLF azimuth 0.0028 deg, but the
-# reported (SL-KF) azimuth 0.043 deg, only in the last 2.5 s (a rest at 0
-# deg after 56.6 s; 3e-4 deg before): the SL-KF amplifies the builds'
-# differences there ~15x, through its modelled Q and R. So the reported
-# azimuth's tolerance is 0.05 deg (open: fusion/README.md); the
-# inclination keeps 0.01 (3.4e-4 measured).
+# Session 6's final tables: weights 0.0030, the SLF azimuth 0.0013 deg, the
+# reported azimuth 0.0040 deg. (An intermediate retrain of session 6 gave
+# the reported azimuth 0.043 deg in the last 2.5 s of the run, a rest, with
+# the SLF within 0.003 deg: the SL-KF can amplify the builds' differences
+# ~15x through its modelled Q and R. If this check fails after a retrain,
+# that is where to look, not at the tolerance.)
 paste -d, host_tel.csv m4_tel.csv | awk -F, '
   NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) name[i] = $i; next }
   {
@@ -99,7 +99,6 @@ paste -d, host_tel.csv m4_tel.csv | awk -F, '
       if (name[i] ~ /^rate_/) tol = 0
       if (name[i] ~ /^w_/) tol = 0.02
       if (name[i] == "slf_azimuth_deg") tol = 0.02
-      if (name[i] == "azimuth_deg") tol = 0.05
       printf "  %-24s max |host - m4| %.3g (at t = %.3f s)%s\n", name[i], mx[i], at[i], (mx[i] > tol ? "  > tolerance " tol : "")
       if (mx[i] > tol) bad = 1
     }

@@ -322,7 +322,8 @@ to = 120.0
     probe::TruthRow truth;
     while (!sim.done()) {
       sim.step(row, truth);
-      core.update(orient_test::to_input(row.a, &ca), orient_test::to_input(row.b, &cb));
+      // The noiseless simulator has no hard or soft iron to undo.
+      core.update(orient_test::to_input(row.a, noisy ? &ca : nullptr), orient_test::to_input(row.b, noisy ? &cb : nullptr));
       const AzimuthOutput& m = core.output()[AzimuthSource::mag_a];
       if (!m.valid || truth.t_s < 6.0) continue;
       const double e = orient_test::circ_err(m.azimuth_deg, truth.azimuth_deg);

@@ -149,8 +149,17 @@ TEST(Slf, TrainedModelsDeweightDriftedGyros) {
   fusion::Slf slf = make(&fusion::trained_slf_models(), 50);
   fusion::OrientationOutput quiet = sources(45.0f, 45.2f, 45.1f, 44.9f);
   for (int i = 0; i < 60; ++i) slf.update(quiet);
-  // After a shock (Fig 4.1.8) the gyro integrals are 7 and 5 deg off while
+  // Three hammer hits (Fig 4.1.6: tens of g for ~50 ms each, 0.4 s apart),
+  // then 20 s on: the gyro integrals are 7 and 5 deg off (Fig 4.1.8) while
   // both magnetometers agree and see the undisturbed field.
+  for (int hit = 0; hit < 3; ++hit) {
+    for (int i = 0; i < 82; ++i) {
+      fusion::OrientationOutput o = sources(45.0f, 45.2f, 45.1f, 44.9f);
+      if (i < 10) o.unit[0].gravity_g = o.unit[1].gravity_g = 20.0f;
+      slf.update(o);
+    }
+  }
+  for (int i = 0; i < 4096; ++i) slf.update(quiet);
   slf.update(sources(45.0f, 45.3f, 52.0f, 50.0f));
   const auto& out = slf.output();
   EXPECT_LT(out.azimuth_weight[static_cast<size_t>(AzimuthSource::gyro_a)], 0.1f);

@@ -86,8 +86,8 @@ TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
   EXPECT_LT(m.slkf_rms, m.kf_a);
   EXPECT_LT(m.slkf_rms, m.kf_b);
   EXPECT_LT(m.slkf_max, 0.5 * m.kf_b * 4.0);
-  // SL-KF: the thesis's 0.26 deg (0.203 measured). The SLF's 0.26 deg and
-  // 0.98 deg max are not reached (0.454 and 4.9 measured, fusion/README.md):
+  // SL-KF: the thesis's 0.26 deg (0.212 measured). The SLF's 0.26 deg and
+  // 0.98 deg max are not reached (0.342 and 4.9 measured, fusion/README.md):
   // regression bounds.
   EXPECT_LE(m.slkf_rms, 0.26);
   EXPECT_LT(m.slf_rms, 0.6);
@@ -111,8 +111,8 @@ TEST(SlfScenarios, Verify2Untrained) {
   const Mean m = run("verify2");
   EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
   // §4.2.3 claims SL-KF 45 % below SLF here. Not met since session 6: the
-  // SLF came down 0.99 -> 0.72 deg (carried field, squashed error models,
-  // peer bound) and the SL-KF went 0.50 -> 0.76 deg, following the SLF
+  // SLF came down 0.99 -> 0.78 deg (carried field, squashed error models,
+  // peer bound) and the SL-KF went 0.50 -> 0.80 deg, following the SLF
   // while it trusts IMU A's magnetometer, which the magnet 0.9 m away turns
   // by 1-2 deg with no field anomaly to show it (fusion/README.md).
   // Regression bounds until that is solved:

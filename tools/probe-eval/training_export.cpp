@@ -19,7 +19,7 @@ struct FileSpec {
 // then the teaching signal in its own unit (not squashed).
 constexpr FileSpec kFiles[] = {
     {"slf_mag.csv", "d_other_mag_deg,d_own_gyro_deg,d_other_gyro_deg,field_anomaly_mgauss,dip_anomaly_deg,shock_g,err_sq"},
-    {"slf_gyro.csv", "d_own_mag_deg,d_other_mag_deg,d_other_gyro_deg,shock_g,own_mag_anomaly_mgauss,other_mag_anomaly_mgauss,err_sq"},
+    {"slf_gyro.csv", "d_own_mag_deg,d_other_mag_deg,d_other_gyro_deg,shock_g,own_mag_anomaly_mgauss,other_mag_anomaly_mgauss,shock_dose_gs,err_sq"},
     {"slf_acc_azimuth.csv", "d_mag_a_deg,d_mag_b_deg,d_gyro_a_deg,d_gyro_b_deg,err_sq"},
     {"slf_incl_acc.csv", "d_other_acc_deg,d_own_gyro_deg,d_other_gyro_deg,gravity_anomaly_g,err_deg"},
     {"slf_incl_gyro.csv", "d_own_acc_deg,d_other_acc_deg,d_other_gyro_deg,shock_g,err_deg"},

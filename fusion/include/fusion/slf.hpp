@@ -60,6 +60,7 @@ inline constexpr float kRateScaleDps = 5.0f;        ///< rate differences, model
 inline constexpr float kFieldScaleMgauss = 20.0f;   ///< field-magnitude anomaly (Earth field ~561 mgauss)
 inline constexpr float kGravityScaleG = 0.05f;      ///< | |f| - 1 g |
 inline constexpr float kShockScaleG = 0.1f;         ///< peak-held shock indicator
+inline constexpr float kShockDoseScaleGs = 1.0f;    ///< accumulated shock dose, g s
 /// u = d / (d + s) for d >= 0 (negative or non-finite d: 0; +inf: 1).
 inline float squash(float d, float s) {
   if (!(d > 0.0f)) return 0.0f;
@@ -94,9 +95,14 @@ enum MagFeature : uint8_t {
 /// Gyro azimuth error model (gyro_a, gyro_b). The two magnetometers' field
 /// anomalies (squashed, as kMagFieldAnomaly) say which of the differences to
 /// them measures the gyro's own drift: the one to an undisturbed magnetometer.
+/// kGyroShockDose: the shock dose since start, the integral of
+/// max(0, | |f| - 1 g | - Settings::shock_dose_threshold_g) dt over both
+/// units (g s, squashed). The peak-held indicator forgets a hit within
+/// seconds; the gyro integrals do not (a hit shifts a MEMS gyro's bias and
+/// steps its angle, Fig 4.1.8), so their error grows with the hits taken.
 enum GyroFeature : uint8_t {
   kGyroDiffOwnMag, kGyroDiffOtherMag, kGyroDiffOtherGyro, kGyroShock, kGyroOwnMagAnomaly, kGyroOtherMagAnomaly,
-  kGyroFeatureCount
+  kGyroShockDose, kGyroFeatureCount
 };
 /// Dual-accelerometer azimuth error model (acc_tangential, acc_ratio_a/b).
 enum AccAzFeature : uint8_t { kAccDiffMagA, kAccDiffMagB, kAccDiffGyroA, kAccDiffGyroB, kAccAzFeatureCount };
@@ -252,6 +258,7 @@ class Slf {
     float shock_hold_s = 1.0f;            ///< decay time constant of the peak-held shock indicator
     float max_rate_dps = 1000.0f;         ///< a per-tick rate beyond the gyro range is not a rate
     bool peer_floor = true;               ///< apply_peer_floor to the azimuth errors (false: the thesis's block d alone)
+    float shock_dose_threshold_g = 0.1f;  ///< | |f| - 1 g | above this counts into the shock dose (rig motion is < 0.07 g)
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
 
@@ -283,6 +290,7 @@ class Slf {
   std::array<uint32_t, kUnitCount> ref_count_{};
   float shock_hold_g_ = 0.0f;
   float shock_decay_ = 1.0f;
+  float shock_dose_gs_ = 0.0f;
   // Previous gyro integrals for the per-tick rates.
   std::array<float, kUnitCount> prev_gyro_az_{}, prev_gyro_inc_{};
   std::array<bool, kUnitCount> have_prev_gyro_{};
