@@ -257,11 +257,24 @@ int main(int argc, char** argv) {
     }
   }
   // 2. The rest to the surface, then wait (bounded) until it has read it.
+  // A write to the master lands in the tty's flip buffer first and reaches
+  // the slave's input queue from a kernel work item, so FIONREAD can read 0
+  // for a moment while the last bytes are still in flight; closing then
+  // hangs up the line and the kernel discards them (one CI run lost the
+  // last frame that way). So the queue must stay empty for 200 ms.
   const auto tail_deadline = std::min(deadline, Clock::now() + std::chrono::seconds(5));
+  auto empty_since = Clock::time_point::max();
   while (Clock::now() < tail_deadline) {
     if (!up.flush(b.master)) break;
     int queued = 0;
-    if (up.idle() && ::ioctl(b.slave, FIONREAD, &queued) == 0 && queued == 0) break;
+    const bool empty = up.idle() && ::ioctl(b.slave, FIONREAD, &queued) == 0 && queued == 0;
+    if (!empty) {
+      empty_since = Clock::time_point::max();
+    } else if (empty_since == Clock::time_point::max()) {
+      empty_since = Clock::now();
+    } else if (Clock::now() - empty_since >= std::chrono::milliseconds(200)) {
+      break;
+    }
     pollfd p{b.master, POLLOUT, 0};
     ::poll(&p, 1, 10);
   }
