@@ -18,6 +18,27 @@ float wrap360_far(float deg) {
 
 }  // namespace detail
 
+float fast_atan2(float y, float x) {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float hi = ax > ay ? ax : ay, lo = ax > ay ? ay : ax;
+  if (!(hi > 0.0f)) return hi == 0.0f ? 0.0f : hi;  // (0, 0), or NaN passed on
+  const float t = lo / hi;  // [0, 1]; NaN when both are infinite
+  const float s = t * t;
+  // atan(t) = t P(t^2) on [0, 1]: max error 1.4e-7 rad in float arithmetic.
+  float p = -4.054548219e-03f;
+  p = p * s + 2.186288685e-02f;
+  p = p * s - 5.591222271e-02f;
+  p = p * s + 9.642189741e-02f;
+  p = p * s - 1.390862614e-01f;
+  p = p * s + 1.994656473e-01f;
+  p = p * s - 3.332985938e-01f;
+  p = p * s + 9.999993443e-01f;
+  float a = t * p;
+  if (ay > ax) a = 0.5f * kPi_f - a;  // the octant above the diagonal
+  if (x < 0.0f) a = kPi_f - a;
+  return y < 0.0f ? -a : a;
+}
+
 void CircularMean::reset() { *this = CircularMean{}; }
 
 void CircularMean::add(float angle_deg, float weight) {
@@ -38,7 +59,7 @@ bool CircularMean::get(float& mean_deg, float* resultant) const {
   const float r = std::sqrt(c_ * c_ + s_ * s_) / w_;
   if (resultant != nullptr) *resultant = finite(r) ? (r > 1.0f ? 1.0f : r) : 0.0f;
   if (!(r >= kMinResultant)) return false;
-  mean_deg = wrap360_deg(rad_to_deg(std::atan2(s_, c_)));
+  mean_deg = wrap360_deg(rad_to_deg(fast_atan2(s_, c_)));
   return true;
 }
 

@@ -54,13 +54,13 @@ void fill_gravity(const Vec3f& f, const AttitudeLimits& lim, AttitudeFix& r) {
   if (std::fabs(g - 1.0f) > lim.dynamic_tol_g) r.flags |= kAttDynamic;
   // theta_y = angle(x_s, up): atan2(|up x x_s|, up . x_s), exact over [0, 180].
   const float cross_axial = std::sqrt(up.y * up.y + up.z * up.z);
-  r.rig_inclination_deg = rad_to_deg(std::atan2(cross_axial, up.x));
-  r.mwd_inclination_deg = rad_to_deg(std::atan2(cross_axial, -up.x));
+  r.rig_inclination_deg = rad_to_deg(fast_atan2(cross_axial, up.x));
+  r.mwd_inclination_deg = rad_to_deg(fast_atan2(cross_axial, -up.x));
   if (cross_axial < sin_limit(lim.toolface_min_deg)) r.flags |= kAttToolfaceUndefined;
   if (cross_axial < sin_limit(lim.tool_vertical_deg)) r.flags |= kAttToolVertical;
   if (sin_from_cos(up.y) < sin_limit(lim.rig_axis_vertical_deg)) r.flags |= kAttRigAxisVertical;
   // GTF: from the high side (up projected on y_s-z_s) to z_s, clockwise looking along +x_s.
-  r.gravity_toolface_deg = wrap360_deg(rad_to_deg(std::atan2(up.y, up.z)));
+  r.gravity_toolface_deg = wrap360_deg(rad_to_deg(fast_atan2(up.y, up.z)));
 }
 
 }  // namespace
@@ -90,7 +90,7 @@ AttitudeFix attitude_fix(const Vec3f& accel_g, const Vec3f& mag_mgauss, float de
   // Magnetic toolface uses the raw cross-axial field (no gravity needed).
   const float b_cross = std::sqrt(b.y * b.y + b.z * b.z);
   if (b_cross < sin_limit(lim.toolface_min_deg)) r.flags |= kAttMagToolfaceUndefined;
-  r.magnetic_toolface_deg = wrap360_deg(rad_to_deg(std::atan2(b.y, b.z)));
+  r.magnetic_toolface_deg = wrap360_deg(rad_to_deg(fast_atan2(b.y, b.z)));
   if (!r.inclination_valid()) return r;
 
   // Tilt compensation in unit-vector space (b is |B|-normalised, so the
@@ -101,7 +101,7 @@ AttitudeFix attitude_fix(const Vec3f& accel_g, const Vec3f& mag_mgauss, float de
   const float h_unit = norm(h);
   const float h_mgauss = h_unit * field;
   r.horizontal_field_mgauss = finite(h_mgauss) ? h_mgauss : FLT_MAX;
-  r.dip_deg = rad_to_deg(std::atan2(b_down, h_unit));
+  r.dip_deg = rad_to_deg(fast_atan2(b_down, h_unit));
   if (!(h_mgauss >= lim.min_horizontal_field_mgauss) || !(h_unit > 1.0e-6f)) {
     r.flags |= kAttNoHorizontalField;
     return r;
@@ -111,8 +111,8 @@ AttitudeFix attitude_fix(const Vec3f& accel_g, const Vec3f& mag_mgauss, float de
   r.north = n;
   r.east = e;
   // Sensor axis x_s has NED components (n.x, e.x, d.x); y_s has (n.y, e.y, d.y).
-  r.rig_azimuth_deg = wrap360_deg(rad_to_deg(std::atan2(n.y, -e.y)) + declination_deg);
-  r.tool_azimuth_deg = wrap360_deg(rad_to_deg(std::atan2(e.x, n.x)) + declination_deg);
+  r.rig_azimuth_deg = wrap360_deg(rad_to_deg(fast_atan2(n.y, -e.y)) + declination_deg);
+  r.tool_azimuth_deg = wrap360_deg(rad_to_deg(fast_atan2(e.x, n.x)) + declination_deg);
   return r;
 }
 
@@ -123,9 +123,9 @@ RigAngles rig_angles_from_axes(const Vec3f& x_ned, const Vec3f& y_ned, const Att
     return r;
   }
   const float xh = std::sqrt(x_ned.x * x_ned.x + x_ned.y * x_ned.y);
-  r.inclination_deg = rad_to_deg(std::atan2(xh, -x_ned.z));
-  r.tool_azimuth_deg = wrap360_deg(rad_to_deg(std::atan2(x_ned.y, x_ned.x)));
-  r.azimuth_deg = wrap360_deg(rad_to_deg(std::atan2(y_ned.x, -y_ned.y)));
+  r.inclination_deg = rad_to_deg(fast_atan2(xh, -x_ned.z));
+  r.tool_azimuth_deg = wrap360_deg(rad_to_deg(fast_atan2(x_ned.y, x_ned.x)));
+  r.azimuth_deg = wrap360_deg(rad_to_deg(fast_atan2(y_ned.x, -y_ned.y)));
   const float xn = norm(x_ned), yn = norm(y_ned);
   if (!(xn > 0.0f) || xh / xn < sin_limit(lim.tool_vertical_deg)) r.flags |= kAttToolVertical;
   const float yh = std::sqrt(y_ned.x * y_ned.x + y_ned.y * y_ned.y);

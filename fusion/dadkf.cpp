@@ -1,6 +1,8 @@
 #include "fusion/dadkf.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstring>
 
 namespace fusion {
 
@@ -249,6 +251,7 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
     for (int c = 0; c < kAB; ++c) P[p][c] += dt * P[p + 1][c];
   }
   for (int p : {kAxPa, kAxPb}) {
+#pragma GCC unroll 4
     for (int r = 0; r < kAB; ++r) P[r][p] += dt * P[r][p + 1];
   }
   // The D rows [F^1, -F^1, 0] do not read the old D states.
@@ -274,7 +277,11 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
   }
   P[kAxDp][kAxDp] += rigid_var;
   P[kAxDv][kAxDv] += rigid_var / (dt * dt);
+  // The mirror, unrolled (fixed trip counts; as a loop it was a quarter of
+  // this function's instructions).
+#pragma GCC unroll 6
   for (int c = 0; c < kAxisStates; ++c) {
+#pragma GCC unroll 6
     for (int r = c + 1; r < kAxisStates; ++r) P[c][r] = P[r][c];
   }
 }
@@ -284,6 +291,7 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
   float* x = kf.x;
   auto& P = kf.P;
   bool ok = true;
+#pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) {
     const int s = kAxisMeasState[i];
     const float S = P[s][s] + r[i];
@@ -293,16 +301,27 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
     }
     const float inv_s = 1.0f / S;
     const float nu = z[i] - x[s];
-    float c[kAxisStates];
-    for (int a = 0; a < kAxisStates; ++a) c[a] = P[a][s];  // P is symmetric on entry to each step
-    for (int a = 0; a < kAxisStates; ++a) x[a] += c[a] * inv_s * nu;
-    for (int b = 0; b < kAxisStates; ++b) {
-      const float kb = c[b] * inv_s;
-      for (int a = b; a < kAxisStates; ++a) {
-        P[a][b] -= c[a] * kb;
-        P[b][a] = P[a][b];
-      }
+    // Only the lower triangle is updated (and read) between the scalar
+    // steps; the upper is mirrored once at the end, so P leaves exactly
+    // symmetric. Fixed trip counts, unrolled: the loops with their mirror
+    // stores were 15 % of a host replay's instructions.
+    float c[kAxisStates], k[kAxisStates];
+#pragma GCC unroll 6
+    for (int a = 0; a < kAxisStates; ++a) {
+      c[a] = a >= s ? P[a][s] : P[s][a];
+      k[a] = c[a] * inv_s;
+      x[a] += k[a] * nu;
     }
+#pragma GCC unroll 6
+    for (int b = 0; b < kAxisStates; ++b) {
+#pragma GCC unroll 6
+      for (int a = b; a < kAxisStates; ++a) P[a][b] -= c[a] * k[b];
+    }
+  }
+#pragma GCC unroll 6
+  for (int b = 0; b < kAxisStates; ++b) {
+#pragma GCC unroll 6
+    for (int a = b + 1; a < kAxisStates; ++a) P[b][a] = P[a][b];
   }
   return ok;
 }
@@ -382,15 +401,23 @@ void DadKf::reset_axes() {
 }
 
 bool DadKf::axes_finite() const {
+  // Branch-free over P: a float is Inf or NaN exactly when its exponent
+  // field is all ones, and only then does adding one to that field carry
+  // into bit 31; OR-ing the sums over all entries keeps any such carry (the
+  // branch per entry was 3 % of a host replay). Integer operations, so it
+  // holds under -ffinite-math-only too. A state beyond 1e7 m (or NaN: the
+  // comparison fails) is also refused.
+  uint32_t carry = 0;
   for (const auto& a : axis_) {
     for (int k = 0; k < dad::kAxisStates; ++k) {
-      if (!finite(a.x[k]) || std::fabs(a.x[k]) > 1.0e7f) return false;
-      for (int l = 0; l <= k; ++l) {
-        if (!finite(a.P[k][l])) return false;
-      }
+      if (!(std::fabs(a.x[k]) <= 1.0e7f)) return false;
     }
+    uint32_t bits[dad::kAxisStates * dad::kAxisStates];
+    std::memcpy(bits, a.P, sizeof bits);
+    static_assert(sizeof bits == sizeof a.P, "P is one block of floats");
+    for (uint32_t b : bits) carry |= (b & 0x7F800000u) + 0x00800000u;
   }
-  return true;
+  return (carry & 0x80000000u) == 0;
 }
 
 DadKf::Status DadKf::init(const Settings& settings) {

@@ -1,7 +1,9 @@
 // The ADIS16448 driver against the register-level simulated chip.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <random>
 #include <cstring>
 #include <string>
 
@@ -169,6 +171,19 @@ TEST(Driver, ConvertsAdiExampleFrame) {
   EXPECT_NEAR(b, 450.0f, 15.0f);
   EXPECT_NEAR(s.baro_mbar, 989.36f, 0.01f);  // unsigned: 0xC13C = 49468 × 0.02
   EXPECT_NEAR(s.temp_c, 20.07f, 0.01f);    // 0xFF6C = −148 LSB
+}
+
+TEST(BurstCrc, NibbleTableEqualsTheBitwiseDefinition) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> word(0, 0xFFFF);
+  std::array<uint16_t, adis16448::burst::kDataWords> w{};
+  for (int trial = 0; trial < 20000; ++trial) {
+    for (auto& x : w) x = static_cast<uint16_t>(word(rng));
+    if (trial == 0) w.fill(0x0000);
+    if (trial == 1) w.fill(0xFFFF);
+    const size_t n = 1 + static_cast<size_t>(trial) % w.size();  // every length, not only 11
+    ASSERT_EQ(adis16448::burst_crc(w.data(), n), adis16448::burst_crc_bitwise(w.data(), n)) << "trial " << trial;
+  }
 }
 
 TEST(Driver, InjectedCrcErrorsAreCountedAndSamplesDropped) {

@@ -1,7 +1,9 @@
 // Circular angle arithmetic (fusion/angles.hpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -50,6 +52,44 @@ TEST(Angles, Wrap360FastPathsEqualTheFmodForm) {
     const float a = wrap360_deg(x), b = wrap360_reference(x);
     ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << x << ": " << a << " vs " << b;
   }
+}
+
+// fast_atan2 against the double-precision atan2 over every direction and
+// twelve decades of magnitude: within its documented 3.5e-7 rad, in the
+// right quadrant, and on the axes and diagonals. Near +-pi half a float ulp
+// is already 1.2e-7, so the bound is 3.5e-7 (2e-5 deg).
+TEST(Angles, FastAtan2WithinItsBoundEverywhere) {
+  double worst = 0.0;
+  for (int k = 0; k < 200000; ++k) {
+    const double a = -M_PI + 2.0 * M_PI * (k + 0.5) / 200000.0;
+    for (float r : {1.0e-6f, 1.0f, 561.0f, 1.0e6f}) {
+      const float y = r * static_cast<float>(std::sin(a)), x = r * static_cast<float>(std::cos(a));
+      const double e = std::fabs(static_cast<double>(fast_atan2(y, x)) -
+                                 std::atan2(static_cast<double>(y), static_cast<double>(x)));
+      worst = std::max(worst, e);
+    }
+  }
+  std::printf("fast_atan2 worst error %.3g rad\n", worst);
+  EXPECT_LT(worst, 3.5e-7);
+  EXPECT_GT(worst, 1.0e-9);  // it is an approximation: a test that says so
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int k = 0; k < 100000; ++k) {  // unequal magnitudes (t near 0 and 1)
+    const float y = u(rng) * std::pow(10.0f, 3.0f * u(rng)), x = u(rng) * std::pow(10.0f, 3.0f * u(rng));
+    ASSERT_NEAR(fast_atan2(y, x), std::atan2(static_cast<double>(y), static_cast<double>(x)), 3.5e-7) << y << " " << x;
+  }
+  EXPECT_EQ(fast_atan2(0.0f, 0.0f), 0.0f);
+  EXPECT_EQ(fast_atan2(0.0f, 2.0f), 0.0f);
+  EXPECT_NEAR(fast_atan2(0.0f, -2.0f), M_PI, 1e-7);
+  EXPECT_NEAR(fast_atan2(3.0f, 0.0f), M_PI / 2, 1e-7);
+  EXPECT_NEAR(fast_atan2(-3.0f, 0.0f), -M_PI / 2, 1e-7);
+  EXPECT_NEAR(fast_atan2(-1.0f, -1.0f), -3 * M_PI / 4, 3.5e-7);
+  EXPECT_NEAR(fast_atan2(1.0f, 1.0f), M_PI / 4, 3.5e-7);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  EXPECT_TRUE(std::isnan(fast_atan2(nan, 1.0f)));
+  EXPECT_TRUE(std::isnan(fast_atan2(1.0f, nan)));
+  EXPECT_NEAR(fast_atan2(1.0f, inf), 0.0f, 1e-7);
+  EXPECT_NEAR(fast_atan2(inf, 1.0f), M_PI / 2, 1e-7);
 }
 
 TEST(Angles, CircularDifference) {

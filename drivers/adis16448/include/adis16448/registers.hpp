@@ -178,7 +178,9 @@ inline constexpr size_t kCrc = 13;
 /// gives 0xCBEB on ADI's vector). Then complement, swap the bytes, and compare
 /// with the received word.
 /// ADI's example vector gives 0x9AF4 (checked below).
-constexpr uint16_t burst_crc(const uint16_t* words, size_t n) {
+/// This is the definition, one bit at a time; burst_crc below is the same
+/// register four bits at a time (a test compares them on random bursts).
+constexpr uint16_t burst_crc_bitwise(const uint16_t* words, size_t n) {
   uint16_t crc = 0xFFFF;
   for (size_t i = 0; i < n; ++i) {
     const uint8_t bytes[2] = {static_cast<uint8_t>(words[i] & 0xFF),
@@ -196,10 +198,50 @@ constexpr uint16_t burst_crc(const uint16_t* words, size_t n) {
 }
 
 namespace detail {
+/// Four register steps at once. The register is linear over GF(2), and in
+/// four right shifts only its low nibble (XOR the data nibble) reaches bit 0,
+/// so four steps are crc >> 4 XOR a value of that nibble alone. A nibble
+/// table (32 B) rather than a byte table (512 B): the M4 image is within
+/// 4 KB of its flash budget, and 44 lookups per burst are already ~8x fewer
+/// steps than 176 single bits (the bit loop was 9 % of a host replay).
+constexpr std::array<uint16_t, 16> make_crc_nibble_table() {
+  std::array<uint16_t, 16> t{};
+  for (unsigned v = 0; v < 16; ++v) {
+    uint16_t crc = static_cast<uint16_t>(v);
+    for (int bit = 0; bit < 4; ++bit) {
+      const bool mix = (crc & 1u) != 0;
+      crc = static_cast<uint16_t>(crc >> 1);
+      if (mix) crc = static_cast<uint16_t>(crc ^ 0x1021u);
+    }
+    t[v] = crc;
+  }
+  return t;
+}
+inline constexpr std::array<uint16_t, 16> kCrcNibble = make_crc_nibble_table();
+}  // namespace detail
+
+/// The burst CRC as the driver and the simulated chip compute it.
+constexpr uint16_t burst_crc(const uint16_t* words, size_t n) {
+  uint16_t crc = 0xFFFF;
+  for (size_t i = 0; i < n; ++i) {
+    // Low byte then high byte, each LSB first: the word's nibbles from bit 0 up.
+    const uint16_t w = words[i];
+    for (int shift = 0; shift < 16; shift += 4) {
+      const unsigned nib = (crc ^ (w >> shift)) & 0xFu;
+      crc = static_cast<uint16_t>((crc >> 4) ^ detail::kCrcNibble[nib]);
+    }
+  }
+  crc = static_cast<uint16_t>(~crc);
+  return static_cast<uint16_t>((crc << 8) | (crc >> 8));
+}
+
+namespace detail {
 inline constexpr std::array<uint16_t, 11> kAdiExample = {
     0x000F, 0xFFF8, 0x000A, 0xFE41, 0xFFCC, 0x0456, 0x0227, 0xFDA3, 0xF412, 0xC13C, 0xFF6C};
 }
 static_assert(burst_crc(detail::kAdiExample.data(), detail::kAdiExample.size()) == 0x9AF4,
               "ADIS16448 burst CRC must match ADI's published example");
+static_assert(burst_crc_bitwise(detail::kAdiExample.data(), detail::kAdiExample.size()) == 0x9AF4,
+              "the bitwise definition must match ADI's published example");
 
 }  // namespace adis16448
