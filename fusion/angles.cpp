@@ -24,15 +24,17 @@ float fast_atan2(float y, float x) {
   if (!(hi > 0.0f)) return hi == 0.0f ? 0.0f : hi;  // (0, 0), or NaN passed on
   const float t = lo / hi;  // [0, 1]; NaN when both are infinite
   const float s = t * t;
-  // atan(t) = t P(t^2) on [0, 1]: max error 1.4e-7 rad in float arithmetic.
-  float p = -4.054548219e-03f;
-  p = p * s + 2.186288685e-02f;
-  p = p * s - 5.591222271e-02f;
-  p = p * s + 9.642189741e-02f;
-  p = p * s - 1.390862614e-01f;
-  p = p * s + 1.994656473e-01f;
-  p = p * s - 3.332985938e-01f;
-  p = p * s + 9.999993443e-01f;
+  // atan(t) = t P(t^2) on [0, 1], P(0) = 1 exactly: max error 1.3e-7 rad
+  // and 3.2e-7 relative in float arithmetic (so small angles keep their
+  // relative precision too: the float well path's doglegs use it).
+  float p = -4.355398938e-03f;
+  p = p * s + 2.304011211e-02f;
+  p = p * s - 5.777355283e-02f;
+  p = p * s + 9.794232249e-02f;
+  p = p * s - 1.397658139e-01f;
+  p = p * s + 1.996270418e-01f;
+  p = p * s - 3.333165944e-01f;
+  p = p * s + 1.0f;
   float a = t * p;
   if (ay > ax) a = 0.5f * kPi_f - a;  // the octant above the diagonal
   if (x < 0.0f) a = kPi_f - a;

@@ -4,6 +4,16 @@
 #include <cmath>
 #include <cstring>
 
+// Full unrolling of the fixed 6x6 loops: ~35 % fewer host instructions in
+// the filters. Off in the size-optimised Cortex-M4 image (-Os), where it
+// costs flash, which is within 1 KB of its 128 KB budget.
+#define DADKF_PRAGMA(x) _Pragma(#x)
+#if defined(__OPTIMIZE_SIZE__)
+#define DADKF_UNROLL(n)
+#else
+#define DADKF_UNROLL(n) DADKF_PRAGMA(GCC unroll n)
+#endif
+
 namespace fusion {
 
 namespace {
@@ -251,7 +261,7 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
     for (int c = 0; c < kAB; ++c) P[p][c] += dt * P[p + 1][c];
   }
   for (int p : {kAxPa, kAxPb}) {
-#pragma GCC unroll 4
+DADKF_UNROLL(4)
     for (int r = 0; r < kAB; ++r) P[r][p] += dt * P[r][p + 1];
   }
   // The D rows [F^1, -F^1, 0] do not read the old D states.
@@ -279,9 +289,9 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
   P[kAxDv][kAxDv] += rigid_var / (dt * dt);
   // The mirror, unrolled (fixed trip counts; as a loop it was a quarter of
   // this function's instructions).
-#pragma GCC unroll 6
+DADKF_UNROLL(6)
   for (int c = 0; c < kAxisStates; ++c) {
-#pragma GCC unroll 6
+DADKF_UNROLL(6)
     for (int r = c + 1; r < kAxisStates; ++r) P[c][r] = P[r][c];
   }
 }
@@ -291,7 +301,6 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
   float* x = kf.x;
   auto& P = kf.P;
   bool ok = true;
-#pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) {
     const int s = kAxisMeasState[i];
     const float S = P[s][s] + r[i];
@@ -301,27 +310,20 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
     }
     const float inv_s = 1.0f / S;
     const float nu = z[i] - x[s];
-    // Only the lower triangle is updated (and read) between the scalar
-    // steps; the upper is mirrored once at the end, so P leaves exactly
-    // symmetric. Fixed trip counts, unrolled: the loops with their mirror
-    // stores were 15 % of a host replay's instructions.
-    float c[kAxisStates], k[kAxisStates];
-#pragma GCC unroll 6
-    for (int a = 0; a < kAxisStates; ++a) {
-      c[a] = a >= s ? P[a][s] : P[s][a];
-      k[a] = c[a] * inv_s;
-      x[a] += k[a] * nu;
-    }
-#pragma GCC unroll 6
+    float c[kAxisStates];
+    for (int a = 0; a < kAxisStates; ++a) c[a] = P[a][s];  // P is symmetric on entry to each step
+    for (int a = 0; a < kAxisStates; ++a) x[a] += c[a] * inv_s * nu;
+    // Fixed trip counts, unrolled on the host (DADKF_UNROLL): as loops they
+    // were 15 % of a host replay's instructions.
+    DADKF_UNROLL(6)
     for (int b = 0; b < kAxisStates; ++b) {
-#pragma GCC unroll 6
-      for (int a = b; a < kAxisStates; ++a) P[a][b] -= c[a] * k[b];
+      const float kb = c[b] * inv_s;
+      DADKF_UNROLL(6)
+      for (int a = b; a < kAxisStates; ++a) {
+        P[a][b] -= c[a] * kb;
+        P[b][a] = P[a][b];
+      }
     }
-  }
-#pragma GCC unroll 6
-  for (int b = 0; b < kAxisStates; ++b) {
-#pragma GCC unroll 6
-    for (int a = b + 1; a < kAxisStates; ++a) P[b][a] = P[a][b];
   }
   return ok;
 }

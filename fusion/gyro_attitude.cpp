@@ -128,7 +128,103 @@ bool GyroIntegrator::step(const Vec3f& rate_dps) {
   prev_rate_radps_ = w;
   last_rate_dps_ = w_dps;
   have_prev_ = true;
+  if (shock_pending_) {  // only after a hit, and until the next rest's bias
+    int_x_ = int_x_ + dt * quat_x_ned(q_);
+    int_y_ = int_y_ + dt * quat_y_ned(q_);
+    int_z_ = int_z_ + dt * quat_z_ned(q_);
+  }
   return true;
+}
+
+void GyroIntegrator::mark_shock() {
+  int_x_ = int_y_ = int_z_ = Vec3f{};
+  shock_pending_ = started_;
+}
+
+bool GyroIntegrator::update_bias(const Vec3f& mean_rest_rate_dps, float max_change_dps, bool undo_since_shock) {
+  if (!started_ || !finite(mean_rest_rate_dps) || !s_.bias_from_rest) return false;
+  const Vec3f b = mean_rest_rate_dps - earth_rate_sensor_dps();
+  if (!finite(b) || !(max_abs(b - bias_dps_) <= max_change_dps)) return false;
+  last_undo_deg_ = 0.0f;
+  if (undo_since_shock && shock_pending_) {
+    const Vec3f db = kRadPerDeg_f * (b - bias_dps_);
+    const Vec3f eps = db.x * int_x_ + db.y * int_y_ + db.z * int_z_;
+    const Quatf fixed = quat_mul(quat_from_rotation_vector(-eps), q_);
+    Quatf n = fixed;
+    if (finite(eps) && quat_normalise(n)) {
+      q_ = n;
+      last_undo_deg_ = rad_to_deg(norm(eps));
+    }
+  }
+  shock_pending_ = false;
+  int_x_ = int_y_ = int_z_ = Vec3f{};
+  bias_dps_ = b;
+  return true;
+}
+
+void RestBias::init(const Settings& settings) {
+  s_ = settings;
+  const float dt = finite(s_.dt_s) && s_.dt_s > 0.0f ? s_.dt_s : 1.0f / 204.8f;
+  const float blk = finite(s_.block_s) && s_.block_s > 0.0f ? s_.block_s : 2.0f;
+  const float ticks = blk / dt;
+  block_ticks_ = ticks >= 2.0f && ticks < 1.0e6f ? static_cast<uint32_t>(ticks + 0.5f) : 410u;
+  const float turn = finite(s_.max_turn_deg) && s_.max_turn_deg > 0.0f ? s_.max_turn_deg : 0.05f;
+  sin_turn_ = std::sin(deg_to_rad(turn < 10.0f ? turn : 10.0f));
+  if (s_.min_blocks == 0) s_.min_blocks = 1;
+  rests_ = 0;
+  reset();
+}
+
+void RestBias::reset() {
+  cur_ = prev_ = Block{};
+  have_prev_ = false;
+  run_w_ = Vec3f{};
+  run_n_ = run_blocks_ = 0;
+}
+
+bool RestBias::same_direction(const Vec3f& a, const Vec3f& b) const {
+  // |a x b| < sin(turn) |a| |b|, and not opposite.
+  const float na = norm(a), nb = norm(b);
+  if (!(na > 0.0f) || !(nb > 0.0f) || dot(a, b) <= 0.0f) return false;
+  return norm(cross(a, b)) < sin_turn_ * na * nb;
+}
+
+bool RestBias::update(const Vec3f& rate_dps, const Vec3f& accel_g, const Vec3f& mag_mgauss, Vec3f& mean_rate_dps) {
+  if (!finite(rate_dps) || !finite(accel_g) || !finite(mag_mgauss)) {
+    reset();
+    return false;
+  }
+  cur_.sum_w = cur_.sum_w + rate_dps;
+  cur_.sum_f = cur_.sum_f + accel_g;
+  cur_.sum_m = cur_.sum_m + mag_mgauss;
+  ++cur_.n;
+  if (!(std::fabs(norm(accel_g) - 1.0f) <= s_.max_dynamic_g)) cur_.quiet = false;
+  if (cur_.n < block_ticks_) return false;
+
+  const Block done = cur_;
+  cur_ = Block{};
+  // Means point as the sums do: the directions are compared on the sums.
+  const bool still = have_prev_ && done.quiet && prev_.quiet && same_direction(done.sum_f, prev_.sum_f) &&
+                     same_direction(done.sum_m, prev_.sum_m) &&
+                     max_abs((1.0f / static_cast<float>(done.n)) * done.sum_w -
+                             (1.0f / static_cast<float>(prev_.n)) * prev_.sum_w) <= s_.max_rate_step_dps;
+  bool offered = false;
+  if (!still) {
+    run_w_ = Vec3f{};
+    run_n_ = run_blocks_ = 0;
+  } else {
+    run_w_ = run_w_ + done.sum_w;
+    run_n_ += done.n;
+    ++run_blocks_;
+    if (run_blocks_ >= s_.min_blocks && run_n_ > 0) {
+      mean_rate_dps = (1.0f / static_cast<float>(run_n_)) * run_w_;
+      offered = finite(mean_rate_dps);
+      if (offered) ++rests_;
+    }
+  }
+  prev_ = done;
+  have_prev_ = true;
+  return offered;
 }
 
 void GyroIntegrator::mark_gap() {

@@ -89,7 +89,15 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
   fix(s.kf_q_scale, def.kf_q_scale, positive_finite(s.kf_q_scale, 1.0e12f));
   fix(s.gravity_tc_s, def.gravity_tc_s, finite(s.gravity_tc_s) && s.gravity_tc_s >= 0.0f && s.gravity_tc_s <= 60.0f);
   fix(s.field_tc_s, def.field_tc_s, finite(s.field_tc_s) && s.field_tc_s >= 0.0f && s.field_tc_s <= 60.0f);
+  fix(s.field_jump_mgauss, def.field_jump_mgauss, positive_finite(s.field_jump_mgauss, 1.0e6f));
   fix(s.accel_settle_s, def.accel_settle_s, finite(s.accel_settle_s) && s.accel_settle_s >= 0.0f && s.accel_settle_s <= 60.0f);
+  fix(s.rest_bias_max_change_dps, def.rest_bias_max_change_dps, positive_finite(s.rest_bias_max_change_dps, 100.0f));
+  fix(s.rest_bias_shock_g, def.rest_bias_shock_g, positive_finite(s.rest_bias_shock_g, 1000.0f));
+  fix(s.rest_bias.block_s, def.rest_bias.block_s, positive_finite(s.rest_bias.block_s, 600.0f) && s.rest_bias.block_s >= 0.05f);
+  fix(s.rest_bias.max_turn_deg, def.rest_bias.max_turn_deg, positive_finite(s.rest_bias.max_turn_deg, 10.0f));
+  fix(s.rest_bias.max_dynamic_g, def.rest_bias.max_dynamic_g, positive_finite(s.rest_bias.max_dynamic_g, 10.0f));
+  fix(s.rest_bias.max_rate_step_dps, def.rest_bias.max_rate_step_dps,
+      positive_finite(s.rest_bias.max_rate_step_dps, 100.0f));
   if (s.init_samples < 1) {
     s.init_samples = def.init_samples;
     adjusted = true;
@@ -121,8 +129,11 @@ OrientationCore::Status OrientationCore::init(const Settings& settings) {
   ks.min_q_deg2 = s_.kf_min_q_deg2;
   ks.min_r_deg2 = s_.kf_min_r_deg2;
   ks.q_scale = s_.kf_q_scale;
+  RestBias::Settings rs = s_.rest_bias;
+  rs.dt_s = s_.dt_s;
   for (auto& u : unit_) {
     u.gyro.init(gs);
+    u.rest.init(rs);
     u.kf.init(ks);
     u.angle_rate.init(s_.dt_s, s_.ratio_window_samples);
   }
@@ -179,13 +190,28 @@ Vec3f OrientationCore::carry_field(UnitState& st, const Vec3f& m, const Vec3f& w
   if (!st.have_field) {
     st.field = m;
     st.have_field = true;
+    st.field_n = 1;
     return m;
   }
   // Turned by the gyro (bias removed once known), then pulled towards the
-  // magnetometer: a first-order complementary filter per axis.
+  // magnetometer: a first-order complementary filter per axis. Its gain
+  // starts as 1/n, the running mean of the n readings so far (turned along),
+  // and becomes dt/tau once n reaches tau/dt: the first reading's whole
+  // noise (0.85 deg of azimuth per tick) then leaves within tau instead of
+  // decaying as exp(-t/tau) from the first tick. The sources stay valid
+  // from the first tick (the SLF's modelled errors say how far to trust
+  // them: 3.3 and 16 deg on the first tick of case1 seeds 9002 and 9005).
   const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
   const Vec3f turned = st.field + s_.dt_s * cross(st.field, wr);
-  const Vec3f b = turned + (s_.dt_s / s_.field_tc_s) * (m - turned);
+  if (!(norm(m - turned) <= s_.field_jump_mgauss)) {  // a real change (Settings::field_jump_mgauss)
+    st.field = m;
+    st.field_n = 1;
+    return m;
+  }
+  if (st.field_n < 0xFFFFFFFFu) ++st.field_n;
+  const float k_tc = s_.dt_s / s_.field_tc_s;
+  const float k_n = 1.0f / static_cast<float>(st.field_n);
+  const Vec3f b = turned + (k_n > k_tc ? k_n : k_tc) * (m - turned);
   const float nb = norm(b);
   st.field = finite(b) && nb >= kMinField_mgauss && nb <= 2.0f * s_.max_field_mgauss ? b : m;
   return st.field;
@@ -219,6 +245,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     st.angle_rate.reset();
     st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
     st.have_field = false;  // a gap: the carried field restarts at the next sample
+    st.rest.reset();        // and a rest must be seen whole
   } else {
     const Vec3f f = vec(in.accel_g), m_raw = vec(in.mag_mgauss), w = vec(in.gyro_dps);
     const Vec3f m = carry_field(st, m_raw, w);
@@ -347,7 +374,18 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
       }
     } else {
       st.gyro.step(w);
+      // In-run bias at rests (raw field: the carried one follows the gyro).
+      Vec3f rest_rate;
+      if (s_.gyro_rest_bias && st.rest.update(w, f, m_raw, rest_rate)) {
+        if (st.gyro.update_bias(rest_rate, s_.rest_bias_max_change_dps, s_.rest_bias_undo)) {
+          ++st.rest_updates;
+        } else {
+          ++st.rest_refused;
+        }
+      }
     }
+    uo.gyro_rest_updates = st.rest_updates;
+    uo.gyro_rest_refused = st.rest_refused;
     if (st.gyro.started()) {
       const RigAngles a = st.gyro.angles();
       set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
@@ -576,6 +614,16 @@ void OrientationCore::update(const ImuInput& a, const ImuInput& b) {
   uint32_t fa_in = 0, fb_in = 0;
   const bool ok_a = usable(a, fa_in);
   const bool ok_b = usable(b, fb_in);
+  // A hit on either unit is a hit on the rigid body: both gyros mark it
+  // (their biases shift together; GyroIntegrator::mark_shock).
+  if (s_.gyro_rest_bias) {
+    const auto hit = [this](bool ok, const ImuInput& in) {
+      return ok && std::fabs(norm(vec(in.accel_g)) - 1.0f) > s_.rest_bias_shock_g;
+    };
+    if (hit(ok_a, a) || hit(ok_b, b)) {
+      for (UnitState& u : unit_) u.gyro.mark_shock();
+    }
+  }
   AttitudeFix fa, fb;
   update_correction(ok_a, ok_b, a, b);
   const AccCorrectionOutput& co = out_.acc_correction;

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <type_traits>
+
+#include "fusion/angles.hpp"
 
 namespace fusion::wellpath {
 
@@ -114,6 +117,18 @@ T azimuth_difference_deg(T from_deg, T to_deg) {
   return d;
 }
 
+/// The float path (the probe's survey stations) uses fast_atan2: 3.2e-7
+/// relative on the half dogleg, about 3 float ulps, and newlib's atan2f
+/// leaves the M4 image; the double path (host tools) keeps std::atan2.
+template <typename T>
+T atan2_of(T y, T x) {
+  if constexpr (std::is_same_v<T, float>) {
+    return fast_atan2(y, x);
+  } else {
+    return std::atan2(y, x);
+  }
+}
+
 template <typename T>
 bool station_valid(const BasicStation<T>& s) {
   return std::isfinite(s.md_m) && std::fabs(s.md_m) <= kMaxDepth_m && finite(s.inc_deg) &&
@@ -125,7 +140,7 @@ T dogleg_rad(const BasicStation<T>& a, const BasicStation<T>& b) {
   if (!station_valid(a) || !station_valid(b)) return T(0);
   T sin_half{}, cos_half{};
   half_dogleg(a, trig_of(a), b, trig_of(b), sin_half, cos_half);
-  return T(2) * std::atan2(sin_half, cos_half);
+  return T(2) * atan2_of(sin_half, cos_half);
 }
 
 template <typename T>
@@ -156,7 +171,7 @@ Status step(Method method, const BasicStation<T>& a, const BasicStation<T>& b, S
   const StationTrig<T> tb = trig_of(b);
   T sin_half{}, cos_half{};
   half_dogleg(a, ta, b, tb, sin_half, cos_half);
-  const T beta_rad = T(2) * std::atan2(sin_half, cos_half);
+  const T beta_rad = T(2) * atan2_of(sin_half, cos_half);
   const T dogleg_deg = beta_rad * kRadToDeg<T>;
 
   Step<T> s{};

@@ -13,7 +13,8 @@
 #    second time with the first round's models compiled in.
 #
 # Training runs (write down what trained the models, DESIGN.md §8):
-#   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202.
+#   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202,
+#   and seed 203 of the same with probe-eval --no-rest-bias.
 # Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
 # verify1 / verify2 scenarios (the thesis's "without further training" check).
 # Well-path two-level ANFIS (thesis §5.2.2-5.2.3, manifest lines wellpath_*):
@@ -30,6 +31,11 @@ for s in 101 102 103; do runs+=("case1:$s" "case2:$s"); done
 for f in anfis/training/train_*.toml; do
   for s in 201 202; do runs+=("$f:$s"); done
 done
+# And the same motions with the in-run gyro bias off (seed 203): the probe
+# finds no rest while drilling vibrates it, and then its gyros drift as the
+# thesis's do; the error models must have seen that case too.
+norest_runs=()
+for f in anfis/training/train_*.toml; do norest_runs+=("$f:203"); done
 
 wellpath_runs=()
 for s in 201 202 203 204 205 206 207 208 209 210; do wellpath_runs+=("field65:$s"); done
@@ -52,7 +58,11 @@ export_data() {
     "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
       --training-stride 64 > /dev/null
   done
-  echo "train-models: $(cat "$data"/*.csv | wc -l) rows from ${#runs[@]} runs" >&2
+  for r in "${norest_runs[@]}"; do
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
+      --training-stride 64 --no-rest-bias > /dev/null
+  done
+  echo "train-models: $(cat "$data"/*.csv | wc -l) rows from $((${#runs[@]} + ${#norest_runs[@]})) runs" >&2
 }
 
 export_wellpath_data() {

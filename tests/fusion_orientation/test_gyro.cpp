@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "fusion/gyro_attitude.hpp"
 #include "fusion/orientation.hpp"
@@ -118,4 +120,117 @@ TEST(Gyro, CoreGyroSourcesNoiselessCase1) {
   std::printf("[core gyro noiseless case1] gyro_a max %.4f deg, gyro_b max %.4f deg\n", e[0].max_abs, e[1].max_abs);
   EXPECT_LT(e[0].max_abs, 0.01);
   EXPECT_LT(e[1].max_abs, 0.01);
+}
+
+// ---- In-run bias at rests (RestBias, GyroIntegrator::update_bias) ----------
+
+namespace {
+// A vector turned about a unit axis by angle_deg (Rodrigues).
+Vec3f turned(const Vec3f& v, const Vec3f& axis, float angle_deg) {
+  const float a = deg_to_rad(angle_deg), c = std::cos(a), s = std::sin(a);
+  return c * v + s * cross(axis, v) + (1.0f - c) * dot(axis, v) * axis;
+}
+}  // namespace
+
+TEST(RestBias, OffersTheMeanRateAfterTwoStillBlocksAndNotBefore) {
+  RestBias rb;
+  rb.init({});  // 2 s blocks (410 ticks), two still blocks
+  const Vec3f bias{0.13f, -0.05f, 0.02f}, f{0.1f, 0.2f, 0.97f}, m{160.0f, 20.0f, 530.0f};
+  std::mt19937 rng(5);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  int first_offer = -1;
+  Vec3f mean;
+  for (int k = 0; k < 3 * 410; ++k) {
+    const Vec3f w = bias + 0.2f * Vec3f{n(rng), n(rng), n(rng)};
+    const Vec3f fk = f + 0.005f * Vec3f{n(rng), n(rng), n(rng)};
+    const Vec3f mk = m + 2.4f * Vec3f{n(rng), n(rng), n(rng)};
+    if (rb.update(w, fk, mk, mean) && first_offer < 0) {
+      first_offer = k;
+      EXPECT_LT(max_abs(mean - bias), 0.02f);  // 820 samples of 0.2 deg/s noise: sigma 0.007
+    }
+  }
+  // The first block has no predecessor, the second is the first still one,
+  // the third completes two: offered at the end of block three.
+  EXPECT_EQ(first_offer, 3 * 410 - 1);
+  EXPECT_EQ(rb.rests(), 1u);
+}
+
+TEST(RestBias, SlowTurnsAndShocksAreNotRests) {
+  const Vec3f f0{0.0f, 0.0f, 1.0f}, m0{160.0f, 0.0f, 530.0f};
+  Vec3f mean;
+  // 0.2 deg/s about the vertical (only the field moves) and about the field
+  // (only gravity moves, by sin 17 deg of it): both seen as motion.
+  const Vec3f axes[2] = {f0, (1.0f / norm(m0)) * m0};
+  for (const Vec3f& axis : axes) {
+    RestBias rb;
+    rb.init({});
+    for (int k = 0; k < 10 * 410; ++k) {
+      const float ang = 0.2f * static_cast<float>(k) / 204.8f;
+      EXPECT_FALSE(rb.update({0.1f, 0.0f, 0.0f}, turned(f0, axis, ang), turned(m0, axis, ang), mean)) << k;
+    }
+    EXPECT_EQ(rb.rests(), 0u);
+  }
+  // A still rig with one 3 g tick every block: no rest either.
+  RestBias rb;
+  rb.init({});
+  for (int k = 0; k < 10 * 410; ++k) {
+    const Vec3f f = k % 410 == 200 ? 3.0f * f0 : f0;
+    EXPECT_FALSE(rb.update({0.1f, 0.0f, 0.0f}, f, m0, mean));
+  }
+  // Non-finite input restarts the blocks and is never offered.
+  EXPECT_FALSE(rb.update({NAN, 0.0f, 0.0f}, f0, m0, mean));
+  EXPECT_EQ(rb.rests(), 0u);
+}
+
+TEST(RestBias, UndoesWhatAShiftedBiasIntegratedSinceTheShock) {
+  // Turn-on bias known; at t = 10 s a hit shifts it by (0.05, -0.08, 0.13)
+  // deg/s; the rig turns 20 deg/s about a skew axis for 6 s, then rests.
+  // The rest's bias with the undo puts the attitude back; without it the
+  // gyro attitude stays ~2.6 deg off.
+  GyroIntegrator::Settings gs;
+  gs.earth_rate_compensation = false;
+  const Vec3f b0{0.02f, 0.01f, -0.03f}, shift{0.05f, -0.08f, 0.13f};
+  const Vec3f axis = (1.0f / std::sqrt(0.77f)) * Vec3f{0.3f, -0.4f, 0.72f};
+  float err_deg[2];
+  for (int undo = 0; undo < 2; ++undo) {
+    GyroIntegrator g, truth;
+    g.init(gs);
+    GyroIntegrator::Settings ts = gs;
+    ts.bias_from_rest = false;
+    truth.init(ts);
+    ASSERT_TRUE(g.start({0, 0, 1}, {160, 0, -540}, b0));
+    ASSERT_TRUE(truth.start({0, 0, 1}, {160, 0, -540}, {}));
+    Vec3f rest_sum;
+    int rest_n = 0;
+    for (int k = 0; k < 30 * 2048 / 10; ++k) {
+      const float t = static_cast<float>(k) / 204.8f;
+      const Vec3f w_true = (t >= 12.0f && t < 18.0f) ? 20.0f * axis : Vec3f{};
+      const Vec3f bias = t >= 10.0f ? b0 + shift : b0;
+      if (k == 2048) g.mark_shock();
+      g.step(w_true + bias);
+      truth.step(w_true);
+      if (t >= 20.0f) {
+        rest_sum = rest_sum + (w_true + bias);
+        ++rest_n;
+      }
+    }
+    ASSERT_TRUE(g.update_bias((1.0f / static_cast<float>(rest_n)) * rest_sum, 0.5f, undo == 1));
+    EXPECT_LT(max_abs(g.bias_dps() - (b0 + shift)), 1e-4f);
+    const Quatf a = g.quaternion(), b = truth.quaternion();
+    const float d = std::fabs(a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z);
+    err_deg[undo] = rad_to_deg(2.0f * std::acos(std::fmin(1.0f, d)));
+    if (undo == 1) {
+      EXPECT_GT(g.last_undo_deg(), 2.0f);
+    }
+  }
+  std::printf("[rest bias] attitude error after 20 s of a shifted bias: %.3f deg kept, %.4f deg undone\n",
+              static_cast<double>(err_deg[0]), static_cast<double>(err_deg[1]));
+  EXPECT_GT(err_deg[0], 2.0f);   // 0.16 deg/s for 20 s
+  EXPECT_LT(err_deg[1], 0.02f);  // first order in a 2.6 deg error: ~0.5 % of it
+  // A bias change beyond the bound is refused and changes nothing.
+  GyroIntegrator g;
+  g.init(gs);
+  ASSERT_TRUE(g.start({0, 0, 1}, {160, 0, -540}, b0));
+  EXPECT_FALSE(g.update_bias(b0 + Vec3f{0.6f, 0.0f, 0.0f}, 0.5f, true));
+  EXPECT_LT(max_abs(g.bias_dps() - b0), 1e-6f);
 }

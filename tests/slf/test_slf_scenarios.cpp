@@ -86,19 +86,28 @@ TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
   EXPECT_LT(m.slkf_rms, m.kf_a);
   EXPECT_LT(m.slkf_rms, m.kf_b);
   EXPECT_LT(m.slkf_max, 0.5 * m.kf_b * 4.0);
-  // SL-KF: the thesis's 0.26 deg (0.212 measured). The SLF's 0.26 deg and
-  // 0.98 deg max are not reached (0.342 and 4.9 measured, fusion/README.md):
-  // regression bounds.
+  // The thesis's 0.26 deg for both (SLF 0.194, SL-KF 0.193 measured since
+  // the in-run gyro bias at rests, session 7), and the SLF beats kf_a
+  // (0.243). The SLF's 0.98 deg max is not reached (1.12 measured: the
+  // first tick of two seeds, and 15.5-15.7 s, where every source is ~1 deg
+  // off after the hits, fusion/README.md): a regression bound.
   EXPECT_LE(m.slkf_rms, 0.26);
-  EXPECT_LT(m.slf_rms, 0.6);
-  EXPECT_LT(m.slf_max, 6.5);
+  EXPECT_LE(m.slf_rms, 0.26);
+  EXPECT_LT(m.slf_rms, m.kf_a);
+  EXPECT_LT(m.slf_max, 1.5);
   // Inclination: SL-KF at least as good as the better accelerometer.
   EXPECT_LT(m.slkf_inc, m.acc_a_inc * 1.05);
 }
 
-TEST(SlfScenarios, Case2AllSensorsDisturbedSlkfAtLeast56PercentBelowSlf) {
+TEST(SlfScenarios, Case2AllSensorsDisturbed) {
   const Mean m = run("case2");
-  EXPECT_LE(m.slkf_rms, 0.44 * m.slf_rms);  // §4.2.2
+  // §4.2.2 has the SL-KF 56 % below the SLF. Met until session 6 (SLF 0.94,
+  // SL-KF 0.23 deg); since the in-run gyro bias at rests the SLF itself is
+  // 0.22 and the SL-KF 0.23 deg, so the ratio is gone while both are below
+  // the SL-KF's old value (fusion/README.md). Regression bounds:
+  EXPECT_LT(m.slf_rms, 0.35);
+  EXPECT_LT(m.slkf_rms, 0.35);
+  EXPECT_LT(m.slf_rms, m.kf_b);
 }
 
 TEST(SlfScenarios, Verify1Untrained) {
@@ -111,13 +120,13 @@ TEST(SlfScenarios, Verify2Untrained) {
   const Mean m = run("verify2");
   EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
   // §4.2.3 claims SL-KF 45 % below SLF here. Not met since session 6: the
-  // SLF came down 0.99 -> 0.78 deg (carried field, squashed error models,
-  // peer bound) and the SL-KF went 0.50 -> 0.80 deg, following the SLF
-  // while it trusts IMU A's magnetometer, which the magnet 0.9 m away turns
-  // by 1-2 deg with no field anomaly to show it (fusion/README.md).
+  // SLF came down 0.99 -> 0.78 -> 0.49 deg (carried field, squashed error
+  // models, peer bound; session 7 the in-run gyro bias) and the SL-KF
+  // follows it (0.51), trusting IMU A's magnetometer, which the magnet 0.9 m
+  // away turns by 1-2 deg with no field anomaly to show it (fusion/README.md).
   // Regression bounds until that is solved:
   EXPECT_LE(m.slkf_rms, 1.15 * m.slf_rms);
-  EXPECT_LT(m.slkf_rms, 0.9);
+  EXPECT_LT(m.slkf_rms, 0.7);
 }
 
 // The SL-KF must not amplify rounding: R's model reads the filter's own

@@ -61,8 +61,10 @@ TEST(WellpathAnfis, GlobalWeighsImuBWhenImuAIsDisturbed) {
   const auto& o = f.output();
   EXPECT_LT(o.weight_a, 0.1f);
   EXPECT_GT(o.features.d_ddtgfs_mgauss, 10.0f);
-  // The fused azimuth follows B (plus its small local correction), not A.
-  EXPECT_LT(std::fabs(fusion::circular_diff_deg(o.station.azi_deg, 50.2f)), 2.0f);
+  // The fused azimuth follows B (plus its local correction, up to ~2 deg
+  // with the session-7 tables: 2.5 deg from B measured), not A 35 deg away.
+  EXPECT_LT(std::fabs(fusion::circular_diff_deg(o.station.azi_deg, 50.2f)), 3.0f);
+  EXPECT_GT(std::fabs(fusion::circular_diff_deg(o.station.azi_deg, 85.0f)), 30.0f);
   // The mirror case: B disturbed, A trusted.
   WellpathAnfis g;
   g.init({});

@@ -57,10 +57,22 @@ int main(int argc, char** argv) {
                  "time constant of the gyro-carried magnetic field the magnetometer sources use, s "
                  "(OrientationCore::Settings::field_tc_s; 0: the raw magnetometer of each tick)")
       ->check(CLI::Range(0.0f, 60.0f));
+  float field_jump_mgauss = firmware::LoopSettings{}.orientation.field_jump_mgauss;
+  app.add_option("--field-jump", field_jump_mgauss,
+                 "a magnetometer reading this far from the carried field restarts its average, mgauss "
+                 "(OrientationCore::Settings::field_jump_mgauss)")
+      ->check(CLI::Range(0.001f, 1.0e6f));
   float slkf_q_release_s = fusion::SlKf::Settings{}.q_release_s;
   app.add_option("--slkf-q-release", slkf_q_release_s,
                  "release time of the SL-KF's modelled rate error, s (fusion/slkf.hpp Settings::q_release_s)")
       ->check(CLI::Range(0.0f, 60.0f));
+  bool no_rest_bias = false, no_rest_undo = false;
+  app.add_flag("--no-rest-bias", no_rest_bias,
+               "keep the gyros' turn-on bias for the whole run (no in-run bias at rests: fusion/gyro_attitude.hpp "
+               "RestBias; the thesis's gyro source)");
+  app.add_flag("--no-rest-undo", no_rest_undo,
+               "take the bias at rests but do not undo what the shifted bias integrated since the last shock "
+               "(GyroIntegrator::update_bias)");
   bool no_peer_floor = false;
   app.add_flag("--no-peer-floor", no_peer_floor,
                "SLF azimuth weights from the error models alone, without the peer bound on each modelled error "
@@ -137,7 +149,10 @@ int main(int argc, char** argv) {
   loop.shock_gate.enabled = !no_shock_gate;
   loop.orientation.acc_correction_dual_acc = acc_correction_dual_acc;
   loop.orientation.field_tc_s = field_tc_s;
+  loop.orientation.field_jump_mgauss = field_jump_mgauss;
   loop.slf.peer_floor = !no_peer_floor;
+  loop.orientation.gyro_rest_bias = !no_rest_bias;
+  loop.orientation.rest_bias_undo = !no_rest_undo;
   loop.slkf.q_release_s = slkf_q_release_s;
   probe_eval::TrainingExport training;
   probe_eval::TickObserver observer;

@@ -29,16 +29,19 @@ inline bool finite(float x) {
 }
 
 /// atan2(y, x) in radians, in [-pi, pi], within 3.5e-7 rad (2e-5 deg) of
-/// the exact value for every finite input (1.4e-7 from the polynomial, the
-/// rest float rounding of results near pi, where half an ulp is 1.2e-7): a degree-15 odd polynomial
-/// (8 float coefficients: least squares of atan(t)/t in t^2 on Chebyshev
-/// nodes of [0, 1], reweighted towards minimax of the absolute error of
-/// atan, then checked in float on 2 million points) after the reduction
+/// the exact value for every finite input (1.3e-7 from the polynomial, the
+/// rest float rounding of results near pi, where half an ulp is 1.2e-7),
+/// and within 3.2e-7 relative for |y/x| <= 1 (small angles stay precise).
+/// A degree-15 odd polynomial with P(0) = 1 (7 float coefficients: least
+/// squares of (atan(t)/t - 1)/t^2 on Chebyshev nodes of t^2 in [0, 1],
+/// reweighted towards minimax of the absolute error of atan, then checked in
+/// float on 2 million points) after the reduction
 /// t = min(|x|,|y|) / max(|x|,|y|). Why not std::atan2: the attitude fixes
 /// take ~50 of them per tick, and glibc's float atan2 (which calls atanf)
-/// was 10 % of a host replay; newlib's is as slow on the M4. 2e-5 deg is
-/// three orders below the 0.01 deg the host and M4 builds are compared to,
-/// and both builds use this same function.
+/// was 10 % of a host replay; newlib's is as slow on the M4, and with every
+/// float caller on this one its atan2f and atanf (756 B) leave the image.
+/// 2e-5 deg is three orders below the 0.01 deg the host and M4 builds are
+/// compared to, and both builds use this same function.
 /// Edge cases: (0, 0) gives 0; a -0 is treated as +0 (libm would give -pi
 /// for (-0, -1): every caller here wraps the result, so the two agree);
 /// NaN in gives NaN, and two infinite inputs give NaN (libm: +-pi/4, +-3pi/4).

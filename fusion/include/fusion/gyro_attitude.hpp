@@ -74,6 +74,25 @@ class GyroIntegrator {
   /// A tick without data: the next step() restarts the trapezoid (one Euler
   /// step) and gap_ticks() counts what was lost.
   void mark_gap();
+  /// A shock hit the body now: a MEMS gyro's bias shifts at a hit, so the
+  /// integral of the attitude (for update_bias's correction) restarts here.
+  void mark_shock();
+  /// A new bias from a rest (RestBias): mean measured rate minus the Earth
+  /// rate in sensor axes, as start() does. Refused (false, bias kept) before
+  /// start(), for a non-finite rate, or when the bias would move by more
+  /// than max_change_dps on any axis (a rest that was really a slow turn).
+  /// With undo_since_shock, and a shock marked since the last bias update,
+  /// the attitude is also corrected for what the wrong bias put into it
+  /// since that shock: the choice here is that the bias changed at the hit
+  /// (the simulated and the observed shift of a MEMS gyro) and not
+  /// gradually. The old bias added the body rate db = b_new - b_old, i.e.
+  /// the NED rotation eps = integral of R(t) db dt (R = body to NED), kept
+  /// as the three integrals of R's columns; q <- exp(-eps) (x) q (first
+  /// order in eps, which is a few degrees). Without a marked shock only
+  /// the drift from now on stops.
+  bool update_bias(const Vec3f& mean_rest_rate_dps, float max_change_dps, bool undo_since_shock = false);
+  /// Attitude turned by the last correction (deg; 0 if none).
+  float last_undo_deg() const { return last_undo_deg_; }
 
   bool started() const { return started_; }
   uint32_t gap_ticks() const { return gap_ticks_; }
@@ -96,6 +115,74 @@ class GyroIntegrator {
   bool have_prev_ = false;
   bool started_ = false;
   uint32_t gap_ticks_ = 0;
+  // Integrals since the last marked shock of the sensor axes in NED (s).
+  Vec3f int_x_, int_y_, int_z_;
+  bool shock_pending_ = false;
+  float last_undo_deg_ = 0.0f;
+};
+
+/// In-run gyro bias at rests (a zero-rate update, as MWD gyro tools
+/// re-zero at survey stations). Why: a shock shifts a MEMS gyro's bias
+/// (probe-sim: 0.14 deg/s per kN), and the turn-on bias of start() then
+/// leaves the gyro azimuth drifting ~0.13 deg/s for the rest of the run
+/// (case1: 2.6 deg over the 21 s rest after the hits). The SLF cannot tell a
+/// drifted pair of gyros from the truth when a disturbed magnetometer drifts
+/// the same way (case1 at 43.5 s: mag_b 4.8 deg off, the gyros 4.1 and 3.5,
+/// and the SLF gave mag_b 0.91 of the weight).
+///
+/// Rest test, per block of block_s (2 s): the block's mean specific force
+/// and mean field (raw, not gyro-carried) point within max_turn_deg of the
+/// previous block's, and | |f| - 1 g | stays below max_dynamic_g on every tick
+/// (no shock, no vibration) in both blocks. Both vectors are needed: a turn
+/// about the vertical moves only the field, a turn about the field only the
+/// gravity. A static magnet near the unit keeps the field constant and
+/// leaves the test valid; a moving one fails it (conservative). With 2 s
+/// blocks, the ADIS16448's noise (mean direction ~0.02 deg) and 0.05 deg, a
+/// turn of ~0.1 deg/s about the worst axis (the field, 17 deg from the
+/// vertical at Calgary) is still seen as motion; slower turns can be taken
+/// as bias, which the caller bounds (GyroIntegrator::update_bias).
+/// A still block must also have a mean rate within max_rate_step_dps of
+/// the previous block's: the bias is constant over a rest, while the start
+/// or the end of a slow turn changes the rate from block to block. After
+/// min_blocks still blocks in a row the mean rate over them (not over the
+/// block before the first: it may hold the tail of the last turn) is
+/// offered, and again at the end of every further still block, from the
+/// growing rest.
+class RestBias {
+ public:
+  struct Settings {
+    float dt_s = 1.0f / 204.8f;
+    float block_s = 2.0f;
+    float max_turn_deg = 0.05f;   ///< between consecutive block means, gravity and field
+    float max_dynamic_g = 0.05f;  ///< | |f| - 1 | on every tick of a still block
+    uint32_t min_blocks = 2;      ///< still blocks in a row before a bias is offered
+    float max_rate_step_dps = 0.05f;  ///< block mean rates, any axis (noise: 0.014 deg/s)
+  };
+  void init(const Settings& settings);
+  /// Forget the blocks (a gap, an unusable sample).
+  void reset();
+  /// One tick of raw rate (deg/s), specific force (g) and field (mgauss).
+  /// True at the end of a block that completes a rest; mean_rate_dps is
+  /// then the mean measured rate over the rest. Non-finite input: reset().
+  bool update(const Vec3f& rate_dps, const Vec3f& accel_g, const Vec3f& mag_mgauss, Vec3f& mean_rate_dps);
+  uint32_t rests() const { return rests_; }  ///< blocks that offered a bias
+
+ private:
+  struct Block {
+    Vec3f sum_w, sum_f, sum_m;
+    uint32_t n = 0;
+    bool quiet = true;
+  };
+  bool same_direction(const Vec3f& a, const Vec3f& b) const;
+  Settings s_;
+  uint32_t block_ticks_ = 410;
+  float sin_turn_ = 8.7e-4f;
+  Block cur_, prev_;
+  bool have_prev_ = false;
+  Vec3f run_w_;        // sum of rates over the rest so far
+  uint32_t run_n_ = 0;  // its ticks
+  uint32_t run_blocks_ = 0;
+  uint32_t rests_ = 0;
 };
 
 }  // namespace fusion

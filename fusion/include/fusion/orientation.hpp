@@ -136,7 +136,9 @@ struct UnitOutput {
   float gyro_inclination_deg = 0.0f;    ///< gyro theta_y
   float gyro_tool_azimuth_deg = 0.0f;
   float field_mgauss = 0.0f, gravity_g = 0.0f, dip_deg = 0.0f;
-  float gyro_bias_dps[3] = {0.0f, 0.0f, 0.0f};  ///< turn-on bias from the rest window
+  float gyro_bias_dps[3] = {0.0f, 0.0f, 0.0f};  ///< turn-on bias, then the latest rest's (RestBias)
+  uint32_t gyro_rest_updates = 0;       ///< in-run bias updates taken (Settings::gyro_rest_bias)
+  uint32_t gyro_rest_refused = 0;       ///< rests whose bias moved by more than rest_bias_max_change_dps
 };
 
 struct OrientationOutput {
@@ -166,6 +168,21 @@ class OrientationCore {
     float latitude_deg = 51.08f;       ///< for Earth-rate compensation (Calgary)
     bool earth_rate_compensation = true;
     bool gyro_bias_from_rest = true;   ///< gyro sources: subtract the rest-window mean rate
+    /// And re-estimate it at every later rest (RestBias, gyro_attitude.hpp):
+    /// a shock's bias shift otherwise drifts the gyro sources for the rest
+    /// of the run. Off: the turn-on bias only (the thesis's gyro source).
+    bool gyro_rest_bias = true;
+    RestBias::Settings rest_bias{};      ///< dt_s is taken from dt_s above
+    /// A rest whose bias differs from the current one by more than this on
+    /// any axis is refused (counted): a shock shifts it by ~0.1 deg/s, a slow
+    /// turn taken for a rest could be anything.
+    float rest_bias_max_change_dps = 0.5f;
+    /// | |f| - 1 g | above this on either unit is a hit on the body: both
+    /// gyros mark it, and the first rest after it also undoes what the
+    /// shifted bias put into their attitudes since (update_bias). Hammer hits
+    /// reach 27-46 g at IMU A; walking the rig by hand stays below 0.5 g.
+    float rest_bias_shock_g = 2.0f;
+    bool rest_bias_undo = true;
     uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
     uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
     float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
@@ -226,8 +243,16 @@ class OrientationCore {
     /// white noise per axis is 0.85 deg of azimuth per tick at B_h = 161
     /// mgauss; averaged over ~2 tau/dt ticks it is ~0.1 deg, and because the
     /// gyro turns the carried vector there is no lag while the arm turns.
-    /// A real field change (a magnet) reaches the source with this lag.
+    /// A real field change (a magnet) would reach the source with this lag
+    /// (case1: mag_b still 4.8 deg off 0.25 s after the magnet had gone,
+    /// 12 deg in the raw reading's place), so a reading more than
+    /// field_jump_mgauss from the carried vector restarts the average from
+    /// it (the 1/n start of carry_field):
+    /// the source follows a changing field at once and smooths a steady
+    /// one. 15 mgauss is 6 sigma of one axis's noise and beyond 3.6 times
+    /// the rms length of the 3-axis noise vector (4.2 mgauss).
     float field_tc_s = 0.25f;
+    float field_jump_mgauss = 15.0f;
     /// The arm cannot roll about x_s (lab rig, field cart: y_s is horizontal,
     /// DESIGN.md §4), so the carried gravity keeps a zero y_s component. Set
     /// false for a free tool (borehole), where roll is real.
@@ -262,6 +287,7 @@ class OrientationCore {
  private:
   struct UnitState {
     GyroIntegrator gyro;
+    RestBias rest;
     BaselineKf kf;
     AngleRate angle_rate;
     Vec3f sum_f, sum_m, sum_w;
@@ -273,8 +299,10 @@ class OrientationCore {
     bool have_down = false;
     uint32_t down_age = 0;    // ticks propagated by the gyro since the last good accelerometer
     uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
+    uint32_t rest_updates = 0, rest_refused = 0;  // RestBias offers taken / refused
     Vec3f field;              // carried magnetic field, sensor axes, mgauss (field_tc_s)
     bool have_field = false;
+    uint32_t field_n = 0;     // readings since the carried field (re)started
   };
   Vec3f carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const;
   bool usable(const ImuInput& in, uint32_t& flags) const;
