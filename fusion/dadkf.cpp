@@ -4,16 +4,6 @@
 #include <cmath>
 #include <cstring>
 
-// Full unrolling of the fixed 6x6 loops: ~35 % fewer host instructions in
-// the filters. Off in the size-optimised Cortex-M4 image (-Os), where it
-// costs flash, which is within 1 KB of its 128 KB budget.
-#define DADKF_PRAGMA(x) _Pragma(#x)
-#if defined(__OPTIMIZE_SIZE__)
-#define DADKF_UNROLL(n)
-#else
-#define DADKF_UNROLL(n) DADKF_PRAGMA(GCC unroll n)
-#endif
-
 namespace fusion {
 
 namespace {
@@ -261,7 +251,7 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
     for (int c = 0; c < kAB; ++c) P[p][c] += dt * P[p + 1][c];
   }
   for (int p : {kAxPa, kAxPb}) {
-DADKF_UNROLL(4)
+#pragma GCC unroll 4
     for (int r = 0; r < kAB; ++r) P[r][p] += dt * P[r][p + 1];
   }
   // The D rows [F^1, -F^1, 0] do not read the old D states.
@@ -289,9 +279,9 @@ DADKF_UNROLL(4)
   P[kAxDv][kAxDv] += rigid_var / (dt * dt);
   // The mirror, unrolled (fixed trip counts; as a loop it was a quarter of
   // this function's instructions).
-DADKF_UNROLL(6)
+#pragma GCC unroll 6
   for (int c = 0; c < kAxisStates; ++c) {
-DADKF_UNROLL(6)
+#pragma GCC unroll 6
     for (int r = c + 1; r < kAxisStates; ++r) P[c][r] = P[r][c];
   }
 }
@@ -313,12 +303,13 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
     float c[kAxisStates];
     for (int a = 0; a < kAxisStates; ++a) c[a] = P[a][s];  // P is symmetric on entry to each step
     for (int a = 0; a < kAxisStates; ++a) x[a] += c[a] * inv_s * nu;
-    // Fixed trip counts, unrolled on the host (DADKF_UNROLL): as loops they
-    // were 15 % of a host replay's instructions.
-    DADKF_UNROLL(6)
+    // Fixed trip counts, unrolled: as loops they were 15 % of a host
+    // replay's instructions. (The M4 image builds this file -O2, where the
+    // unrolled form costs no flash over the loops: fusion/CMakeLists.txt.)
+    #pragma GCC unroll 6
     for (int b = 0; b < kAxisStates; ++b) {
       const float kb = c[b] * inv_s;
-      DADKF_UNROLL(6)
+      #pragma GCC unroll 6
       for (int a = b; a < kAxisStates; ++a) {
         P[a][b] -= c[a] * kb;
         P[b][a] = P[a][b];

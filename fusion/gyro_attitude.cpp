@@ -149,8 +149,7 @@ bool GyroIntegrator::update_bias(const Vec3f& mean_rest_rate_dps, float max_chan
   if (undo_since_shock && shock_pending_) {
     const Vec3f db = kRadPerDeg_f * (b - bias_dps_);
     const Vec3f eps = db.x * int_x_ + db.y * int_y_ + db.z * int_z_;
-    const Quatf fixed = quat_mul(quat_from_rotation_vector(-eps), q_);
-    Quatf n = fixed;
+    Quatf n = quat_mul(quat_from_rotation_vector(-eps), q_);
     if (finite(eps) && quat_normalise(n)) {
       q_ = n;
       last_undo_deg_ = rad_to_deg(norm(eps));
