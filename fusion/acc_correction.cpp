@@ -22,7 +22,7 @@ constexpr float kMaxRate_dps = 2000.0f;
 
 }  // namespace
 
-bool AccCorrection::init(const Settings& settings, const AccCorrModels& models) {
+[[gnu::cold]] bool AccCorrection::init(const Settings& settings, const AccCorrModels& models) {
   const Settings def{};
   Settings s = settings;
   bool ok = true;

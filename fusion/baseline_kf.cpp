@@ -4,7 +4,7 @@
 
 namespace fusion {
 
-void BaselineKf::init(const Settings& settings) {
+[[gnu::cold]] void BaselineKf::init(const Settings& settings) {
   *this = BaselineKf{};
   s_ = settings;
   if (s_.init_samples < 2) s_.init_samples = 2;

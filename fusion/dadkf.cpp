@@ -413,7 +413,7 @@ bool DadKf::axes_finite() const {
   return (carry & 0x80000000u) == 0;
 }
 
-DadKf::Status DadKf::init(const Settings& settings) {
+[[gnu::cold]] DadKf::Status DadKf::init(const Settings& settings) {
   const Settings def;
   s_ = settings;
   bool adjusted = false;

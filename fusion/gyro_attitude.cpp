@@ -136,6 +136,14 @@ bool GyroIntegrator::step(const Vec3f& rate_dps) {
   return true;
 }
 
+bool GyroIntegrator::turn(const Vec3f& turn_deg) {
+  if (!started_ || !finite(turn_deg)) return false;
+  Quatf n = quat_mul(q_, quat_from_rotation_vector(kRadPerDeg_f * turn_deg));
+  if (!quat_normalise(n)) return false;
+  q_ = n;
+  return true;
+}
+
 void GyroIntegrator::mark_shock() {
   int_x_ = int_y_ = int_z_ = Vec3f{};
   shock_pending_ = started_;

@@ -56,7 +56,7 @@ uint32_t att_to_src(uint32_t att) {
 
 }  // namespace
 
-OrientationCore::Status OrientationCore::init(const Settings& settings) {
+[[gnu::cold]] OrientationCore::Status OrientationCore::init(const Settings& settings) {
   const Settings def{};
   Settings s = settings;
   bool adjusted = false;
@@ -177,6 +177,23 @@ bool OrientationCore::usable(const ImuInput& in, uint32_t& flags) const {
   return true;
 }
 
+[[gnu::cold]] void OrientationCore::apply_turn(UnitState& st, const Vec3f& turn_deg) {
+  if (!finite(turn_deg)) return;
+  // The body turned further than its rates said: the gyro attitude gains the
+  // turn, and vectors fixed in space seen from the body (the carried gravity
+  // and field) turn the other way, v - turn x v (as one tick's d' = d x w).
+  st.gyro.turn(turn_deg);
+  const Vec3f t = kRadPerDeg_f * turn_deg;
+  if (st.have_down) {
+    Vec3f d = st.down - cross(t, st.down);
+    if (unit_vector(d, d)) st.down = d;
+  }
+  if (st.have_field) {
+    const Vec3f b = st.field - cross(t, st.field);
+    if (finite(b)) st.field = b;
+  }
+}
+
 Vec3f OrientationCore::carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const {
   if (!(s_.field_tc_s > s_.dt_s)) return m;
   // A reading far below any real field (the ADIS16448's LSB is 0.14 mgauss,
@@ -248,6 +265,8 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     st.rest.reset();        // and a rest must be seen whole
   } else {
     const Vec3f f = vec(in.accel_g), m_raw = vec(in.mag_mgauss), w = vec(in.gyro_dps);
+    const Vec3f turn = vec(in.turn_deg);
+    if (turn.x != 0.0f || turn.y != 0.0f || turn.z != 0.0f) apply_turn(st, turn);
     const Vec3f m = carry_field(st, m_raw, w);
     // With a trusted acceleration correction the accelerometer's gravity is
     // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity

@@ -21,7 +21,7 @@ bool plausible_rate(const float v[3]) {
 
 }  // namespace
 
-bool ShockGate::init(const Settings& settings) {
+[[gnu::cold]] bool ShockGate::init(const Settings& settings) {
   const Settings def{};
   Settings s = settings;
   bool ok = true;
@@ -47,6 +47,10 @@ bool ShockGate::init(const Settings& settings) {
   ring_count_ = {};
   ring_head_ = 0;
   held_ok_ = {};
+  bridge_ok_ = {};
+  bridge_phase_ = Bridge::kIdle;
+  bridge_k_ = bridge_post_ = bridge_k_post_ = 0;
+  bridge_c0_ = 0.0f;
   open_ = expired_ = false;
   since_trip_ = open_ticks_ = 0;
   return ok;
@@ -73,35 +77,66 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
     out_.flags |= kShockGateTripped;
     since_trip_ = 0;
     if (!open_) {
-      // The bridging line: least squares over each unit's last pre_ticks
-      // rates, x = tick index relative to the window's middle (so mean and
-      // slope are independent), evaluated one tick past the window's end.
       open_ = true;
       expired_ = false;
       open_ticks_ = 0;
       ++out_.trips;
-      const uint32_t n = s_.pre_ticks;
-      const float mid = 0.5f * static_cast<float>(n - 1u);
-      float sxx = 0.0f;
-      for (uint32_t i = 0; i < n; ++i) sxx += (static_cast<float>(i) - mid) * (static_cast<float>(i) - mid);
-      for (std::size_t u = 0; u < kUnits; ++u) {
-        held_ok_[u] = ring_count_[u] >= n;
-        if (!held_ok_[u]) continue;
-        for (std::size_t k = 0; k < 3; ++k) {
-          float sum = 0.0f, sxy = 0.0f;
-          for (uint32_t i = 0; i < n; ++i) {  // i = 0: the oldest of the window
-            const float r = ring_[u][(ring_head_ + kMaxPre - n + i) % kMaxPre][k];
-            sum += r;
-            sxy += (static_cast<float>(i) - mid) * r;
-          }
-          slope_[u][k] = sxy / sxx;
-          held_[u][k] = sum / static_cast<float>(n) + slope_[u][k] * (static_cast<float>(n) - mid);
+      // A hit while the last gate's bridge waits for its post window: the
+      // m quiet rates since that gate closed are the freshest rate there is
+      // (the older history is from before the last hit), so they end that
+      // bridge (r1 over m ticks) and are held through this gate, as their
+      // mean centred (m + 1) / 2 ticks before it.
+      const uint32_t fresh = bridge_phase_ == Bridge::kPost ? bridge_post_ : 0u;
+      if (fresh > 0u) bridge_finish(in, fresh);
+      bridge_c0_ = 0.0f;
+      if (fresh > 0u) {
+        for (std::size_t u = 0; u < kUnits; ++u) {
+          held_ok_[u] = ring_count_[u] >= fresh;
+          if (held_ok_[u]) mean_of_last(u, fresh, held_[u].data());
+          slope_[u].fill(0.0f);
         }
+        bridge_c0_ = 0.5f * static_cast<float>(fresh + 1u);
+      } else {
+        // The bridging line: least squares over each unit's last pre_ticks
+        // rates, x = tick index relative to the window's middle (so mean and
+        // slope are independent), evaluated one tick past the window's end.
+        const uint32_t n = s_.pre_ticks;
+        const float mid = 0.5f * static_cast<float>(n - 1u);
+        float sxx = 0.0f;
+        for (uint32_t i = 0; i < n; ++i) sxx += (static_cast<float>(i) - mid) * (static_cast<float>(i) - mid);
+        for (std::size_t u = 0; u < kUnits; ++u) {
+          held_ok_[u] = ring_count_[u] >= n;
+          if (!held_ok_[u]) continue;
+          for (std::size_t k = 0; k < 3; ++k) {
+            float sum = 0.0f, sxy = 0.0f;
+            for (uint32_t i = 0; i < n; ++i) {  // i = 0: the oldest of the window
+              const float r = ring_[u][(ring_head_ + kMaxPre - n + i) % kMaxPre][k];
+              sum += r;
+              sxy += (static_cast<float>(i) - mid) * r;
+            }
+            slope_[u][k] = sxy / sxx;
+            held_[u][k] = sum / static_cast<float>(n) + slope_[u][k] * (static_cast<float>(n) - mid);
+          }
+        }
+      }
+      bridge_phase_ = Bridge::kIdle;
+      if (s_.correct_bridge && !(s_.extrapolate_max_s > 0.0f)) {
+        bridge_phase_ = Bridge::kHeld;
+        bridge_k_ = 0;
+        bridge_ok_ = held_ok_;
+        for (auto& m : bridge_) m.fill(0.0f);
       }
     }
   } else if (open_) {
     ++since_trip_;
-    if (since_trip_ >= ticks_of(s_.hold_s)) open_ = expired_ = false;
+    if (since_trip_ >= ticks_of(s_.hold_s)) {
+      open_ = expired_ = false;
+      if (bridge_phase_ == Bridge::kHeld) {  // this quiet tick starts the post window
+        bridge_phase_ = Bridge::kPost;
+        bridge_post_ = 0;
+        bridge_k_post_ = bridge_k_;
+      }
+    }
   }
   if (open_) {
     ++open_ticks_;
@@ -126,6 +161,7 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
       out_.flags |= kShockGateBridging;
       ++out_.bridged_ticks;
     }
+    bridge_step(in);
     return;  // shock ticks never enter the pre-shock history
   }
   // Quiet (or expired) tick: it becomes history for the next gate.
@@ -139,6 +175,86 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
     if (ring_count_[u] < kMaxPre) ++ring_count_[u];
   }
   ring_head_ = (ring_head_ + 1u) % kMaxPre;
+  bridge_step(in);
+}
+
+void ShockGate::mean_of_last(std::size_t u, uint32_t m, float mean[3]) const {
+  for (std::size_t k = 0; k < 3; ++k) {
+    float sum = 0.0f;
+    for (uint32_t i = 0; i < m; ++i) sum += ring_[u][(ring_head_ + kMaxPre - m + i) % kMaxPre][k];
+    mean[k] = sum / static_cast<float>(m);
+  }
+}
+
+[[gnu::cold]] void ShockGate::bridge_finish(ImuInput* const in[kUnits], uint32_t m) {
+  // r1: the mean of the m quiet rates since the gate closed, centred at k1;
+  // the turn the held ticks missed is A (r1 - r0) / (k1 + c0).
+  const float k1 = static_cast<float>(bridge_k_post_) + 0.5f * static_cast<float>(m - 1u) + bridge_c0_;
+  out_.last_correction_deg = 0.0f;
+  for (std::size_t u = 0; u < kUnits; ++u) {
+    if (!bridge_ok_[u]) continue;
+    ImuInput& x = *in[u];
+    float dr[3] = {0.0f, 0.0f, 0.0f}, turn[3], t2 = 0.0f;
+    const bool ok = x.valid && ring_count_[u] >= m && k1 > 0.0f;
+    if (ok) {
+      mean_of_last(u, m, dr);
+      for (std::size_t k = 0; k < 3; ++k) dr[k] -= held_[u][k];
+    }
+    const std::array<float, 9>& a = bridge_[u];
+    for (std::size_t r = 0; r < 3; ++r) {
+      turn[r] = (a[3 * r] * dr[0] + a[3 * r + 1] * dr[1] + a[3 * r + 2] * dr[2]) / k1;
+      t2 += turn[r] * turn[r];
+    }
+    const float mag = std::sqrt(t2);
+    if (!ok || !(mag <= s_.max_correction_deg)) {
+      ++out_.corrections_dropped;
+      out_.flags |= kShockGateCorrectionDropped;
+      continue;
+    }
+    for (std::size_t r = 0; r < 3; ++r) x.turn_deg[r] = turn[r];
+    ++out_.corrections;
+    out_.last_correction_deg = std::max(out_.last_correction_deg, mag);
+    out_.flags |= kShockGateCorrected;
+  }
+  bridge_phase_ = Bridge::kIdle;
+}
+
+void ShockGate::bridge_step(ImuInput* const in[kUnits]) {
+  if (bridge_phase_ == Bridge::kIdle) return;
+  if (bridge_phase_ == Bridge::kPost && ++bridge_post_ == s_.pre_ticks) {
+    bridge_finish(in, s_.pre_ticks);  // consumers add it before this tick's rate
+    return;
+  }
+  // Carry A into this tick's body axes (a vector fixed in space, seen from
+  // axes turned by theta: v - theta x v, column by column), then add this
+  // held tick's weight (k + c0) dt: the rate it missed is (r1 - r0) (k + c0) / (k1 + c0).
+  const bool held = open_ && !expired_;
+  const float w = (static_cast<float>(bridge_k_) + bridge_c0_) * s_.dt_s;
+  for (std::size_t u = 0; u < kUnits; ++u) {
+    if (!bridge_ok_[u]) continue;
+    const ImuInput& x = *in[u];
+    if (!x.valid || !plausible_rate(x.gyro_dps)) {
+      bridge_ok_[u] = false;
+      ++out_.corrections_dropped;
+      out_.flags |= kShockGateCorrectionDropped;
+      continue;
+    }
+    const float th[3] = {kRadPerDeg_f * s_.dt_s * x.gyro_dps[0], kRadPerDeg_f * s_.dt_s * x.gyro_dps[1],
+                         kRadPerDeg_f * s_.dt_s * x.gyro_dps[2]};
+    std::array<float, 9>& a = bridge_[u];
+    for (std::size_t c = 0; c < 3; ++c) {
+      const float v0 = a[c], v1 = a[3 + c], v2 = a[6 + c];
+      a[c] = v0 - (th[1] * v2 - th[2] * v1);
+      a[3 + c] = v1 - (th[2] * v0 - th[0] * v2);
+      a[6 + c] = v2 - (th[0] * v1 - th[1] * v0);
+    }
+    if (held) {
+      a[0] += w;
+      a[4] += w;
+      a[8] += w;
+    }
+  }
+  ++bridge_k_;
 }
 
 }  // namespace fusion

@@ -73,7 +73,7 @@ float call(F fn, const X& x, uint32_t& flags) {
 
 }  // namespace
 
-Slf::Status Slf::init(const Settings& s) {
+[[gnu::cold]] Slf::Status Slf::init(const Settings& s) {
   s_ = s;
   Status st = Status::kOk;
   const Settings def{};

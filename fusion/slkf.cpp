@@ -18,7 +18,7 @@ float hold(float& held, float e, float decay) {
 }
 }
 
-SlKf::Status SlKf::init(const Settings& s) {
+[[gnu::cold]] SlKf::Status SlKf::init(const Settings& s) {
   s_ = s;
   Status st = Status::kOk;
   const Settings def{};

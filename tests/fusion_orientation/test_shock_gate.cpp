@@ -1,12 +1,14 @@
 // fusion/shock_gate.hpp: the gyro rates are bridged across a shock with the
 // pre-shock rate, released hold_s after the last trip, never frozen longer
-// than max_gate_s, and nothing non-finite gets through.
+// than max_gate_s, the rate the held ticks missed comes back as one turn
+// (the bridge correction), and nothing non-finite gets through.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <random>
 
+#include "fusion/gyro_attitude.hpp"
 #include "fusion/shock_gate.hpp"
 
 namespace {
@@ -149,6 +151,103 @@ TEST(ShockGate, NoHistoryPassesRawAndDisabledDoesNothing) {
   EXPECT_EQ(h.settings().trip_g, ShockGate::Settings{}.trip_g);
 }
 
+// A rig speeding up about a skew axis while three hits 0.4 s apart ring the
+// accelerometers for 50 ticks each (so the gate closes 7 ticks before the
+// next hit) and the gyros +-100 deg/s (zero net angle). Attitude from the
+// gated rates, with and without the bridge's turns, against the true rates.
+struct BridgeRun {
+  float err_deg[2] = {0.0f, 0.0f};  // unit a, unit b
+  uint64_t corrections = 0, dropped = 0, trips = 0;
+};
+BridgeRun run_bridge(bool correct, int b_missing_tick = -1) {
+  ShockGate::Settings s;
+  s.correct_bridge = correct;
+  ShockGate g;
+  EXPECT_TRUE(g.init(s));
+  fusion::GyroIntegrator::Settings gs;
+  gs.earth_rate_compensation = false;
+  fusion::GyroIntegrator est[2], truth[2];
+  for (int u = 0; u < 2; ++u) {
+    est[u].init(gs);
+    truth[u].init(gs);
+    EXPECT_TRUE(est[u].start({0, 0, 1}, {160, 0, -540}, {}));
+    EXPECT_TRUE(truth[u].start({0, 0, 1}, {160, 0, -540}, {}));
+  }
+  const int hit0 = 300, spacing = 82, ring_ticks = 50;
+  for (int k = 0; k < 1000; ++k) {
+    const float t = static_cast<float>(k) * kDt;
+    // Body rates ramping on every axis (deg/s, deg/s^2 of the case1 size).
+    const fusion::Vec3f w{-15.0f + 1.5f * t, 16.0f + 4.0f * t, -5.0f - 8.0f * t};
+    ImuInput in[2];
+    bool hit = false;
+    float ring = 0.0f;
+    for (int h = 0; h < 3; ++h) {
+      const int j = k - (hit0 + h * spacing);
+      if (j >= 0 && j < ring_ticks) {
+        hit = true;
+        ring = j < 20 ? (j % 2 ? 100.0f : -100.0f) : 0.0f;
+      }
+    }
+    for (int u = 0; u < 2; ++u) {
+      in[u].valid = !(u == 1 && k == b_missing_tick);
+      in[u].gyro_dps[0] = w.x + ring;
+      in[u].gyro_dps[1] = w.y - ring;
+      in[u].gyro_dps[2] = w.z + 0.5f * ring;
+      in[u].accel_g[2] = hit ? 4.0f : 1.0f;
+    }
+    g.update(in[0], in[1]);
+    for (int u = 0; u < 2; ++u) {
+      truth[u].step(w);
+      if (!in[u].valid) continue;
+      const fusion::Vec3f turn{in[u].turn_deg[0], in[u].turn_deg[1], in[u].turn_deg[2]};
+      EXPECT_TRUE(std::isfinite(turn.x) && std::isfinite(turn.y) && std::isfinite(turn.z));
+      if (turn.x != 0.0f || turn.y != 0.0f || turn.z != 0.0f) {
+        EXPECT_TRUE(est[u].turn(turn));
+      }
+      est[u].step({in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]});
+    }
+  }
+  BridgeRun r;
+  for (int u = 0; u < 2; ++u) {
+    const fusion::Quatf a = est[u].quaternion(), b = truth[u].quaternion();
+    const float d = std::fabs(a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z);
+    r.err_deg[u] = 2.0f * std::acos(std::fmin(1.0f, d)) * 57.29578f;
+  }
+  r.corrections = g.output().corrections;
+  r.dropped = g.output().corrections_dropped;
+  r.trips = g.output().trips;
+  return r;
+}
+
+TEST(ShockGate, BridgeCorrectionGivesBackWhatTheHeldRateMissed) {
+  const BridgeRun held = run_bridge(false), corrected = run_bridge(true);
+  std::printf("[bridge] attitude after three hits on a ramping turn: held %.3f deg, corrected %.4f deg\n",
+              static_cast<double>(held.err_deg[0]), static_cast<double>(corrected.err_deg[0]));
+  EXPECT_EQ(held.trips, 3u);
+  EXPECT_EQ(corrected.trips, 3u);
+  EXPECT_EQ(held.corrections, 0u);
+  EXPECT_EQ(corrected.corrections, 6u);  // one per gate and unit
+  EXPECT_EQ(corrected.dropped, 0u);
+  // The ringing's net angle is zero, so all of the held error is the ramp's.
+  // Without the turns that is ~1 deg; the turns leave the part a straight
+  // line between r0 and r1 cannot hold (none: the ramp is linear) and the
+  // first-order carriage of the sum.
+  for (int u = 0; u < 2; ++u) {
+    EXPECT_GT(held.err_deg[u], 0.8f) << u;
+    EXPECT_LT(corrected.err_deg[u], 0.05f) << u;
+  }
+}
+
+TEST(ShockGate, BridgeCorrectionDroppedForAUnitThatWentMissing) {
+  // IMU B gives nothing for one tick during the second gate: its pending
+  // turn is dropped (and counted), IMU A's still comes.
+  const BridgeRun r = run_bridge(true, 300 + 82 + 10);
+  EXPECT_EQ(r.dropped, 1u);
+  EXPECT_EQ(r.corrections, 5u);
+  EXPECT_LT(r.err_deg[0], 0.05f);
+  EXPECT_GT(r.err_deg[1], 0.1f);  // the second gate's held error stays in B
+}
+
 TEST(ShockGate, GarbageNeverBecomesTheHeldRate) {
   ShockGate g;
   ASSERT_TRUE(g.init({}));
@@ -171,6 +270,11 @@ TEST(ShockGate, GarbageNeverBecomesTheHeldRate) {
       }
     }
     ASSERT_TRUE(std::isfinite(g.output().excess_g)) << i;
+    for (const ImuInput* x : {&a, &b}) {  // a turn is finite and within the bound
+      const float t2 = x->turn_deg[0] * x->turn_deg[0] + x->turn_deg[1] * x->turn_deg[1] +
+                       x->turn_deg[2] * x->turn_deg[2];
+      ASSERT_TRUE(std::isfinite(t2) && t2 <= 100.0f) << i;
+    }
   }
 }
 

@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-shock-gate", no_shock_gate,
                "feed the sources the raw gyro rates through shocks (fusion/shock_gate.hpp off: the thesis's "
                "baseline behaviour)");
+  bool no_bridge_correction = false;
+  app.add_flag("--no-bridge-correction", no_bridge_correction,
+               "keep the shock gate's held rate without the correction for the rig's angular acceleration "
+               "while it held (fusion/shock_gate.hpp Settings::correct_bridge; the behaviour before session 8)");
   app.add_flag("--no-acc-correction", no_acc_correction,
                "run the orientation sources without the dynamic-acceleration correction (the behaviour before "
                "issue 5's correction; fusion/acc_correction.hpp)");
@@ -147,6 +151,7 @@ int main(int argc, char** argv) {
   firmware::LoopSettings loop{};
   loop.orientation.acc_correction = !no_acc_correction;
   loop.shock_gate.enabled = !no_shock_gate;
+  loop.shock_gate.correct_bridge = !no_bridge_correction;
   loop.orientation.acc_correction_dual_acc = acc_correction_dual_acc;
   loop.orientation.field_tc_s = field_tc_s;
   loop.orientation.field_jump_mgauss = field_jump_mgauss;

@@ -91,6 +91,10 @@ class GyroIntegrator {
   /// order in eps, which is a few degrees). Without a marked shock only
   /// the drift from now on stops.
   bool update_bias(const Vec3f& mean_rest_rate_dps, float max_change_dps, bool undo_since_shock = false);
+  /// Adds a turn the rates missed (body axes now, deg; the shock gate's
+  /// bridge correction, ImuInput::turn_deg): q <- q (x) exp(turn). Refused
+  /// (false) before start() or for a non-finite turn.
+  bool turn(const Vec3f& turn_deg);
   /// Attitude turned by the last correction (deg; 0 if none).
   float last_undo_deg() const { return last_undo_deg_; }
 

@@ -47,6 +47,10 @@ struct ImuInput {
   float accel_g[3] = {0.0f, 0.0f, 0.0f};    ///< specific force, +1 g up at rest
   float mag_mgauss[3] = {0.0f, 0.0f, 0.0f};  ///< calibrated (hard/soft iron removed)
   float temp_c = 0.0f;
+  /// A one-off turn (body axes of this tick, deg) that the gyro-carried
+  /// states (the gyro attitude, the carried gravity and field) add before
+  /// this tick's rate: the shock gate's bridge correction (kShockGateCorrected).
+  float turn_deg[3] = {0.0f, 0.0f, 0.0f};
   bool valid = false;  ///< false: the unit gave nothing this tick (or never)
 };
 
@@ -305,6 +309,8 @@ class OrientationCore {
     uint32_t field_n = 0;     // readings since the carried field (re)started
   };
   Vec3f carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const;
+  /// The shock gate's bridge correction (ImuInput::turn_deg) on this unit's gyro-carried states.
+  void apply_turn(UnitState& st, const Vec3f& turn_deg);
   bool usable(const ImuInput& in, uint32_t& flags) const;
   void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
                    const Vec3f* dyn_g);
