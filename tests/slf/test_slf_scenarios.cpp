@@ -86,15 +86,15 @@ TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
   EXPECT_LT(m.slkf_rms, m.kf_a);
   EXPECT_LT(m.slkf_rms, m.kf_b);
   EXPECT_LT(m.slkf_max, 0.5 * m.kf_b * 4.0);
-  // The thesis's 0.26 deg for both (SLF 0.194, SL-KF 0.193 measured since
-  // the in-run gyro bias at rests, session 7), and the SLF beats kf_a
-  // (0.243). The SLF's 0.98 deg max is not reached (1.12 measured: the
-  // first tick of two seeds, and 15.5-15.7 s, where every source is ~1 deg
-  // off after the hits, fusion/README.md): a regression bound.
+  // The thesis's 0.26 deg RMS for both and 0.98 deg max for the SLF (§4.1.3;
+  // measured SLF 0.114 / max 0.83, SL-KF 0.114 since the shock gate's
+  // bridge correction and the retrain on it, session 8; the largest left is
+  // the first tick of seeds 9002 and 9005, one magnetometer reading each),
+  // and the SLF beats kf_a (0.167).
   EXPECT_LE(m.slkf_rms, 0.26);
   EXPECT_LE(m.slf_rms, 0.26);
   EXPECT_LT(m.slf_rms, m.kf_a);
-  EXPECT_LT(m.slf_max, 1.5);
+  EXPECT_LE(m.slf_max, 0.98);
   // Inclination: SL-KF at least as good as the better accelerometer.
   EXPECT_LT(m.slkf_inc, m.acc_a_inc * 1.05);
 }
@@ -103,10 +103,11 @@ TEST(SlfScenarios, Case2AllSensorsDisturbed) {
   const Mean m = run("case2");
   // §4.2.2 has the SL-KF 56 % below the SLF. Met until session 6 (SLF 0.94,
   // SL-KF 0.23 deg); since the in-run gyro bias at rests the SLF itself is
-  // 0.22 and the SL-KF 0.23 deg, so the ratio is gone while both are below
-  // the SL-KF's old value (fusion/README.md). Regression bounds:
-  EXPECT_LT(m.slf_rms, 0.35);
-  EXPECT_LT(m.slkf_rms, 0.35);
+  // 0.22 and the SL-KF 0.23 deg, and since the shock gate's bridge
+  // correction (session 8) 0.112 and 0.115: the ratio is gone while both
+  // are half the SL-KF's old value (fusion/README.md). Regression bounds:
+  EXPECT_LT(m.slf_rms, 0.2);
+  EXPECT_LT(m.slkf_rms, 0.2);
   EXPECT_LT(m.slf_rms, m.kf_b);
 }
 
