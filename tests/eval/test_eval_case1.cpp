@@ -55,6 +55,20 @@ double mean_error(const EvalRun& r, size_t k, double t0, double t1) {
   return n ? sum / static_cast<double>(n) : 0.0;
 }
 
+// RMS azimuth error of one key over [t0, t1).
+double rms_error(const EvalRun& r, size_t k, double t0, double t1) {
+  double sum = 0.0;
+  size_t n = 0;
+  for (size_t i = 0; i < r.ticks.size() && i < r.truth.size(); ++i) {
+    const auto& e = r.ticks[i];
+    if (e.t_s < t0 || e.t_s >= t1 || !e.azimuth_valid[k]) continue;
+    const double d = std::remainder(static_cast<double>(e.azimuth_deg[k]) - r.truth[i].azimuth_deg, 360.0);
+    sum += d * d;
+    ++n;
+  }
+  return n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+}
+
 TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
   std::vector<uint8_t> blob;
   std::string err;
@@ -107,9 +121,10 @@ TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
 
 TEST(EvalCase1, ShockGateRemovesTheGyroSteps) {
   // With the gate (the default) the three hits (13.6-14.4 s) step the
-  // integrated gyro azimuths by 0.6-0.8 deg (the held pre-shock rate while
-  // the rig accelerates, and the drift) where the raw rates step them by
-  // 3.3-4.4 deg. The persistent bias shift per hit (the simulator's 0.14
+  // integrated gyro azimuths by 0.25-0.42 deg by 14.7-14.9 s (0.6-0.8
+  // before the bridge correction; the first two gates' corrections are in by
+  // then, the third's comes later: see the next test) where the raw rates
+  // step them by 3.3-4.4 deg. The persistent bias shift per hit (the simulator's 0.14
   // deg/s per kN) stays: that drift is the SLF's and SL-KF's to handle.
   std::vector<uint8_t> blob;
   std::string err;
@@ -130,6 +145,40 @@ TEST(EvalCase1, ShockGateRemovesTheGyroSteps) {
       EXPECT_GT(std::fabs(step_raw), 2.0) << seed << " " << k;
     }
     EXPECT_EQ(gated.result.nan_outputs, 0u);
+  }
+}
+
+TEST(EvalCase1, BridgeCorrectionTakesBackWhatTheHeldRatesMissed) {
+  // The hits come while the rig speeds up; the rate the gate held missed is
+  // handed back after each gate (fusion/shock_gate.hpp, bridge correction).
+  // Measured (seeds 9001-9003): the gyro steps from before the hits to
+  // 15.2-15.4 s -0.21..-0.38 deg with it, -0.71..-0.93 without; IMU A's
+  // magnetometer (tilt from the gyro-carried gravity) 0.46-0.49 deg RMS over
+  // 14.5-16.5 s with it, 0.99-1.10 without.
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  firmware::LoopSettings held;
+  held.shock_gate.correct_bridge = false;
+  for (uint64_t seed = 9001; seed <= 9003; ++seed) {
+    const EvalRun corrected = run_case1(seed, &blob);
+    const EvalRun plain = run_case1(seed, &blob, held);
+    for (const char* k : {"gyro_a", "gyro_b"}) {
+      const size_t g = key(k);
+      const double step_c = mean_error(corrected, g, 15.2, 15.4) - mean_error(corrected, g, 13.3, 13.5);
+      const double step_h = mean_error(plain, g, 15.2, 15.4) - mean_error(plain, g, 13.3, 13.5);
+      std::printf("seed %llu %s: step across the hits %.2f deg corrected, %.2f held\n",
+                  static_cast<unsigned long long>(seed), k, step_c, step_h);
+      EXPECT_LT(std::fabs(step_c), 0.45) << seed << " " << k;
+      EXPECT_LT(std::fabs(step_c), 0.6 * std::fabs(step_h)) << seed << " " << k;
+    }
+    const size_t m = key("mag_a");
+    const double mag_c = rms_error(corrected, m, 14.5, 16.5), mag_h = rms_error(plain, m, 14.5, 16.5);
+    std::printf("seed %llu mag_a 14.5-16.5 s: %.2f deg RMS corrected, %.2f held\n",
+                static_cast<unsigned long long>(seed), mag_c, mag_h);
+    EXPECT_LT(mag_c, 0.65) << seed;
+    EXPECT_LT(mag_c, 0.6 * mag_h) << seed;
+    EXPECT_EQ(corrected.result.nan_outputs, 0u);
   }
 }
 

@@ -348,3 +348,43 @@ to = 120.0
   EXPECT_LT(carried0.turn.max_abs, raw0.turn.max_abs + 0.2) << "no lag while turning";
   EXPECT_LT(carried.turn.rms(), raw.turn.rms()) << "and still less noise while turning";
 }
+
+TEST(Core, BridgeTurnTurnsTheGyroAttitudeAndTheCarriedField) {
+  // The shock gate's correction arrives as ImuInput::turn_deg (body axes).
+  // On the still, upright rig (x_s up) a turn about x_s is a heading change
+  // of y_s: IMU A's gyro azimuth must move by it against IMU B's, and IMU A's
+  // magnetometer azimuth (through the carried field) by the same amount in
+  // the same direction on the next tick, before the raw field pulls it back.
+  probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 1,
+                            probe::sim::SimOptions::noiseless());
+  OrientationCore core;
+  core.init({});
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  const auto diff = [](float a, float b) { return std::remainder(a - b, 360.0f); };
+  float gyro_rel = 0.0f, mag_a = 0.0f;
+  for (uint32_t k = 1; k <= 1700 && !sim.done(); ++k) {
+    sim.step(row, truth);
+    ImuInput a = orient_test::to_input(row.a);
+    if (k == 1501) a.turn_deg[0] = 2.0f;
+    core.update(a, orient_test::to_input(row.b));
+    const OrientationOutput& o = core.output();
+    expect_finite(o);
+    if (k == 1500) {
+      ASSERT_TRUE(o[AzimuthSource::gyro_a].valid && o[AzimuthSource::gyro_b].valid && o[AzimuthSource::mag_a].valid);
+      gyro_rel = diff(o[AzimuthSource::gyro_a].azimuth_deg, o[AzimuthSource::gyro_b].azimuth_deg);
+      mag_a = o[AzimuthSource::mag_a].azimuth_deg;
+    }
+    if (k == 1501) {
+      const float d_gyro = diff(diff(o[AzimuthSource::gyro_a].azimuth_deg, o[AzimuthSource::gyro_b].azimuth_deg),
+                                gyro_rel);
+      const float d_mag = diff(o[AzimuthSource::mag_a].azimuth_deg, mag_a);
+      EXPECT_NEAR(std::fabs(d_gyro), 2.0f, 0.02f);
+      // The carried field gives 1 - dt/tau of the turn this tick (tau 0.25 s).
+      EXPECT_NEAR(d_mag, d_gyro, 0.1f);
+    }
+    if (k == 1700) {
+      EXPECT_LT(std::fabs(diff(o[AzimuthSource::mag_a].azimuth_deg, truth.azimuth_deg)), 0.05f);  // pulled back
+    }
+  }
+}
