@@ -1,4 +1,5 @@
 #include "fusion/angles.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -49,8 +50,8 @@ void CircularMean::add(float angle_deg, float weight) {
     return;
   }
   const float a = deg_to_rad(wrap360_deg(angle_deg));
-  c_ += weight * std::cos(a);
-  s_ += weight * std::sin(a);
+  c_ += weight * cos_rad(a);
+  s_ += weight * sin_rad(a);
   w_ += weight;
 }
 

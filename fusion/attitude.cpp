@@ -1,4 +1,5 @@
 #include "fusion/attitude.hpp"
+#include "fusion/trig.hpp"
 
 #include <cfloat>
 #include <cmath>
@@ -28,7 +29,7 @@ namespace {
 float sin_limit(float deg) {
   if (!finite(deg) || deg < 0.0f) deg = 0.0f;
   if (deg > 89.0f) deg = 89.0f;
-  return std::sin(deg_to_rad(deg));
+  return sin_rad(deg_to_rad(deg));
 }
 
 // sqrt(1 - c^2) for a direction cosine c, never NaN.

@@ -1,4 +1,5 @@
 #include "fusion/baseline_kf.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 
@@ -17,7 +18,7 @@ namespace fusion {
 void BaselineKf::rig_rates_dps(const Vec3f& w, float inclination_deg, float& dz, float& dy) {
   const float ty = deg_to_rad(finite(inclination_deg) ? inclination_deg : 0.0f);
   dy = w.y;
-  dz = -(w.x * std::cos(ty) + w.z * std::sin(ty));
+  dz = -(w.x * cos_rad(ty) + w.z * sin_rad(ty));
 }
 
 float BaselineKf::azimuth_deg() const {

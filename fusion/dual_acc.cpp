@@ -1,4 +1,5 @@
 #include "fusion/dual_acc.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 
@@ -8,7 +9,7 @@ namespace fusion {
 
 namespace {
 float clamp_sin(float incl_deg, float min_sin, bool* floored) {
-  float s = finite(incl_deg) ? std::sin(deg_to_rad(incl_deg)) : 0.0f;
+  float s = finite(incl_deg) ? sin_rad(deg_to_rad(incl_deg)) : 0.0f;
   if (s < 0.0f) s = -s;  // ty outside [0, 180] only by noise; sin(ty) >= 0 on the rig
   const bool f = s < min_sin;
   if (floored != nullptr) *floored = f;
@@ -73,7 +74,7 @@ void TangentialRate::step(float ty, float tz, float inclination_deg) {
   }
   bool floored = false;
   sin_ty_ = clamp_sin(inclination_deg, min_sin_, &floored);
-  const float cos_ty = finite(inclination_deg) ? std::cos(deg_to_rad(inclination_deg)) : 0.0f;
+  const float cos_ty = finite(inclination_deg) ? cos_rad(deg_to_rad(inclination_deg)) : 0.0f;
   // Spin about the arm, w_x = -theta_z' cos ty with theta_z' = -w_z / sin ty
   // (rig constraint). Unobservable near vertical: taken as 0 there.
   const float wx = floored ? 0.0f : wz_ * cos_ty / sin_ty_;

@@ -1,4 +1,5 @@
 #include "fusion/gyro_attitude.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 
@@ -17,8 +18,8 @@ Quatf quat_from_rotation_vector(const Vec3f& phi) {
     return {1.0f - a2 / 8.0f, k * phi.x, k * phi.y, k * phi.z};
   }
   const float a = std::sqrt(a2);
-  const float k = std::sin(0.5f * a) / a;
-  return {std::cos(0.5f * a), k * phi.x, k * phi.y, k * phi.z};
+  const float k = sin_rad(0.5f * a) / a;
+  return {cos_rad(0.5f * a), k * phi.x, k * phi.y, k * phi.z};
 }
 
 Quatf quat_from_ned_axes(const Vec3f& n, const Vec3f& e, const Vec3f& d) {
@@ -82,9 +83,9 @@ void GyroIntegrator::init(const Settings& settings) {
 void GyroIntegrator::update_earth_rate() {
   // Earth rate in the magnetic NED frame: true north lies at magnetic azimuth -declination.
   const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(s_.declination_deg);
-  const float h = kEarthRate_dps_f * std::cos(lat);
+  const float h = kEarthRate_dps_f * cos_rad(lat);
   earth_ned_dps_ = s_.earth_rate_compensation
-                       ? Vec3f{h * std::cos(dec), -h * std::sin(dec), -kEarthRate_dps_f * std::sin(lat)}
+                       ? Vec3f{h * cos_rad(dec), -h * sin_rad(dec), -kEarthRate_dps_f * sin_rad(lat)}
                        : Vec3f{};
 }
 
@@ -176,7 +177,7 @@ void RestBias::init(const Settings& settings) {
   const float ticks = blk / dt;
   block_ticks_ = ticks >= 2.0f && ticks < 1.0e6f ? static_cast<uint32_t>(ticks + 0.5f) : 410u;
   const float turn = finite(s_.max_turn_deg) && s_.max_turn_deg > 0.0f ? s_.max_turn_deg : 0.05f;
-  sin_turn_ = std::sin(deg_to_rad(turn < 10.0f ? turn : 10.0f));
+  sin_turn_ = sin_rad(deg_to_rad(turn < 10.0f ? turn : 10.0f));
   if (s_.min_blocks == 0) s_.min_blocks = 1;
   rests_ = 0;
   reset();

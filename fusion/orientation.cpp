@@ -1,4 +1,5 @@
 #include "fusion/orientation.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 
@@ -137,7 +138,7 @@ uint32_t att_to_src(uint32_t att) {
     u.kf.init(ks);
     u.angle_rate.init(s_.dt_s, s_.ratio_window_samples);
   }
-  const float min_sin = std::sin(deg_to_rad(s_.acc_min_inclination_deg));
+  const float min_sin = sin_rad(deg_to_rad(s_.acc_min_inclination_deg));
   tangential_.init(s_.dt_s, min_sin);
   AccAzimuth::Settings as;
   as.dt_s = s_.dt_s;

@@ -1,4 +1,5 @@
 #include "fusion/position.hpp"
+#include "fusion/trig.hpp"
 
 #include <cmath>
 
@@ -12,13 +13,13 @@ float safe_deg(float v) { return finite(v) ? v : 0.0f; }
 
 Vec3f arm_direction(float inclination_deg, float azimuth_deg) {
   const float ty = deg_to_rad(safe_deg(inclination_deg)), tz = deg_to_rad(wrap360_deg(azimuth_deg));
-  const float sy = std::sin(ty), cy = std::cos(ty);
-  return {sy * std::cos(tz), sy * std::sin(tz), -cy};
+  const float sy = sin_rad(ty), cy = cos_rad(ty);
+  return {sy * cos_rad(tz), sy * sin_rad(tz), -cy};
 }
 
 RigAxes rig_axes(float inclination_deg, float azimuth_deg) {
   const float ty = deg_to_rad(safe_deg(inclination_deg)), tz = deg_to_rad(wrap360_deg(azimuth_deg));
-  const float sy = std::sin(ty), cy = std::cos(ty), sz = std::sin(tz), cz = std::cos(tz);
+  const float sy = sin_rad(ty), cy = cos_rad(ty), sz = sin_rad(tz), cz = cos_rad(tz);
   RigAxes a;
   a.x_s = {sy * cz, sy * sz, -cy};
   a.y_s = {sz, -cz, 0.0f};
@@ -32,13 +33,13 @@ Vec3f kinematic_accel_ned_mps2(const Vec3f& f_g, const RigAxes& ax) {
 }
 
 float along_arm_accel_mps2(float fx_g, float inclination_deg) {
-  return kG_mps2_f * (fx_g - std::cos(deg_to_rad(safe_deg(inclination_deg))));
+  return kG_mps2_f * (fx_g - cos_rad(deg_to_rad(safe_deg(inclination_deg))));
 }
 
 float angular_arc_rad(float inc0_deg, float azi0_deg, float inc1_deg, float azi1_deg) {
   const float dty = deg_to_rad(safe_deg(inc1_deg) - safe_deg(inc0_deg));
   const float dtz = deg_to_rad(circular_diff_deg(azi1_deg, azi0_deg));
-  const float s = std::sin(deg_to_rad(0.5f * (safe_deg(inc0_deg) + safe_deg(inc1_deg))));
+  const float s = sin_rad(deg_to_rad(0.5f * (safe_deg(inc0_deg) + safe_deg(inc1_deg))));
   const float arc = std::sqrt(dty * dty + s * s * dtz * dtz);
   return finite(arc) ? arc : 0.0f;
 }
@@ -81,7 +82,7 @@ bool radius_dual_acc(float ax_a, float ax_b, float d_m, float min_diff, float& r
 }
 
 float perpendicular_rate2_radps2(float inclination_deg, float azimuth_rate_dps, float inclination_rate_dps) {
-  const float s = std::sin(deg_to_rad(safe_deg(inclination_deg)));
+  const float s = sin_rad(deg_to_rad(safe_deg(inclination_deg)));
   const float wy = deg_to_rad(safe_deg(inclination_rate_dps)), wz = deg_to_rad(safe_deg(azimuth_rate_dps)) * s;
   const float w2 = wy * wy + wz * wz;
   return finite(w2) ? w2 : 0.0f;

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "fusion/angles.hpp"
+#include "fusion/trig.hpp"
 
 namespace fusion::wellpath {
 
@@ -29,6 +30,34 @@ bool position_valid(const Position& p) {
   return ok(p.north_m) && ok(p.east_m) && ok(p.tvd_m);
 }
 
+/// sin, cos and tan in T: float goes to fusion/trig.hpp (newlib's sinf,
+/// cosf and tanf, with their 4.3 KB of range reduction, leave the M4 image),
+/// double (host tools, the mcm/asc references) keeps std.
+template <typename T>
+T sin_of(T x) {
+  if constexpr (std::is_same_v<T, float>) {
+    return sin_rad(x);
+  } else {
+    return std::sin(x);
+  }
+}
+template <typename T>
+T cos_of(T x) {
+  if constexpr (std::is_same_v<T, float>) {
+    return cos_rad(x);
+  } else {
+    return std::cos(x);
+  }
+}
+template <typename T>
+T tan_of(T x) {
+  if constexpr (std::is_same_v<T, float>) {
+    return tan_rad(x);
+  } else {
+    return std::tan(x);
+  }
+}
+
 /// sin(x)/x, with its series near 0 (radius of curvature's limits,
 /// wellpath.md §1 "when ΔI or ΔA is zero, use the limit"). |x| ≤ π/2 here.
 template <typename T>
@@ -38,7 +67,7 @@ T sinc(T x) {
     const T x2 = x * x;
     return T(1) - x2 / T(6) + x2 * x2 / T(120);  // next term x⁶/5040 < 1e-21
   }
-  return std::sin(x) / x;
+  return sin_of(x) / x;
 }
 
 /// Trig of one station, angles in radians. sin I is clamped at 0: in float,
@@ -53,10 +82,10 @@ StationTrig<T> trig_of(const BasicStation<T>& s) {
   StationTrig<T> t{};
   t.inc_rad = s.inc_deg * kDegToRad<T>;
   t.azi_rad = wrap_azimuth_deg(s.azi_deg) * kDegToRad<T>;
-  t.sin_inc = std::max(T(0), std::sin(t.inc_rad));
-  t.cos_inc = std::cos(t.inc_rad);
-  t.sin_azi = std::sin(t.azi_rad);
-  t.cos_azi = std::cos(t.azi_rad);
+  t.sin_inc = std::max(T(0), sin_of(t.inc_rad));
+  t.cos_inc = cos_of(t.inc_rad);
+  t.sin_azi = sin_of(t.azi_rad);
+  t.cos_azi = cos_of(t.azi_rad);
   return t;
 }
 
@@ -69,8 +98,8 @@ void half_dogleg(const BasicStation<T>& a, const StationTrig<T>& ta, const Basic
   const T mean_inc_rad = T(0.5) * (ta.inc_rad + tb.inc_rad);
   // √(sin I1 sin I2) as a product of roots: no underflow for tiny inclinations.
   const T root = std::sqrt(ta.sin_inc) * std::sqrt(tb.sin_inc);
-  sin_half = std::hypot(std::sin(T(0.5) * d_inc_rad), root * std::sin(T(0.5) * d_azi_rad));
-  cos_half = std::hypot(std::cos(mean_inc_rad), root * std::cos(T(0.5) * d_azi_rad));
+  sin_half = std::hypot(sin_of(T(0.5) * d_inc_rad), root * sin_of(T(0.5) * d_azi_rad));
+  cos_half = std::hypot(cos_of(mean_inc_rad), root * cos_of(T(0.5) * d_azi_rad));
 }
 
 }  // namespace
@@ -154,7 +183,7 @@ T ratio_factor(T dogleg_rad) {
   }
   const T beta_max = std::numbers::pi_v<T> - T(2e-3);
   const T half = T(0.5) * std::min(beta, beta_max);
-  return std::tan(half) / half;
+  return tan_of(half) / half;
 }
 
 template <typename T>
@@ -221,10 +250,10 @@ Status step(Method method, const BasicStation<T>& a, const BasicStation<T>& b, S
       const T mid_inc_rad = T(0.5) * (ta.inc_rad + tb.inc_rad);
       const T mid_azi_rad = wrap_azimuth_deg(azi_a) * kDegToRad<T> + T(0.5) * d_azi_rad;
       const T build = sinc(T(0.5) * d_inc_rad);
-      const T horiz = std::sin(mid_inc_rad) * build * sinc(T(0.5) * d_azi_rad);
-      per_m[0] = horiz * std::cos(mid_azi_rad);
-      per_m[1] = horiz * std::sin(mid_azi_rad);
-      per_m[2] = std::cos(mid_inc_rad) * build;
+      const T horiz = sin_of(mid_inc_rad) * build * sinc(T(0.5) * d_azi_rad);
+      per_m[0] = horiz * cos_of(mid_azi_rad);
+      per_m[1] = horiz * sin_of(mid_azi_rad);
+      per_m[2] = cos_of(mid_inc_rad) * build;
       break;
     }
     case Method::kAdvancedSplineCurve:

@@ -2,6 +2,7 @@
 // axis, for runs without a sample CSV and for the Cortex-M4 image.
 #include <cmath>
 
+#include "fusion/trig.hpp"
 #include "hal/sim/sample.hpp"
 
 namespace hal::sim {
@@ -47,8 +48,10 @@ bool BuiltinSource::sample_at(int64_t t_ns, PhysicalSample& out) {
   // y_s = (sin psi, -cos psi, 0), z_s = (0, 0, -1) (DESIGN §4 with theta_y = 90°).
   const float vertical = std::sqrt(kFieldTotalMgauss * kFieldTotalMgauss -
                                    kFieldHorizontalMgauss * kFieldHorizontalMgauss);
-  out.mag_mgauss[0] = kFieldHorizontalMgauss * std::cos(psi);
-  out.mag_mgauss[1] = kFieldHorizontalMgauss * std::sin(psi);
+  float sin_psi, cos_psi;
+  fusion::sincos_rad(psi, sin_psi, cos_psi);  // fusion/trig.hpp: no newlib sinf/cosf in the M4 image
+  out.mag_mgauss[0] = kFieldHorizontalMgauss * cos_psi;
+  out.mag_mgauss[1] = kFieldHorizontalMgauss * sin_psi;
   out.mag_mgauss[2] = -vertical;
   out.baro_mbar = 1013.25f;
   out.temp_c = temp_c_;
