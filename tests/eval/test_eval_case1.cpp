@@ -55,6 +55,12 @@ double mean_error(const EvalRun& r, size_t k, double t0, double t1) {
   return n ? sum / static_cast<double>(n) : 0.0;
 }
 
+// How far the hits (13.6-14.4 s) moved one key: its mean error over
+// [t0, t0 + 0.2 s) minus that over 13.3-13.5 s, just before them.
+double step_across_hits(const EvalRun& r, size_t k, double t0) {
+  return mean_error(r, k, t0, t0 + 0.2) - mean_error(r, k, 13.3, 13.5);
+}
+
 // RMS azimuth error of one key over [t0, t1).
 double rms_error(const EvalRun& r, size_t k, double t0, double t1) {
   double sum = 0.0;
@@ -124,8 +130,9 @@ TEST(EvalCase1, ShockGateRemovesTheGyroSteps) {
   // integrated gyro azimuths by 0.25-0.42 deg by 14.7-14.9 s (0.6-0.8
   // before the bridge correction; the first two gates' corrections are in by
   // then, the third's comes later: see the next test) where the raw rates
-  // step them by 3.3-4.4 deg. The persistent bias shift per hit (the simulator's 0.14
-  // deg/s per kN) stays: that drift is the SLF's and SL-KF's to handle.
+  // step them by 3.3-4.4 deg. The persistent bias shift per hit (the
+  // simulator's 0.14 deg/s per kN) stays: that drift is the SLF's and
+  // SL-KF's to handle.
   std::vector<uint8_t> blob;
   std::string err;
   ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
@@ -136,8 +143,8 @@ TEST(EvalCase1, ShockGateRemovesTheGyroSteps) {
     const EvalRun raw = run_case1(seed, &blob, raw_gyros);
     for (const char* k : {"gyro_a", "gyro_b"}) {
       const size_t g = key(k);
-      const double step_gated = mean_error(gated, g, 14.7, 14.9) - mean_error(gated, g, 13.3, 13.5);
-      const double step_raw = mean_error(raw, g, 14.7, 14.9) - mean_error(raw, g, 13.3, 13.5);
+      const double step_gated = step_across_hits(gated, g, 14.7);
+      const double step_raw = step_across_hits(raw, g, 14.7);
       std::printf("seed %llu %s: step across the hits %.2f deg gated, %.2f raw\n",
                   static_cast<unsigned long long>(seed), k, step_gated, step_raw);
       EXPECT_LT(std::fabs(step_gated), 1.0) << seed << " " << k;
@@ -165,8 +172,8 @@ TEST(EvalCase1, BridgeCorrectionTakesBackWhatTheHeldRatesMissed) {
     const EvalRun plain = run_case1(seed, &blob, held);
     for (const char* k : {"gyro_a", "gyro_b"}) {
       const size_t g = key(k);
-      const double step_c = mean_error(corrected, g, 15.2, 15.4) - mean_error(corrected, g, 13.3, 13.5);
-      const double step_h = mean_error(plain, g, 15.2, 15.4) - mean_error(plain, g, 13.3, 13.5);
+      const double step_c = step_across_hits(corrected, g, 15.2);
+      const double step_h = step_across_hits(plain, g, 15.2);
       std::printf("seed %llu %s: step across the hits %.2f deg corrected, %.2f held\n",
                   static_cast<unsigned long long>(seed), k, step_c, step_h);
       EXPECT_LT(std::fabs(step_c), 0.45) << seed << " " << k;
