@@ -384,7 +384,7 @@ TEST(Core, BridgeTurnTurnsTheGyroAttitudeAndTheCarriedField) {
       EXPECT_NEAR(d_mag, d_gyro, 0.1f);
     }
     if (k == 1700) {
-      EXPECT_LT(std::fabs(diff(o[AzimuthSource::mag_a].azimuth_deg, truth.azimuth_deg)), 0.05f);  // pulled back
+      EXPECT_LT(std::fabs(diff(o[AzimuthSource::mag_a].azimuth_deg, static_cast<float>(truth.azimuth_deg))), 0.05f);  // pulled back
     }
   }
 }
