@@ -33,30 +33,12 @@ bool position_valid(const Position& p) {
 /// sin, cos and tan in T: float goes to fusion/trig.hpp (newlib's sinf,
 /// cosf and tanf, with their 4.3 KB of range reduction, leave the M4 image),
 /// double (host tools, the mcm/asc references) keeps std.
-template <typename T>
-T sin_of(T x) {
-  if constexpr (std::is_same_v<T, float>) {
-    return sin_rad(x);
-  } else {
-    return std::sin(x);
-  }
-}
-template <typename T>
-T cos_of(T x) {
-  if constexpr (std::is_same_v<T, float>) {
-    return cos_rad(x);
-  } else {
-    return std::cos(x);
-  }
-}
-template <typename T>
-T tan_of(T x) {
-  if constexpr (std::is_same_v<T, float>) {
-    return tan_rad(x);
-  } else {
-    return std::tan(x);
-  }
-}
+float sin_of(float x) { return sin_rad(x); }
+float cos_of(float x) { return cos_rad(x); }
+float tan_of(float x) { return tan_rad(x); }
+double sin_of(double x) { return std::sin(x); }
+double cos_of(double x) { return std::cos(x); }
+double tan_of(double x) { return std::tan(x); }
 
 /// sin(x)/x, with its series near 0 (radius of curvature's limits,
 /// wellpath.md §1 "when ΔI or ΔA is zero, use the limit"). |x| ≤ π/2 here.
