@@ -2,6 +2,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# probe_test_tmpdir(<var> <name>): the ENVIRONMENT property that gives test
+# executable <name> its own scratch folder in the build tree (gtest's
+# TempDir() reads TEST_TMPDIR). Without it every test wrote to /tmp/, where a
+# second checkout's run, or a stale file from an older build, could be read
+# back as this run's output.
+function(probe_test_tmpdir var name)
+  set(dir ${CMAKE_BINARY_DIR}/test-tmp/${name})
+  file(MAKE_DIRECTORY ${dir})
+  set(${var} "TEST_TMPDIR=${dir}/" PARENT_SCOPE)
+endfunction()
+
 # probe_test(<name> <sources...> LIBS <libs...>): a GoogleTest executable
 # registered with ctest (one ctest entry per TEST).
 function(probe_test name)
@@ -9,7 +20,8 @@ function(probe_test name)
   add_executable(${name} ${PT_SOURCES})
   probe_target(${name})
   target_link_libraries(${name} PRIVATE ${PT_LIBS} GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  probe_test_tmpdir(env ${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${env}")
 endfunction()
 
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)

@@ -22,7 +22,8 @@ timeout --kill-after=5 300 qemu-system-arm -M mps2-an386 -nographic -monitor non
   -icount shift=0,align=off,sleep=off -kernel "$image" > qemu.log 2>&1 &
 qemu=$!
 pts=""
-for _ in $(seq 100); do
+# Up to 30 s: qemu starts slowly on a loaded 2-core machine.
+for _ in $(seq 600); do
   pts=$(grep -o "/dev/pts/[0-9]*" qemu.log 2> /dev/null | head -n 1)
   [ -n "$pts" ] && break
   sleep 0.05

@@ -1,6 +1,8 @@
 #pragma once
 // Helpers for the calibration tests: simulated runs as probe-calib input, and
 // the simulator's true per-unit parameters.
+#include <unistd.h>
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -83,8 +85,11 @@ struct Cmd {
 
 /// Runs a shell command line, capturing stdout and stderr.
 inline Cmd run_cmd(const std::string& cmdline) {
+  // The process id keeps two test processes (ctest -j) off each other's file:
+  // each counts from 0.
   static int n = 0;
-  const std::string errf = testing::TempDir() + "calib_cmd_err_" + std::to_string(n++) + ".txt";
+  const std::string errf =
+      testing::TempDir() + "calib_cmd_err_" + std::to_string(getpid()) + "_" + std::to_string(n++) + ".txt";
   Cmd c;
   FILE* p = popen((cmdline + " 2>" + errf).c_str(), "r");
   if (!p) return c;

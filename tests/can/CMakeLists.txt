@@ -12,4 +12,5 @@ target_compile_definitions(test_can_hil PRIVATE
   PROBE_FW_BIN="$<TARGET_FILE:probe-fw>" PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>"
   PROBE_CAN_BIN="$<TARGET_FILE:probe-can>")
 add_dependencies(test_can_hil probe-fw probe-sim probe-can)
-gtest_discover_tests(test_can_hil DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS hil)
+probe_test_tmpdir(env test_can_hil)
+gtest_discover_tests(test_can_hil DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS hil ENVIRONMENT "${env}")

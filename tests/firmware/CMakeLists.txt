@@ -6,4 +6,5 @@ target_link_libraries(test_probe_fw_cli PRIVATE probe_io test_common GTest::gtes
 target_compile_definitions(test_probe_fw_cli PRIVATE PROBE_FW_BIN="$<TARGET_FILE:probe-fw>"
   PROBE_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/hal/linux/probe.example.toml")
 add_dependencies(test_probe_fw_cli probe-fw)
-gtest_discover_tests(test_probe_fw_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+probe_test_tmpdir(env test_probe_fw_cli)
+gtest_discover_tests(test_probe_fw_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${env}")

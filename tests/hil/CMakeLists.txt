@@ -13,4 +13,5 @@ target_compile_definitions(test_hil PRIVATE
   HIL_RELAY_BIN="$<TARGET_FILE:hil-fault-relay>")
 add_dependencies(test_hil hil-fault-relay probe-fw probe-surface probe-sim)
 # Each test bounds its own processes; ctest's timeout is the backstop.
-gtest_discover_tests(test_hil DISCOVERY_TIMEOUT 60 PROPERTIES LABELS hil TIMEOUT 150)
+probe_test_tmpdir(env test_hil)
+gtest_discover_tests(test_hil DISCOVERY_TIMEOUT 60 PROPERTIES LABELS hil TIMEOUT 150 ENVIRONMENT "${env}")

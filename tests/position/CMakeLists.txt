@@ -16,4 +16,5 @@ probe_test(test_position_scenarios
 add_executable(test_position_long test_long.cpp)
 probe_target(test_position_long)
 target_link_libraries(test_position_long PRIVATE fusion probe_sim_core GTest::gtest GTest::gtest_main)
-gtest_discover_tests(test_position_long DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3600 LABELS long)
+probe_test_tmpdir(env test_position_long)
+gtest_discover_tests(test_position_long DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3600 LABELS long ENVIRONMENT "${env}")
