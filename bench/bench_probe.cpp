@@ -7,13 +7,25 @@
 // calibration). Every fused tick's stage inputs are kept; each stage
 // benchmark warms its filter up on the whole sequence (not timed), then
 // cycles through the same real per-tick inputs in the timed loop.
+//
+// Two whole-chain replays: BM_ReplayCase1 is probe-eval's (simulated chips fed
+// from the samples, the firmware, and probe-eval's scoring, which runs two
+// more DAD-KFs); BM_ReplayTraceCase1 is probe-fw --trace's (the firmware alone
+// on the SPI trace the firmware recorded reading the simulated chips): what a
+// recorded field trace costs on a laptop.
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -26,6 +38,8 @@
 #include "fusion/slf.hpp"
 #include "fusion/slkf.hpp"
 #include "fw_host/run.hpp"
+#include "hal/sim/lines.hpp"
+#include "hal/trace/replay.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_eval/position_eval.hpp"
 #include "probe_sim/scenario.hpp"
@@ -54,6 +68,8 @@ struct Recording {
   fusion::calib::CalibrationSet calibration{};
   std::vector<StageInputs> ticks;
   std::vector<fusion::MagFeatures> mag_features;  ///< IMU A's slf_mag inputs on ticks it was valid
+  std::vector<uint8_t> trace;  ///< the SPI trace of the firmware reading the simulated chips (probe-fw --record)
+  uint64_t trace_ticks = 0;    ///< ticks that run reported
   double duration_s = 0.0;
 };
 
@@ -149,8 +165,26 @@ Recording make_recording() {
   return r;
 }
 
+/// The firmware on the simulated chips, recorded into an SPI trace (as
+/// probe-fw --samples --record does), read back into memory.
+void record_trace(Recording& r) {
+  const std::string path = "/tmp/bench_probe_" + std::to_string(getpid()) + ".trc";
+  fw_host::RunReport report;
+  std::string err;
+  if (!fw_host::run_sim(r.samples, path, "bench_probe case1 seed 1001", [](const firmware::Tick&) {}, report, err, {}, &r.blob)) die(err);
+  std::ifstream in(path, std::ios::binary);
+  r.trace.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::remove(path.c_str());
+  if (r.trace.empty()) die("the recorded trace " + path + " is empty");
+  r.trace_ticks = report.ticks;
+}
+
 const Recording& recording() {
-  static const Recording r = make_recording();
+  static const Recording r = [] {
+    Recording rec = make_recording();
+    record_trace(rec);
+    return rec;
+  }();
   return r;
 }
 
@@ -292,6 +326,48 @@ void BM_ReplayCase1(benchmark::State& state) {
       benchmark::Counter(r.duration_s, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_ReplayCase1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The firmware alone replaying the recorded SPI trace, as probe-fw --trace
+/// runs it (same calibration blob in storage; no output file, no link). The
+/// timed loop includes opening the in-memory trace (a copy of its bytes).
+void BM_ReplayTraceCase1(benchmark::State& state) {
+  const Recording& r = recording();
+  for (auto _ : state) {
+    hal::trace::ReplayBus bus;
+    hal::trace::TraceError terr;
+    if (!bus.open_memory(r.trace, terr)) {
+      state.SkipWithError(terr.message.c_str());
+      break;
+    }
+    const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+    firmware::ImuPorts ports[firmware::kUnits];
+    for (int u = 0; u < firmware::kUnits; ++u) {
+      ports[u].spi = &bus.device(static_cast<uint8_t>(u));
+      ports[u].data_ready = info.drdy_line[u] ? &bus.data_ready(static_cast<uint8_t>(u)) : nullptr;
+      ports[u].reset = info.drdy_line[u] ? &bus.output_line(static_cast<uint8_t>(u)) : nullptr;
+    }
+    firmware::LoopSettings settings;
+    settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
+    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], settings);
+    hal::sim::SimNvStorage<4096> storage;
+    storage.write(0, r.blob.data(), std::min(r.blob.size(), storage.size()));
+    loop.load_calibration(&storage);
+    fw_host::RunOptions opt;
+    opt.first_t_s = info.first_t_s;
+    uint64_t fused = 0;
+    const fw_host::RunReport report =
+        fw_host::run_loop(loop, bus.clock(), opt, [&fused](const firmware::Tick& t) { fused += t.fused ? 1 : 0; });
+    if (bus.diverged() || bus.read_error() || !bus.finished() || report.ticks != r.trace_ticks) {
+      state.SkipWithError("the replay did not follow the recorded trace to its end");
+      break;
+    }
+    benchmark::DoNotOptimize(fused);
+  }
+  state.counters["sim_s"] = r.duration_s;
+  state.counters["x_realtime"] =
+      benchmark::Counter(r.duration_s, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ReplayTraceCase1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -41,14 +41,18 @@ host_lines=$(awk '
   /"name":/ { n = $0; sub(/.*"name": *"/, "", n); sub(/".*/, "", n) }
   /"cpu_time":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); t[n] = v }
   /"time_unit":/ { u = $0; sub(/.*: *"/, "", u); sub(/".*/, "", u); unit[n] = u }
-  /"x_realtime":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); x = v }
+  /"x_realtime":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); x[n] = v }
   END {
     f["ns"] = 1; f["us"] = 1e3; f["ms"] = 1e6; f["s"] = 1e9
-    for (k in t) if (k != "BM_ReplayCase1/real_time") printf "stage %s %.1f\n", k, t[k] * f[unit[k]]
-    if (x != "") printf "x %.1f\n", x
+    for (k in t) if (!(k in x)) printf "stage %s %.1f\n", k, t[k] * f[unit[k]]
+    for (k in x) printf "x %s %.1f\n", k, x[k]
   }' "$out/bench_probe.json" | sort)
-x_realtime=$(awk '$1 == "x" { print $2 }' <<<"$host_lines")
+# probe-eval's replay (the issue 8 figure) and probe-fw --trace's (the firmware
+# alone on the recorded SPI trace).
+x_realtime=$(awk '$1 == "x" && $2 == "BM_ReplayCase1/real_time" { print $3 }' <<<"$host_lines")
+x_trace=$(awk '$1 == "x" && $2 == "BM_ReplayTraceCase1/real_time" { print $3 }' <<<"$host_lines")
 [[ -n "$x_realtime" ]] || fail "no x_realtime in $out/bench_probe.json"
+[[ -n "$x_trace" ]] || x_trace=null
 
 # --- Cortex-M4F image: size and stack high-water mark ------------------------
 flash=null ram=null ram_static=null stack=null stack_of=null
@@ -143,7 +147,8 @@ key_of() {  # BM_OrientationCore -> orientation_core
   printf '    "stack_bytes": %s,\n' "$stack"
   printf '    "stack_static_worst_bytes": %s,\n    "stack_static_nested_bytes": %s,\n' "$stack_static" "$stack_nested"
   printf '    "stack_worst_chain": %s\n  },\n' "$(json_str "$stack_chain")"
-  printf '  "host": {\n    "replay_x_realtime": %s,\n    "stages_ns": {' "$x_realtime"
+  printf '  "host": {\n    "replay_x_realtime": %s,\n    "replay_trace_x_realtime": %s,\n    "stages_ns": {' \
+    "$x_realtime" "$x_trace"
   sep=""
   while read -r kind name ns; do
     [[ "$kind" == stage ]] || continue
@@ -168,6 +173,7 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo "| M4F stack high-water (painted) | ${stack} of ${stack_of} B | |"
   echo "| M4F stack, static worst chain from Reset_Handler (.ci; + nested exceptions) | ${stack_static} B (${stack_nested} B) | ≤ ${stack_of} B |"
   echo "| host replay, case1 seed 1001 | ${x_realtime}× real time | ≥ 2000× |"
+  echo "| host replay of the recorded SPI trace (probe-fw --trace: the firmware alone), case1 seed 1001 | ${x_trace}× real time | |"
   echo
   echo "| host stage (one call, cpu time) | ns |"
   echo "|---|---|"

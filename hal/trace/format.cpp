@@ -364,13 +364,20 @@ void TraceReader::set_error(TraceError& err, TraceError::Kind kind, uint64_t off
   sticky_ = err;
 }
 
-bool TraceReader::read_exact(uint8_t* data, size_t len, TraceError& err, const char* what) {
+std::string TraceReader::describe(const ReadWhat& what) const {
+  if (what.text != nullptr) return what.text;
+  if (what.footer_body) return "footer at byte " + std::to_string(what.start);
+  return std::string(wire_name(what.kind)) + " record " + std::to_string(records_read_) + " at byte " +
+         std::to_string(what.start);
+}
+
+bool TraceReader::read_exact(uint8_t* data, size_t len, TraceError& err, const ReadWhat& what) {
   size_t total = 0;
   while (total < len) {
     size_t got = 0;
     std::string why;
     if (!src_->read(data + total, len - total, got, why)) {
-      set_error(err, TraceError::Kind::kIo, offset_ + total, std::string("read error in ") + what + ": " + why);
+      set_error(err, TraceError::Kind::kIo, offset_ + total, "read error in " + describe(what) + ": " + why);
       return false;
     }
     if (got == 0) break;
@@ -380,7 +387,7 @@ bool TraceReader::read_exact(uint8_t* data, size_t len, TraceError& err, const c
   offset_ += total;
   if (total < len) {
     set_error(err, TraceError::Kind::kTruncated, offset_,
-              std::string("truncated: file ends at byte ") + std::to_string(offset_) + " inside " + what);
+              std::string("truncated: file ends at byte ") + std::to_string(offset_) + " inside " + describe(what));
     return false;
   }
   return true;
@@ -429,7 +436,7 @@ bool TraceReader::open_source(std::unique_ptr<ByteSource> src, std::string name,
                        : "truncated: file ends at byte " + std::to_string(offset_) + " inside the magic");
     return false;
   }
-  if (!read_exact(fixed + 8, 2, err, "the header")) return false;
+  if (!read_exact(fixed + 8, 2, err, {"the header"})) return false;
   header_.version = get_u16(fixed + 8);
   if (header_.version != kFormatVersion) {
     set_error(err, TraceError::Kind::kBadVersion, 8,
@@ -437,7 +444,7 @@ bool TraceReader::open_source(std::unique_ptr<ByteSource> src, std::string name,
                   std::to_string(kFormatVersion) + ")");
     return false;
   }
-  if (!read_exact(fixed + 10, sizeof fixed - 10, err, "the header")) return false;
+  if (!read_exact(fixed + 10, sizeof fixed - 10, err, {"the header"})) return false;
   if (get_u16(fixed + 10) != 0) {
     set_error(err, TraceError::Kind::kBadHeader, 10, "bad header: reserved field is not zero (byte 10)");
     return false;
@@ -451,9 +458,9 @@ bool TraceReader::open_source(std::unique_ptr<ByteSource> src, std::string name,
     return false;
   }
   header_.producer.resize(plen);
-  if (!read_exact(reinterpret_cast<uint8_t*>(header_.producer.data()), plen, err, "the header")) return false;
+  if (!read_exact(reinterpret_cast<uint8_t*>(header_.producer.data()), plen, err, {"the header"})) return false;
   uint8_t dl[4];
-  if (!read_exact(dl, 4, err, "the header")) return false;
+  if (!read_exact(dl, 4, err, {"the header"})) return false;
   const uint32_t dlen = get_u32(dl);
   if (dlen > kMaxDescriptionBytes) {
     set_error(err, TraceError::Kind::kBadHeader, offset_ - 4,
@@ -462,7 +469,7 @@ bool TraceReader::open_source(std::unique_ptr<ByteSource> src, std::string name,
     return false;
   }
   header_.description.resize(dlen);
-  if (!read_exact(reinterpret_cast<uint8_t*>(header_.description.data()), dlen, err, "the header")) return false;
+  if (!read_exact(reinterpret_cast<uint8_t*>(header_.description.data()), dlen, err, {"the header"})) return false;
   return true;
 }
 
@@ -478,12 +485,12 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   if (done_) return Next::kEnd;
 
   const uint64_t start = offset_;
-  const std::string where = "record " + std::to_string(records_read_) + " at byte " + std::to_string(start);
+  const auto where = [&] { return "record " + std::to_string(records_read_) + " at byte " + std::to_string(start); };
   uint8_t prefix[kRecordPrefixBytes];
   size_t got = 0;
   std::string why;
   if (!src_->read(prefix, 1, got, why)) {
-    set_error(err, TraceError::Kind::kIo, start, "read error at " + where + ": " + why);
+    set_error(err, TraceError::Kind::kIo, start, "read error at " + where() + ": " + why);
     return Next::kError;
   }
   if (got == 0) {
@@ -498,11 +505,11 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   if (kind != kWireSpi && kind != kWireDataReady && kind != kWireOutput && kind != kWireFooter) {
     char hex[8];
     std::snprintf(hex, sizeof hex, "0x%02X", kind);
-    set_error(err, TraceError::Kind::kBadRecord, start, where + ": unknown record kind " + hex);
+    set_error(err, TraceError::Kind::kBadRecord, start, where() + ": unknown record kind " + hex);
     return Next::kError;
   }
-  const std::string what = std::string(wire_name(kind)) + " " + where;
-  if (!read_exact(prefix + 1, 4, err, what.c_str())) return Next::kError;
+  const ReadWhat what{nullptr, kind, start, false};
+  if (!read_exact(prefix + 1, 4, err, what)) return Next::kError;
   const uint32_t len = get_u32(prefix + 1);
 
   bool len_ok = false;
@@ -518,16 +525,16 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   }
   if (!len_ok) {
     set_error(err, kind == kWireFooter ? TraceError::Kind::kBadFooter : TraceError::Kind::kBadRecord, start,
-              what + ": bad length " + std::to_string(len));
+              describe(what) + ": bad length " + std::to_string(len));
     return Next::kError;
   }
 
   if (kind == kWireFooter) {
     uint8_t count_bytes[8];
-    if (!read_exact(count_bytes, 8, err, ("footer at byte " + std::to_string(start)).c_str())) return Next::kError;
+    if (!read_exact(count_bytes, 8, err, {nullptr, kind, start, true})) return Next::kError;
     const uint32_t expect = crc_;
     uint8_t crc_bytes[4];
-    if (!read_exact(crc_bytes, 4, err, ("footer at byte " + std::to_string(start)).c_str())) return Next::kError;
+    if (!read_exact(crc_bytes, 4, err, {nullptr, kind, start, true})) return Next::kError;
     footer_crc_ = get_u32(crc_bytes);
     if (footer_crc_ != expect) {
       char msg[128];
@@ -555,15 +562,18 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   }
 
   scratch_.resize(len);
-  if (!read_exact(scratch_.data(), len, err, what.c_str())) return Next::kError;
+  if (!read_exact(scratch_.data(), len, err, what)) return Next::kError;
   const uint8_t* p = scratch_.data();
   auto bad = [&](const std::string& m) {
-    set_error(err, TraceError::Kind::kBadRecord, start, what + ": " + m);
+    set_error(err, TraceError::Kind::kBadRecord, start, describe(what) + ": " + m);
     return Next::kError;
   };
 
   if (kind == kWireSpi) {
-    SpiRecord s;
+    // Into the SpiRecord `rec` already holds, if it holds one: its vectors
+    // keep their capacity (the replay reads every record into the same one).
+    if (!std::holds_alternative<SpiRecord>(rec)) rec = SpiRecord{};
+    SpiRecord& s = std::get<SpiRecord>(rec);
     s.t_ns = get_i64(p);
     s.cs = p[8];
     const uint8_t flags = p[9];
@@ -584,7 +594,6 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
     for (uint32_t i = 0; i < words; ++i) s.mosi[i] = get_u16(w + 2 * i);
     w += 2 * static_cast<size_t>(words);
     for (uint32_t i = 0; i < words; ++i) s.miso[i] = get_u16(w + 2 * i);
-    rec = std::move(s);
   } else if (kind == kWireDataReady) {
     DataReadyRecord d;
     d.t_ns = get_i64(p);

@@ -112,7 +112,7 @@ bool ReplayBus::open_memory(std::vector<uint8_t> bytes, TraceError& err) {
 }
 
 void ReplayBus::start() {
-  next_.reset();
+  have_next_ = false;
   at_end_ = false;
   consumed_ = 0;
   divergence_.reset();
@@ -129,11 +129,10 @@ const TraceRecord* ReplayBus::peek(Status& blocked) {
     blocked = Status::kIoError;
     return nullptr;
   }
-  if (!next_ && !at_end_) {
-    TraceRecord rec;
+  if (!have_next_ && !at_end_) {
     TraceError err;
-    switch (reader_.next(rec, err)) {
-      case TraceReader::Next::kRecord: next_ = std::move(rec); break;
+    switch (reader_.next(next_, err)) {
+      case TraceReader::Next::kRecord: have_next_ = true; break;
       case TraceReader::Next::kEnd: at_end_ = true; break;
       case TraceReader::Next::kError:
         read_error_ = err;
@@ -142,15 +141,15 @@ const TraceRecord* ReplayBus::peek(Status& blocked) {
         return nullptr;
     }
   }
-  if (!next_) {
+  if (!have_next_) {
     blocked = Status::kEndOfStream;
     return nullptr;
   }
-  return &*next_;
+  return &next_;
 }
 
 void ReplayBus::consume() {
-  next_.reset();
+  have_next_ = false;
   ++consumed_;
 }
 
@@ -187,17 +186,19 @@ Status ReplayBus::spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t fi
   const TraceRecord* rec = peek(blocked);
   if (!rec) return blocked;
 
-  CallDescription got;
-  got.kind = CallDescription::Kind::kSpi;
-  got.index = cs;
-  got.mosi.assign(t.mosi + first, t.mosi + first + words);
-  got.hold_cs = t.hold_cs;
-  got.clock_hz = t.clock_hz;
-  got.stall_us = t.stall_us;
-
   const auto* s = std::get_if<SpiRecord>(rec);
-  if (!s || s->cs != cs || s->hold_cs != t.hold_cs || s->mosi != got.mosi ||
+  if (!s || s->cs != cs || s->hold_cs != t.hold_cs || s->mosi.size() != words ||
+      !std::equal(s->mosi.begin(), s->mosi.end(), t.mosi + first) ||
       (options_.match_clock_and_stall && (s->clock_hz != t.clock_hz || s->stall_us != t.stall_us))) {
+    // The call is described only when it diverged (a replay that follows
+    // its trace builds no report).
+    CallDescription got;
+    got.kind = CallDescription::Kind::kSpi;
+    got.index = cs;
+    got.mosi.assign(t.mosi + first, t.mosi + first + words);
+    got.hold_cs = t.hold_cs;
+    got.clock_hz = t.clock_hz;
+    got.stall_us = t.stall_us;
     return diverge(*rec, std::move(got));
   }
   clock_.advance_to(s->t_ns);

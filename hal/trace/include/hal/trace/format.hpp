@@ -181,14 +181,25 @@ class TraceReader {
   const TraceHeader& header() const { return header_; }
   /// kRecord: `rec` holds the next record. kEnd: the footer was read and the
   /// CRC and record count check out. kError: `err` says what and where; every
-  /// later call returns kError again.
+  /// later call returns kError again, and `rec` may hold a part of the bad
+  /// record. An SpiRecord already in `rec` is filled in place (its vectors
+  /// keep their capacity).
   Next next(TraceRecord& rec, TraceError& err);
   uint64_t records_read() const { return records_read_; }
   uint32_t crc() const { return footer_crc_; }
 
  private:
   bool open_source(std::unique_ptr<ByteSource> src, std::string name, TraceError& err);
-  bool read_exact(uint8_t* data, size_t len, TraceError& err, const char* what);
+  /// What a read is for, put into words only when it fails (the text of a
+  /// record's context cost two string builds per record on every replay).
+  struct ReadWhat {
+    const char* text = nullptr;  ///< fixed text ("the header"), or null: the record below
+    uint8_t kind = 0;            ///< wire kind of the record
+    uint64_t start = 0;          ///< byte offset where the record starts
+    bool footer_body = false;    ///< "footer at byte S" instead of "KIND record N at byte S"
+  };
+  std::string describe(const ReadWhat& what) const;
+  bool read_exact(uint8_t* data, size_t len, TraceError& err, const ReadWhat& what);
   void set_error(TraceError& err, TraceError::Kind kind, uint64_t offset, const std::string& what);
 
   std::unique_ptr<ByteSource> src_;

@@ -130,7 +130,11 @@ class ReplayBus {
   std::vector<uint8_t> bytes_;  ///< open_memory's trace (the reader points into it)
   std::string path_;
   TraceReader reader_;
-  std::optional<TraceRecord> next_;
+  /// The record read but not yet consumed, when have_next_. Kept (not reset)
+  /// between records so the reader reuses its vectors: no allocation per
+  /// SPI transfer once the first long one is read.
+  TraceRecord next_{};
+  bool have_next_ = false;
   bool at_end_ = false;
   uint64_t record_count_ = 0;
   uint64_t consumed_ = 0;
