@@ -25,11 +25,20 @@ bool unit_vector(const Vec3f& a_in, Vec3f& out, float* length) {
 
 namespace {
 
-// sin of a limit angle given in degrees, clamped to a sane range.
+// sin of a limit angle given in degrees, clamped to [0, 89]. Four of these
+// per attitude fix (the flag thresholds) were 12 % of OrientationCore's
+// instructions through sin_rad's range reduction, which a clamped angle does
+// not need: the odd Taylor series to x^11 on [0, 1.5533] rad is within 5e-8
+// (the x^13/13! term at 89 deg), well inside what a threshold needs (test
+// Attitude.SinLimitOfEveryClampedAngle).
 float sin_limit(float deg) {
   if (!finite(deg) || deg < 0.0f) deg = 0.0f;
   if (deg > 89.0f) deg = 89.0f;
-  return sin_rad(deg_to_rad(deg));
+  const float x = deg_to_rad(deg);
+  const float x2 = x * x;
+  constexpr float k3 = -1.0f / 6.0f, k5 = 1.0f / 120.0f, k7 = -1.0f / 5040.0f, k9 = 1.0f / 362880.0f,
+                  k11 = -1.0f / 39916800.0f;
+  return x * (1.0f + x2 * (k3 + x2 * (k5 + x2 * (k7 + x2 * (k9 + x2 * k11)))));
 }
 
 // sqrt(1 - c^2) for a direction cosine c, never NaN.

@@ -155,3 +155,32 @@ TEST(Attitude, DegenerateInputsAreFlaggedAndFinite) {
       EXPECT_TRUE(std::isfinite(v));
   }
 }
+
+// The flag thresholds (sin of each limit angle, fusion/attitude.cpp
+// sin_limit's series) against the exact angle: x_s 0.01 deg inside the limit
+// from vertical is flagged, 0.01 deg outside is not, for every limit from 0.5
+// to 89 deg, and limits above 89 deg act as 89.
+TEST(Attitude, SinLimitOfEveryClampedAngle) {
+  constexpr double kPi = 3.14159265358979323846;
+  const auto flags_at = [](double theta_deg, float limit_deg) {
+    AttitudeLimits lim;
+    lim.toolface_min_deg = limit_deg;
+    lim.tool_vertical_deg = limit_deg;
+    const double t = theta_deg * kPi / 180.0;
+    // x_s theta from up; the field across x_s so only the gravity flags move.
+    return attitude_fix({static_cast<float>(std::cos(t)), static_cast<float>(std::sin(t)), 0.0f}, {0, 0, 500}, 0.0f,
+                        lim)
+        .flags;
+  };
+  for (int k = 1; k <= 178; ++k) {
+    const float limit = 0.5f * static_cast<float>(k);
+    const uint32_t in = flags_at(static_cast<double>(limit) - 0.01, limit),
+                   out = flags_at(static_cast<double>(limit) + 0.01, limit);
+    EXPECT_TRUE(in & kAttToolfaceUndefined) << limit;
+    EXPECT_TRUE(in & kAttToolVertical) << limit;
+    EXPECT_FALSE(out & kAttToolfaceUndefined) << limit;
+    EXPECT_FALSE(out & kAttToolVertical) << limit;
+  }
+  EXPECT_TRUE(flags_at(88.99, 120.0f) & kAttToolVertical);
+  EXPECT_FALSE(flags_at(89.01, 120.0f) & kAttToolVertical);
+}
