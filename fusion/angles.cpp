@@ -49,9 +49,10 @@ void CircularMean::add(float angle_deg, float weight) {
     ++rejected_;
     return;
   }
-  const float a = deg_to_rad(wrap360_deg(angle_deg));
-  c_ += weight * cos_rad(a);
-  s_ += weight * sin_rad(a);
+  float s = 0.0f, c = 0.0f;
+  sincos_rad(deg_to_rad(wrap360_deg(angle_deg)), s, c);  // one call for both (sin_rad and cos_rad each make it)
+  c_ += weight * c;
+  s_ += weight * s;
   w_ += weight;
 }
 

@@ -17,8 +17,10 @@ namespace fusion {
 
 void BaselineKf::rig_rates_dps(const Vec3f& w, float inclination_deg, float& dz, float& dy) {
   const float ty = deg_to_rad(finite(inclination_deg) ? inclination_deg : 0.0f);
+  float s = 0.0f, c = 0.0f;
+  sincos_rad(ty, s, c);
   dy = w.y;
-  dz = -(w.x * cos_rad(ty) + w.z * sin_rad(ty));
+  dz = -(w.x * c + w.z * s);
 }
 
 float BaselineKf::azimuth_deg() const {

@@ -18,8 +18,10 @@ Quatf quat_from_rotation_vector(const Vec3f& phi) {
     return {1.0f - a2 / 8.0f, k * phi.x, k * phi.y, k * phi.z};
   }
   const float a = std::sqrt(a2);
-  const float k = sin_rad(0.5f * a) / a;
-  return {cos_rad(0.5f * a), k * phi.x, k * phi.y, k * phi.z};
+  float s = 0.0f, c = 0.0f;
+  sincos_rad(0.5f * a, s, c);
+  const float k = s / a;
+  return {c, k * phi.x, k * phi.y, k * phi.z};
 }
 
 Quatf quat_from_ned_axes(const Vec3f& n, const Vec3f& e, const Vec3f& d) {

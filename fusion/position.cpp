@@ -13,13 +13,18 @@ float safe_deg(float v) { return finite(v) ? v : 0.0f; }
 
 Vec3f arm_direction(float inclination_deg, float azimuth_deg) {
   const float ty = deg_to_rad(safe_deg(inclination_deg)), tz = deg_to_rad(wrap360_deg(azimuth_deg));
-  const float sy = sin_rad(ty), cy = cos_rad(ty);
-  return {sy * cos_rad(tz), sy * sin_rad(tz), -cy};
+  float sy = 0.0f, cy = 0.0f, sz = 0.0f, cz = 0.0f;
+  sincos_rad(ty, sy, cy);
+  sincos_rad(tz, sz, cz);
+  return {sy * cz, sy * sz, -cy};
 }
 
 RigAxes rig_axes(float inclination_deg, float azimuth_deg) {
   const float ty = deg_to_rad(safe_deg(inclination_deg)), tz = deg_to_rad(wrap360_deg(azimuth_deg));
-  const float sy = sin_rad(ty), cy = cos_rad(ty), sz = sin_rad(tz), cz = cos_rad(tz);
+  // One sincos per angle (sin_rad and cos_rad each compute both).
+  float sy = 0.0f, cy = 0.0f, sz = 0.0f, cz = 0.0f;
+  sincos_rad(ty, sy, cy);
+  sincos_rad(tz, sz, cz);
   RigAxes a;
   a.x_s = {sy * cz, sy * sz, -cy};
   a.y_s = {sz, -cz, 0.0f};

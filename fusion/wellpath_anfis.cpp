@@ -110,8 +110,10 @@ float WellpathAnfis::fuse_azimuth_deg(float azi_a_deg, float azi_b_deg, float we
   const float d = circular_diff_deg(azi_b_deg, a);
   const float ra = deg_to_rad(d);
   // Direction of w_A (1, 0) + w_B (cos d, sin d) relative to A.
-  const float x = w + (1.0f - w) * cos_rad(ra);
-  const float y = (1.0f - w) * sin_rad(ra);
+  float s = 0.0f, c = 0.0f;
+  sincos_rad(ra, s, c);
+  const float x = w + (1.0f - w) * c;
+  const float y = (1.0f - w) * s;
   const float m = (x == 0.0f && y == 0.0f) ? 0.5f * d : rad_to_deg(std::atan2(y, x));
   return wrap360_deg(a + m);
 }
