@@ -18,3 +18,11 @@ set_tests_properties(fuzz_modbus PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 300
   LABELS fuzz)
+
+# The SPI trace reader (hal/trace): the recorded field traces a replay reads.
+add_test(NAME fuzz_trace
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --work ${CMAKE_BINARY_DIR}/fuzz fuzz_trace_reader)
+set_tests_properties(fuzz_trace PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 300
+  LABELS fuzz)

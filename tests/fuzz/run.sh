@@ -33,13 +33,18 @@ fi
 # target name -> its source and the library sources it is built against.
 comms_src=("$root"/comms/rs485/src/*.cpp)
 modbus_src=("$root"/comms/modbus/src/*.cpp)
+trace_src=("$root"/hal/trace/format.cpp "$root"/hal/trace/crc32.cpp "$root"/hal/status.cpp)
 declare -A sources=(
   [fuzz_frame_receiver]="$here/fuzz_frame_receiver.cpp ${comms_src[*]}"
   [fuzz_command_parser]="$here/fuzz_command_parser.cpp ${comms_src[*]}"
   [fuzz_modbus_request]="$here/fuzz_modbus_request.cpp ${modbus_src[*]}"
+  [fuzz_trace_reader]="$here/fuzz_trace_reader.cpp ${trace_src[*]}"
 )
-includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include")
-if [ ${#targets[@]} -eq 0 ]; then targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request); fi
+includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include"
+  -I"$root/hal/trace/include")
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader)
+fi
 
 mkdir -p "$work/artifacts"
 status=0
