@@ -33,12 +33,17 @@ cmake --build "$host_dir" --target bench_probe -j "$jobs" >>"$log" 2>&1 ||
 bench_exe="$host_dir/bin/bench_probe"
 [[ -x "$bench_exe" ]] || fail "$bench_exe missing"
 echo "bench.sh: running $bench_exe" >&2
-"$bench_exe" --benchmark_format=json >"$out/bench_probe.json" 2>>"$log" || fail "bench_probe failed (see $log)"
+# Host times on a shared machine move by up to 1.5x from one run to the next:
+# every benchmark runs BENCH_REPS times (default 5) and the median is reported.
+reps=${BENCH_REPS:-5}
+"$bench_exe" --benchmark_format=json --benchmark_repetitions="$reps" --benchmark_report_aggregates_only=true \
+  >"$out/bench_probe.json" 2>>"$log" || fail "bench_probe failed (see $log)"
 
 # Google Benchmark's JSON has one "key": value per line: pick name, cpu_time
-# (ns) and the replay's x_realtime counter.
+# (ns) and the replay's x_realtime counter of each benchmark's median entry.
 host_lines=$(awk '
-  /"name":/ { n = $0; sub(/.*"name": *"/, "", n); sub(/".*/, "", n) }
+  /"name":/ { n = $0; sub(/.*"name": *"/, "", n); sub(/".*/, "", n); if (n !~ /_median$/) n = ""; sub(/_median$/, "", n) }
+  n == "" { next }
   /"cpu_time":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); t[n] = v }
   /"time_unit":/ { u = $0; sub(/.*: *"/, "", u); sub(/".*/, "", u); unit[n] = u }
   /"x_realtime":/ { v = $0; sub(/.*: */, "", v); sub(/,.*/, "", v); x[n] = v }
@@ -191,7 +196,7 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo "qemu -icount shift=0, where one ns of its SysTick clock is one instruction."
   echo "sim_chips (the register-level simulated ADIS16448s compiled into the image) is"
   echo "not part of total: a board has real chips. The stack figure is the painted"
-  echo "high-water mark of that run. Host times: $bench_exe on this machine, cpu time per call."
+  echo "high-water mark of that run. Host times: $bench_exe on this machine, cpu time per call, the median of $reps runs."
   if [[ "$stack_chain" != null ]]; then
     echo
     echo "Static worst stack chain (scripts/stack-usage.sh; frames in bytes, ? = no stack"
