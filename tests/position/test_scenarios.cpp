@@ -162,18 +162,17 @@ TEST(PositionScenario, Case1AgainstTable511) {
   print_mean("DAD-KF acc, IMU B", acc_b, {0.017, 0.086, 0.057});
   print_mean("double integration, A", di_a, {1.607, 1.953, 2.779});
   print_mean("double integration, B", di_b, {15.08, 18.113, 25.668});
-  // With md, measured twice while fusion/orientation.cpp and dual_acc.cpp
-  // were being changed (issue 7, 2026-12-13): A 2.9/2.1/1.7 mm, B
-  // 6.5/3.6/2.0 mm, then A 3.4/0.6/0.7 mm, B 7.8/2.5/1.9 mm (per seed A x
-  // 3.3-3.5 mm). Within Table 5.1.1 on every axis but A's x (3 mm; A's y
-  // in the first measurement): that is the SL-KF's inclination at the
-  // vertical rests (see above). Bounds hold both measurements.
-  EXPECT_LT(md_a[0], 0.004);
-  EXPECT_LT(md_a[1], 0.0028);
-  EXPECT_LT(md_a[2], 0.0024);  // Table 5.1.1: 2.4 mm
-  EXPECT_LT(md_b[0], 0.009);   // Table 5.1.1: 8 mm
-  EXPECT_LT(md_b[1], 0.0045);
-  EXPECT_LT(md_b[2], 0.003);
+  // With md: Table 5.1.1 itself on every axis. Measured (session 9): A
+  // 1.4/1.0/1.0 mm, B 3.3/1.3/1.4 mm. In session 6 A's x was 3.3-3.5 mm per
+  // seed; it came down with sessions 7-8's orientation work (the in-run
+  // gyro bias at rests, the shock gate's bridge correction), not measured
+  // change by change.
+  EXPECT_LT(md_a[0], 0.003);   // Table 5.1.1: 3 mm
+  EXPECT_LT(md_a[1], 0.0016);  // 1.6 mm
+  EXPECT_LT(md_a[2], 0.0024);  // 2.4 mm
+  EXPECT_LT(md_b[0], 0.008);   // 8 mm
+  EXPECT_LT(md_b[1], 0.004);   // 4 mm
+  EXPECT_LT(md_b[2], 0.007);   // 7 mm
   // Without md (measured A 10/43/41 mm, B 11/44/42 mm; per seed y 28-61 mm):
   // within the table on every axis (A 19/86/55, B 17/86/57 mm).
   EXPECT_LT(acc_a[0], 0.019);
@@ -208,18 +207,18 @@ TEST(PositionScenario, Case2AgainstTable512) {
   std::printf("  DAD-KF acc, IMU B        n %.4f e %.4f d %.4f m\n", acc_b[0], acc_b[1], acc_b[2]);
   std::printf("  double integration, A    n %.2f e %.2f d %.2f m\n", di_a[0], di_a[1], di_a[2]);
   std::printf("  double integration, B    n %.2f e %.2f d %.2f m\n", di_b[0], di_b[1], di_b[2]);
-  // Measured A 4.2/4.2/3.4 mm, B 10.0/6.9/3.4 mm, then (orientation
-  // changes in flight, see case1) A 3.3/1.3/1.5 mm, B 7.9/1.9/2.5 mm,
-  // against 7/6.5/2.4 and 17.3/16.3/7 mm: within Table 5.1.2's second row
-  // (A's vertical only in the second measurement). Case2's magnet sits
-  // 0.32 m from IMU A; the SL-KF's azimuth is ~2 deg off during rotation 1
-  // (kf_a's 7 deg: 18/14/11 mm before issue 7).
-  EXPECT_LT(md_a[0], 0.0055);
-  EXPECT_LT(md_a[1], 0.0055);
-  EXPECT_LT(md_a[2], 0.0045);
-  EXPECT_LT(md_b[0], 0.013);
-  EXPECT_LT(md_b[1], 0.009);
-  EXPECT_LT(md_b[2], 0.0045);
+  // Table 5.1.2's second row is A 7/6.5/2.4 mm, B 17.3/16.3/7 mm.
+  // Measured (session 9) A 1.4/0.8/0.8 mm, B 3.2/1.2/1.2 mm; earlier A
+  // 3.3/1.3/1.5 mm, B 7.9/1.9/2.5 mm. Case2's magnet sits 0.32 m from IMU A;
+  // kf_a's 7 deg azimuth error gave 18/14/11 mm before issue 7. The bounds
+  // are tighter than the table (it is met by 2-5x) so that a regression to
+  // the earlier figures shows.
+  EXPECT_LT(md_a[0], 0.004);
+  EXPECT_LT(md_a[1], 0.003);
+  EXPECT_LT(md_a[2], 0.0024);  // Table 5.1.2: 2.4 mm
+  EXPECT_LT(md_b[0], 0.009);
+  EXPECT_LT(md_b[1], 0.004);
+  EXPECT_LT(md_b[2], 0.004);
   // The thesis's case 2 is worse than case 1 because its angles were; with
   // the SL-KF it no longer is on every axis (A x 3.3 vs 3.4 mm), so that
   // comparison is not asserted any more (issue 7).
