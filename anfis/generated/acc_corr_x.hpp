@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 59 of 60 (epoch limit)
 // Training RMSE: 6.05281e-05; validation RMSE: 7.69657e-05 (float parameters, target units)
 // Trained range: err1_g [-0.00545699988, 0.0039880001], err2_g [-0.0823599994, 0.528699994], perp_rate_dps [0.00293399999, 31.8500004]; target resid_g [-0.001789, 0.00118100003], fallback (training mean) 3.55889568e-07
-// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~110 float operations, 10 of them divisions (anfis/README.md)
+// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~104 float operations, 4 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.000679613; validation RMSE: 0.000640796 (float parameters, target units)
 // Trained range: err1_g [-0.0115400003, 0.00782399997], err2_g [-0.159799993, 1], perp_rate_dps [0.00293399999, 31.8500004]; target resid_g [-0.02324, 0.0258099996], fallback (training mean) -5.5088085e-06
-// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~110 float operations, 10 of them divisions (anfis/README.md)
+// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~104 float operations, 4 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 59 of 60 (epoch limit)
 // Training RMSE: 0.000636964; validation RMSE: 0.000647862 (float parameters, target units)
 // Trained range: err1_g [-0.01009, 0.00814700034], err2_g [-0.335099995, 0.0302499998], perp_rate_dps [0.00293399999, 31.8500004]; target resid_g [-0.01798, 0.0132499998], fallback (training mean) -6.17974047e-06
-// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~110 float operations, 10 of them divisions (anfis/README.md)
+// Cost per call: 9 bell MFs with b = 2 + 3 rules = ~104 float operations, 4 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 13 of 33 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.000104899; validation RMSE: 9.34348e-05 (float parameters, target units)
 // Trained range: d_mag_a_deg [0.395000011, 0.989000022], d_mag_b_deg [0.258599997, 0.988900006], d_gyro_a_deg [0.150299996, 0.989000022], d_gyro_b_deg [0.217399999, 0.989000022]; target err_sq [0.228200004, 0.989000022], fallback (training mean) 0.961672127
-// Cost per call: 8 bell MFs with b = 2 + 2 rules = ~103 float operations, 9 of them divisions (anfis/README.md)
+// Cost per call: 8 bell MFs with b = 2 + 2 rules = ~97 float operations, 3 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

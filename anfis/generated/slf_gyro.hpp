@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.0564743; validation RMSE: 0.056176 (float parameters, target units)
 // Trained range: d_own_mag_deg [0, 0.989000022], d_other_mag_deg [0, 0.989000022], d_other_gyro_deg [1.144e-05, 0.431400001], shock_g [0.0722599998, 0.994700015], own_mag_anomaly_mgauss [3.05200001e-06, 0.967000008], other_mag_anomaly_mgauss [3.05200001e-06, 0.967000008], shock_dose_gs [0, 0.743300021]; target err_sq [3.0520001e-05, 0.667400002], fallback (training mean) 0.127886489
-// Cost per call: 35 bell MFs with b = 2 + 5 rules = ~370 float operations, 36 of them divisions (anfis/README.md)
+// Cost per call: 35 bell MFs with b = 2 + 5 rules = ~340 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.142988; validation RMSE: 0.137956 (float parameters, target units)
 // Trained range: d_other_acc_deg [4.57700007e-05, 0.497799993], d_own_gyro_deg [2.098e-05, 0.989000022], d_other_gyro_deg [0, 0.989000022], gravity_anomaly_g [0, 0.997300029]; target err_deg [2.04200005e-05, 2.0769999], fallback (training mean) 0.24910754
-// Cost per call: 20 bell MFs with b = 2 + 5 rules = ~220 float operations, 21 of them divisions (anfis/README.md)
+// Cost per call: 20 bell MFs with b = 2 + 5 rules = ~205 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 59 of 60 (epoch limit)
 // Training RMSE: 0.15272; validation RMSE: 0.151251 (float parameters, target units)
 // Trained range: d_own_acc_deg [2.098e-05, 0.535600007], d_other_acc_deg [0, 0.551100016], d_other_gyro_deg [8.12100006e-06, 0.376100004], shock_g [0.0722599998, 0.994700015]; target err_deg [3.0520001e-05, 2.49099994], fallback (training mean) 0.231150135
-// Cost per call: 20 bell MFs with b = 2 + 5 rules = ~220 float operations, 21 of them divisions (anfis/README.md)
+// Cost per call: 20 bell MFs with b = 2 + 5 rules = ~205 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 59 of 60 (epoch limit)
 // Training RMSE: 0.0447724; validation RMSE: 0.045163 (float parameters, target units)
 // Trained range: d_other_mag_deg [3.0520001e-05, 0.989000022], d_own_gyro_deg [5.72199997e-06, 0.989000022], d_other_gyro_deg [6.2940002e-05, 0.989000022], field_anomaly_mgauss [0, 0.967000008], dip_anomaly_deg [0, 0.976999998], shock_g [0.0722599998, 0.994700015]; target err_sq [1.63000004e-05, 0.989000022], fallback (training mean) 0.287205964
-// Cost per call: 30 bell MFs with b = 2 + 5 rules = ~320 float operations, 31 of them divisions (anfis/README.md)
+// Cost per call: 30 bell MFs with b = 2 + 5 rules = ~295 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

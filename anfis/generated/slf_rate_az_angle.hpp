@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.216858; validation RMSE: 0.202515 (float parameters, target units)
 // Trained range: d_gyro_a_dps [0, 0.995000005], d_gyro_b_dps [0, 0.995000005], shock_g [0.0722599998, 0.994700015]; target err_dps [0, 20.7600002], fallback (training mean) 0.436141282
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.278291; validation RMSE: 0.277653 (float parameters, target units)
 // Trained range: d_other_gyro_dps [0, 0.905300021], d_angle_rate_dps [0, 0.908299983], shock_g [0.0722599998, 0.994700015]; target err_dps [0, 51.5099983], fallback (training mean) 0.172890753
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 1 of 21 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.28239; validation RMSE: 0.194593 (float parameters, target units)
 // Trained range: rate_disagreement_dps [0, 0.648400009], fused_rate_error_dps [0, 0.562300026], shock_g [0.0722599998, 0.994700015]; target err_dps [2.11699989e-06, 19.3400002], fallback (training mean) 0.13867566
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

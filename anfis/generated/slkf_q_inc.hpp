@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 22 of 42 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.241633; validation RMSE: 0.247359 (float parameters, target units)
 // Trained range: rate_disagreement_dps [0, 0.724600017], fused_rate_error_dps [7.06400005e-09, 0.686999977], shock_g [0.0722599998, 0.994700015]; target err_dps [3.0650001e-06, 5.6960001], fallback (training mean) 0.160251155
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.12956; validation RMSE: 0.126064 (float parameters, target units)
 // Trained range: innovation_deg [0, 0.530700028], fused_angle_error_deg [0, 0.582099974], shock_g [0.0722599998, 0.994700015]; target err_deg [3.40900006e-05, 2.67000008], fallback (training mean) 0.15024361
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

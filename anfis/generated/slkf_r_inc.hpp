@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 60 of 60 (epoch limit)
 // Training RMSE: 0.117671; validation RMSE: 0.11349 (float parameters, target units)
 // Trained range: innovation_deg [1.144e-05, 0.475699991], fused_angle_error_deg [0.00295199989, 0.288199991], shock_g [0.0722599998, 0.994700015]; target err_deg [2.94400002e-06, 1.29100001], fallback (training mean) 0.132193178
-// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~170 float operations, 16 of them divisions (anfis/README.md)
+// Cost per call: 15 bell MFs with b = 2 + 5 rules = ~160 float operations, 6 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 35 of 55 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.0323704; validation RMSE: 0.0317742 (float parameters, target units)
 // Trained range: d_ddtgfs_mgauss [-28.2637005, 58.0713997], d_ddgfhi_mgauss [-80.5763016, 106.568001], azi_diff_deg [6.10351999e-05, 71.0008011]; target weight_a [0.000276281004, 0.999705017], fallback (training mean) 0.504767895
-// Cost per call: 12 bell MFs with b = 2 + 4 rules = ~140 float operations, 13 of them divisions (anfis/README.md)
+// Cost per call: 12 bell MFs with b = 2 + 4 rules = ~132 float operations, 5 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

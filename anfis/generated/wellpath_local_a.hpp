@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 1 of 21 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.499108; validation RMSE: 0.559079 (float parameters, target units)
 // Trained range: azi_deg [9.99244022, 220.013], inc_deg [88.8756027, 91.6523972]; target correction_deg [-1.67244995, 1.72412002], fallback (training mean) -0.0487455912
-// Cost per call: 6 bell MFs with b = 2 + 3 rules = ~78 float operations, 7 of them divisions (anfis/README.md)
+// Cost per call: 6 bell MFs with b = 2 + 3 rules = ~75 float operations, 4 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

@@ -6,7 +6,7 @@
 // Training: Jang's hybrid learning (least squares + gradient descent, initial step 0.01), best epoch 1 of 21 (early stop (no better validation RMSE for 20 epochs))
 // Training RMSE: 0.506086; validation RMSE: 0.511499 (float parameters, target units)
 // Trained range: azi_deg [10.0376997, 219.934998], inc_deg [88.827301, 91.6309967]; target correction_deg [-1.77323997, 1.69894004], fallback (training mean) -0.122435108
-// Cost per call: 6 bell MFs with b = 2 + 3 rules = ~78 float operations, 7 of them divisions (anfis/README.md)
+// Cost per call: 6 bell MFs with b = 2 + 3 rules = ~75 float operations, 4 of them divisions (anfis/README.md)
 #pragma once
 
 #include "anfis/sugeno.hpp"

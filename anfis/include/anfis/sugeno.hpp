@@ -113,7 +113,8 @@ constexpr bool valid(const Table<N, M, R>& t) {
 /// Cost per call (float ops, counted in anfis/README.md):
 ///   M * (2 div + 16 mul + 17 add + 4 cmp)  +  R * (2N mul + N+2 add)  +  1 div,
 /// and with every b == 2 (slope2(), probe-train --fixed-slope 2) layer 1 is
-///   M * (1 div + 3 mul + 2 add).
+///   M * (3 mul + 2 add), with one division per rule in layer 2 when R <= M
+///   (M divisions in layer 1 otherwise).
 template <std::size_t N, std::size_t M, std::size_t R>
 class Model {
  public:
@@ -170,6 +171,14 @@ class Model {
       x[j] = v;
     }
     // Layer 1: every MF once (grid partitions share MFs between rules).
+    // With b = 2 and no more rules than MFs (every clustered table) the
+    // array holds 1/mu = 1 + v^2 instead of mu, and layer 2 takes a rule's
+    // firing strength as 1 / prod(1 + v^2): one division per rule instead
+    // of one per MF (R of them instead of M = N R; a VDIV is 14 cycles on
+    // the M4). The product is >= 1, so the division is always defined; it
+    // overflows to +Inf only far outside the MFs, where w = 0 is right.
+    constexpr bool kPerRuleDivision = R <= M;
+    const bool inverse = slope2_ && kPerRuleDivision;
     std::array<float, M> mu;
     if (slope2_) {
       // b = 2: |u|^(2b) = (u^2)^2, four basic operations and a division,
@@ -180,7 +189,8 @@ class Model {
         const Bell& b = t_.mf[m];
         const float u = (x[b.input] - b.c) * inv_a_[m];
         const float v = u * u;
-        mu[m] = 1.0f / (1.0f + v * v);
+        const float q = 1.0f + v * v;
+        mu[m] = inverse ? q : 1.0f / q;
       }
     } else {
       for (std::size_t m = 0; m < M; ++m) {
@@ -195,6 +205,7 @@ class Model {
     for (std::size_t i = 0; i < R; ++i) {
       float w = mu[t_.antecedent[i][0]];
       for (std::size_t j = 1; j < N; ++j) w *= mu[t_.antecedent[i][j]];
+      if (inverse) w = 1.0f / w;
       const std::array<float, N + 1>& p = t_.consequent[i];
       float f = p[N];
       for (std::size_t j = 0; j < N; ++j) f += p[j] * x[j];

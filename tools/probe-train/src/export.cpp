@@ -94,13 +94,17 @@ std::string canonical_command(const FitSpec& spec) {
 CallCost call_cost(int inputs, int mfs, int rules, bool slope2) {
   // Counted in anfis/src/membership.cpp and anfis/include/anfis/sugeno.hpp:
   // per MF 3 (u, u^2) + 39 (bell: log2, exp2, 1/(1+t), compares) = 42 with 2
-  // divisions, or with b == 2 3 + 3 (v*v, 1+, 1/) = 6 with 1 division; per
-  // rule 2N mul + N+2 add + 1 (normalise); per input 5 compares (finite,
-  // clamp); 5 at the end (division, guards).
+  // divisions, or with b == 2 3 + 2 (v*v, 1+) = 5 and the divisions moved to
+  // the rules: 1/prod(1 + v^2), one per rule when there are no more rules
+  // than MFs (one per MF otherwise); per rule 2N mul + N+2 add + 1
+  // (normalise); per input 5 compares (finite, clamp); 5 at the end
+  // (division, guards).
   CallCost c;
-  const long per_mf = slope2 ? 6L : 42L;
-  c.flops = per_mf * mfs + static_cast<long>(rules) * (3L * inputs + 3L) + 5L * inputs + 5L;
-  c.divisions = (slope2 ? 1L : 2L) * mfs + 1L;
+  const long per_mf = slope2 ? 5L : 42L;
+  const long slope2_divisions = rules <= mfs ? rules : mfs;
+  c.flops = per_mf * mfs + static_cast<long>(rules) * (3L * inputs + 3L) + 5L * inputs + 5L +
+            (slope2 ? slope2_divisions : 0L);
+  c.divisions = (slope2 ? slope2_divisions : 2L * mfs) + 1L;
   return c;
 }
 
