@@ -319,6 +319,18 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
   return ok;
 }
 
+void axis_rederive_dv(AxisKf& kf, float ev_var) {
+  auto& P = kf.P;
+  for (int c = 0; c < kAxisStates; ++c) {
+    if (c == kAxDv) continue;
+    const float v = P[kAxVa][c] - P[kAxVb][c];
+    P[kAxDv][c] = v;
+    P[c][kAxDv] = v;
+  }
+  P[kAxDv][kAxDv] = (P[kAxVa][kAxVa] - 2.0f * P[kAxVa][kAxVb] + P[kAxVb][kAxVb]) + ev_var;
+  kf.x[kAxDv] = kf.x[kAxVa] - kf.x[kAxVb];
+}
+
 }  // namespace dad
 
 namespace {
@@ -733,6 +745,7 @@ void DadKf::update(const DadKfInput& in) {
     const float zj[3] = {zav[j], zbv[j], drv[j]};
     const float rj[3] = {r[dad::kZaN + j], r[dad::kZbN + j], r[dad::kZdN + j]};
     if (!dad::axis_update(axis_[j], zj, rj)) updated = false;
+    dad::axis_rederive_dv(axis_[j], rigid_var / (dt * dt));
   }
   if (!updated) out_.flags |= kDadSolveFailed;
 

@@ -364,3 +364,65 @@ TEST(DadKfQr, HitInflatesQAndHandsOverToTheMeasurement) {
 }
 
 }  // namespace
+
+// The velocity difference Dv = Va - Vb + e_v: after the scalar updates its
+// row is re-derived from A's and B's (dad::axis_rederive_dv), so the
+// direction Va - Vb - Dv keeps its true variance, this tick's rigid noise
+// rigid_var / dt^2, however large the velocity variances grow. Hit-sized
+// process noise (a 45 g ringing's acceleration error) on both IMUs, the
+// probe's measurement variances, 400 ticks per trial.
+TEST(DadKfAxes, RederivedVelocityDifferenceKeepsItsRigidVariance) {
+  namespace dad = fusion::dad;
+  std::mt19937 rng(6071);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f), q(1.0e5f, 2.0e7f);
+  const float dt = 1.0f / 204.8f, rigid_var = 1.0e-8f, ev = rigid_var / (dt * dt);
+  const double evd = static_cast<double>(ev);
+  double worst_rel = 0.0, worst_unrederived = 0.0;
+  double max_var_v = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    dad::AxisKf kf, plain;
+    for (int k = 0; k < dad::kAxisStates; ++k) kf.P[k][k] = 1.0f;
+    dad::axis_predict(kf, 0.0f, 0.0f, dt, 1.0f, 1.0f, rigid_var);
+    dad::axis_rederive_dv(kf, ev);
+    plain = kf;
+    for (int tick = 0; tick < 400; ++tick) {
+      const bool hit = tick % 100 < 40;  // 0.2 s of ringing every 0.5 s
+      const float qa = hit ? q(rng) : 10.0f, qb = hit ? q(rng) : 10.0f;
+      const float aa = 400.0f * u(rng), ab = 400.0f * u(rng);
+      const float z[3] = {kf.x[dad::kAxPa] + 0.001f * u(rng), kf.x[dad::kAxPb] + 0.001f * u(rng),
+                          kf.x[dad::kAxPa] - kf.x[dad::kAxPb] + 1.0e-4f * u(rng)};
+      const float r[3] = {1.0e-6f, 1.0e-6f, 1.0e-8f};
+      for (dad::AxisKf* f : {&kf, &plain}) {
+        dad::axis_predict(*f, aa, ab, dt, qa, qb, rigid_var);
+        ASSERT_TRUE(dad::axis_update(*f, z, r));
+      }
+      dad::axis_rederive_dv(kf, ev);
+      // u' P u for u = e_Va - e_Vb - e_Dv, in double from the float P.
+      const auto quad = [](const dad::AxisKf& f) {
+        const int idx[3] = {dad::kAxVa, dad::kAxVb, dad::kAxDv};
+        const double w[3] = {1.0, -1.0, -1.0};
+        double s = 0.0;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) s += w[i] * w[j] * static_cast<double>(f.P[idx[i]][idx[j]]);
+        return s;
+      };
+      const double v = quad(kf);
+      worst_rel = std::max(worst_rel, std::fabs(v - evd) / evd);
+      worst_unrederived = std::max(worst_unrederived, std::fabs(quad(plain) - evd) / evd);
+      max_var_v = std::max(max_var_v, static_cast<double>(kf.P[dad::kAxVa][dad::kAxVa]));
+      ASSERT_GT(v, 0.0) << "trial " << trial << " tick " << tick;
+      // Still the same filter: Dv's row is what the update would give, to
+      // the float precision of the entries.
+      for (int c = 0; c < dad::kAxisStates; ++c) {
+        EXPECT_NEAR(kf.P[dad::kAxDv][c], kf.P[c][dad::kAxDv], 0.0f);
+      }
+      EXPECT_FLOAT_EQ(kf.x[dad::kAxDv], kf.x[dad::kAxVa] - kf.x[dad::kAxVb]);
+    }
+  }
+  std::printf("velocity variance up to %.0f (m/s)^2; |u'Pu - rigid| / rigid: re-derived %.3f, as updated %.3f\n",
+              max_var_v, worst_rel, worst_unrederived);
+  EXPECT_GT(max_var_v, 100.0);  // the test reached hit-sized variances
+  // Measured: re-derived 0.06, as the updates left it 0.39 (the soak's
+  // -8.6e-4 was -3 times the rigid variance).
+  EXPECT_LT(worst_rel, 0.15);
+}

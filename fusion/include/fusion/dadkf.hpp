@@ -126,6 +126,17 @@ void axis_predict(AxisKf& kf, float accel_a, float accel_b, float dt_s, float va
 /// order). False if an innovation variance is not positive (the update stops
 /// there; a first failure leaves the filter unchanged).
 bool axis_update(AxisKf& kf, const float z[3], const float r[3]);
+/// After the updates: the velocity-difference state's row and column
+/// re-derived from IMU A's and B's, x[Dv] = x[Va] - x[Vb], var(Dv) =
+/// var(Va - Vb) + ev_var. Exact, not an approximation: Dv = Va - Vb + e_v
+/// where e_v, this tick's rigid noise (variance ev_var = axis_predict's
+/// rigid_var / dt^2), is fresh at every predict and in no measurement, so
+/// no update correlates it with anything. Why: the direction Va - Vb - Dv
+/// has variance ev_var (~4e-4 (m/s)^2) while a hit takes the velocity
+/// variances to ~300; the three scalar updates' float rounding took that
+/// direction to -8.6e-4 in the 24-hour whole-firmware soak. Re-derived, its
+/// error is the few roundings of this sum, not of the updates.
+void axis_rederive_dv(AxisKf& kf, float ev_var);
 }  // namespace dad
 
 /// One tick of input, independent of who produced the angles.
