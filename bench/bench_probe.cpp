@@ -341,14 +341,8 @@ void BM_ReplayTraceCase1(benchmark::State& state) {
     }
     const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
     firmware::ImuPorts ports[firmware::kUnits];
-    for (int u = 0; u < firmware::kUnits; ++u) {
-      ports[u].spi = &bus.device(static_cast<uint8_t>(u));
-      ports[u].data_ready = info.drdy_line[u] ? &bus.data_ready(static_cast<uint8_t>(u)) : nullptr;
-      ports[u].reset = info.drdy_line[u] ? &bus.output_line(static_cast<uint8_t>(u)) : nullptr;
-    }
-    firmware::LoopSettings settings;
-    settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
-    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], settings);
+    fw_host::trace_ports(bus, info, ports);
+    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info));
     hal::sim::SimNvStorage<4096> storage;
     storage.write(0, r.blob.data(), std::min(r.blob.size(), storage.size()));
     loop.load_calibration(&storage);

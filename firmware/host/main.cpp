@@ -173,14 +173,8 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (!bus.open(trace_path, terr)) return fail(terr.message);
   const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
   firmware::ImuPorts ports[firmware::kUnits];
-  for (int u = 0; u < firmware::kUnits; ++u) {
-    ports[u].spi = &bus.device(static_cast<uint8_t>(u));
-    ports[u].data_ready = info.drdy_line[u] ? &bus.data_ready(static_cast<uint8_t>(u)) : nullptr;
-    ports[u].reset = info.drdy_line[u] ? &bus.output_line(static_cast<uint8_t>(u)) : nullptr;
-  }
-  firmware::LoopSettings settings;
-  settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
-  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], settings);
+  fw_host::trace_ports(bus, info, ports);
+  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info));
   // The calibration lives in the probe's storage, not on the SPI bus: the
   // replay loads the same blob the live run had (--calib).
   std::vector<uint8_t> blob;

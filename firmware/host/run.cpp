@@ -171,6 +171,27 @@ TraceRunInfo parse_trace_description(const std::string& d) {
   return info;
 }
 
+// The samples before the first reported row are boot ticks (the simulated
+// chips repeat the first row while the probe boots): the fusion starts half
+// a tick before it, in a live run and in its replay alike.
+static int64_t fusion_start_ns(double first_t_s) {
+  return static_cast<int64_t>(std::llround((first_t_s - 0.5 / 204.8) * 1e9));
+}
+
+void trace_ports(hal::trace::ReplayBus& bus, const TraceRunInfo& info, firmware::ImuPorts (&ports)[firmware::kUnits]) {
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    ports[u].spi = &bus.device(static_cast<uint8_t>(u));
+    ports[u].data_ready = info.drdy_line[u] ? &bus.data_ready(static_cast<uint8_t>(u)) : nullptr;
+    ports[u].reset = info.drdy_line[u] ? &bus.output_line(static_cast<uint8_t>(u)) : nullptr;
+  }
+}
+
+firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info) {
+  firmware::LoopSettings settings;
+  settings.fusion_start_ns = fusion_start_ns(info.first_t_s);
+  return settings;
+}
+
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
              RunReport& report, std::string& err, const firmware::LoopSettings& settings_in,
@@ -219,7 +240,7 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   firmware::LoopSettings settings = settings_in;
   // Before the first row the simulated chips repeat it while the probe boots:
   // boot time, not data, so the fusion starts at the first row.
-  settings.fusion_start_ns = static_cast<int64_t>(std::llround((info.first_t_s - 0.5 / 204.8) * 1e9));
+  settings.fusion_start_ns = fusion_start_ns(info.first_t_s);
   // md_m comes from the surface on a probe; the CSV's column plays its part.
   CsvDepthInput depth(rows);
   if (settings.depth == nullptr) settings.depth = &depth;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "firmware/probe_loop.hpp"
+#include "hal/trace/replay.hpp"
 #include "probe/csv.hpp"
 
 namespace fw_host {
@@ -101,6 +102,12 @@ struct TraceRunInfo {
   bool drdy_line[firmware::kUnits] = {true, true};   ///< unit had data-ready and reset lines
 };
 TraceRunInfo parse_trace_description(const std::string& description);
+/// The firmware's ports on a replay bus, wired as the recorded run had them
+/// (data-ready and reset lines only where it had them), and the loop
+/// settings that start its fusion where the recorded run's did: what
+/// probe-fw --trace and bench_probe's trace replay both build.
+void trace_ports(hal::trace::ReplayBus& bus, const TraceRunInfo& info, firmware::ImuPorts (&ports)[firmware::kUnits]);
+firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info);
 
 /// The estimate columns probe-fw --out appends after the sample-CSV columns
 /// (",mag_a_azimuth_deg,..."), and one tick's cells (empty where invalid).
