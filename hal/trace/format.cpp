@@ -159,21 +159,46 @@ class MemorySink final : public ByteSink {
   std::vector<uint8_t>& out_;
 };
 
+// Reads the file in 64 KiB blocks and hands out the small pieces the reader
+// asks for (a record is read as 1 + 4 + ~40 bytes) from its own buffer:
+// fread's locking and bookkeeping on every piece was ~5 % of a trace
+// replay's instructions.
 class FileSource final : public ByteSource {
  public:
-  explicit FileSource(std::FILE* f) : f_(f) {}
+  explicit FileSource(std::FILE* f) : f_(f), buf_(kBlockBytes) {}
   ~FileSource() override { std::fclose(f_); }
   bool read(uint8_t* data, size_t len, size_t& got, std::string& why) override {
-    got = std::fread(data, 1, len, f_);
-    if (got < len && std::ferror(f_)) {
-      why = std::strerror(errno);
-      return false;
+    got = 0;
+    while (got < len) {
+      if (pos_ == end_) {
+        if (eof_) return true;
+        pos_ = 0;
+        end_ = std::fread(buf_.data(), 1, buf_.size(), f_);
+        if (end_ < buf_.size()) {
+          if (std::ferror(f_)) {
+            why = std::strerror(errno);
+            end_ = 0;
+            return false;
+          }
+          eof_ = true;
+        }
+        if (end_ == 0) return true;
+      }
+      const size_t n = std::min(len - got, end_ - pos_);
+      std::memcpy(data + got, buf_.data() + pos_, n);
+      pos_ += n;
+      got += n;
     }
     return true;
   }
 
  private:
+  static constexpr size_t kBlockBytes = 64 * 1024;
   std::FILE* f_;
+  std::vector<uint8_t> buf_;
+  size_t pos_ = 0;
+  size_t end_ = 0;
+  bool eof_ = false;
 };
 
 class MemorySource final : public ByteSource {

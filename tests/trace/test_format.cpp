@@ -82,6 +82,33 @@ TEST(TraceCrc, MatchesTheStandardCheckValue) {
   EXPECT_EQ(crc32_update(c, reinterpret_cast<const uint8_t*>(s) + 4, 5), 0xCBF43926u);
 }
 
+// The sliced CRC (eight bytes per step) against the bit-at-a-time
+// definition, on every length 0..67 and every split of it into two calls, so
+// each alignment of the 8-byte steps and of the byte-wise tail is covered.
+TEST(TraceCrc, SlicedEqualsBitwiseAtEveryLengthAndSplit) {
+  const auto bitwise = [](const uint8_t* p, size_t n) {
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; ++i) {
+      c ^= p[i];
+      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    }
+    return ~c;
+  };
+  uint8_t buf[67];
+  uint32_t x = 12345u;
+  for (uint8_t& b : buf) {
+    x = x * 1664525u + 1013904223u;
+    b = static_cast<uint8_t>(x >> 24);
+  }
+  for (size_t n = 0; n <= sizeof buf; ++n) {
+    const uint32_t want = bitwise(buf, n);
+    ASSERT_EQ(crc32_update(0, buf, n), want) << "length " << n;
+    for (size_t cut = 0; cut <= n; ++cut) {
+      ASSERT_EQ(crc32_update(crc32_update(0, buf, cut), buf + cut, n - cut), want) << "length " << n << " cut " << cut;
+    }
+  }
+}
+
 TEST(TraceFormat, RoundTripsEveryRecordKindInMemory) {
   const Trace t = sample_trace();
   const auto bytes = encode_trace(t);
