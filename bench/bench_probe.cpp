@@ -342,7 +342,8 @@ void BM_ReplayTraceCase1(benchmark::State& state) {
     const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
     firmware::ImuPorts ports[firmware::kUnits];
     fw_host::trace_ports(bus, info, ports);
-    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info));
+    fw_host::TraceDepthInput depth(bus);
+    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, depth));
     hal::sim::SimNvStorage<4096> storage;
     storage.write(0, r.blob.data(), std::min(r.blob.size(), storage.size()));
     loop.load_calibration(&storage);

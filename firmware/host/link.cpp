@@ -90,8 +90,29 @@ std::unique_ptr<HostLink> HostLink::open(const LinkOptions& opt, std::string& er
     err = "--rs485 " + opt.path + ": not a regular file, serial device or pty";
     return nullptr;
   }
+  h->settings_ = opt.link;
   h->link_ = std::make_unique<firmware::SurfaceLink>(h->port_, opt.link);
   return h;
+}
+
+std::unique_ptr<HostLink> HostLink::replay_only(hal::trace::ReplayBus& bus, const firmware::LinkSettings& settings) {
+  std::unique_ptr<HostLink> h(new HostLink());
+  h->settings_ = settings;
+  h->description_ = "rs485: none (the trace's link input is replayed; the stream is dropped)";
+  h->read_from(bus);
+  return h;
+}
+
+void HostLink::record_reads(hal::trace::TraceRecorder& rec) {
+  if (port_ == nullptr) return;
+  recording_ = std::make_unique<hal::trace::RecordingSerialPort>(*port_, 0, rec);
+  link_ = std::make_unique<firmware::SurfaceLink>(recording_.get(), settings_);
+}
+
+void HostLink::read_from(hal::trace::ReplayBus& bus) {
+  bus.set_serial_output(0, port_);
+  link_ = std::make_unique<firmware::SurfaceLink>(&bus.serial_port(0), settings_);
+  if (port_ != nullptr) description_ += " (commands from the trace)";
 }
 
 HostLink::~HostLink() = default;

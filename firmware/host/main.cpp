@@ -58,13 +58,19 @@ void add_link_options(CLI::App& app, LinkArgs& a) {
 
 /// Opens the link when --rs485 was given: null link and 0 without it; a
 /// non-zero exit code (the line printed) when it cannot be opened.
+firmware::LinkSettings link_settings(bool azimuth_is_true) {
+  firmware::LinkSettings ls;
+  ls.build_version = PROBE_VERSION;
+  ls.azimuth_is_true = azimuth_is_true;
+  return ls;
+}
+
 int open_link(const LinkArgs& a, std::unique_ptr<fw_host::HostLink>& link, bool azimuth_is_true) {
   if (a.path.empty()) return 0;
   fw_host::LinkOptions opt;
   opt.path = a.path;
   opt.baud = a.baud;
-  opt.link.build_version = PROBE_VERSION;
-  opt.link.azimuth_is_true = azimuth_is_true;
+  opt.link = link_settings(azimuth_is_true);
   std::string err;
   link = fw_host::HostLink::open(opt, err);
   if (!link) return fail(err);
@@ -90,13 +96,15 @@ class OutWriter {
     return !enabled_ || writer_.open(path, fw_host::estimate_header(), err);
   }
   void write(const firmware::Tick& tick, const std::vector<probe::SampleRow>* rows,
-             const fw_host::CsvSampleSource* lookup) {
+             const fw_host::CsvSampleSource* lookup, const fw_host::TraceDepthInput* depth = nullptr) {
     if (!enabled_) return;
     probe::SampleRow row = fw_host::to_row(tick);
     if (rows != nullptr && lookup != nullptr) {
       const long i = lookup->row_at(tick.t_ns);
       if (i >= 0) row.md_m = (*rows)[static_cast<size_t>(i)].md_m;
     }
+    double md = 0.0;
+    if (depth != nullptr && depth->reading_for(tick.t_ns, md)) row.md_m = md;
     writer_.write(row, fw_host::estimate_cells(tick));
   }
   bool close(probe::CsvError& err) { return !enabled_ || writer_.close(err); }
@@ -174,7 +182,8 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
   firmware::ImuPorts ports[firmware::kUnits];
   fw_host::trace_ports(bus, info, ports);
-  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info));
+  fw_host::TraceDepthInput trace_depth(bus);
+  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, trace_depth));
   // The calibration lives in the probe's storage, not on the SPI bus: the
   // replay loads the same blob the live run had (--calib).
   std::vector<uint8_t> blob;
@@ -188,13 +197,24 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (!out.open(out_path, err)) return fail(err.message);
   std::unique_ptr<fw_host::HostLink> link;
   if (const int rc = open_link(link_args, link, false); rc != 0) return rc;
+  // A trace that holds the surface link's input (format version 2) answers
+  // the link's reads: the replay applies the recorded commands on their
+  // ticks; --rs485, if given, only receives the replayed stream.
+  if (bus.serial_read_records(0) != 0) {
+    if (link) {
+      link->read_from(bus);
+    } else {
+      link = fw_host::HostLink::replay_only(bus, link_settings(false));
+    }
+    std::fprintf(stderr, "probe-fw: %s\n", link->description().c_str());
+  }
   fw_host::RunOptions opt;
   opt.first_t_s = info.first_t_s;
   opt.realtime = realtime;
   opt.stop_flag = &g_stop;
   if (link) opt.hooks = link->hooks();
   const fw_host::RunReport report = fw_host::run_loop(
-      loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
+      loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr, &trace_depth); });
   if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
@@ -278,6 +298,9 @@ int main(int argc, char** argv) {
   extras.realtime = realtime;
   extras.stop_flag = &g_stop;
   if (link) extras.hooks = link->hooks();
+  extras.recording = [&link](hal::trace::TraceRecorder& rec) {
+    if (link) link->record_reads(rec);
+  };
   // Modbus slave on --rs485 (it paces the loop to the wall clock) and the CAN tool bus.
   std::string tool_err;
   const auto tools = fw_host::ToolLinks::open(tool_args, modbus_mode, link_args.path, link_args.baud, tool_err);

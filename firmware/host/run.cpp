@@ -186,11 +186,52 @@ void trace_ports(hal::trace::ReplayBus& bus, const TraceRunInfo& info, firmware:
   }
 }
 
-firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info) {
+bool TraceDepthInput::md_at(int64_t t_ns, double& md_m) {
+  bool valid = false;
+  double md = 0.0;
+  last_valid_ = false;
+  if (bus_.depth(t_ns, valid, md) != hal::Status::kOk || !valid) return false;
+  last_t_ns_ = t_ns;
+  last_md_m_ = md;
+  last_valid_ = true;
+  md_m = md;
+  return true;
+}
+
+firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace::ReplayBus& bus,
+                                           TraceDepthInput& depth) {
   firmware::LoopSettings settings;
   settings.fusion_start_ns = fusion_start_ns(info.first_t_s);
+  if (bus.depth_records() != 0) settings.depth = &depth;
   return settings;
 }
+
+namespace {
+
+// The recording side of TraceDepthInput: every query and its answer go into
+// the trace. A non-finite reading is passed on as no reading (the DAD-KF
+// would refuse it, and a trace record cannot hold it).
+class RecordingDepthInput final : public firmware::DepthInput {
+ public:
+  RecordingDepthInput(firmware::DepthInput& inner, hal::trace::TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  bool md_at(int64_t t_ns, double& md_m) override {
+    double md = 0.0;
+    const bool valid = inner_.md_at(t_ns, md) && std::isfinite(md);
+    hal::trace::DepthRecord r;
+    r.t_ns = t_ns;
+    r.valid = valid;
+    r.md_m = valid ? md : 0.0;
+    rec_.record(hal::trace::TraceRecord{r});
+    if (valid) md_m = md;
+    return valid;
+  }
+
+ private:
+  firmware::DepthInput& inner_;
+  hal::trace::TraceRecorder& rec_;
+};
+
+}  // namespace
 
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
@@ -244,6 +285,15 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   // md_m comes from the surface on a probe; the CSV's column plays its part.
   CsvDepthInput depth(rows);
   if (settings.depth == nullptr) settings.depth = &depth;
+  // A recorded run keeps its depth readings in the trace (format version 2):
+  // depth is not on the SPI bus, and without it a replay's DAD-KF and survey
+  // stations would part from the live run at the first reading.
+  std::unique_ptr<RecordingDepthInput> rec_depth;
+  if (!trace_path.empty()) {
+    rec_depth = std::make_unique<RecordingDepthInput>(*settings.depth, recorder);
+    settings.depth = rec_depth.get();
+    if (extras.recording) extras.recording(recorder);
+  }
   firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
   hal::sim::SimNvStorage<4096> storage;
   if (calibration_blob != nullptr) {

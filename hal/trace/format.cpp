@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <utility>
 
@@ -14,12 +15,16 @@ enum Wire : uint8_t {
   kWireSpi = 1,
   kWireDataReady = 2,
   kWireOutput = 3,
+  kWireDepth = 4,       ///< format version 2
+  kWireSerialRead = 5,  ///< format version 2
   kWireFooter = 0xFF,
 };
 
 constexpr uint32_t kSpiFixedBytes = 8 + 1 + 1 + 1 + 4 + 4 + 4;
 constexpr uint32_t kDataReadyBytes = 8 + 8 + 1 + 1 + 4 + 8;
 constexpr uint32_t kOutputBytes = 8 + 1 + 1 + 1;
+constexpr uint32_t kDepthBytes = 8 + 1 + 8;
+constexpr uint32_t kSerialReadFixedBytes = 8 + 1 + 1 + 4 + 4 + 4;
 constexpr uint32_t kFooterPayloadBytes = 8 + 4;
 constexpr uint32_t kRecordPrefixBytes = 1 + 4;
 constexpr uint8_t kSpiFlagHoldCs = 0x01;
@@ -62,6 +67,8 @@ const char* wire_name(uint8_t kind) {
     case kWireSpi: return "spi";
     case kWireDataReady: return "data-ready";
     case kWireOutput: return "output";
+    case kWireDepth: return "depth";
+    case kWireSerialRead: return "serial-read";
     case kWireFooter: return "footer";
     default: return "unknown";
   }
@@ -113,6 +120,25 @@ void encode_record(std::vector<uint8_t>& b, const TraceRecord& rec) {
     put_u8(b, o->line);
     put_u8(b, o->active ? 1 : 0);
     put_u8(b, static_cast<uint8_t>(o->status));
+  } else if (const auto* m = std::get_if<DepthRecord>(&rec)) {
+    put_u8(b, kWireDepth);
+    put_u32(b, kDepthBytes);
+    put_i64(b, m->t_ns);
+    put_u8(b, m->valid ? 1 : 0);
+    uint64_t bits = 0;
+    const double md = m->valid ? m->md_m : 0.0;
+    std::memcpy(&bits, &md, sizeof bits);  // IEEE 754 binary64, little-endian like every field
+    put_u64(b, bits);
+  } else if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {
+    put_u8(b, kWireSerialRead);
+    put_u32(b, kSerialReadFixedBytes + static_cast<uint32_t>(r->data.size()));
+    put_i64(b, r->t_ns);
+    put_u8(b, r->port);
+    put_u8(b, static_cast<uint8_t>(r->status));
+    put_u32(b, r->cap);
+    put_u32(b, r->timeout_us);
+    put_u32(b, static_cast<uint32_t>(r->data.size()));
+    b.insert(b.end(), r->data.begin(), r->data.end());
   }
 }
 
@@ -219,6 +245,10 @@ class MemorySource final : public ByteSource {
 
 // A record the reader would refuse must never reach a file.
 bool valid_for_writing(const TraceRecord& rec) {
+  if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {
+    return r->cap <= kMaxSerialReadBytes && r->data.size() <= r->cap;
+  }
+  if (const auto* m = std::get_if<DepthRecord>(&rec)) return !m->valid || std::isfinite(m->md_m);
   const auto* s = std::get_if<SpiRecord>(&rec);
   if (!s) return true;
   const size_t n = s->mosi.size();
@@ -463,10 +493,10 @@ bool TraceReader::open_source(std::unique_ptr<ByteSource> src, std::string name,
   }
   if (!read_exact(fixed + 8, 2, err, {"the header"})) return false;
   header_.version = get_u16(fixed + 8);
-  if (header_.version != kFormatVersion) {
+  if (header_.version < kMinFormatVersion || header_.version > kFormatVersion) {
     set_error(err, TraceError::Kind::kBadVersion, 8,
               "unsupported trace format version " + std::to_string(header_.version) + " (this reader knows " +
-                  std::to_string(kFormatVersion) + ")");
+                  std::to_string(kMinFormatVersion) + " to " + std::to_string(kFormatVersion) + ")");
     return false;
   }
   if (!read_exact(fixed + 10, sizeof fixed - 10, err, {"the header"})) return false;
@@ -527,10 +557,17 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   crc_ = crc32_update(crc_, prefix, 1);
   offset_ += 1;
   const uint8_t kind = prefix[0];
-  if (kind != kWireSpi && kind != kWireDataReady && kind != kWireOutput && kind != kWireFooter) {
+  const bool v2_kind = kind == kWireDepth || kind == kWireSerialRead;
+  if (kind != kWireSpi && kind != kWireDataReady && kind != kWireOutput && kind != kWireFooter && !v2_kind) {
     char hex[8];
     std::snprintf(hex, sizeof hex, "0x%02X", kind);
     set_error(err, TraceError::Kind::kBadRecord, start, where() + ": unknown record kind " + hex);
+    return Next::kError;
+  }
+  if (v2_kind && header_.version < 2) {
+    set_error(err, TraceError::Kind::kBadRecord, start,
+              where() + ": a " + wire_name(kind) + " record in a version " + std::to_string(header_.version) +
+                  " file (it came with version 2)");
     return Next::kError;
   }
   const ReadWhat what{nullptr, kind, start, false};
@@ -545,6 +582,8 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
       break;
     case kWireDataReady: len_ok = len == kDataReadyBytes; break;
     case kWireOutput: len_ok = len == kOutputBytes; break;
+    case kWireDepth: len_ok = len == kDepthBytes; break;
+    case kWireSerialRead: len_ok = len >= kSerialReadFixedBytes && len - kSerialReadFixedBytes <= kMaxSerialReadBytes; break;
     case kWireFooter: len_ok = len == kFooterPayloadBytes; break;
     default: break;
   }
@@ -629,6 +668,33 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
     d.timeout_us = get_u32(p + 18);
     d.edge_ns = get_i64(p + 22);
     rec = d;
+  } else if (kind == kWireDepth) {
+    DepthRecord m;
+    m.t_ns = get_i64(p);
+    if (p[8] > 1) return bad("valid " + std::to_string(p[8]) + " is not 0 or 1");
+    m.valid = p[8] != 0;
+    const uint64_t bits = get_u64(p + 9);
+    std::memcpy(&m.md_m, &bits, sizeof bits);
+    if (!std::isfinite(m.md_m) || (!m.valid && m.md_m != 0.0)) return bad("depth is not a finite reading");
+    rec = m;
+  } else if (kind == kWireSerialRead) {
+    // Into the SerialReadRecord `rec` already holds, as for SPI records.
+    if (!std::holds_alternative<SerialReadRecord>(rec)) rec = SerialReadRecord{};
+    SerialReadRecord& r = std::get<SerialReadRecord>(rec);
+    r.t_ns = get_i64(p);
+    r.port = p[8];
+    if (!valid_status(p[9])) return bad("unknown status " + std::to_string(p[9]));
+    r.status = static_cast<Status>(p[9]);
+    r.cap = get_u32(p + 10);
+    r.timeout_us = get_u32(p + 14);
+    const uint32_t n = get_u32(p + 18);
+    if (static_cast<uint64_t>(n) + kSerialReadFixedBytes != len) {
+      return bad("byte count " + std::to_string(n) + " does not match length " + std::to_string(len));
+    }
+    if (r.cap > kMaxSerialReadBytes || n > r.cap) {
+      return bad(std::to_string(n) + " bytes returned for a read of at most " + std::to_string(r.cap));
+    }
+    r.data.assign(p + kSerialReadFixedBytes, p + kSerialReadFixedBytes + n);
   } else {
     OutputRecord o;
     o.t_ns = get_i64(p);

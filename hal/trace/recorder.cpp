@@ -132,4 +132,25 @@ Status RecordingOutputLine::set(bool active) {
   return o.status;
 }
 
+Status RecordingSerialPort::read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) {
+  if (cap > kMaxSerialReadBytes) cap = kMaxSerialReadBytes;
+  const int64_t t_ns = rec_.clock().now_ns();
+  got = 0;
+  const Status st = inner_.read(data, cap, got, timeout_us);
+  if (got > cap) got = cap;  // a port that claims more than it was given is not believed
+  try {
+    SerialReadRecord r;
+    r.t_ns = t_ns;
+    r.port = port_;
+    r.status = st;
+    r.cap = static_cast<uint32_t>(cap);
+    r.timeout_us = timeout_us;
+    if (got != 0) r.data.assign(data, data + got);
+    rec_.record(TraceRecord{std::move(r)});
+  } catch (...) {
+    rec_.record_lost();
+  }
+  return st;
+}
+
 }  // namespace hal::trace

@@ -25,11 +25,19 @@ CallDescription describe(const TraceRecord& r) {
     c.kind = CallDescription::Kind::kDataReady;
     c.index = d->line;
     c.timeout_us = d->timeout_us;
-  } else {
-    const auto& o = std::get<OutputRecord>(r);
+  } else if (const auto* o = std::get_if<OutputRecord>(&r)) {
     c.kind = CallDescription::Kind::kOutput;
-    c.index = o.line;
-    c.active = o.active;
+    c.index = o->line;
+    c.active = o->active;
+  } else if (const auto* m = std::get_if<DepthRecord>(&r)) {
+    c.kind = CallDescription::Kind::kDepth;
+    c.sample_ns = m->t_ns;
+  } else {
+    const auto& sr = std::get<SerialReadRecord>(r);
+    c.kind = CallDescription::Kind::kSerialRead;
+    c.index = sr.port;
+    c.cap = sr.cap;
+    c.timeout_us = sr.timeout_us;
   }
   return c;
 }
@@ -53,6 +61,13 @@ std::string describe_text(const CallDescription& c, const CallDescription& other
       return s;
     case CallDescription::Kind::kOutput:
       return "output line " + std::to_string(unsigned{c.index}) + (c.active ? " active" : " inactive");
+    case CallDescription::Kind::kDepth:
+      return "depth query for the sample at t=" + format_seconds(c.sample_ns) + " s";
+    case CallDescription::Kind::kSerialRead:
+      s = "serial read port " + std::to_string(unsigned{c.index});
+      if (!same_kind || c.cap != other.cap) s += " of " + std::to_string(c.cap) + " bytes";
+      if (same_kind && c.timeout_us != other.timeout_us) s += " timeout " + std::to_string(c.timeout_us) + " us";
+      return s;
   }
   return s;
 }
@@ -72,6 +87,8 @@ ReplayBus::ReplayBus(ReplayOptions options) : options_(options), at_end_(true) {
     data_ready_[i].line = static_cast<uint8_t>(i);
     outputs_[i].bus = this;
     outputs_[i].line = static_cast<uint8_t>(i);
+    serials_[i].bus = this;
+    serials_[i].port = static_cast<uint8_t>(i);
   }
 }
 
@@ -81,14 +98,8 @@ bool ReplayBus::open(const std::string& path, TraceError& err) {
   at_end_ = true;
   // Verification pass: replaying records a later CRC check condemns would
   // give a driver bug report about data that was never on the bus.
-  TraceReader verify;
-  if (!verify.open_file(path, err)) return false;
-  TraceRecord rec;
-  TraceReader::Next n;
-  while ((n = verify.next(rec, err)) == TraceReader::Next::kRecord) {
-  }
-  if (n != TraceReader::Next::kEnd) return false;
-  record_count_ = verify.records_read();
+  TraceReader check;
+  if (!check.open_file(path, err) || !verify(check, err)) return false;
   if (!reader_.open_file(path, err)) return false;
   start();
   return true;
@@ -98,16 +109,27 @@ bool ReplayBus::open_memory(std::vector<uint8_t> bytes, TraceError& err) {
   path_ = "<memory>";
   at_end_ = true;
   bytes_ = std::move(bytes);
-  TraceReader verify;
-  if (!verify.open_memory(bytes_.data(), bytes_.size(), err)) return false;
-  TraceRecord rec;
-  TraceReader::Next n;
-  while ((n = verify.next(rec, err)) == TraceReader::Next::kRecord) {
-  }
-  if (n != TraceReader::Next::kEnd) return false;
-  record_count_ = verify.records_read();
+  TraceReader check;
+  if (!check.open_memory(bytes_.data(), bytes_.size(), err) || !verify(check, err)) return false;
   if (!reader_.open_memory(bytes_.data(), bytes_.size(), err)) return false;
   start();
+  return true;
+}
+
+bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
+  depth_records_ = 0;
+  serial_reads_.fill(0);
+  TraceRecord rec;
+  TraceReader::Next n;
+  while ((n = reader.next(rec, err)) == TraceReader::Next::kRecord) {
+    if (std::holds_alternative<DepthRecord>(rec)) {
+      ++depth_records_;
+    } else if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {
+      ++serial_reads_[r->port];
+    }
+  }
+  if (n != TraceReader::Next::kEnd) return false;
+  record_count_ = reader.records_read();
   return true;
 }
 
@@ -247,6 +269,54 @@ Status ReplayBus::set_line(uint8_t line, bool active) noexcept {
     }
     clock_.advance_to(o->t_ns);
     const Status st = o->status;
+    consume();
+    return st;
+  } catch (...) {
+    return Status::kIoError;
+  }
+}
+
+Status ReplayBus::depth(int64_t sample_ns, bool& valid, double& md_m) noexcept {
+  try {
+    Status blocked = Status::kOk;
+    const TraceRecord* rec = peek(blocked);
+    if (!rec) return blocked;
+    const auto* m = std::get_if<DepthRecord>(rec);
+    if (!m || m->t_ns != sample_ns) {
+      CallDescription got;
+      got.kind = CallDescription::Kind::kDepth;
+      got.sample_ns = sample_ns;
+      return diverge(*rec, std::move(got));
+    }
+    valid = m->valid;
+    md_m = m->md_m;
+    consume();
+    return Status::kOk;
+  } catch (...) {
+    return Status::kIoError;
+  }
+}
+
+Status ReplayBus::serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) noexcept {
+  got = 0;
+  try {
+    Status blocked = Status::kOk;
+    const TraceRecord* rec = peek(blocked);
+    if (!rec) return blocked;
+    const auto* r = std::get_if<SerialReadRecord>(rec);
+    if (!r || r->port != port || r->cap != cap || (options_.match_timeouts && r->timeout_us != timeout_us) ||
+        (cap != 0 && data == nullptr)) {
+      CallDescription c;
+      c.kind = CallDescription::Kind::kSerialRead;
+      c.index = port;
+      c.cap = static_cast<uint32_t>(std::min<size_t>(cap, UINT32_MAX));
+      c.timeout_us = timeout_us;
+      return diverge(*rec, std::move(c));
+    }
+    clock_.advance_to(r->t_ns);
+    std::copy(r->data.begin(), r->data.end(), data);  // data.size() <= cap, the reader checked
+    got = r->data.size();
+    const Status st = r->status;
     consume();
     return st;
   } catch (...) {

@@ -72,6 +72,19 @@ std::string format_event_line(const TraceRecord& rec) {
     line += " timeout_us " + std::to_string(d->timeout_us) + " done_us " + std::to_string(floor_us(d->done_ns));
     return line;
   }
+  if (const auto* m = std::get_if<DepthRecord>(&rec)) {
+    if (!m->valid) return {};  // one per tick; only readings are events
+    char md[32];
+    std::snprintf(md, sizeof md, "%.4f", m->md_m);
+    return "# " + std::to_string(floor_us(m->t_ns)) + " depth md_m " + md;
+  }
+  if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {
+    if (r->data.empty() && (r->status == Status::kOk || r->status == Status::kTimeout)) return {};
+    std::string line = "# " + std::to_string(floor_us(r->t_ns)) + " serial-read port " +
+                       std::to_string(unsigned{r->port}) + " " + status_token(r->status) + " bytes " +
+                       std::to_string(r->data.size());
+    return line;
+  }
   const auto& o = std::get<OutputRecord>(rec);
   std::string line = "# " + std::to_string(floor_us(o.t_ns)) + " output line " + std::to_string(unsigned{o.line}) +
                      (o.active ? " active" : " inactive");

@@ -147,7 +147,9 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   std::string text = std::string(probe::kSampleHeader) + "\n";
   for (int i = 0; i < 400; ++i) {
     std::string row = good_row(i / 204.8);
-    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 5)) + ",") + "\n";
+    row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 5)) + ",");
+    if (i % 100 == 50) row += std::to_string(1000 + i / 100);  // a depth reading now and then
+    text += row + "\n";
   }
   write_file(in, text);
   Result r = run("--hal sim --samples " + in + " --out " + out + " --record " + trc);
@@ -165,9 +167,13 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
     ASSERT_TRUE(replayed[i].a && replayed[i].b);
     EXPECT_EQ(replayed[i].a->gyro_dps, live[i].a->gyro_dps);
     EXPECT_EQ(replayed[i].b->mag_mgauss, live[i].b->mag_mgauss);
-    // md_m reaches the probe from the surface, not over SPI: not in a trace.
-    EXPECT_FALSE(replayed[i].md_m.has_value());
+    // md_m is not on the SPI bus: the trace keeps the loop's depth readings.
+    EXPECT_EQ(replayed[i].md_m, live[i].md_m) << i;
   }
+  EXPECT_TRUE(live[50].md_m.has_value());
+  // Every column, the estimates (DAD-KF positions from the depth readings
+  // included), byte for byte.
+  EXPECT_EQ(slurp(rep), slurp(out));
 
   // A trace cut short (a field recording that lost power) is a clear error.
   std::string bytes = slurp(trc);

@@ -2,8 +2,14 @@
 // replay gives identical output, and a changed driver sequence is caught.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <deque>
 #include <memory>
 
+#include "comms/commands.hpp"
+#include "comms/frame.hpp"
+#include "firmware/surface_link.hpp"
+#include "fw_host/run.hpp"
 #include "hal/trace/recorder.hpp"
 #include "hal/trace/replay.hpp"
 #include "test_util.hpp"
@@ -101,4 +107,155 @@ TEST(RecordReplay, ChangedDriverSequenceIsDetected) {
   EXPECT_TRUE(replay(rec.trace, slower).diverged);
 }
 
+// The surface's commands arrive over the serial port and depth from the
+// sample rows: neither is on the SPI bus. A trace (format version 2) holds
+// both, so the replay's link applies the same commands on the same ticks,
+// and its DAD-KF and survey stations follow the live run exactly.
+class CommandPort final : public hal::SerialPort {
+ public:
+  std::deque<uint8_t> rx;
+  hal::Status write(const uint8_t*, size_t len, size_t& written) override {
+    written = len;
+    return hal::Status::kOk;
+  }
+  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
+    got = 0;
+    while (got < cap && !rx.empty()) {
+      data[got++] = rx.front();
+      rx.pop_front();
+    }
+    return hal::Status::kOk;
+  }
+  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
+};
+
+// 8 s at rest, heading 30 deg; a depth reading every 2 s.
+std::vector<probe::SampleRow> rest_rows_with_depth() {
+  std::vector<probe::SampleRow> rows(8 * 205);
+  const double hz = 161.15, vz = 537.6, az = 30.0 * 3.14159265358979 / 180.0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    probe::UnitSample u;
+    u.accel_g = {0.0, 0.0, 1.0};
+    u.mag_mgauss = {hz * std::cos(az), -hz * std::sin(az), -vz};
+    u.temp_c = 25.0;
+    rows[i].t_s = static_cast<double>(i) / 204.8;
+    rows[i].a = u;
+    rows[i].b = u;
+    if (i % 410 == 205) rows[i].md_m = 100.0 + 0.5 * static_cast<double>(i / 410);
+  }
+  return rows;
+}
+
+struct LinkedTick {
+  std::string cells;  ///< every estimate column, as probe-fw --out writes them
+  bool survey_made = false;
+  double station_md_m = 0.0;
+};
+
+TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
+  const auto rows = rest_rows_with_depth();
+  const std::string trace = ::testing::TempDir() + "rr_link.trc";
+  std::vector<LinkedTick> live;
+  {
+    CommandPort port;
+    std::unique_ptr<hal::trace::RecordingSerialPort> recording;
+    std::unique_ptr<firmware::SurfaceLink> link = std::make_unique<firmware::SurfaceLink>(&port);
+    firmware::AppliedLinkSettings applied;
+    comms::FrameSender surface;
+    auto send = [&](comms::MessageId id, auto fill) {
+      comms::Command c;
+      c.id = id;
+      fill(c);
+      uint8_t out[comms::kMaxWireFrame];
+      const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
+      ASSERT_TRUE(r.ok());
+      port.rx.insert(port.rx.end(), out, out + r.size);
+    };
+    int sent = 0;
+    fw_host::SimRunExtras extras;
+    extras.recording = [&](hal::trace::TraceRecorder& rec) {
+      recording = std::make_unique<hal::trace::RecordingSerialPort>(port, 0, rec);
+      link = std::make_unique<firmware::SurfaceLink>(recording.get());
+    };
+    extras.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
+      link->on_tick(tick, firmware::link_inputs(l));
+      firmware::apply_link_settings(*link, l, applied);
+      const double t = static_cast<double>(tick.t_ns) * 1e-9;
+      if (t > 3.0 && sent == 0) {
+        send(comms::MessageId::kSetMeasuredDepth, [](comms::Command& c) { c.set_md.md_m = 250.0f; });
+        ++sent;
+      } else if (t > 4.0 && sent == 1) {
+        send(comms::MessageId::kSetGeomagneticReference,
+             [](comms::Command& c) { c.set_reference = {561.25f, 73.3f, 12.5f}; });
+        ++sent;
+      } else if (t > 5.0 && sent == 2) {
+        send(comms::MessageId::kSetD, [](comms::Command& c) { c.set_d.d_m = 0.75f; });
+        ++sent;
+      }
+    };
+    fw_host::RunReport report;
+    std::string err;
+    ASSERT_TRUE(fw_host::run_sim(rows, trace, "test", [&](const firmware::Tick& t) {
+      live.push_back({fw_host::estimate_cells(t), t.survey_made, t.survey.station.md_m});
+    }, report, err, {}, nullptr, extras)) << err;
+    ASSERT_EQ(sent, 3);
+    EXPECT_EQ(link->counters().commands_acked, 3u);
+  }
+
+  const auto replay_run = [&](bool with_link, std::vector<LinkedTick>& out, std::string& divergence) {
+    hal::trace::ReplayBus bus;
+    hal::trace::TraceError err;
+    EXPECT_TRUE(bus.open(trace, err)) << err.message;
+    EXPECT_EQ(bus.depth_records(), live.size());
+    EXPECT_GT(bus.serial_read_records(0), live.size());  // one empty read a tick at least
+    const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+    firmware::ImuPorts ports[firmware::kUnits];
+    fw_host::trace_ports(bus, info, ports);
+    fw_host::TraceDepthInput depth(bus);
+    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, depth));
+    firmware::SurfaceLink link(&bus.serial_port(0));
+    firmware::AppliedLinkSettings applied;
+    fw_host::RunOptions opt;
+    opt.first_t_s = info.first_t_s;
+    if (with_link) {
+      opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
+        link.on_tick(tick, firmware::link_inputs(l));
+        firmware::apply_link_settings(link, l, applied);
+      };
+    }
+    fw_host::run_loop(loop, bus.clock(), opt, [&](const firmware::Tick& t) {
+      out.push_back({fw_host::estimate_cells(t), t.survey_made, t.survey.station.md_m});
+    });
+    if (bus.diverged()) divergence = bus.divergence()->message();
+    EXPECT_EQ(bus.finished(), with_link);
+    return loop.orientation_settings();
+  };
+
+  std::vector<LinkedTick> rep;
+  std::string divergence;
+  const fusion::OrientationCore::Settings s = replay_run(true, rep, divergence);
+  EXPECT_EQ(divergence, "");
+  ASSERT_EQ(rep.size(), live.size());
+  int stations = 0;
+  for (size_t i = 0; i < live.size(); ++i) {
+    ASSERT_EQ(rep[i].cells, live[i].cells) << "tick " << i;
+    ASSERT_EQ(rep[i].survey_made, live[i].survey_made) << "tick " << i;
+    if (live[i].survey_made) {
+      ++stations;
+      EXPECT_EQ(rep[i].station_md_m, live[i].station_md_m);
+    }
+  }
+  EXPECT_GE(stations, 1);  // the set-md's station, at 250 m
+  EXPECT_FLOAT_EQ(s.declination_deg, 12.5f);
+  EXPECT_FLOAT_EQ(s.d_m, 0.75f);
+
+  // Without the link the replay meets the first serial-read record at the
+  // next bus call: divergence, not a quietly different run.
+  std::vector<LinkedTick> bare;
+  replay_run(false, bare, divergence);
+  EXPECT_NE(divergence.find("expected serial read port 0"), std::string::npos) << divergence;
+  EXPECT_LT(bare.size(), 3u);
+}
+
 }  // namespace
+

@@ -73,6 +73,42 @@ TEST(ProbeFwLinkCli, StreamIntoAFileDecodesWholeAndMatchesOut) {
   EXPECT_NE(r.out.find("tx dropped 0 frames"), std::string::npos) << r.out;
 }
 
+// A run recorded with its link keeps the link's reads in the trace: the
+// replay runs the link on them whether or not --rs485 is given, and with a
+// file it streams the same telemetry as the live run did.
+TEST(ProbeFwLinkCli, RecordedLinkInputReplaysWithOrWithoutRs485) {
+  const std::string in = samples("rl.csv", 400), stream = test_common::temp_path("rl_live.bin"),
+                    out = test_common::temp_path("rl_live.csv"), trc = test_common::temp_path("rl.trc"),
+                    rep = test_common::temp_path("rl_rep.csv"), rep_stream = test_common::temp_path("rl_rep.bin");
+  ToolResult r = run("--hal sim --samples " + in + " --rs485 " + stream + " --out " + out + " --record " + trc);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("--hal sim --trace " + trc + " --out " + rep);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("the trace's link input is replayed; the stream is dropped"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(rep), slurp(out));
+  r = run("--hal sim --trace " + trc + " --rs485 " + rep_stream);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("(commands from the trace)"), std::string::npos) << r.err;
+  // Telemetry frames equal the live run's; status frames carry the loop's
+  // timing on the replay's own clock, so only their count is compared.
+  const auto decode = [](const std::string& bytes, std::vector<std::string>& telemetry, size_t& status) {
+    comms::FrameReceiver rx;
+    rx.feed(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), [&](const comms::FrameView& f) {
+      comms::Telemetry t;
+      comms::Status s;
+      if (comms::parse_message(f, t)) telemetry.emplace_back(reinterpret_cast<const char*>(f.payload), f.length);
+      if (comms::parse_message(f, s)) ++status;
+    });
+  };
+  std::vector<std::string> tel_live, tel_rep;
+  size_t st_live = 0, st_rep = 0;
+  decode(slurp(stream), tel_live, st_live);
+  decode(slurp(rep_stream), tel_rep, st_rep);
+  ASSERT_EQ(tel_live.size(), 50u);  // 400 ticks / 8
+  EXPECT_EQ(tel_rep, tel_live);
+  EXPECT_EQ(st_rep, st_live);
+}
+
 TEST(ProbeFwLinkCli, BadLinkArgumentsAreOneLine) {
   const std::string in = samples("s.csv", 10);
   for (const char* baud : {"12345", "abc", "-9600", "115200x", "0"}) {

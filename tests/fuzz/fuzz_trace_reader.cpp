@@ -69,7 +69,7 @@ std::vector<uint8_t> recipe_trace(const uint8_t* data, size_t size) {
   int64_t t_ns = 0;
   while (in.n > 0 && t.records.size() < 2000) {
     t_ns += in.byte();
-    switch (in.byte() % 3) {
+    switch (in.byte() % 5) {
       case 0: {
         SpiRecord r;
         r.t_ns = t_ns;
@@ -95,6 +95,28 @@ std::vector<uint8_t> recipe_trace(const uint8_t* data, size_t size) {
         r.timeout_us = in.u32();
         r.edge_ns = r.status == hal::Status::kOk ? r.done_ns : 0;
         t.records.emplace_back(r);
+        break;
+      }
+      case 2: {
+        DepthRecord r;
+        r.t_ns = t_ns;
+        r.valid = (in.byte() & 1u) != 0;
+        r.md_m = r.valid ? static_cast<double>(in.u32()) * 1e-3 : 0.0;
+        t.records.emplace_back(r);
+        break;
+      }
+      case 3: {
+        // A reused SerialReadRecord keeps its vector: a long read then a
+        // short one must not leave stale bytes.
+        SerialReadRecord r;
+        r.t_ns = t_ns;
+        r.port = in.byte() % 2;
+        r.status = in.status();
+        r.cap = 1 + in.byte() % 64;
+        r.timeout_us = in.byte();
+        const size_t n = in.byte() % (r.cap + 1);
+        for (size_t i = 0; i < n; ++i) r.data.push_back(in.byte());
+        t.records.emplace_back(std::move(r));
         break;
       }
       default: {

@@ -130,7 +130,7 @@ TEST(ProbeTraceInfo, SummarisesHeaderCountsAndDuration) {
   const std::string path = write_file("info.trc", encode_trace(dump_trace()));
   const Result r = run_tool("info '" + path + "'");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("format        version 1\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("format        version 2\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("description   probe-sim --scenario case1 --seed 1 --trace x.trc\n"), std::string::npos);
   EXPECT_NE(r.out.find("created       2023-11-14T22:13:20Z\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("records       7 (spi 4, data-ready 2, output 1)\n"), std::string::npos) << r.out;

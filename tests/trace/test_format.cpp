@@ -4,7 +4,9 @@
 
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
+#include <variant>
 
 #include "fakes.hpp"
 #include "hal/trace/format.hpp"
@@ -43,6 +45,10 @@ Trace sample_trace() {
   mosi[0] = 0x3E00;
   for (size_t i = 0; i < 13; ++i) miso[i] = static_cast<uint16_t>(0x1000 + i * 0x111);
   t.records.push_back(spi(-4'800'000, 1, mosi, miso, true));
+  t.records.push_back(DepthRecord{-4'882'812, true, 1234.5625});
+  t.records.push_back(SerialReadRecord{-4'000'000, 0, Status::kOk, 64, 0, {0x00, 0x11, 0xFF}});
+  t.records.push_back(SerialReadRecord{-3'999'000, 0, Status::kTimeout, 61, 0, {}});
+  t.records.push_back(DepthRecord{0, false, 0.0});
   t.records.push_back(spi(1, 1, {0xBE04}, {0x0000}, false, Status::kBusError));
   t.records.push_back(DataReadyRecord{10, 10'000'010, 1, Status::kTimeout, 10'000, 0});
   t.records.push_back(DataReadyRecord{20'000'000, 20'000'000, 0, Status::kEndOfStream, 0, 0});
@@ -145,7 +151,7 @@ TEST(TraceFormat, LayoutIsExplicitLittleEndian) {
   t.records.push_back(spi(0x1122334455667788, 3, {0x3E00}, {0xBEEF}, false));
   const auto b = encode_trace(t);
   const std::vector<uint8_t> expect = {
-      'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C', 1, 0, 0, 0,             // magic, version 1, reserved
+      'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C', 2, 0, 0, 0,             // magic, version 2, reserved
       0xFE, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,                  // start_ns
       8, 7, 6, 5, 4, 3, 2, 1,                                          // created
       1, 0, 'p', 2, 0, 0, 0, 'd', 'd',                                 // producer, description
@@ -161,6 +167,101 @@ TEST(TraceFormat, LayoutIsExplicitLittleEndian) {
   const uint32_t crc = crc32_update(0, b.data(), b.size() - 4);
   EXPECT_EQ(b[b.size() - 4], crc & 0xFF);
   EXPECT_EQ(b[b.size() - 1], crc >> 24);
+}
+
+// The two records of format version 2, byte by byte (hal/trace/README.md).
+TEST(TraceFormat, DepthAndSerialReadLayout) {
+  Trace t;
+  t.records.push_back(DepthRecord{0x0102030405060708, true, 1.5});
+  t.records.push_back(SerialReadRecord{-1, 0, Status::kTimeout, 64, 7, {0xAB, 0xCD}});
+  const auto b = encode_trace(t);
+  const std::vector<uint8_t> expect = {
+      4, 17, 0, 0, 0,                                  // depth record, 17 bytes
+      8, 7, 6, 5, 4, 3, 2, 1,                          // t_ns: the sample asked about
+      1,                                               // valid
+      0, 0, 0, 0, 0, 0, 0xF8, 0x3F,                    // md_m = 1.5 (binary64)
+      5, 24, 0, 0, 0,                                  // serial-read record, 22 + 2 bytes
+      0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,  // t_ns = -1
+      0, static_cast<uint8_t>(Status::kTimeout),       // port, status
+      64, 0, 0, 0, 7, 0, 0, 0, 2, 0, 0, 0,             // cap, timeout_us, byte count
+      0xAB, 0xCD,                                      // the bytes
+  };
+  const size_t header = encode_trace(Trace{}).size() - 17;
+  ASSERT_EQ(b.size(), header + expect.size() + 17);
+  EXPECT_TRUE(std::equal(expect.begin(), expect.end(), b.begin() + static_cast<std::ptrdiff_t>(header)));
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kOk) << err.message;
+  expect_same(t, back);
+}
+
+// A version 1 file (before the depth and serial-read records) still reads;
+// a version 2 record inside one is refused, by name.
+TEST(TraceReader, ReadsVersion1AndRefusesItsMissingKinds) {
+  const auto with_version = [](Trace t, uint8_t version) {
+    auto b = encode_trace(t);
+    b[8] = version;
+    const uint32_t crc = crc32_update(0, b.data(), b.size() - 4);
+    for (int i = 0; i < 4; ++i) b[b.size() - 4 + static_cast<size_t>(i)] = static_cast<uint8_t>(crc >> (8 * i));
+    return b;
+  };
+  Trace v1 = sample_trace();
+  std::erase_if(v1.records, [](const TraceRecord& r) {
+    return std::holds_alternative<DepthRecord>(r) || std::holds_alternative<SerialReadRecord>(r);
+  });
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(with_version(v1, 1), back, err), LoadResult::kOk) << err.message;
+  EXPECT_EQ(back.header.version, 1u);
+  v1.header.version = 1;
+  expect_same(v1, back);
+
+  ASSERT_EQ(load_trace_memory(with_version(sample_trace(), 1), back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
+  EXPECT_NE(err.message.find("a depth record in a version 1 file"), std::string::npos) << err.message;
+}
+
+// Fields the reader checks in the version 2 records.
+TEST(TraceReader, RefusesBadDepthAndSerialReadFields) {
+  const auto one = [](const TraceRecord& r) {
+    Trace t;
+    t.records.push_back(r);
+    return encode_trace(t);
+  };
+  const size_t at = encode_trace(Trace{}).size() - 17 + 5;  // the first record's payload
+  const auto patched = [](std::vector<uint8_t> b) {
+    const uint32_t crc = crc32_update(0, b.data(), b.size() - 4);
+    for (int i = 0; i < 4; ++i) b[b.size() - 4 + static_cast<size_t>(i)] = static_cast<uint8_t>(crc >> (8 * i));
+    return b;
+  };
+  Trace back;
+  TraceError err;
+  auto b = one(DepthRecord{5, true, 2.0});
+  b[at + 8] = 2;  // valid is neither 0 nor 1
+  ASSERT_EQ(load_trace_memory(patched(b), back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("depth record 0"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("valid 2"), std::string::npos) << err.message;
+  b = one(DepthRecord{5, true, 2.0});
+  b[at + 16] = 0x7F;  // exponent all ones (byte 7 and the top of byte 6): md_m = +Inf
+  b[at + 15] = 0xF0;
+  ASSERT_EQ(load_trace_memory(patched(b), back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("not a finite reading"), std::string::npos) << err.message;
+  b = one(SerialReadRecord{5, 0, Status::kOk, 2, 0, {1, 2}});
+  b[at + 10] = 1;  // cap 1 for two bytes returned
+  ASSERT_EQ(load_trace_memory(patched(b), back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("2 bytes returned for a read of at most 1"), std::string::npos) << err.message;
+  b = one(SerialReadRecord{5, 0, Status::kOk, 2, 0, {1, 2}});
+  b[at + 18] = 3;  // byte count disagrees with the record length
+  ASSERT_EQ(load_trace_memory(patched(b), back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("does not match length"), std::string::npos) << err.message;
+  // The writer keeps such records out of a file.
+  std::vector<uint8_t> bytes;
+  TraceWriter w;
+  ASSERT_TRUE(w.open_memory(bytes, {}, err));
+  w.write(SerialReadRecord{0, 0, Status::kOk, 1, 0, {1, 2}});
+  w.write(DepthRecord{0, true, std::numeric_limits<double>::quiet_NaN()});
+  EXPECT_FALSE(w.close(err));
+  EXPECT_EQ(w.stats().records_rejected, 2u);
 }
 
 TEST(TraceFormat, WriterRefusesRecordsTheReaderWouldReject) {
@@ -260,10 +361,13 @@ TEST(TraceReader, NamesBadMagicVersionCrcAndTrailingBytes) {
   EXPECT_NE(err.message.find("bad magic at byte 2"), std::string::npos) << err.message;
 
   b = good;
-  b[8] = 2;
+  b[8] = 3;
   ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
   EXPECT_EQ(err.kind, TraceError::Kind::kBadVersion);
-  EXPECT_NE(err.message.find("version 2"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("version 3 (this reader knows 1 to 2)"), std::string::npos) << err.message;
+  b[8] = 0;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadVersion);
 
   b = good;
   b[b.size() - 30] ^= 0x01;  // inside the last record's payload

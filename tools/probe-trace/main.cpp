@@ -105,7 +105,8 @@ int run_info(const std::string& path, bool salvage) {
     fail_line(err.message);
     return kExitBadFile;
   }
-  uint64_t n_spi = 0, n_dr = 0, n_out = 0;
+  uint64_t n_spi = 0, n_dr = 0, n_out = 0, n_depth = 0, n_depth_valid = 0;
+  std::map<unsigned, std::pair<uint64_t, uint64_t>> serial;  // port -> reads, bytes
   bool any = false;
   int64_t first = 0, last = 0;
   std::map<unsigned, CsStats> cs;
@@ -133,9 +134,16 @@ int run_info(const std::string& path, bool salvage) {
         default: ++l.other; break;
       }
       t1 = std::max(t1, d->done_ns);
-    } else {
+    } else if (const auto* o = std::get_if<hal::trace::OutputRecord>(&rec)) {
       ++n_out;
-      ++out[std::get<hal::trace::OutputRecord>(rec).line];
+      ++out[o->line];
+    } else if (const auto* m = std::get_if<hal::trace::DepthRecord>(&rec)) {
+      ++n_depth;
+      if (m->valid) ++n_depth_valid;
+    } else {
+      const auto& sr = std::get<hal::trace::SerialReadRecord>(rec);
+      ++serial[sr.port].first;
+      serial[sr.port].second += sr.data.size();
     }
     first = any ? std::min(first, t0) : t0;
     last = any ? std::max(last, t1) : t1;
@@ -167,9 +175,17 @@ int run_info(const std::string& path, bool salvage) {
     std::printf("created       unknown\n");
   }
   std::printf("clock start   %s s\n", hal::trace::format_seconds(h.start_ns).c_str());
-  std::printf("records       %llu (spi %llu, data-ready %llu, output %llu)\n",
-              static_cast<unsigned long long>(n_spi + n_dr + n_out), static_cast<unsigned long long>(n_spi),
-              static_cast<unsigned long long>(n_dr), static_cast<unsigned long long>(n_out));
+  uint64_t n_serial = 0;
+  for (const auto& [k, c] : serial) n_serial += c.first;
+  std::printf("records       %llu (spi %llu, data-ready %llu, output %llu",
+              static_cast<unsigned long long>(n_spi + n_dr + n_out + n_depth + n_serial),
+              static_cast<unsigned long long>(n_spi), static_cast<unsigned long long>(n_dr),
+              static_cast<unsigned long long>(n_out));
+  if (n_depth + n_serial != 0) {
+    std::printf(", depth %llu, serial-read %llu", static_cast<unsigned long long>(n_depth),
+                static_cast<unsigned long long>(n_serial));
+  }
+  std::printf(")\n");
   if (any) {
     std::printf("first         %s s\n", hal::trace::format_seconds(first).c_str());
     std::printf("last          %s s\n", hal::trace::format_seconds(last).c_str());
@@ -189,6 +205,14 @@ int run_info(const std::string& path, bool salvage) {
   }
   for (const auto& [k, c] : out) {
     std::printf("output %-6u %llu sets\n", k, static_cast<unsigned long long>(c));
+  }
+  if (n_depth != 0) {
+    std::printf("depth         %llu queries, %llu with a reading\n", static_cast<unsigned long long>(n_depth),
+                static_cast<unsigned long long>(n_depth_valid));
+  }
+  for (const auto& [k, c] : serial) {
+    std::printf("serial %-6u %llu reads, %llu bytes received\n", k, static_cast<unsigned long long>(c.first),
+                static_cast<unsigned long long>(c.second));
   }
   if (salvaged) {
     std::printf("crc           not checked (truncated file)\n");

@@ -12,6 +12,8 @@
 #include "fw_host/run.hpp"
 #include "hal/linux/serial.hpp"
 #include "hal/serial.hpp"
+#include "hal/trace/recorder.hpp"
+#include "hal/trace/replay.hpp"
 
 namespace fw_host {
 
@@ -49,7 +51,18 @@ class HostLink {
  public:
   /// Opens the port. nullptr with one line in `err` (naming the path) on failure.
   static std::unique_ptr<HostLink> open(const LinkOptions& opt, std::string& err);
+  /// A replay's link when no --rs485 was given but the trace holds the
+  /// link's input: the commands are applied, the stream is dropped.
+  static std::unique_ptr<HostLink> replay_only(hal::trace::ReplayBus& bus, const firmware::LinkSettings& settings);
   ~HostLink();
+
+  /// Before the run: every read of the port goes into `rec` as well
+  /// (hal::trace::RecordingSerialPort, port 0), so a replay of the trace
+  /// receives the same commands on the same ticks.
+  void record_reads(hal::trace::TraceRecorder& rec);
+  /// Before the run: the link reads from the trace's serial-read records
+  /// (port 0) instead of the port, which receives the replayed stream only.
+  void read_from(hal::trace::ReplayBus& bus);
 
   /// Hooks for RunOptions/run_sim: every reported tick and loop event go to
   /// the link.
@@ -72,6 +85,8 @@ class HostLink {
   std::unique_ptr<hal::linux_io::LinuxSerialPort> tty_;  // a tty/pty, or null
   std::unique_ptr<FileSerialPort> file_;
   hal::SerialPort* port_ = nullptr;
+  std::unique_ptr<hal::trace::RecordingSerialPort> recording_;
+  firmware::LinkSettings settings_{};
   std::unique_ptr<firmware::SurfaceLink> link_;
   std::string description_;
   int64_t last_t_ns_ = 0;

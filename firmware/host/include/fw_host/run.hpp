@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "firmware/probe_loop.hpp"
+#include "hal/trace/recorder.hpp"
 #include "hal/trace/replay.hpp"
 #include "probe/csv.hpp"
 
@@ -47,6 +48,10 @@ struct SimRunExtras {
   bool realtime = false;
   LoopHooks hooks{};
   const volatile int* stop_flag = nullptr;
+  /// Called once the trace is open (only when run_sim records one), before
+  /// the first tick: the surface link puts its port's reads into it
+  /// (HostLink::record_reads).
+  std::function<void(hal::trace::TraceRecorder&)> recording;
 };
 
 struct UnitReport {
@@ -107,7 +112,34 @@ TraceRunInfo parse_trace_description(const std::string& description);
 /// settings that start its fusion where the recorded run's did: what
 /// probe-fw --trace and bench_probe's trace replay both build.
 void trace_ports(hal::trace::ReplayBus& bus, const TraceRunInfo& info, firmware::ImuPorts (&ports)[firmware::kUnits]);
-firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info);
+/// The loop's depth readings from the trace's depth records (format
+/// version 2): each query meets the next record, as every HAL call does, so
+/// a query the recorded run did not make (or one for another sample) is a
+/// divergence. A query that diverged or ran past the trace is no reading;
+/// the replay then stops at the next bus call.
+class TraceDepthInput final : public firmware::DepthInput {
+ public:
+  explicit TraceDepthInput(hal::trace::ReplayBus& bus) : bus_(bus) {}
+  bool md_at(int64_t t_ns, double& md_m) override;
+  /// The reading the last query for the sample at `t_ns` returned (probe-fw
+  /// --trace --out writes it in the md_m column, as the live run did).
+  bool reading_for(int64_t t_ns, double& md_m) const {
+    if (!last_valid_ || last_t_ns_ != t_ns) return false;
+    md_m = last_md_m_;
+    return true;
+  }
+
+ private:
+  hal::trace::ReplayBus& bus_;
+  int64_t last_t_ns_ = 0;
+  double last_md_m_ = 0.0;
+  bool last_valid_ = false;
+};
+/// `depth` is used (LoopSettings::depth) only when the trace holds depth
+/// records: a version 1 trace, or one recorded without depth queries,
+/// replays without depth, as it was recorded.
+firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace::ReplayBus& bus,
+                                           TraceDepthInput& depth);
 
 /// The estimate columns probe-fw --out appends after the sample-CSV columns
 /// (",mag_a_azimuth_deg,..."), and one tick's cells (empty where invalid).

@@ -15,13 +15,18 @@
 namespace hal::trace {
 
 inline constexpr uint8_t kMagic[8] = {'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C'};
-inline constexpr uint16_t kFormatVersion = 1;
+/// Version 2 added the depth and serial-read records (a version 1 file is
+/// read as before; the writer always writes version 2).
+inline constexpr uint16_t kFormatVersion = 2;
+inline constexpr uint16_t kMinFormatVersion = 1;
 
 // Limits that keep a corrupt length field from asking for gigabytes. A real
 // description is a command line; a real transfer is a burst of a few words.
 inline constexpr uint32_t kMaxDescriptionBytes = 1u << 20;
 inline constexpr uint32_t kMaxProducerBytes = 1u << 10;
 inline constexpr uint32_t kMaxTransferWords = 1u << 16;
+/// A serial read asks for a small buffer (the link reads 64 bytes at most).
+inline constexpr uint32_t kMaxSerialReadBytes = 1u << 16;
 
 struct TraceHeader {
   uint16_t version = kFormatVersion;
@@ -64,7 +69,32 @@ struct OutputRecord {
   bool operator==(const OutputRecord&) const = default;
 };
 
-using TraceRecord = std::variant<SpiRecord, DataReadyRecord, OutputRecord>;
+/// One measured-depth query of the loop (firmware::DepthInput::md_at) and
+/// its answer (format version 2). Depth is not on the SPI bus: on a probe it
+/// is the surface's, on the simulated board the sample CSV's md_m column; a
+/// replay needs it for the DAD-KF and the survey stations to follow the run.
+struct DepthRecord {
+  int64_t t_ns = 0;    ///< the sample time asked about (the tick's data-ready edge)
+  bool valid = false;  ///< a reading was there
+  double md_m = 0.0;   ///< the reading, m (0 unless valid)
+  bool operator==(const DepthRecord&) const = default;
+};
+
+/// One SerialPort::read call and what it returned (format version 2): the
+/// surface link's input (commands such as set-md), so a replay applies the
+/// same commands on the same ticks. Writes are not recorded: they are the
+/// firmware's output, which the replay produces again.
+struct SerialReadRecord {
+  int64_t t_ns = 0;      ///< when the read started
+  uint8_t port = 0;      ///< 0 = the RS485/TTL surface link
+  Status status = Status::kOk;
+  uint32_t cap = 0;      ///< the caller's buffer size (bytes asked for at most)
+  uint32_t timeout_us = 0;
+  std::vector<uint8_t> data;  ///< the bytes returned (at most cap)
+  bool operator==(const SerialReadRecord&) const = default;
+};
+
+using TraceRecord = std::variant<SpiRecord, DataReadyRecord, OutputRecord, DepthRecord, SerialReadRecord>;
 
 /// Time of a record (its start) for ordering and reports.
 int64_t record_time_ns(const TraceRecord& r);

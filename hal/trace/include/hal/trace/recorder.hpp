@@ -13,6 +13,7 @@
 
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
+#include "hal/serial.hpp"
 #include "hal/spi.hpp"
 #include "hal/trace/format.hpp"
 
@@ -45,6 +46,8 @@ class TraceRecorder {
   void record(const TraceRecord& r) noexcept;
   void record_spi(int64_t t_ns, uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words,
                   Status status) noexcept;
+  /// A record a decorator could not build (out of memory): counted as dropped.
+  void record_lost() noexcept { ++lost_unbuilt_; }
 
  private:
   hal::Clock& clock_;
@@ -93,6 +96,27 @@ class RecordingOutputLine final : public hal::OutputLine {
   hal::OutputLine& inner_;
   TraceRecorder& rec_;
   uint8_t line_;
+};
+
+/// The surface link's serial port: every read is recorded (time, buffer
+/// size, timeout, status and the bytes it returned, also an empty one, so a
+/// replay meets the reads in the same order as the SPI traffic). Writes and
+/// direction changes are forwarded only: they are the firmware's output.
+class RecordingSerialPort final : public hal::SerialPort {
+ public:
+  /// `port`: the index replay will ask for (0 = the RS485/TTL surface link).
+  RecordingSerialPort(hal::SerialPort& inner, uint8_t port, TraceRecorder& rec)
+      : inner_(inner), rec_(rec), port_(port) {}
+  Status write(const uint8_t* data, size_t len, size_t& written) override { return inner_.write(data, len, written); }
+  /// A read asking for more than kMaxSerialReadBytes is cut to that (a record
+  /// cannot hold more, and the link asks for 64).
+  Status read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) override;
+  Status set_direction(hal::SerialDirection dir) override { return inner_.set_direction(dir); }
+
+ private:
+  hal::SerialPort& inner_;
+  TraceRecorder& rec_;
+  uint8_t port_;
 };
 
 }  // namespace hal::trace

@@ -17,6 +17,7 @@
 
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
+#include "hal/serial.hpp"
 #include "hal/spi.hpp"
 #include "hal/trace/format.hpp"
 
@@ -24,15 +25,17 @@ namespace hal::trace {
 
 /// A HAL call, either as recorded (expected) or as the driver made it (got).
 struct CallDescription {
-  enum class Kind : uint8_t { kNone, kSpi, kDataReady, kOutput };
+  enum class Kind : uint8_t { kNone, kSpi, kDataReady, kOutput, kDepth, kSerialRead };
   Kind kind = Kind::kNone;
   uint8_t index = 0;              ///< chip select or line
   std::vector<uint16_t> mosi;     ///< kSpi
   bool hold_cs = false;           ///< kSpi
   uint32_t clock_hz = 0;          ///< kSpi
   uint32_t stall_us = 0;          ///< kSpi
-  uint32_t timeout_us = 0;        ///< kDataReady
+  uint32_t timeout_us = 0;        ///< kDataReady, kSerialRead
   bool active = false;            ///< kOutput
+  int64_t sample_ns = 0;          ///< kDepth: the sample time asked about
+  uint32_t cap = 0;               ///< kSerialRead: buffer size
 };
 
 struct Divergence {
@@ -72,6 +75,24 @@ class ReplayBus {
   hal::SpiDevice& device(uint8_t cs) { return devices_[cs]; }
   hal::DataReadyInput& data_ready(uint8_t line) { return data_ready_[line]; }
   hal::OutputLine& output_line(uint8_t line) { return outputs_[line]; }
+  /// A serial port whose reads answer from the trace's serial-read records
+  /// for `port` (format version 2: the surface link's input). Its writes are
+  /// the replayed firmware's output: they go to set_serial_output's port when
+  /// one is set (its `written` and status are returned), else they are
+  /// accepted whole and dropped. set_direction is forwarded the same way.
+  hal::SerialPort& serial_port(uint8_t port) { return serials_[port]; }
+  void set_serial_output(uint8_t port, hal::SerialPort* out) { serials_[port].out = out; }
+  /// One measured-depth query (firmware::DepthInput::md_at for the sample at
+  /// `sample_ns`), matched against the next record like every HAL call: a
+  /// depth record for the same sample time. kOk with `valid`/`md_m` as
+  /// recorded, kDiverged when the next record is anything else.
+  Status depth(int64_t sample_ns, bool& valid, double& md_m) noexcept;
+
+  /// What the verification pass counted: a replay must serve the depth
+  /// queries and serial reads a trace holds (else its records are left over
+  /// and the next SPI call meets one of them).
+  uint64_t depth_records() const { return depth_records_; }
+  uint64_t serial_read_records(uint8_t port) const { return serial_reads_[port]; }
   /// Starts at the header's start_ns; jumps forward to each record's time
   /// (never backwards); delay_us advances it.
   hal::Clock& clock() { return clock_; }
@@ -105,6 +126,23 @@ class ReplayBus {
     ReplayBus* bus = nullptr;
     uint8_t line = 0;
   };
+  class Serial final : public hal::SerialPort {
+   public:
+    Status write(const uint8_t* data, size_t len, size_t& written) override {
+      if (out != nullptr) return out->write(data, len, written);
+      written = len;
+      return Status::kOk;
+    }
+    Status read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) override {
+      return bus->serial_read(port, data, cap, got, timeout_us);
+    }
+    Status set_direction(hal::SerialDirection dir) override {
+      return out != nullptr ? out->set_direction(dir) : Status::kOk;
+    }
+    ReplayBus* bus = nullptr;
+    hal::SerialPort* out = nullptr;
+    uint8_t port = 0;
+  };
   class ReplayClock final : public hal::Clock {
    public:
     int64_t now_ns() override { return now; }
@@ -118,6 +156,8 @@ class ReplayBus {
   Status spi(uint8_t cs, const hal::SpiTransfer& t) noexcept;
   Status wait(uint8_t line, uint32_t timeout_us, int64_t& edge_ns) noexcept;
   Status set_line(uint8_t line, bool active) noexcept;
+  Status serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) noexcept;
+  bool verify(TraceReader& reader, TraceError& err);
   Status spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words);
   /// The record the next call must match; nullptr past the end or on error
   /// (`blocked` then says what to return).
@@ -144,6 +184,9 @@ class ReplayBus {
   std::array<Device, 256> devices_{};
   std::array<DataReady, 256> data_ready_{};
   std::array<Output, 256> outputs_{};
+  std::array<Serial, 256> serials_{};
+  uint64_t depth_records_ = 0;
+  std::array<uint64_t, 256> serial_reads_{};
 };
 
 }  // namespace hal::trace

@@ -27,8 +27,11 @@ std::string status_token(Status s);
 /// The dump line of one chip-select assertion: "t_us cs mosi miso".
 std::string format_dump_line(const SpiRecord& r);
 
-/// `dump --events` line of a data-ready or output record ("# ..."), or of an
-/// SPI record's non-ok status; empty for an SPI record that succeeded.
+/// `dump --events` line of a data-ready or output record ("# ..."), of an
+/// SPI record's non-ok status, of a depth reading ("# t_us depth md_m 12.3456")
+/// and of a serial read that returned bytes or failed ("# t_us serial-read
+/// port 0 ok bytes 17"); empty for an SPI record that succeeded, a depth
+/// query without a reading and an empty serial read.
 std::string format_event_line(const TraceRecord& r);
 
 }  // namespace hal::trace

@@ -1,0 +1,215 @@
+// The inputs a trace holds besides the bus (format version 2): the surface
+// link's serial reads and the loop's depth queries, recorded and replayed
+// in order with the SPI traffic, and every mismatch caught as divergence.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "fakes.hpp"
+#include "hal/trace/recorder.hpp"
+#include "hal/trace/replay.hpp"
+
+using namespace hal::trace;
+using hal::Status;
+using trace_test::FakeClock;
+using trace_test::FakeSpi;
+
+namespace {
+
+class VectorSink final : public ByteSink {
+ public:
+  explicit VectorSink(std::vector<uint8_t>& out) : out_(out) {}
+  bool write(const uint8_t* d, size_t n, std::string&) override {
+    out_.insert(out_.end(), d, d + n);
+    return true;
+  }
+  bool flush(std::string&) override { return true; }
+  bool close(std::string&) override { return true; }
+
+ private:
+  std::vector<uint8_t>& out_;
+};
+
+// A serial line with scripted arrivals: each read returns the next chunk
+// (cut to the caller's buffer, the rest kept), or nothing with kTimeout.
+class ScriptedSerial final : public hal::SerialPort {
+ public:
+  Status write(const uint8_t*, size_t len, size_t& written) override {
+    written = len / 2;  // a slow line: half taken
+    writes += len;
+    return Status::kOk;
+  }
+  Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
+    got = 0;
+    if (chunks.empty()) return Status::kTimeout;
+    std::string& c = chunks.front();
+    got = std::min(cap, c.size());
+    std::memcpy(data, c.data(), got);
+    c.erase(0, got);
+    if (c.empty()) chunks.pop_front();
+    return Status::kOk;
+  }
+  Status set_direction(hal::SerialDirection) override {
+    ++direction_changes;
+    return Status::kOk;
+  }
+  std::deque<std::string> chunks;
+  size_t writes = 0;
+  int direction_changes = 0;
+};
+
+struct Seen {
+  std::vector<std::string> reads;  ///< what each read returned
+  std::vector<Status> read_status;
+  std::vector<uint16_t> miso;
+  Status depth_status = Status::kOk;
+};
+
+// One "tick": a burst from cs0, a depth query for the tick's sample, then
+// the link reads with a 4-byte buffer until nothing is left.
+template <class Depth>
+void tick(hal::SpiDevice& spi, hal::SerialPort& port, Depth&& depth, int64_t sample_ns, Seen& seen) {
+  uint16_t mosi[3] = {0x3E00, 0, 0}, miso[3] = {};
+  hal::SpiTransfer t{mosi, miso, 3, 1'000'000, 9, true};
+  spi.transfer(t);
+  seen.miso.insert(seen.miso.end(), miso, miso + 3);
+  depth(sample_ns);
+  for (int i = 0; i < 8; ++i) {
+    uint8_t buf[4];
+    size_t got = 0;
+    const Status st = port.read(buf, sizeof buf, got, 0);
+    seen.reads.emplace_back(reinterpret_cast<const char*>(buf), got);
+    seen.read_status.push_back(st);
+    if (got == 0) break;
+  }
+  size_t written = 0;
+  port.write(reinterpret_cast<const uint8_t*>("frame"), 5, written);
+}
+
+std::vector<uint8_t> record(Seen& seen) {
+  FakeClock clock(1000);
+  FakeSpi spi(clock, 0);
+  ScriptedSerial serial;
+  serial.chunks = {"set-md", "", "x"};
+  TraceRecorder rec(clock);
+  TraceError err;
+  std::vector<uint8_t> bytes;
+  EXPECT_TRUE(rec.open(std::make_unique<VectorSink>(bytes), {}, err)) << err.message;
+  RecordingSpiDevice r_spi(spi, rec);
+  RecordingSerialPort r_port(serial, 0, rec);
+  const double mds[3] = {100.25, 0.0, 101.5};
+  for (int k = 0; k < 3; ++k) {
+    tick(r_spi, r_port, [&](int64_t s) {
+      DepthRecord d{s, k != 1, k != 1 ? mds[k] : 0.0};
+      rec.record(TraceRecord{d});
+    }, 5'000'000 * k, seen);
+    clock.now += 1'000'000;
+  }
+  EXPECT_TRUE(rec.close(err)) << err.message;
+  EXPECT_EQ(serial.writes, 15u);  // writes reached the port, unrecorded
+  return bytes;
+}
+
+}  // namespace
+
+TEST(ReplayInputs, SerialReadsAndDepthComeBackInOrder) {
+  Seen live;
+  const auto bytes = record(live);
+  ReplayBus bus;
+  TraceError err;
+  ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+  EXPECT_EQ(bus.depth_records(), 3u);
+  EXPECT_EQ(bus.serial_read_records(0), live.reads.size());
+  EXPECT_EQ(bus.serial_read_records(1), 0u);
+  ScriptedSerial out;
+  bus.set_serial_output(0, &out);
+  Seen rep;
+  std::vector<std::pair<bool, double>> depths;
+  for (int k = 0; k < 3; ++k) {
+    tick(bus.device(0), bus.serial_port(0), [&](int64_t s) {
+      bool valid = false;
+      double md = -1.0;
+      rep.depth_status = bus.depth(s, valid, md);
+      depths.emplace_back(valid, md);
+    }, 5'000'000 * k, rep);
+  }
+  EXPECT_FALSE(bus.diverged()) << (bus.diverged() ? bus.divergence()->message() : "");
+  EXPECT_TRUE(bus.finished());
+  EXPECT_EQ(rep.reads, live.reads);
+  EXPECT_EQ(rep.read_status, live.read_status);
+  EXPECT_EQ(rep.miso, live.miso);
+  // "set-md" arrived in 4 + 2 bytes, then nothing; the "" chunk read as empty.
+  ASSERT_GE(rep.reads.size(), 3u);
+  EXPECT_EQ(rep.reads[0], "set-");
+  EXPECT_EQ(rep.reads[1], "md");
+  ASSERT_EQ(depths.size(), 3u);
+  EXPECT_TRUE(depths[0].first);
+  EXPECT_EQ(depths[0].second, 100.25);
+  EXPECT_FALSE(depths[1].first);
+  EXPECT_EQ(depths[2].second, 101.5);
+  // The replayed writes went to the output port (its `written` answered).
+  EXPECT_EQ(out.writes, 15u);
+}
+
+TEST(ReplayInputs, ADepthQueryForAnotherSampleOrOutOfPlaceIsDivergence) {
+  Seen live;
+  const auto bytes = record(live);
+  {
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    Seen rep;
+    tick(bus.device(0), bus.serial_port(0), [&](int64_t) {
+      bool valid = true;
+      double md = 0.0;
+      EXPECT_EQ(bus.depth(7'000'000, valid, md), Status::kDiverged);  // recorded for the sample at 0
+    }, 0, rep);
+    ASSERT_TRUE(bus.diverged());
+    const std::string m = bus.divergence()->message();
+    EXPECT_NE(m.find("expected depth query for the sample at t=0.000000 s got depth query for the sample at "
+                     "t=0.007000 s"),
+              std::string::npos)
+        << m;
+    EXPECT_EQ(bus.divergence()->record_index, 1u);
+  }
+  {
+    // A replay that skips the depth query: its serial read meets the depth record.
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    Seen rep;
+    tick(bus.device(0), bus.serial_port(0), [](int64_t) {}, 0, rep);
+    ASSERT_TRUE(bus.diverged());
+    EXPECT_NE(bus.divergence()->message().find("got serial read port 0"), std::string::npos)
+        << bus.divergence()->message();
+    EXPECT_EQ(rep.read_status.front(), Status::kDiverged);
+  }
+}
+
+TEST(ReplayInputs, ASerialReadWithAnotherBufferOrPortIsDivergence) {
+  Seen live;
+  const auto bytes = record(live);
+  for (int variant = 0; variant < 2; ++variant) {
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    uint16_t mosi[3] = {0x3E00, 0, 0}, miso[3] = {};
+    ASSERT_EQ(bus.device(0).transfer({mosi, miso, 3, 1'000'000, 9, true}), Status::kOk);
+    bool valid = false;
+    double md = 0.0;
+    ASSERT_EQ(bus.depth(0, valid, md), Status::kOk);
+    uint8_t buf[8];
+    size_t got = 99;
+    const Status st = variant == 0 ? bus.serial_port(0).read(buf, 8, got, 0) : bus.serial_port(1).read(buf, 4, got, 0);
+    EXPECT_EQ(st, Status::kDiverged);
+    EXPECT_EQ(got, 0u);
+    const std::string m = bus.divergence()->message();
+    EXPECT_NE(m.find(variant == 0 ? "expected serial read port 0 of 4 bytes got serial read port 0 of 8 bytes"
+                                  : "got serial read port 1"),
+              std::string::npos)
+        << m;
+  }
+}
