@@ -118,7 +118,8 @@ volatile int g_stop = 0;
 extern "C" void on_signal(int) { g_stop = 1; }
 
 // The board: devices from the config, the loop until SIGINT/SIGTERM.
-int run_linux(const std::string& config_path, const std::string& out_path, bool realtime) {
+int run_linux(const std::string& config_path, const std::string& out_path, bool realtime,
+              const std::string& record_path) {
   std::string err;
   const auto cfg = hal::linux_io::load_board_config(config_path, err);
   if (!cfg) return fail(err);
@@ -142,6 +143,22 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     if (ports[u].spi == nullptr) ports[u] = {&empty_bus.device(static_cast<uint8_t>(u)), nullptr, nullptr};
   }
   if (board->spi(0) == nullptr && board->spi(1) == nullptr) return fail(config_path + ": no IMU configured");
+  // --record: the field trace a laptop replays (probe-fw --trace). Every
+  // call on the board's devices and the link's reads go into it, with the
+  // configuration's D and declination, so the replay runs as the board did.
+  fw_host::TraceRecording recording(board->clock());
+  hal::SerialPort* serial = board->serial();
+  if (!record_path.empty()) {
+    fw_host::TraceRunInfo info;
+    info.first_t_s = -INFINITY;  // a board run reports every tick
+    for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
+    info.d_m = settings.orientation.d_m;
+    info.declination_deg = settings.orientation.declination_deg;
+    if (!recording.open(record_path, "probe-fw --hal linux config=" + config_path, info, err)) return fail(err);
+    recording.wrap(ports);
+    serial = recording.wrap_serial(serial);
+    std::fprintf(stderr, "probe-fw: recording into %s\n", record_path.c_str());
+  }
   firmware::ProbeLoop loop(board->clock(), ports[0], ports[1], settings);
   OutWriter out;
   probe::CsvError cerr;
@@ -154,11 +171,8 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   opt.realtime = realtime;  // the board's data-ready edges pace it anyway
   // The surface link on the configured serial port, when there is one.
   std::unique_ptr<firmware::SurfaceLink> link;
-  if (board->serial() != nullptr) {
-    firmware::LinkSettings ls;
-    ls.build_version = PROBE_VERSION;
-    ls.azimuth_is_true = settings.orientation.declination_deg != 0.0f;
-    link = std::make_unique<firmware::SurfaceLink>(board->serial(), ls);
+  if (serial != nullptr) {
+    link = std::make_unique<firmware::SurfaceLink>(serial, link_settings(settings.orientation.declination_deg != 0.0f));
     opt.hooks.tick = [&, applied = firmware::AppliedLinkSettings{}](const firmware::Tick& tick, firmware::ProbeLoop& l) mutable {
       link->on_tick(tick, firmware::link_inputs(l));
       firmware::apply_link_settings(*link, l, applied);
@@ -171,14 +185,23 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
       fw_host::run_loop(loop, board->clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
   if (!out.close(cerr)) return fail(cerr.message);
   fw_host::print_report(stdout, report);
+  if (recording.is_open() && !recording.close(err)) return fail(err);
   return 0;
 }
 
 int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib,
-           const LinkArgs& link_args, bool realtime) {
-  hal::trace::ReplayBus bus;
+           const LinkArgs& link_args, bool realtime, bool salvage) {
+  hal::trace::ReplayOptions ro;
+  ro.salvage_truncated = salvage;
+  hal::trace::ReplayBus bus(ro);
   hal::trace::TraceError terr;
-  if (!bus.open(trace_path, terr)) return fail(terr.message);
+  if (!bus.open(trace_path, terr)) {
+    if (terr.kind == hal::trace::TraceError::Kind::kTruncated && !salvage) {
+      return fail(terr.message + " (--salvage replays the records before the cut)");
+    }
+    return fail(terr.message);
+  }
+  if (!bus.salvage_warning().empty()) std::fprintf(stderr, "probe-fw: warning: %s\n", bus.salvage_warning().c_str());
   const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
   firmware::ImuPorts ports[firmware::kUnits];
   fw_host::trace_ports(bus, info, ports);
@@ -241,7 +264,10 @@ int main(int argc, char** argv) {
   auto* trace_opt = app.add_option("--trace", trace_path, "replay a recorded SPI trace instead");
   samples_opt->excludes(trace_opt);
   app.add_option("--out", out_path, "write one row per tick (sample-CSV columns)");
-  app.add_option("--record", record_path, "record the SPI traffic into a trace file")->needs(samples_opt);
+  app.add_option("--record", record_path,
+                 "record the run into a trace file (SPI, data-ready and reset lines, depth, the link's input); "
+                 "--samples or --hal linux")
+      ->excludes(trace_opt);
   std::string calib = fw_host::sim_probe_calibration_path();
   app.add_option("--calib", calib,
                  "calibration blob in the simulated board's storage, or 'none' (erased storage); "
@@ -250,6 +276,11 @@ int main(int argc, char** argv) {
   add_link_options(app, link_args);
   fw_host::ToolLinkArgs tool_args;  // --modbus-address, --can (fw_host/tool_links.hpp)
   fw_host::add_tool_link_options(app, tool_args);
+  bool salvage = false;
+  app.add_flag("--salvage", salvage,
+               "--trace: replay a truncated trace (a recorder that lost power) up to the cut; its records "
+               "were never CRC-checked")
+      ->needs(trace_opt);
   bool realtime = false;
   app.add_flag("--realtime", realtime,
                "pace the simulated loop at 204.8 Hz of wall-clock time (HIL runs); default: as fast as possible");
@@ -273,12 +304,12 @@ int main(int argc, char** argv) {
     if (config_path.empty()) return fail("--hal linux needs --config probe.toml (see hal/linux/probe.example.toml)");
     if (!samples_path.empty() || !trace_path.empty()) return fail("--hal linux reads the board, not --samples/--trace");
     if (!link_args.path.empty()) return fail("--hal linux takes the serial device from the config ([serial] device), not --rs485");
-    return run_linux(config_path, out_path, realtime);
+    return run_linux(config_path, out_path, realtime, record_path);
   }
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime);
+  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime, salvage);
 
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cinttypes>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <thread>
 
@@ -159,15 +160,40 @@ bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::s
 
 const char* sim_probe_calibration_path() { return PROBE_SIM_CALIBRATION_BLOB; }
 
+std::string trace_description_keys(const TraceRunInfo& info) {
+  char keys[160];
+  int n = std::snprintf(keys, sizeof keys, " first_t_s=%.9g drdy=%d%d", info.first_t_s, info.drdy_line[0] ? 1 : 0,
+                        info.drdy_line[1] ? 1 : 0);
+  if (n > 0 && std::isfinite(info.d_m)) {
+    n += std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " d_m=%.9g", static_cast<double>(info.d_m));
+  }
+  if (n > 0 && std::isfinite(info.declination_deg)) {
+    std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " declination_deg=%.9g",
+                  static_cast<double>(info.declination_deg));
+  }
+  return keys;
+}
+
 TraceRunInfo parse_trace_description(const std::string& d) {
   TraceRunInfo info;
-  const size_t f = d.find(" first_t_s=");
-  if (f != std::string::npos) info.first_t_s = std::strtod(d.c_str() + f + 11, nullptr);
-  const size_t r = d.find(" drdy=");
+  const auto value = [&d](const char* key, double& out) {
+    const size_t f = d.rfind(key);
+    if (f == std::string::npos) return false;
+    char* end = nullptr;
+    const double v = std::strtod(d.c_str() + f + std::strlen(key), &end);
+    if (end == d.c_str() + f + std::strlen(key) || std::isnan(v)) return false;
+    out = v;
+    return true;
+  };
+  value(" first_t_s=", info.first_t_s);
+  const size_t r = d.rfind(" drdy=");
   if (r != std::string::npos && r + 8 <= d.size()) {
     info.drdy_line[0] = d[r + 6] == '1';
     info.drdy_line[1] = d[r + 7] == '1';
   }
+  double v = 0.0;
+  if (value(" d_m=", v) && std::isfinite(v) && v > 0.0) info.d_m = static_cast<float>(v);
+  if (value(" declination_deg=", v) && std::isfinite(v)) info.declination_deg = static_cast<float>(v);
   return info;
 }
 
@@ -175,6 +201,8 @@ TraceRunInfo parse_trace_description(const std::string& d) {
 // chips repeat the first row while the probe boots): the fusion starts half
 // a tick before it, in a live run and in its replay alike.
 static int64_t fusion_start_ns(double first_t_s) {
+  // A board run reports every tick (first_t_s = -inf): no boot ticks.
+  if (!(first_t_s > -9.0e9 && first_t_s < 9.0e9)) return INT64_MIN;
   return static_cast<int64_t>(std::llround((first_t_s - 0.5 / 204.8) * 1e9));
 }
 
@@ -203,17 +231,17 @@ firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace:
   firmware::LoopSettings settings;
   settings.fusion_start_ns = fusion_start_ns(info.first_t_s);
   if (bus.depth_records() != 0) settings.depth = &depth;
+  if (std::isfinite(info.d_m)) settings.orientation.d_m = info.d_m;
+  if (std::isfinite(info.declination_deg)) settings.orientation.declination_deg = info.declination_deg;
   return settings;
 }
-
-namespace {
 
 // The recording side of TraceDepthInput: every query and its answer go into
 // the trace. A non-finite reading is passed on as no reading (the DAD-KF
 // would refuse it, and a trace record cannot hold it).
-class RecordingDepthInput final : public firmware::DepthInput {
+class TraceRecording::Depth final : public firmware::DepthInput {
  public:
-  RecordingDepthInput(firmware::DepthInput& inner, hal::trace::TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  Depth(firmware::DepthInput& inner, hal::trace::TraceRecorder& rec) : inner_(inner), rec_(rec) {}
   bool md_at(int64_t t_ns, double& md_m) override {
     double md = 0.0;
     const bool valid = inner_.md_at(t_ns, md) && std::isfinite(md);
@@ -231,7 +259,60 @@ class RecordingDepthInput final : public firmware::DepthInput {
   hal::trace::TraceRecorder& rec_;
 };
 
-}  // namespace
+TraceRecording::TraceRecording(hal::Clock& clock) : recorder_(clock) {}
+TraceRecording::~TraceRecording() = default;
+
+bool TraceRecording::open(const std::string& path, const std::string& description, const TraceRunInfo& info,
+                          std::string& err) {
+  hal::trace::TraceHeader header;
+  header.producer = "probe-fw 0.1.0";
+  header.description = description + trace_description_keys(info);
+  hal::trace::TraceError terr;
+  if (!recorder_.open(path, header, terr)) {
+    err = terr.message;
+    return false;
+  }
+  return true;
+}
+
+void TraceRecording::wrap(firmware::ImuPorts (&ports)[firmware::kUnits]) {
+  for (int u = 0; u < firmware::kUnits; ++u) {
+    const auto line = static_cast<uint8_t>(u);
+    if (ports[u].spi != nullptr) {
+      spi_[u] = std::make_unique<hal::trace::RecordingSpiDevice>(*ports[u].spi, recorder_);
+      ports[u].spi = spi_[u].get();
+    }
+    if (ports[u].data_ready != nullptr) {
+      drdy_[u] = std::make_unique<hal::trace::RecordingDataReady>(*ports[u].data_ready, line, recorder_);
+      ports[u].data_ready = drdy_[u].get();
+    }
+    if (ports[u].reset != nullptr) {
+      reset_[u] = std::make_unique<hal::trace::RecordingOutputLine>(*ports[u].reset, line, recorder_);
+      ports[u].reset = reset_[u].get();
+    }
+  }
+}
+
+firmware::DepthInput* TraceRecording::wrap_depth(firmware::DepthInput* inner) {
+  if (inner == nullptr) return nullptr;
+  depth_ = std::make_unique<Depth>(*inner, recorder_);
+  return depth_.get();
+}
+
+hal::SerialPort* TraceRecording::wrap_serial(hal::SerialPort* inner) {
+  if (inner == nullptr) return nullptr;
+  serial_ = std::make_unique<hal::trace::RecordingSerialPort>(*inner, 0, recorder_);
+  return serial_.get();
+}
+
+bool TraceRecording::close(std::string& err) {
+  hal::trace::TraceError terr;
+  if (!recorder_.close(terr)) {
+    err = terr.message;
+    return false;
+  }
+  return true;
+}
 
 bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace_path,
              const std::string& description, const std::function<void(const firmware::Tick&)>& on_tick,
@@ -247,35 +328,10 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
   for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
 
-  hal::trace::TraceRecorder recorder(board.clock());
-  std::unique_ptr<hal::trace::RecordingSpiDevice> rec_spi[firmware::kUnits];
-  std::unique_ptr<hal::trace::RecordingDataReady> rec_drdy[firmware::kUnits];
-  std::unique_ptr<hal::trace::RecordingOutputLine> rec_reset[firmware::kUnits];
+  TraceRecording recording(board.clock());
   if (!trace_path.empty()) {
-    hal::trace::TraceHeader header;
-    header.producer = "probe-fw 0.1.0";
-    char keys[96];
-    std::snprintf(keys, sizeof keys, " first_t_s=%.9g drdy=%d%d", info.first_t_s,
-                  info.drdy_line[0] ? 1 : 0, info.drdy_line[1] ? 1 : 0);
-    header.description = description + keys;
-    hal::trace::TraceError terr;
-    if (!recorder.open(trace_path, header, terr)) {
-      err = terr.message;
-      return false;
-    }
-    for (int u = 0; u < firmware::kUnits; ++u) {
-      const auto line = static_cast<uint8_t>(u);
-      rec_spi[u] = std::make_unique<hal::trace::RecordingSpiDevice>(*ports[u].spi, recorder);
-      ports[u].spi = rec_spi[u].get();
-      if (ports[u].data_ready != nullptr) {
-        rec_drdy[u] = std::make_unique<hal::trace::RecordingDataReady>(*ports[u].data_ready, line, recorder);
-        ports[u].data_ready = rec_drdy[u].get();
-      }
-      if (ports[u].reset != nullptr) {
-        rec_reset[u] = std::make_unique<hal::trace::RecordingOutputLine>(*ports[u].reset, line, recorder);
-        ports[u].reset = rec_reset[u].get();
-      }
-    }
+    if (!recording.open(trace_path, description, info, err)) return false;
+    recording.wrap(ports);
   }
 
   firmware::LoopSettings settings = settings_in;
@@ -288,11 +344,9 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   // A recorded run keeps its depth readings in the trace (format version 2):
   // depth is not on the SPI bus, and without it a replay's DAD-KF and survey
   // stations would part from the live run at the first reading.
-  std::unique_ptr<RecordingDepthInput> rec_depth;
-  if (!trace_path.empty()) {
-    rec_depth = std::make_unique<RecordingDepthInput>(*settings.depth, recorder);
-    settings.depth = rec_depth.get();
-    if (extras.recording) extras.recording(recorder);
+  if (recording.is_open()) {
+    settings.depth = recording.wrap_depth(settings.depth);
+    if (extras.recording) extras.recording(recording.recorder());
   }
   firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
   hal::sim::SimNvStorage<4096> storage;
@@ -316,13 +370,7 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   for (int u = 0; u < firmware::kUnits; ++u) {
     if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
   }
-  if (!trace_path.empty()) {
-    hal::trace::TraceError terr;
-    if (!recorder.close(terr)) {
-      err = terr.message;
-      return false;
-    }
-  }
+  if (recording.is_open() && !recording.close(err)) return false;
   return true;
 }
 

@@ -119,6 +119,7 @@ bool ReplayBus::open_memory(std::vector<uint8_t> bytes, TraceError& err) {
 bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
   depth_records_ = 0;
   serial_reads_.fill(0);
+  salvage_warning_.clear();
   TraceRecord rec;
   TraceReader::Next n;
   while ((n = reader.next(rec, err)) == TraceReader::Next::kRecord) {
@@ -128,7 +129,11 @@ bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
       ++serial_reads_[r->port];
     }
   }
-  if (n != TraceReader::Next::kEnd) return false;
+  if (n != TraceReader::Next::kEnd) {
+    if (!(options_.salvage_truncated && err.kind == TraceError::Kind::kTruncated)) return false;
+    salvage_warning_ = err.message + " (replaying the " + std::to_string(reader.records_read()) +
+                       " records before it, not CRC-checked)";
+  }
   record_count_ = reader.records_read();
   return true;
 }
@@ -153,7 +158,9 @@ const TraceRecord* ReplayBus::peek(Status& blocked) {
   }
   if (!have_next_ && !at_end_) {
     TraceError err;
-    switch (reader_.next(next_, err)) {
+    // A salvaged trace ends where the verification pass found the cut.
+    const bool cut = !salvage_warning_.empty() && consumed_ >= record_count_;
+    switch (cut ? TraceReader::Next::kEnd : reader_.next(next_, err)) {
       case TraceReader::Next::kRecord: have_next_ = true; break;
       case TraceReader::Next::kEnd: at_end_ = true; break;
       case TraceReader::Next::kError:

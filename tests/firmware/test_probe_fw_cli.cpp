@@ -183,6 +183,33 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(lines(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--salvage"), std::string::npos) << r.err;
+  // --salvage replays it up to the cut: every tick before the one the cut
+  // fell in is the live run's, and stderr says the records were not checked.
+  const std::string salvaged = dir + "rr_salvaged.csv";
+  r = run("--hal sim --trace " + cut + " --salvage --out " + salvaged);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("not CRC-checked"), std::string::npos) << r.err;
+  std::vector<probe::SampleRow> part;
+  ASSERT_TRUE(probe::read_sample_csv(salvaged, part, err)) << err.message;
+  ASSERT_GT(part.size(), 80u);  // half the file: the boot's transfers, then ~115 ticks of 400
+  ASSERT_LT(part.size(), live.size());
+  for (size_t i = 0; i + 1 < part.size(); ++i) {
+    EXPECT_EQ(part[i].t_s, live[i].t_s);
+    ASSERT_TRUE(part[i].a && part[i].b) << i;
+    EXPECT_EQ(part[i].a->accel_g, live[i].a->accel_g) << i;
+    EXPECT_EQ(part[i].md_m, live[i].md_m) << i;
+  }
+  // A corrupt trace is never salvaged.
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x10;
+  const std::string bad = dir + "rr_flipped.trc";
+  write_file(bad, flipped);
+  r = run("--hal sim --trace " + bad + " --salvage");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  r = run("--hal sim --samples " + in + " --salvage");
+  EXPECT_NE(r.code, 0);  // --salvage is for --trace
 }
 
 }  // namespace

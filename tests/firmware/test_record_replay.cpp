@@ -257,5 +257,83 @@ TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
   EXPECT_LT(bare.size(), 3u);
 }
 
+// What probe-fw --hal linux --record does: fw_host::TraceRecording around the
+// board's ports, the configuration's D and declination in the description,
+// every tick reported (first_t_s = -inf). The replay takes the geometry and
+// declination from the trace and follows the run tick for tick.
+TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
+  const auto rows = rest_rows_with_depth();
+  const std::string path = ::testing::TempDir() + "rr_board.trc";
+  fw_host::SimBoard board(rows);
+  firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
+  firmware::LoopSettings settings;
+  settings.orientation.d_m = 0.75f;
+  settings.orientation.declination_deg = -4.25f;
+  fw_host::TraceRecording recording(board.clock());
+  fw_host::TraceRunInfo info;
+  info.first_t_s = -INFINITY;
+  info.d_m = settings.orientation.d_m;
+  info.declination_deg = settings.orientation.declination_deg;
+  std::string err;
+  ASSERT_TRUE(recording.open(path, "probe-fw --hal linux config=probe.toml", info, err)) << err;
+  recording.wrap(ports);
+  firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], settings);
+  fw_host::RunOptions opt;
+  opt.first_t_s = -1e300;
+  opt.stop_after_t_s = rows.back().t_s + 2.0;
+  std::vector<std::string> live;
+  fw_host::run_loop(loop, board.clock(), opt, [&](const firmware::Tick& t) { live.push_back(fw_host::estimate_cells(t)); });
+  ASSERT_TRUE(recording.close(err)) << err;
+
+  hal::trace::ReplayBus bus;
+  hal::trace::TraceError terr;
+  ASSERT_TRUE(bus.open(path, terr)) << terr.message;
+  const fw_host::TraceRunInfo back = fw_host::parse_trace_description(bus.header().description);
+  EXPECT_EQ(back.first_t_s, -INFINITY);
+  EXPECT_EQ(back.d_m, 0.75f);
+  EXPECT_EQ(back.declination_deg, -4.25f);
+  firmware::ImuPorts rports[firmware::kUnits];
+  fw_host::trace_ports(bus, back, rports);
+  fw_host::TraceDepthInput depth(bus);
+  const firmware::LoopSettings rs = fw_host::trace_loop_settings(back, bus, depth);
+  EXPECT_EQ(rs.fusion_start_ns, INT64_MIN);
+  EXPECT_EQ(rs.depth, nullptr);  // no depth input on this run: none in the trace
+  firmware::ProbeLoop rloop(bus.clock(), rports[0], rports[1], rs);
+  fw_host::RunOptions ropt;
+  ropt.first_t_s = back.first_t_s;
+  std::vector<std::string> rep;
+  fw_host::run_loop(rloop, bus.clock(), ropt, [&](const firmware::Tick& t) { rep.push_back(fw_host::estimate_cells(t)); });
+  EXPECT_FALSE(bus.diverged()) << (bus.diverged() ? bus.divergence()->message() : "");
+  EXPECT_TRUE(bus.finished());
+  EXPECT_GT(live.size(), rows.size());  // the boot ticks are reported too
+  EXPECT_EQ(rep, live);
+  EXPECT_FLOAT_EQ(rloop.orientation_settings().d_m, 0.75f);
+}
+
+TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {
+  fw_host::TraceRunInfo info;
+  info.first_t_s = 12.5;
+  info.drdy_line[1] = false;
+  std::string keys = fw_host::trace_description_keys(info);
+  EXPECT_EQ(keys, " first_t_s=12.5 drdy=10");
+  // A free part that happens to hold a key does not shadow the recorder's.
+  fw_host::TraceRunInfo back = fw_host::parse_trace_description("probe-fw samples=/x first_t_s=99 d_m=3" + keys);
+  EXPECT_EQ(back.first_t_s, 12.5);
+  EXPECT_TRUE(back.drdy_line[0]);
+  EXPECT_FALSE(back.drdy_line[1]);
+  EXPECT_EQ(back.d_m, 3.0f);  // only the free part has d_m: it is read (documented: last occurrence)
+  info.d_m = 0.6f;
+  info.declination_deg = 0.0f;
+  keys = fw_host::trace_description_keys(info);
+  EXPECT_EQ(keys, " first_t_s=12.5 drdy=10 d_m=0.600000024 declination_deg=0");
+  back = fw_host::parse_trace_description("x" + keys);
+  EXPECT_EQ(back.d_m, 0.6f);
+  EXPECT_EQ(back.declination_deg, 0.0f);
+  back = fw_host::parse_trace_description("probe-fw --hal sim samples=s.csv");
+  EXPECT_EQ(back.first_t_s, 0.0);
+  EXPECT_TRUE(std::isnan(back.d_m));
+  EXPECT_TRUE(std::isnan(back.declination_deg));
+}
+
 }  // namespace
 

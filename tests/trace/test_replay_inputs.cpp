@@ -213,3 +213,49 @@ TEST(ReplayInputs, ASerialReadWithAnotherBufferOrPortIsDivergence) {
         << m;
   }
 }
+
+// A recorder that lost power leaves no footer: with salvage_truncated the
+// replay serves the whole records before the cut, then end of stream.
+TEST(ReplayInputs, SalvageReplaysUpToTheCutAndNoFurther) {
+  Seen live;
+  const auto bytes = record(live);
+  const std::vector<uint8_t> cut(bytes.begin(), bytes.end() - 30);  // inside the last records
+  {
+    ReplayBus bus;
+    TraceError err;
+    EXPECT_FALSE(bus.open_memory(cut, err));
+    EXPECT_EQ(err.kind, TraceError::Kind::kTruncated);
+  }
+  ReplayOptions o;
+  o.salvage_truncated = true;
+  ReplayBus bus(o);
+  TraceError err;
+  ASSERT_TRUE(bus.open_memory(cut, err)) << err.message;
+  EXPECT_NE(bus.salvage_warning().find("not CRC-checked"), std::string::npos) << bus.salvage_warning();
+  const uint64_t whole = bus.record_count();
+  uint64_t full_count = 0;
+  {
+    ReplayBus all;
+    ASSERT_TRUE(all.open_memory(bytes, err));
+    full_count = all.record_count();
+  }
+  EXPECT_LT(whole, full_count);
+  EXPECT_GT(whole, full_count - 4);
+  Seen rep;
+  for (int k = 0; k < 3; ++k) {
+    tick(bus.device(0), bus.serial_port(0), [&](int64_t s) {
+      bool valid = false;
+      double md = 0.0;
+      bus.depth(s, valid, md);
+    }, 5'000'000 * k, rep);
+  }
+  EXPECT_FALSE(bus.diverged());
+  EXPECT_EQ(bus.records_consumed(), whole);
+  EXPECT_EQ(rep.read_status.back(), Status::kEndOfStream);
+  // A corrupt trace is refused even so.
+  auto flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x01;
+  ReplayBus strict(o);
+  EXPECT_FALSE(strict.open_memory(flipped, err));
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadCrc) << err.message;
+}

@@ -1,8 +1,10 @@
 #pragma once
 // Running the firmware loop on the host: one function used by probe-fw,
 // probe-eval and the tests, so every path runs the same loop code.
+#include <cmath>
 #include <cstdio>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -103,9 +105,19 @@ const char* sim_probe_calibration_path();
 /// What a replay needs to know about the recorded run besides the SPI
 /// traffic, kept in the trace header's description as "key=value" words.
 struct TraceRunInfo {
-  double first_t_s = 0.0;                            ///< ticks before this were boot ticks
+  /// Ticks before this were boot ticks (-inf: a board run, every tick reported).
+  double first_t_s = 0.0;
   bool drdy_line[firmware::kUnits] = {true, true};   ///< unit had data-ready and reset lines
+  /// The board configuration's geometry and declination (probe.toml), when
+  /// the run had them: NaN leaves the loop's defaults, as run_sim runs.
+  float d_m = NAN;
+  float declination_deg = NAN;
 };
+/// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
+/// when set, " d_m=0.6 declination_deg=-4.5".
+std::string trace_description_keys(const TraceRunInfo& info);
+/// Reads the keys back (the last occurrence of each, so a description whose
+/// free part repeats a key still reads the keys the recorder appended).
 TraceRunInfo parse_trace_description(const std::string& description);
 /// The firmware's ports on a replay bus, wired as the recorded run had them
 /// (data-ready and reset lines only where it had them), and the loop
@@ -135,6 +147,41 @@ class TraceDepthInput final : public firmware::DepthInput {
   double last_md_m_ = 0.0;
   bool last_valid_ = false;
 };
+/// Records a live run into one trace (format version 2): both units' SPI
+/// devices, data-ready and reset lines, the loop's depth input and the
+/// surface link's port, each through its recording decorator. run_sim and
+/// probe-fw --hal linux --record both wire their run through this.
+class TraceRecording {
+ public:
+  explicit TraceRecording(hal::Clock& clock);
+  ~TraceRecording();
+  TraceRecording(const TraceRecording&) = delete;
+  TraceRecording& operator=(const TraceRecording&) = delete;
+  /// Creates `path`; the header's description is `description` followed by
+  /// trace_description_keys(info). False with `err` (one line) on failure.
+  bool open(const std::string& path, const std::string& description, const TraceRunInfo& info, std::string& err);
+  bool is_open() const { return recorder_.is_open(); }
+  /// Replace each port by its recording decorator (null ports stay null).
+  void wrap(firmware::ImuPorts (&ports)[firmware::kUnits]);
+  /// The depth input the loop should use: one that records every query and
+  /// answers from `inner` (null stays null: a board run gets depth from the link).
+  firmware::DepthInput* wrap_depth(firmware::DepthInput* inner);
+  /// The surface link's port, recording its reads (port 0).
+  hal::SerialPort* wrap_serial(hal::SerialPort* inner);
+  hal::trace::TraceRecorder& recorder() { return recorder_; }
+  /// Writes the footer. False with `err` when records were lost (a full disk).
+  bool close(std::string& err);
+
+ private:
+  class Depth;
+  hal::trace::TraceRecorder recorder_;
+  std::unique_ptr<hal::trace::RecordingSpiDevice> spi_[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingDataReady> drdy_[firmware::kUnits];
+  std::unique_ptr<hal::trace::RecordingOutputLine> reset_[firmware::kUnits];
+  std::unique_ptr<Depth> depth_;
+  std::unique_ptr<hal::trace::RecordingSerialPort> serial_;
+};
+
 /// `depth` is used (LoopSettings::depth) only when the trace holds depth
 /// records: a version 1 trace, or one recorded without depth queries,
 /// replays without depth, as it was recorded.

@@ -56,6 +56,11 @@ struct ReplayOptions {
   /// Report a changed data-ready timeout as divergence (a recorded timeout
   /// outcome only means something for the timeout that was asked for).
   bool match_timeouts = true;
+  /// Replay a truncated trace (a recorder that lost power) up to the last
+  /// whole record before the cut, which then reads as the end of the trace.
+  /// Those records were never checked against the CRC (the footer is
+  /// missing): salvage_warning() says so. A corrupt trace is still refused.
+  bool salvage_truncated = false;
 };
 
 class ReplayBus {
@@ -103,6 +108,9 @@ class ReplayBus {
   bool finished() const { return consumed_ == record_count_ && !diverged(); }
   bool diverged() const { return divergence_.has_value(); }
   const std::optional<Divergence>& divergence() const { return divergence_; }
+  /// Non-empty when a truncated trace was opened with salvage_truncated:
+  /// "x.trc: truncated: ... (replaying the N records before it, not CRC-checked)".
+  const std::string& salvage_warning() const { return salvage_warning_; }
   /// Set when the file became unreadable between verification and replay.
   const std::optional<TraceError>& read_error() const { return read_error_; }
 
@@ -186,6 +194,7 @@ class ReplayBus {
   std::array<Output, 256> outputs_{};
   std::array<Serial, 256> serials_{};
   uint64_t depth_records_ = 0;
+  std::string salvage_warning_;
   std::array<uint64_t, 256> serial_reads_{};
 };
 
