@@ -174,8 +174,13 @@ std::string trace_description_keys(const TraceRunInfo& info) {
   return keys;
 }
 
-TraceRunInfo parse_trace_description(const std::string& d) {
+TraceRunInfo parse_trace_description(const std::string& description) {
   TraceRunInfo info;
+  // The keys are what the recorder appended: from the last " first_t_s="
+  // on (it always writes that key first), so the free part before it (a
+  // command line, a path) cannot set one.
+  const size_t keys_at = description.rfind(" first_t_s=");
+  const std::string d = keys_at == std::string::npos ? std::string() : description.substr(keys_at);
   const auto value = [&d](const char* key, double& out) {
     const size_t f = d.rfind(key);
     if (f == std::string::npos) return false;

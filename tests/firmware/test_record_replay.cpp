@@ -321,7 +321,7 @@ TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {
   EXPECT_EQ(back.first_t_s, 12.5);
   EXPECT_TRUE(back.drdy_line[0]);
   EXPECT_FALSE(back.drdy_line[1]);
-  EXPECT_EQ(back.d_m, 3.0f);  // only the free part has d_m: it is read (documented: last occurrence)
+  EXPECT_TRUE(std::isnan(back.d_m));  // the free part's d_m is not a key
   info.d_m = 0.6f;
   info.declination_deg = 0.0f;
   keys = fw_host::trace_description_keys(info);

@@ -116,8 +116,9 @@ struct TraceRunInfo {
 /// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
 /// when set, " d_m=0.6 declination_deg=-4.5".
 std::string trace_description_keys(const TraceRunInfo& info);
-/// Reads the keys back (the last occurrence of each, so a description whose
-/// free part repeats a key still reads the keys the recorder appended).
+/// Reads the keys back, from the last " first_t_s=" on (what the recorder
+/// appended), so the description's free part cannot set one. Missing keys
+/// keep their defaults.
 TraceRunInfo parse_trace_description(const std::string& description);
 /// The firmware's ports on a replay bus, wired as the recorded run had them
 /// (data-ready and reset lines only where it had them), and the loop
