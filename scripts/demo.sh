@@ -21,15 +21,11 @@ echo "== firmware on the simulated board =="
 echo "== replaying the recorded SPI trace =="
 "$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" >"$out/case1_replay.txt"
 head -1 "$out/case1_replay.txt"
-# md_m reaches the probe from the surface, not over SPI, so a trace does not
-# hold it, nor the DAD-KF positions that use it (dadkf_*): compare every
-# other column.
-without_depth() {
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) keep[i] = ($i != "md_m" && $i !~ /^dadkf_/) }
-           { s = ""; for (i = 1; i <= NF; i++) if (keep[i]) s = s $i ","; print s }' "$1"
-}
-if cmp -s <(without_depth "$out/case1_fw.csv") <(without_depth "$out/case1_replay.csv"); then
-  echo "replay output identical to the live run (sensors and estimates, every tick; md_m and dadkf_* need the depth)"
+# The trace holds the SPI traffic and the depth readings (format version 2),
+# so the replay's --out must equal the live run's byte for byte: sensors,
+# every estimate, md_m and the DAD-KF positions.
+if cmp -s "$out/case1_fw.csv" "$out/case1_replay.csv"; then
+  echo "replay output identical to the live run (every column of every tick, DAD-KF positions included)"
 else
   echo "replay output DIFFERS from the live run" >&2
   exit 1
