@@ -113,6 +113,42 @@ TEST(ProbeTraceDump, EventsAddHashLinesInRecordOrder) {
   std::remove(path.c_str());
 }
 
+// Format version 2's records: dump shows SPI lines only (the contract);
+// --events adds depth readings and link reads that returned bytes; info
+// counts them.
+TEST(ProbeTraceDump, DepthAndLinkReadsAreEventsAndCounted) {
+  Trace t = dump_trace();
+  t.records.insert(t.records.begin() + 4, DepthRecord{3'999, true, 1234.5});
+  t.records.insert(t.records.begin() + 5, DepthRecord{4'000, false, 0.0});
+  t.records.insert(t.records.begin() + 6, SerialReadRecord{4'500, 0, Status::kOk, 64, 0, {1, 2, 3}});
+  t.records.insert(t.records.begin() + 7, SerialReadRecord{4'600, 0, Status::kTimeout, 61, 0, {}});
+  t.records.insert(t.records.begin() + 8, SerialReadRecord{4'700, 0, Status::kIoError, 64, 0, {}});
+  const std::string path = write_file("v2.trc", encode_trace(t));
+  Result r = run_tool("dump '" + path + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out,
+            "-2 0 5600 FFFF\n"
+            "-1 1 0000 4040\n"
+            "0 0 3E00,0000,0000 FFFF,0010,1234\n"
+            "1234 1 ABCD 00EF\n");
+  r = run_tool("dump --events '" + path + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("# -1 data-ready line 0 ok edge_us 3 timeout_us 10000 done_us 4\n"
+                       "# 3 depth md_m 1234.5000\n"
+                       "# 4 serial-read port 0 ok bytes 3\n"
+                       "# 4 serial-read port 0 i/o-error bytes 0\n"
+                       "0 0 3E00"),
+            std::string::npos)
+      << r.out;
+  r = run_tool("info '" + path + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("records       12 (spi 4, data-ready 2, output 1, depth 2, serial-read 3)\n"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("depth         2 queries, 1 with a reading\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("serial 0      3 reads, 3 bytes received\n"), std::string::npos) << r.out;
+  std::remove(path.c_str());
+}
+
 TEST(ProbeTraceDump, SameLinesAsTheLibraryFormatter) {
   // Guards the formatter itself against the contract, independent of the tool.
   SpiRecord s = spi(-1, 7, {0x0001, 0xFFFF}, {0xA5A5, 0x0000});
