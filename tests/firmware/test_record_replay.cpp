@@ -11,6 +11,7 @@
 #include "firmware/surface_link.hpp"
 #include "fw_host/run.hpp"
 #include "hal/trace/recorder.hpp"
+#include "test_common/link_rig.hpp"
 #include "hal/trace/replay.hpp"
 #include "test_util.hpp"
 
@@ -111,41 +112,6 @@ TEST(RecordReplay, ChangedDriverSequenceIsDetected) {
 // sample rows: neither is on the SPI bus. A trace (format version 2) holds
 // both, so the replay's link applies the same commands on the same ticks,
 // and its DAD-KF and survey stations follow the live run exactly.
-class CommandPort final : public hal::SerialPort {
- public:
-  std::deque<uint8_t> rx;
-  hal::Status write(const uint8_t*, size_t len, size_t& written) override {
-    written = len;
-    return hal::Status::kOk;
-  }
-  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
-    got = 0;
-    while (got < cap && !rx.empty()) {
-      data[got++] = rx.front();
-      rx.pop_front();
-    }
-    return hal::Status::kOk;
-  }
-  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
-};
-
-// 8 s at rest, heading 30 deg; a depth reading every 2 s.
-std::vector<probe::SampleRow> rest_rows_with_depth() {
-  std::vector<probe::SampleRow> rows(8 * 205);
-  const double hz = 161.15, vz = 537.6, az = 30.0 * 3.14159265358979 / 180.0;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    probe::UnitSample u;
-    u.accel_g = {0.0, 0.0, 1.0};
-    u.mag_mgauss = {hz * std::cos(az), -hz * std::sin(az), -vz};
-    u.temp_c = 25.0;
-    rows[i].t_s = static_cast<double>(i) / 204.8;
-    rows[i].a = u;
-    rows[i].b = u;
-    if (i % 410 == 205) rows[i].md_m = 100.0 + 0.5 * static_cast<double>(i / 410);
-  }
-  return rows;
-}
-
 struct LinkedTick {
   std::string cells;  ///< every estimate column, as probe-fw --out writes them
   bool survey_made = false;
@@ -153,11 +119,11 @@ struct LinkedTick {
 };
 
 TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
-  const auto rows = rest_rows_with_depth();
+  const auto rows = test_common::rest_rows(8.0, 30.0, 410);
   const std::string trace = ::testing::TempDir() + "rr_link.trc";
   std::vector<LinkedTick> live;
   {
-    CommandPort port;
+    test_common::QueuedSerialPort port;
     std::unique_ptr<hal::trace::RecordingSerialPort> recording;
     std::unique_ptr<firmware::SurfaceLink> link = std::make_unique<firmware::SurfaceLink>(&port);
     firmware::AppliedLinkSettings applied;
@@ -262,7 +228,7 @@ TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
 // every tick reported (first_t_s = -inf). The replay takes the geometry and
 // declination from the trace and follows the run tick for tick.
 TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
-  const auto rows = rest_rows_with_depth();
+  const auto rows = test_common::rest_rows(8.0, 30.0, 410);
   const std::string path = ::testing::TempDir() + "rr_board.trc";
   fw_host::SimBoard board(rows);
   firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};

@@ -14,4 +14,4 @@ probe_test_tmpdir(env test_probe_fw_link_cli)
 gtest_discover_tests(test_probe_fw_link_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 ENVIRONMENT "${env}")
 
 # set-d / set-reference applied to a running ProbeLoop on the simulated board.
-probe_test(test_apply_settings SOURCES test_apply_settings.cpp LIBS probe_fw_host comms_rs485)
+probe_test(test_apply_settings SOURCES test_apply_settings.cpp LIBS probe_fw_host comms_rs485 test_common)

@@ -13,52 +13,18 @@
 #include "fw_host/run.hpp"
 #include "fw_host/sim_board.hpp"
 #include "firmware/surface_link.hpp"
+#include "test_common/link_rig.hpp"
 
 namespace {
 
-class Port final : public hal::SerialPort {
- public:
-  std::deque<uint8_t> rx;
-  hal::Status write(const uint8_t*, size_t len, size_t& written) override {
-    written = len;
-    return hal::Status::kOk;
-  }
-  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
-    got = 0;
-    while (got < cap && !rx.empty()) {
-      data[got++] = rx.front();
-      rx.pop_front();
-    }
-    return hal::Status::kOk;
-  }
-  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
-};
-
-// 12 s at rest, arm horizontal, heading 30 deg (field and gravity only).
-std::vector<probe::SampleRow> rest_rows() {
-  std::vector<probe::SampleRow> rows(12 * 205);
-  const double hz = 161.15, vz = 537.6, az = 30.0 * 3.14159265358979 / 180.0;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    probe::UnitSample s;
-    s.accel_g = {0.0, 0.0, 1.0};
-    // Rig axes, arm horizontal: x_s along the arm, z_s up; field north, down.
-    s.mag_mgauss = {hz * std::cos(az), -hz * std::sin(az), -vz};
-    s.temp_c = 25.0;
-    rows[i].t_s = static_cast<double>(i) / 204.8;
-    rows[i].a = s;
-    rows[i].b = s;
-  }
-  return rows;
-}
-
 TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
-  const auto rows = rest_rows();
+  const auto rows = test_common::rest_rows(12.0, 30.0);
   fw_host::SimBoard board(rows);
   firmware::LoopSettings ls;
   ls.orientation.d_m = 0.5f;  // the probe's own configuration (probe.toml)
   ls.orientation.rho_b_m = ls.orientation.rho_a_m + 0.5f;
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), ls);
-  Port port;
+  test_common::QueuedSerialPort port;
   firmware::SurfaceLink link(&port);
   firmware::AppliedLinkSettings applied;
   comms::FrameSender surface;

@@ -15,6 +15,21 @@
 
 namespace trace_test {
 
+/// A trace sink into a vector (the recorder tests read back what was written).
+class MemorySink final : public hal::trace::ByteSink {
+ public:
+  explicit MemorySink(std::vector<uint8_t>& out) : out_(out) {}
+  bool write(const uint8_t* d, size_t n, std::string&) override {
+    out_.insert(out_.end(), d, d + n);
+    return true;
+  }
+  bool flush(std::string&) override { return true; }
+  bool close(std::string&) override { return true; }
+
+ private:
+  std::vector<uint8_t>& out_;
+};
+
 class FakeClock final : public hal::Clock {
  public:
   explicit FakeClock(int64_t start_ns = 0) : now(start_ns) {}

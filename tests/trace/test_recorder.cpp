@@ -16,20 +16,6 @@ using trace_test::FakeSpi;
 
 namespace {
 
-class MemorySinkForTest final : public ByteSink {
- public:
-  explicit MemorySinkForTest(std::vector<uint8_t>& out) : out_(out) {}
-  bool write(const uint8_t* d, size_t n, std::string&) override {
-    out_.insert(out_.end(), d, d + n);
-    return true;
-  }
-  bool flush(std::string&) override { return true; }
-  bool close(std::string&) override { return true; }
-
- private:
-  std::vector<uint8_t>& out_;
-};
-
 Trace reload(const std::vector<uint8_t>& bytes) {
   Trace t;
   TraceError err;
@@ -65,7 +51,7 @@ struct Rig {
     TraceError err;
     TraceHeader h;
     h.description = "unit test";
-    ASSERT_TRUE(rec.open(std::make_unique<MemorySinkForTest>(bytes), h, err)) << err.message;
+    ASSERT_TRUE(rec.open(std::make_unique<trace_test::MemorySink>(bytes), h, err)) << err.message;
   }
   Trace finish() {
     TraceError err;

@@ -19,20 +19,6 @@ using trace_test::FakeSpi;
 
 namespace {
 
-class VectorSink final : public ByteSink {
- public:
-  explicit VectorSink(std::vector<uint8_t>& out) : out_(out) {}
-  bool write(const uint8_t* d, size_t n, std::string&) override {
-    out_.insert(out_.end(), d, d + n);
-    return true;
-  }
-  bool flush(std::string&) override { return true; }
-  bool close(std::string&) override { return true; }
-
- private:
-  std::vector<uint8_t>& out_;
-};
-
 // A serial line with scripted arrivals: each read returns the next chunk
 // (cut to the caller's buffer, the rest kept), or nothing with kTimeout.
 class ScriptedSerial final : public hal::SerialPort {
@@ -97,7 +83,7 @@ std::vector<uint8_t> record(Seen& seen) {
   TraceRecorder rec(clock);
   TraceError err;
   std::vector<uint8_t> bytes;
-  EXPECT_TRUE(rec.open(std::make_unique<VectorSink>(bytes), {}, err)) << err.message;
+  EXPECT_TRUE(rec.open(std::make_unique<trace_test::MemorySink>(bytes), {}, err)) << err.message;
   RecordingSpiDevice r_spi(spi, rec);
   RecordingSerialPort r_port(serial, 0, rec);
   const double mds[3] = {100.25, 0.0, 101.5};
