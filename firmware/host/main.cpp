@@ -203,6 +203,12 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   }
   if (!bus.salvage_warning().empty()) std::fprintf(stderr, "probe-fw: warning: %s\n", bus.salvage_warning().c_str());
   const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+  if (!info.unrecorded_links.empty()) {
+    std::fprintf(stderr,
+                 "probe-fw: warning: the recorded run also took commands over %s, which a trace does not hold: "
+                 "the replay runs without them\n",
+                 info.unrecorded_links.c_str());
+  }
   firmware::ImuPorts ports[firmware::kUnits];
   fw_host::trace_ports(bus, info, ports);
   fw_host::TraceDepthInput trace_depth(bus);
@@ -332,6 +338,8 @@ int main(int argc, char** argv) {
   extras.recording = [&link](hal::trace::TraceRecorder& rec) {
     if (link) link->record_reads(rec);
   };
+  if (modbus_mode) extras.unrecorded_links = "modbus";
+  if (!tool_args.can.empty()) extras.unrecorded_links += extras.unrecorded_links.empty() ? "can" : "+can";
   // Modbus slave on --rs485 (it paces the loop to the wall clock) and the CAN tool bus.
   std::string tool_err;
   const auto tools = fw_host::ToolLinks::open(tool_args, modbus_mode, link_args.path, link_args.baud, tool_err);

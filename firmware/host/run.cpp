@@ -171,7 +171,9 @@ std::string trace_description_keys(const TraceRunInfo& info) {
     std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " declination_deg=%.9g",
                   static_cast<double>(info.declination_deg));
   }
-  return keys;
+  std::string out = keys;
+  if (!info.unrecorded_links.empty()) out += " unrecorded=" + info.unrecorded_links;
+  return out;
 }
 
 TraceRunInfo parse_trace_description(const std::string& description) {
@@ -199,6 +201,11 @@ TraceRunInfo parse_trace_description(const std::string& description) {
   double v = 0.0;
   if (value(" d_m=", v) && std::isfinite(v) && v > 0.0) info.d_m = static_cast<float>(v);
   if (value(" declination_deg=", v) && std::isfinite(v)) info.declination_deg = static_cast<float>(v);
+  const size_t u = d.rfind(" unrecorded=");
+  if (u != std::string::npos) {
+    const size_t from = u + 12, to = d.find(' ', from);
+    info.unrecorded_links = d.substr(from, to == std::string::npos ? std::string::npos : to - from);
+  }
   return info;
 }
 
@@ -330,6 +337,7 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   SimBoard board(rows);
   TraceRunInfo info;
   info.first_t_s = rows.front().t_s;
+  info.unrecorded_links = extras.unrecorded_links;
   firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
   for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
 

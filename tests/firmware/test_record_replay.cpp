@@ -295,6 +295,11 @@ TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {
   back = fw_host::parse_trace_description("x" + keys);
   EXPECT_EQ(back.d_m, 0.6f);
   EXPECT_EQ(back.declination_deg, 0.0f);
+  EXPECT_EQ(back.unrecorded_links, "");
+  info.unrecorded_links = "modbus+can";
+  back = fw_host::parse_trace_description("x unrecorded=nonsense" + fw_host::trace_description_keys(info));
+  EXPECT_EQ(back.unrecorded_links, "modbus+can");
+  EXPECT_EQ(back.d_m, 0.6f);
   back = fw_host::parse_trace_description("probe-fw --hal sim samples=s.csv");
   EXPECT_EQ(back.first_t_s, 0.0);
   EXPECT_TRUE(std::isnan(back.d_m));

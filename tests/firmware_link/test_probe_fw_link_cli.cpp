@@ -4,6 +4,8 @@
 // mode has its own tests.)
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -107,6 +109,26 @@ TEST(ProbeFwLinkCli, RecordedLinkInputReplaysWithOrWithoutRs485) {
   ASSERT_EQ(tel_live.size(), 50u);  // 400 ticks / 8
   EXPECT_EQ(tel_rep, tel_live);
   EXPECT_EQ(st_rep, st_live);
+}
+
+// A link a trace does not record (the CAN tool bus; Modbus) is named in the
+// trace, and its replay says the commands it carried are missing.
+TEST(ProbeFwLinkCli, ReplayWarnsOfALinkTheTraceDoesNotHold) {
+  const std::string in = samples("uc.csv", 200), trc = test_common::temp_path("uc.trc");
+  const std::string bus = "sim:239.255.67.81:" + std::to_string(30000 + getpid() % 20000);
+  ToolResult r = run("--hal sim --samples " + in + " --record " + trc + " --can " + bus);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("--hal sim --trace " + trc);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: the recorded run also took commands over can, which a trace does not hold"),
+            std::string::npos)
+      << r.err;
+  // Without such a link there is no warning.
+  const std::string plain = test_common::temp_path("uc_plain.trc");
+  ASSERT_EQ(run("--hal sim --samples " + in + " --record " + plain).code, 0);
+  r = run("--hal sim --trace " + plain);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
 }
 
 TEST(ProbeFwLinkCli, BadLinkArgumentsAreOneLine) {

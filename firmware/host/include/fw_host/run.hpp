@@ -54,6 +54,9 @@ struct SimRunExtras {
   /// the first tick: the surface link puts its port's reads into it
   /// (HostLink::record_reads).
   std::function<void(hal::trace::TraceRecorder&)> recording;
+  /// Links that took commands but are not recorded ("modbus", "can",
+  /// "modbus+can"): kept in the trace so its replay can say so.
+  std::string unrecorded_links;
 };
 
 struct UnitReport {
@@ -112,9 +115,12 @@ struct TraceRunInfo {
   /// the run had them: NaN leaves the loop's defaults, as run_sim runs.
   float d_m = NAN;
   float declination_deg = NAN;
+  /// Links the run took commands over that the trace does not hold
+  /// ("modbus", "can", "modbus+can"; empty: none): the replay warns.
+  std::string unrecorded_links;
 };
 /// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
-/// when set, " d_m=0.6 declination_deg=-4.5".
+/// when set, " d_m=0.6 declination_deg=-4.5 unrecorded=can".
 std::string trace_description_keys(const TraceRunInfo& info);
 /// Reads the keys back, from the last " first_t_s=" on (what the recorder
 /// appended), so the description's free part cannot set one. Missing keys
