@@ -306,6 +306,7 @@ Status ReplayBus::depth(int64_t sample_ns, bool& valid, double& md_m) noexcept {
 
 Status ReplayBus::serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) noexcept {
   got = 0;
+  if (cap > kMaxSerialReadBytes) cap = kMaxSerialReadBytes;  // as RecordingSerialPort cut it
   try {
     Status blocked = Status::kOk;
     const TraceRecord* rec = peek(blocked);

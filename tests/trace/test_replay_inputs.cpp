@@ -245,3 +245,29 @@ TEST(ReplayInputs, SalvageReplaysUpToTheCutAndNoFurther) {
   EXPECT_FALSE(strict.open_memory(flipped, err));
   EXPECT_EQ(err.kind, TraceError::Kind::kBadCrc) << err.message;
 }
+
+// A read asking for more than a record holds is cut to kMaxSerialReadBytes
+// by the recorder, and the replay cuts it the same way: no false divergence.
+TEST(ReplayInputs, AnOversizedReadIsCutAlikeOnBothSides) {
+  FakeClock clock(0);
+  ScriptedSerial serial;
+  serial.chunks = {"ab"};
+  TraceRecorder rec(clock);
+  TraceError err;
+  std::vector<uint8_t> bytes;
+  ASSERT_TRUE(rec.open(std::make_unique<trace_test::MemorySink>(bytes), {}, err)) << err.message;
+  RecordingSerialPort port(serial, 0, rec);
+  std::vector<uint8_t> big(kMaxSerialReadBytes + 10);
+  size_t got = 0;
+  ASSERT_EQ(port.read(big.data(), big.size(), got, 0), Status::kOk);
+  EXPECT_EQ(got, 2u);
+  ASSERT_TRUE(rec.close(err)) << err.message;
+  ReplayBus bus;
+  ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+  got = 0;
+  EXPECT_EQ(bus.serial_port(0).read(big.data(), big.size(), got, 0), Status::kOk);
+  EXPECT_EQ(got, 2u);
+  EXPECT_EQ(big[0], 'a');
+  EXPECT_FALSE(bus.diverged());
+  EXPECT_TRUE(bus.finished());
+}
