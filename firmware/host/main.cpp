@@ -56,8 +56,8 @@ void add_link_options(CLI::App& app, LinkArgs& a) {
       ->check(CLI::IsMember({"stream", "modbus"}));
 }
 
-/// Opens the link when --rs485 was given: null link and 0 without it; a
-/// non-zero exit code (the line printed) when it cannot be opened.
+/// The link's settings on every backend: this build's version, and whether
+/// the azimuth it reports is true (a declination is set) or magnetic.
 firmware::LinkSettings link_settings(bool azimuth_is_true) {
   firmware::LinkSettings ls;
   ls.build_version = PROBE_VERSION;
@@ -65,6 +65,8 @@ firmware::LinkSettings link_settings(bool azimuth_is_true) {
   return ls;
 }
 
+/// Opens the link when --rs485 was given: null link and 0 without it; a
+/// non-zero exit code (the line printed) when it cannot be opened.
 int open_link(const LinkArgs& a, std::unique_ptr<fw_host::HostLink>& link, bool azimuth_is_true) {
   if (a.path.empty()) return 0;
   fw_host::LinkOptions opt;
@@ -225,7 +227,10 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   probe::CsvError err;
   if (!out.open(out_path, err)) return fail(err.message);
   std::unique_ptr<fw_host::HostLink> link;
-  if (const int rc = open_link(link_args, link, false); rc != 0) return rc;
+  // A board trace recorded with a declination reported true azimuth, as its
+  // replay does.
+  const bool azimuth_is_true = std::isfinite(info.declination_deg) && info.declination_deg != 0.0f;
+  if (const int rc = open_link(link_args, link, azimuth_is_true); rc != 0) return rc;
   // A trace that holds the surface link's input (format version 2) answers
   // the link's reads: the replay applies the recorded commands on their
   // ticks; --rs485, if given, only receives the replayed stream.
@@ -233,7 +238,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     if (link) {
       link->read_from(bus);
     } else {
-      link = fw_host::HostLink::replay_only(bus, link_settings(false));
+      link = fw_host::HostLink::replay_only(bus, link_settings(azimuth_is_true));
     }
     std::fprintf(stderr, "probe-fw: %s\n", link->description().c_str());
   }
