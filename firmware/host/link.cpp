@@ -90,15 +90,15 @@ std::unique_ptr<HostLink> HostLink::open(const LinkOptions& opt, std::string& er
     err = "--rs485 " + opt.path + ": not a regular file, serial device or pty";
     return nullptr;
   }
-  h->settings_ = opt.link;
-  h->link_ = std::make_unique<firmware::SurfaceLink>(h->port_, opt.link);
+  h->via_.target = h->port_;
+  h->link_ = std::make_unique<firmware::SurfaceLink>(&h->via_, opt.link);
   return h;
 }
 
 std::unique_ptr<HostLink> HostLink::replay_only(hal::trace::ReplayBus& bus, const firmware::LinkSettings& settings) {
   std::unique_ptr<HostLink> h(new HostLink());
-  h->settings_ = settings;
   h->description_ = "rs485: none (the trace's link input is replayed; the stream is dropped)";
+  h->link_ = std::make_unique<firmware::SurfaceLink>(&h->via_, settings);
   h->read_from(bus);
   return h;
 }
@@ -106,13 +106,28 @@ std::unique_ptr<HostLink> HostLink::replay_only(hal::trace::ReplayBus& bus, cons
 void HostLink::record_reads(hal::trace::TraceRecorder& rec) {
   if (port_ == nullptr) return;
   recording_ = std::make_unique<hal::trace::RecordingSerialPort>(*port_, 0, rec);
-  link_ = std::make_unique<firmware::SurfaceLink>(recording_.get(), settings_);
+  via_.target = recording_.get();
 }
 
 void HostLink::read_from(hal::trace::ReplayBus& bus) {
   bus.set_serial_output(0, port_);
-  link_ = std::make_unique<firmware::SurfaceLink>(&bus.serial_port(0), settings_);
+  via_.target = &bus.serial_port(0);
   if (port_ != nullptr) description_ += " (commands from the trace)";
+}
+
+hal::Status HostLink::Via::write(const uint8_t* data, size_t len, size_t& written) {
+  if (target != nullptr) return target->write(data, len, written);
+  written = len;
+  return hal::Status::kOk;
+}
+
+hal::Status HostLink::Via::read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) {
+  got = 0;
+  return target != nullptr ? target->read(data, cap, got, timeout_us) : hal::Status::kOk;
+}
+
+hal::Status HostLink::Via::set_direction(hal::SerialDirection dir) {
+  return target != nullptr ? target->set_direction(dir) : hal::Status::kOk;
 }
 
 HostLink::~HostLink() = default;
@@ -139,6 +154,8 @@ bool HostLink::finish(uint32_t timeout_ms, std::string& err) {
   // queue's tail, polling, for at most timeout_ms.
   using clock = std::chrono::steady_clock;
   const auto deadline = clock::now() + std::chrono::milliseconds(timeout_ms);
+  via_.target = port_;
+  recording_.reset();
   link_->service(last_t_ns_);
   while (!link_->tx_queue().empty() && clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));

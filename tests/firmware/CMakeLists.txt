@@ -1,5 +1,5 @@
 probe_test(test_firmware SOURCES test_round_trip.cpp test_degrade.cpp test_record_replay.cpp
-  LIBS probe_fw_host hal_trace comms_rs485 test_common)
+  LIBS probe_fw_host probe_fw_link hal_trace comms_rs485 test_common)
 add_executable(test_probe_fw_cli test_probe_fw_cli.cpp)
 probe_target(test_probe_fw_cli)
 target_link_libraries(test_probe_fw_cli PRIVATE probe_io test_common GTest::gtest GTest::gtest_main)

@@ -9,6 +9,7 @@
 #include "comms/commands.hpp"
 #include "comms/frame.hpp"
 #include "firmware/surface_link.hpp"
+#include "fw_host/link.hpp"
 #include "fw_host/run.hpp"
 #include "hal/trace/recorder.hpp"
 #include "test_common/link_rig.hpp"
@@ -304,6 +305,37 @@ TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {
   EXPECT_EQ(back.first_t_s, 0.0);
   EXPECT_TRUE(std::isnan(back.d_m));
   EXPECT_TRUE(std::isnan(back.declination_deg));
+}
+
+// After the run the link leaves the recording: finish() services the port
+// once more, and that read must not reach a recorder that is closed (in
+// probe-fw, already destroyed with run_sim: valgrind showed the read).
+TEST(RecordReplay, TheLinkStopsRecordingWhenTheRunEnds) {
+  fw_host::LinkOptions lo;
+  lo.path = ::testing::TempDir() + "rr_link_stream.bin";
+  std::string err;
+  auto link = fw_host::HostLink::open(lo, err);
+  ASSERT_TRUE(link) << err;
+  fw_host::SimBoard board(test_common::rest_rows(0.5, 0.0));
+  hal::trace::TraceRecorder rec(board.clock());
+  hal::trace::TraceError terr;
+  ASSERT_TRUE(rec.open(::testing::TempDir() + "rr_link_end.trc", {}, terr)) << terr.message;
+  link->record_reads(rec);
+  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1));
+  fw_host::RunOptions opt;
+  opt.hooks = link->hooks();
+  opt.stop_after_t_s = 0.3;
+  fw_host::run_loop(loop, board.clock(), opt, [](const firmware::Tick&) {});
+  ASSERT_TRUE(rec.close(terr)) << terr.message;
+  hal::trace::Trace t;
+  ASSERT_EQ(hal::trace::load_trace_file(::testing::TempDir() + "rr_link_end.trc", t, terr),
+            hal::trace::LoadResult::kOk)
+      << terr.message;
+  size_t reads = 0;
+  for (const auto& r : t.records) reads += std::holds_alternative<hal::trace::SerialReadRecord>(r) ? 1 : 0;
+  EXPECT_GT(reads, 0u);  // the run's reads were recorded
+  ASSERT_TRUE(link->finish(0, err)) << err;
+  EXPECT_EQ(rec.stats().records_dropped, 0u) << "finish() read through the closed recorder";
 }
 
 }  // namespace

@@ -67,9 +67,11 @@ class HostLink {
   /// Hooks for RunOptions/run_sim: every reported tick and loop event go to
   /// the link.
   LoopHooks hooks();
-  /// After the run: give the line up to `timeout_ms` to take what is still
-  /// queued (a pty peer that reads slowly), then close. False with `err`
-  /// when the file could not be written.
+  /// After the run: the link goes back to its own port (a recording's
+  /// recorder is closed and gone, a replay's records are used up), then the
+  /// line gets up to `timeout_ms` to take what is still queued (a pty peer
+  /// that reads slowly), then it is closed. False with `err` when the file
+  /// could not be written.
   bool finish(uint32_t timeout_ms, std::string& err);
 
   /// "rs485: PATH: file (the stream is written into it)" or the serial
@@ -82,11 +84,22 @@ class HostLink {
 
  private:
   HostLink() = default;
+  /// The port the SurfaceLink is built on, forwarding to `target`: the port
+  /// itself, its recording decorator or a replay's serial port. Switching it
+  /// keeps the link's state (queue, counters, settings); a null target
+  /// reads nothing and takes every write.
+  class Via final : public hal::SerialPort {
+   public:
+    hal::Status write(const uint8_t* data, size_t len, size_t& written) override;
+    hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) override;
+    hal::Status set_direction(hal::SerialDirection dir) override;
+    hal::SerialPort* target = nullptr;
+  };
+  Via via_;
   std::unique_ptr<hal::linux_io::LinuxSerialPort> tty_;  // a tty/pty, or null
   std::unique_ptr<FileSerialPort> file_;
   hal::SerialPort* port_ = nullptr;
   std::unique_ptr<hal::trace::RecordingSerialPort> recording_;
-  firmware::LinkSettings settings_{};
   std::unique_ptr<firmware::SurfaceLink> link_;
   std::string description_;
   int64_t last_t_ns_ = 0;
