@@ -18,7 +18,9 @@ probe_path_library(fusion
   acc_correction.cpp
   acc_corr_models.cpp
   wellpath_anfis.cpp
-  shock_gate.cpp)
+  shock_gate.cpp
+  tool_attitude.cpp
+  ahrs.cpp)
 target_include_directories(fusion PUBLIC include)
 # fusion_trig: fusion/trig.hpp on its own (header-only float sin/cos/tan,
 # free of the rest of fusion) for probe-path code below fusion: hal/sim's

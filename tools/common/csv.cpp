@@ -14,6 +14,7 @@ const char* const kSampleHeader =
     "b_temp_c,md_m";
 const char* const kTruthHeader =
     "t_s,azimuth_deg,inclination_deg,a_n_m,a_e_m,a_d_m,b_n_m,b_e_m,b_d_m";
+const char* const kTruthToolHeader = "toolface_deg,valid";
 const char* const kTruthDynHeader = "a_dyn_x_g,a_dyn_y_g,a_dyn_z_g,b_dyn_x_g,b_dyn_y_g,b_dyn_z_g";
 
 namespace {
@@ -315,19 +316,19 @@ SampleCsvWriter::~SampleCsvWriter() {
   if (f_) std::fclose(f_);
 }
 
-bool TruthCsvWriter::open(const std::string& path, CsvError& err, bool with_dyn) {
+bool TruthCsvWriter::open(const std::string& path, CsvError& err, bool with_dyn, bool tool_form) {
   with_dyn_ = with_dyn;
+  tool_form_ = tool_form;
   path_ = path;
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) {
     err.message = path + ": cannot create: " + std::strerror(errno);
     return false;
   }
-  if (with_dyn_) {
-    std::fprintf(f_, "%s,%s\n", kTruthHeader, kTruthDynHeader);
-  } else {
-    std::fprintf(f_, "%s\n", kTruthHeader);
-  }
+  std::string header = kTruthHeader;
+  if (tool_form_) header += std::string(",") + kTruthToolHeader;
+  if (with_dyn_) header += std::string(",") + kTruthDynHeader;
+  std::fprintf(f_, "%s\n", header.c_str());
   return true;
 }
 
@@ -336,10 +337,22 @@ void TruthCsvWriter::write(const TruthRow& r) {
   std::string s;
   s.reserve(160);
   format_number(s, r.t_s);
-  for (double x : {r.azimuth_deg, r.inclination_deg, r.a_ned_m[0], r.a_ned_m[1], r.a_ned_m[2],
-                   r.b_ned_m[0], r.b_ned_m[1], r.b_ned_m[2]}) {
+  for (double x : {r.azimuth_deg, r.inclination_deg}) {
     s += ',';
     format_number(s, x);
+  }
+  for (size_t u = 0; u < 2; ++u) {
+    const std::array<double, 3>& p = u == 0 ? r.a_ned_m : r.b_ned_m;
+    const bool known = !tool_form_ || r.have_position[u];
+    for (double x : p) {
+      s += ',';
+      if (known) format_number(s, x);
+    }
+  }
+  if (tool_form_) {
+    s += ',';
+    format_number(s, r.toolface_deg);
+    s += r.valid ? ",1" : ",0";
   }
   // Extension columns (empty cells when unknown), only when asked for.
   if (with_dyn_) {

@@ -14,6 +14,7 @@
 #include "fusion/slf.hpp"
 #include "fusion/slkf.hpp"
 #include "fusion/survey.hpp"
+#include "fusion/tool_attitude.hpp"
 #include "hal/clock.hpp"
 #include "hal/gpio.hpp"
 #include "hal/spi.hpp"
@@ -46,6 +47,11 @@ class DepthInput {
 };
 
 struct LoopSettings {
+  /// Which constraints the fusion may use (DESIGN.md §4): kRig runs the
+  /// thesis's 2-DOF sources, SLF and SL-KF; kTool the full-attitude filters
+  /// (fusion/ahrs.hpp), whose fused angles then fill the SLF and SL-KF
+  /// outputs that telemetry, positions and surveys read.
+  fusion::Mounting mounting = fusion::Mounting::kRig;
   adis16448::Settings driver{};
   /// Data-ready watchdog: two sample periods (PX4).
   uint32_t drdy_timeout_us = 9'766;
@@ -125,6 +131,11 @@ struct Tick {
   /// SLF (fused azimuth, inclination, rates, weights) and SL-KF after this tick.
   fusion::SlfOutput slf{};
   fusion::SlkfOutput slkf{};
+  /// Full attitude of each unit and of the tool (fusion/ahrs.hpp), tool
+  /// convention (fusion/tool_attitude.hpp); filled on both mountings.
+  fusion::ToolAngles unit_attitude[kUnits]{};
+  fusion::ToolAngles tool_attitude{};
+  fusion::Mounting mounting = fusion::Mounting::kRig;
   uint8_t calibration_flags = 0;  ///< fusion::calib::CalibrationFlag bits of the calibration in use
   /// DAD-KF positions of both IMUs after this tick (thesis §5.1.2).
   fusion::DadKfOutput dadkf{};

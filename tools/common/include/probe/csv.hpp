@@ -40,6 +40,13 @@ struct TruthRow {
   bool have_dyn = false;
   std::array<double, 3> a_dyn_g{};
   std::array<double, 3> b_dyn_g{};
+  /// Tool file (DESIGN.md §5): the row carries toolface_deg and valid, and
+  /// azimuth_deg is the tool-axis azimuth (a rig file's is the rig theta_z).
+  bool tool_form = false;
+  double toolface_deg = 0.0;  ///< gravity toolface, [0, 360) (tool files)
+  bool valid = true;          ///< tool file's valid column: false = no reference, not scored
+  /// Per unit: false where the file's position cells are empty (unknown, not scored).
+  std::array<bool, 2> have_position{true, true};
 };
 
 /// The exact headers of the contract.
@@ -47,6 +54,8 @@ extern const char* const kSampleHeader;
 extern const char* const kTruthHeader;
 /// The truth CSV's extension columns (written after kTruthHeader, read when present).
 extern const char* const kTruthDynHeader;
+/// The tool file's two columns after kTruthHeader ("toolface_deg,valid").
+extern const char* const kTruthToolHeader;
 
 struct CsvError {
   std::string message;  ///< one line: "FILE:LINE: reason"
@@ -78,7 +87,10 @@ class TruthCsvWriter {
  public:
   /// with_dyn: also the extension columns kTruthDynHeader (probe-sim
   /// --truth-dyn); without, the header is exactly DESIGN.md §5's.
-  bool open(const std::string& path, CsvError& err, bool with_dyn = false);
+  /// tool_form: the tool-file columns toolface_deg,valid after the position
+  /// columns (before the extension columns), and empty position cells where a
+  /// row's have_position is false.
+  bool open(const std::string& path, CsvError& err, bool with_dyn = false, bool tool_form = false);
   void write(const TruthRow& row);
   bool close(CsvError& err);
   ~TruthCsvWriter();
@@ -87,6 +99,7 @@ class TruthCsvWriter {
   std::FILE* f_ = nullptr;
   std::string path_;
   bool with_dyn_ = false;
+  bool tool_form_ = false;
 };
 
 }  // namespace probe

@@ -1,0 +1,1 @@
+#include "fusion/tool_attitude.hpp"
