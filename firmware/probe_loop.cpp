@@ -10,9 +10,16 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       driver_a_(*a.spi, clock, a.reset, settings.driver),
       driver_b_(*b.spi, clock, b.reset, settings.driver),
       drivers_{&driver_a_, &driver_b_} {
-  core_.init(settings.orientation);
+  fusion::OrientationCore::Settings orientation = settings.orientation;
+  // A tool rolls: the rig's no-roll constraint holds only on the rig.
+  if (tool_mounting()) orientation.no_roll_constraint = false;
+  core_.init(orientation);
   fusion::ShockGate::Settings gate = settings.shock_gate;
   gate.dt_s = core_.settings().dt_s;
+  // The shock gate's hit test (| |f| - 1 g | beyond a threshold) is the rig's:
+  // on a tool a hand's or the string's acceleration trips it and it holds
+  // stale rates. The full-attitude filters take the raw rates.
+  if (tool_mounting()) gate.enabled = false;
   shock_.init(gate);
   fusion::Slf::Settings slf = settings.slf;
   slf.dt_s = core_.settings().dt_s;
@@ -25,6 +32,12 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   dad.dt_s = core_.settings().dt_s;
   dadkf_.init(dad);
   survey_.init(settings.survey);
+  fusion::Ahrs::Settings ahrs = settings.ahrs;
+  ahrs.dt_s = core_.settings().dt_s;
+  ahrs.declination_deg = core_.settings().declination_deg;
+  ahrs.latitude_deg = core_.settings().latitude_deg;
+  ahrs.earth_rate = core_.settings().earth_rate_compensation;
+  for (auto& f : ahrs_) f.init(ahrs);
 }
 
 fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
@@ -62,14 +75,32 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].temp_c = s.temp_c;
     in[u].valid = bad == 0;
   }
+  // The full attitudes take the calibrated rates before the shock gate.
+  for (int u = 0; u < kUnits; ++u) {
+    if (!in[u].valid) continue;
+    fusion::AhrsInput ai;
+    ai.gyro_dps = fusion::Vec3f{in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]};
+    ai.accel_g = fusion::Vec3f{in[u].accel_g[0], in[u].accel_g[1], in[u].accel_g[2]};
+    ai.mag_mgauss = fusion::Vec3f{in[u].mag_mgauss[0], in[u].mag_mgauss[1], in[u].mag_mgauss[2]};
+    ai.valid = true;
+    ahrs_[u].update(ai);
+  }
+  tool_ = fusion::fuse_units(in[0].valid ? &ahrs_[0].output() : nullptr, in[1].valid ? &ahrs_[1].output() : nullptr,
+                             core_.settings().declination_deg, ahrs_[0].settings().vertical_limit_deg);
   shock_.update(in[0], in[1]);
   out.shock_gate = shock_.output();
   const int64_t t1 = stamp();
   core_.update(in[0], in[1]);
   const int64_t t2 = stamp();
-  slf_.update(core_.output());
+  if (!tool_mounting()) slf_.update(core_.output());
   const int64_t t3 = stamp();
-  slkf_.update(slf_.output());
+  if (tool_mounting()) {
+    report_tool_attitude();
+  } else {
+    slkf_.update(slf_.output());
+    reported_slf_ = slf_.output();
+    reported_slkf_ = slkf_.output();
+  }
   const int64_t t4 = stamp();
   out.fused = true;
   out.costs.calibration_ns = t1 - t0;
@@ -77,6 +108,32 @@ void ProbeLoop::fuse(Tick& out) {
   out.costs.slf_ns = t3 - t2;
   out.costs.slkf_ns = t4 - t3;
   position(out, in);
+}
+
+void ProbeLoop::report_tool_attitude() {
+  // The tool's attitude where the loop reports its fused angles (telemetry,
+  // DAD-KF, surveys read the SL-KF's): the variances are the filters' own.
+  const fusion::ToolAngles& a = tool_.angles;
+  fusion::SlfOutput s{};
+  s.azimuth_deg = a.azimuth_deg;
+  s.azimuth_valid = a.azimuth_valid;
+  s.inclination_deg = a.inclination_deg;
+  s.inclination_valid = a.inclination_valid;
+  s.azimuth_modelled_error_deg = a.sigma_azimuth_deg;
+  s.inclination_modelled_error_deg = a.sigma_inclination_deg;
+  s.flags = (a.azimuth_valid ? 0u : fusion::kSlfNoAzimuthSource) | (a.inclination_valid ? 0u : fusion::kSlfNoInclinationSource) |
+            fusion::kSlfNoRate;
+  reported_slf_ = s;
+  fusion::SlkfOutput k{};
+  k.azimuth.angle_deg = a.azimuth_deg;
+  k.azimuth.valid = a.azimuth_valid;
+  k.azimuth.flags = a.azimuth_valid ? 0u : fusion::kSlkfNotStarted;
+  k.azimuth.var_angle_deg2 = a.sigma_azimuth_deg * a.sigma_azimuth_deg;
+  k.inclination.angle_deg = a.inclination_deg;
+  k.inclination.valid = a.inclination_valid;
+  k.inclination.flags = a.inclination_valid ? 0u : fusion::kSlkfNotStarted;
+  k.inclination.var_angle_deg2 = a.sigma_inclination_deg * a.sigma_inclination_deg;
+  reported_slkf_ = k;
 }
 
 void ProbeLoop::position(Tick& out, const fusion::ImuInput in[kUnits]) {
@@ -88,7 +145,7 @@ void ProbeLoop::position(Tick& out, const fusion::ImuInput in[kUnits]) {
   // IMU A's baseline KF until it has started; surface_link's
   // reported_attitude() makes the same choice), so positions and the
   // telemetry never disagree about the direction of the arm.
-  const fusion::SlkfOutput& k = slkf_.output();
+  const fusion::SlkfOutput& k = reported_slkf_;
   const fusion::KfOutput& kf = core_.output().kf_a;
   const bool slkf_ok = k.azimuth.valid && k.inclination.valid;
   const float azi = slkf_ok ? k.azimuth.angle_deg : kf.azimuth_deg;
@@ -166,6 +223,7 @@ bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
   if (!core_.set_runtime(d_m, declination_deg)) return false;
   slf_.shift_azimuth(declination_deg - before);
   slkf_.shift_azimuth(declination_deg - before);
+  for (auto& f : ahrs_) f.set_declination(declination_deg);
   return true;
 }
 
@@ -275,8 +333,11 @@ hal::Status ProbeLoop::step(Tick& out) {
   out.calibration_flags = calibration_.flags;
   if (edge_ns >= settings_.fusion_start_ns) fuse(out);
   out.orientation = core_.output();
-  out.slf = slf_.output();
-  out.slkf = slkf_.output();
+  out.slf = reported_slf_;
+  out.slkf = reported_slkf_;
+  out.mounting = settings_.mounting;
+  for (int u = 0; u < kUnits; ++u) out.unit_attitude[u] = ahrs_[u].output().angles;
+  out.tool_attitude = tool_.angles;
 
   const int64_t work = work_now() - work_start;
   if (settings_.work_clock != nullptr) {

@@ -1,1 +1,402 @@
-#include "fusion/tool_attitude.hpp"
+#include "fusion/ahrs.hpp"
+
+#include <cmath>
+
+#include "fusion/angles.hpp"
+#include "fusion/trig.hpp"
+
+namespace fusion {
+
+namespace {
+
+/// v_ned = q v q* (q: sensor -> NED).
+Vec3f rotate(const Quatf& q, const Vec3f& v) {
+  const Vec3f u{q.x, q.y, q.z};
+  const Vec3f t = 2.0f * cross(u, v);
+  return v + q.w * t + cross(u, t);
+}
+
+/// A rotation about NED Down by `angle_rad`.
+Quatf about_down(float angle_rad) {
+  float s = 0.0f, c = 1.0f;
+  sincos_rad(0.5f * angle_rad, s, c);
+  return {c, 0.0f, 0.0f, s};
+}
+
+/// The shortest rotation taking unit vector `from` onto unit vector `to`.
+Quatf rotation_between(const Vec3f& from, const Vec3f& to) {
+  const float d = dot(from, to);
+  if (d < -0.999999f) {  // opposite: any axis perpendicular to `from` (about NED north or east)
+    const Vec3f axis = std::fabs(from.x) < 0.9f ? cross(from, Vec3f{1.0f, 0.0f, 0.0f}) : cross(from, Vec3f{0.0f, 1.0f, 0.0f});
+    Vec3f a;
+    if (!unit_vector(axis, a)) return Quatf{};
+    return {0.0f, a.x, a.y, a.z};
+  }
+  const Vec3f c = cross(from, to);
+  Quatf q{1.0f + d, c.x, c.y, c.z};
+  quat_normalise(q);
+  return q;
+}
+
+float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+bool positive(float v) { return finite(v) && v > 0.0f; }
+
+constexpr Vec3f kUp{0.0f, 0.0f, -1.0f};  // NED: the specific force at rest points up
+
+}  // namespace
+
+void Ahrs::Lowpass2::init(float tau_s, float dt_s) {
+  // Butterworth at fc = sqrt(2) / (2 pi tau): a first-order filter's time
+  // constant with a second-order roll-off, so a hand's back-and-forth
+  // acceleration at 1 Hz is ~60 dB down at tau = 3 s.
+  const float fc = 1.41421356f / (kTwoPi_f * tau_s);
+  const float k = tan_rad(kPi_f * fc * dt_s);
+  const float k2 = k * k, r2 = 1.41421356f * k;
+  const float norm = 1.0f / (1.0f + r2 + k2);
+  b0 = k2 * norm;
+  b1 = 2.0f * b0;
+  b2 = b0;
+  a1 = 2.0f * (k2 - 1.0f) * norm;
+  a2 = (1.0f - r2 + k2) * norm;
+  x1 = x2 = y1 = y2 = sum = Vec3f{};
+  n = 0;
+  warm = tau_s / dt_s > 1.0f ? static_cast<uint32_t>(tau_s / dt_s) : 1u;
+}
+
+Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
+  if (n < warm) {  // the mean of the first tau_s, then the filter in its steady state there
+    sum = sum + x;
+    ++n;
+    const Vec3f mean = (1.0f / static_cast<float>(n)) * sum;
+    x1 = x2 = y1 = y2 = mean;
+    return mean;
+  }
+  const Vec3f y = b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+  x2 = x1;
+  x1 = x;
+  y2 = y1;
+  y1 = y;
+  return y;
+}
+
+Ahrs::Status Ahrs::init(const Settings& settings) {
+  Status st = Status::kOk;
+  s_ = settings;
+  const Settings d{};
+  auto fix = [&st](float& v, float def, bool ok) {
+    if (!ok) {
+      v = def;
+      st = Status::kSettingsAdjusted;
+    }
+  };
+  fix(s_.dt_s, d.dt_s, positive(s_.dt_s) && s_.dt_s <= 1.0f);
+  fix(s_.declination_deg, d.declination_deg, finite(s_.declination_deg) && std::fabs(s_.declination_deg) <= 180.0f);
+  fix(s_.latitude_deg, d.latitude_deg, finite(s_.latitude_deg) && std::fabs(s_.latitude_deg) <= 90.0f);
+  for (float Settings::*m : {&Settings::acc_tau_s, &Settings::mag_tau_s, &Settings::mag_norm_frac,
+                              &Settings::mag_dip_deg, &Settings::mag_new_s, &Settings::mag_new_min_rate_dps,
+                              &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_accel_g,
+                              &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
+                              &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
+                              &Settings::bias_sigma_motion_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
+                              &Settings::accel_range_g, &Settings::arw_deg_per_sqrt_s,
+                              &Settings::mag_heading_sigma_deg}) {
+    fix(s_.*m, d.*m, positive(s_.*m));
+  }
+  fix(s_.mag_min_ok_s, d.mag_min_ok_s, finite(s_.mag_min_ok_s) && s_.mag_min_ok_s >= 0.0f);
+  fix(s_.vertical_limit_deg, d.vertical_limit_deg,
+      finite(s_.vertical_limit_deg) && s_.vertical_limit_deg >= 0.0f && s_.vertical_limit_deg < 90.0f);
+  out_ = AhrsOutput{};
+  q_gyro_ = q_tilt_ = Quatf{};
+  heading_rad_ = 0.0f;
+  started_ = have_heading_ = false;
+  acc_lp_.init(s_.acc_tau_s, s_.dt_s);
+  bias_ = Vec3f{};
+  const float b0 = deg_to_rad(s_.bias_sigma_init_dps);
+  bias_var_ = b0 * b0;
+  var_tilt_ = var_heading_ = 0.0f;
+  tilt_corr_rad_ = Vec3f{};
+  rest_lp_started_ = false;
+  rest_ticks_ = 0;
+  have_ref_ = have_cand_ = false;
+  mag_ok_ticks_ = reject_ticks_ = 0;
+  mag_n_ = 0;
+  set_declination(s_.declination_deg);
+  return st;
+}
+
+void Ahrs::set_declination(float declination_deg) {
+  if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return;
+  s_.declination_deg = declination_deg;
+  // Earth rate in the magnetic NED frame the filter works in.
+  if (!s_.earth_rate) {
+    earth_rate_ned_dps_ = Vec3f{};
+    return;
+  }
+  const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(declination_deg);
+  const float h = kEarthRate_dps_f * cos_rad(lat);
+  earth_rate_ned_dps_ = Vec3f{h * cos_rad(dec), -h * sin_rad(dec), -kEarthRate_dps_f * sin_rad(lat)};
+}
+
+void Ahrs::update(const AhrsInput& in) {
+  out_.flags &= ~(kAhrsMagRejected | kAhrsRest | kAhrsGyroSaturated | kAhrsAccelSaturated | kAhrsBadInput |
+                  kAhrsNewField);
+  if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
+    out_.flags |= kAhrsBadInput;
+    return;
+  }
+  const bool gyro_sat = max_abs(in.gyro_dps) >= 0.98f * s_.gyro_range_dps;
+  const bool accel_sat = max_abs(in.accel_g) >= 0.98f * s_.accel_range_g;
+  if (gyro_sat) out_.flags |= kAhrsGyroSaturated;
+  if (accel_sat) out_.flags |= kAhrsAccelSaturated;
+  if (gyro_sat || accel_sat) ++out_.saturated_ticks;
+
+  detect_rest(in.gyro_dps, in.accel_g);
+  const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
+  const Vec3f w = in.gyro_dps - bias_ - quat_ned_to_sensor(q, earth_rate_ned_dps_);
+  if (started_) predict(w);
+  started_ = true;
+  out_.flags &= ~kAhrsNotStarted;
+  correct_tilt(in.accel_g);
+  if (in.mag_valid) correct_heading(in.mag_mgauss, w);
+  publish();
+}
+
+void Ahrs::predict(const Vec3f& w_dps) {
+  q_gyro_ = quat_mul(q_gyro_, quat_from_rotation_vector(deg_to_rad(s_.dt_s) * w_dps));
+  quat_normalise(q_gyro_);
+  // Attitude error growth: angle random walk, and the bias error integrated.
+  const float sb = std::sqrt(bias_var_) * s_.dt_s;
+  const float arw = deg_to_rad(s_.arw_deg_per_sqrt_s);
+  const float st = std::sqrt(var_tilt_) + sb, sh = std::sqrt(var_heading_) + sb;
+  var_tilt_ = st * st + arw * arw * s_.dt_s;
+  var_heading_ = sh * sh + arw * arw * s_.dt_s;
+  bias_var_ += deg_to_rad(s_.bias_walk_dps_per_s) * deg_to_rad(s_.bias_walk_dps_per_s) * s_.dt_s;
+}
+
+void Ahrs::correct_tilt(const Vec3f& accel_g) {
+  // The specific force in the strapdown frame, low-passed there; the tilt
+  // correction turns its direction onto Up in full (the low-pass is the
+  // smoothing), so q_tilt * q_gyro has gravity where the data says it is.
+  const Vec3f f_lp = acc_lp_.step(rotate(q_gyro_, accel_g));
+  Vec3f v;
+  tilt_corr_rad_ = Vec3f{};
+  if (!unit_vector(rotate(q_tilt_, f_lp), v)) return;
+  const Quatf c = rotation_between(v, kUp);
+  q_tilt_ = quat_mul(c, q_tilt_);
+  quat_normalise(q_tilt_);
+  tilt_corr_rad_ = 2.0f * Vec3f{c.x, c.y, c.z};
+  // The low-passed direction's own error: a fixed share of a degree (the
+  // residual of motion the low-pass lets through) that the filter keeps.
+  const float sys = deg_to_rad(0.2f);
+  const float k = s_.dt_s / s_.acc_tau_s;
+  var_tilt_ = (1.0f - k) * (1.0f - k) * var_tilt_ + (1.0f - (1.0f - k) * (1.0f - k)) * sys * sys;
+  if ((out_.flags & kAhrsRest) == 0 && acc_lp_.n >= acc_lp_.warm) {
+    // In motion the correction rate is the horizontal bias error seen
+    // through the attitude (bias b too small by e turns the estimate by e).
+    const Quatf qt = quat_mul(q_tilt_, q_gyro_);
+    const Vec3f c_body = (1.0f / deg_to_rad(s_.dt_s)) * quat_ned_to_sensor(qt, tilt_corr_rad_);
+    bias_measure(bias_ - c_body, s_.bias_sigma_motion_dps);
+  }
+}
+
+void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
+  const Quatf q6 = quat_mul(q_tilt_, q_gyro_);
+  const Vec3f m = rotate(q6, mag_mgauss);
+  const float horiz = std::sqrt(m.x * m.x + m.y * m.y);
+  const float norm = std::sqrt(horiz * horiz + m.z * m.z);
+  if (!(norm > 1.0f) || !(horiz > 0.02f * norm)) {
+    out_.flags |= kAhrsMagRejected;
+    return;
+  }
+  const float dip = rad_to_deg(fast_atan2(m.z, horiz));
+  const float psi = fast_atan2(m.y, m.x);
+  if (!have_ref_) {  // the first field: reference and heading at once
+    ref_norm_ = norm;
+    ref_dip_ = dip;
+    have_ref_ = true;
+    heading_rad_ = -psi;
+    have_heading_ = true;
+    out_.flags &= ~kAhrsNoHeading;
+    const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
+    var_heading_ = sm * sm;
+    mag_ok_ticks_ = 1;
+  }
+  // Candidate: the field as it has been lately (a steady new one, or noise around the reference).
+  const bool near_cand = have_cand_ && std::fabs(norm - cand_norm_) < s_.mag_norm_frac * cand_norm_ &&
+                         std::fabs(dip - cand_dip_) < s_.mag_dip_deg;
+  if (!near_cand) {
+    cand_norm_ = norm;
+    cand_dip_ = dip;
+    cand_s_ = 0.0f;
+    cand_turn_deg_ = 0.0f;
+    have_cand_ = true;
+  } else {
+    const float k = s_.dt_s;  // 1 s low-pass of the candidate
+    cand_norm_ += k * (norm - cand_norm_);
+    cand_dip_ += k * (dip - cand_dip_);
+    cand_s_ += s_.dt_s;
+    cand_turn_deg_ += fusion::norm(w_dps) * s_.dt_s;
+  }
+  const bool earth = std::fabs(norm - ref_norm_) < s_.mag_norm_frac * ref_norm_ &&
+                     std::fabs(dip - ref_dip_) < s_.mag_dip_deg;
+  if (!earth) {
+    ++reject_ticks_;
+    const float rejected_s = static_cast<float>(reject_ticks_) * s_.dt_s;
+    const bool steady_turning = cand_s_ >= s_.mag_new_s && cand_turn_deg_ >= s_.mag_new_min_rate_dps * cand_s_;
+    if (steady_turning || rejected_s >= s_.mag_max_reject_s) {
+      ref_norm_ = cand_norm_;
+      ref_dip_ = cand_dip_;
+      reject_ticks_ = 0;
+      out_.flags |= kAhrsNewField;
+    } else {
+      mag_ok_ticks_ = 0;
+      ++out_.mag_rejected_ticks;
+      out_.flags |= kAhrsMagRejected;
+      return;
+    }
+  } else {
+    reject_ticks_ = 0;
+  }
+  ++mag_ok_ticks_;
+  if (static_cast<float>(mag_ok_ticks_) * s_.dt_s < s_.mag_min_ok_s && mag_ok_ticks_ > 1) {
+    out_.flags |= kAhrsMagRejected;  // agreeing again, not yet for long enough
+    return;
+  }
+  // Heading pull: first order towards -psi (the offset that puts the field
+  // at magnetic north), its rate the vertical bias error.
+  // From the first field on, the running mean of the heading until it has
+  // mag_tau_s of samples (the first sample's noise and tilt error would
+  // otherwise decay only with mag_tau_s), then the first-order pull.
+  if (mag_n_ < 0xFFFFFFFFu) ++mag_n_;
+  const float k = std::fmax(s_.dt_s / s_.mag_tau_s, 1.0f / static_cast<float>(mag_n_));
+  const float err = deg_to_rad(wrap180_deg(rad_to_deg(-psi - heading_rad_)));
+  heading_rad_ = deg_to_rad(wrap180_deg(rad_to_deg(heading_rad_ + k * err)));
+  const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
+  var_heading_ = (1.0f - k) * (1.0f - k) * var_heading_ + (1.0f - (1.0f - k) * (1.0f - k)) * sm * sm;
+  if ((out_.flags & kAhrsRest) == 0) {
+    const Quatf q = quat_mul(about_down(heading_rad_), q6);
+    const Vec3f c_body = (k * err / deg_to_rad(s_.dt_s)) * quat_ned_to_sensor(q, Vec3f{0.0f, 0.0f, 1.0f});
+    bias_measure(bias_ - c_body, s_.bias_sigma_motion_dps * 2.0f);
+  }
+}
+
+void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g) {
+  if (!rest_lp_started_) {
+    rest_w_lp_ = gyro_dps;
+    rest_f_lp_ = accel_g;
+    rest_lp_started_ = true;
+  }
+  const float k = s_.dt_s / s_.rest_tau_s;
+  rest_w_lp_ = rest_w_lp_ + k * (gyro_dps - rest_w_lp_);
+  rest_f_lp_ = rest_f_lp_ + k * (accel_g - rest_f_lp_);
+  const bool quiet = norm(gyro_dps - rest_w_lp_) < s_.rest_gyro_dps &&
+                     norm(accel_g - rest_f_lp_) < s_.rest_accel_g &&
+                     norm(rest_w_lp_ - bias_) < s_.rest_gyro_dps + 3.0f * rad_to_deg(std::sqrt(bias_var_));
+  rest_ticks_ = quiet ? rest_ticks_ + 1 : 0;
+  if (static_cast<float>(rest_ticks_) * s_.dt_s >= s_.rest_min_s) {
+    out_.flags |= kAhrsRest;
+    const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
+    bias_measure(rest_w_lp_ - quat_ned_to_sensor(q, earth_rate_ned_dps_), s_.bias_sigma_rest_dps);
+  }
+}
+
+void Ahrs::bias_measure(const Vec3f& z_dps, float sigma_dps) {
+  if (!finite(z_dps)) return;
+  // One measurement of sigma_dps a second: consecutive ticks are not
+  // independent (low-passed rates, low-passed tilt), so a tick counts dt_s.
+  const float r = deg_to_rad(sigma_dps) * deg_to_rad(sigma_dps) / s_.dt_s;
+  float kg = bias_var_ / (bias_var_ + r);
+  // The motion corrections see the bias through the acc_tau_s low-pass: a
+  // gain faster than a tenth of it would ring.
+  if (sigma_dps >= s_.bias_sigma_motion_dps) kg = std::fmin(kg, s_.dt_s / (10.0f * s_.acc_tau_s));
+  bias_ = bias_ + kg * (z_dps - bias_);
+  bias_var_ *= 1.0f - kg;
+  const float lim = s_.bias_max_dps;
+  bias_ = Vec3f{clampf(bias_.x, -lim, lim), clampf(bias_.y, -lim, lim), clampf(bias_.z, -lim, lim)};
+}
+
+void Ahrs::publish() {
+  const Quatf q6 = quat_mul(q_tilt_, q_gyro_);
+  out_.q = quat_mul(about_down(heading_rad_), q6);
+  out_.angles = tool_angles(out_.q, s_.declination_deg, s_.vertical_limit_deg);
+  if (!have_heading_) out_.angles.azimuth_valid = false;
+  const float st = rad_to_deg(std::sqrt(var_tilt_)), sh = rad_to_deg(std::sqrt(var_heading_));
+  out_.angles.sigma_inclination_deg = st;
+  out_.angles.sigma_azimuth_deg = sh;
+  const float sin_inc = sin_rad(deg_to_rad(out_.angles.inclination_deg));
+  const float cos_inc = cos_rad(deg_to_rad(out_.angles.inclination_deg));
+  out_.angles.sigma_toolface_deg =
+      std::sqrt(st * st + sh * sh * cos_inc * cos_inc) / std::fmax(std::fabs(sin_inc), 0.087f);
+  out_.bias_dps = bias_;
+  out_.bias_sigma_dps = rad_to_deg(std::sqrt(bias_var_));
+  out_.field_ref_mgauss = ref_norm_;
+  out_.dip_ref_deg = ref_dip_;
+}
+
+ToolAngles tool_angles(const Quatf& q, float declination_deg, float vertical_limit_deg) {
+  ToolAngles a;
+  const Vec3f x = quat_x_ned(q);
+  const float horiz = std::sqrt(x.x * x.x + x.y * x.y);
+  a.inclination_deg = rad_to_deg(fast_atan2(horiz, -x.z));  // from Up
+  a.inclination_valid = finite(a.inclination_deg);
+  if (!a.inclination_valid) a.inclination_deg = 0.0f;
+  const bool defined = horiz > sin_rad(deg_to_rad(vertical_limit_deg));
+  a.azimuth_deg = wrap360_deg(rad_to_deg(fast_atan2(x.y, x.x)) + declination_deg);
+  a.azimuth_valid = defined && finite(a.azimuth_deg);
+  const Vec3f up_s = quat_ned_to_sensor(q, kUp);
+  a.toolface_deg = wrap360_deg(rad_to_deg(fast_atan2(up_s.y, up_s.z)));
+  a.toolface_valid = defined && finite(a.toolface_deg);
+  // Magnetic toolface near vertical: from magnetic north's cross-axial
+  // direction to z_s, the gravity toolface plus the high side's heading.
+  const Vec3f n_s = quat_ned_to_sensor(q, Vec3f{1.0f, 0.0f, 0.0f});
+  a.magnetic_toolface_deg = wrap360_deg(rad_to_deg(fast_atan2(n_s.y, n_s.z)));
+  a.magnetic_toolface_valid = std::sqrt(n_s.y * n_s.y + n_s.z * n_s.z) > 0.1f;
+  if (!a.azimuth_valid) a.azimuth_deg = 0.0f;
+  if (!a.toolface_valid) a.toolface_deg = 0.0f;
+  if (!finite(a.magnetic_toolface_deg)) {
+    a.magnetic_toolface_deg = 0.0f;
+    a.magnetic_toolface_valid = false;
+  }
+  return a;
+}
+
+ToolFusionOutput fuse_units(const AhrsOutput* a, const AhrsOutput* b, float declination_deg,
+                            float vertical_limit_deg) {
+  ToolFusionOutput r;
+  const bool ua = a != nullptr && (a->flags & (kAhrsNotStarted | kAhrsBadInput)) == 0;
+  const bool ub = b != nullptr && (b->flags & (kAhrsNotStarted | kAhrsBadInput)) == 0;
+  if (!ua && !ub) return r;
+  if (ua != ub) {
+    const AhrsOutput& o = ua ? *a : *b;
+    r.q = o.q;
+    r.angles = o.angles;
+    r.weight_a = ua ? 1.0f : 0.0f;
+    return r;
+  }
+  // Heading weights from each unit's heading variance; tilt is averaged with
+  // the same weights (the units share the body, so both see the same tilt).
+  const float va = a->angles.sigma_azimuth_deg * a->angles.sigma_azimuth_deg + 1e-6f;
+  const float vb = b->angles.sigma_azimuth_deg * b->angles.sigma_azimuth_deg + 1e-6f;
+  const float wa = (a->flags & kAhrsNoHeading) ? 0.0f : (ub && (b->flags & kAhrsNoHeading) ? 1.0f : vb / (va + vb));
+  Quatf qb = b->q;
+  if (a->q.w * qb.w + a->q.x * qb.x + a->q.y * qb.y + a->q.z * qb.z < 0.0f) qb = Quatf{-qb.w, -qb.x, -qb.y, -qb.z};
+  Quatf q{wa * a->q.w + (1.0f - wa) * qb.w, wa * a->q.x + (1.0f - wa) * qb.x, wa * a->q.y + (1.0f - wa) * qb.y,
+          wa * a->q.z + (1.0f - wa) * qb.z};
+  if (!quat_normalise(q)) q = a->q;
+  r.q = q;
+  r.weight_a = wa;
+  r.angles = tool_angles(q, declination_deg, vertical_limit_deg);
+  r.angles.azimuth_valid = r.angles.azimuth_valid && (a->angles.azimuth_valid || b->angles.azimuth_valid);
+  const float vi = 1.0f / (1.0f / (a->angles.sigma_inclination_deg * a->angles.sigma_inclination_deg + 1e-6f) +
+                           1.0f / (b->angles.sigma_inclination_deg * b->angles.sigma_inclination_deg + 1e-6f));
+  const float vh = 1.0f / (1.0f / va + 1.0f / vb);
+  const float vt = 1.0f / (1.0f / (a->angles.sigma_toolface_deg * a->angles.sigma_toolface_deg + 1e-6f) +
+                           1.0f / (b->angles.sigma_toolface_deg * b->angles.sigma_toolface_deg + 1e-6f));
+  r.angles.sigma_inclination_deg = std::sqrt(vi);
+  r.angles.sigma_azimuth_deg = std::sqrt(vh);
+  r.angles.sigma_toolface_deg = std::sqrt(vt);
+  return r;
+}
+
+}  // namespace fusion

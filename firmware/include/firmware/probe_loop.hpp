@@ -7,6 +7,7 @@
 #include <climits>
 
 #include "adis16448/adis16448.hpp"
+#include "fusion/ahrs.hpp"
 #include "fusion/calibration.hpp"
 #include "fusion/dadkf.hpp"
 #include "fusion/orientation.hpp"
@@ -69,6 +70,9 @@ struct LoopSettings {
   /// (fusion/slf.hpp, fusion/slkf.hpp; default: the compiled-in models).
   fusion::Slf::Settings slf{};
   fusion::SlKf::Settings slkf{};
+  /// Each unit's full-attitude filter (fusion/ahrs.hpp; dt, declination and
+  /// latitude are taken from `orientation`).
+  fusion::Ahrs::Settings ahrs{};
   /// Ticks before this time do not feed the fusion (default: every tick).
   /// The simulated board sets it to the first sample row: before it the
   /// simulated chips repeat that row while the probe boots, which is not
@@ -204,6 +208,14 @@ class ProbeLoop {
   fusion::OrientationCore core_{};
   fusion::Slf slf_{};
   fusion::SlKf slkf_{};
+  fusion::Ahrs ahrs_[kUnits]{};
+  fusion::ToolFusionOutput tool_{};
+  // What the loop reports as the fused attitude: the SLF and SL-KF on the
+  // rig, the units' full attitudes in their places on the tool.
+  fusion::SlfOutput reported_slf_{};
+  fusion::SlkfOutput reported_slkf_{};
+  bool tool_mounting() const { return settings_.mounting == fusion::Mounting::kTool; }
+  void report_tool_attitude();
   fusion::DadKf dadkf_{};
   fusion::SurveyTaker survey_{};
   double pending_md_m_ = 0.0;

@@ -1,0 +1,162 @@
+#pragma once
+// Ahrs: one IMU's full attitude (sensor -> NED quaternion) from its gyro,
+// accelerometer and magnetometer, at any attitude and rate; ToolFusion: the
+// tool's attitude from both units' (inverse-variance). Settings -> init ->
+// update -> output(), with flags. The attitude is the product
+//   q = Rz(heading) * q_tilt * q_gyro
+// of a strapdown integration of the bias-corrected rates (q_gyro), a tilt
+// correction that aligns the low-passed specific force, expressed in the
+// strapdown frame, with Up (q_tilt), and a heading offset about Down pulled
+// towards the magnetometer while its field is the Earth's (norm and dip).
+// Low-passing in the strapdown frame (not in sensor axes) keeps rotation,
+// centripetal terms and hand-held translation out of the tilt: they average
+// out over acc_tau_s there, gravity does not. Gyro bias: at rest from the
+// low-passed rate, in motion from the tilt and heading corrections (they
+// are the bias seen through the attitude). Derivations and choices:
+// fusion/README.md "Full attitude". Probe path: no heap, floats, every
+// output finite for every input.
+#include <array>
+#include <cstdint>
+
+#include "fusion/gyro_attitude.hpp"
+#include "fusion/tool_attitude.hpp"
+#include "fusion/vec3f.hpp"
+
+namespace fusion {
+
+// AhrsOutput::flags bits.
+inline constexpr uint32_t kAhrsNotStarted = 1u << 0;      ///< no usable sample yet (no tilt)
+inline constexpr uint32_t kAhrsNoHeading = 1u << 1;       ///< no magnetometer heading yet
+inline constexpr uint32_t kAhrsMagRejected = 1u << 2;     ///< info: field not the Earth's this tick (norm/dip)
+inline constexpr uint32_t kAhrsRest = 1u << 3;            ///< info: at rest (bias taken from the rate)
+inline constexpr uint32_t kAhrsGyroSaturated = 1u << 4;   ///< info: a gyro axis at its range this tick
+inline constexpr uint32_t kAhrsAccelSaturated = 1u << 5;  ///< info: an accelerometer axis at its range
+inline constexpr uint32_t kAhrsBadInput = 1u << 6;        ///< non-finite input: tick skipped
+inline constexpr uint32_t kAhrsNewField = 1u << 7;        ///< info: a new steady field was taken as the reference
+
+struct AhrsInput {
+  Vec3f gyro_dps;
+  Vec3f accel_g;      ///< specific force, +1 g up at rest
+  Vec3f mag_mgauss;
+  bool valid = false;
+  bool mag_valid = true;  ///< false: no magnetometer this tick (6-axis update)
+};
+
+struct AhrsOutput {
+  Quatf q;               ///< sensor -> NED (magnetic north unless declination is set)
+  ToolAngles angles;     ///< inclination, azimuth (+declination), toolface
+  Vec3f bias_dps;        ///< estimated gyro bias
+  float bias_sigma_dps = 0.0f;
+  float field_ref_mgauss = 0.0f, dip_ref_deg = 0.0f;  ///< the accepted Earth field
+  uint32_t flags = kAhrsNotStarted | kAhrsNoHeading;
+  uint32_t mag_rejected_ticks = 0;  ///< count of ticks whose field was refused
+  uint32_t saturated_ticks = 0;     ///< ticks with a saturated gyro or accelerometer axis
+};
+
+class Ahrs {
+ public:
+  struct Settings {
+    float dt_s = 1.0f / 204.8f;
+    float declination_deg = 0.0f;
+    float latitude_deg = 51.08f;      ///< Earth-rate compensation (0 with earth_rate false)
+    bool earth_rate = true;
+    float acc_tau_s = 3.0f;           ///< low-pass of the strapdown-frame specific force
+    float mag_tau_s = 9.0f;           ///< heading pull towards the magnetometer
+    // Magnetic disturbance: a field whose norm differs from the reference by
+    // more than mag_norm_frac or whose dip by more than mag_dip_deg is refused;
+    // it must agree for mag_min_ok_s before it steers the heading again.
+    float mag_norm_frac = 0.1f;
+    float mag_dip_deg = 10.0f;
+    float mag_min_ok_s = 0.5f;
+    // A refused field that stays steady in the Earth frame for mag_new_s
+    // while the tool turns (mean |rate| >= mag_new_min_rate_dps) becomes the
+    // new reference (a magnetised drill string, another site); refused for
+    // longer than mag_max_reject_s, the current field is taken regardless.
+    float mag_new_s = 20.0f;
+    float mag_new_min_rate_dps = 20.0f;
+    float mag_max_reject_s = 60.0f;
+    // Rest: rate and specific force within rest_gyro_dps / rest_accel_g of
+    // their rest_tau_s low-passes for rest_min_s.
+    float rest_gyro_dps = 2.0f;
+    float rest_accel_g = 0.05f;
+    float rest_min_s = 1.5f;
+    float rest_tau_s = 0.5f;
+    // Bias Kalman filter (per axis): initial sigma, random walk, and the
+    // measurement noise of a rest and of a correction in motion.
+    float bias_sigma_init_dps = 0.5f;
+    float bias_walk_dps_per_s = 0.001f;
+    float bias_sigma_rest_dps = 0.03f;
+    float bias_sigma_motion_dps = 0.1f;
+    float bias_max_dps = 5.0f;        ///< clip
+    // Saturation (ADIS16448: 1000 deg/s, 18 g): an axis within 2 % of its range.
+    float gyro_range_dps = 1000.0f;
+    float accel_range_g = 18.0f;
+    // Uncertainty model: gyro angle random walk and the heading noise of one
+    // magnetometer sample.
+    float arw_deg_per_sqrt_s = 0.01f;
+    float mag_heading_sigma_deg = 1.0f;
+    float vertical_limit_deg = 5.0f;  ///< azimuth and gravity toolface undefined this close to vertical
+  };
+
+  enum class Status : uint8_t { kOk, kSettingsAdjusted };
+  /// Resets everything; invalid settings are replaced by defaults (kSettingsAdjusted).
+  Status init(const Settings& s);
+  void set_declination(float declination_deg);
+  void update(const AhrsInput& in);
+  const AhrsOutput& output() const { return out_; }
+  const Settings& settings() const { return s_; }
+
+ private:
+  struct Lowpass2 {  // second-order Butterworth, per axis; starts on the mean of its first samples
+    float b0 = 0, b1 = 0, b2 = 0, a1 = 0, a2 = 0;
+    Vec3f x1, x2, y1, y2, sum;
+    uint32_t n = 0, warm = 1;
+    void init(float tau_s, float dt_s);
+    Vec3f step(const Vec3f& x);
+  };
+  void predict(const Vec3f& w_dps);
+  void correct_tilt(const Vec3f& accel_g);
+  void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
+  void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g);
+  void bias_measure(const Vec3f& z_dps, float sigma_dps);
+  void publish();
+
+  Settings s_;
+  AhrsOutput out_;
+  Quatf q_gyro_, q_tilt_;
+  float heading_rad_ = 0.0f;  // rotation about Down applied last
+  bool started_ = false, have_heading_ = false;
+  Lowpass2 acc_lp_;
+  Vec3f bias_;
+  float bias_var_ = 0.0f;
+  float var_tilt_ = 0.0f, var_heading_ = 0.0f;  // rad^2
+  Vec3f tilt_corr_rad_;       // this tick's tilt correction, NED
+  // Rest detector.
+  Vec3f rest_w_lp_, rest_f_lp_;
+  bool rest_lp_started_ = false;
+  uint32_t rest_ticks_ = 0;
+  // Magnetic reference and candidate.
+  float ref_norm_ = 0.0f, ref_dip_ = 0.0f;
+  bool have_ref_ = false;
+  uint32_t mag_ok_ticks_ = 0, reject_ticks_ = 0;
+  uint32_t mag_n_ = 0;  // heading corrections taken (the running-mean start)
+  float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;
+  bool have_cand_ = false;
+  Vec3f earth_rate_ned_dps_;
+};
+
+/// The tool's attitude from both units' (their sensor axes aligned on one
+/// body): the inverse-variance mean of the two quaternions, tilt and heading
+/// weighted apart; one unit's when the other has none.
+struct ToolFusionOutput {
+  Quatf q;
+  ToolAngles angles;
+  float weight_a = 0.0f;  ///< heading weight of unit A (B has 1 - this)
+};
+ToolFusionOutput fuse_units(const AhrsOutput* a, const AhrsOutput* b, float declination_deg,
+                            float vertical_limit_deg);
+
+/// The angles of a sensor -> NED attitude (tool convention, tool_attitude.hpp).
+ToolAngles tool_angles(const Quatf& q, float declination_deg, float vertical_limit_deg);
+
+}  // namespace fusion
