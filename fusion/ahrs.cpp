@@ -47,19 +47,19 @@ constexpr Vec3f kUp{0.0f, 0.0f, -1.0f};  // NED: the specific force at rest poin
 }  // namespace
 
 void Ahrs::Lowpass2::init(float tau_s, float dt_s) {
-  // Butterworth at fc = sqrt(2) / (2 pi tau): a first-order filter's time
-  // constant with a second-order roll-off, so a hand's back-and-forth
-  // acceleration at 1 Hz is ~60 dB down at tau = 3 s.
+  // Butterworth at fc = sqrt(2) / (2 pi tau) (a first-order filter's time
+  // constant with a second-order roll-off: a hand's 1 Hz back-and-forth
+  // acceleration is ~45 dB down at tau = 3 s), as a trapezoidal state-variable
+  // filter: at this cutoff (fc/fs ~ 4e-4) a direct-form biquad's float
+  // coefficients misplace the poles and its output walks by a tenth of a
+  // degree at rest; the state-variable form's states move by small increments.
   const float fc = 1.41421356f / (kTwoPi_f * tau_s);
-  const float k = tan_rad(kPi_f * fc * dt_s);
-  const float k2 = k * k, r2 = 1.41421356f * k;
-  const float norm = 1.0f / (1.0f + r2 + k2);
-  b0 = k2 * norm;
-  b1 = 2.0f * b0;
-  b2 = b0;
-  a1 = 2.0f * (k2 - 1.0f) * norm;
-  a2 = (1.0f - r2 + k2) * norm;
-  x1 = x2 = y1 = y2 = sum = Vec3f{};
+  const float g = tan_rad(kPi_f * fc * dt_s);
+  const float k = 1.41421356f;  // 1/Q
+  a1 = 1.0f / (1.0f + g * (g + k));
+  a2 = g * a1;
+  a3 = g * a2;
+  ic1 = ic2 = sum = Vec3f{};
   n = 0;
   warm = tau_s / dt_s > 1.0f ? static_cast<uint32_t>(tau_s / dt_s) : 1u;
 }
@@ -69,15 +69,16 @@ Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
     sum = sum + x;
     ++n;
     const Vec3f mean = (1.0f / static_cast<float>(n)) * sum;
-    x1 = x2 = y1 = y2 = mean;
+    ic1 = Vec3f{};
+    ic2 = mean;
     return mean;
   }
-  const Vec3f y = b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-  x2 = x1;
-  x1 = x;
-  y2 = y1;
-  y1 = y;
-  return y;
+  const Vec3f v3 = x - ic2;
+  const Vec3f v1 = a1 * ic1 + a2 * v3;
+  const Vec3f v2 = ic2 + a2 * ic1 + a3 * v3;
+  ic1 = 2.0f * v1 - ic1;
+  ic2 = 2.0f * v2 - ic2;
+  return v2;
 }
 
 Ahrs::Status Ahrs::init(const Settings& settings) {
@@ -95,7 +96,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   fix(s_.latitude_deg, d.latitude_deg, finite(s_.latitude_deg) && std::fabs(s_.latitude_deg) <= 90.0f);
   for (float Settings::*m : {&Settings::acc_tau_s, &Settings::mag_tau_s, &Settings::mag_norm_frac,
                               &Settings::mag_dip_deg, &Settings::mag_new_s, &Settings::mag_new_min_rate_dps,
-                              &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_accel_g,
+                              &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_rate_dps, &Settings::rest_accel_g,
                               &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
                               &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
                               &Settings::bias_sigma_motion_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
@@ -292,7 +293,7 @@ void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g) {
   rest_f_lp_ = rest_f_lp_ + k * (accel_g - rest_f_lp_);
   const bool quiet = norm(gyro_dps - rest_w_lp_) < s_.rest_gyro_dps &&
                      norm(accel_g - rest_f_lp_) < s_.rest_accel_g &&
-                     norm(rest_w_lp_ - bias_) < s_.rest_gyro_dps + 3.0f * rad_to_deg(std::sqrt(bias_var_));
+                     norm(rest_w_lp_ - bias_) < std::fmax(s_.rest_rate_dps, 3.0f * rad_to_deg(std::sqrt(bias_var_)));
   rest_ticks_ = quiet ? rest_ticks_ + 1 : 0;
   if (static_cast<float>(rest_ticks_) * s_.dt_s >= s_.rest_min_s) {
     out_.flags |= kAhrsRest;

@@ -76,8 +76,11 @@ class Ahrs {
     float mag_new_min_rate_dps = 20.0f;
     float mag_max_reject_s = 60.0f;
     // Rest: rate and specific force within rest_gyro_dps / rest_accel_g of
-    // their rest_tau_s low-passes for rest_min_s.
+    // their rest_tau_s low-passes for rest_min_s, and the low-passed rate
+    // within rest_rate_dps (or 3 sigma of the bias) of the bias: a slow
+    // smooth turn passes the first two tests near its turning points.
     float rest_gyro_dps = 2.0f;
+    float rest_rate_dps = 0.5f;
     float rest_accel_g = 0.05f;
     float rest_min_s = 1.5f;
     float rest_tau_s = 0.5f;
@@ -108,8 +111,8 @@ class Ahrs {
 
  private:
   struct Lowpass2 {  // second-order Butterworth, per axis; starts on the mean of its first samples
-    float b0 = 0, b1 = 0, b2 = 0, a1 = 0, a2 = 0;
-    Vec3f x1, x2, y1, y2, sum;
+    float a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
+    Vec3f ic1, ic2, sum;
     uint32_t n = 0, warm = 1;
     void init(float tau_s, float dt_s);
     Vec3f step(const Vec3f& x);
