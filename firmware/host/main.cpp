@@ -129,6 +129,8 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   if (!board) return fail(err);
   for (const std::string& line : board->describe()) std::fprintf(stderr, "probe-fw: %s\n", line.c_str());
   firmware::LoopSettings settings;
+  // A tool in a borehole rolls: the board runs the tool mounting.
+  settings.mounting = fusion::Mounting::kTool;
   settings.orientation.d_m = cfg->d_m;
   settings.orientation.declination_deg = cfg->geomagnetic.declination_deg;
   firmware::ImuPorts ports[firmware::kUnits];
@@ -156,6 +158,7 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
     info.d_m = settings.orientation.d_m;
     info.declination_deg = settings.orientation.declination_deg;
+    info.mounting = settings.mounting;
     if (!recording.open(record_path, "probe-fw --hal linux config=" + config_path, info, err)) return fail(err);
     recording.wrap(ports);
     serial = recording.wrap_serial(serial);
@@ -192,7 +195,7 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
 }
 
 int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib,
-           const LinkArgs& link_args, bool realtime, bool salvage) {
+           const LinkArgs& link_args, bool realtime, bool salvage, const std::string& mounting_name) {
   hal::trace::ReplayOptions ro;
   ro.salvage_truncated = salvage;
   hal::trace::ReplayBus bus(ro);
@@ -204,7 +207,13 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     return fail(terr.message);
   }
   if (!bus.salvage_warning().empty()) std::fprintf(stderr, "probe-fw: warning: %s\n", bus.salvage_warning().c_str());
-  const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+  fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+  fusion::Mounting asked = info.mounting;
+  if (!mounting_name.empty() && fusion::parse_mounting(mounting_name.c_str(), asked) && asked != info.mounting) {
+    std::fprintf(stderr, "probe-fw: warning: the trace was recorded on the %s mounting; replaying on %s\n",
+                 fusion::name(info.mounting), fusion::name(asked));
+    info.mounting = asked;
+  }
   if (!info.unrecorded_links.empty()) {
     std::fprintf(stderr,
                  "probe-fw: warning: the recorded run also took commands over %s, which a trace does not hold: "
@@ -292,6 +301,12 @@ int main(int argc, char** argv) {
                "--trace: replay a truncated trace (a recorder that lost power) up to the cut; its records "
                "were never CRC-checked")
       ->needs(trace_opt);
+  std::string mounting_name;
+  app.add_option("--mounting", mounting_name,
+                 "rig (the lab arm's no-roll 2-DOF kinematics: the thesis's sources, SLF and SL-KF) or tool "
+                 "(rolling, free motion: the full-attitude filters); default: rig for --samples, the "
+                 "recorded run's for --trace")
+      ->check(CLI::IsMember({"rig", "tool"}));
   bool realtime = false;
   app.add_flag("--realtime", realtime,
                "pace the simulated loop at 204.8 Hz of wall-clock time (HIL runs); default: as fast as possible");
@@ -320,7 +335,7 @@ int main(int argc, char** argv) {
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime, salvage);
+  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime, salvage, mounting_name);
 
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
@@ -352,9 +367,11 @@ int main(int argc, char** argv) {
   tools->describe(stderr);
   extras.hooks = tools->chain(extras.hooks);
   fw_host::RunReport report;
+  firmware::LoopSettings loop_settings;
+  if (!mounting_name.empty()) fusion::parse_mounting(mounting_name.c_str(), loop_settings.mounting);
   if (!fw_host::run_sim(rows, record_path, "probe-fw --hal sim samples=" + samples_path,
                         [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); }, report,
-                        run_err, {}, calib == "none" ? nullptr : &blob, extras)) {
+                        run_err, loop_settings, calib == "none" ? nullptr : &blob, extras)) {
     return fail(run_err);
   }
   if (!out.close(err)) return fail(err.message);

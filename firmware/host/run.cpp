@@ -173,6 +173,7 @@ std::string trace_description_keys(const TraceRunInfo& info) {
   }
   std::string out = keys;
   if (!info.unrecorded_links.empty()) out += " unrecorded=" + info.unrecorded_links;
+  if (info.mounting != fusion::Mounting::kRig) out += std::string(" mounting=") + fusion::name(info.mounting);
   return out;
 }
 
@@ -205,6 +206,12 @@ TraceRunInfo parse_trace_description(const std::string& description) {
   if (u != std::string::npos) {
     const size_t from = u + 12, to = d.find(' ', from);
     info.unrecorded_links = d.substr(from, to == std::string::npos ? std::string::npos : to - from);
+  }
+  const size_t m = d.rfind(" mounting=");
+  if (m != std::string::npos) {
+    const size_t from = m + 10, to = d.find(' ', from);
+    const std::string word = d.substr(from, to == std::string::npos ? std::string::npos : to - from);
+    fusion::parse_mounting(word.c_str(), info.mounting);
   }
   return info;
 }
@@ -245,6 +252,7 @@ firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace:
   if (bus.depth_records() != 0) settings.depth = &depth;
   if (std::isfinite(info.d_m)) settings.orientation.d_m = info.d_m;
   if (std::isfinite(info.declination_deg)) settings.orientation.declination_deg = info.declination_deg;
+  settings.mounting = info.mounting;
   return settings;
 }
 
@@ -338,6 +346,7 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   TraceRunInfo info;
   info.first_t_s = rows.front().t_s;
   info.unrecorded_links = extras.unrecorded_links;
+  info.mounting = settings_in.mounting;
   firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
   for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
 
@@ -400,6 +409,12 @@ std::string estimate_header() {
   h += ",slf_azimuth_deg,slf_inclination_deg,slkf_azimuth_deg,slkf_inclination_deg";
   // The firmware loop's DAD-KF positions (NED, m, relative to the rig centre).
   h += ",dadkf_a_north_m,dadkf_a_east_m,dadkf_a_down_m,dadkf_b_north_m,dadkf_b_east_m,dadkf_b_down_m";
+  // The full attitudes (fusion/ahrs.hpp, tool convention): the tool's with
+  // its 1-sigma, then each unit's.
+  h += ",tool_azimuth_deg,tool_inclination_deg,tool_toolface_deg,tool_magnetic_toolface_deg";
+  h += ",tool_azimuth_sigma_deg,tool_inclination_sigma_deg,tool_toolface_sigma_deg";
+  h += ",ahrs_a_azimuth_deg,ahrs_a_inclination_deg,ahrs_a_toolface_deg";
+  h += ",ahrs_b_azimuth_deg,ahrs_b_inclination_deg,ahrs_b_toolface_deg";
   return h;
 }
 
@@ -429,6 +444,19 @@ std::string estimate_cells(const firmware::Tick& tick) {
   cell(tick.slkf.inclination.valid, tick.slkf.inclination.angle_deg);
   for (float v : tick.dadkf.pos_a_ned_m) cell(tick.dadkf.valid, v);
   for (float v : tick.dadkf.pos_b_ned_m) cell(tick.dadkf.valid, v);
+  const fusion::ToolAngles& t = tick.tool_attitude;
+  cell(t.azimuth_valid, t.azimuth_deg);
+  cell(t.inclination_valid, t.inclination_deg);
+  cell(t.toolface_valid, t.toolface_deg);
+  cell(t.magnetic_toolface_valid, t.magnetic_toolface_deg);
+  cell(t.azimuth_valid, t.sigma_azimuth_deg);
+  cell(t.inclination_valid, t.sigma_inclination_deg);
+  cell(t.toolface_valid, t.sigma_toolface_deg);
+  for (const fusion::ToolAngles& u : tick.unit_attitude) {
+    cell(u.azimuth_valid, u.azimuth_deg);
+    cell(u.inclination_valid, u.inclination_deg);
+    cell(u.toolface_valid, u.toolface_deg);
+  }
   return s;
 }
 

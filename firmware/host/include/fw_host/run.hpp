@@ -118,9 +118,13 @@ struct TraceRunInfo {
   /// Links the run took commands over that the trace does not hold
   /// ("modbus", "can", "modbus+can"; empty: none): the replay warns.
   std::string unrecorded_links;
+  /// The fusion's mounting (LoopSettings::mounting); a trace without the key
+  /// replays on the rig mounting.
+  fusion::Mounting mounting = fusion::Mounting::kRig;
 };
 /// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
-/// when set, " d_m=0.6 declination_deg=-4.5 unrecorded=can".
+/// when set, " d_m=0.6 declination_deg=-4.5 unrecorded=can", and
+/// " mounting=tool" on the tool mounting.
 std::string trace_description_keys(const TraceRunInfo& info);
 /// Reads the keys back, from the last " first_t_s=" on (what the recorder
 /// appended), so the description's free part cannot set one. Missing keys
