@@ -38,6 +38,8 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   ahrs.latitude_deg = core_.settings().latitude_deg;
   ahrs.earth_rate = core_.settings().earth_rate_compensation;
   for (auto& f : ahrs_) f.init(ahrs);
+  reported_slf_ = slf_.output();
+  reported_slkf_ = slkf_.output();
 }
 
 fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {

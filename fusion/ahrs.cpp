@@ -99,7 +99,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
                               &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_rate_dps, &Settings::rest_accel_g,
                               &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
                               &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
-                              &Settings::bias_sigma_motion_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
+                              &Settings::bias_sigma_motion_dps, &Settings::bias_sigma_mag_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
                               &Settings::accel_range_g, &Settings::arw_deg_per_sqrt_s,
                               &Settings::mag_heading_sigma_deg}) {
     fix(s_.*m, d.*m, positive(s_.*m));
@@ -278,7 +278,7 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
   if ((out_.flags & kAhrsRest) == 0) {
     const Quatf q = quat_mul(about_down(heading_rad_), q6);
     const Vec3f c_body = (k * err / deg_to_rad(s_.dt_s)) * quat_ned_to_sensor(q, Vec3f{0.0f, 0.0f, 1.0f});
-    bias_measure(bias_ - c_body, s_.bias_sigma_motion_dps * 2.0f);
+    bias_measure(bias_ - c_body, s_.bias_sigma_mag_dps);
   }
 }
 

@@ -90,6 +90,7 @@ class Ahrs {
     float bias_walk_dps_per_s = 0.001f;
     float bias_sigma_rest_dps = 0.03f;
     float bias_sigma_motion_dps = 0.1f;
+    float bias_sigma_mag_dps = 0.2f;  ///< the heading correction's measurement of the vertical bias
     float bias_max_dps = 5.0f;        ///< clip
     // Saturation (ADIS16448: 1000 deg/s, 18 g): an axis within 2 % of its range.
     float gyro_range_dps = 1000.0f;
