@@ -1,4 +1,4 @@
-# bench: issue 8's host benchmarks (Google Benchmark). Built only when the
+# bench: the probe's host benchmarks (Google Benchmark). Built only when the
 # benchmark package is found; not registered with ctest (a benchmark is not a
 # test). scripts/bench.sh builds and runs it and writes build/bench/.
 find_package(benchmark QUIET)

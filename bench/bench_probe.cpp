@@ -1,5 +1,5 @@
 // bench_probe: host cost per stage of the probe's pipeline and whole-chain
-// replay throughput (issue 8). Not a test: built, not registered with ctest.
+// replay throughput. Not a test: built, not registered with ctest.
 //
 // Input: probe-sim's case1, seed 1001 (59 s, both units, a magnetic
 // disturbance and shocks), simulated once in-process and run through the

@@ -43,13 +43,12 @@ if(NOT PROBE_HOST)
     angles.cpp attitude.cpp dual_acc.cpp baseline_kf.cpp orientation.cpp
     position.cpp slf.cpp slkf.cpp slf_models.cpp acc_correction.cpp acc_corr_models.cpp
     PROPERTIES COMPILE_OPTIONS "-O2")
-  # slf_models.cpp at -O3 saved 2.6k instructions for 13 KiB of flash (the
-  # 13 model loops unrolled), left at -O2. dadkf.cpp was -O3 for its 18x18
-  # loops; in the per-axis form -O3 costs 512 B of flash for 1.2k
-  # instructions a tick (5.5k -> 6.7k at -O2), and gyro_attitude.cpp at -Os
-  # saves 640 B for 0.5k (session 7: the image was 88 B under its 128 KB;
-  # there are 30k instructions of room and ~1.2 KB of flash). shock_gate.cpp
-  # went to -Os with the bridge correction (session 8: the image would have
-  # been 568 B over).
+  # slf_models.cpp at -O3 would save 2.6k instructions for 13 KiB of flash
+  # (the 13 model loops unrolled): it stays -O2. dadkf.cpp (the per-axis
+  # form) at -O3 would cost 512 B of flash for 1.2k instructions a tick
+  # (6.7k -> 5.5k): -O2. gyro_attitude.cpp, shock_gate.cpp and
+  # calibration.cpp are not listed, so they stay -Os (gyro_attitude.cpp
+  # saves 640 B for 0.5k instructions): the image is close to its 128 KB of
+  # flash and has more room in instructions (bench/README.md).
   set_source_files_properties(dadkf.cpp PROPERTIES COMPILE_OPTIONS "-O2")
 endif()

@@ -26,7 +26,7 @@ bool unit_vector(const Vec3f& a_in, Vec3f& out, float* length) {
 namespace {
 
 // sin of a limit angle given in degrees, clamped to [0, 89]. Four of these
-// per attitude fix (the flag thresholds) were 12 % of OrientationCore's
+// per attitude fix (the flag thresholds) would be 12 % of OrientationCore's
 // instructions through sin_rad's range reduction, which a clamped angle does
 // not need: the odd Taylor series to x^11 on [0, 1.5533] rad is within 5e-8
 // (the x^13/13! term at 89 deg), well inside what a threshold needs (test

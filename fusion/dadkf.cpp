@@ -201,7 +201,7 @@ bool DadKf::update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const Meas
   //   S = P(s,s) + r_i,  k = P(:,s) / S,  x += k (z_i - x_s),  P -= k P(s,:).
   // No factorisation and no 18x9 gain: 9 x 171 multiply-adds on the lower
   // triangle, mirrored once, against ~5k for the batch form (LDLT of S, 18
-  // solves, K (H P)) - what fits the DAD-KF into the M4 budget (issue 8).
+  // solves, K (H P)) - what fits the DAD-KF into the M4 budget.
   // Each scalar update is a complete update by itself, so if a later S is
   // not positive (P not positive semi-definite) the filter stops there with
   // the measurements taken so far and returns false; a first S that fails
@@ -303,7 +303,7 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
     float c[kAxisStates];
     for (int a = 0; a < kAxisStates; ++a) c[a] = P[a][s];  // P is symmetric on entry to each step
     for (int a = 0; a < kAxisStates; ++a) x[a] += c[a] * inv_s * nu;
-    // Fixed trip counts, unrolled: as loops they were 15 % of a host
+    // Fixed trip counts, unrolled: as loops they would be 15 % of a host
     // replay's instructions. (The M4 image builds this file -O2, where the
     // unrolled form costs no flash over the loops: fusion/CMakeLists.txt.)
     #pragma GCC unroll 6
@@ -409,7 +409,7 @@ bool DadKf::axes_finite() const {
   // Branch-free over P: a float is Inf or NaN exactly when its exponent
   // field is all ones, and only then does adding one to that field carry
   // into bit 31; OR-ing the sums over all entries keeps any such carry (the
-  // branch per entry was 3 % of a host replay). Integer operations, so it
+  // branch per entry would be 3 % of a host replay). Integer operations, so it
   // holds under -ffinite-math-only too. A state beyond 1e7 m (or NaN: the
   // comparison fails) is also refused.
   uint32_t carry = 0;
@@ -613,8 +613,8 @@ void DadKf::update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb
       // 0.02-0.07 m/s^2 at the horizontal) is as large as the centripetal
       // signal itself (rho_A w^2 ~ 0.02 m/s^2 at 11 deg/s); it is common to
       // both units, pulls k = a_A/a_B towards 1 and the radius up (case1
-      // with SL-KF angles: dadkf_acc y/z 0.13 m with them, 0.043 m without;
-      // issue 7). The gate above uses the along-arm DIFFERENCE, in which
+      // with SL-KF angles: dadkf_acc y/z 0.13 m with them, 0.043 m
+      // without). The gate above uses the along-arm DIFFERENCE, in which
       // gravity cancels.
       dual_.add(kG_mps2_f * fa.y, kG_mps2_f * fb.y);
       break;
@@ -687,7 +687,7 @@ void DadKf::update(const DadKfInput& in) {
   // rho_t (u_t - u_t-1) instead integrates the estimate's history: the
   // first rotation stays at the early radius, the way back at the later
   // one, and their difference (3 mm on case1) stays in the position of
-  // both IMUs for the rest of the run (issue 7). With forgetting the radius
+  // both IMUs for the rest of the run. With forgetting the radius
   // is meant to vary along the track (a sequence of arcs, §5.1.1) and the
   // literal sum is kept. Cost: the same few flops as the sum.
   if (constant_radius_) {

@@ -189,7 +189,7 @@ uint32_t AccAzimuth::step(float perp_rate_dps, const RatioRates& ratio, float in
     // No rates this tick (a reset backward difference, a shock): the
     // direction of the rig's motion does not jump, so the last direction
     // splits W for up to direction_hold_s. Adding a zero rate while the arm
-    // moves (the old behaviour) loses that motion from the integral forever.
+    // moves would lose that motion from the integral forever.
     if (direction_age_s_ <= s_.direction_hold_s) {
       gz = last_gz_;
       gy = last_gy_;

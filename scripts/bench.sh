@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench.sh [HOST_BUILD_DIR] [M4_BUILD_DIR]: issue 8's budget numbers.
+# bench.sh [HOST_BUILD_DIR] [M4_BUILD_DIR]: the probe's budget numbers.
 # Builds bench_probe (host, default build/host) and, when arm-none-eabi-g++
 # exists, the Cortex-M4F image (default build/cortex-m4); runs the benchmark,
 # reads the image's size, its qemu stack line and its static worst stack
@@ -52,7 +52,7 @@ host_lines=$(awk '
     for (k in t) if (!(k in x)) printf "stage %s %.1f\n", k, t[k] * f[unit[k]]
     for (k in x) printf "x %s %.1f\n", k, x[k]
   }' "$out/bench_probe.json" | sort)
-# probe-eval's replay (the issue 8 figure) and probe-fw --trace's (the firmware
+# probe-eval's replay (the budgeted figure) and probe-fw --trace's (the firmware
 # alone on the recorded SPI trace).
 x_realtime=$(awk '$1 == "x" && $2 == "BM_ReplayCase1/real_time" { print $3 }' <<<"$host_lines")
 x_trace=$(awk '$1 == "x" && $2 == "BM_ReplayTraceCase1/real_time" { print $3 }' <<<"$host_lines")

@@ -1,9 +1,10 @@
 # probe-m4.elf: the Cortex-M4F image, and its qemu test (ctest --preset cortex-m4).
-# Stack: 12 KiB. Painted high-water mark on case1 5.9 KiB (scripts/bench.sh),
-# the static worst chain the same (probe-m4.stack-static below; 7.1 KiB with
-# the exception handlers nested on it, hal/cortexm/README.md "Static stack
-# analysis"). Static RAM (stack + .data + .bss) 28.8 KiB, inside issue 8's
-# 32 KiB. Re-measure when a stage joins the loop.
+# Stack: 12 KiB, checked by probe-m4.stack-static below (the static worst
+# chain, also with the exception handlers nested on it, hal/cortexm/README.md
+# "Static stack analysis"). Static RAM (stack + .data + .bss) has a 32 KiB
+# budget, flash 128 KiB; scripts/bench.sh measures them and the painted
+# high-water mark (current figures: bench/README.md). Re-measure when a stage
+# joins the loop.
 set(PROBE_M4_STACK_SIZE 0x3000)
 cortexm_add_image(probe-m4.elf
   STACK_SIZE ${PROBE_M4_STACK_SIZE}

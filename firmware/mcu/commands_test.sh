@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Commands to the Cortex-M4 image over its UART (issue 8, "command
-# handling"): qemu puts UART0 on a pty, probe-surface opens it, sends ping,
-# set-decimation 4 and read-config d_m while the mission runs case1, and must
-# get an ack for each, then decode every frame of the rest of the run with
-# the telemetry at the new rate.
+# Commands to the Cortex-M4 image over its UART (command handling): qemu
+# puts UART0 on a pty, probe-surface opens it, sends ping, set-decimation 4
+# and read-config d_m while the mission runs case1, and must get an ack for
+# each, then decode every frame of the rest of the run with the telemetry at
+# the new rate.
 #
 # usage: commands_test.sh IMAGE HOST_BIN_DIR CALIB_BLOB WORK_DIR [SEED]
 # Exit 0 pass, 1 fail, 77 skip (host tools not built).

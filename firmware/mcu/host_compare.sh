@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The Cortex-M4 image against the host build on the same input (issue 8):
+# The Cortex-M4 image against the host build on the same input:
 # probe-sim writes 60 s of case1, probe-samples packs it, qemu runs
 # probe-m4.elf on the pack with its UART0 stream in a file, probe-fw runs the
 # same samples on the host with the stream in another file, probe-surface
@@ -63,14 +63,11 @@ done
 # amplified in the SLF: its weights are w = 1/(e^2 + e0^2)^2, so a relative
 # change r of a modelled error is ~4r of weight, and the error models'
 # consequents cancel large coefficients (slf_mag has +-3000 beside 10s).
-# Measured with the session-5 tables: weights 0.0103 apart at a rest
-# (t = 29 s), the SLF azimuth 0.0136 deg, the reported azimuth 0.0024 deg.
-# Session 6's final tables: weights 0.0030, the SLF azimuth 0.0013 deg, the
-# reported azimuth 0.0040 deg. (An intermediate retrain of session 6 gave
-# the reported azimuth 0.043 deg in the last 2.5 s of the run, a rest, with
-# the SLF within 0.003 deg: the SL-KF can amplify the builds' differences
-# ~15x through its modelled Q and R. If this check fails after a retrain,
-# that is where to look, not at the tolerance.)
+# The largest differences are printed below (current figures:
+# firmware/mcu/README.md). The SL-KF can amplify the builds' differences
+# ~15x through its modelled Q and R (a retrain can move the reported azimuth
+# by hundredths of a degree while the SLF stays within 0.003 deg): if this
+# check fails after a retrain, that is where to look, not at the tolerance.
 paste -d, host_tel.csv m4_tel.csv | awk -F, '
   NR == 1 { n = NF / 2; for (i = 1; i <= n; i++) name[i] = $i; next }
   {

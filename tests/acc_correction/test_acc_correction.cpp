@@ -283,23 +283,24 @@ TEST(AccCorrection, Case1UntrainedSeedsCorrectedMuchBetterThanRaw) {
               100.0 * static_cast<double>(st.moving_trusted) / static_cast<double>(st.moving + 1));
   const char* names[3] = {"acc_tangential", "acc_ratio_a", "acc_ratio_b"};
   for (int i = 0; i < 3; ++i) {
-    std::printf("[acc-corr] %-14s new: valid %zu ticks (%zu below 140 deg/s), RMS %.2f deg | old: valid %zu, RMS %.2f deg\n",
+    std::printf("[acc-corr] %-14s corrected: valid %zu ticks (%zu below 140 deg/s), RMS %.2f deg | "
+                "raw: valid %zu, RMS %.2f deg\n",
                 names[i], st.acc_new[i].n, st.acc_valid_slow_new[i], st.acc_new[i].rms(), st.acc_valid_old[i],
                 st.acc_old[i].rms());
   }
-  std::printf("[acc-corr] mag_a RMS new %.3f old %.3f | mag_b RMS new %.3f old %.3f deg\n", st.mag_new[0].rms(),
-              st.mag_old[0].rms(), st.mag_new[1].rms(), st.mag_old[1].rms());
-  // Much smaller than raw (measured numbers in fusion/README.md): at least 10x.
+  std::printf("[acc-corr] mag_a RMS corrected %.3f raw %.3f | mag_b RMS corrected %.3f raw %.3f deg\n",
+              st.mag_new[0].rms(), st.mag_old[0].rms(), st.mag_new[1].rms(), st.mag_old[1].rms());
+  // Much smaller than raw (the test prints the numbers): at least 10x.
   EXPECT_LT(st.corr_all.rms(), 0.1 * st.raw_all.rms());
   // 3 mg on trusted ticks (2.4 measured with the tables trained through the
-  // shock-gated loop; 0.64 with the first tables, trained without the gate).
+  // shock-gated loop).
   EXPECT_LT(st.corr_trusted.rms(), 3e-3);
   // The dual-acc sources become valid below 140 deg/s (the whole case1 is below it).
-  // (Fewer since the split says where the azimuth is unobservable or the
+  // (Not all of them: the split says where the azimuth is unobservable or the
   // direction missing: ~43 000 ratio, ~50 000 tangential of 60 000.)
   for (int i = 0; i < 3; ++i) EXPECT_GT(st.acc_valid_slow_new[i], 4u * 10000u) << names[i];
   // Azimuth accuracy of the dual-acc sources: Case1DualAccAzimuthAccurateBelow140.
-  // Old behaviour kept selectable: the ratio sources are never valid there.
+  // Without the correction (raw accelerations) the ratio sources are never valid there.
   EXPECT_EQ(st.acc_valid_old[1], 0u);
   EXPECT_EQ(st.acc_valid_old[2], 0u);
   // IMU A's magnetometer (undisturbed by magnets) gets better with the corrected gravity.
@@ -311,13 +312,13 @@ TEST(AccCorrection, Case1DualAccAzimuthAccurateBelow140) {
   Case1Stats st;
   for (uint64_t seed = 9001; seed <= 9005; ++seed) run_case1(seed, st);
   for (int i = 0; i < 3; ++i) std::printf("[acc-corr case1 dual-acc] source %d RMS %.2f deg, %zu valid\n", i, st.acc_new[i].rms(), st.acc_new[i].n);
-  // Honest bounds (measured 9001-9005, issue 5 report): acc_ratio_a (IMU A's
+  // Honest bounds (measured on seeds 9001-9005): acc_ratio_a (IMU A's
   // undisturbed magnetometer) is a few degrees; acc_ratio_b takes its
   // direction from IMU B's magnetometer, which the magnet disturbs during
   // the motion, and acc_tangential loses its direction through the shock
   // window: both still open.
   EXPECT_LT(st.acc_new[1].rms(), 6.0);
-  EXPECT_LT(st.acc_new[2].rms(), 40.0);  // 32 deg since session 6's case1 magnet (mag_b off by up to 40 deg)
+  EXPECT_LT(st.acc_new[2].rms(), 40.0);  // 32 deg measured: case1's magnet turns mag_b by up to 40 deg
   EXPECT_LT(st.acc_new[0].rms(), 60.0);  // 53 deg measured: NOT fixed
 }
 
@@ -384,7 +385,7 @@ to = 300.0
                 r.err[i].max_abs, r.valid[i], r.ticks);
     // 300 deg of turning below 140 deg/s. Measured: ratio sources 0.7 deg
     // max; the tangential source carries a ~4.5 deg offset from the
-    // inclination phase (open, see the issue 5 report).
+    // inclination phase (open).
     EXPECT_LT(r.err[i].max_abs, i == 0 ? 6.0 : 1.5) << i;
     EXPECT_GT(r.valid[i], r.ticks * 9 / 10) << i;
   }

@@ -143,10 +143,6 @@ void print_mean(const char* what, const Axes& m, const Axes& thesis) {
 // the SL-KF's 1 deg during rotation 1 (hits, magnet) and its inclination's
 // +0.16..0.33 deg at the vertical rests (a magnitude from noisy f_y, f_z is
 // biased up; it shows as north at the vertical) are what is left.
-// Before issue 7 (kf_a, the polar sum integrating the radius history, eq
-// 5.1.9 with the along-arm components): case1 md A 7.9/4.1/2.5 mm, B
-// 16.8/7.3/2.5 mm, acc A 8.9/69/61 mm, B 12.5/70/61 mm; case2 md A
-// 18/14/11 mm, B 42/24/11 mm.
 // AccurateAnglesMeetTable511 shows the filter meets the table with accurate
 // angles, the condition the thesis states for it.
 
@@ -162,18 +158,15 @@ TEST(PositionScenario, Case1AgainstTable511) {
   print_mean("DAD-KF acc, IMU B", acc_b, {0.017, 0.086, 0.057});
   print_mean("double integration, A", di_a, {1.607, 1.953, 2.779});
   print_mean("double integration, B", di_b, {15.08, 18.113, 25.668});
-  // With md: Table 5.1.1 itself on every axis. Measured (session 9): A
-  // 1.4/1.0/1.0 mm, B 3.3/1.3/1.4 mm. In session 6 A's x was 3.3-3.5 mm per
-  // seed; it came down with sessions 7-8's orientation work (the in-run
-  // gyro bias at rests, the shock gate's bridge correction), not measured
-  // change by change.
+  // With md: Table 5.1.1 itself on every axis (measured A 1.4/1.0/1.0 mm,
+  // B 3.3/1.3/1.4 mm).
   EXPECT_LT(md_a[0], 0.003);   // Table 5.1.1: 3 mm
   EXPECT_LT(md_a[1], 0.0016);  // 1.6 mm
   EXPECT_LT(md_a[2], 0.0024);  // 2.4 mm
   EXPECT_LT(md_b[0], 0.008);   // 8 mm
   EXPECT_LT(md_b[1], 0.004);   // 4 mm
   EXPECT_LT(md_b[2], 0.007);   // 7 mm
-  // Without md (measured A 10/43/41 mm, B 11/44/42 mm; per seed y 28-61 mm):
+  // Without md (measured A 10/43/41 mm, B 11/43/40 mm; per seed y 28-61 mm):
   // within the table on every axis (A 19/86/55, B 17/86/57 mm).
   EXPECT_LT(acc_a[0], 0.019);
   EXPECT_LT(acc_b[0], 0.017);
@@ -208,11 +201,10 @@ TEST(PositionScenario, Case2AgainstTable512) {
   std::printf("  double integration, A    n %.2f e %.2f d %.2f m\n", di_a[0], di_a[1], di_a[2]);
   std::printf("  double integration, B    n %.2f e %.2f d %.2f m\n", di_b[0], di_b[1], di_b[2]);
   // Table 5.1.2's second row is A 7/6.5/2.4 mm, B 17.3/16.3/7 mm.
-  // Measured (session 9) A 1.4/0.8/0.8 mm, B 3.2/1.2/1.2 mm; earlier A
-  // 3.3/1.3/1.5 mm, B 7.9/1.9/2.5 mm. Case2's magnet sits 0.32 m from IMU A;
-  // kf_a's 7 deg azimuth error gave 18/14/11 mm before issue 7. The bounds
-  // are tighter than the table (it is met by 2-5x) so that a regression to
-  // the earlier figures shows.
+  // Measured A 1.4/0.8/0.8 mm, B 3.2/1.2/1.2 mm. Case2's magnet sits 0.32 m
+  // from IMU A, so an attitude source that follows it (kf_a: 5.4 deg RMS
+  // of azimuth error) moves the positions by centimetres. The bounds are
+  // tighter than the table (it is met by 2-5x) so that a regression shows.
   EXPECT_LT(md_a[0], 0.004);
   EXPECT_LT(md_a[1], 0.003);
   EXPECT_LT(md_a[2], 0.0024);  // Table 5.1.2: 2.4 mm
@@ -220,9 +212,8 @@ TEST(PositionScenario, Case2AgainstTable512) {
   EXPECT_LT(md_b[1], 0.004);
   EXPECT_LT(md_b[2], 0.004);
   // The thesis's case 2 is worse than case 1 because its angles were; with
-  // the SL-KF it no longer is on every axis (A x 3.3 vs 3.4 mm), so that
-  // comparison is not asserted any more (issue 7).
-  // Without md (measured A 9/34/32 mm, B 11/36/33 mm).
+  // the SL-KF it is not on every axis, so that comparison is not asserted.
+  // Without md (measured A 9/34/32 mm, B 10/34/31 mm).
   for (size_t j = 0; j < 3; ++j) {
     EXPECT_LT(acc_a[j], 0.05) << j;
     EXPECT_LT(acc_b[j], 0.05) << j;
@@ -302,7 +293,7 @@ TEST(PositionScenario, AccurateAnglesMeetTable511) {
     EXPECT_LT(b[j], tb[j]) << j;
   }
   // Without md (measured 11/43/41 mm for both IMUs: the radius from the
-  // gravity-free y_s components of eq 5.1.9; 11/63/57 mm before issue 7).
+  // gravity-free y_s components of eq 5.1.9).
   EXPECT_LT(xa[1], 0.055);
   EXPECT_LT(xb[1], 0.055);
 }

@@ -1,4 +1,4 @@
 # SLF / SL-KF (fusion/slf.hpp, fusion/slkf.hpp): behaviour on constructed
-# inputs, and issue 5's accuracy claims through the whole chain.
+# inputs, and their accuracy claims through the whole chain.
 probe_test(test_slf SOURCES test_slf.cpp test_slkf.cpp LIBS fusion)
 probe_test(test_slf_scenarios SOURCES test_slf_scenarios.cpp LIBS probe_eval_core probe_sim_core)

@@ -1,4 +1,4 @@
-// Issue 5's accuracy claims through the whole chain (simulated chips →
+// The SLF's and SL-KF's accuracy claims through the whole chain (simulated chips →
 // driver → firmware loop with the committed calibration → sources → SLF →
 // SL-KF), as probe-eval scores them, averaged over seeds 9001-9005: seeds the
 // models were not trained on (scripts/train-models.sh trains on 101-103 and
@@ -87,9 +87,8 @@ TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
   EXPECT_LT(m.slkf_rms, m.kf_b);
   EXPECT_LT(m.slkf_max, 0.5 * m.kf_b * 4.0);
   // The thesis's 0.26 deg RMS for both and 0.98 deg max for the SLF (§4.1.3;
-  // measured SLF 0.114 / max 0.83, SL-KF 0.114 since the shock gate's
-  // bridge correction and the retrain on it, session 8; the largest left is
-  // the first tick of seeds 9002 and 9005, one magnetometer reading each),
+  // measured SLF 0.114 / max 0.83, SL-KF 0.114; the largest errors are the
+  // first tick of seeds 9002 and 9005, one magnetometer reading each),
   // and the SLF beats kf_a (0.167).
   EXPECT_LE(m.slkf_rms, 0.26);
   EXPECT_LE(m.slf_rms, 0.26);
@@ -101,11 +100,10 @@ TEST(SlfScenarios, Case1OneMagnetometerDisturbedAndShocks) {
 
 TEST(SlfScenarios, Case2AllSensorsDisturbed) {
   const Mean m = run("case2");
-  // §4.2.2 has the SL-KF 56 % below the SLF. Met until session 6 (SLF 0.94,
-  // SL-KF 0.23 deg); since the in-run gyro bias at rests the SLF itself is
-  // 0.22 and the SL-KF 0.23 deg, and since the shock gate's bridge
-  // correction (session 8) 0.112 and 0.115: the ratio is gone while both
-  // are half the SL-KF's old value (fusion/README.md). Regression bounds:
+  // §4.2.2 has the SL-KF 56 % below the SLF. Not met: the SLF itself is as
+  // low as the SL-KF (measured 0.112 and 0.115 deg), and what is left of its
+  // error is low-frequency, which no filter on the SLF's own rate and angle
+  // removes (fusion/README.md). Regression bounds:
   EXPECT_LT(m.slf_rms, 0.2);
   EXPECT_LT(m.slkf_rms, 0.2);
   EXPECT_LT(m.slf_rms, m.kf_b);
@@ -120,11 +118,10 @@ TEST(SlfScenarios, Verify1Untrained) {
 TEST(SlfScenarios, Verify2Untrained) {
   const Mean m = run("verify2");
   EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
-  // §4.2.3 claims SL-KF 45 % below SLF here. Not met since session 6: the
-  // SLF came down 0.99 -> 0.78 -> 0.49 deg (carried field, squashed error
-  // models, peer bound; session 7 the in-run gyro bias) and the SL-KF
-  // follows it (0.51), trusting IMU A's magnetometer, which the magnet 0.9 m
-  // away turns by 1-2 deg with no field anomaly to show it (fusion/README.md).
+  // §4.2.3 claims SL-KF 45 % below SLF here. Not met: the SLF is at 0.52 deg
+  // (measured) and the SL-KF follows it (0.52), trusting IMU A's
+  // magnetometer, which the magnet 0.9 m away turns by 1-2 deg with no field
+  // anomaly to show it (fusion/README.md).
   // Regression bounds until that is solved:
   EXPECT_LE(m.slkf_rms, 1.15 * m.slf_rms);
   EXPECT_LT(m.slkf_rms, 0.7);
@@ -132,8 +129,8 @@ TEST(SlfScenarios, Verify2Untrained) {
 
 // The SL-KF must not amplify rounding: R's model reads the filter's own
 // innovation, and without the hold on R (SlKf::Settings::r_release_s) 2e-5
-// deg of noise on the SLF azimuth moved the SL-KF azimuth by 0.19 deg on
-// case1 (and the M4 build parted from the host's by 0.4 deg). Seed 9006 is
+// deg of noise on the SLF azimuth moves the SL-KF azimuth by 0.19 deg on
+// case1 (and the M4 build parts from the host's by 0.4 deg). Seed 9006 is
 // not trained on.
 TEST(SlfScenarios, SlkfDoesNotAmplifyRoundingOfItsInputs) {
   std::vector<uint8_t> blob;

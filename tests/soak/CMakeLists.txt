@@ -1,4 +1,4 @@
-# Issue 8, "Soak": the whole firmware on the simulated board (chips -> drivers
+# Soak: the whole firmware on the simulated board (chips -> drivers
 # -> ProbeLoop -> SurfaceLink into a counting port) on a looped case1 pass:
 # no NaN/Inf, covariances SPD, counters consistent, memory flat.
 add_library(soak_harness STATIC soak.cpp looping_source.cpp)

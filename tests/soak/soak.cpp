@@ -9,10 +9,10 @@
 //    eigenvalue and LDLT pivot > -18 FLT_EPSILON times the largest
 //    eigenvalue. P is float: its entries carry rounding of FLT_EPSILON
 //    times their size, so an eigenvalue 1e11 below the largest is zero to
-//    it. (Seen in the 24-hour run since session 8: during case1's hits the
-//    velocity-difference variance spikes to ~550 (m/s)^2 for a few ticks,
-//    while the best-known direction stays at 3e-9, and rounding took that
-//    one to -2.6e-9; a real loss of definiteness is far below the bound.)
+//    it. (In the 24-hour run, during case1's hits the velocity-difference
+//    variance spikes to ~550 (m/s)^2 for a few ticks while the best-known
+//    direction stays at 3e-9, and rounding can take that one to -2.6e-9; a
+//    real loss of definiteness is far below the bound.)
 //  - every frame the link sends decodes, parses, carries finite values, is
 //    in sequence (no gap, no step back); telemetry every 8 ticks with the
 //    valid bits and none of single-IMU / non-finite-guarded / overrun / CRC;

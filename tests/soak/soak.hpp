@@ -1,5 +1,5 @@
 #pragma once
-// The soak harness (issue 8): the whole firmware on the host for a given
+// The soak harness: the whole firmware on the host for a given
 // simulated time - simulated chips fed from a looped probe-sim case1 pass
 // (seed 9011, not trained on) -> drivers -> ProbeLoop (calibration, sources,
 // SLF, SL-KF, DAD-KF, survey) -> SurfaceLink into a counting serial port that

@@ -1,4 +1,4 @@
-// Issue 8, "Soak", reduced for CI: 30 minutes of simulated time through the
+// Soak, reduced for CI: 30 minutes of simulated time through the
 // whole firmware (soak.hpp), ~7 s on one core. The 24-hour run is
 // test_soak_long.cpp (label "long").
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Issue 8, "Soak": 24 hours of simulated time (17,694,720 ticks) through the
+// Soak: 24 hours of simulated time (17,694,720 ticks) through the
 // whole firmware (soak.hpp), ~6 minutes on one core.
 //
 // ctest label "long"; it runs only with PROBE_LONG_TESTS=1 (otherwise it is

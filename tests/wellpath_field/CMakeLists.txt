@@ -1,4 +1,4 @@
-# Issue 7, the field65 well path: the two-level ANFIS filter
+# The field65 well path: the two-level ANFIS filter
 # (fusion/wellpath_anfis*, thesis §5.2.1-5.2.3) and probe-eval's "wellpath"
 # scores on field65 seeds 9001-9005 (never trained on).
 probe_test(test_wellpath_anfis

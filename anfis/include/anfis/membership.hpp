@@ -95,8 +95,7 @@ inline float exp2_inline(float y) {
 /// Cost: 2 div, 13 mul, 14 add/sub, 2 int<->float conversions, 4 compares;
 /// on the Cortex-M4F image 76 instructions as an out-of-line call (94 with
 /// the degree 9/7 polynomials and log2/exp2 called), less inlined into a
-/// model's loop: the SLF stage went from 40.0k to 33.6k instructions per
-/// tick and the SL-KF's from 8.6k to 7.0k (bench/README.md).
+/// model's loop (the SLF and SL-KF stage counts: bench/README.md).
 inline float bell_of_square(float v, float b) {
   constexpr float kTiny = 8.6736174e-19f;  // 2^-60
   constexpr float kHuge = 3.40282347e38f;  // FLT_MAX

@@ -1,73 +1,21 @@
 #pragma once
 // Dynamic-acceleration correction for slow rotation (thesis §3.3.2
-// "Accelerometer Correction Procedures", eq 3.3.19-3.3.32, Fig 3.3.5-3.3.8;
-// issue 5). Probe path: float, no heap, no exceptions, every output finite
-// for every input (DESIGN.md §3). Shape: Settings -> init -> update ->
-// output(), with flags saying why the correction is or is not trusted.
+// "Accelerometer Correction Procedures", eq 3.3.19-3.3.32, Fig 3.3.5-3.3.8).
+// Probe path: float, no heap, no exceptions, every output finite for every
+// input (DESIGN.md §3). Shape: Settings -> init -> update -> output(), with
+// flags saying why the correction is or is not trusted.
 //
-// Physics (general form, DESIGN.md §10). Both IMUs sit on the arm x_s at
-// rho_A and rho_B = rho_A + D from a centre of rotation that does not
-// accelerate. With body rate w and angular acceleration alpha, in sensor
-// axes, the dynamic (gravity-free) acceleration of unit i is a_i = rho_i k,
-//   k = ( -(w_y^2 + w_z^2),  alpha_z + w_x w_y,  -alpha_y + w_x w_z )  [rad/s^2]
-// (eq 3.3.19 for x, eq 3.3.25/3.3.26 for y/z; the thesis's forms are the
-// horizontal-arm case without the w_x cross terms). Both units have the same
-// orientation, so f_B - f_A = a_B - a_A = D k: gravity cancels.
-//
-// Per tick this computes
-//   k_gyro   the kinematic prediction of k from the gyros (mean of the two
-//            units' bias-corrected rates; alpha a smoothed derivative, below);
-//   Err1_j   (f_B - f_A)_j - D k_gyro_j / g               eq 3.3.20, 3.3.27, 3.3.28
-//   Err2_j   (a_SA + a_SB)_j - (2 rho_A + D) k_gyro_j / g  eq 3.3.22, 3.3.29, 3.3.30
-//   Err3_j   (a_SA + a_SB)_j - (2 rho_B - D) k_gyro_j / g  eq 3.3.23, 3.3.31, 3.3.32
-// where a_Si = f_i - up_i is unit i's accelerometer with gravity removed by
-// the caller's gravity estimate (the OrientationCore's carried gravity of the
-// previous tick), all in g. Then one ANFIS model per axis j (3 calls a tick,
-// Fig 3.3.6) maps (Err1_j, Err2_j, W_gyro) to the residual
-//   r_j = (a_B - a_A)_j - D k_gyro_j / g    [g]
-// and the corrected accelerations are a_i = rho_i (k_gyro + g r / D), with
-// the rotation radii of eq 3.3.24 recomputed from them (Fig 3.3.8).
-//
-// Choices where the thesis is ambiguous or silent:
-// * Signed errors, not |.|: eq 3.3.20-3.3.32 print absolute values, which
-//   lose the sign of the tangential terms (eq 3.3.25/3.3.26 are signed) and
-//   fold the noise of a near-zero centripetal difference onto one side.
-// * Err3 equals Err2 when the radii are the configured geometry
-//   (2 rho_B - D = 2 rho_A + D); the thesis differs only because it takes the
-//   radii from eq 3.3.24 of the raw accelerations, which at slow rotation is
-//   0/0. Err3 is computed and reported, but is not a model input (it would
-//   be a duplicate column); the third input is the gyro's perpendicular rate
-//   W_gyro (dps), the regime the thesis's 140 deg/s threshold is about.
-// * What the model outputs: the residual of the kinematic prediction, not the
-//   acceleration itself. A first-order Sugeno model is a blend of linear
-//   functions of its inputs; the inputs are errors, so it cannot rebuild the
-//   signal, only correct it. Teaching signal: the simulator's true a_B - a_A
-//   (tools/probe-sim, truth columns *_dyn_*_g), minus D k_gyro / g.
-// * The radii: eq 3.3.24 on the corrected x accelerations, R_i = -a_ix g/W^2,
-//   only where W >= radius_min_rate_dps (0/0 below). With the corrected
-//   accelerations built as rho_i k they reproduce the configured geometry;
-//   they are reported as the thesis's Fig 3.3.8 check of consistency.
-// * alpha: difference of the means of the newest and the oldest half of a
-//   window of alpha_window ticks of the mean gyro rate (default 32 ticks,
-//   0.156 s, lag 76 ms): a one-tick derivative of 0.27 deg/s gyro noise is
-//   55 deg/s^2 of noise, i.e. 0.1 g at rho_B = 1 m, ten times the rig's
-//   dynamic acceleration. The lag is noted as a limit for fast profiles.
-// * Model inputs are low-passed (feature_tc_s, 0.05 s: the accelerometer's
-//   5 mg white noise per tick would otherwise dominate) and clipped to
-//   +-kFeatureClip_g; the residual to +-kResidualClip_g.
-// * Trust (Output::trusted): both units present with finite, unsaturated
-//   samples (|f| < saturation_g on every axis: the ADIS16448's 18 g range),
-//   the alpha window full, |low-passed Err1| (vector, innovation_tc_s) below
-//   innovation_max_g (shock ringing: the two units see different
-//   vibration), the two gyros agreeing within gyro_disagree_max_dps (the
-//   rectified shock pulse differs between the units), and all of that for
-//   settle_s. The model residual is applied only when it came from the
-//   rules (not the fallback); without trained tables the output is the
-//   kinematic prediction and kAccCorrNoModel says so (still trusted: the
-//   kinematics are exact physics, the model only refines them).
-// * The centre of rotation is taken as fixed: a translating centre (linear
-//   stage, drill string) adds a common acceleration to both units that the
-//   difference does not see; Err2 does see it (it is not subtracted).
+// Per tick: the kinematic prediction k_gyro of the arm's dynamic
+// acceleration from both gyros, the error terms Err1-Err3 (eq 3.3.20-3.3.32,
+// signed) against the accelerometers, one ANFIS residual model per axis
+// (acc_corr_{x,y,z}, trained_acc_corr_models()), and the corrected dynamic
+// accelerations a_A, a_B = rho_i (k_gyro + g r / D) with the rotation radii
+// of eq 3.3.24. Output::trusted says whether to use them (both units
+// present and unsaturated, no shock ringing, the gyros agreeing, settled);
+// without trained tables the output is the kinematic prediction
+// (kAccCorrNoModel, still trusted). The centre of rotation is taken as
+// fixed. Physics, choices and the trust gates: fusion/README.md
+// "Dynamic-acceleration correction (acc_correction.hpp)".
 #include <array>
 #include <cstdint>
 

@@ -22,7 +22,7 @@ inline constexpr float rad_to_deg(float rad) { return rad * kDegPerRad_f; }
 /// True if x is neither NaN nor +-Inf (works with -ffast-math off and on the M4).
 /// A bit test instead of std::isfinite, so it also holds under
 /// -ffinite-math-only. Inline: it guards nearly every filter input, and as an
-/// out-of-line call it was 3.7 % of the host replay.
+/// out-of-line call it would be 3.7 % of the host replay.
 inline bool finite(float x) {
   const auto bits = std::bit_cast<uint32_t>(x);
   return (bits & 0x7F800000u) != 0x7F800000u;
@@ -38,8 +38,8 @@ inline bool finite(float x) {
 /// float on 2 million points) after the reduction
 /// t = min(|x|,|y|) / max(|x|,|y|). Why not std::atan2: the attitude fixes
 /// take ~50 of them per tick, and glibc's float atan2 (which calls atanf)
-/// was 10 % of a host replay; newlib's is as slow on the M4, and with every
-/// float caller on this one its atan2f and atanf (756 B) leave the image.
+/// would be 10 % of a host replay; newlib's is as slow on the M4, and with
+/// every float caller on this one its atan2f and atanf (756 B) are not linked.
 /// 2e-5 deg is three orders below the 0.01 deg the host and M4 builds are
 /// compared to, and both builds use this same function.
 /// Edge cases: (0, 0) gives 0; a -0 is treated as +0 (libm would give -pi

@@ -4,52 +4,16 @@
 //
 // Inputs are in sensor axes: the specific force f in g (at rest it points UP,
 // as the ADIS16448 reads it: f = a - g), the field B in mgauss (calibrated:
-// hard and soft iron removed). Nothing here keeps state; the caller
-// (OrientationCore) holds the last good value where a quantity is ill-conditioned.
-//
-// ## Inclination (two conventions, named)
-// * Rig inclination theta_y (DESIGN.md §4, thesis §4.1.3): the angle between
-//   x_s and UP: theta_y = atan2(sqrt(f_y^2 + f_z^2), f_x) in [0, 180];
-//   0 = arm up, 90 = arm horizontal. Eq 2.8's atan(g_x / sqrt(g_y^2+g_z^2))
-//   is the pitch 90 - theta_y and covers only [-90, 90]; the atan2 form is
-//   exact over the whole range and well conditioned everywhere.
-// * Borehole (MWD) inclination: the tool axis is +x_s pointing DOWNHOLE and
-//   inclination is measured from vertical down: inc = atan2(sqrt(f_y^2+f_z^2), -f_x)
-//   = 180 - theta_y. 0 = vertical well, 90 = horizontal.
-//
-// ## Azimuths (tilt-compensated, any attitude)
-// down = -f/|f|; the horizontal field h = B - (B.down) down (the tilt
-// compensation); north = h/|h|; east = down x north (N x E = D). Any sensor
-// axis v then has NED components (north.v, east.v, down.v) - this replaces
-// eq 2.9/2.10, which hold only with x_s, y_s level.
-// * Rig azimuth theta_z (DESIGN.md §4): heading of y_s, atan2(y_N, -y_E).
-//   Defined with the arm vertical (y_s is horizontal on the rig at every
-//   attitude). Ill-conditioned when y_s itself is near vertical (its
-//   horizontal projection sqrt(1 - down_y^2) vanishes): that never happens on
-//   the rig (y_s is the horizontal inclination axis), but does for a free tool
-//   lying on its side with toolface +-90 deg. Flag kAttRigAxisVertical when y_s
-//   is within `rig_axis_vertical_deg` of vertical.
-// * Tool-axis azimuth atan2(x_E, x_N): equals the rig azimuth whenever the
-//   arm is not vertical (y_s horizontal). Undefined with x_s vertical; an
-//   attitude error delta becomes an azimuth error of about delta/sin(inc), so
-//   it is flagged kAttToolVertical within `tool_vertical_deg` of vertical
-//   (either end). The value is still computed and finite (atan2(0,0) = 0).
-// * Magnetic azimuth of any kind needs a horizontal field: flag
-//   kAttNoHorizontalField when |h| < min_horizontal_field_mgauss (magnetic
-//   pole, or a disturbance that turns B vertical), and no gravity direction
-//   (|f| < min_gravity_g: free fall, zero vector) invalidates everything.
-// * declination_deg is added to every azimuth (true = magnetic + declination).
-//
-// ## Toolfaces (for telemetry), both measured clockwise looking downhole
-// (along +x_s) FROM the reference direction TO the reference axis z_s:
-// * gravity toolface GTF = atan2(f_y, f_z): reference = high side (the
-//   cross-section projection of UP). On the rig with the arm horizontal z_s
-//   points to the sky, so GTF = 0. Ill-conditioned with the tool near
-//   vertical (high side undefined): kAttToolfaceUndefined within toolface_min_deg.
-// * magnetic toolface MTF = atan2(B_y, B_z): reference = the cross-section
-//   projection of the field (magnetic north for a vertical tool, where it
-//   equals the azimuth of z_s). Ill-conditioned when B is near the tool axis.
-//   Usual practice: use MTF below ~5 deg inclination and GTF above.
+// hard and soft iron removed). attitude_fix() gives the rig inclination
+// theta_y (0 = x_s up) and the MWD inclination 180 - theta_y, the
+// tilt-compensated rig azimuth (heading of y_s) and tool-axis azimuth (of
+// x_s), both plus declination_deg, and the gravity and magnetic toolfaces
+// (clockwise looking along +x_s, to z_s). Each quantity that is
+// ill-conditioned at this attitude gets its kAtt* flag (AttitudeLimits sets
+// the thresholds); every output is finite. Nothing here keeps state; the
+// caller (OrientationCore) holds the last good value where a quantity is
+// ill-conditioned. Conventions and formulas: fusion/README.md "Attitude fixes
+// (attitude.hpp)".
 #include <cstdint>
 
 #include "fusion/vec3f.hpp"

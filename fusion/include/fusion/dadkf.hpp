@@ -3,81 +3,22 @@
 // positions of both IMUs (thesis §5.1.2, eq 5.1.16-5.1.28). The Fusion shape
 // (STYLE §9): Settings -> init -> update -> output(), with flags.
 //
-// State (18, NED, m and m/s; named indices in `dad::`):
-//   p_A, v_A   IMU A position and velocity          (eq 5.1.17, F^1)
-//   p_B, v_B   IMU B position and velocity          (F^2)
-//   dp, dv     their differences A - B              (third block row of F)
+// State (18, NED, m and m/s; named indices in `dad::`): p_A, v_A, p_B, v_B
+// and their differences dp, dv (A - B). Input per tick (DadKfInput): the
+// fused attitude and both IMUs' specific force, which update() rotates to
+// NED with gravity removed (position.hpp), and md. Measurements: the polar
+// positions p_A, p_B, with the radius from measured depth (Mode
+// kMeasuredDepth, "dadkf_md") or from the accelerometers (kAccelerometers,
+// "dadkf_acc"), and the dual-acceleration-difference reference dp_ref = -D u.
+// Q and R come every tick from the DAD reference's disagreements: a hit hands
+// that tick to the measurement (kDadShock).
 //
-// Process (eq 5.1.16, 5.1.19), per tick dt, per IMU i:
-//   p_i <- p_i + v_i dt + a_i dt^2/2,   v_i <- v_i + a_i dt
-// with the input U = a_i: the IMU's specific force rotated to NED with the
-// fused attitude and gravity removed (position.hpp). F^1 = F^2 is eq 5.1.19,
-// G = [dt^2/2 I; dt I].
-//
-// Discretisation of eq 5.1.18 (DESIGN.md §10). Printed literally, the third
-// block row [I, -I, 0] makes the difference states the difference of the
-// PREVIOUS A and B states, i.e. one tick behind (v dt ~ 1.5 mm at 0.3 m/s)
-// and with no dynamics of their own. We keep the thesis's meaning - dp, dv
-// are the A - B position and velocity differences - at the SAME tick: the
-// third block row is [F^1, -F^1, 0] with input G (a_A - a_B), so after every
-// prediction (dp, dv) = (p_A - p_B, v_A - v_B) of the predicted states. The
-// process noise keeps that relation (Q_dd = Q_A + Q_B, Q_Ad = Q_A, Q_Bd =
-// -Q_B) plus a small independent variance `rigid_sigma_m` (arm flex and
-// mounting), which also keeps P positive definite rather than of rank 12.
-//
-// Measurements (H selects 9 of 18 states, R diagonal):
-//   p_A, p_B   the polar positions of eq 5.1.13-5.1.15 (position.hpp; with a
-//              constant-radius model the telescoped x_c + rho (u - u0), the
-//              whole sweep at the current radius - see update()), with
-//              the radius from measured depth (eq 5.1.7, mode kMeasuredDepth,
-//              "dadkf_md") or from the accelerometers (eq 5.1.9 or eq 5.1.8,
-//              mode kAccelerometers, "dadkf_acc"; eq 5.1.9 from the
-//              gravity-free y_s components); IMU B at rho_A + D, or at
-//              its own eq 5.1.8 radius (AccRadius::kSingleAccEach).
-//   dp         the dual-acceleration-difference reference (eq 5.1.22-5.1.24):
-//              dp_ref = -D u(ty, tz) (A is D nearer the centre than B, so A - B
-//              points inwards; the thesis prints the magnitude D u).
-//
-// Q and R every tick from the DAD reference (eq 5.1.22-5.1.24, Fig 5.1.2):
-//   e_proc = (p_A - p_B)^- - dp_ref   the process model's disagreement (the
-//            predicted states' separation against the known rigid arm: shocks
-//            and saturated accelerometers show up here)
-//   e_meas = (z_A - z_B)   - dp_ref   the measurement model's disagreement
-//   Q_i per axis j: acceleration variance accel_sigma^2 + q_gain (2 e_x /
-//            dt^2)^2 with e_x = max(0, |e_proc,j| - ref_noise_m) (the
-//            acceleration error that would cause the excess in one tick),
-//            through G, for both IMUs;
-//   R per axis j: (rho_i angle_sigma)^2 + r_gain e_meas,j^2 for p_A, p_B;
-//            (D angle_sigma)^2 + r_gain e_meas,j^2 for dp.
-// A large e_proc (a hit) therefore hands the estimate to the measurement for
-// that tick; a large e_meas hands it to the accelerations.
-//
-// Numerics. The covariance is symmetrised through a temporary after every
-// predict and update (STYLE §7); the gain comes from an LDLT factorisation
-// of S solved column by column (no inverse, and no Eigen matrix-RHS solve,
-// whose blocking code references malloc; for the same reason every
-// matrix-matrix product is a lazyProduct, and the M4 object file is checked
-// to reference no malloc). predict_blocks/update_blocks use
-// the block structure of F and H (F P F^T from 3x3 blocks with F^1 = [I dt I;
-// 0 I], no products with H); predict_dense/update_dense are the textbook
-// forms, kept as the reference the tests compare against on random data.
-// update_blocks processes the nine measurements as scalar updates in turn
-// (R is diagonal, H a selection: equal to the batch form up to rounding),
-// keeping the lower triangle of P and mirroring it once.
-//
-// Per-axis form (what update() runs). F, G and H act on each NED axis alone
-// (F^1 = [I dt I; 0 I] is dt times the identity per axis), Q and R are
-// diagonal across axes (the per-axis variances above), and P0 has no
-// cross-axis terms (start()). So P never gains a cross-axis covariance:
-// the 18-state filter is exactly three independent 6-state filters, one
-// per axis j on (p_A,j, v_A,j, p_B,j, v_B,j, dp_j, dv_j) (`dad::AxisState`),
-// each with the 2x2 F^1 blocks and three scalar measurements. predict_axes
-// / update_axes run that form on an 18-state x, P (the tests compare them
-// with the block and dense forms on random data); the filter itself keeps
-// only the three 6x6 blocks (432 B instead of 1296 B of P). Cost per tick:
-// 3 x (~70 flops predict + 3 x 27 multiply-adds update), ~15x less than
-// the 18-state block form; measured on the M4 image: bench/README.md.
-// A non-finite or absurd state resets the filter to the measurement (kDadReset).
+// update() runs the exact per-axis form (three 6-state filters,
+// dad::AxisKf); predict_dense/update_dense and predict_blocks/update_blocks
+// are the 18-state forms the tests compare it with. No heap. A non-finite or
+// absurd state resets the filter to the measurement (kDadReset). Equations,
+// the discretisation of eq 5.1.18, Q and R, numerics: fusion/README.md
+// "DAD-KF (dadkf.hpp)".
 #include <cstdint>
 
 #include <Eigen/Cholesky>
@@ -103,7 +44,7 @@ static_assert(kBlockB == kBlockA + kBlock && kBlockD == kBlockB + kBlock, "block
 /// The state each measurement observes (H is this selection).
 inline constexpr int kMeasState[kMeas] = {kPaN, kPaE, kPaD, kPbN, kPbE, kPbD, kDpN, kDpE, kDpD};
 
-/// The sub-state of one NED axis in the per-axis form (see the header comment).
+/// The sub-state of one NED axis in the per-axis form (fusion/README.md, DAD-KF).
 enum AxisState : int { kAxPa = 0, kAxVa, kAxPb, kAxVb, kAxDp, kAxDv, kAxisStates };
 inline constexpr int kAxes = 3;
 static_assert(kAxisStates * kAxes == kStates, "three per-axis filters make the 18 states");
@@ -133,8 +74,8 @@ bool axis_update(AxisKf& kf, const float z[3], const float r[3]);
 /// rigid_var / dt^2), is fresh at every predict and in no measurement, so
 /// no update correlates it with anything. Why: the direction Va - Vb - Dv
 /// has variance ev_var (~4e-4 (m/s)^2) while a hit takes the velocity
-/// variances to ~300; the three scalar updates' float rounding took that
-/// direction to -8.6e-4 in the 24-hour whole-firmware soak. Re-derived, its
+/// variances to ~300; the three scalar updates' float rounding can take that
+/// direction to -8.6e-4 (seen in the 24-hour whole-firmware soak). Re-derived, its
 /// error is the few roundings of this sum, not of the updates.
 void axis_rederive_dv(AxisKf& kf, float ev_var);
 }  // namespace dad
@@ -263,7 +204,8 @@ class DadKf {
 
   // --- the filter steps, exposed for the block-vs-dense tests ---
   /// Process noise for per-axis acceleration variances of A and B (m/s^2)^2
-  /// and the independent dp variance (m^2), with the structure described above.
+  /// and the independent dp variance (m^2), with the structure of
+  /// fusion/README.md "DAD-KF (dadkf.hpp)" (Q_dd = Q_A + Q_B, Q_Ad = Q_A, Q_Bd = -Q_B).
   static StateMat process_noise(const Vec3f& accel_var_a, const Vec3f& accel_var_b, float rigid_var_m2, float dt_s);
   /// x <- F x + G u, P <- F P F^T + Q; dense matrices (eq 5.1.25).
   static void predict_dense(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,

@@ -1,77 +1,22 @@
 #pragma once
 // Angular rate from two tri-axis accelerometers a distance D apart on one
 // rigid arm (thesis §4.1.1, eq 4.1.1-4.1.7; §3.3, eq 3.3.19, 3.3.25-3.3.26;
-// DESIGN.md §10). General form first, then how it reduces to the thesis.
+// DESIGN.md §10), in the general form (any inclination, with the w_x cross
+// terms), and the three accelerometer azimuth sources built on it.
 //
-// Both IMUs sit on the arm direction x_s = u at rho_A and rho_B = rho_A + D
-// from the centre of rotation. Their specific forces differ by D u'' (gravity
-// and any translation of the centre cancel), which in sensor axes, with the
-// body rate w and its derivative alpha, is
-//   (f_B - f_A)_x = -D (w_y^2 + w_z^2)          centripetal   (eq 4.1.2, 3.3.19)
-//   (f_B - f_A)_y =  D (alpha_z + w_x w_y)      tangential    (eq 3.3.25)
-//   (f_B - f_A)_z =  D (-alpha_y + w_x w_z)     tangential    (eq 3.3.26)
-// So the centripetal difference measures the rate PERPENDICULAR to the arm,
-// W^2 = w_y^2 + w_z^2 = theta_y'^2 + theta_z'^2 sin^2(theta_y) on the rig
-// (w_s = (-theta_z' cos ty, theta_y', -theta_z' sin ty), DESIGN.md §4). The
-// thesis's theta_y'^2 + theta_z'^2 is the horizontal-arm case (ty = 90 deg),
-// and its eq 3.3.25/3.3.26 (D theta_z'', D theta_y'') the same case without
-// the w_x cross terms and up to the axis signs of its figure. With the arm
-// vertical an azimuth rotation is a spin about the arm: it moves neither
-// accelerometer relative to the other, so no accelerometer method sees it.
+// dual_acc_sample(): from (f_B - f_A) the rate perpendicular to the arm,
+// W = sqrt(|(f_B - f_A)_x| g / D) (eq 4.1.3, no sign), the tangential terms
+// alpha_z + w_x w_y and -alpha_y + w_x w_z, and f_c, the specific force at
+// the centre of rotation. A ratio source - TangentialRate (integrated
+// tangential accelerations) or AngleRate (one IMU's magnetometer azimuth and
+// gravity inclination) - gives the direction; AccAzimuth splits W by it into
+// azimuth and inclination rates and integrates them. With the arm vertical an
+// azimuth rotation is a spin about the arm, which no accelerometer sees.
 //
-// Choices (thesis ambiguous or silent):
-// * W = sqrt(|(f_B - f_A)_x| g / D) as eq 4.1.3 prints it (absolute value).
-//   The physical quantity -(f_B - f_A)_x/D is >= 0; negative values are noise.
-//   The signed value is exposed too (centripetal_radps2).
-// * Sign: W >= 0 carries no direction. The direction (and the split into
-//   azimuth and inclination rates, eq 4.1.4-4.1.7) comes from the ratio
-//   source's rig rates (theta_z'_r, theta_y'_r), generalised to any theta_y by
-//   doing the split in the perpendicular-rate plane:
-//     k = W / sqrt(theta_y'_r^2 + theta_z'_r^2 sin^2 ty),
-//     theta_z' = k theta_z'_r,  theta_y' = k theta_y'_r.
-//   At ty = 90 this is exactly eq 4.1.4-4.1.7 (gamma_Azi = theta_z'_r/sqrt(..)).
-//   It needs no division by sin(ty) when the source gives theta_z'_r directly
-//   (the magnetometer+gravity sources); sin(ty) is floored at
-//   sin(min_inclination_deg) so k theta_z'_r stays bounded (<= W/sin floor).
-// * Ratio source 1, integrated tangential accelerations: the state
-//   (w_y, w_z) is integrated from eq 3.3.25/3.3.26 in the general form above,
-//     w_z' = (f_B - f_A)_y g/D - w_x w_y,   w_y' = w_x w_z - (f_B - f_A)_z g/D,
-//   trapezoidal in the accelerations, with the rig's w_x = w_z cos ty / sin ty
-//   (y_s stays horizontal: no independent roll). Its azimuth rate
-//   theta_z'_r = -w_z / sin ty is ill-conditioned near vertical (flag
-//   kAccNearVertical; sin floored as above, and w_x taken as 0 there). It
-//   starts from rest (w = 0) when the sources start and is never reset (raw).
-// * Ratio sources 2 and 3, IMU A's / IMU B's magnetometer azimuth and gravity
-//   inclination: rates by a backward difference over `window` ticks (circular
-//   for the azimuth): a one-tick derivative of a 1-deg-noise angle is
-//   200 deg/s of noise. Window 20 ticks (0.098 s, lag 0.049 s) by default.
-// * The inclination whose sine the split needs is the gravity inclination of
-//   the specific force extrapolated to the centre of rotation,
-//   f_c = f_A - rho_A (f_B - f_A)/D, which has no rotational acceleration on
-//   the rig (either IMU's own gravity inclination is tilted by rho u'').
-// * A source's direction is undefined (rates 0, flag kAccNoDirection) when its
-//   perpendicular rate is below ratio_min_rate_dps (a 0/0 guard, 1 deg/s).
-// * The split with the corrected accelerations (issue 5; measured in the
-//   issue 5 report, case1/verify1 seeds 9001-9005). W was right; the
-//   azimuth was lost in the split:
-//   - the floored sine: the split now uses the true sin(ty); where the gain
-//     |theta_z'_r| / perp_r (<= 1/sin ty) exceeds 1/min_sin the azimuth is
-//     not observable (a spin about a near-vertical arm): held, flagged
-//     kAccAzimuthUnobservable, never divided out;
-//   - ticks without ratio rates added 0 while the arm moved: the last
-//     direction is reused for direction_hold_s (kAccDirectionHeld);
-//   - noisy ratio rates shrink the split (E[cos] of a noisy direction):
-//     low-passed over direction_tc_s, and a source whose own perpendicular
-//     rate disagrees with W (consistency_*) gives no direction that tick;
-//   - pure inclination motion (|theta_z'_r| below ratio_min_rate_dps): the
-//     azimuth is held, kAccNoAzimuthRate, not fed W times the ratio noise;
-//   - the tangential state: |w| constrained to W (constrain_magnitude) and,
-//     on untrusted ticks, the rig rates held (hold), not the shock ringing
-//     integrated.
-// * Weak signal: below threshold_dps (140 deg/s, Kionix via the thesis §3.3)
-//   the centripetal term is weak against accelerometer noise; the source still
-//   integrates the RAW rate (issue 5 adds the ANFIS corrections) but is not
-//   valid (kAccBelowThreshold).
+// Below threshold_dps (140 deg/s) a source still integrates but is not valid
+// (kAccBelowThreshold); the other kAcc* flags say when the azimuth is not
+// observable or the direction is held or missing. Derivation and choices:
+// fusion/README.md "Dual-accelerometer rate (dual_acc.hpp)".
 #include <array>
 #include <cstdint>
 

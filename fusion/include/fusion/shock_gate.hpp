@@ -5,69 +5,18 @@
 // finite for every input (DESIGN.md §3). Shape: Settings -> init -> update ->
 // output(), with flags and counters.
 //
-// Why. A hit rings the arm for ~0.1 s. A MEMS gyro's output during that
-// ringing carries a rectified part (vibration rectification) that integrates
-// to a net angle step of degrees, which no later measurement of the rate can
-// undo: the gyro sources, the SLF rates and the SL-KF's process all carry it.
-// The arm's own rotation changes little in 0.1 s (the rig turns at tens of
-// deg/s with angular accelerations of tens of deg/s^2: < 0.1 deg of rate
-// change, < 0.01 deg of angle, over the gate), so the rate just before the
-// hit is a far better estimate of the rate during it than the gyro.
-//
-// What it does, per tick, before the orientation sources:
-//   trip   = any present unit with | |f| - 1 g | > trip_g or an
-//            accelerometer axis at saturation_g (the 18 g range): the
-//            accelerometer sees the hit (both IMUs are one rigid body, so
-//            a trip on either gates both: the far unit's accelerometer sees a
-//            small hit less, its gyro not much less).
-//   gate   = from a trip until hold_s after the last tripping tick: every
-//            present unit's gyro rate is replaced by the straight line
-//            fitted (least squares) to its pre_ticks rates before the gate
-//            opened, continued for at most extrapolate_max_s and held after
-//            that (kShockGateBridging). Default: extrapolate_max_s = 0, the
-//            window's mean held. A slope would follow the rig's angular
-//            acceleration (~10 deg/s^2: a held rate is ~0.2 deg off per
-//            0.2 s gate), but hits 0.4 s apart leave the previous hit's
-//            ringing in the window, and its slope is noise: on case1 the
-//            three hits then stepped the gyro azimuths by +3.3..+4.2 deg,
-//            against -0.6..-0.8 deg with the mean (raw rates: -3.3..-4.4).
-//   expiry = a gate open longer than max_gate_s passes the raw rates again
-//            (kShockGateExpired) until the accelerometers are quiet for
-//            hold_s: continuous vibration must not freeze the gyro.
-//   bridge correction (correct_bridge, mine, not the thesis's) = a held rate
-//            is wrong by the rig's angular acceleration times the time held.
-//            On case1 the hits come while the rig turns faster (body z rate
-//            -5 -> -15 deg/s over the 1.2 s of the three hits), and each
-//            gate holds ~0.4 s (45 g of ringing decays at 48 Hz, zeta 0.04:
-//            0.37 s above trip_g): the held rates left the gyro azimuths
-//            0.75 deg RMS off and tilted the gyro-carried gravity by 0.6 deg
-//            (~1.5 deg of magnetometer azimuth at the 73 deg dip). So after
-//            a gate closes, the mean r1 of the next pre_ticks quiet rates and
-//            the held rate r0 give the straight line the true rate most
-//            likely followed; the rate held tick k missed, (r1 - r0) (k + c0)
-//            / (k1 + c0) (k1: the post window's middle, c0: ticks from r0 to
-//            the first held tick), is summed in the body axes of the current
-//            tick (each later tick's rotation carries the sum along: A <- (I
-//            - [theta]x) A + (k + c0) dt I, a 3x3 per unit) and handed over
-//            once as ImuInput::turn_deg, which the gyro-carried states
-//            (attitude, gravity, field) add before that tick's rate
-//            (kShockGateCorrected). Ticks passed raw after expiry missed
-//            nothing and add no weight.
-//            A hit before the post window is complete (case1: hits 0.4 s
-//            apart leave 1-2 quiet ticks) ends the bridge with r1 over the m
-//            quiet ticks there are, and the new gate holds that same mean
-//            (c0 = (m + 1) / 2): the older history is from before the last
-//            hit, 0.4 s stale. A unit invalid meanwhile, or a turn above
-//            max_correction_deg, drops the correction
-//            (kShockGateCorrectionDropped: the held error then stays, as
-//            without it). Only for extrapolate_max_s = 0 (a held rate).
-//            case1, seeds 9001-9005: SLF 0.194 -> 0.121 deg RMS, max 1.12 ->
-//            0.86 deg; gyro_a 0.76 -> 0.24 deg RMS with the rectified step
-//            switched off in probe-sim (0.08 deg with raw rates and no gate).
-// Choices: the trip is on the accelerometer, not the gyro (a fast but real
-// rotation is not a shock); the held rate is the unit's own (the two gyros'
-// biases differ); accelerations, magnetometers and temperatures pass
-// unchanged (the sources have their own gates for those).
+// Per tick, before the orientation sources, update(a, b) rewrites the gyro
+// rates in place: a trip (either unit's | |f| - 1 g | > trip_g, or an axis at
+// saturation_g) opens the gate on both units until hold_s after the last
+// trip; meanwhile each unit's rate is its own mean of the pre_ticks rates
+// before the gate (a fitted line with extrapolate_max_s > 0;
+// kShockGateBridging). A gate open longer than max_gate_s
+// passes raw rates again (kShockGateExpired). With correct_bridge, once the
+// gate closes, the rate the held ticks missed comes back once as
+// ImuInput::turn_deg (kShockGateCorrected), which the gyro-carried states add.
+// Accelerations, magnetometers and temperatures pass unchanged. Why, and the
+// bridge correction's derivation: fusion/README.md "Shock gate
+// (shock_gate.hpp)".
 #include <array>
 #include <cstdint>
 
@@ -127,7 +76,7 @@ class ShockGate {
   std::array<std::array<float, 3>, kUnits> held_{};   ///< the line's rate at the first gated tick
   std::array<std::array<float, 3>, kUnits> slope_{};  ///< its slope, deg/s per tick
   std::array<bool, kUnits> held_ok_{};
-  // Bridge correction (see the header comment): A per unit (row-major 3x3,
+  // Bridge correction (fusion/README.md, "Shock gate"): A per unit (row-major 3x3,
   // deg per deg/s of r1 - r0, divided by k1 at the end), whether the unit
   // can still be corrected, and where the correction is.
   enum class Bridge : uint8_t { kIdle, kHeld, kPost };

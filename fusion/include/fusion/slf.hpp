@@ -73,7 +73,7 @@ inline float squash(float d, float s) {
 /// are 1/(e^2 + e0^2)^2, so what decides the fusion is whether a source is
 /// 0.2 or 4 deg off, while |error| in training spans 0 to 180 deg and a
 /// least-squares fit on e spends its few rules on the large errors (the
-/// magnetometer model's RMSE on e was 3.7 deg). On u every octave near the
+/// magnetometer model's RMSE on e is 3.7 deg). On u every octave near the
 /// scale counts about the same. unsquash_error inverts it (u clamped below
 /// 1: at most ~400 deg, far beyond any weight that matters).
 inline float squashed_error(float e_deg) { return squash(e_deg, kAngleScaleDeg); }

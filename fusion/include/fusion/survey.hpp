@@ -1,11 +1,11 @@
 #pragma once
-// Survey stations on measured-depth events (issue 7, "Survey stations"): on
-// an md event the probe takes a survey - the fused inclination and azimuth
-// averaged over a still window where there is one - and appends the station
-// to the running well path (wellpath.hpp SurveyPath: minimum curvature by
-// default), which gives the station's position and dogleg severity to send
-// up. The Fusion shape: Settings -> init -> request(md) / update(tick) ->
-// result(). Probe path: float angles, double md and positions, no heap.
+// Survey stations on measured-depth events: on an md event the probe takes
+// a survey - the fused inclination and azimuth averaged over a still window
+// where there is one - and appends the station to the running well path
+// (wellpath.hpp SurveyPath: minimum curvature by default), which gives the
+// station's position and dogleg severity to send up. The Fusion shape:
+// Settings -> init -> request(md) / update(tick) -> result(). Probe path:
+// float angles, double md and positions, no heap.
 //
 // Still window: `window_ticks` consecutive ticks in which the primary IMU
 // turns slower than still_rate_dps and | |f| - 1 g | < still_accel_g.

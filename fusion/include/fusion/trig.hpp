@@ -6,8 +6,8 @@
 //
 // Why not std::sin: newlib's sinf/cosf/tanf carry the Payne-Hanek reduction
 // for any float (__kernel_rem_pio2f 1.6 KB, two_over_pi 0.8 KB, the
-// kernels and __ieee754_rem_pio2f 1.5 KB: 4.3 KB of a 128 KB image that was
-// 224 B under its budget). The probe's angles are a few turns at most, so:
+// kernels and __ieee754_rem_pio2f 1.5 KB: 4.3 KB of the 128 KB flash
+// budget, which the image nearly fills). The probe's angles are a few turns at most, so:
 //   reduction: k = nearest integer to x 2/pi, r = x - k pi/2 with pi/2 split
 //     in three floats (Cody-Waite), the first two with 12 significant bits,
 //     so k times them is exact for |k| < 4096 (|x| up to 6000 rad; measured

@@ -1,7 +1,7 @@
 #pragma once
 // Two-level ANFIS well-path filter (thesis §5.2.1-5.2.3, Fig 5.2.1, 5.2.3):
 // station angles of IMU A and IMU B in, one horizontal path out, robust to a
-// magnetic disturbance on one of the two IMUs. Issue 7, the field65 part.
+// magnetic disturbance on one of the two IMUs (the field65 scenario).
 //
 //   local level (§5.2.2, Fig 5.2.2), one ANFIS per IMU:
 //     correction_deg = LF_u(azimuth_u, inclination_u)

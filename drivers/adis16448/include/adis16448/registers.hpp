@@ -203,7 +203,7 @@ namespace detail {
 /// so four steps are crc >> 4 XOR a value of that nibble alone. A nibble
 /// table (32 B) rather than a byte table (512 B): the M4 image is within
 /// 4 KB of its flash budget, and 44 lookups per burst are already ~8x fewer
-/// steps than 176 single bits (the bit loop was 9 % of a host replay).
+/// steps than 176 single bits (a bit loop costs 9 % of a host replay).
 constexpr std::array<uint16_t, 16> make_crc_nibble_table() {
   std::array<uint16_t, 16> t{};
   for (unsigned v = 0; v < 16; ++v) {
