@@ -30,3 +30,9 @@ foreach(dir ${test_dirs})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# House rule: the code and its documents say what the project does now; git
+# keeps the history (scripts/check-present-tense.sh lists any line that
+# narrates it). Exit 77 outside a git work tree: skipped.
+add_test(NAME house.present_tense COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-present-tense.sh)
+set_tests_properties(house.present_tense PROPERTIES SKIP_RETURN_CODE 77)
