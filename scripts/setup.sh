@@ -13,6 +13,7 @@ packages=(
   socat gnuplot-nox
   libmodbus-dev mbpoll can-utils
   libfuzzylite-dev fuzzylite
+  zlib1g-dev
 )
 
 missing=()

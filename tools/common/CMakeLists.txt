@@ -1,7 +1,10 @@
 # probe_io: sample/truth CSV files and other host-side file formats.
+# Any CSV may be gzip-compressed (DESIGN.md §5): zlib reads it.
+find_package(ZLIB REQUIRED)
 add_library(probe_io STATIC csv.cpp)
 probe_target(probe_io)
 target_include_directories(probe_io PUBLIC include)
+target_link_libraries(probe_io PRIVATE ZLIB::ZLIB)
 
 # probe_sample_pack: the sample CSV as a binary sample pack for the Cortex-M4
 # image (format and reader in hal/sim/sample_pack.hpp): packer, file reader.

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <string_view>
 
+#include <zlib.h>
+
 namespace probe {
 
 const char* const kSampleHeader =
@@ -58,34 +60,155 @@ std::string where(const std::string& path, size_t line_no) {
   return path + ":" + std::to_string(line_no) + ": ";
 }
 
-// Reads lines of any length; false at EOF.
-bool read_line(std::FILE* f, std::string& line) {
-  line.clear();
-  int c;
-  bool any = false;
-  while ((c = std::fgetc(f)) != EOF) {
-    any = true;
-    if (c == '\n') return true;
-    line.push_back(static_cast<char>(c));
+// The lines of a CSV file, plain or gzip-compressed. Compression is told by
+// the magic bytes 1f 8b, not by the name (a ".csv.gz" that is plain text
+// reads as text). Decompression is zlib's inflate on the bytes as read, so a
+// pipe works too; every gzip member is read, and the gzip trailer's CRC-32
+// and length are checked. Lines may be of any length.
+class LineSource {
+ public:
+  LineSource() = default;
+  LineSource(const LineSource&) = delete;
+  LineSource& operator=(const LineSource&) = delete;
+  ~LineSource() {
+    if (z_init_) inflateEnd(&z_);
+    if (f_) std::fclose(f_);
   }
-  return any;
-}
 
-struct FileCloser {
-  std::FILE* f;
-  ~FileCloser() {
-    if (f) std::fclose(f);
+  bool open(const std::string& path, CsvError& err) {
+    f_ = std::fopen(path.c_str(), "rb");
+    if (!f_) {
+      err.message = path + ": cannot open: " + std::strerror(errno);
+      return false;
+    }
+    in_.resize(64 * 1024);
+    out_.resize(256 * 1024);
+    // Peek at the first two bytes (kept: no seek, so pipes work).
+    unsigned char magic[2] = {0, 0};
+    const size_t n = std::fread(magic, 1, 2, f_);
+    if (n < 2 && std::ferror(f_)) {
+      err.message = path + ": read error: " + std::strerror(errno);
+      return false;
+    }
+    gzip_ = n == 2 && magic[0] == 0x1f && magic[1] == 0x8b;
+    if (gzip_) {
+      z_ = z_stream{};
+      if (inflateInit2(&z_, 15 + 16) != Z_OK) {  // 15 + 16: a gzip wrapper, the largest window
+        err.message = path + ": cannot start the gzip decoder";
+        return false;
+      }
+      z_init_ = true;
+      std::memcpy(in_.data(), magic, 2);
+      z_.next_in = reinterpret_cast<Bytef*>(in_.data());
+      z_.avail_in = 2;
+    } else {
+      std::memcpy(out_.data(), magic, n);
+      out_len_ = n;
+    }
+    return true;
   }
+
+  bool gzip() const { return gzip_; }
+
+  /// One line without its '\n'; false at the end of the file or on an error
+  /// (then error() says what, and a partial line is dropped).
+  bool read_line(std::string& line) {
+    line.clear();
+    bool any = false;
+    while (true) {
+      if (out_pos_ == out_len_ && !fill()) return any && error_.empty();
+      const char* start = out_.data() + out_pos_;
+      const size_t avail = out_len_ - out_pos_;
+      const void* nl = std::memchr(start, '\n', avail);
+      const size_t take = nl ? static_cast<size_t>(static_cast<const char*>(nl) - start) : avail;
+      line.append(start, take);
+      any = true;
+      out_pos_ += take;
+      if (nl) {
+        ++out_pos_;
+        return true;
+      }
+    }
+  }
+
+  /// Why the last read_line returned false, or "" at a clean end.
+  const std::string& error() const { return error_; }
+
+ private:
+  // Refill out_; false at the end or on an error.
+  bool fill() {
+    out_pos_ = out_len_ = 0;
+    if (!error_.empty()) return false;
+    if (!gzip_) {
+      out_len_ = std::fread(out_.data(), 1, out_.size(), f_);
+      if (out_len_ == 0 && std::ferror(f_)) error_ = std::string("read error: ") + std::strerror(errno);
+      return out_len_ > 0;
+    }
+    while (true) {
+      if (z_.avail_in == 0 && !in_eof_) {
+        const size_t n = std::fread(in_.data(), 1, in_.size(), f_);
+        if (n == 0) {
+          if (std::ferror(f_)) {
+            error_ = std::string("read error: ") + std::strerror(errno);
+            return false;
+          }
+          in_eof_ = true;
+        }
+        z_.next_in = reinterpret_cast<Bytef*>(in_.data());
+        z_.avail_in = static_cast<uInt>(n);
+      }
+      if (stream_end_) {
+        // After a member: another one, or the end (bytes that do not start
+        // a gzip member are ignored, as gzip -d does with trailing zeros).
+        if (z_.avail_in == 0) return false;
+        if (z_.next_in[0] != 0x1f) return false;
+        if (inflateReset(&z_) != Z_OK) {
+          error_ = "cannot restart the gzip decoder";
+          return false;
+        }
+        stream_end_ = false;
+      }
+      if (z_.avail_in == 0 && in_eof_) {
+        error_ = "gzip data truncated (the file ends inside the compressed stream)";
+        return false;
+      }
+      z_.next_out = reinterpret_cast<Bytef*>(out_.data());
+      z_.avail_out = static_cast<uInt>(out_.size());
+      const int rc = inflate(&z_, Z_NO_FLUSH);
+      out_len_ = out_.size() - z_.avail_out;
+      if (rc == Z_STREAM_END) {
+        stream_end_ = true;
+      } else if (rc != Z_OK && rc != Z_BUF_ERROR) {
+        error_ = std::string("corrupt gzip data (") + (z_.msg ? z_.msg : "zlib error " + std::to_string(rc)) + ")";
+        out_len_ = 0;
+        return false;
+      }
+      if (out_len_ > 0) return true;
+    }
+  }
+
+  std::FILE* f_ = nullptr;
+  bool gzip_ = false;
+  z_stream z_{};
+  bool z_init_ = false;
+  bool in_eof_ = false;
+  bool stream_end_ = false;
+  std::vector<char> in_, out_;
+  size_t out_pos_ = 0, out_len_ = 0;
+  std::string error_;
 };
 
-bool check_header(const std::string& path, std::FILE* f, const char* expected, size_t columns,
-                  bool allow_extra, CsvError& err) {
-  std::string line;
-  if (!read_line(f, line)) {
-    err.message = where(path, 1) + "empty file (expected the header '" + std::string(expected) + "')";
+// Reads the header line into `line` and checks that it starts with
+// `expected`; `got` is the header without a BOM and trailing blanks.
+bool check_header(const std::string& path, LineSource& src, const char* expected, size_t columns,
+                  bool allow_extra, std::string& line, std::string_view& got, CsvError& err) {
+  if (!src.read_line(line)) {
+    err.message = where(path, 1) + (src.error().empty() ? "empty file (expected the header '" +
+                                                              std::string(expected) + "')"
+                                                        : src.error());
     return false;
   }
-  std::string_view got = trim(line);
+  got = trim(line);
   if (got.size() >= 3 && static_cast<unsigned char>(got[0]) == 0xEF) got.remove_prefix(3);  // UTF-8 BOM
   const std::string_view want(expected);
   const bool ok = allow_extra ? (got.substr(0, want.size()) == want &&
@@ -109,6 +232,13 @@ bool check_header(const std::string& path, std::FILE* f, const char* expected, s
   return true;
 }
 
+// The sample header's name of column i (0-based).
+std::string sample_column_name(size_t i) {
+  std::vector<std::string_view> names;
+  split(kSampleHeader, names);
+  return i < names.size() ? std::string(names[i]) : "#" + std::to_string(i + 1);
+}
+
 bool parse_unit(const std::string& path, size_t line_no, const std::vector<std::string_view>& cells,
                 size_t first, char unit, std::optional<UnitSample>& out, CsvError& err) {
   size_t empty = 0;
@@ -128,7 +258,7 @@ bool parse_unit(const std::string& path, size_t line_no, const std::vector<std::
                      &u.mag_mgauss[2], &u.temp_c};
   for (size_t i = 0; i < 10; ++i) {
     if (!parse_number(cells[first + i], *dst[i])) {
-      err.message = where(path, line_no) + "column " + std::to_string(first + i + 1) +
+      err.message = where(path, line_no) + "column " + sample_column_name(first + i) +
                     " is not a finite number: '" + std::string(trim(cells[first + i])) + "'";
       return false;
     }
@@ -160,36 +290,49 @@ bool close_file(std::FILE*& f, const std::string& path, CsvError& err) {
 
 namespace {
 
-// The walk both readers share: open, check the header, split each non-empty
-// line, require at least `columns` cells, hand the cells to `parse_row`, and
-// at the end check for read errors and an empty file.
-template <typename ParseRow>
-bool read_rows(const std::string& path, const char* header, size_t columns, CsvError& err,
-               ParseRow&& parse_row) {
-  FileCloser fc{std::fopen(path.c_str(), "rb")};
-  if (!fc.f) {
-    err.message = path + ": cannot open: " + std::strerror(errno);
-    return false;
-  }
-  if (!check_header(path, fc.f, header, columns, true, err)) return false;
+// The walk both readers share: open (plain or gzip), check that the header
+// starts with `header`, let `on_header` read the rest of it and say how many
+// cells a row must have, split each non-empty line, require that many cells,
+// hand them to `parse_row`, and at the end check for read errors (a
+// truncated gzip) and an empty file.
+template <typename OnHeader, typename ParseRow>
+bool read_rows(const std::string& path, const char* header, size_t min_columns, CsvError& err,
+               OnHeader&& on_header, ParseRow&& parse_row) {
+  LineSource src;
+  if (!src.open(path, err)) return false;
   std::string line;
+  std::string_view got;
+  if (!check_header(path, src, header, min_columns, true, line, got, err)) return false;
+  size_t columns = min_columns;
+  if (!on_header(got, columns)) return false;
   std::vector<std::string_view> cells;
   size_t line_no = 1;
   size_t rows = 0;
-  while (read_line(fc.f, line)) {
+  // A bad row in a gzip file may be the first sign of corrupt data (the
+  // CRC-32 is at the end): read on, and report the corruption if it is.
+  auto bad_row = [&]() {
+    if (!src.gzip()) return false;
+    std::string rest;
+    while (src.read_line(rest)) {
+    }
+    if (!src.error().empty()) err.message = path + ": " + src.error() + "; line " + std::to_string(line_no) +
+                                            " read as: " + err.message.substr(where(path, line_no).size());
+    return false;
+  };
+  while (src.read_line(line)) {
     ++line_no;
     if (trim(line).empty()) continue;
     split(line, cells);
     if (cells.size() < columns) {
       err.message = where(path, line_no) + "has " + std::to_string(cells.size()) + " columns, expected " +
                     std::to_string(columns) + " (truncated row?)";
-      return false;
+      return bad_row();
     }
-    if (!parse_row(line_no, cells)) return false;
+    if (!parse_row(line_no, cells)) return bad_row();
     ++rows;
   }
-  if (std::ferror(fc.f)) {
-    err.message = path + ": read error";
+  if (!src.error().empty()) {
+    err.message = where(path, line_no + 1) + src.error();
     return false;
   }
   if (rows == 0) {
@@ -203,7 +346,7 @@ bool read_rows(const std::string& path, const char* header, size_t columns, CsvE
 
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
   rows.clear();
-  return read_rows(path, kSampleHeader, kSampleColumns, err,
+  return read_rows(path, kSampleHeader, kSampleColumns, err, [](std::string_view, size_t&) { return true; },
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
     SampleRow r;
     if (!parse_number(cells[0], r.t_s)) {
@@ -232,35 +375,95 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
 
 bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvError& err) {
   rows.clear();
-  // The extension columns are read only when the header names them right
-  // after the contract's columns (other extra columns stay ignored).
-  bool dyn_cols = false;
-  {
-    FileCloser hc{std::fopen(path.c_str(), "rb")};
-    std::string first;
-    if (hc.f && read_line(hc.f, first)) {
-      const std::string want = std::string(kTruthHeader) + "," + kTruthDynHeader;
-      std::string_view got = trim(first);
-      if (got.size() >= 3 && static_cast<unsigned char>(got[0]) == 0xEF) got.remove_prefix(3);
-      dyn_cols = got.substr(0, want.size()) == want && (got.size() == want.size() || got[want.size()] == ',');
-    }
-  }
-  return read_rows(path, kTruthHeader, kTruthColumns, err,
-                   [&](size_t line_no, const std::vector<std::string_view>& cells) {
-    double v[kTruthColumns];
-    for (size_t i = 0; i < kTruthColumns; ++i) {
-      if (!parse_number(cells[i], v[i])) {
-        err.message = where(path, line_no) + "column " + std::to_string(i + 1) +
-                      " is not a finite number: '" + std::string(trim(cells[i])) + "'";
+  // The layout after the contract's nine columns, from the header: the tool
+  // file's toolface_deg,valid, then the dyn extension columns, each read only
+  // where the header names it right there (other extra columns stay ignored).
+  bool tool_form = false, dyn_cols = false;
+  size_t dyn_first = kTruthColumns;
+  std::vector<std::string> names;  // header names of the columns read, for errors
+  auto on_header = [&](std::string_view got, size_t& columns) {
+    std::vector<std::string_view> h;
+    split(got, h);
+    auto named = [&](size_t at, const char* list) {
+      std::vector<std::string_view> want;
+      split(list, want);
+      for (size_t i = 0; i < want.size(); ++i) {
+        if (at + i >= h.size() || trim(h[at + i]) != want[i]) return false;
+      }
+      return true;
+    };
+    size_t at = kTruthColumns;
+    if (at < h.size() && trim(h[at]) == "toolface_deg") {
+      if (!named(at, kTruthToolHeader)) {
+        err.message = where(path, 1) + "header column " + std::to_string(at + 2) + " is '" +
+                      (at + 1 < h.size() ? std::string(trim(h[at + 1])) : std::string("(missing)")) +
+                      "', expected 'valid' (a tool file has toolface_deg,valid after b_d_m)";
         return false;
       }
+      tool_form = true;
+      at += 2;
     }
-    TruthRow r{v[0], v[1], v[2], {v[3], v[4], v[5]}, {v[6], v[7], v[8]}};
-    if (dyn_cols && cells.size() >= kTruthColumns + 6) {
-      double dv[6];
-      bool all = true;
-      for (size_t i = 0; i < 6; ++i) all = all && parse_number(cells[kTruthColumns + i], dv[i]);
-      if (all) {
+    if (named(at, kTruthDynHeader)) {
+      dyn_cols = true;
+      dyn_first = at;
+      at += 6;
+    }
+    columns = at;
+    for (size_t i = 0; i < at; ++i) names.emplace_back(trim(h[i]));
+    return true;
+  };
+  auto bad_number = [&](size_t line_no, const std::vector<std::string_view>& cells, size_t i) {
+    err.message = where(path, line_no) + "column " + names[i] + " is not a finite number: '" +
+                  std::string(trim(cells[i])) + "'";
+    return false;
+  };
+  return read_rows(path, kTruthHeader, kTruthColumns, err, on_header,
+                   [&](size_t line_no, const std::vector<std::string_view>& cells) {
+    TruthRow r;
+    r.tool_form = tool_form;
+    double* head[3] = {&r.t_s, &r.azimuth_deg, &r.inclination_deg};
+    for (size_t i = 0; i < 3; ++i) {
+      if (!parse_number(cells[i], *head[i])) return bad_number(line_no, cells, i);
+    }
+    // Positions: all three cells of a unit empty = unknown (not scored).
+    for (size_t u = 0; u < 2; ++u) {
+      const size_t first = 3 + 3 * u;
+      std::array<double, 3>& p = u == 0 ? r.a_ned_m : r.b_ned_m;
+      size_t empty = 0;
+      for (size_t i = 0; i < 3; ++i) empty += trim(cells[first + i]).empty() ? 1u : 0u;
+      if (empty == 3) {
+        r.have_position[u] = false;
+        continue;
+      }
+      if (empty != 0) {
+        size_t i = 0;
+        while (!trim(cells[first + i]).empty()) ++i;
+        err.message = where(path, line_no) + "column " + names[first + i] + " is empty but not the other " +
+                      "position cells of unit " + (u == 0 ? "a" : "b") + " (all three empty = unknown)";
+        return false;
+      }
+      for (size_t i = 0; i < 3; ++i) {
+        if (!parse_number(cells[first + i], p[i])) return bad_number(line_no, cells, first + i);
+      }
+    }
+    if (tool_form) {
+      if (!parse_number(cells[kTruthColumns], r.toolface_deg)) return bad_number(line_no, cells, kTruthColumns);
+      const std::string_view v = trim(cells[kTruthColumns + 1]);
+      if (v != "0" && v != "1") {
+        err.message = where(path, line_no) + "column valid is not 0 or 1: '" + std::string(v) + "'";
+        return false;
+      }
+      r.valid = v == "1";
+    }
+    if (dyn_cols) {
+      // All six empty: unknown; all six numbers: known; anything else is an error.
+      size_t empty = 0;
+      for (size_t i = 0; i < 6; ++i) empty += trim(cells[dyn_first + i]).empty() ? 1u : 0u;
+      if (empty != 6) {
+        double dv[6];
+        for (size_t i = 0; i < 6; ++i) {
+          if (!parse_number(cells[dyn_first + i], dv[i])) return bad_number(line_no, cells, dyn_first + i);
+        }
         r.have_dyn = true;
         r.a_dyn_g = {dv[0], dv[1], dv[2]};
         r.b_dyn_g = {dv[3], dv[4], dv[5]};
@@ -343,7 +546,7 @@ void TruthCsvWriter::write(const TruthRow& r) {
   }
   for (size_t u = 0; u < 2; ++u) {
     const std::array<double, 3>& p = u == 0 ? r.a_ned_m : r.b_ned_m;
-    const bool known = !tool_form_ || r.have_position[u];
+    const bool known = r.have_position[u];
     for (double x : p) {
       s += ',';
       if (known) format_number(s, x);

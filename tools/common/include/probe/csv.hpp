@@ -61,11 +61,24 @@ struct CsvError {
   std::string message;  ///< one line: "FILE:LINE: reason"
 };
 
+/// Both readers take a plain or a gzip-compressed file (told by its first
+/// two bytes, 1f 8b, not by its name); a truncated or corrupt gzip is an
+/// error like any other. Errors name the file, the line and, for a bad cell,
+/// the column by its header name ("T.csv:17: column toolface_deg is not a
+/// finite number: 'x'").
+///
 /// Read a whole sample CSV. Checks the header, column count, numbers, that
 /// time increases strictly, and that a unit's ten columns are all present or
 /// all empty on each row. Extra columns after md_m are allowed and ignored (so
 /// a probe-fw --out file reads back as samples).
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err);
+/// Read a whole truth CSV, rig or tool form (DESIGN.md §5). The header starts
+/// with kTruthHeader; "toolface_deg,valid" right after it makes a tool file
+/// (TruthRow::tool_form; valid must be 0 or 1), and kTruthDynHeader after
+/// that (or after kTruthHeader in a rig file) is read as the extension
+/// columns (all six empty on a row: have_dyn false). Other extra columns are
+/// ignored. A unit's three position cells all empty: have_position false
+/// (either form); some empty: an error. Time must increase strictly.
 bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvError& err);
 
 /// Writers: shortest round-trip formatting ("%.9g"); empty cells for absent
@@ -88,8 +101,8 @@ class TruthCsvWriter {
   /// with_dyn: also the extension columns kTruthDynHeader (probe-sim
   /// --truth-dyn); without, the header is exactly DESIGN.md §5's.
   /// tool_form: the tool-file columns toolface_deg,valid after the position
-  /// columns (before the extension columns), and empty position cells where a
-  /// row's have_position is false.
+  /// columns (before the extension columns). Either form writes empty
+  /// position cells where a row's have_position is false.
   bool open(const std::string& path, CsvError& err, bool with_dyn = false, bool tool_form = false);
   void write(const TruthRow& row);
   bool close(CsvError& err);
