@@ -271,7 +271,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     const Vec3f m = carry_field(st, m_raw, w);
     // With a trusted acceleration correction the accelerometer's gravity is
     // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity
-    // alone, so the rig's own motion no longer tilts or untrusts it.
+    // alone, so the rig's own motion neither tilts nor untrusts it.
     const AttitudeFix raw = attitude_fix(dyn_g != nullptr ? f - *dyn_g : f, m, s_.declination_deg, s_.limits);
     // Gravity gate and tracker: a disturbed accelerometer gives no tilt; the
     // last good down vector is carried by this unit's gyro instead

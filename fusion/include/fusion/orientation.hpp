@@ -151,7 +151,7 @@ struct OrientationOutput {
   std::array<InclinationOutput, kInclinationSourceCount> inclination{};
   KfOutput kf_a, kf_b;
   DualAccOutput dual_acc;
-  AccCorrectionOutput acc_correction;  ///< issue 5's dynamic-acceleration correction (acc_correction.hpp)
+  AccCorrectionOutput acc_correction;  ///< the dynamic-acceleration correction (acc_correction.hpp)
   std::array<UnitOutput, kUnitCount> unit{};
 
   const AzimuthOutput& operator[](AzimuthSource s) const { return azimuth[static_cast<std::size_t>(s)]; }
@@ -203,18 +203,18 @@ class OrientationCore {
     /// On: while the correction is trusted, (1) the dual-acc sources take W
     /// and the tangential terms from the corrected accelerations and are
     /// valid below acc_rate_threshold_dps (at rest, W ~ 0, a missing ratio
-    /// direction no longer invalidates: the rate is zero either way); below
+    /// direction does not invalidate: the rate is zero either way); below
     /// the threshold and untrusted they integrate the corrected (gyro-based)
     /// values, not the noise-dominated raw ones, and stay invalid; (2) each
-    /// unit's gravity gate and pull use f - a_dyn instead of f. Off: the
-    /// behaviour before issue 5's correction (raw accelerations everywhere).
+    /// unit's gravity gate and pull use f - a_dyn instead of f. Off: raw
+    /// accelerations everywhere (an ablation setting).
     bool acc_correction = true;
     /// Part (1) above, separately: OFF by default. With the split fixed
     /// (dual_acc.hpp) acc_ratio_a is 3 deg RMS on case1, 1 deg on verify1
     /// (seeds 9001-9005), but acc_ratio_b (magnet-disturbed direction) is
-    /// 18/6 deg and acc_tangential 31/4 deg, and with the current SLF tables
-    /// (trained on the old, never-valid sources) the SLF gets worse (case1
-    /// 1.15 -> 2.12 deg). Flip only after a retrain shows no regression.
+    /// 18/6 deg and acc_tangential 31/4 deg, and the SLF tables are trained
+    /// on the sources with it off: with it on the case1 SLF is 2.12 deg
+    /// RMS instead of 1.15. Turn it on only with tables trained on it.
     /// On, it also takes the split's inclination and the ratio sources'
     /// angles from the units' carried gravity instead of f_c.
     bool acc_correction_dual_acc = false;
