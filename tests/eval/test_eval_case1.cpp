@@ -1,4 +1,4 @@
-// Issue 4's accuracy claims, measured through the whole chain as probe-eval
+// The accuracy claims, measured through the whole chain as probe-eval
 // runs it (simulated chips → driver → firmware loop with the simulated
 // probe's committed calibration → fusion), on case1 with noise, seeds
 // 9001–9005 (not the demo's 1001, not used for any training).

@@ -33,7 +33,7 @@ enum class AngleSource : uint8_t {
   /// position filters (§5.1.3: "orientation angles ... calculated based on
   /// the design introduced in Section 4.1"); the default.
   kReported,
-  kKfA,  ///< IMU A's baseline KF only (what this evaluation used before issue 7)
+  kKfA,  ///< IMU A's baseline KF only (an ablation)
   kSlkf, ///< the SL-KF only (invalid until it has started)
 };
 
@@ -41,7 +41,7 @@ enum class AngleSource : uint8_t {
 /// Rates from the given calibrated gyro projected on the rig axes with the
 /// chosen inclination (BaselineKf::rig_rates_dps), as the firmware loop does.
 ///
-/// Why the reported attitude (issue 7, seeds 9001-9005, md mode): the polar
+/// Why the reported attitude (seeds 9001-9005, md mode): the polar
 /// measurement is rho u(ty, tz), so its error is rho times the angle error
 /// (x: rho cos ty cos tz d ty - rho sin ty sin tz d tz, and so on; 1 deg at
 /// IMU A = 7 mm). kf_a's azimuth is 2.5 deg off during rotation 1 (hits,

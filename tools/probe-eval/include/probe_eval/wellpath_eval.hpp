@@ -1,5 +1,5 @@
 #pragma once
-// "wellpath" of DESIGN.md §6 (issue 7, thesis §5.2.4, Fig 5.2.9-5.2.10):
+// "wellpath" of DESIGN.md §6 (thesis §5.2.4, Fig 5.2.9-5.2.10):
 // horizontal (north/east) position error at the survey stations of a field
 // run against the GNSS positions of the truth CSV.
 //
