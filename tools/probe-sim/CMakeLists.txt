@@ -1,4 +1,4 @@
-# probe-sim: rig and field-cart simulator (issue 3). probe_sim_core is the
+# probe-sim: rig and field-cart simulator. probe_sim_core is the
 # physics + error model library (also used by the tests and tools/plots).
 find_package(tomlplusplus REQUIRED)
 
@@ -13,6 +13,7 @@ add_library(probe_sim_core STATIC
   src/scenario.cpp
   src/shock.cpp
   src/simulator.cpp
+  src/tool_motion.cpp
   src/trace_sink.cpp)
 probe_target(probe_sim_core)
 target_include_directories(probe_sim_core PUBLIC include)

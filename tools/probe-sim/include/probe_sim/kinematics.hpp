@@ -15,6 +15,8 @@
 // axis, so positions and accelerations do not change. With phi = 0 (every
 // rig and field scenario but `tumble`) nothing differs from DESIGN.md §4.
 // Everything here is analytic: values, first and second derivatives.
+// The general rigid-body motion of the tool (rolling, free 3-D motion) is
+// ToolTrajectory in tool_motion.hpp; it fills the same BodyState.
 #include <array>
 #include <memory>
 #include <vector>
@@ -35,7 +37,10 @@ struct Angles {
   double roll = 0.0, droll = 0.0; ///< hand-tumble roll about x_s, rad and rad/s
 };
 
-/// Kinematic state of the arm at one instant.
+/// Sensor-axes vector v in NED for an attitude R (rows x_s, y_s, z_s in NED): R^T v.
+inline Vec3 to_ned(const Mat3& R, const Vec3& v) { return v.x * R.row[0] + v.y * R.row[1] + v.z * R.row[2]; }
+
+/// Kinematic state of the arm (or of the tool) at one instant.
 struct BodyState {
   double t_s = 0.0;
   Angles ang;
@@ -44,9 +49,36 @@ struct BodyState {
   Vec3 ref_pos_m, ref_vel_mps, ref_acc_mps2;  ///< reference point (NED)
   std::array<double, 2> rho_m{};  ///< arm positions of IMU A, IMU B along u
 
-  Vec3 unit_pos_m(int unit) const { return ref_pos_m + rho_m[static_cast<size_t>(unit)] * u; }
-  Vec3 unit_vel_mps(int unit) const { return ref_vel_mps + rho_m[static_cast<size_t>(unit)] * du; }
-  Vec3 unit_acc_mps2(int unit) const { return ref_acc_mps2 + rho_m[static_cast<size_t>(unit)] * ddu; }
+  /// General rigid body (ToolTrajectory, tool_motion.hpp): the attitude is not
+  /// the rig's (ang holds inclination, azimuth and toolface there), the body
+  /// rate and angular acceleration are given in sensor axes, and the IMUs sit
+  /// at lever arms from the reference point (sensor axes, off the axis too).
+  /// False for the rig and the cart: then nothing below is used.
+  bool general = false;
+  Vec3 omega_s_radps;    ///< body rate, sensor axes, without Earth rate
+  Vec3 alpha_s_radps2;   ///< its time derivative (the same in body and NED axes)
+  std::array<Vec3, 2> lever_s_m{};  ///< IMU A, IMU B from the reference point, sensor axes
+
+  /// IMU `unit` from the reference point in sensor axes.
+  Vec3 unit_offset_s(int unit) const {
+    return general ? lever_s_m[static_cast<size_t>(unit)] : Vec3{rho_m[static_cast<size_t>(unit)], 0.0, 0.0};
+  }
+  Vec3 unit_pos_m(int unit) const {
+    if (general) return ref_pos_m + to_ned(R, lever_s_m[static_cast<size_t>(unit)]);
+    return ref_pos_m + rho_m[static_cast<size_t>(unit)] * u;
+  }
+  Vec3 unit_vel_mps(int unit) const {
+    if (general) return ref_vel_mps + to_ned(R, cross(omega_s_radps, lever_s_m[static_cast<size_t>(unit)]));
+    return ref_vel_mps + rho_m[static_cast<size_t>(unit)] * du;
+  }
+  /// a = a_ref + alpha x r + w x (w x r) (tangential and centripetal terms).
+  Vec3 unit_acc_mps2(int unit) const {
+    if (general) {
+      const Vec3& r = lever_s_m[static_cast<size_t>(unit)];
+      return ref_acc_mps2 + to_ned(R, cross(alpha_s_radps2, r) + cross(omega_s_radps, cross(omega_s_radps, r)));
+    }
+    return ref_acc_mps2 + rho_m[static_cast<size_t>(unit)] * ddu;
+  }
 };
 
 /// Sensor axes (rows) for the angles: DESIGN.md §4.
