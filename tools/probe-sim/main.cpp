@@ -1,4 +1,5 @@
-// probe-sim: the thesis's rig and field experiments, reproduced with exact truth.
+// probe-sim: the thesis's rig and field experiments, and the tool rolling and
+// moving freely (tool scenarios, tool-form truth), with exact truth.
 //   probe-sim --scenario NAME --seed N --samples S.csv --truth T.csv [--trace X.trc]
 // (DESIGN.md §6, contract). Writes S.csv.params.toml beside the samples: the
 // complete parameter set of the run, itself a scenario file.
@@ -24,7 +25,7 @@ int fail(const std::string& msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"probe-sim: dual-ADIS16448 rig and field-cart simulator (thesis §3-5).\n"
+  CLI::App app{"probe-sim: dual-ADIS16448 rig, field-cart and tool simulator (thesis §3-5).\n"
                "Writes the sample and truth CSVs of DESIGN.md §5 and, beside the samples,\n"
                "SAMPLES.params.toml with every parameter used (a scenario file itself)."};
   std::string scenario, samples, truth, trace;
@@ -56,7 +57,10 @@ int main(int argc, char** argv) {
     if (list) {
       for (const std::string& n : probe::sim::list_scenarios()) {
         const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(n));
-        std::printf("%-10s %s\n", n.c_str(), sc.description.c_str());
+        const char* kind = sc.kind == probe::sim::ScenarioKind::kTool
+                               ? "tool"
+                               : (sc.kind == probe::sim::ScenarioKind::kField ? "field" : "rig");
+        std::printf("%-18s %-5s %s\n", n.c_str(), kind, sc.description.c_str());
       }
       return 0;
     }
@@ -77,7 +81,7 @@ int main(int argc, char** argv) {
     probe::SampleCsvWriter sw;
     probe::TruthCsvWriter tw;
     if (!sw.open(samples, "", err)) return fail(err.message);
-    if (!tw.open(truth, err, truth_dyn)) return fail(err.message);
+    if (!tw.open(truth, err, truth_dyn, sim.tool_truth())) return fail(err.message);
     {
       const std::string params_path = samples + ".params.toml";
       std::ofstream p(params_path);

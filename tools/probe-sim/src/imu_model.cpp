@@ -121,7 +121,12 @@ ImuModel::ImuModel(const UnitSpec& spec, uint64_t seed, int unit, double dt_s, b
 double ImuModel::temperature_c(double t_s) const {
   const TempSpec& T = spec_.temp;
   const double rise = T.self_heating_tau_s > 0.0 ? 1.0 - std::exp(-std::max(0.0, t_s) / T.self_heating_tau_s) : 1.0;
-  return T.ambient_c + T.self_heating_c * rise;
+  const double base = T.ambient_c + T.self_heating_c * rise;
+  if (T.ramp_c == 0.0) return base;
+  double f = 1.0;
+  if (t_s <= T.ramp_start_s) f = 0.0;
+  else if (t_s < T.ramp_end_s) f = (t_s - T.ramp_start_s) / (T.ramp_end_s - T.ramp_start_s);
+  return base + T.ramp_c * f;
 }
 
 Vec3 ImuModel::triad(Triad& tr, const SensorSpec& s, const Vec3& in, double dT) {

@@ -39,17 +39,16 @@ Vec3 MagnetField::at_unit(const BodyState& s, int unit) const {
     }
     const Vec3 pos = m.position_m + (away * m.approach_distance_m) * normalized(dir);
     // Everything in the common sensor axes (both IMUs are aligned).
-    Vec3 mag_pos_s, moment_s, unit_pos_s;
-    const double rho = s.rho_m[static_cast<size_t>(unit)];
+    // IMU offsets from the reference point: (rho, 0, 0) on the arm, the lever
+    // arms of a general rigid body (BodyState::unit_offset_s).
+    Vec3 mag_pos_s, moment_s;
+    const Vec3 unit_pos_s = s.unit_offset_s(unit);
     if (m.frame == MagnetFrame::kSensor) {
-      const double rho_anchor = s.rho_m[static_cast<size_t>(m.anchor_unit)];
-      mag_pos_s = Vec3{rho_anchor, 0, 0} + pos;  // relative to the reference point
+      mag_pos_s = s.unit_offset_s(m.anchor_unit) + pos;  // relative to the reference point
       moment_s = m.moment_am2 * normalized(m.moment_dir);
-      unit_pos_s = {rho, 0, 0};
     } else {
       mag_pos_s = s.R * (pos - s.ref_pos_m);
       moment_s = m.moment_am2 * normalized(s.R * m.moment_dir);
-      unit_pos_s = {rho, 0, 0};
     }
     const int n = std::max(1, m.stack_count);
     const Vec3 axis = normalized(moment_s);
@@ -58,6 +57,20 @@ Vec3 MagnetField::at_unit(const BodyState& s, int unit) const {
       const Vec3 p = mag_pos_s + off * axis;
       total += dipole_field_mgauss((1.0 / static_cast<double>(n)) * moment_s, unit_pos_s - p);
     }
+  }
+  return total;
+}
+
+Vec3 FieldOffsets::at_unit(double t, int unit) const {
+  Vec3 total;
+  for (const FieldOffsetSpec& o : offsets_) {
+    if (o.unit != unit || t <= o.start_s) continue;
+    if (o.end_s >= 0.0 && t >= o.end_s) continue;
+    double w = o.ramp_s > 0.0 ? blend_eval(Blend::kQuintic, (t - o.start_s) / o.ramp_s).pos : 1.0;
+    if (o.end_s >= 0.0 && o.ramp_s > 0.0 && t > o.end_s - o.ramp_s) {
+      w = std::min(w, 1.0 - blend_eval(Blend::kQuintic, (t - (o.end_s - o.ramp_s)) / o.ramp_s).pos);
+    }
+    total += w * o.offset_mgauss;
   }
   return total;
 }

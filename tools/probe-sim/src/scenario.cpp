@@ -11,6 +11,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "probe_sim/rng.hpp"
+
 #ifndef PROBE_SIM_SOURCE_SCENARIO_DIR
 #define PROBE_SIM_SOURCE_SCENARIO_DIR ""
 #endif
@@ -126,6 +128,34 @@ class Tab {
       else fail(key, "expected an array of " + std::to_string(n) + " numbers");
     }
     return out;
+  }
+  /// A number, or a range [lo, hi] drawn per seed (tool scenarios).
+  Draw draw(const char* key, Draw def, double lo = -1e300, double hi = 1e300) {
+    const toml::node* nd = get(key);
+    if (!nd) return def;
+    Draw d;
+    if (const toml::array* a = nd->as_array()) {
+      const char* why = "expected a number or a range [lo, hi]";
+      if (a->size() != 2) fail(key, why);
+      double v[2];
+      for (size_t i = 0; i < 2; ++i) {
+        const toml::node* e = a->get(i);
+        if (auto x = e->value_exact<double>()) v[i] = check_finite(key, *x);
+        else if (auto w = e->value_exact<int64_t>()) v[i] = static_cast<double>(*w);
+        else fail(key, why);
+      }
+      if (v[1] < v[0]) fail(key, "range [lo, hi] needs lo <= hi");
+      d = {v[0], v[1]};
+    } else {
+      const double v = opt_num(key).value();
+      d = Draw::fixed(v);
+    }
+    if (d.lo < lo || d.hi > hi) {
+      std::ostringstream o;
+      o << "value out of range [" << lo << ", " << hi << "]";
+      fail(key, o.str());
+    }
+    return d;
   }
   void vec_into(const char* key, Vec3& dst, double scale) {
     auto v = numbers(key, 3);
@@ -358,8 +388,14 @@ void read_unit(Tab& imu, const char* key, std::array<UnitSpec, 2>& units, int fi
   }
   if (auto s = imu.sub("temp")) {
     for (int u = first; u <= last; ++u) {
+      TempSpec& T = units[static_cast<size_t>(u)].temp;
       ReadVisitor rv{*s};
-      visit_temp(units[static_cast<size_t>(u)].temp, rv);
+      visit_temp(T, rv);
+      // The ramp (tool scenarios): written back only when set.
+      s->num_into("ramp_c", T.ramp_c, 1.0, -200.0, 200.0);
+      s->num_into("ramp_start_s", T.ramp_start_s, 1.0, 0.0, 1e6);
+      s->num_into("ramp_end_s", T.ramp_end_s, 1.0, 0.0, 1e6);
+      if (T.ramp_c != 0.0 && !(T.ramp_end_s > T.ramp_start_s)) s->fail("ramp_end_s", "must be after ramp_start_s");
     }
     s->done();
   }
@@ -377,6 +413,77 @@ AxisSegment read_segment(Tab& m, double duration) {
   seg.to = m.num("to", 0.0);
   seg.blend = m.choice("blend", "quintic", {"quintic", "septic"}) == "septic" ? Blend::kSeptic : Blend::kQuintic;
   return seg;
+}
+
+constexpr const char* kChannelNames[9] = {"inclination", "azimuth", "toolface", "north", "east",
+                                           "down",        "x0",      "y0",       "z0"};
+bool is_angle(ToolChannel c) { return static_cast<int>(c) <= static_cast<int>(ToolChannel::kToolface); }
+const char* channel_name(ToolChannel c) { return kChannelNames[static_cast<int>(c)]; }
+
+ToolMotionSpec read_tool_motion(Tab& m, double duration) {
+  ToolMotionSpec ms;
+  const std::string axis = m.choice("axis", "", {"inclination", "azimuth", "toolface", "north", "east", "down",
+                                                 "x0", "y0", "z0"});
+  for (int i = 0; i < 9; ++i) {
+    if (axis == kChannelNames[i]) ms.channel = static_cast<ToolChannel>(i);
+  }
+  const std::string kind = m.choice("kind", "move", {"move", "rate", "oscillate"});
+  ms.kind = kind == "move" ? ToolMotionKind::kMove : (kind == "rate" ? ToolMotionKind::kRate : ToolMotionKind::kOscillate);
+  ms.start_s = m.num("start_s", 0.0, 0.0, 1e6);
+  if (!m.has("end_s")) m.fail("end_s", "missing");
+  ms.end_s = m.num("end_s", 0.0, 0.0, 1e6);
+  if (ms.end_s <= ms.start_s) m.fail("end_s", "must be after start_s");
+  if (ms.end_s > duration + 1e-9) m.fail("end_s", "is after the end of the run (duration_s)");
+  const double half = 0.5 * (ms.end_s - ms.start_s);
+  const bool angle = is_angle(ms.channel);
+  switch (ms.kind) {
+    case ToolMotionKind::kMove:
+      if (!m.has("to")) m.fail("to", "missing");
+      ms.to = m.draw("to", {}, ms.channel == ToolChannel::kInclination ? 0.0 : -1e6,
+                     ms.channel == ToolChannel::kInclination ? 180.0 : 1e6);
+      if (m.has("wrap") && !angle) m.fail("wrap", "only for inclination, azimuth and toolface");
+      ms.wrap = m.boolean("wrap", false);
+      ms.blend = m.choice("blend", "quintic", {"quintic", "septic"}) == "septic" ? Blend::kSeptic : Blend::kQuintic;
+      break;
+    case ToolMotionKind::kRate:
+      if (m.has("rate") == m.has("rate_rpm")) m.fail("rate", "give one of rate and rate_rpm");
+      if (m.has("rate_rpm")) {
+        if (!angle) m.fail("rate_rpm", "only for inclination, azimuth and toolface");
+        const Draw rpm = m.draw("rate_rpm", {}, -1e4, 1e4);
+        ms.rate = {rpm.lo * 6.0, rpm.hi * 6.0};  // 1 rpm = 6 deg/s
+      } else {
+        ms.rate = m.draw("rate", {}, -1e5, 1e5);
+      }
+      ms.ramp_s = m.num("ramp_s", std::min(1.0, half), 0.0, 1e6);
+      if (ms.ramp_s <= 0.0 || ms.ramp_s > half + 1e-12) m.fail("ramp_s", "must be > 0 and at most half the segment");
+      ms.stick_slip = m.draw("stick_slip", Draw::fixed(0.0), 0.0, 1.0);
+      ms.stick_slip_hz = m.draw("stick_slip_hz", Draw::fixed(0.0), 0.0, 1e3);
+      ms.stick_slip_phase_deg = m.draw("stick_slip_phase_deg", Draw::fixed(0.0));
+      if (ms.stick_slip.hi > 0.0 && ms.stick_slip_hz.lo <= 0.0) m.fail("stick_slip_hz", "must be > 0 with a stick_slip");
+      break;
+    case ToolMotionKind::kOscillate: {
+      if (!m.has("freq_hz")) m.fail("freq_hz", "missing");
+      ms.freq_hz = m.draw("freq_hz", {}, 1e-6, 1e4);
+      const int given = (m.has("amplitude") ? 1 : 0) + (m.has("rate_amplitude") ? 1 : 0) +
+                        (m.has("accel_amplitude") ? 1 : 0);
+      if (given != 1) m.fail("amplitude", "give one of amplitude, rate_amplitude and accel_amplitude");
+      if (m.has("amplitude")) {
+        ms.amplitude = m.draw("amplitude", {}, -1e6, 1e6);
+      } else if (m.has("rate_amplitude")) {
+        ms.amplitude = m.draw("rate_amplitude", {}, -1e6, 1e6);
+        ms.amplitude_kind = AmplitudeKind::kRate;
+      } else {
+        ms.amplitude = m.draw("accel_amplitude", {}, -1e6, 1e6);
+        ms.amplitude_kind = AmplitudeKind::kAccel;
+      }
+      ms.phase_deg = m.draw("phase_deg", Draw::fixed(0.0));
+      ms.ramp_s = m.num("ramp_s", std::min(0.5, half), 0.0, 1e6);
+      if (ms.ramp_s <= 0.0 || ms.ramp_s > half + 1e-12) m.fail("ramp_s", "must be > 0 and at most half the window");
+      break;
+    }
+  }
+  m.done();
+  return ms;
 }
 
 void check_disjoint(const Tab& t, const char* what, std::vector<AxisSegment>& segs) {
@@ -408,9 +515,13 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   if (!head) top.fail("scenario", "missing [scenario] table");
   sc.name = head->str("name", sc.name);
   sc.description = head->str("description", "");
-  sc.kind = head->choice("kind", "rig", {"rig", "field"}) == "field" ? ScenarioKind::kField : ScenarioKind::kRig;
-  sc.duration_s = head->num("duration_s", sc.kind == ScenarioKind::kRig ? 59.0 : 0.0, 0.0, 1e6);
-  if (sc.kind == ScenarioKind::kRig && sc.duration_s <= 0.0) head->fail("duration_s", "must be > 0");
+  const std::string kind = head->choice("kind", "rig", {"rig", "field", "tool"});
+  sc.kind = kind == "field" ? ScenarioKind::kField : (kind == "tool" ? ScenarioKind::kTool : ScenarioKind::kRig);
+  sc.mounting = head->choice("mounting", kind == "tool" ? "tool" : "rig", {"rig", "tool"}) == "tool"
+                    ? ScenarioMounting::kTool
+                    : ScenarioMounting::kRig;
+  sc.duration_s = head->num("duration_s", sc.kind == ScenarioKind::kField ? 0.0 : 59.0, 0.0, 1e6);
+  if (sc.kind != ScenarioKind::kField && sc.duration_s <= 0.0) head->fail("duration_s", "must be > 0");
   sc.earth_rate = head->boolean("earth_rate", true);
   sc.latitude_deg = head->num("latitude_deg", sc.latitude_deg, -90.0, 90.0);
   sc.md_stretch_m_per_km = head->num("md_stretch_m_per_km", 0.0, -2.5, 2.5);
@@ -421,6 +532,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
 
   if (sc.kind == ScenarioKind::kRig) {
     if (top.has("field")) top.fail("field", "only for kind = \"field\"");
+    if (top.has("tool")) top.fail("tool", "only for kind = \"tool\"");
     if (auto r = top.sub("rig")) {
       sc.rig.rho_a_m = r->num("imu_a_m", sc.rig.rho_a_m, 0.0, 100.0);
       sc.rig.rho_b_m = r->num("imu_b_m", sc.rig.rho_b_m, 0.0, 100.0);
@@ -450,8 +562,45 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     check_disjoint(top, "azimuth", sc.rig.azimuth_deg.segments);
     check_disjoint(top, "stage", sc.rig.stage_m.segments);
     check_disjoint(top, "roll", sc.rig.roll_deg.segments);
+  } else if (sc.kind == ScenarioKind::kTool) {
+    if (top.has("rig")) top.fail("rig", "only for kind = \"rig\"");
+    if (top.has("field")) top.fail("field", "only for kind = \"field\"");
+    if (top.has("motion")) top.fail("motion", "only for kind = \"rig\" (a tool moves by [[tool.motion]])");
+    if (auto t = top.sub("tool")) {
+      ToolSpec& ts = sc.tool;
+      ts.lever_a_m = t->vec("imu_a_m", ts.lever_a_m);
+      ts.lever_b_m = t->vec("imu_b_m", ts.lever_b_m);
+      if (norm(ts.lever_a_m) > 100.0) t->fail("imu_a_m", "farther than 100 m from the reference point");
+      if (norm(ts.lever_b_m) > 100.0) t->fail("imu_b_m", "farther than 100 m from the reference point");
+      ts.initial_inclination_deg = t->draw("initial_inclination_deg", ts.initial_inclination_deg, 0.0, 180.0);
+      ts.initial_azimuth_deg = t->draw("initial_azimuth_deg", ts.initial_azimuth_deg, -1e4, 1e4);
+      ts.initial_toolface_deg = t->draw("initial_toolface_deg", ts.initial_toolface_deg, -1e4, 1e4);
+      ts.md_axial = t->choice("md", "none", {"none", "axial"}) == "axial";
+      ts.initial_md_m = t->num("initial_md_m", ts.initial_md_m, -1e6, 1e6);
+      for (Tab& m : t->tables("motion")) ts.motion.push_back(read_tool_motion(m, sc.duration_s));
+      // Base segments (move, rate) of one channel must not overlap.
+      for (int c = 0; c < 9; ++c) {
+        std::vector<AxisSegment> segs;
+        for (const ToolMotionSpec& m : ts.motion) {
+          if (static_cast<int>(m.channel) == c && m.kind != ToolMotionKind::kOscillate) {
+            AxisSegment g;
+            g.t0_s = m.start_s;
+            g.t1_s = m.end_s;
+            segs.push_back(g);
+          }
+        }
+        std::sort(segs.begin(), segs.end(), [](const AxisSegment& a, const AxisSegment& b) { return a.t0_s < b.t0_s; });
+        for (size_t i = 1; i < segs.size(); ++i) {
+          if (segs[i].t0_s < segs[i - 1].t1_s - 1e-12) {
+            t->fail("motion", std::string("two '") + kChannelNames[c] + "' move/rate segments overlap in time");
+          }
+        }
+      }
+      t->done();
+    }
   } else {
     if (top.has("rig")) top.fail("rig", "only for kind = \"rig\"");
+    if (top.has("tool")) top.fail("tool", "only for kind = \"tool\"");
     if (top.has("motion")) top.fail("motion", "only for kind = \"rig\" (the field cart's motion is set by [field])");
     if (auto f = top.sub("field")) {
       FieldSpec& fs = sc.field;
@@ -512,6 +661,21 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
     }
     m.done();
     sc.magnets.push_back(mg);
+  }
+
+  for (Tab& f : top.tables("field_offset")) {
+    FieldOffsetSpec o;
+    o.unit = f.choice("unit", "b", {"a", "b"}) == "a" ? 0 : 1;
+    if (!f.has("offset_mgauss")) f.fail("offset_mgauss", "missing");
+    o.offset_mgauss = f.vec("offset_mgauss", {});
+    o.start_s = f.num("start_s", 0.0, 0.0, 1e6);
+    o.ramp_s = f.num("ramp_s", o.ramp_s, 0.0, 1e5);
+    if (f.has("end_s")) {
+      o.end_s = f.num("end_s", 0.0, 0.0, 1e6);
+      if (o.end_s <= o.start_s) f.fail("end_s", "must be after start_s");
+    }
+    f.done();
+    sc.field_offsets.push_back(o);
   }
 
   if (auto sm = top.sub("shock_model")) {
@@ -587,7 +751,82 @@ std::string toml_str(const std::string& s) {
 }
 std::string vec_str(const Vec3& v) { return "[" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "]"; }
 const char* blend_str(Blend b) { return b == Blend::kSeptic ? "septic" : "quintic"; }
+std::string draw_str(const Draw& d) { return d.ranged() ? "[" + fmt(d.lo) + ", " + fmt(d.hi) + "]" : fmt(d.lo); }
 }  // namespace
+
+ToolSpec resolve_tool_spec(const ToolSpec& spec, uint64_t seed) {
+  ToolSpec t = spec;
+  auto draw = [seed](Draw& d, const std::string& name) {
+    if (!d.ranged()) return;
+    RandomStream r(seed, "tool." + name);
+    d = Draw::fixed(d.lo + (d.hi - d.lo) * r.uniform());
+  };
+  draw(t.initial_inclination_deg, "initial_inclination_deg");
+  draw(t.initial_azimuth_deg, "initial_azimuth_deg");
+  draw(t.initial_toolface_deg, "initial_toolface_deg");
+  for (size_t i = 0; i < t.motion.size(); ++i) {
+    ToolMotionSpec& m = t.motion[i];
+    const std::string p = "motion[" + std::to_string(i) + "].";
+    draw(m.to, p + "to");
+    draw(m.rate, p + "rate");
+    draw(m.stick_slip, p + "stick_slip");
+    draw(m.stick_slip_hz, p + "stick_slip_hz");
+    draw(m.stick_slip_phase_deg, p + "stick_slip_phase_deg");
+    draw(m.freq_hz, p + "freq_hz");
+    draw(m.phase_deg, p + "phase_deg");
+    draw(m.amplitude, p + "amplitude");
+    if (m.kind == ToolMotionKind::kOscillate && m.amplitude_kind != AmplitudeKind::kAmplitude) {
+      const double w = 2.0 * kPi * m.freq_hz.value();
+      const double a = m.amplitude.value() / (m.amplitude_kind == AmplitudeKind::kRate ? w : w * w);
+      m.amplitude = Draw::fixed(a);
+      m.amplitude_kind = AmplitudeKind::kAmplitude;
+    }
+  }
+  return t;
+}
+
+ToolMotion tool_motion_of(const ToolSpec& t) {
+  std::array<std::vector<ToolSegment>, 9> segs;
+  std::array<std::vector<ToolOscillation>, 9> osc;
+  for (const ToolMotionSpec& m : t.motion) {
+    const size_t c = static_cast<size_t>(m.channel);
+    if (m.kind == ToolMotionKind::kOscillate) {
+      ToolOscillation o;
+      o.t0_s = m.start_s;
+      o.t1_s = m.end_s;
+      o.ramp_s = m.ramp_s;
+      o.freq_hz = m.freq_hz.value();
+      o.amplitude = m.amplitude.value();
+      o.phase_rad = m.phase_deg.value() * kRadPerDeg;
+      osc[c].push_back(o);
+      continue;
+    }
+    ToolSegment g;
+    g.t0_s = m.start_s;
+    g.t1_s = m.end_s;
+    if (m.kind == ToolMotionKind::kMove) {
+      g.kind = ToolSegmentKind::kMove;
+      g.to = m.to.value();
+      g.wrap = m.wrap;
+      g.blend = m.blend;
+    } else {
+      g.kind = ToolSegmentKind::kRate;
+      g.rate = m.rate.value();
+      g.ramp_s = m.ramp_s;
+      g.stick_slip = m.stick_slip.value();
+      g.stick_slip_hz = m.stick_slip_hz.value();
+      g.stick_slip_phase_rad = m.stick_slip_phase_deg.value() * kRadPerDeg;
+    }
+    segs[c].push_back(g);
+  }
+  ToolMotion tm;
+  tm.inclination_deg = ToolAxis(t.initial_inclination_deg.value(), segs[0], osc[0]);
+  tm.azimuth_deg = ToolAxis(t.initial_azimuth_deg.value(), segs[1], osc[1]);
+  tm.toolface_deg = ToolAxis(t.initial_toolface_deg.value(), segs[2], osc[2]);
+  for (size_t c = 0; c < 6; ++c) tm.position_m[c] = ToolAxis(0.0, segs[3 + c], osc[3 + c]);
+  tm.lever_s_m = {t.lever_a_m, t.lever_b_m};
+  return tm;
+}
 
 std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
   Scenario s = s_in;
@@ -599,8 +838,9 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
     << "# file reproduces them for any seed.\n"
     << "# Source scenario: " << s.source << "\n\n";
   o << "[scenario]\nname = " << toml_str(s.name) << "\ndescription = " << toml_str(s.description)
-    << "\nkind = \"" << (s.kind == ScenarioKind::kRig ? "rig" : "field") << "\"\n";
-  if (s.kind == ScenarioKind::kRig) o << "duration_s = " << fmt(s.duration_s) << "\n";
+    << "\nkind = \"" << (s.kind == ScenarioKind::kRig ? "rig" : (s.kind == ScenarioKind::kField ? "field" : "tool"))
+    << "\"\nmounting = \"" << (s.mounting == ScenarioMounting::kTool ? "tool" : "rig") << "\"\n";
+  if (s.kind != ScenarioKind::kField) o << "duration_s = " << fmt(s.duration_s) << "\n";
   o << "earth_rate = " << (s.earth_rate ? "true" : "false") << "\nlatitude_deg = " << fmt(s.latitude_deg)
     << "\nmd_stretch_m_per_km = " << fmt(s.md_stretch_m_per_km)
     << "\nearth_field_total_nT = " << fmt(s.field_total_nT)
@@ -626,6 +866,39 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
     axis("azimuth", s.rig.azimuth_deg);
     axis("stage", s.rig.stage_m);
     axis("roll", s.rig.roll_deg);
+  } else if (s.kind == ScenarioKind::kTool) {
+    const ToolSpec& t = s.tool;
+    o << "[tool]\nimu_a_m = " << vec_str(t.lever_a_m) << "\nimu_b_m = " << vec_str(t.lever_b_m)
+      << "\ninitial_inclination_deg = " << draw_str(t.initial_inclination_deg)
+      << "\ninitial_azimuth_deg = " << draw_str(t.initial_azimuth_deg)
+      << "\ninitial_toolface_deg = " << draw_str(t.initial_toolface_deg)
+      << "\nmd = \"" << (t.md_axial ? "axial" : "none") << "\"\ninitial_md_m = " << fmt(t.initial_md_m) << "\n\n";
+    for (const ToolMotionSpec& m : t.motion) {
+      static const char* kinds[3] = {"move", "rate", "oscillate"};
+      o << "[[tool.motion]]\naxis = \"" << channel_name(m.channel) << "\"\nkind = \""
+        << kinds[static_cast<int>(m.kind)] << "\"\nstart_s = " << fmt(m.start_s) << "\nend_s = " << fmt(m.end_s)
+        << "\n";
+      switch (m.kind) {
+        case ToolMotionKind::kMove:
+          o << "to = " << draw_str(m.to) << "\n";
+          if (is_angle(m.channel)) o << "wrap = " << (m.wrap ? "true" : "false") << "\n";
+          o << "blend = \"" << blend_str(m.blend) << "\"\n";
+          break;
+        case ToolMotionKind::kRate:
+          o << "rate = " << draw_str(m.rate) << "\nramp_s = " << fmt(m.ramp_s)
+            << "\nstick_slip = " << draw_str(m.stick_slip) << "\nstick_slip_hz = " << draw_str(m.stick_slip_hz)
+            << "\nstick_slip_phase_deg = " << draw_str(m.stick_slip_phase_deg) << "\n";
+          break;
+        case ToolMotionKind::kOscillate: {
+          static const char* amp[3] = {"amplitude", "rate_amplitude", "accel_amplitude"};
+          o << "freq_hz = " << draw_str(m.freq_hz) << "\n" << amp[static_cast<int>(m.amplitude_kind)] << " = "
+            << draw_str(m.amplitude) << "\nphase_deg = " << draw_str(m.phase_deg) << "\nramp_s = " << fmt(m.ramp_s)
+            << "\n";
+          break;
+        }
+      }
+      o << "\n";
+    }
   } else {
     const FieldSpec& f = s.field;
     o << "[field]\nstations = " << f.stations << "\nspacing_m = " << fmt(f.spacing_m)
@@ -654,6 +927,12 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
     }
     o << "\n";
   }
+  for (const FieldOffsetSpec& f : s.field_offsets) {
+    o << "[[field_offset]]\nunit = \"" << (f.unit == 0 ? "a" : "b") << "\"\noffset_mgauss = " << vec_str(f.offset_mgauss)
+      << "\nstart_s = " << fmt(f.start_s) << "\nramp_s = " << fmt(f.ramp_s) << "\n";
+    if (f.end_s >= 0.0) o << "end_s = " << fmt(f.end_s) << "\n";
+    o << "\n";
+  }
   o << "[shock_model]\n";
   WriteVisitor wv{o};
   visit_shock_model(s.shock_model, wv);
@@ -679,6 +958,10 @@ std::string scenario_to_toml(const Scenario& s_in, uint64_t seed) {
     }
     o << "[imu." << un << ".temp]\n";
     visit_temp(us.temp, wv);
+    if (us.temp.ramp_c != 0.0) {
+      o << "ramp_c = " << fmt(us.temp.ramp_c) << "\nramp_start_s = " << fmt(us.temp.ramp_start_s)
+        << "\nramp_end_s = " << fmt(us.temp.ramp_end_s) << "\n";
+    }
     o << "\n";
   }
   return o.str();

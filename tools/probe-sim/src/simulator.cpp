@@ -40,7 +40,10 @@ Simulator::Simulator(const Scenario& scenario, uint64_t seed, SimOptions options
   for (int u = 0; u < 2; ++u) {
     sc_.units[static_cast<size_t>(u)] = resolve_unit_spec(sc_.units[static_cast<size_t>(u)], seed, u);
   }
-  if (sc_.kind == ScenarioKind::kRig) {
+  if (sc_.kind == ScenarioKind::kTool) {
+    sc_.tool = resolve_tool_spec(sc_.tool, seed);
+    traj_ = std::make_unique<ToolTrajectory>(tool_motion_of(sc_.tool));
+  } else if (sc_.kind == ScenarioKind::kRig) {
     traj_ = std::make_unique<RigTrajectory>(axis_of(sc_.rig.inclination_deg), axis_of(sc_.rig.azimuth_deg),
                                             axis_of(sc_.rig.stage_m), sc_.rig.stage_dir_ned, sc_.rig.rho_a_m,
                                             sc_.rig.rho_b_m, axis_of(sc_.rig.roll_deg));
@@ -61,6 +64,7 @@ Simulator::Simulator(const Scenario& scenario, uint64_t seed, SimOptions options
     }
   }
   magnets_ = std::make_unique<MagnetField>(opt_.magnets ? sc_.magnets : std::vector<MagnetSpec>{});
+  field_offsets_ = std::make_unique<FieldOffsets>(opt_.magnets ? sc_.field_offsets : std::vector<FieldOffsetSpec>{});
   shocks_ = std::make_unique<ShockModel>(sc_.shock_model, opt_.shocks ? sc_.shocks : std::vector<ShockHit>{});
   for (int u = 0; u < 2; ++u) {
     imus_.emplace_back(sc_.units[static_cast<size_t>(u)], seed, u, 1.0 / kSampleRate_hz, opt_.sensor_errors);
@@ -89,7 +93,7 @@ std::pair<double, double> Simulator::station_rest_s(int k) const {
 
 PhysicalInput Simulator::ideal_input(const BodyState& s, int unit) const {
   PhysicalInput in;
-  in.rate_dps = kDegPerRad * body_rate_radps(s.ang) + s.R * w_earth_ned_dps_;
+  in.rate_dps = kDegPerRad * (s.general ? s.omega_s_radps : body_rate_radps(s.ang)) + s.R * w_earth_ned_dps_;
   // Specific force f = a - g (NED, g = +9.80665 m/s^2 on D), in g, sensor axes.
   const Vec3 f_ned = s.unit_acc_mps2(unit) - Vec3{0.0, 0.0, kG_mps2};
   in.accel_g = (1.0 / kG_mps2) * (s.R * f_ned);
@@ -106,6 +110,7 @@ void Simulator::step(SampleRow& row, TruthRow& truth) {
   for (int u = 0; u < 2; ++u) {
     PhysicalInput in = ideal_input(s, u);
     if (!magnets_->empty()) in.field_mgauss += magnets_->at_unit(s, u);
+    if (!field_offsets_->empty()) in.field_mgauss += field_offsets_->at_unit(t, u);
     if (!shocks_->empty()) {
       // The device averages its last four 819.2 Hz samples into each output.
       for (int j = 0; j < 4; ++j) {
@@ -124,7 +129,21 @@ void Simulator::step(SampleRow& row, TruthRow& truth) {
   truth.azimuth_deg = wrap360(s.ang.tz * kDegPerRad);
   truth.inclination_deg = s.ang.ty * kDegPerRad;
   Vec3 pa = s.unit_pos_m(0), pb = s.unit_pos_m(1);
-  if (sc_.kind == ScenarioKind::kRig) {
+  if (sc_.kind == ScenarioKind::kTool) {
+    // Tool file (DESIGN.md §5): tool-axis azimuth, inclination of x_s from Up,
+    // gravity toolface, every tick a reference; positions from the start point.
+    const ToolAnglesDeg ang = tool_angles_deg(s.R);
+    truth.tool_form = true;
+    truth.azimuth_deg = ang.azimuth;
+    truth.inclination_deg = ang.inclination;
+    truth.toolface_deg = ang.toolface;
+    truth.valid = true;
+    truth.have_position = {true, true};
+    if (sc_.tool.md_axial) {
+      const Vec3 x0 = static_cast<const ToolTrajectory&>(*traj_).initial_axes().row[0];
+      row.md_m = (sc_.tool.initial_md_m + dot(s.ref_pos_m, x0)) * stretch;
+    }
+  } else if (sc_.kind == ScenarioKind::kRig) {
     if (k > 0) md_true_m_ += arc_length(*traj_, prev_t_s_, t);
     row.md_m = md_true_m_ * stretch;
   } else {

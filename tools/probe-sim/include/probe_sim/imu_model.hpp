@@ -45,6 +45,11 @@ struct TempSpec {
   double reference_c = 22.0;         ///< temperature at which biases are given
   double white_rms_c = 0.05;
   double lsb_c = 0.07386;            ///< TEMP_OUT LSB, 0 LSB = 31 degC
+  /// A temperature ramp (a tool going down the hole): ramp_c added linearly
+  /// from ramp_start_s to ramp_end_s, held after. 0 = none.
+  double ramp_c = 0.0;
+  double ramp_start_s = 0.0;
+  double ramp_end_s = 0.0;
 };
 
 /// Default unit identities (serials) of units A and B: the seed of the

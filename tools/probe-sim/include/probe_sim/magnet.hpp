@@ -51,6 +51,29 @@ struct MagnetSpec {
                                 ///< station (the simulator sets t_on/t_off from it)
 };
 
+/// A constant field offset on one magnetometer in its sensor axes (drill-string
+/// magnetisation: a field along x_s that the calibration did not see). It
+/// appears at start_s, growing over ramp_s (quintic), and stays to the end of
+/// the run, or to end_s (falling over ramp_s before it). It adds to the Earth
+/// field before the soft-iron matrix, as a magnet's field does.
+struct FieldOffsetSpec {
+  int unit = 1;                 ///< 0 = A, 1 = B
+  Vec3 offset_mgauss;           ///< sensor axes
+  double start_s = 0.0;
+  double ramp_s = 1.0;
+  double end_s = -1.0;          ///< < 0: stays to the end
+};
+
+class FieldOffsets {
+ public:
+  explicit FieldOffsets(std::vector<FieldOffsetSpec> offsets) : offsets_(std::move(offsets)) {}
+  Vec3 at_unit(double t_s, int unit) const;
+  bool empty() const { return offsets_.empty(); }
+
+ private:
+  std::vector<FieldOffsetSpec> offsets_;
+};
+
 /// Total disturbance field in sensor axes at each IMU, mgauss.
 class MagnetField {
  public:

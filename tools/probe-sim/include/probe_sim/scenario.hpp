@@ -13,6 +13,7 @@
 #include "probe_sim/magnet.hpp"
 #include "probe_sim/profile.hpp"
 #include "probe_sim/shock.hpp"
+#include "probe_sim/tool_motion.hpp"
 
 namespace probe::sim {
 
@@ -22,7 +23,12 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-enum class ScenarioKind { kRig, kField };
+enum class ScenarioKind { kRig, kField, kTool };
+
+/// Which constraints the fusion may use on the run (DESIGN.md §4): `rig` (the
+/// arm's no-roll 2-DOF kinematics) or `tool` (none). The evaluator reads it;
+/// the simulator itself does not depend on it.
+enum class ScenarioMounting { kRig, kTool };
 
 struct AxisSpec {
   double initial = 0.0;
@@ -52,11 +58,63 @@ struct FieldSpec {
   double roll_measure_sigma_m = 0.003;     ///< per station reading
 };
 
+/// A number of a tool scenario that may be drawn per seed: the file gives a
+/// number (lo = hi) or a range [lo, hi]; the simulator draws it uniformly from
+/// the run seed (stream "tool.<key>") and the parameter file holds the draw.
+struct Draw {
+  double lo = 0.0, hi = 0.0;
+  static Draw fixed(double v) { return {v, v}; }
+  bool ranged() const { return hi != lo; }
+  double value() const { return lo; }  ///< once resolved
+};
+
+enum class ToolChannel { kInclination, kAzimuth, kToolface, kNorth, kEast, kDown, kX0, kY0, kZ0 };
+enum class ToolMotionKind { kMove, kRate, kOscillate };
+/// How an oscillation's size is given: amplitude, peak rate or peak acceleration
+/// (channel units, per s, per s^2); resolved to the amplitude.
+enum class AmplitudeKind { kAmplitude, kRate, kAccel };
+
+/// One [[tool.motion]] entry (README.md "Scenario files").
+struct ToolMotionSpec {
+  ToolChannel channel = ToolChannel::kToolface;
+  ToolMotionKind kind = ToolMotionKind::kMove;
+  double start_s = 0.0, end_s = 0.0;
+  double ramp_s = 0.0;           ///< rate: rise and fall of the rate; oscillate: of the window
+  Draw to;                       ///< move
+  bool wrap = false;             ///< move (angles): the short way to `to` modulo 360
+  Blend blend = Blend::kQuintic; ///< move
+  Draw rate;                     ///< rate: deg/s or m/s (rate_rpm in the file: x 6)
+  Draw stick_slip, stick_slip_hz, stick_slip_phase_deg;
+  Draw freq_hz, phase_deg, amplitude;  ///< oscillate
+  AmplitudeKind amplitude_kind = AmplitudeKind::kAmplitude;
+};
+
+/// kind = "tool": the general rigid body (tool_motion.hpp).
+struct ToolSpec {
+  Vec3 lever_a_m{-0.3, 0.0, 0.0};  ///< IMU A from the reference point, sensor axes
+  Vec3 lever_b_m{0.3, 0.0, 0.0};   ///< IMU B
+  Draw initial_inclination_deg = Draw::fixed(90.0);  ///< x_s from Up (file convention)
+  Draw initial_azimuth_deg = Draw::fixed(0.0);
+  Draw initial_toolface_deg = Draw::fixed(0.0);
+  /// md_m: "none" (empty) or "axial" (initial_md_m + the reference point's
+  /// travel along x_s of t = 0, times the stretch).
+  bool md_axial = false;
+  double initial_md_m = 0.0;
+  std::vector<ToolMotionSpec> motion;
+};
+
+/// Draws every range of the tool spec from the run seed and turns oscillation
+/// sizes into amplitudes; the result has no ranges left.
+ToolSpec resolve_tool_spec(const ToolSpec& spec, uint64_t seed);
+/// The kinematics of a resolved tool spec.
+ToolMotion tool_motion_of(const ToolSpec& resolved);
+
 struct Scenario {
   std::string name;
   std::string description;
   std::string source;            ///< file it was read from
   ScenarioKind kind = ScenarioKind::kRig;
+  ScenarioMounting mounting = ScenarioMounting::kRig;  ///< default: tool for kind = "tool"
   double duration_s = 59.0;      ///< rig: as given; field: derived from the stations
   bool earth_rate = true;
   double latitude_deg = 51.08;   ///< Calgary
@@ -66,7 +124,9 @@ struct Scenario {
   double field_horizontal_nT = 16115.0;
   RigSpec rig;
   FieldSpec field;
+  ToolSpec tool;
   std::vector<MagnetSpec> magnets;
+  std::vector<FieldOffsetSpec> field_offsets;
   ShockModelSpec shock_model;
   std::vector<ShockHit> shocks;
   std::array<UnitSpec, 2> units{default_unit_spec(0), default_unit_spec(1)};

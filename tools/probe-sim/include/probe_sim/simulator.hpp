@@ -12,6 +12,7 @@
 #include "probe_sim/rng.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/shock.hpp"
+#include "probe_sim/tool_motion.hpp"
 
 namespace probe::sim {
 
@@ -42,6 +43,9 @@ class Simulator {
   /// The scenario with the per-run constants folded in (what the params file holds).
   const Scenario& resolved() const { return sc_; }
   const Trajectory& trajectory() const { return *traj_; }
+  /// The truth rows are in the tool-file form (kind = "tool"): open the
+  /// TruthCsvWriter with tool_form = true.
+  bool tool_truth() const { return sc_.kind == ScenarioKind::kTool; }
   /// Ideal (error-free, undisturbed) sensor inputs of IMU `unit` in state s.
   PhysicalInput ideal_input(const BodyState& s, int unit) const;
   Vec3 earth_field_ned_mgauss() const { return b_ned_; }
@@ -55,6 +59,7 @@ class Simulator {
   SimOptions opt_;
   std::unique_ptr<Trajectory> traj_;
   std::unique_ptr<MagnetField> magnets_;
+  std::unique_ptr<FieldOffsets> field_offsets_;
   std::unique_ptr<ShockModel> shocks_;
   std::vector<ImuModel> imus_;
   Vec3 b_ned_, w_earth_ned_dps_;
