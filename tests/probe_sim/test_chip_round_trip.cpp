@@ -1,6 +1,6 @@
 // Every built-in scenario, through the simulated ADIS16448 and the driver:
 // the firmware's samples equal probe-sim's within one LSB per channel, no
-// tick lost, no CRC error, no protocol violation (issue 3's round trip).
+// tick lost, no CRC error, no protocol violation.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,6 +52,8 @@ TEST_P(ChipRoundTrip, WithinOneLsb) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BuiltIn, ChipRoundTrip,
-                         ::testing::Values("case1", "case2", "verify1", "verify2", "field65"));
+                         ::testing::Values("case1", "case2", "verify1", "verify2", "field65", "drilling",
+                                           "freehand", "sweep", "rotation_magnet", "axial_interference",
+                                           "saturation"));
 
 }  // namespace
