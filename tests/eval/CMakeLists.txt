@@ -1,7 +1,12 @@
-probe_test(test_eval SOURCES test_eval_cli.cpp LIBS probe_io test_common)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)
+probe_test(test_eval SOURCES test_eval_cli.cpp LIBS probe_io test_common nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(test_eval PRIVATE PROBE_EVAL_BIN="$<TARGET_FILE:probe-eval>"
                                              PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>")
 add_dependencies(test_eval probe-eval probe-sim)
 
-# Issue 4's accuracy claims through the whole chain (seeds 9001-9006).
+# The accuracy claims through the whole chain (seeds 9001-9006).
 probe_test(test_eval_case1 SOURCES test_eval_case1.cpp LIBS probe_eval_core probe_sim_core)
+
+# probe-eval's scoring on hand-made estimates and truth (no firmware run).
+probe_test(test_eval_scoring SOURCES test_eval_scoring.cpp LIBS probe_eval_core test_common nlohmann_json::nlohmann_json)

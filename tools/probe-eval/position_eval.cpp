@@ -141,11 +141,12 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
       di_started_ = true;
       // The lab-scale model puts IMU A at rho_A u from the centre of
       // rotation. A truth whose frame is not that (a field run: origin at
-      // the first station) is not a run these estimators apply to: null.
+      // the first station) is not a run these estimators apply to: null
+      // (as is a truth that does not know where IMU A started).
       const double dn = static_cast<double>(st.rho_a_m * u.x) - truth.a_ned_m[0];
       const double de = static_cast<double>(st.rho_a_m * u.y) - truth.a_ned_m[1];
       const double dd = static_cast<double>(st.rho_a_m * u.z) - truth.a_ned_m[2];
-      applies_ = std::sqrt(dn * dn + de * de + dd * dd) < 0.05;
+      applies_ = truth.have_position[0] && std::sqrt(dn * dn + de * de + dd * dd) < 0.05;
     } else {
       for (int u = 0; u < 2; ++u) {
         if (!ok[u]) continue;
@@ -161,8 +162,9 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
       ++nan_;
       return;
     }
-    sc.a.add(o.pos_a_ned_m, truth.a_ned_m);
-    sc.b.add(o.pos_b_ned_m, truth.b_ned_m);
+    // Scored only where the truth knows the position.
+    if (truth.have_position[0]) sc.a.add(o.pos_a_ned_m, truth.a_ned_m);
+    if (truth.have_position[1]) sc.b.add(o.pos_b_ned_m, truth.b_ned_m);
   };
   score(md_.output(), s_md_);
   score(acc_.output(), s_acc_);
@@ -172,8 +174,8 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
     if (!all_finite(a3) || !all_finite(b3)) {
       ++nan_;
     } else {
-      s_di_.a.add(a3, truth.a_ned_m);
-      s_di_.b.add(b3, truth.b_ned_m);
+      if (truth.have_position[0]) s_di_.a.add(a3, truth.a_ned_m);
+      if (truth.have_position[1]) s_di_.b.add(b3, truth.b_ned_m);
     }
   }
 }

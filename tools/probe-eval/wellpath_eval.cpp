@@ -184,6 +184,7 @@ void WellpathEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
     slkf_inc_.add(180.0f - tick.slkf.inclination.angle_deg);  // rig theta_y -> MWD
   }
   ref_azi_.add(static_cast<float>(truth.azimuth_deg));
+  if (!truth.have_position[0]) return;  // the GNSS position: only rows that know it
   sum_n_ += truth.a_ned_m[0];
   sum_e_ += truth.a_ned_m[1];
   sum_d_ += truth.a_ned_m[2];
