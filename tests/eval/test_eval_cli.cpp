@@ -2,10 +2,14 @@
 // DESIGN.md §6, clear one-line errors, never NaN.
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
+#include "probe/csv.hpp"
 #include "test_common/run_tool.hpp"
 
 namespace {
@@ -91,6 +95,140 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << c.args;
   }
+}
+
+nlohmann::json json_of(const Result& r) {
+  EXPECT_EQ(r.code, 0) << r.err;
+  return nlohmann::json::parse(r.out, nullptr, false);
+}
+
+void gzip_file(const std::string& from, const std::string& to) {
+  const std::string text = slurp(from);
+  gzFile g = gzopen(to.c_str(), "wb");
+  ASSERT_NE(g, nullptr);
+  ASSERT_EQ(gzwrite(g, text.data(), static_cast<unsigned>(text.size())), static_cast<int>(text.size()));
+  ASSERT_EQ(gzclose(g), Z_OK);
+}
+
+TEST_F(EvalCli, MountingBadValueGivesOneLineAndExitCodeTwo) {
+  for (const std::string& args : {"--samples " + samples_ + " --truth " + truth_ + " --mounting sideways",
+                                  std::string("--scenario verify1 --seed 9101 --mounting RIG"),
+                                  std::string("--scenario verify1 --seed 9101 --mounting ''")}) {
+    const Result r = run(PROBE_EVAL_BIN, args + " --json");
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_EQ(lines(r.err), 1u) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("--mounting must be rig or tool"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << args;
+  }
+}
+
+TEST_F(EvalCli, MountingDefaultsToTheScenarioOrToToolForFiles) {
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --json"))["mounting"], "rig");
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --json"))["mounting"],
+            "tool");
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --mounting rig --json"))
+                ["mounting"],
+            "rig");
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --mounting tool --json"))["mounting"], "tool");
+  // A tool scenario (mounting = "tool" in its file): tool, and scored as a tool file.
+  const nlohmann::json tool = json_of(run(PROBE_EVAL_BIN, "--scenario freehand --seed 9101 --json"));
+  EXPECT_EQ(tool["mounting"], "tool");
+  EXPECT_TRUE(tool["scored_ticks"]["toolface"].is_number());
+  EXPECT_LT(tool["scored_ticks"]["azimuth"].get<size_t>(), tool["ticks"].get<size_t>());
+  const Result table = run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101");
+  ASSERT_EQ(table.code, 0) << table.err;
+  EXPECT_NE(table.out.find("mounting rig"), std::string::npos) << table.out;
+}
+
+// A rig file: every tick scored against the rig azimuth, no toolface.
+TEST_F(EvalCli, RigFileHasTheToolKeysNull) {
+  const nlohmann::json j = json_of(run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --mounting rig --json"));
+  ASSERT_TRUE(j.is_object());
+  const auto ticks = j["ticks"].get<size_t>();
+  ASSERT_EQ(j["toolface_rms_deg"].size(), 11u);
+  for (const auto& [k, v] : j["toolface_rms_deg"].items()) EXPECT_TRUE(v.is_null()) << k;
+  EXPECT_EQ(j["scored_ticks"]["azimuth"], ticks);
+  EXPECT_EQ(j["scored_ticks"]["inclination"], ticks);
+  EXPECT_TRUE(j["scored_ticks"]["toolface"].is_null());
+  EXPECT_TRUE(j["uncertainty"]["toolface"].is_null());
+  EXPECT_TRUE(j["uncertainty"]["azimuth"]["within_1sigma"].is_number());  // the SL-KF's variance
+  for (const char* k : {"acc_a", "acc_b", "slkf", "slf", "kf_a", "kf_b"}) {
+    EXPECT_TRUE(j["inclination_rms_deg"][k].is_number()) << k;
+  }
+}
+
+// The same run as a tool file: toolface_deg 0 (the rig does not roll),
+// the first third of the rows invalid, every tenth near vertical; scored
+// are the valid rows at least 3 s in with inclination in [10, 170].
+TEST_F(EvalCli, ToolFileScoresTheMaskedTicksAndHasToolKeys) {
+  std::vector<probe::TruthRow> rows;
+  probe::CsvError cerr;
+  ASSERT_TRUE(probe::read_truth_csv(truth_, rows, cerr)) << cerr.message;
+  const std::string tool_truth = tmp("tool_truth.csv");
+  probe::TruthCsvWriter w;
+  ASSERT_TRUE(w.open(tool_truth, cerr, false, true)) << cerr.message;
+  size_t expect = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    probe::TruthRow r = rows[i];
+    r.tool_form = true;
+    r.toolface_deg = 0.0;
+    r.valid = i >= rows.size() / 3;
+    r.have_position[1] = i % 2 == 0;
+    if (i % 10 == 0) r.inclination_deg = 5.0;  // near vertical: masked
+    w.write(r);
+    expect += (r.valid && r.t_s - rows.front().t_s >= 3.0 && r.inclination_deg >= 10.0 && r.inclination_deg <= 170.0)
+                  ? 1u
+                  : 0u;
+  }
+  ASSERT_TRUE(w.close(cerr)) << cerr.message;
+  ASSERT_GT(expect, 0u);
+  ASSERT_LT(expect, rows.size() * 2 / 3 - 100);  // the inclination mask takes some
+  const std::string dir = tmp("out");
+  const Result r = run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + tool_truth + " --json --out-dir " + dir);
+  const nlohmann::json j = json_of(r);
+  ASSERT_TRUE(j.is_object()) << r.out;
+  EXPECT_EQ(j["mounting"], "tool");
+  EXPECT_EQ(j["scored_ticks"]["azimuth"], expect);
+  EXPECT_EQ(j["scored_ticks"]["toolface"], expect);
+  EXPECT_EQ(j["scored_ticks"]["inclination"], expect);
+  ASSERT_EQ(j["toolface_rms_deg"].size(), 11u);
+  EXPECT_TRUE(j["toolface_rms_deg"]["mag_a"].is_number()) << j["toolface_rms_deg"];
+  EXPECT_TRUE(j["toolface_rms_deg"]["acc_tangential"].is_null());
+  EXPECT_TRUE(j["uncertainty"].contains("toolface"));
+  EXPECT_EQ(j["health"]["nan_outputs"], 0);
+  // ticks.csv: the mask per tick, as counted in the JSON.
+  std::ifstream f(dir + "/ticks.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(f, line));
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) header.push_back(c);
+  }
+  ASSERT_EQ(header.back(), "scored");
+  size_t scored = 0;
+  while (std::getline(f, line)) scored += line.substr(line.rfind(',') + 1) == "1" ? 1u : 0u;
+  EXPECT_EQ(scored, expect);
+}
+
+TEST_F(EvalCli, ReadsGzipSamplesAndTruthAsThePlainFiles) {
+  const std::string s_gz = tmp("s.csv.gz"), t_gz = tmp("t.csv.gz");
+  gzip_file(samples_, s_gz);
+  gzip_file(truth_, t_gz);
+  const Result plain = run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --mounting rig --json");
+  const Result gz = run(PROBE_EVAL_BIN, "--samples " + s_gz + " --truth " + t_gz + " --mounting rig --json");
+  ASSERT_EQ(gz.code, 0) << gz.err;
+  EXPECT_EQ(gz.out, plain.out);
+  // Cut in the middle: one line naming the file, exit 2.
+  const std::string cut = tmp("cut.csv.gz");
+  const std::string bytes = slurp(t_gz);
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  const Result bad = run(PROBE_EVAL_BIN, "--samples " + s_gz + " --truth " + cut + " --json");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(lines(bad.err), 1u) << bad.err;
+  EXPECT_NE(bad.err.find(cut + ":"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("gzip data truncated"), std::string::npos) << bad.err;
 }
 
 }  // namespace

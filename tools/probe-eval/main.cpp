@@ -1,6 +1,6 @@
 // probe-eval: the project's yardstick (DESIGN.md §6).
-//   probe-eval --scenario NAME --seed N [--json] [--out-dir DIR]
-//   probe-eval --samples S.csv --truth T.csv [--json] [--out-dir DIR]
+//   probe-eval --scenario NAME --seed N [--json] [--out-dir DIR] [--mounting rig|tool]
+//   probe-eval --samples S.csv[.gz] --truth T.csv[.gz] [--json] [--out-dir DIR] [--mounting rig|tool]
 // Runs the whole chain (simulated chips fed from the samples, the driver, the
 // firmware loop) and scores every estimate against the truth.
 #include <CLI/CLI.hpp>
@@ -20,6 +20,11 @@ int fail(const std::string& msg) {
   return 2;
 }
 
+// A scenario's own mounting (probe::sim::Scenario::mounting).
+fusion::Mounting scenario_mounting(const probe::sim::Scenario& sc) {
+  return sc.mounting == probe::sim::ScenarioMounting::kTool ? fusion::Mounting::kTool : fusion::Mounting::kRig;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -29,8 +34,14 @@ int main(int argc, char** argv) {
   bool json = false;
   auto* scen_opt = app.add_option("--scenario", scenario, "built-in scenario name or scenario .toml");
   auto* seed_opt = app.add_option("--seed", seed, "noise seed for --scenario");
-  auto* samples_opt = app.add_option("--samples", samples_path, "sample CSV (DESIGN.md §5)");
-  auto* truth_opt = app.add_option("--truth", truth_path, "truth CSV for the samples");
+  auto* samples_opt = app.add_option("--samples", samples_path, "sample CSV (DESIGN.md §5), plain or gzip (.csv.gz)");
+  auto* truth_opt = app.add_option("--truth", truth_path,
+                                   "truth CSV for the samples, rig or tool file (DESIGN.md §5), plain or gzip");
+  std::string mounting_name;
+  auto* mounting_opt = app.add_option(
+      "--mounting", mounting_name,
+      "rig|tool: which constraints the fusion may use (DESIGN.md §4); default: a scenario's own (its "
+      "mounting key), tool for --samples");
   app.add_flag("--json", json, "print the JSON object of DESIGN.md §6");
   app.add_option("--out-dir", out_dir, "also write per-tick CSVs of every source and the truth");
   std::string calib = fw_host::sim_probe_calibration_path();
@@ -43,14 +54,14 @@ int main(int argc, char** argv) {
   bool no_shock_gate = false;
   app.add_flag("--no-shock-gate", no_shock_gate,
                "feed the sources the raw gyro rates through shocks (fusion/shock_gate.hpp off: the thesis's "
-               "baseline behaviour)");
+               "baseline sources)");
   bool no_bridge_correction = false;
   app.add_flag("--no-bridge-correction", no_bridge_correction,
                "keep the shock gate's held rate without the correction for the rig's angular acceleration "
-               "while it held (fusion/shock_gate.hpp Settings::correct_bridge; the behaviour before session 8)");
+               "while it held (fusion/shock_gate.hpp Settings::correct_bridge off)");
   app.add_flag("--no-acc-correction", no_acc_correction,
-               "run the orientation sources without the dynamic-acceleration correction (the behaviour before "
-               "issue 5's correction; fusion/acc_correction.hpp)");
+               "run the orientation sources without the dynamic-acceleration correction "
+               "(fusion/acc_correction.hpp off)");
   // Default: the OrientationCore's own setting; "--acc-correction-dual-acc=false" turns it off.
   bool acc_correction_dual_acc = firmware::LoopSettings{}.orientation.acc_correction_dual_acc;
   app.add_flag("--acc-correction-dual-acc", acc_correction_dual_acc,
@@ -103,6 +114,10 @@ int main(int argc, char** argv) {
     if (const auto nl = what.find('\n'); nl != std::string::npos) what.resize(nl);
     return fail(what + " (see --help)");
   }
+  fusion::Mounting mounting = fusion::Mounting::kTool;  // a file: tool unless told (DESIGN.md §6)
+  if (mounting_opt->count() > 0 && !fusion::parse_mounting(mounting_name.c_str(), mounting)) {
+    return fail("--mounting must be rig or tool, not '" + mounting_name + "'");
+  }
   if (scenario.empty() && samples_path.empty()) {
     return fail("give --scenario NAME --seed N, or --samples S.csv --truth T.csv (see --help)");
   }
@@ -121,6 +136,7 @@ int main(int argc, char** argv) {
       for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
       result.scenario = sc.name;
       result.seed = seed;
+      if (mounting_opt->count() == 0) mounting = scenario_mounting(sc);
       char line[96];
       for (const auto& m : sc.magnets) {
         if (!m.windowed) continue;
@@ -149,6 +165,7 @@ int main(int argc, char** argv) {
   std::vector<uint8_t> blob;
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
   firmware::LoopSettings loop{};
+  loop.mounting = mounting;
   loop.orientation.acc_correction = !no_acc_correction;
   loop.shock_gate.enabled = !no_shock_gate;
   loop.shock_gate.correct_bridge = !no_bridge_correction;
