@@ -212,6 +212,33 @@ TEST_F(EvalCli, ToolFileScoresTheMaskedTicksAndHasToolKeys) {
   EXPECT_EQ(scored, expect);
 }
 
+// Empty position cells (here IMU B's, in a rig file) are unknown: B is not
+// scored, A's scores do not change.
+TEST_F(EvalCli, UnknownPositionsAreNotScored) {
+  std::vector<probe::TruthRow> rows;
+  probe::CsvError cerr;
+  ASSERT_TRUE(probe::read_truth_csv(truth_, rows, cerr)) << cerr.message;
+  const std::string no_b = tmp("no_b_truth.csv");
+  probe::TruthCsvWriter w;
+  ASSERT_TRUE(w.open(no_b, cerr)) << cerr.message;
+  for (probe::TruthRow r : rows) {
+    r.have_position[1] = false;
+    w.write(r);
+  }
+  ASSERT_TRUE(w.close(cerr)) << cerr.message;
+  ASSERT_NE(slurp(no_b).find(",,,\n"), std::string::npos);  // B's three cells empty
+  const std::string common = "--samples " + samples_ + " --mounting rig --json --truth ";
+  const nlohmann::json full = json_of(run(PROBE_EVAL_BIN, common + truth_));
+  const nlohmann::json part = json_of(run(PROBE_EVAL_BIN, common + no_b));
+  ASSERT_TRUE(full["position_rms_m"]["dadkf_acc"].is_object()) << full["position_rms_m"];
+  for (const char* est : {"dadkf_acc", "double_integration"}) {
+    EXPECT_TRUE(full["position_rms_m"][est]["b"].is_array()) << est;
+    EXPECT_TRUE(part["position_rms_m"][est]["b"].is_null()) << est << ": " << part["position_rms_m"];
+    EXPECT_EQ(part["position_rms_m"][est]["a"], full["position_rms_m"][est]["a"]) << est;
+  }
+  EXPECT_EQ(part["azimuth_rms_deg"], full["azimuth_rms_deg"]);
+}
+
 TEST_F(EvalCli, ReadsGzipSamplesAndTruthAsThePlainFiles) {
   const std::string s_gz = tmp("s.csv.gz"), t_gz = tmp("t.csv.gz");
   gzip_file(samples_, s_gz);
