@@ -5,6 +5,7 @@
 // empty: the SLF then weighs that kind equally (kSlfUntrained) and the SL-KF
 // uses its no-model variances (kSlkfUntrained).
 #include <array>
+#include <type_traits>
 
 #include "fusion/slf.hpp"
 #include "fusion/slkf.hpp"
@@ -33,11 +34,19 @@ namespace fusion {
 
 namespace {
 
+/// A generated model as a read-only copy (same values). GCC 12 leaves an
+/// `inline constexpr anfis::Model name{table};` whose deduced Model type is
+/// first instantiated by that declaration in writable .data: on the M4 that
+/// is RAM for the first model of each shape. The copy has a complete type
+/// and goes to .rodata; the generated objects themselves are then not used.
+template <const auto& kModel>
+constexpr std::remove_cvref_t<decltype(kModel)> kReadOnly{kModel};
+
 /// One model call: the ANFIS output (an expected |error|, so negative values
 /// of the linear consequents are cut at 0) and its guard flags.
 template <const auto& kModel, std::size_t N>
 float run(const std::array<float, N>& x, uint8_t& flags) {
-  const anfis::Output o = kModel.evaluate(x);
+  const anfis::Output o = kReadOnly<kModel>.evaluate(x);
   if (o.flags & anfis::kClamped) flags |= kModelClamped;
   if (!o.from_rules()) flags |= kModelFallback;
   return o.y > 0.0f ? o.y : 0.0f;
