@@ -100,7 +100,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
                               &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
                               &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
                               &Settings::bias_sigma_motion_dps, &Settings::bias_sigma_mag_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
-                              &Settings::accel_range_g, &Settings::arw_deg_per_sqrt_s,
+                              &Settings::accel_range_g, &Settings::saturation_hold_s, &Settings::arw_deg_per_sqrt_s,
                               &Settings::mag_heading_sigma_deg}) {
     fix(s_.*m, d.*m, positive(s_.*m));
   }
@@ -122,6 +122,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   have_ref_ = have_cand_ = false;
   mag_ok_ticks_ = reject_ticks_ = 0;
   mag_n_ = 0;
+  sat_hold_ = 0;
   set_declination(s_.declination_deg);
   return st;
 }
@@ -155,12 +156,39 @@ void Ahrs::update(const AhrsInput& in) {
   detect_rest(in.gyro_dps, in.accel_g);
   const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
   const Vec3f w = in.gyro_dps - bias_ - quat_ned_to_sensor(q, earth_rate_ned_dps_);
+  // A clipped gyro integrates less turn than the tool made: while it clips
+  // (and saturation_hold_s after) the attitude is the accelerometer's and
+  // magnetometer's of each tick (TRIAD), and the low-pass starts afresh
+  // from there; strapdown on clipped rates ends tens of degrees off.
+  if (gyro_sat) sat_hold_ = static_cast<uint32_t>(s_.saturation_hold_s / s_.dt_s) + 1u;
+  if (sat_hold_ > 0) {
+    --sat_hold_;
+    if (!accel_sat && in.mag_valid && have_heading_ && restart_from_triad(in.accel_g, in.mag_mgauss)) {
+      publish();
+      return;
+    }
+  }
   if (started_) predict(w);
   started_ = true;
   out_.flags &= ~kAhrsNotStarted;
   correct_tilt(in.accel_g);
   if (in.mag_valid) correct_heading(in.mag_mgauss, w);
   publish();
+}
+
+bool Ahrs::restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
+  Vec3f up, east, north;
+  if (!unit_vector(accel_g, up)) return false;
+  const Vec3f down = -up;
+  if (!unit_vector(cross(down, mag_mgauss), east)) return false;
+  north = cross(east, down);
+  q_gyro_ = quat_from_ned_axes(north, east, down);
+  q_tilt_ = Quatf{};
+  heading_rad_ = 0.0f;
+  acc_lp_.init(s_.acc_tau_s, s_.dt_s);
+  const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
+  var_tilt_ = var_heading_ = 4.0f * sm * sm;
+  return true;
 }
 
 void Ahrs::predict(const Vec3f& w_dps) {

@@ -80,6 +80,7 @@ struct Motion {
   double bias_dps[3] = {0.0, 0.0, 0.0};
   double field_ned_mgauss[3] = {161.15, 0.0, 537.61};  // Calgary: Bh 16115 nT, down 53761 nT
   double field_scale_after_s = -1, field_scale = 1;    // the field scaled from that time on
+  double gyro_clip_dps = 1e9;                           // the gyro's range
   /// Extra field in sensor axes (a magnet, a magnetised string) at t.
   std::function<void(double t, double m[3])> mag_extra;
   /// Extra specific force in sensor axes at t (translation, hits).
@@ -127,9 +128,10 @@ Scores run(const Motion& r, Ahrs::Settings s = {}) {
     if (r.accel_extra) r.accel_extra(t, fx);
     if (r.mag_extra) r.mag_extra(t, mx);
     AhrsInput in;
-    in.gyro_dps = Vec3f{float(w[0] + r.bias_dps[0] + r.gyro_noise_dps * n01(rng)),
-                        float(w[1] + r.bias_dps[1] + r.gyro_noise_dps * n01(rng)),
-                        float(w[2] + r.bias_dps[2] + r.gyro_noise_dps * n01(rng))};
+    auto clip = [&r](double v) { return std::max(-r.gyro_clip_dps, std::min(r.gyro_clip_dps, v)); };
+    in.gyro_dps = Vec3f{float(clip(w[0] + r.bias_dps[0] + r.gyro_noise_dps * n01(rng))),
+                        float(clip(w[1] + r.bias_dps[1] + r.gyro_noise_dps * n01(rng))),
+                        float(clip(w[2] + r.bias_dps[2] + r.gyro_noise_dps * n01(rng)))};
     in.accel_g = Vec3f{float(f_s[0] + fx[0] + r.accel_noise_g * n01(rng)),
                        float(f_s[1] + fx[1] + r.accel_noise_g * n01(rng)),
                        float(f_s[2] + fx[2] + r.accel_noise_g * n01(rng))};
@@ -202,11 +204,12 @@ TEST(Ahrs, StaticAtAnyAttitude) {
 }
 
 TEST(Ahrs, DrillingRotationAboutTheToolAxis) {
-  // 900 deg/s (150 rpm) about x_s at 45 deg inclination, with stick-slip
-  // (the rate swinging 0..1.6x at 0.5 Hz), after a 5 s rest.
+  // 600 deg/s (100 rpm) about x_s at 45 deg inclination, with stick-slip
+  // (the rate swinging 240..960 deg/s at 0.5 Hz, inside the 1000 deg/s
+  // range), after a 5 s rest.
   Motion r;
   r.path = [](double t) {
-    const double spin = t < 5 ? 0.0 : 900.0 * (t - 5) - 0.6 * 900.0 / (2 * kPi * 0.5) * std::sin(2 * kPi * 0.5 * (t - 5));
+    const double spin = t < 5 ? 0.0 : 600.0 * (t - 5) - 0.6 * 600.0 / (2 * kPi * 0.5) * std::sin(2 * kPi * 0.5 * (t - 5));
     return Angles{45, 70, std::fmod(spin, 360.0)};
   };
   r.bias_dps[0] = 0.2;
@@ -216,6 +219,25 @@ TEST(Ahrs, DrillingRotationAboutTheToolAxis) {
   EXPECT_LT(s.az_rms, 0.5);
   EXPECT_LT(s.inc_rms, 0.2);
   EXPECT_LT(s.tf_rms, 1.0);
+}
+
+TEST(Ahrs, AClippedGyroDoesNotLoseTheAttitude) {
+  // 1300 deg/s about x_s for 8 s, the gyro clipping at its 1000 deg/s: the
+  // strapdown alone would lose 300 deg/s of roll; the filter takes the
+  // accelerometer's and magnetometer's attitude while it clips.
+  Motion r;
+  r.path = [](double t) {
+    const double spin = t < 10 ? 0.0 : (t < 18 ? 1300.0 * (t - 10) : 1300.0 * 8);
+    return Angles{60, 200, std::fmod(spin, 360.0)};
+  };
+  r.gyro_clip_dps = 1000;
+  r.seconds = 30;
+  r.score_from_s = 10;
+  const Scores s = run(r);
+  EXPECT_LT(s.az_rms, 2.0);
+  EXPECT_LT(s.tf_rms, 3.0);
+  EXPECT_LT(s.inc_rms, 1.0);
+  EXPECT_GT(s.last.saturated_ticks, 7u * 204u);
 }
 
 TEST(Ahrs, GyroBiasAtRest) {

@@ -95,6 +95,9 @@ class Ahrs {
     // Saturation (ADIS16448: 1000 deg/s, 18 g): an axis within 2 % of its range.
     float gyro_range_dps = 1000.0f;
     float accel_range_g = 18.0f;
+    /// After the gyro clips, the attitude stays the accelerometer's and
+    /// magnetometer's (TRIAD) this long before the strapdown takes over.
+    float saturation_hold_s = 0.25f;
     // Uncertainty model: gyro angle random walk and the heading noise of one
     // magnetometer sample.
     float arw_deg_per_sqrt_s = 0.01f;
@@ -119,6 +122,7 @@ class Ahrs {
     Vec3f step(const Vec3f& x);
   };
   void predict(const Vec3f& w_dps);
+  bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
   void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g);
@@ -144,6 +148,7 @@ class Ahrs {
   bool have_ref_ = false;
   uint32_t mag_ok_ticks_ = 0, reject_ticks_ = 0;
   uint32_t mag_n_ = 0;  // heading corrections taken (the running-mean start)
+  uint32_t sat_hold_ = 0;  // ticks left on the TRIAD attitude after a clipped gyro
   float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;
   bool have_cand_ = false;
   Vec3f earth_rate_ned_dps_;
