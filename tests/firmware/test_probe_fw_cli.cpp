@@ -1,6 +1,8 @@
 // probe-fw as a user runs it: clear one-line errors, non-zero exits, output.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -92,8 +94,9 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   EXPECT_EQ(rows.size(), 500u);
   EXPECT_NE(r.out.find("running"), std::string::npos) << r.out;
 
-  // The loop's DAD-KF positions are the last six columns: at rest, A and B
-  // sit at their geometry radii (0.4 m and 1.0 m from the rig centre).
+  // The loop's DAD-KF positions, six columns from dadkf_a_north_m on: at
+  // rest, A and B sit at their geometry radii (0.4 m and 1.0 m from the rig
+  // centre).
   std::istringstream lines_in(slurp(out));
   std::string header, row, last;
   std::getline(lines_in, header);
@@ -108,8 +111,8 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   const auto names = split(header), cells = split(last);
   ASSERT_EQ(names.size(), cells.size());
   ASSERT_GE(names.size(), 6u);
-  const size_t a = names.size() - 6;
-  EXPECT_EQ(names[a], "dadkf_a_north_m");
+  const size_t a = static_cast<size_t>(std::find(names.begin(), names.end(), "dadkf_a_north_m") - names.begin());
+  ASSERT_LE(a + 6, names.size());
   EXPECT_EQ(names[a + 5], "dadkf_b_down_m");
   double ra = 0.0, rb = 0.0;
   for (size_t k = 0; k < 3; ++k) {
