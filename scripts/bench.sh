@@ -169,7 +169,7 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo
   echo "| measure | value | goal |"
   echo "|---|---|---|"
-  echo "| M4F instructions per tick, quiet (mean) | ${instr_quiet} | ≤ 80 000 |"
+  echo "| M4F instructions per tick, quiet (mean) | ${instr_quiet} | ≤ 60 000 |"
   echo "| M4F instructions per tick, disturbed (mean) | ${instr_disturbed} | ≤ 80 000 |"
   echo "| M4F instructions per tick, worst tick | ${instr_max} | |"
   echo "| M4F flash (text+data) | ${flash} B | ≤ 131 072 B |"
