@@ -1,0 +1,174 @@
+// The tool attitude through the whole chain (simulated chips fed from the
+// samples, the driver, calibration, the loop on the tool mounting), scored
+// with the DESIGN.md §6 tool-file mask (valid, t >= 3 s, inclination in
+// [10, 170] deg), against the golden figures in tests/golden/ahrs/chain.json.
+// A figure that leaves its golden value by more than the file's margin
+// fails; PROBE_UPDATE_GOLDEN=1 (scripts/update-golden.sh) rewrites the file.
+//
+// Data: the four BROAD trials (real IMU, optical truth; tests/data/broad,
+// seen while the filter was written), and probe-sim's tool scenarios on
+// seeds 7001-7005, which no tuning has seen (held out).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fw_host/run.hpp"
+#include "probe/csv.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+struct Figures {
+  double azimuth = 0, toolface = 0, inclination = 0;
+  size_t scored = 0;
+};
+
+double cdiff(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d <= -180) d += 360;
+  if (d > 180) d -= 360;
+  return d;
+}
+
+// `calibration`: the simulated probe's blob for probe-sim's units (their
+// hard and soft iron), null (identity) for the BROAD files, as probe-eval does.
+Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe::TruthRow>& truth,
+              const std::vector<uint8_t>* calibration) {
+  firmware::LoopSettings loop;
+  loop.mounting = fusion::Mounting::kTool;
+  fw_host::RunReport report;
+  std::string err;
+  double sa = 0, st = 0, si = 0;
+  size_t n = 0;
+  const double t0 = rows.front().t_s;
+  size_t ti = 0;
+  const bool ok = fw_host::run_sim(
+      rows, "", "", [&](const firmware::Tick& tick) {
+        const double t = static_cast<double>(tick.t_ns) * 1e-9;
+        while (ti + 1 < truth.size() && truth[ti].t_s < t - 1e-4) ++ti;
+        const probe::TruthRow& tr = truth[ti];
+        if (std::fabs(tr.t_s - t) > 1e-4 || !tr.valid || t - t0 < 3.0) return;
+        if (tr.inclination_deg < 10.0 || tr.inclination_deg > 170.0) return;
+        const fusion::ToolAngles& a = tick.tool_attitude;
+        ASSERT_TRUE(a.azimuth_valid && a.toolface_valid && a.inclination_valid) << t;
+        const double ea = cdiff(a.azimuth_deg, tr.azimuth_deg), et = cdiff(a.toolface_deg, tr.toolface_deg);
+        const double ei = static_cast<double>(a.inclination_deg) - tr.inclination_deg;
+        sa += ea * ea;
+        st += et * et;
+        si += ei * ei;
+        ++n;
+      },
+      report, err, loop, calibration);
+  EXPECT_TRUE(ok) << err;
+  Figures f;
+  f.scored = n;
+  if (n > 0) {
+    const double nd = static_cast<double>(n);
+    f.azimuth = std::sqrt(sa / nd);
+    f.toolface = std::sqrt(st / nd);
+    f.inclination = std::sqrt(si / nd);
+  }
+  return f;
+}
+
+Figures broad(const std::string& name) {
+  std::vector<probe::SampleRow> rows;
+  std::vector<probe::TruthRow> truth;
+  probe::CsvError err;
+  const std::string dir = std::string(PROBE_REPO_DIR) + "/tests/data/broad/";
+  EXPECT_TRUE(probe::read_sample_csv(dir + name + ".samples.csv.gz", rows, err)) << err.message;
+  EXPECT_TRUE(probe::read_truth_csv(dir + name + ".truth.csv.gz", truth, err)) << err.message;
+  if (rows.empty() || truth.empty()) return {};
+  return score(rows, truth, nullptr);
+}
+
+Figures scenario(const std::string& name, uint64_t seed) {
+  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
+  probe::sim::Simulator sim(sc, seed);
+  std::vector<probe::SampleRow> rows(sim.tick_count());
+  std::vector<probe::TruthRow> truth(sim.tick_count());
+  for (size_t k = 0; k < rows.size(); ++k) sim.step(rows[k], truth[k]);
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  return score(rows, truth, &blob);
+}
+
+// The golden file: {"margin_frac": m, "margin_deg": d, "runs": {name: {...}}}.
+class Golden {
+ public:
+  Golden() {
+    std::ifstream in(path());
+    if (in) in >> j_;
+    update_ = std::getenv("PROBE_UPDATE_GOLDEN") != nullptr;
+  }
+  ~Golden() {
+    if (!update_) return;
+    if (!j_.contains("margin_frac")) j_["margin_frac"] = 0.05;
+    if (!j_.contains("margin_deg")) j_["margin_deg"] = 0.02;
+    std::ofstream(path()) << j_.dump(2) << "\n";
+  }
+  void check(const std::string& run, const Figures& f) {
+    ASSERT_GT(f.scored, 1000u) << run;
+    if (update_) {
+      j_["runs"][run] = {{"azimuth_rms_deg", round4(f.azimuth)},
+                         {"toolface_rms_deg", round4(f.toolface)},
+                         {"inclination_rms_deg", round4(f.inclination)},
+                         {"scored_ticks", f.scored}};
+      return;
+    }
+    ASSERT_TRUE(j_.contains("runs") && j_["runs"].contains(run)) << run << " has no golden figures: " << path();
+    const auto& g = j_["runs"][run];
+    const double frac = j_.value("margin_frac", 0.05), abs = j_.value("margin_deg", 0.02);
+    for (const auto& [key, got] : {std::pair<const char*, double>{"azimuth_rms_deg", f.azimuth},
+                                   {"toolface_rms_deg", f.toolface},
+                                   {"inclination_rms_deg", f.inclination}}) {
+      const double want = g.at(key).get<double>();
+      EXPECT_NEAR(got, want, frac * want + abs) << run << " " << key;
+    }
+    EXPECT_EQ(f.scored, g.at("scored_ticks").get<size_t>()) << run;
+  }
+  static Golden& instance() {
+    static Golden g;
+    return g;
+  }
+
+ private:
+  static std::string path() { return std::string(PROBE_REPO_DIR) + "/tests/golden/ahrs/chain.json"; }
+  static double round4(double v) { return std::round(v * 1e4) / 1e4; }
+  nlohmann::json j_;
+  bool update_ = false;
+};
+
+TEST(ToolChainBroad, Broad02SlowRotation) { Golden::instance().check("broad02", broad("broad02")); }
+TEST(ToolChainBroad, Broad16FastTranslation) { Golden::instance().check("broad16", broad("broad16")); }
+TEST(ToolChainBroad, Broad24Tapping) { Golden::instance().check("broad24", broad("broad24")); }
+TEST(ToolChainBroad, Broad29Magnet) { Golden::instance().check("broad29", broad("broad29")); }
+
+TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
+  for (uint64_t seed = 7001; seed <= 7005; ++seed) {
+    const Figures f = scenario("drilling", seed);
+    Golden::instance().check("drilling_" + std::to_string(seed), f);
+    // A drilling run's toolface goal: 1 deg RMS.
+    EXPECT_LT(f.toolface, 1.0) << seed;
+  }
+}
+
+TEST(ToolChainHeldOut, SweepSeeds7001To7005) {
+  for (uint64_t seed = 7001; seed <= 7005; ++seed) {
+    Golden::instance().check("sweep_" + std::to_string(seed), scenario("sweep", seed));
+  }
+}
+
+TEST(ToolChainHeldOut, FreehandAndSaturation) {
+  Golden::instance().check("freehand_7001", scenario("freehand", 7001));
+  Golden::instance().check("saturation_7001", scenario("saturation", 7001));
+}
+
+}  // namespace
