@@ -38,6 +38,11 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   ahrs.latitude_deg = core_.settings().latitude_deg;
   ahrs.earth_rate = core_.settings().earth_rate_compensation;
   for (auto& f : ahrs_) f.init(ahrs);
+  fusion::MagConsistency::Settings mc;
+  mc.dt_s = ahrs.dt_s;
+  mc.mag_norm_frac = ahrs.mag_norm_frac;
+  mc.mag_dip_deg = ahrs.mag_dip_deg;
+  mag_check_.init(mc);
   reported_slf_ = slf_.output();
   reported_slkf_ = slkf_.output();
 }
@@ -77,7 +82,17 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].temp_c = s.temp_c;
     in[u].valid = bad == 0;
   }
-  // The full attitudes take the calibrated rates before the shock gate.
+  // The full attitudes take the calibrated rates before the shock gate; a
+  // magnetometer that disagrees with the other unit's, and is the further
+  // from its Earth field, gives its filter no field this tick.
+  int no_mag = -1;
+  if (in[0].valid && in[1].valid) {
+    no_mag = mag_check_.update(fusion::Vec3f{in[0].mag_mgauss[0], in[0].mag_mgauss[1], in[0].mag_mgauss[2]},
+                               fusion::Vec3f{in[1].mag_mgauss[0], in[1].mag_mgauss[1], in[1].mag_mgauss[2]},
+                               ahrs_[0].output(), ahrs_[1].output());
+  } else {
+    mag_check_.reset();
+  }
   for (int u = 0; u < kUnits; ++u) {
     if (!in[u].valid) continue;
     fusion::AhrsInput ai;
@@ -85,6 +100,7 @@ void ProbeLoop::fuse(Tick& out) {
     ai.accel_g = fusion::Vec3f{in[u].accel_g[0], in[u].accel_g[1], in[u].accel_g[2]};
     ai.mag_mgauss = fusion::Vec3f{in[u].mag_mgauss[0], in[u].mag_mgauss[1], in[u].mag_mgauss[2]};
     ai.valid = true;
+    ai.mag_valid = u != no_mag;
     ahrs_[u].update(ai);
   }
   tool_ = fusion::fuse_units(in[0].valid ? &ahrs_[0].output() : nullptr, in[1].valid ? &ahrs_[1].output() : nullptr,

@@ -240,6 +240,8 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
   }
   const float dip = rad_to_deg(fast_atan2(m.z, horiz));
   const float psi = fast_atan2(m.y, m.x);
+  out_.field_mgauss = norm;
+  out_.dip_deg = dip;
   if (!have_ref_) {  // the first field: reference and heading at once
     ref_norm_ = norm;
     ref_dip_ = dip;
@@ -361,6 +363,40 @@ void Ahrs::publish() {
   out_.bias_sigma_dps = rad_to_deg(std::sqrt(bias_var_));
   out_.field_ref_mgauss = ref_norm_;
   out_.dip_ref_deg = ref_dip_;
+}
+
+void MagConsistency::init(const Settings& s) {
+  s_ = s;
+  const Settings d{};
+  if (!positive(s_.dt_s)) s_.dt_s = d.dt_s;
+  if (!positive(s_.tau_s)) s_.tau_s = d.tau_s;
+  if (!positive(s_.disagree_mgauss)) s_.disagree_mgauss = d.disagree_mgauss;
+  if (!positive(s_.mag_norm_frac)) s_.mag_norm_frac = d.mag_norm_frac;
+  if (!positive(s_.mag_dip_deg)) s_.mag_dip_deg = d.mag_dip_deg;
+  have_ = false;
+  diff_ = Vec3f{};
+  disagreeing_ = 0;
+}
+
+int MagConsistency::update(const Vec3f& mag_a, const Vec3f& mag_b, const AhrsOutput& prev_a,
+                           const AhrsOutput& prev_b) {
+  const Vec3f d = mag_a - mag_b;
+  if (!finite(d)) return -1;
+  if (!have_) {
+    diff_ = d;
+    have_ = true;
+  }
+  const float k = std::fmin(1.0f, s_.dt_s / s_.tau_s);
+  diff_ = diff_ + k * (d - diff_);
+  if (fusion::norm(diff_) <= s_.disagree_mgauss) return -1;
+  // Both need an accepted field to be compared against.
+  if (prev_a.field_ref_mgauss <= 0.0f || prev_b.field_ref_mgauss <= 0.0f) return -1;
+  ++disagreeing_;
+  auto off = [this](const AhrsOutput& o) {
+    return std::fabs(o.field_mgauss - o.field_ref_mgauss) / (s_.mag_norm_frac * o.field_ref_mgauss) +
+           std::fabs(o.dip_deg - o.dip_ref_deg) / s_.mag_dip_deg;
+  };
+  return off(prev_a) >= off(prev_b) ? 0 : 1;
 }
 
 ToolAngles tool_angles(const Quatf& q, float declination_deg, float vertical_limit_deg) {

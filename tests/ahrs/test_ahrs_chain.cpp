@@ -10,6 +10,7 @@
 // seeds 7001-7005, which no tuning has seen (held out).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -26,6 +27,7 @@ namespace {
 
 struct Figures {
   double azimuth = 0, toolface = 0, inclination = 0;
+  double unit_azimuth[2] = {0, 0};  ///< each unit's own full attitude
   size_t scored = 0;
 };
 
@@ -44,7 +46,7 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
   loop.mounting = fusion::Mounting::kTool;
   fw_host::RunReport report;
   std::string err;
-  double sa = 0, st = 0, si = 0;
+  double sa = 0, st = 0, si = 0, su[2] = {0, 0};
   size_t n = 0;
   const double t0 = rows.front().t_s;
   size_t ti = 0;
@@ -60,6 +62,10 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
         const double ea = cdiff(a.azimuth_deg, tr.azimuth_deg), et = cdiff(a.toolface_deg, tr.toolface_deg);
         const double ei = static_cast<double>(a.inclination_deg) - tr.inclination_deg;
         sa += ea * ea;
+        for (int u = 0; u < 2; ++u) {
+          const double eu = cdiff(tick.unit_attitude[u].azimuth_deg, tr.azimuth_deg);
+          su[u] += eu * eu;
+        }
         st += et * et;
         si += ei * ei;
         ++n;
@@ -73,6 +79,7 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
     f.azimuth = std::sqrt(sa / nd);
     f.toolface = std::sqrt(st / nd);
     f.inclination = std::sqrt(si / nd);
+    for (int u = 0; u < 2; ++u) f.unit_azimuth[u] = std::sqrt(su[u] / nd);
   }
   return f;
 }
@@ -163,6 +170,17 @@ TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
 TEST(ToolChainHeldOut, SweepSeeds7001To7005) {
   for (uint64_t seed = 7001; seed <= 7005; ++seed) {
     Golden::instance().check("sweep_" + std::to_string(seed), scenario("sweep", seed));
+  }
+}
+
+// One magnetometer disturbed (a magnet passing B, a collar's axial field on
+// B during a temperature ramp): the tool is no worse than the better unit
+// by more than 10 %, as its fusion has to know which unit to believe.
+TEST(ToolChainHeldOut, OneDisturbedMagnetometerDoesNotPullTheTool) {
+  for (const char* name : {"rotation_magnet", "axial_interference"}) {
+    const Figures f = scenario(name, 7001);
+    Golden::instance().check(std::string(name) + "_7001", f);
+    EXPECT_LE(f.azimuth, 1.1 * std::min(f.unit_azimuth[0], f.unit_azimuth[1])) << name;
   }
 }
 

@@ -209,6 +209,7 @@ class ProbeLoop {
   fusion::Slf slf_{};
   fusion::SlKf slkf_{};
   fusion::Ahrs ahrs_[kUnits]{};
+  fusion::MagConsistency mag_check_{};
   fusion::ToolFusionOutput tool_{};
   // What the loop reports as the fused attitude: the SLF and SL-KF on the
   // rig, the units' full attitudes in their places on the tool.

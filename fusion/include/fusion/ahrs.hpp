@@ -48,6 +48,7 @@ struct AhrsOutput {
   Vec3f bias_dps;        ///< estimated gyro bias
   float bias_sigma_dps = 0.0f;
   float field_ref_mgauss = 0.0f, dip_ref_deg = 0.0f;  ///< the accepted Earth field
+  float field_mgauss = 0.0f, dip_deg = 0.0f;          ///< the last field's norm and dip
   uint32_t flags = kAhrsNotStarted | kAhrsNoHeading;
   uint32_t mag_rejected_ticks = 0;  ///< count of ticks whose field was refused
   uint32_t saturated_ticks = 0;     ///< ticks with a saturated gyro or accelerometer axis
@@ -152,6 +153,36 @@ class Ahrs {
   float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;
   bool have_cand_ = false;
   Vec3f earth_rate_ned_dps_;
+};
+
+/// Both magnetometers sit on one body with aligned axes, so undisturbed
+/// they read the same field. Where the two low-passed readings part by more
+/// than disagree_mgauss, the unit whose field is further from its accepted
+/// Earth field (norm in shares of mag_norm_frac, dip in shares of
+/// mag_dip_deg) is the disturbed one: a magnet near one unit, or a
+/// magnetised collar's axial field on one magnetometer, which the single
+/// unit's norm and dip test cannot see when it is small.
+class MagConsistency {
+ public:
+  struct Settings {
+    float dt_s = 1.0f / 204.8f;
+    float tau_s = 0.25f;             ///< low-pass of the difference (noise 2.4 mgauss per axis: 0.6 after it)
+    float disagree_mgauss = 15.0f;
+    float mag_norm_frac = 0.1f, mag_dip_deg = 10.0f;
+  };
+  void init(const Settings& s);
+  /// Returns the unit to be given no magnetometer this tick (0 or 1), or -1.
+  /// `prev_*`: the units' filters after the previous tick.
+  int update(const Vec3f& mag_a, const Vec3f& mag_b, const AhrsOutput& prev_a, const AhrsOutput& prev_b);
+  float difference_mgauss() const { return norm(diff_); }
+  uint32_t disagreeing_ticks() const { return disagreeing_; }
+  void reset() { have_ = false; }
+
+ private:
+  Settings s_;
+  Vec3f diff_;
+  bool have_ = false;
+  uint32_t disagreeing_ = 0;
 };
 
 /// The tool's attitude from both units' (their sensor axes aligned on one
