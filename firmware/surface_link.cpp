@@ -80,6 +80,10 @@ struct ConfigSnapshot {
 }  // namespace
 
 ReportedAttitude reported_attitude(const Tick& tick) {
+  if (tick.mounting == fusion::Mounting::kTool) {
+    const fusion::ToolAngles& a = tick.tool_attitude;
+    return {a.azimuth_deg, a.inclination_deg, tick.fused && a.azimuth_valid && a.inclination_valid};
+  }
   // The SL-KF (thesis §4.2) is the probe's answer; before it has started
   // (no valid SLF angle yet) IMU A's baseline KF stands in.
   const fusion::SlkfOutput& k = tick.slkf;
@@ -90,6 +94,21 @@ ReportedAttitude reported_attitude(const Tick& tick) {
   return {kf.azimuth_deg, kf.inclination_deg, kf.valid && tick.fused};
 }
 
+ReportedToolface reported_toolface(const Tick& tick) {
+  ReportedToolface r;
+  if (tick.mounting == fusion::Mounting::kTool) {
+    const fusion::ToolAngles& a = tick.tool_attitude;
+    r = {a.toolface_deg, a.magnetic_toolface_deg, tick.fused && a.toolface_valid,
+         tick.fused && a.magnetic_toolface_valid};
+    return r;
+  }
+  const int u = reporting_unit(tick);
+  if (u < 0) return r;
+  const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];
+  r = {uo.gravity_toolface_deg, uo.magnetic_toolface_deg, uo.present && uo.gravity_toolface_valid,
+       uo.present && uo.magnetic_toolface_valid};
+  return r;
+}
 
 LinkInputs link_inputs(const ProbeLoop& loop) {
   LinkInputs in;
@@ -134,11 +153,11 @@ comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint
   t.azimuth_deg = wrap_360(guard(att.azimuth_deg, flags));
   t.inclination_deg = guard(att.inclination_deg, flags);
 
+  const ReportedToolface tf = reported_toolface(tick);
+  if (tf.gravity_valid) t.gravity_toolface_deg = wrap_360(guard(tf.gravity_deg, flags));
+  if (tf.magnetic_valid) t.magnetic_toolface_deg = wrap_360(guard(tf.magnetic_deg, flags));
   const int u = reporting_unit(tick);
   if (u >= 0) {
-    const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];
-    if (uo.gravity_toolface_valid) t.gravity_toolface_deg = wrap_360(guard(uo.gravity_toolface_deg, flags));
-    if (uo.magnetic_toolface_valid) t.magnetic_toolface_deg = wrap_360(guard(uo.magnetic_toolface_deg, flags));
     for (int k = 0; k < 3; ++k) t.rate_dps[k] = guard(tick.sample[u].gyro_dps[static_cast<size_t>(k)], flags);
   }
   // Shock: an accelerometer outside its gate this tick (fusion flags it on

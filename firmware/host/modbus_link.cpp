@@ -40,10 +40,11 @@ modbus::ProbeValues to_probe_values(const firmware::Tick& tick, uint32_t tick_in
   // Per-unit values from the unit that paced the tick (A when both run).
   const int u = tick.primary >= 0 && tick.primary < firmware::kUnits ? tick.primary : 0;
   const fusion::UnitOutput& uo = tick.orientation.unit[static_cast<size_t>(u)];
-  v.gravity_toolface_deg = uo.gravity_toolface_deg;
-  v.gravity_toolface_valid = uo.present && uo.gravity_toolface_valid;
-  v.magnetic_toolface_deg = uo.magnetic_toolface_deg;
-  v.magnetic_toolface_valid = uo.present && uo.magnetic_toolface_valid;
+  const firmware::ReportedToolface tf = firmware::reported_toolface(tick);
+  v.gravity_toolface_deg = tf.gravity_deg;
+  v.gravity_toolface_valid = tf.gravity_valid;
+  v.magnetic_toolface_deg = tf.magnetic_deg;
+  v.magnetic_toolface_valid = tf.magnetic_valid;
   v.gtotal_g = uo.gravity_g;
   v.btotal_mgauss = uo.field_mgauss;
   v.dip_deg = uo.dip_deg;

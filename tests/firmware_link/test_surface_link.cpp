@@ -752,3 +752,46 @@ TEST(SurfaceLink, SingleImuAndUnitEventsAreSent) {
 }
 
 }  // namespace
+
+namespace {
+
+// On the tool mounting every link reports the tool's full attitude: its
+// azimuth, inclination and both toolfaces, not the rig's SL-KF or a unit's
+// per-tick accelerometer toolface; near vertical the azimuth is not valid.
+TEST(SurfaceLinkTool, TelemetryCarriesTheToolAttitude) {
+  firmware::Tick tick;
+  tick.fused = true;
+  tick.valid[0] = tick.valid[1] = true;
+  tick.primary = 0;
+  tick.mounting = fusion::Mounting::kTool;
+  tick.tool_attitude.azimuth_deg = 123.5f;
+  tick.tool_attitude.inclination_deg = 64.25f;
+  tick.tool_attitude.toolface_deg = 271.0f;
+  tick.tool_attitude.magnetic_toolface_deg = 15.5f;
+  tick.tool_attitude.azimuth_valid = tick.tool_attitude.inclination_valid = true;
+  tick.tool_attitude.toolface_valid = tick.tool_attitude.magnetic_toolface_valid = true;
+  // The rig outputs hold other values, which must not be reported.
+  tick.slkf.azimuth = {10.0f, 0.0f, true};
+  tick.slkf.inclination = {20.0f, 0.0f, true};
+  tick.orientation.unit[0].present = true;
+  tick.orientation.unit[0].gravity_toolface_deg = 5.0f;
+  tick.orientation.unit[0].gravity_toolface_valid = true;
+  const comms::Telemetry t = firmware::telemetry_from_tick(tick, 7, 0);
+  EXPECT_FLOAT_EQ(t.azimuth_deg, 123.5f);
+  EXPECT_FLOAT_EQ(t.inclination_deg, 64.25f);
+  EXPECT_FLOAT_EQ(t.gravity_toolface_deg, 271.0f);
+  EXPECT_FLOAT_EQ(t.magnetic_toolface_deg, 15.5f);
+  EXPECT_TRUE(t.flags & comms::health::kAzimuthValid);
+  tick.tool_attitude.azimuth_valid = tick.tool_attitude.toolface_valid = false;  // near vertical
+  const comms::Telemetry v = firmware::telemetry_from_tick(tick, 8, 0);
+  EXPECT_FALSE(v.flags & comms::health::kAzimuthValid);
+  EXPECT_FLOAT_EQ(v.gravity_toolface_deg, 0.0f);
+  EXPECT_FLOAT_EQ(v.magnetic_toolface_deg, 15.5f);
+  // The rig mounting keeps the SL-KF and the unit's toolface.
+  tick.mounting = fusion::Mounting::kRig;
+  const comms::Telemetry r = firmware::telemetry_from_tick(tick, 9, 0);
+  EXPECT_FLOAT_EQ(r.azimuth_deg, 10.0f);
+  EXPECT_FLOAT_EQ(r.gravity_toolface_deg, 5.0f);
+}
+
+}  // namespace

@@ -44,12 +44,24 @@ LinkInputs link_inputs(const ProbeLoop& loop);
 /// The azimuth/inclination the probe reports on every link (telemetry,
 /// surveys, Modbus, CAN): the SL-KF (thesis §4.2), or IMU A's baseline KF
 /// until the SL-KF has started. The one place that picks the source.
+/// Rig mounting: the SL-KF's rig θz (+declination) and θy. Tool mounting:
+/// the tool attitude's tool-axis azimuth (+declination) and inclination from
+/// Up, valid only where both are (not near vertical).
 struct ReportedAttitude {
-  float azimuth_deg = 0.0f;      ///< rig θz (+declination), [0, 360)
-  float inclination_deg = 0.0f;  ///< rig θy
+  float azimuth_deg = 0.0f;      ///< [0, 360)
+  float inclination_deg = 0.0f;
   bool valid = false;
 };
 ReportedAttitude reported_attitude(const Tick& tick);
+
+/// The toolfaces every link reports: the tool attitude's on the tool
+/// mounting, the reporting unit's accelerometer and magnetometer toolface on
+/// the rig.
+struct ReportedToolface {
+  float gravity_deg = 0.0f, magnetic_deg = 0.0f;
+  bool gravity_valid = false, magnetic_valid = false;
+};
+ReportedToolface reported_toolface(const Tick& tick);
 
 comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint32_t link_flags);
 
