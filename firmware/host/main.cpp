@@ -129,8 +129,8 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   if (!board) return fail(err);
   for (const std::string& line : board->describe()) std::fprintf(stderr, "probe-fw: %s\n", line.c_str());
   firmware::LoopSettings settings;
-  // A tool in a borehole rolls: the board runs the tool mounting.
-  settings.mounting = fusion::Mounting::kTool;
+  // [mounting] fusion: a tool in a borehole rolls (tool, the default); the lab arm does not (rig).
+  settings.mounting = cfg->fusion == hal::linux_io::FusionMounting::kRig ? fusion::Mounting::kRig : fusion::Mounting::kTool;
   settings.orientation.d_m = cfg->d_m;
   settings.orientation.declination_deg = cfg->geomagnetic.declination_deg;
   firmware::ImuPorts ports[firmware::kUnits];

@@ -145,6 +145,19 @@ TEST(BoardConfig, OutOfRangeValuesAreNamed) {
             "t.toml: serial.direction: 'magic' is not one of auto, kernel, rts, gpio, none");
   EXPECT_EQ(error_of(with("convention = \"borehole\"", "convention = \"sideways\"")),
             "t.toml: mounting.convention: 'sideways' is not one of rig, borehole");
+  EXPECT_EQ(error_of(with("convention = \"borehole\"", "convention = \"borehole\"\nfusion = \"free\"")),
+            "t.toml: mounting.fusion: 'free' is not one of rig, tool");
+}
+
+TEST(BoardConfig, FusionMountingDefaultsToTheTool) {
+  std::string err;
+  auto plain = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\""), "t.toml", err);
+  ASSERT_TRUE(plain) << err;
+  EXPECT_EQ(plain->fusion, hal::linux_io::FusionMounting::kTool);
+  auto rig = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\"\nfusion = \"rig\""),
+                                "t.toml", err);
+  ASSERT_TRUE(rig) << err;
+  EXPECT_EQ(rig->fusion, hal::linux_io::FusionMounting::kRig);
 }
 
 TEST(BoardConfig, MountingMustBeARightHandedAxisPermutation) {

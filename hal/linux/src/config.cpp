@@ -318,6 +318,15 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   } else {
     return ctx.fail("mounting.convention: '" + conv + "' is not one of rig, borehole");
   }
+  std::string fusion_mounting = "tool";
+  if (!mnt.str("fusion", fusion_mounting, false)) return false;
+  if (fusion_mounting == "rig") {
+    cfg.fusion = FusionMounting::kRig;
+  } else if (fusion_mounting == "tool") {
+    cfg.fusion = FusionMounting::kTool;
+  } else {
+    return ctx.fail("mounting.fusion: '" + fusion_mounting + "' is not one of rig, tool");
+  }
   for (int u = 0; u < kBoardUnits; ++u) {
     if (!cfg.unit[u].fitted && mnt.has(kUnitName[u]))
       return ctx.fail(std::string("mounting.") + kUnitName[u] + ": given, but spi." + kUnitName[u] +

@@ -30,6 +30,10 @@ struct AxisMap {
   int8_t sign = 1;   ///< +1 or −1
 };
 
+/// Which constraints the fusion may use (fusion::Mounting, DESIGN.md §4):
+/// the lab arm's no-roll kinematics, or none (a rolling, freely moving tool).
+enum class FusionMounting : uint8_t { kRig, kTool };
+
 enum class MountingConvention : uint8_t {
   kRig,       ///< inclination = encoder angle θy, 0 = arm up (thesis, DESIGN §4)
   kBorehole,  ///< inclination from vertical down, MWD convention (DESIGN §4)
@@ -59,6 +63,7 @@ struct BoardConfig {
   CanConfig can;
   float d_m = 0.0f;
   MountingConvention convention = MountingConvention::kBorehole;
+  FusionMounting fusion = FusionMounting::kTool;  ///< [mounting] fusion, default tool
   GeomagneticConfig geomagnetic;
   uint16_t output_decimation = 8;  ///< telemetry every N ticks of 204.8 Hz, 1..1024
 };
