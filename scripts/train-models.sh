@@ -4,8 +4,8 @@
 #
 #   scripts/train-models.sh [BUILD_DIR]      (default build/host)
 #
-# 1. probe-eval --training-out runs the probe's whole chain on every training
-#    run below and appends each model's inputs and teaching error
+# 1. probe-eval --set training.out_dir=DIR runs the probe's whole chain on every
+#    training run below and appends each model's inputs and teaching error
 #    |estimate - encoder truth| to anfis/data/*.csv (committed: --verify
 #    retrains from them byte for byte).
 # 2. probe-train --regenerate fits every line of anfis/models/manifest.txt.
@@ -14,12 +14,12 @@
 #
 # Training runs (write down what trained the models, DESIGN.md §8):
 #   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202,
-#   and seed 203 of the same with probe-eval --no-rest-bias.
+#   and seed 203 of the same with probe-eval --set orientation.gyro_rest_bias=false.
 # Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
 # verify1 / verify2 scenarios (the thesis's "without further training" check).
 # Well-path two-level ANFIS (thesis §5.2.2-5.2.3, manifest lines wellpath_*):
 #   field65 seeds 201-210 and anfis/training/wellpath_field_*.toml seeds
-#   201-205, exported with probe-eval --wellpath-training-out into
+#   201-205, exported with probe-eval --set training.wellpath_out_dir=DIR into
 #   anfis/data/wellpath_*.csv (the station angles come from the magnetometers
 #   and accelerometers, not the SLF, so the same rows come out in both rounds).
 set -euo pipefail
@@ -55,12 +55,12 @@ export_data() {
   rm -f "$data"/slf_*.csv "$data"/slkf_*.csv "$data"/acc_corr_*.csv
   mkdir -p "$data"
   for r in "${runs[@]}"; do
-    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
-      --training-stride 64 > /dev/null
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --set training.out_dir="$data" \
+      --set training.stride=64 > /dev/null
   done
   for r in "${norest_runs[@]}"; do
-    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --training-out "$data" \
-      --training-stride 64 --no-rest-bias > /dev/null
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --set training.out_dir="$data" \
+      --set training.stride=64 --set orientation.gyro_rest_bias=false > /dev/null
   done
   echo "train-models: $(cat "$data"/*.csv | wc -l) rows from $((${#runs[@]} + ${#norest_runs[@]})) runs" >&2
 }
@@ -69,7 +69,7 @@ export_wellpath_data() {
   rm -f "$data"/wellpath_*.csv
   mkdir -p "$data"
   for r in "${wellpath_runs[@]}"; do
-    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --wellpath-training-out "$data" > /dev/null
+    "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --set training.wellpath_out_dir="$data" > /dev/null
   done
   echo "train-models: $(cat "$data"/wellpath_*.csv | wc -l) well-path rows from ${#wellpath_runs[@]} runs" >&2
 }

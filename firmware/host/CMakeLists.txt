@@ -14,7 +14,7 @@ target_link_libraries(probe_fw_link PUBLIC probe_fw_host hal_linux)
 
 add_executable(probe-fw main.cpp)
 probe_target(probe-fw)
-target_link_libraries(probe-fw PRIVATE probe_fw_link probe_fw_host hal_linux CLI11::CLI11)
+target_link_libraries(probe-fw PRIVATE probe_fw_link probe_fw_host hal_linux probe_settings CLI11::CLI11)
 target_compile_definitions(probe-fw PRIVATE PROBE_VERSION="${PROJECT_VERSION}")
 
 # probe_fw_links: probe-fw's Modbus RTU slave (--rs485-mode modbus) and CAN

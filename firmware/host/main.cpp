@@ -2,6 +2,8 @@
 //   probe-fw --hal sim --samples S.csv [--out O.csv] [--record X.trc]
 //   probe-fw --hal sim --trace X.trc [--out O.csv]
 //   ... [--rs485 PATH [--baud N] [--rs485-mode stream]] [--realtime]
+//   ... [--settings FILE.toml] [--set table.key=value]...   (--hal linux: probe.toml [settings])
+//   probe-fw --list-settings
 // Brings up both simulated ADIS16448s (fed from the sample CSV) or replays a
 // recorded SPI trace, runs the 204.8 Hz loop on simulated time as fast as the
 // host allows (or paced to the wall clock with --realtime), writes one row
@@ -21,6 +23,7 @@
 #include "hal/linux/board.hpp"
 #include "hal/sim/lines.hpp"
 #include "hal/trace/replay.hpp"
+#include "probe/settings_toml.hpp"
 
 namespace {
 
@@ -116,6 +119,26 @@ class OutWriter {
   probe::SampleCsvWriter writer_;
 };
 
+// ---- Settings (--settings, --set; the board's [settings]) ------------------
+
+struct SettingsArgs {
+  std::string file;                      ///< --settings
+  std::vector<std::string> assignments;  ///< --set, in order
+  bool given() const { return !file.empty() || !assignments.empty(); }
+};
+
+/// Applies --settings and each --set to `s`, then --mounting when given.
+/// False with the line printed (exit 2).
+bool apply_settings(const SettingsArgs& a, const std::string& mounting_name, firmware::LoopSettings& s) {
+  std::string err;
+  if (!probe::settings::apply_loop_settings(s, a.file, a.assignments, err)) {
+    fail(err);
+    return false;
+  }
+  if (!mounting_name.empty()) fusion::parse_mounting(mounting_name.c_str(), s.mounting);
+  return true;
+}
+
 volatile int g_stop = 0;
 extern "C" void on_signal(int) { g_stop = 1; }
 
@@ -125,14 +148,26 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   std::string err;
   const auto cfg = hal::linux_io::load_board_config(config_path, err);
   if (!cfg) return fail(err);
-  auto board = hal::linux_io::LinuxBoard::open(*cfg, err);
-  if (!board) return fail(err);
-  for (const std::string& line : board->describe()) std::fprintf(stderr, "probe-fw: %s\n", line.c_str());
   firmware::LoopSettings settings;
   // [mounting] fusion: a tool in a borehole rolls (tool, the default); the lab arm does not (rig).
   settings.mounting = cfg->fusion == hal::linux_io::FusionMounting::kRig ? fusion::Mounting::kRig : fusion::Mounting::kTool;
   settings.orientation.d_m = cfg->d_m;
   settings.orientation.declination_deg = cfg->geomagnetic.declination_deg;
+  // [settings]: the settings-file tables (probe/settings_toml.hpp), checked
+  // before any device is opened; its loop.mounting is [mounting] fusion's.
+  {
+    probe::settings::Schema schema;
+    probe::settings::add_loop_settings(schema, settings);
+    const fusion::Mounting board_mounting = settings.mounting;
+    if (!schema.apply_toml(cfg->settings_toml, config_path, err, "settings.")) return fail(err);
+    if (settings.mounting != board_mounting) {
+      return fail(config_path + ": settings.loop.mounting: \"" + fusion::name(settings.mounting) +
+                  "\" is not [mounting] fusion (\"" + fusion::name(board_mounting) + "\"), which sets the board's");
+    }
+  }
+  auto board = hal::linux_io::LinuxBoard::open(*cfg, err);
+  if (!board) return fail(err);
+  for (const std::string& line : board->describe()) std::fprintf(stderr, "probe-fw: %s\n", line.c_str());
   firmware::ImuPorts ports[firmware::kUnits];
   for (int u = 0; u < firmware::kUnits; ++u) {
     const auto p = board->ports(u);
@@ -195,7 +230,8 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
 }
 
 int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib,
-           const LinkArgs& link_args, bool realtime, bool salvage, const std::string& mounting_name) {
+           const LinkArgs& link_args, bool realtime, bool salvage, const std::string& mounting_name,
+           const SettingsArgs& settings_args) {
   hal::trace::ReplayOptions ro;
   ro.salvage_truncated = salvage;
   hal::trace::ReplayBus bus(ro);
@@ -207,13 +243,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     return fail(terr.message);
   }
   if (!bus.salvage_warning().empty()) std::fprintf(stderr, "probe-fw: warning: %s\n", bus.salvage_warning().c_str());
-  fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
-  fusion::Mounting asked = info.mounting;
-  if (!mounting_name.empty() && fusion::parse_mounting(mounting_name.c_str(), asked) && asked != info.mounting) {
-    std::fprintf(stderr, "probe-fw: warning: the trace was recorded on the %s mounting; replaying on %s\n",
-                 fusion::name(info.mounting), fusion::name(asked));
-    info.mounting = asked;
-  }
+  const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
   if (!info.unrecorded_links.empty()) {
     std::fprintf(stderr,
                  "probe-fw: warning: the recorded run also took commands over %s, which a trace does not hold: "
@@ -223,7 +253,14 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   firmware::ImuPorts ports[firmware::kUnits];
   fw_host::trace_ports(bus, info, ports);
   fw_host::TraceDepthInput trace_depth(bus);
-  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, trace_depth));
+  // The recorded run's settings, then --settings, --set and --mounting.
+  firmware::LoopSettings settings = fw_host::trace_loop_settings(info, bus, trace_depth);
+  if (!apply_settings(settings_args, mounting_name, settings)) return 2;
+  if (settings.mounting != info.mounting) {
+    std::fprintf(stderr, "probe-fw: warning: the trace was recorded on the %s mounting; replaying on %s\n",
+                 fusion::name(info.mounting), fusion::name(settings.mounting));
+  }
+  firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], settings);
   // The calibration lives in the probe's storage, not on the SPI bus: the
   // replay loads the same blob the live run had (--calib).
   std::vector<uint8_t> blob;
@@ -310,7 +347,17 @@ int main(int argc, char** argv) {
   bool realtime = false;
   app.add_flag("--realtime", realtime,
                "pace the simulated loop at 204.8 Hz of wall-clock time (HIL runs); default: as fast as possible");
+  SettingsArgs settings_args;
+  app.add_option("--settings", settings_args.file,
+                 "settings file (TOML): the fusion and loop settings, [table] key = value (--list-settings); "
+                 "--hal linux: the config's [settings]");
+  app.add_option("--set", settings_args.assignments, "table.key=value: one setting, after --settings (repeatable)")
+      ->allow_extra_args(false);
+  bool list_settings = false;
+  app.add_flag("--list-settings", list_settings, "print every settings key with its type, default, range and doc");
   app.footer(
+      "Settings: --settings FILE.toml, then each --set table.key=value, then --mounting (--hal sim; a replay\n"
+      "starts from the recorded run's); the board reads the same tables from probe.toml's [settings].\n"
       "--rs485 PATH: a tty or pty is opened raw 8N1 at --baud (hal/linux serial; direction control is\n"
       "reported on stderr) and commands are read from it; a regular or missing file receives the stream.\n"
       "Exit codes: 0 done, 2 bad arguments or files, 3 a mode this build does not have\n"
@@ -321,6 +368,13 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);
     return fail(std::string(e.what()) + " (see --help)");
   }
+  if (list_settings) {
+    firmware::LoopSettings defaults;
+    probe::settings::Schema schema;
+    probe::settings::add_loop_settings(schema, defaults);
+    std::fputs(schema.list().c_str(), stdout);
+    return 0;
+  }
   const bool modbus_mode = link_args.mode == "modbus";
   if ((modbus_mode || !tool_args.can.empty()) && (hal_name == "linux" || !trace_path.empty())) {
     std::fprintf(stderr, "probe-fw: --rs485-mode modbus and --can run with --hal sim --samples only, for now\n");
@@ -330,13 +384,18 @@ int main(int argc, char** argv) {
     if (config_path.empty()) return fail("--hal linux needs --config probe.toml (see hal/linux/probe.example.toml)");
     if (!samples_path.empty() || !trace_path.empty()) return fail("--hal linux reads the board, not --samples/--trace");
     if (!link_args.path.empty()) return fail("--hal linux takes the serial device from the config ([serial] device), not --rs485");
+    if (settings_args.given()) return fail("--hal linux takes its settings from the config ([settings]), not --settings/--set");
     return run_linux(config_path, out_path, realtime, record_path);
   }
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  if (!trace_path.empty()) return replay(trace_path, out_path, calib, link_args, realtime, salvage, mounting_name);
+  if (!trace_path.empty()) {
+    return replay(trace_path, out_path, calib, link_args, realtime, salvage, mounting_name, settings_args);
+  }
 
+  firmware::LoopSettings loop_settings;  // rig unless told (--mounting, loop.mounting)
+  if (!apply_settings(settings_args, mounting_name, loop_settings)) return 2;
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
   if (!probe::read_sample_csv(samples_path, rows, err)) return fail(err.message);
@@ -367,8 +426,6 @@ int main(int argc, char** argv) {
   tools->describe(stderr);
   extras.hooks = tools->chain(extras.hooks);
   fw_host::RunReport report;
-  firmware::LoopSettings loop_settings;
-  if (!mounting_name.empty()) fusion::parse_mounting(mounting_name.c_str(), loop_settings.mounting);
   if (!fw_host::run_sim(rows, record_path, "probe-fw --hal sim samples=" + samples_path,
                         [&](const firmware::Tick& tick) { out.write(tick, &rows, &md_lookup); }, report,
                         run_err, loop_settings, calib == "none" ? nullptr : &blob, extras)) {

@@ -4,10 +4,12 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "probe/csv.hpp"
 #include "test_common/run_tool.hpp"
@@ -256,6 +258,111 @@ TEST_F(EvalCli, ReadsGzipSamplesAndTruthAsThePlainFiles) {
   EXPECT_EQ(lines(bad.err), 1u) << bad.err;
   EXPECT_NE(bad.err.find(cut + ":"), std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("gzip data truncated"), std::string::npos) << bad.err;
+}
+
+// --help: the contract's options (DESIGN.md §6) and the two settings
+// options, no more than 10 besides -h,--help; the fusion knobs are settings.
+TEST(EvalCliOptions, HelpHasAtMostTenOptions) {
+  const Result r = run(PROBE_EVAL_BIN, "--help");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> options;
+  std::istringstream in(r.out);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("  -", 0) != 0) continue;
+    const std::string name = line.substr(2, line.find(' ', 2) - 2);
+    if (name != "-h,--help") options.push_back(name);
+  }
+  EXPECT_LE(options.size(), 10u) << r.out;
+  for (const char* o : {"--scenario", "--seed", "--samples", "--truth", "--json", "--out-dir", "--mounting", "--calib",
+                        "--settings", "--set"}) {
+    EXPECT_NE(std::find(options.begin(), options.end(), o), options.end()) << o << " missing in\n" << r.out;
+  }
+  EXPECT_NE(r.out.find("--list-settings"), std::string::npos) << r.out;  // named in the footer
+}
+
+TEST(EvalCliOptions, TheFusionKnobsAreNotOptions) {
+  for (const char* flag : {"--no-shock-gate", "--no-bridge-correction", "--no-acc-correction", "--acc-correction-dual-acc",
+                           "--field-tc 0", "--field-jump 20", "--slkf-q-release 1", "--no-rest-bias", "--no-rest-undo",
+                           "--no-peer-floor", "--training-out x", "--wellpath-training-out x", "--training-stride 8"}) {
+    const Result r = run(PROBE_EVAL_BIN, std::string("--scenario verify1 --seed 9101 --json ") + flag);
+    EXPECT_EQ(r.code, 2) << flag;
+    EXPECT_EQ(lines(r.err), 1u) << flag << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("probe-eval: ", 0), 0u) << r.err;
+    EXPECT_TRUE(r.out.empty()) << flag;
+  }
+}
+
+TEST(EvalCliOptions, SettingsErrorsGiveOneLineAndExitCodeTwo) {
+  const std::string file = tmp("bad_settings.toml");
+  std::ofstream(file) << "[slf]\npeer_floor = 1\n";
+  struct Case {
+    std::string args, err;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--set slf.peer_flor=false", "probe-eval: --set: unknown key slf.peer_flor\n"},
+           {"--set orientation.field_tc_s=99", "probe-eval: --set: orientation.field_tc_s: 99 is out of range [0, 60] s\n"},
+           {"--set shock_gate.enabled=off", "probe-eval: --set: shock_gate.enabled: expected a boolean, got 'off'\n"},
+           {"--set loop.mounting=pipe", "probe-eval: --set: loop.mounting: 'pipe' is not one of rig, tool\n"},
+           {"--set training.stride=0", "probe-eval: --set: training.stride: 0 is out of range [1, 100000] ticks\n"},
+           {"--settings " + file, "probe-eval: " + file + ": slf.peer_floor: expected a boolean, got an integer\n"},
+           {"--settings " + tmp("missing.toml"), "probe-eval: " + tmp("missing.toml") + ": No such file or directory\n"},
+       }) {
+    const Result r = run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --json " + c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_EQ(r.err, c.err) << c.args;
+    EXPECT_TRUE(r.out.empty()) << c.args;
+  }
+}
+
+TEST(EvalCliOptions, SetOverridesTheSettingsFileAndMountingOverridesBoth) {
+  const std::string file = tmp("gate_off.toml");
+  std::ofstream(file) << "[shock_gate]\nenabled = false\n[loop]\nmounting = \"tool\"\n";
+  const std::string base = "--scenario verify1 --seed 9101 --json";
+  const Result plain = run(PROBE_EVAL_BIN, base);
+  const Result off = run(PROBE_EVAL_BIN, base + " --settings " + file + " --set loop.mounting=rig");
+  const Result on = run(PROBE_EVAL_BIN, base + " --settings " + file + " --set shock_gate.enabled=true --set loop.mounting=rig");
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  ASSERT_EQ(off.code, 0) << off.err;
+  ASSERT_EQ(on.code, 0) << on.err;
+  EXPECT_NE(off.out, plain.out);  // verify1 has hits: the gate matters
+  EXPECT_EQ(on.out, plain.out);
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, base + " --settings " + file))["mounting"], "tool");
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, base + " --settings " + file + " --mounting rig"))["mounting"], "rig");
+}
+
+TEST(EvalCliOptions, ListSettingsPrintsEveryTable) {
+  const Result r = run(PROBE_EVAL_BIN, "--list-settings");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* t : {"[loop]", "[orientation]", "[rest_bias]", "[acc_correction]", "[shock_gate]", "[slf]", "[slkf]",
+                        "[ahrs]", "[dadkf]", "[survey]", "[training]"}) {
+    EXPECT_NE(r.out.find(std::string("\n") + t + "  # "), std::string::npos) << t;
+  }
+  EXPECT_NE(r.out.find("\nenabled = true"), std::string::npos);
+  EXPECT_NE(r.out.find("\nstride = 64"), std::string::npos);
+  // It is a settings file at the defaults: applied, the run is the default run.
+  const std::string file = tmp("defaults.toml");
+  std::ofstream(file) << r.out;
+  const Result a = run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --json --settings " + file);
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(a.out, run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --json").out);
+}
+
+TEST(EvalCliOptions, TrainingExportIsASetting) {
+  const std::string dir = tmp("training");
+  const Result r =
+      run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --set training.out_dir=" + dir + " --set training.stride=32");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string mag = slurp(dir + "/slf_mag.csv");
+  EXPECT_GT(lines(mag), 10u) << dir;
+  const std::string dir64 = tmp("training64");
+  ASSERT_EQ(run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --set training.out_dir=" + dir64).code, 0);
+  EXPECT_GT(lines(mag), lines(slurp(dir64 + "/slf_mag.csv")));  // every 32nd quiet tick, not every 64th
+  // The well-path rows of a field run (one per station and unit).
+  const std::string wp = tmp("wellpath");
+  ASSERT_EQ(run(PROBE_EVAL_BIN, "--scenario field65 --seed 9001 --set training.wellpath_out_dir=" + wp).code, 0);
+  for (const char* f : {"/wellpath_global.csv", "/wellpath_local_a.csv", "/wellpath_local_b.csv"}) {
+    EXPECT_GT(lines(slurp(wp + f)), 10u) << f;
+  }
 }
 
 }  // namespace

@@ -143,6 +143,84 @@ TEST(ProbeFwCli, LinuxBoardWithoutDevicesNamesTheMissingOne) {
   EXPECT_NE(r.err.find("--config"), std::string::npos) << r.err;
 }
 
+// --settings and --set (probe/settings_toml.hpp) on the simulated run and
+// the replay; the board's probe.toml [settings], checked before any device.
+std::string settings_samples(const std::string& name) {
+  const std::string in = ::testing::TempDir() + name;
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 400; ++i) {
+    std::string row = good_row(i / 204.8);
+    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 5)) + ",") + "\n";
+  }
+  write_file(in, text);
+  return in;
+}
+
+TEST(ProbeFwCli, SettingsApplyToTheSimulatedRunAndTheReplay) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = settings_samples("settings.csv"), trc = dir + "settings.trc";
+  // The sources start after 50 rest ticks instead of 1000: the 400-row run has estimates.
+  const std::string early = " --set orientation.init_samples=50 --set orientation.kf_init_samples=50";
+  const std::string file = dir + "early.toml";
+  write_file(file, "[orientation]\ninit_samples = 50\nkf_init_samples = 50\n");
+  ASSERT_EQ(run("--hal sim --samples " + in + " --out " + dir + "plain.csv --record " + trc).code, 0);
+  Result r = run("--hal sim --samples " + in + " --out " + dir + "early.csv" + early);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(slurp(dir + "early.csv"), slurp(dir + "plain.csv"));
+  r = run("--hal sim --samples " + in + " --out " + dir + "early_file.csv --settings " + file);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(dir + "early_file.csv"), slurp(dir + "early.csv"));
+  // --set after the file.
+  r = run("--hal sim --samples " + in + " --out " + dir + "undone.csv --settings " + file +
+          " --set orientation.init_samples=1000 --set orientation.kf_init_samples=1000");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(dir + "undone.csv"), slurp(dir + "plain.csv"));
+  // The replay of the plain run with the settings is the live run with them.
+  r = run("--hal sim --trace " + trc + " --out " + dir + "early_replay.csv" + early);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(dir + "early_replay.csv"), slurp(dir + "early.csv"));
+}
+
+TEST(ProbeFwCli, SettingsErrorsGiveOneLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = settings_samples("settings_err.csv");
+  const std::string example = slurp(PROBE_EXAMPLE_CONFIG);
+  const std::string bad_board = dir + "bad_settings_probe.toml";
+  write_file(bad_board, example.substr(0, example.find("\n[settings]") + 1) + "[settings.slf]\npeer_flor = false\n");
+  struct Case {
+    std::string args, err;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--samples " + in + " --set slf.peer_flor=false", "probe-fw: --set: unknown key slf.peer_flor\n"},
+           {"--samples " + in + " --set shock_gate.pre_ticks=40",
+            "probe-fw: --set: shock_gate.pre_ticks: 40 is out of range [2, 16] ticks\n"},
+           {"--samples " + in + " --settings " + dir + "none.toml", "probe-fw: " + dir + "none.toml: No such file or directory\n"},
+           {"--samples " + in + " --set training.stride=8", "probe-fw: --set: unknown table [training]\n"},
+           {std::string("--hal linux --config ") + PROBE_EXAMPLE_CONFIG + " --set slf.peer_floor=false",
+            "probe-fw: --hal linux takes its settings from the config ([settings]), not --settings/--set\n"},
+           {"--hal linux --config " + bad_board, "probe-fw: " + bad_board + ": unknown key settings.slf.peer_flor\n"},
+       }) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_EQ(r.err, c.err) << c.args;
+  }
+  // A good [settings] gets the board as far as its first device.
+  const std::string good_board = dir + "good_settings_probe.toml";
+  write_file(good_board, example + "\n[settings.ahrs]\nmag_tau_s = 5\n");
+  const Result r = run("--hal linux --config " + good_board);
+  EXPECT_NE(r.err.find("spi.a: /dev/spidev"), std::string::npos) << r.err;
+}
+
+TEST(ProbeFwCli, ListSettingsPrintsTheLoopTables) {
+  const Result r = run("--list-settings");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* t : {"[loop]", "[orientation]", "[shock_gate]", "[slf]", "[slkf]", "[ahrs]", "[dadkf]", "[survey]"}) {
+    EXPECT_NE(r.out.find(std::string("\n") + t + "  # "), std::string::npos) << t;
+  }
+  EXPECT_EQ(r.out.find("[training]"), std::string::npos);  // probe-eval's
+  EXPECT_NE(r.out.find("\nmag_tau_s = 9.0"), std::string::npos) << r.out;
+}
+
 TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   const std::string dir = ::testing::TempDir();
   const std::string in = dir + "rr.csv", out = dir + "rr_out.csv", trc = dir + "rr.trc",

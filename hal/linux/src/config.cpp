@@ -349,6 +349,19 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   if (!out.integer("decimation", 1, 1024, dec, false) || !out.finish()) return false;
   cfg.output_decimation = static_cast<uint16_t>(dec);
 
+  // [settings] (optional): passed on as TOML text; its keys are probe-fw's to check.
+  Section set = top.sub("settings", false);
+  if (!ctx.ok) return false;
+  if (set.present()) {
+    const toml::table& t = *root.get("settings")->as_table();
+    for (const auto& [k, v] : t) {
+      if (!v.is_table()) return set.wrong_type(k.str(), "a table ([settings.<module>])", v);
+    }
+    std::ostringstream text;
+    text << toml::toml_formatter(t);
+    cfg.settings_toml = text.str();
+  }
+
   return top.finish();
 }
 

@@ -66,6 +66,12 @@ struct BoardConfig {
   FusionMounting fusion = FusionMounting::kTool;  ///< [mounting] fusion, default tool
   GeomagneticConfig geomagnetic;
   uint16_t output_decimation = 8;  ///< telemetry every N ticks of 204.8 Hz, 1..1024
+  /// [settings] (optional): the fusion and loop settings in the settings-file
+  /// format (tools/common probe/settings_toml.hpp), kept here as TOML text
+  /// (the table's content, its sub-tables at the top) for probe-fw to apply
+  /// and check; empty without the table. This loader checks only that it is
+  /// a table of tables.
+  std::string settings_toml;
 };
 
 /// Parse TOML text; `source` names it in messages. nullopt with `err` set.
