@@ -136,6 +136,83 @@ TEST(Commands, StartCalibrationKindAndDuration) {
   expect_nack(calibration(1, 3601), NackReason::kOutOfRange, 1);
 }
 
+TEST(Commands, SetMountingWireRoundTrip) {
+  // One byte, 0 rig, 1 tool: parsed, serialised back to the same byte, and
+  // framed and received whole.
+  for (const Mounting m : {Mounting::kRig, Mounting::kTool}) {
+    SCOPED_TRACE(to_string(m));
+    const auto r = parse(MessageId::kSetMounting, Bytes{static_cast<uint8_t>(m)});
+    ASSERT_TRUE(r.ok()) << to_string(r.nack.reason);
+    EXPECT_EQ(r.command.id, MessageId::kSetMounting);
+    EXPECT_EQ(r.command.set_mounting.mounting, m);
+    EXPECT_EQ(r.command.seq, 77);
+    const CommandPayload p = serialise_command(r.command);
+    ASSERT_TRUE(p.ok);
+    ASSERT_EQ(p.size, 1u);
+    EXPECT_EQ(p.bytes[0], static_cast<uint8_t>(m));
+
+    FrameSender tx(4321);
+    uint8_t out[kMaxWireFrame];
+    const auto e = encode_command(tx, r.command, out, sizeof out);
+    ASSERT_TRUE(e.ok());
+    EXPECT_EQ(e.size, 1u + 9u);  // payload + 9 (README "Frame format")
+    FrameReceiver rx;
+    int got = 0;
+    rx.feed(out, e.size, [&](const FrameView& f) {
+      ++got;
+      EXPECT_EQ(f.message_id, 0x4D);
+      const ParseResult back = parse_command(f);
+      ASSERT_TRUE(back.ok());
+      EXPECT_EQ(back.command.set_mounting.mounting, m);
+      EXPECT_EQ(back.command.seq, 4321);
+    });
+    EXPECT_EQ(got, 1);
+  }
+  EXPECT_STREQ(to_string(MessageId::kSetMounting), "set-mounting");
+  EXPECT_STREQ(to_string(Mounting::kTool), "tool");
+  EXPECT_STREQ(to_string(static_cast<Mounting>(7)), "?");
+}
+
+TEST(Commands, SetMountingBadValueIsNacked) {
+  // Not a mounting: bad-value at byte 0, as a bad calibration kind.
+  for (uint8_t bad : {uint8_t{2}, uint8_t{3}, uint8_t{0x80}, uint8_t{0xFF}})
+    expect_nack(parse(MessageId::kSetMounting, Bytes{bad}), NackReason::kBadValue, 0);
+  expect_nack(parse(MessageId::kSetMounting, Bytes{}), NackReason::kBadLength);
+  expect_nack(parse(MessageId::kSetMounting, Bytes{1, 0}), NackReason::kBadLength);
+  // The surface cannot send one either.
+  Command c;
+  c.id = MessageId::kSetMounting;
+  c.set_mounting.mounting = static_cast<Mounting>(2);
+  EXPECT_FALSE(serialise_command(c).ok);
+}
+
+TEST(Commands, SetMountingWritesTheMountingKey) {
+  ConfigStore store;
+  EXPECT_EQ(store.get(ConfigKey::kMounting), 1.0f);  // the tool until the firmware says
+  const ConfigKeySpec* spec = config_key_spec(static_cast<uint8_t>(ConfigKey::kMounting));
+  ASSERT_NE(spec, nullptr);
+  EXPECT_STREQ(spec->name, "mounting");
+  EXPECT_TRUE(spec->integer);
+  EXPECT_FALSE(spec->read_only);
+  Ack ack;
+  Nack nack;
+  auto r = parse(MessageId::kSetMounting, Bytes{0});
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(store.apply(r.command, ack, nack), ConfigStore::Applied::kAck);
+  EXPECT_EQ(store.get(ConfigKey::kMounting), 0.0f);
+  EXPECT_EQ(ack.command_id, 0x4D);
+  EXPECT_EQ(ack.command_seq, 77);
+  EXPECT_EQ(ack.key, static_cast<uint8_t>(ConfigKey::kMounting));
+  EXPECT_EQ(ack.value, 0.0f);
+  // write-config of the key is the same request; 2 is out of its range.
+  r = write_config(static_cast<uint8_t>(ConfigKey::kMounting), 1.0f);
+  ASSERT_TRUE(r.ok());
+  ASSERT_EQ(store.apply(r.command, ack, nack), ConfigStore::Applied::kAck);
+  EXPECT_EQ(store.get(ConfigKey::kMounting), 1.0f);
+  expect_nack(write_config(static_cast<uint8_t>(ConfigKey::kMounting), 2.0f), NackReason::kOutOfRange, 15);
+  expect_nack(write_config(static_cast<uint8_t>(ConfigKey::kMounting), 0.5f), NackReason::kNotInteger, 15);
+}
+
 TEST(Commands, ReadConfigKeys) {
   for (uint8_t k = 1; k <= kConfigKeyCount; ++k) {
     const auto r = parse(MessageId::kReadConfig, Bytes{k});
@@ -193,6 +270,7 @@ TEST(Commands, WrongLengthIsNacked) {
       {MessageId::kSetMeasuredDepth, 4}, {MessageId::kSetD, 4},       {MessageId::kSetGeomagneticReference, 12},
       {MessageId::kSetDecimation, 2},    {MessageId::kStartCalibration, 3},
       {MessageId::kReadConfig, 1},       {MessageId::kWriteConfig, 5},
+      {MessageId::kSetMounting, 1},
   };
   for (const auto& [id, n] : sizes) {
     expect_nack(parse(id, Bytes(n - 1, 1)), NackReason::kBadLength);
@@ -202,7 +280,7 @@ TEST(Commands, WrongLengthIsNacked) {
 }
 
 TEST(Commands, UnknownIdsAreNacked) {
-  for (int id : {0x00, 0x01, 0x05, 0x06, 0x3F, 0x4D, 0x7F, 0xFF}) {
+  for (int id : {0x00, 0x01, 0x05, 0x06, 0x3F, 0x4E, 0x7F, 0xFF}) {
     const auto r = parse_command(static_cast<uint8_t>(id), 77, nullptr, 0);
     expect_nack(r, NackReason::kUnknownCommand);
     EXPECT_EQ(r.nack.command_id, id);
@@ -230,7 +308,8 @@ TEST(Commands, EveryCommandRoundTripsThroughAFrame) {
   add(MessageId::kWriteConfig).write_config = {static_cast<uint8_t>(ConfigKey::kDipTolDeg), 0.5f};
   add(MessageId::kResetCounters);
   add(MessageId::kPing);
-  ASSERT_EQ(cmds.size(), 13u);
+  add(MessageId::kSetMounting).set_mounting.mounting = Mounting::kRig;
+  ASSERT_EQ(cmds.size(), 14u);
 
   FrameSender tx(65534);  // crosses the sequence wrap
   Bytes stream;

@@ -261,7 +261,8 @@ TEST(Messages, IdsAndNames) {
   for (uint8_t id = 1; id <= 6; ++id) EXPECT_TRUE(is_up_message(id));
   EXPECT_FALSE(is_up_message(0x40));
   EXPECT_TRUE(is_command(0x4C));
-  EXPECT_FALSE(is_command(0x4D));
+  EXPECT_TRUE(is_command(0x4D));  // set-mounting
+  EXPECT_FALSE(is_command(0x4E));
 }
 
 TEST(Messages, StatusAndEventOffsetsAsDocumented) {

@@ -22,7 +22,8 @@ TEST(CommandText, EveryCommandParses) {
                         Case{"survey", MessageId::kTakeSurvey}, Case{"start-cal gyro 30", MessageId::kStartCalibration},
                         Case{"stop-cal", MessageId::kStopCalibration}, Case{"read-config d_m", MessageId::kReadConfig},
                         Case{"write-config status_period_s 2", MessageId::kWriteConfig},
-                        Case{"reset-counters", MessageId::kResetCounters}, Case{"  PING  ", MessageId::kPing}}) {
+                        Case{"reset-counters", MessageId::kResetCounters}, Case{"  PING  ", MessageId::kPing},
+                        Case{"set-mounting tool", MessageId::kSetMounting}}) {
     const auto r = parse_command_text(c.text);
     EXPECT_TRUE(r.ok) << c.text << ": " << r.error;
     EXPECT_EQ(r.command.id, c.id) << c.text;
@@ -64,7 +65,8 @@ TEST(CommandText, RefusedExactlyWhereTheProbeWouldNack) {
         "set-ref 56125uT 70 0", "set-decimation 0", "set-decimation 1025", "set-decimation 2.5",
         "set-decimation 99999", "start-cal heat 10", "start-cal mag 0", "start-cal mag 3601", "read-config nokey",
         "read-config 99", "write-config protocol_version 1", "write-config telemetry_decimation 2.5",
-        "write-config baud 1234", "write-config d_m", "ping now", "survey 1"}) {
+        "write-config baud 1234", "write-config d_m", "ping now", "survey 1", "set-mounting", "set-mounting 1",
+        "set-mounting sideways", "set-mounting rig tool", "write-config mounting 2"}) {
     const auto r = parse_command_text(bad);
     EXPECT_FALSE(r.ok) << "'" << bad << "' accepted";
     EXPECT_FALSE(r.error.empty());
@@ -72,6 +74,41 @@ TEST(CommandText, RefusedExactlyWhereTheProbeWouldNack) {
   }
   EXPECT_NE(parse_command_text("set-d 12").error.find("out-of-range (D in (0, 10] m)"), std::string::npos);
   EXPECT_NE(parse_command_text("launch").error.find("unknown command 'launch'"), std::string::npos);
+}
+
+TEST(CommandText, SetMounting) {
+  auto r = parse_command_text("set-mounting tool");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.command.id, MessageId::kSetMounting);
+  EXPECT_EQ(r.command.set_mounting.mounting, comms::Mounting::kTool);
+  r = parse_command_text("Set-Mounting RIG");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.command.set_mounting.mounting, comms::Mounting::kRig);
+  // The frame's payload is the one byte the probe reads.
+  const comms::CommandPayload p = comms::serialise_command(r.command);
+  ASSERT_TRUE(p.ok);
+  ASSERT_EQ(p.size, 1u);
+  EXPECT_EQ(p.bytes[0], 0);
+  EXPECT_EQ(parse_command_text("set-mounting sideways").error,
+            "'set-mounting sideways': 'sideways' is not a mounting (rig, tool)");
+  EXPECT_EQ(parse_command_text("set-mounting").error,
+            "'set-mounting': expected set-mounting rig|tool (1 argument, got 0)");
+  EXPECT_NE(std::string(surface::command_text_usage()).find("set-mounting rig|tool"), std::string::npos);
+  // The ack names the mounting; read-config reads it by name.
+  r = parse_command_text("set-mounting tool");
+  comms::Ack a = comms::make_ack(r.command, static_cast<uint8_t>(comms::ConfigKey::kMounting), 1.0f);
+  a.command_seq = 9;
+  EXPECT_EQ(surface::describe_ack(r.command, a), "seq 9, mounting = tool");
+  r = parse_command_text("read-config mounting");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.command.read_config.key, static_cast<uint8_t>(comms::ConfigKey::kMounting));
+  a = comms::make_ack(r.command, static_cast<uint8_t>(comms::ConfigKey::kMounting), 0.0f);
+  EXPECT_EQ(surface::describe_ack(r.command, a), "seq 0, mounting = rig");
+  comms::Nack n;
+  n.command_seq = 4;
+  n.command_id = static_cast<uint8_t>(MessageId::kSetMounting);
+  n.reason = comms::NackReason::kBadValue;
+  EXPECT_EQ(surface::describe_nack(n), "seq 4: bad-value (detail 0)");
 }
 
 TEST(CommandText, DescribesAcksAndNacks) {

@@ -432,13 +432,16 @@ TEST(ProbeSurface, Errors) {
   // Bad command text is refused before anything is opened, one line each.
   for (const char* bad : {"'set-md'", "'set-md abc'", "'set-md 30000'", "'launch'", "'set-ref 56125 95 0'",
                           "'read-config nokey'", "'write-config protocol_version 2'", "'start-cal heat 10'",
-                          "'set-decimation 0'", "'ping 1'", "''"}) {
+                          "'set-decimation 0'", "'ping 1'", "'set-mounting sideways'", "''"}) {
     EXPECT_EQ(run(dir, "--in /nonexistent --send " + std::string(bad)), 2) << bad;
     const std::string err = read_file(dir / "stderr");
     EXPECT_EQ(lines(err).size(), 1u) << err;
     EXPECT_EQ(err.rfind("probe-surface: --send ", 0), 0u) << err;
   }
   EXPECT_NE(read_file(dir / "stderr").find("empty command"), std::string::npos);
+  EXPECT_EQ(run(dir, "--in /nonexistent --send 'set-mounting sideways'"), 2);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: --send 'set-mounting sideways': 'sideways' is not a mounting (rig, tool)\n");
   EXPECT_EQ(run(dir, "--in x --listen"), 2);
   EXPECT_EQ(run(dir, "--in x --send ping --retries 99"), 2);
 
@@ -555,6 +558,24 @@ TEST(ProbeSurfaceSend, AckedCommandPrintsTheAckAndExitsZero) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("commands: 2 frames sent, acked 2, nacked 0, retries 0"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "");
+  fs::remove_all(dir);
+}
+
+TEST(ProbeSurfaceSend, SetMountingSendsTheOneBytePayload) {
+  const auto dir = temp_dir("send_mounting");
+  const auto r = with_fake_probe(dir, {"--send", "set-mounting tool", "--send", "set-mounting rig"},
+                                 {Answer::kAck, Answer::kAck});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.commands.size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(r.commands[k].message_id, static_cast<uint8_t>(comms::MessageId::kSetMounting));
+    comms::SetMounting m;
+    ASSERT_EQ(comms::parse(r.payloads[k].data(), r.payloads[k].size(), m), comms::WireError::kNone);
+    EXPECT_EQ(m.mounting, k == 0 ? comms::Mounting::kTool : comms::Mounting::kRig);
+  }
+  EXPECT_NE(r.out.find("ack: set-mounting tool: seq " + std::to_string(r.commands[0].seq)), std::string::npos)
+      << r.out;
   EXPECT_EQ(r.err, "");
   fs::remove_all(dir);
 }

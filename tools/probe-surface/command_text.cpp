@@ -139,7 +139,7 @@ std::string probe_verdict(const comms::Command& c) {
 const char* command_text_usage() {
   return "ping | version; set-md M_m; set-d D_m; set-ref B_nT DIP_deg DECL_deg (B also as 561.25mG); "
          "set-decimation N; start | stop (streaming); survey; start-cal mag|acc|gyro SECONDS; stop-cal; "
-         "read-config KEY; write-config KEY VALUE; reset-counters";
+         "read-config KEY; write-config KEY VALUE; set-mounting rig|tool; reset-counters";
 }
 
 CommandText parse_command_text(const std::string& text) {
@@ -197,6 +197,10 @@ CommandText parse_command_text(const std::string& text) {
     c.id = MessageId::kWriteConfig;
     want = 2;
     forms = "write-config KEY VALUE";
+  } else if (name == "set-mounting") {
+    c.id = MessageId::kSetMounting;
+    want = 1;
+    forms = "set-mounting rig|tool";
   } else if (name == "reset-counters" || name == "reset") {
     c.id = MessageId::kResetCounters;
   } else {
@@ -244,6 +248,17 @@ CommandText parse_command_text(const std::string& text) {
       c.start_calibration.duration_s = static_cast<uint16_t>(n);
       break;
     }
+    case MessageId::kSetMounting: {
+      const std::string m = lower(w[1]);
+      if (m == "rig") {
+        c.set_mounting.mounting = comms::Mounting::kRig;
+      } else if (m == "tool") {
+        c.set_mounting.mounting = comms::Mounting::kTool;
+      } else {
+        return bad("'" + w[1] + "' is not a mounting (rig, tool)");
+      }
+      break;
+    }
     case MessageId::kReadConfig:
       if (!key_arg(w[1], c.read_config.key)) return bad("unknown key '" + w[1] + "' (" + key_names() + ")");
       break;
@@ -271,6 +286,9 @@ std::string describe_ack(const comms::Command& c, const comms::Ack& a) {
     case MessageId::kSetGeomagneticReference:
       return s + ", btotal_mgauss = " + fmt(a.value) + " (dip and declination set too)";
     default: break;
+  }
+  if (spec != nullptr && spec->key == comms::ConfigKey::kMounting && (a.value == 0.0f || a.value == 1.0f)) {
+    return s + ", mounting = " + comms::to_string(static_cast<comms::Mounting>(static_cast<uint8_t>(a.value)));
   }
   if (spec != nullptr) return s + ", " + spec->name + " = " + fmt(a.value);
   return s;

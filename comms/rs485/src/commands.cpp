@@ -21,6 +21,9 @@ constexpr ConfigKeySpec kSpecs[kConfigKeyCount] = {
     {ConfigKey::kDipTolDeg, "dip_tol_deg", 0.0f, 10.0f, true, false, false, 0.45f},
     {ConfigKey::kProtocolVersion, "protocol_version", 0.0f, 255.0f, false, true, true,
      static_cast<float>(kFrameVersion)},
+    // The firmware keeps it at the mounting the loop runs (the tool until
+    // the first tick tells).
+    {ConfigKey::kMounting, "mounting", 0.0f, 1.0f, false, true, false, static_cast<float>(Mounting::kTool)},
 };
 
 constexpr bool keys_in_order() {
@@ -58,6 +61,14 @@ NackReason read_payload(const uint8_t* p, size_t len, M& m, uint8_t& detail) {
 bool in(float v, float lo, float hi) { return v >= lo && v <= hi; }
 
 }  // namespace
+
+const char* to_string(Mounting m) {
+  switch (m) {
+    case Mounting::kRig: return "rig";
+    case Mounting::kTool: return "tool";
+  }
+  return "?";
+}
 
 const char* to_string(ConfigKey k) {
   const ConfigKeySpec* s = config_key_spec(static_cast<uint8_t>(k));
@@ -148,6 +159,10 @@ ParseResult parse_command(uint8_t message_id, uint16_t seq, const uint8_t* paylo
         detail = 1;
       }
       break;
+    case MessageId::kSetMounting:
+      // An unknown mounting is refused by the enum's wire range: kBadValue at 0.
+      why = read_payload(payload, len, c.set_mounting, detail);
+      break;
     case MessageId::kReadConfig:
       why = read_payload(payload, len, c.read_config, detail);
       if (why == NackReason::kNone && config_key_spec(c.read_config.key) == nullptr) {
@@ -191,6 +206,7 @@ CommandPayload serialise_command(const Command& c) {
     case MessageId::kStartCalibration:
       p.size = serialise(c.start_calibration, p.bytes, sizeof p.bytes, &e);
       break;
+    case MessageId::kSetMounting: p.size = serialise(c.set_mounting, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kReadConfig: p.size = serialise(c.read_config, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kWriteConfig: p.size = serialise(c.write_config, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kStartStreaming:
@@ -272,6 +288,8 @@ ConfigStore::Applied ConfigStore::apply(const Command& c, Ack& ack, Nack& nack) 
       return one(ConfigKey::kTelemetryDecimation, static_cast<float>(c.set_decimation.decimation));
     case MessageId::kStartStreaming: return one(ConfigKey::kStreaming, 1.0f);
     case MessageId::kStopStreaming: return one(ConfigKey::kStreaming, 0.0f);
+    case MessageId::kSetMounting:
+      return one(ConfigKey::kMounting, static_cast<float>(c.set_mounting.mounting));
     case MessageId::kSetGeomagneticReference: {
       const SetGeomagneticReference& g = c.set_reference;
       const ConfigKey keys[3] = {ConfigKey::kBTotalMgauss, ConfigKey::kDipDeg, ConfigKey::kDeclinationDeg};

@@ -24,6 +24,7 @@ const char* to_string(MessageId id) {
     case MessageId::kWriteConfig: return "write-config";
     case MessageId::kResetCounters: return "reset-counters";
     case MessageId::kPing: return "ping";
+    case MessageId::kSetMounting: return "set-mounting";
   }
   return "?";
 }

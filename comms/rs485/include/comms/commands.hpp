@@ -61,6 +61,20 @@ struct StartCalibration {
   uint16_t duration_s = 60;  ///< 1..3600
   bool operator==(const StartCalibration&) const = default;
 };
+/// The fusion's mounting (DESIGN.md §4): which constraints it may use.
+/// set-mounting's payload and the `mounting` key's value; the same order as
+/// fusion::Mounting (comms does not depend on fusion).
+enum class Mounting : uint8_t {
+  kRig = 0,   ///< the lab arm: no roll, the thesis's 2-DOF sources, SLF and SL-KF
+  kTool = 1,  ///< a tool in a borehole: the full-attitude filters
+};
+constexpr Mounting min_wire_value(Mounting) { return Mounting::kRig; }
+constexpr Mounting max_wire_value(Mounting) { return Mounting::kTool; }
+const char* to_string(Mounting m);  ///< "rig", "tool" ("?" out of range)
+struct SetMounting {
+  Mounting mounting = Mounting::kTool;
+  bool operator==(const SetMounting&) const = default;
+};
 /// Configuration keys (read-config / write-config). Every value travels as a
 /// float; integer keys must hold an integral value.
 enum class ConfigKey : uint8_t {
@@ -78,8 +92,9 @@ enum class ConfigKey : uint8_t {
   kBTotalTolMgauss = 12,    ///< (0, 100]
   kDipTolDeg = 13,          ///< (0, 10]
   kProtocolVersion = 14,    ///< read-only: kFrameVersion
+  kMounting = 15,           ///< 0 rig, 1 tool (integer): the mounting the loop runs (set-mounting)
 };
-inline constexpr uint8_t kConfigKeyCount = 14;
+inline constexpr uint8_t kConfigKeyCount = 15;
 const char* to_string(ConfigKey k);
 
 struct ConfigKeySpec {
@@ -130,6 +145,10 @@ constexpr void layout(Io& io, M& m) {
   io.e8(m.kind);
   io.u16(m.duration_s);
 }
+template <class Io, LayoutOf<SetMounting> M>
+constexpr void layout(Io& io, M& m) {
+  io.e8(m.mounting);
+}
 template <class Io, LayoutOf<ReadConfig> M>
 constexpr void layout(Io& io, M& m) {
   io.u8(m.key);
@@ -145,6 +164,7 @@ static_assert(wire_size<SetD>() == 4);
 static_assert(wire_size<SetGeomagneticReference>() == 12);
 static_assert(wire_size<SetDecimation>() == 2);
 static_assert(wire_size<StartCalibration>() == 3);
+static_assert(wire_size<SetMounting>() == 1);
 static_assert(wire_size<ReadConfig>() == 1);
 static_assert(wire_size<WriteConfig>() == 5);
 
@@ -161,6 +181,7 @@ struct Command {
   StartCalibration start_calibration{};
   ReadConfig read_config{};
   WriteConfig write_config{};
+  SetMounting set_mounting{};
   bool operator==(const Command&) const = default;
 };
 
@@ -212,7 +233,8 @@ class ConfigStore {
     kNack,       ///< refused, nothing changed; `nack` filled
   };
   /// Apply a parsed configuration command (set-d, set-geomagnetic-reference,
-  /// set-decimation, start/stop-streaming, read-config, write-config).
+  /// set-decimation, start/stop-streaming, set-mounting, read-config,
+  /// write-config).
   /// All-or-nothing: a set-geomagnetic-reference with one bad field changes
   /// none of the three.
   Applied apply(const Command& c, Ack& ack, Nack& nack);

@@ -34,10 +34,11 @@ enum class MessageId : uint8_t {
   kWriteConfig = 0x4A,
   kResetCounters = 0x4B,
   kPing = 0x4C,
+  kSetMounting = 0x4D,
 };
 const char* to_string(MessageId id);  ///< "telemetry", "set-md", ... ("?" unknown)
 constexpr bool is_up_message(uint8_t id) { return id >= 0x01 && id <= 0x06; }
-constexpr bool is_command(uint8_t id) { return id >= 0x40 && id <= 0x4C; }
+constexpr bool is_command(uint8_t id) { return id >= 0x40 && id <= 0x4D; }
 
 inline constexpr int kImuCount = 2;       ///< 0 = IMU A, 1 = IMU B
 inline constexpr int kAzimuthSources = 7; ///< see AzimuthSource
