@@ -245,6 +245,32 @@ bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
   return true;
 }
 
+bool ProbeLoop::set_mounting(fusion::Mounting m) {
+  if (m != fusion::Mounting::kRig && m != fusion::Mounting::kTool) return false;
+  if (m == settings_.mounting) return true;
+  settings_.mounting = m;
+  // The constructor's mounting rules on the settings in effect (D and the
+  // declination as set_runtime left them).
+  fusion::OrientationCore::Settings orientation = core_.settings();
+  orientation.no_roll_constraint = tool_mounting() ? false : settings_.orientation.no_roll_constraint;
+  core_.init(orientation);
+  fusion::ShockGate::Settings gate = settings_.shock_gate;
+  gate.dt_s = core_.settings().dt_s;
+  if (tool_mounting()) gate.enabled = false;
+  shock_.init(gate);
+  if (!tool_mounting()) {
+    fusion::Slf::Settings slf = settings_.slf;
+    slf.dt_s = core_.settings().dt_s;
+    slf_.init(slf);
+    fusion::SlKf::Settings slkf = settings_.slkf;
+    slkf.dt_s = core_.settings().dt_s;
+    slkf_.init(slkf);
+    reported_slf_ = slf_.output();
+    reported_slkf_ = slkf_.output();
+  }
+  return true;
+}
+
 int ProbeLoop::bring_up() {
   for (auto* d : drivers_) d->start(settings_.powered_for_us);
   const int64_t deadline = clock_.now_ns() + static_cast<int64_t>(settings_.bringup_timeout_us) * 1000;

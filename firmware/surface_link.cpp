@@ -308,6 +308,11 @@ void SurfaceLink::on_tick(const Tick& tick, const LinkInputs& in) {
   }
   had_inputs_ = true;
   if (reset_pending_) baseline_loop(in);
+  // The `mounting` key reads what the loop runs (a request in this tick's
+  // commands shows until the next tick, when the loop has it).
+  config_.write(static_cast<uint8_t>(ConfigKey::kMounting),
+                static_cast<float>(tick.mounting == fusion::Mounting::kTool ? comms::Mounting::kTool
+                                                                             : comms::Mounting::kRig));
 
   read_commands(t);
   track_health(tick);
@@ -484,10 +489,19 @@ bool SurfaceLink::apply(const comms::Command& c, int64_t t_ns, comms::Ack& ack, 
       break;
   }
   // The configuration commands (set-d, set-reference, decimation, streaming,
-  // read/write-config): all-or-nothing in the store.
+  // set-mounting, read/write-config): all-or-nothing in the store.
   const ConfigSnapshot before(config_);
   switch (config_.apply(c, ack, nack)) {
     case comms::ConfigStore::Applied::kAck: {
+      const auto mounting_key = static_cast<uint8_t>(ConfigKey::kMounting);
+      if (c.id == MessageId::kSetMounting ||
+          (c.id == MessageId::kWriteConfig && c.write_config.key == mounting_key)) {
+        // A request for the loop, also when the key holds it already.
+        ++mounting_requests_;
+        requested_mounting_ = config_.get(ConfigKey::kMounting) == static_cast<float>(comms::Mounting::kTool)
+                                  ? fusion::Mounting::kTool
+                                  : fusion::Mounting::kRig;
+      }
       const uint8_t changed = ConfigSnapshot(config_).first_difference(before);
       if (changed != 0) {
         ++generation_;
@@ -591,15 +605,20 @@ HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float 
 }
 
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied) {
-  if (applied.primed && link.generation() == applied.generation) return false;
+  bool taken = false;
+  if (link.mounting_requests() != applied.mounting_requests) {
+    applied.mounting_requests = link.mounting_requests();
+    const fusion::Mounting before = loop.mounting();
+    taken = loop.set_mounting(link.requested_mounting()) && loop.mounting() != before;
+  }
+  if (applied.primed && link.generation() == applied.generation) return taken;
   applied.generation = link.generation();
   const LinkSettingsInEffect s = link.settings();
-  bool taken = false;
   if (s.md_valid && (!applied.md_valid || s.md_m != applied.md_m)) {
     // A new depth from the surface: a measured-depth event.
     applied.md_valid = true;
     applied.md_m = s.md_m;
-    taken = loop.set_measured_depth(static_cast<double>(s.md_m), true);
+    taken = loop.set_measured_depth(static_cast<double>(s.md_m), true) || taken;
   }
   return hand_over_runtime(loop, applied, s.d_m, s.declination_deg) == HandOver::kApplied || taken;
 }

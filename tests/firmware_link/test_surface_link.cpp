@@ -396,6 +396,8 @@ TEST(SurfaceLink, EveryCommandIsAckedAndApplied) {
       {with(MessageId::kWriteConfig, [](auto& c) { c.write_config = {8, 17.0f}; }), 8, 17.0f},
       {cmd(MessageId::kResetCounters), 0, 0.0f},
       {cmd(MessageId::kPing), static_cast<uint8_t>(K::kProtocolVersion), 1.0f},
+      {with(MessageId::kSetMounting, [](auto& c) { c.set_mounting.mounting = comms::Mounting::kRig; }),
+       static_cast<uint8_t>(K::kMounting), 0.0f},
   };
   for (const Expect& e : cases) {
     SCOPED_TRACE(comms::to_string(e.command.id));
@@ -555,6 +557,11 @@ TEST(SurfaceLink, BadCommandsAreNackedAndChangeNothing) {
        NackReason::kNotInteger},
       {"write baud", with_id(MessageId::kWriteConfig, cat({static_cast<uint8_t>(K::kBaud)}, f32_bytes(9600.0f))),
        NackReason::kWrongState},
+      {"set-mounting 2", with_id(MessageId::kSetMounting, {2}), NackReason::kBadValue},
+      {"set-mounting short", with_id(MessageId::kSetMounting, {}), NackReason::kBadLength},
+      {"write mounting 2",
+       with_id(MessageId::kWriteConfig, cat({static_cast<uint8_t>(K::kMounting)}, f32_bytes(2.0f))),
+       NackReason::kOutOfRange},
       {"unknown command", {0x4F}, NackReason::kUnknownCommand},
       {"down-link id out of the set", {0x7E, 1, 2}, NackReason::kUnknownCommand},
   };
@@ -588,9 +595,71 @@ TEST(SurfaceLink, BadCommandsAreNackedAndChangeNothing) {
   }
   EXPECT_EQ(r.link.counters().commands_nacked, nacked);
   EXPECT_EQ(r.link.surveys_taken(), 0u);
+  EXPECT_EQ(r.link.mounting_requests(), 0u);
   const auto st = only<comms::Status>(r.run(205));
   ASSERT_EQ(st.size(), 1u);
   EXPECT_EQ(st[0].commands_nacked, nacked);
+}
+
+TEST(SurfaceLink, SetMountingIsAckedAsARequestAndTheKeyFollowsTheLoop) {
+  Rig r;
+  r.run(1);  // a rig tick: the key reads 0
+  const auto key = static_cast<uint8_t>(comms::ConfigKey::kMounting);
+  EXPECT_EQ(r.link.config().get(comms::ConfigKey::kMounting), 0.0f);
+  comms::Command c = cmd(MessageId::kSetMounting);
+  c.set_mounting.mounting = comms::Mounting::kTool;
+  const uint16_t seq = r.surface.next_seq();
+  const uint32_t gen = r.link.generation();
+  const auto reply = r.command(r.surface.command(c));
+  const auto a = acks(reply);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].command_seq, seq);
+  EXPECT_EQ(a[0].command_id, 0x4D);
+  EXPECT_EQ(a[0].key, key);
+  EXPECT_EQ(a[0].value, 1.0f);
+  EXPECT_EQ(r.link.counters().commands_acked, 1u);
+  EXPECT_EQ(r.link.mounting_requests(), 1u);
+  EXPECT_EQ(r.link.requested_mounting(), fusion::Mounting::kTool);
+  EXPECT_EQ(r.link.generation(), gen + 1);
+  const auto ev = only<comms::Event>(reply);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, comms::EventKind::kConfigChanged);
+  EXPECT_EQ(ev[0].code, key);
+  EXPECT_STREQ(ev[0].text, "mounting");
+  EXPECT_EQ(r.link.config().get(comms::ConfigKey::kMounting), 1.0f);  // until the next tick
+  // No loop took it: the next tick is still on the rig, and the key says so.
+  r.run(1);
+  EXPECT_EQ(r.link.config().get(comms::ConfigKey::kMounting), 0.0f);
+  // A loop on the tool: read-config reads it.
+  firmware::Tick t = make_tick(r.next_tick++);
+  t.mounting = fusion::Mounting::kTool;
+  r.link.on_tick(t, inputs(r.next_tick));
+  comms::Command rc = cmd(MessageId::kReadConfig);
+  rc.read_config.key = key;
+  r.port.send(r.surface.command(rc));
+  t = make_tick(r.next_tick++);
+  t.mounting = fusion::Mounting::kTool;
+  r.link.on_tick(t, inputs(r.next_tick));
+  const auto read = acks(r.surface.take(r.port));
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_EQ(read[0].value, 1.0f);
+  // Asking for the mounting in effect is still a request (acked, handed
+  // over), but no change: no event.
+  r.port.send(r.surface.command(c));
+  t = make_tick(r.next_tick++);
+  t.mounting = fusion::Mounting::kTool;
+  r.link.on_tick(t, inputs(r.next_tick));
+  const auto again = r.surface.take(r.port);
+  EXPECT_EQ(acks(again).size(), 1u);
+  EXPECT_TRUE(only<comms::Event>(again).empty());
+  EXPECT_EQ(r.link.mounting_requests(), 2u);
+  EXPECT_EQ(r.link.generation(), gen + 1);
+  // write-config of the key is the same request.
+  comms::Command wc = cmd(MessageId::kWriteConfig);
+  wc.write_config = {key, 0.0f};
+  EXPECT_EQ(acks(r.command(r.surface.command(wc))).size(), 1u);
+  EXPECT_EQ(r.link.mounting_requests(), 3u);
+  EXPECT_EQ(r.link.requested_mounting(), fusion::Mounting::kRig);
 }
 
 TEST(SurfaceLink, BusyWhileACaptureOrASurveyIsPending) {

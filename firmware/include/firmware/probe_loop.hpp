@@ -180,6 +180,18 @@ class ProbeLoop {
   /// the SL-KF's azimuth turns with the declination. False (nothing changed)
   /// for values out of range.
   bool set_runtime(float d_m, float declination_deg);
+  /// Switch the fusion's mounting (LoopSettings::mounting; the surface's
+  /// set-mounting), from the next tick on. A switch restarts the orientation
+  /// core (its init window and baseline KFs start again) and the shock gate,
+  /// with the mounting's settings as the constructor sets them: on the tool
+  /// no no-roll constraint and no shock gate, on the rig the configured ones;
+  /// D and the declination set through set_runtime() are kept. Switching to
+  /// the rig also restarts the SLF and the SL-KF from their init state (they
+  /// did not run on the tool). The full-attitude filters run on both
+  /// mountings and go on. The mounting in effect: true, nothing restarted.
+  /// False (nothing changed) for a value that is not a mounting.
+  bool set_mounting(fusion::Mounting m);
+  fusion::Mounting mounting() const { return settings_.mounting; }
   /// A depth reading from the surface (set-md): used by the DAD-KF on the
   /// next tick (when LoopSettings::depth gives none for it), and, when
   /// `take_survey`, a measured-depth event that starts a survey station.

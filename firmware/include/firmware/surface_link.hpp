@@ -147,9 +147,17 @@ class SurfaceLink {
   LinkSettingsInEffect settings() const;
   const comms::ConfigStore& config() const { return config_; }
   /// Incremented whenever a command changed a setting (set-md, set-d,
-  /// set-reference, decimation, streaming, write-config): the loop compares
+  /// set-reference, decimation, streaming, set-mounting, write-config): the loop compares
   /// it with the value it last applied.
   uint32_t generation() const { return generation_; }
+  /// set-mounting (and write-config of the `mounting` key): each accepted
+  /// request counts once, also one for the mounting already in effect, and
+  /// apply_link_settings() hands it to the loop (ProbeLoop::set_mounting).
+  /// The `mounting` key (read-config) follows the loop: every tick sets it
+  /// to Tick::mounting, so it reads the mounting the loop runs (the one a
+  /// request asked for between that request and the next tick).
+  uint32_t mounting_requests() const { return mounting_requests_; }
+  fusion::Mounting requested_mounting() const { return requested_mounting_; }
   bool calibrating() const { return calibrating_; }
   comms::CalibrationKind calibration_kind() const { return calibration_kind_; }
 
@@ -190,6 +198,8 @@ class SurfaceLink {
   float md_m_ = 0.0f;
   bool md_valid_ = false;
   uint32_t generation_ = 0;
+  uint32_t mounting_requests_ = 0;
+  fusion::Mounting requested_mounting_ = fusion::Mounting::kTool;
   bool calibrating_ = false;
   comms::CalibrationKind calibration_kind_ = comms::CalibrationKind::kMagnetometer;
   int64_t calibration_end_ns_ = 0;
@@ -234,6 +244,7 @@ struct AppliedLinkSettings {
   float declination_deg = 0.0f;
   bool md_valid = false;      ///< the last set-md handed to the loop
   float md_m = 0.0f;
+  uint32_t mounting_requests = 0;  ///< SurfaceLink::mounting_requests() handed over
 };
 /// Hand what the surface set (set-d, set-reference's declination) to the
 /// loop, once per change. The first call only records the link's values: the
@@ -243,7 +254,10 @@ struct AppliedLinkSettings {
 /// as a depth reading and a survey station request
 /// (ProbeLoop::set_measured_depth(md, true)); the station is framed when the
 /// loop has made it (SurfaceLink::on_tick, survey_from_station). The field
-/// reference stays with the link (QC).
+/// reference stays with the link (QC). Every set-mounting the link accepted
+/// since the last call goes to the loop (ProbeLoop::set_mounting; the first
+/// call too: a request is never a start value), the last one winning; it
+/// counts as taken when the mounting changed.
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied);
 
 /// The step every link shares (the RS485 link above, Modbus holding
