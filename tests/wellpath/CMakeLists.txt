@@ -1,7 +1,7 @@
 # Well path (fusion/wellpath), survey QC (fusion/survey_qc) and the
-# probe-wellpath tool. The reference data lives outside the clone, in
-# ../shared/reference/wells beside it (as on CI); the tool is run as a binary.
-get_filename_component(PROBE_WELLS_DIR "${CMAKE_SOURCE_DIR}/../shared/reference/wells" ABSOLUTE)
+# probe-wellpath tool, on the public reference wells in tests/data/wells
+# (with their README and sources); the tool is run as a binary.
+set(PROBE_WELLS_DIR "${CMAKE_SOURCE_DIR}/tests/data/wells")
 probe_test(test_wellpath
   SOURCES test_steps.cpp test_asc.cpp test_qc.cpp test_reference_wells.cpp test_cli.cpp
   LIBS fusion probe_wellpath_csv)

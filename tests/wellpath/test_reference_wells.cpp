@@ -1,4 +1,4 @@
-// probe-wellpath against public reference data (../shared/reference/wells):
+// probe-wellpath against public reference data (tests/data/wells):
 //  - `--method mcm` reproduces every ISCWSA clearance-set well (listed N, E,
 //    TVD, rounded to 1 cm) within 5 mm per component at every station;
 //  - `--method asc --units ft` reproduces the Abughaban 2016 sample within
@@ -66,7 +66,7 @@ Worst compare(const wptest::Csv& got, const wptest::Csv& ref) {
 TEST(WellpathReference, McmReproducesEveryClearanceSetWellWithin5mm) {
   const std::vector<fs::path> wells = clearance_wells();
   ASSERT_GE(wells.size(), 12u) << "ISCWSA clearance set not found in " << wptest::wells_dir()
-                               << " (expected ../shared/reference/wells beside the clone)";
+                               << " (tests/data/wells)";
   wptest::TempDir tmp;
   double overall = 0;
   for (const fs::path& well : wells) {
