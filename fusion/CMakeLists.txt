@@ -7,6 +7,7 @@ probe_path_library(fusion
   dual_acc.cpp
   baseline_kf.cpp
   orientation.cpp
+  orientation_settings.cpp
   calibration.cpp
   survey_qc.cpp
   position.cpp
@@ -53,7 +54,7 @@ target_link_libraries(fusion PUBLIC anfis_models)
 # instructions for 13 KiB of flash.
 if(NOT PROBE_HOST)
   set_source_files_properties(
-    ahrs.cpp attitude.cpp baseline_kf.cpp orientation.cpp slf.cpp slf_models.cpp
+    ahrs.cpp attitude.cpp baseline_kf.cpp orientation.cpp orientation_settings.cpp slf.cpp slf_models.cpp
     acc_correction.cpp acc_corr_models.cpp
     PROPERTIES COMPILE_OPTIONS "-O2")
 endif()

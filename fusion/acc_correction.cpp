@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "fusion/settings_fix.hpp"
+
 namespace fusion {
 
 namespace {
@@ -12,7 +14,6 @@ float clip(float x, float lim) {
 }
 Vec3f clip(const Vec3f& v, float lim) { return {clip(v.x, lim), clip(v.y, lim), clip(v.z, lim)}; }
 float comp(const Vec3f& v, std::size_t j) { return j == 0 ? v.x : (j == 1 ? v.y : v.z); }
-bool positive_finite(float v, float max) { return finite(v) && v > 0.0f && v <= max; }
 
 // Inputs are bounded before any product so every intermediate stays finite:
 // far beyond the ADIS16448's ranges (18 g, 1000 deg/s), yet squares of them
@@ -25,13 +26,7 @@ constexpr float kMaxRate_dps = 2000.0f;
 [[gnu::cold]] bool AccCorrection::init(const Settings& settings, const AccCorrModels& models) {
   const Settings def{};
   Settings s = settings;
-  bool ok = true;
-  auto fix = [&ok](float& v, float d, bool good) {
-    if (!good) {
-      v = d;
-      ok = false;
-    }
-  };
+  SettingsFix fix;
   fix(s.d_m, def.d_m, positive_finite(s.d_m, 100.0f) && s.d_m >= 0.01f);
   fix(s.rho_a_m, def.rho_a_m, finite(s.rho_a_m) && std::fabs(s.rho_a_m) <= 100.0f);
   fix(s.dt_s, def.dt_s, positive_finite(s.dt_s, 1.0f));
@@ -43,6 +38,7 @@ constexpr float kMaxRate_dps = 2000.0f;
   fix(s.settle_s, def.settle_s, finite(s.settle_s) && s.settle_s >= 0.0f && s.settle_s <= 60.0f);
   fix(s.saturation_g, def.saturation_g, positive_finite(s.saturation_g, kMaxAccel_g));
   fix(s.radius_min_rate_dps, def.radius_min_rate_dps, positive_finite(s.radius_min_rate_dps, 1.0e4f));
+  bool ok = !fix.adjusted;
   if (s.alpha_window < 4 || s.alpha_window > kMaxWindow || (s.alpha_window % 2u) != 0u) {
     s.alpha_window = def.alpha_window;
     ok = false;
@@ -88,23 +84,7 @@ void AccCorrection::update(const AccCorrectionInput& in) {
 
   // Kinematic prediction k_gyro from the mean of the two gyros (same body rate).
   const Vec3f w = (0.5f * kRadPerDeg_f) * (wa + wb);  // rad/s
-  w_ring_[head_] = w;
-  head_ = (head_ + 1u) % kMaxWindow;
-  if (count_ < kMaxWindow) ++count_;
-  Vec3f alpha;
-  const uint32_t n = s_.alpha_window, half = n / 2u;
-  if (count_ >= n) {
-    // alpha = (mean of the newest half - mean of the oldest half) / (half dt).
-    Vec3f newest, oldest;
-    for (uint32_t i = 0; i < half; ++i) {
-      newest = newest + w_ring_[(head_ + kMaxWindow - 1u - i) % kMaxWindow];
-      oldest = oldest + w_ring_[(head_ + kMaxWindow - n + i) % kMaxWindow];
-    }
-    const float h = static_cast<float>(half);
-    alpha = (1.0f / (h * h * s_.dt_s)) * (newest - oldest);
-  } else {
-    flags |= kAccCorrWarmup;
-  }
+  const Vec3f alpha = angular_acceleration(w, flags);
   const float perp2 = w.y * w.y + w.z * w.z;
   const Vec3f kg{-perp2, alpha.z + w.x * w.y, -alpha.y + w.x * w.z};  // eq 3.3.19, 3.3.25, 3.3.26 (general)
   o.k_gyro_radps2 = kg;
@@ -132,10 +112,52 @@ void AccCorrection::update(const AccCorrectionInput& in) {
     o.err3_g[j] = comp(err3, j);
   }
 
+  filter_features(err1, err2, wa - wb, flags);
+  const Vec3f r = model_residuals(flags);
+  o.features_valid = true;
+
+  // Corrected k and accelerations a_i = rho_i k (g).
+  const Vec3f k = kg + (kG_mps2_f / d) * r;
+  o.k_radps2 = k;
+  o.dyn_a_g = (ra / kG_mps2_f) * k;
+  o.dyn_b_g = (rb / kG_mps2_f) * k;
+  const float w2 = k.x < 0.0f ? -k.x : 0.0f;
+  o.perp_rate_dps = rad_to_deg(std::sqrt(w2));
+  // Radii, eq 3.3.24 on the corrected x accelerations (0/0 guard).
+  o.radius_valid = o.perp_rate_dps >= s_.radius_min_rate_dps && w2 > 0.0f;
+  if (o.radius_valid) {
+    o.radius_a_m = -o.dyn_a_g.x * kG_mps2_f / w2;
+    o.radius_b_m = -o.dyn_b_g.x * kG_mps2_f / w2;
+  }
+  o.flags = flags;
+  o.trusted = acc_corr_trusted(flags);
+}
+
+Vec3f AccCorrection::angular_acceleration(const Vec3f& w, uint32_t& flags) {
+  w_ring_[head_] = w;
+  head_ = (head_ + 1u) % kMaxWindow;
+  if (count_ < kMaxWindow) ++count_;
+  Vec3f alpha;
+  const uint32_t n = s_.alpha_window, half = n / 2u;
+  if (count_ >= n) {
+    // alpha = (mean of the newest half - mean of the oldest half) / (half dt).
+    Vec3f newest, oldest;
+    for (uint32_t i = 0; i < half; ++i) {
+      newest = newest + w_ring_[(head_ + kMaxWindow - 1u - i) % kMaxWindow];
+      oldest = oldest + w_ring_[(head_ + kMaxWindow - n + i) % kMaxWindow];
+    }
+    const float h = static_cast<float>(half);
+    alpha = (1.0f / (h * h * s_.dt_s)) * (newest - oldest);
+  } else {
+    flags |= kAccCorrWarmup;
+  }
+  return alpha;
+}
+
+void AccCorrection::filter_features(const Vec3f& err1, const Vec3f& err2, const Vec3f& dis, uint32_t& flags) {
   // Low-passed features and gate signals (first order, a = dt / (tc + dt)).
   const float af = s_.dt_s / (s_.feature_tc_s + s_.dt_s);
   const float ai = s_.dt_s / (s_.innovation_tc_s + s_.dt_s);
-  const Vec3f dis = wa - wb;
   if (!have_lp_) {
     for (std::size_t j = 0; j < 3; ++j) feat_lp_[j] = {comp(err1, j), comp(err2, j)};
     innov_lp_ = err1;
@@ -158,8 +180,11 @@ void AccCorrection::update(const AccCorrectionInput& in) {
     ++quiet_;
   }
   if (static_cast<float>(quiet_) * s_.dt_s < s_.settle_s) flags |= kAccCorrSettling;
+}
 
+Vec3f AccCorrection::model_residuals(uint32_t& flags) {
   // ANFIS residual per axis (Fig 3.3.6), 3 calls.
+  AccCorrectionOutput& o = out_;
   const float w_feat = clip(o.gyro_perp_rate_dps, kMaxRate_dps);
   Vec3f r;
   for (std::size_t j = 0; j < 3; ++j) {
@@ -178,23 +203,7 @@ void AccCorrection::update(const AccCorrectionInput& in) {
     o.residual_g[j] = rj;
     (j == 0 ? r.x : (j == 1 ? r.y : r.z)) = rj;
   }
-  o.features_valid = true;
-
-  // Corrected k and accelerations a_i = rho_i k (g).
-  const Vec3f k = kg + (kG_mps2_f / d) * r;
-  o.k_radps2 = k;
-  o.dyn_a_g = (ra / kG_mps2_f) * k;
-  o.dyn_b_g = (rb / kG_mps2_f) * k;
-  const float w2 = k.x < 0.0f ? -k.x : 0.0f;
-  o.perp_rate_dps = rad_to_deg(std::sqrt(w2));
-  // Radii, eq 3.3.24 on the corrected x accelerations (0/0 guard).
-  o.radius_valid = o.perp_rate_dps >= s_.radius_min_rate_dps && w2 > 0.0f;
-  if (o.radius_valid) {
-    o.radius_a_m = -o.dyn_a_g.x * kG_mps2_f / w2;
-    o.radius_b_m = -o.dyn_b_g.x * kG_mps2_f / w2;
-  }
-  o.flags = flags;
-  o.trusted = acc_corr_trusted(flags);
+  return r;
 }
 
 }  // namespace fusion

@@ -8,8 +8,6 @@ namespace fusion {
 
 namespace {
 
-using Block6 = Eigen::Matrix<float, dad::kBlock, dad::kBlock>;
-
 constexpr float kMinVar = 1.0e-12f;
 constexpr float kMaxVar = 1.0e12f;
 
@@ -21,216 +19,6 @@ float clamp_var(float v) {
 }
 
 }  // namespace
-
-DadKf::HMat DadKf::measurement_matrix() {
-  HMat H = HMat::Zero();
-  for (int i = 0; i < dad::kMeas; ++i) H(i, dad::kMeasState[i]) = 1.0f;
-  return H;
-}
-
-void DadKf::add_process_noise(StateMat& P, const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
-  // Only the nonzeros of Q: per axis the 2x2 blocks of A, B, their
-  // differences and the cross terms (both triangles, the same value).
-  const float va[3] = {var_a.x, var_a.y, var_a.z}, vb[3] = {var_b.x, var_b.y, var_b.z};
-  const float g_p = 0.5f * dt * dt, g_v = dt;  // G = [dt^2/2; dt] per axis (eq 5.1.16)
-  for (int j = 0; j < 3; ++j) {
-    const int pa = dad::kPaN + j, vA = dad::kVaN + j, pb = dad::kPbN + j, vB = dad::kVbN + j;
-    const int dp = dad::kDpN + j, dv = dad::kDvN + j;
-    const float qa[2][2] = {{va[j] * g_p * g_p, va[j] * g_p * g_v}, {va[j] * g_v * g_p, va[j] * g_v * g_v}};
-    const float qb[2][2] = {{vb[j] * g_p * g_p, vb[j] * g_p * g_v}, {vb[j] * g_v * g_p, vb[j] * g_v * g_v}};
-    const int ia[2] = {pa, vA}, ib[2] = {pb, vB}, id[2] = {dp, dv};
-    for (int r = 0; r < 2; ++r) {
-      for (int c = 0; c < 2; ++c) {
-        P(ia[r], ia[c]) += qa[r][c];
-        P(ib[r], ib[c]) += qb[r][c];
-        P(ia[r], id[c]) += qa[r][c];    // cov(w_A, w_A - w_B) = Q_A
-        P(id[c], ia[r]) += qa[r][c];
-        P(ib[r], id[c]) -= qb[r][c];    // cov(w_B, w_A - w_B) = -Q_B
-        P(id[c], ib[r]) -= qb[r][c];
-        P(id[r], id[c]) += qa[r][c] + qb[r][c];
-      }
-    }
-    P(dp, dp) += rigid_var;
-    P(dv, dv) += rigid_var / (dt * dt);
-  }
-}
-
-DadKf::StateMat DadKf::process_noise(const Vec3f& var_a, const Vec3f& var_b, float rigid_var, float dt) {
-  StateMat Q = StateMat::Zero();
-  add_process_noise(Q, var_a, var_b, rigid_var, dt);
-  return Q;
-}
-
-void DadKf::predict_dense(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
-  Block6 F1 = Block6::Identity();
-  F1.topRightCorner<3, 3>() = dt * Eigen::Matrix3f::Identity();
-  StateMat F = StateMat::Zero();
-  F.block<6, 6>(dad::kBlockA, dad::kBlockA) = F1;
-  F.block<6, 6>(dad::kBlockB, dad::kBlockB) = F1;
-  F.block<6, 6>(dad::kBlockD, dad::kBlockA) = F1;   // eq 5.1.18 third block row, same-tick form
-  F.block<6, 6>(dad::kBlockD, dad::kBlockB) = -F1;
-  Eigen::Matrix<float, dad::kBlock, 3> G1 = Eigen::Matrix<float, dad::kBlock, 3>::Zero();
-  G1.topRows<3>() = (0.5f * dt * dt) * Eigen::Matrix3f::Identity();
-  G1.bottomRows<3>() = dt * Eigen::Matrix3f::Identity();
-  Eigen::Matrix<float, dad::kStates, 6> G = Eigen::Matrix<float, dad::kStates, 6>::Zero();
-  G.block<6, 3>(dad::kBlockA, 0) = G1;
-  G.block<6, 3>(dad::kBlockB, 3) = G1;
-  G.block<6, 3>(dad::kBlockD, 0) = G1;
-  G.block<6, 3>(dad::kBlockD, 3) = -G1;
-  Eigen::Matrix<float, 6, 1> u;
-  u(0) = aa.x;
-  u(1) = aa.y;
-  u(2) = aa.z;
-  u(3) = ab.x;
-  u(4) = ab.y;
-  u(5) = ab.z;
-  const StateVec xn = F.lazyProduct(x) + G.lazyProduct(u);
-  x = xn;
-  const StateMat FP = F.lazyProduct(P);
-  const StateMat Pn = FP.lazyProduct(F.transpose()) + Q;
-  P = 0.5f * (Pn + Pn.transpose());  // through a temporary (STYLE §7)
-}
-
-void DadKf::predict_moments(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt) {
-  using dad::kBlockA;
-  using dad::kBlockB;
-  using dad::kBlockD;
-  const float h = 0.5f * dt * dt;
-  const float a[2][3] = {{aa.x, aa.y, aa.z}, {ab.x, ab.y, ab.z}};
-  const int base[2] = {kBlockA, kBlockB};
-  for (int i = 0; i < 2; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      const int p = base[i] + j, v = base[i] + 3 + j;
-      x(p) += x(v) * dt + a[i][j] * h;
-      x(v) += a[i][j] * dt;
-    }
-  }
-  for (int k = 0; k < dad::kBlock; ++k) x(kBlockD + k) = x(kBlockA + k) - x(kBlockB + k);
-
-  // F P F^T in place. On the A/B part F is blockdiag(F^1, F^1) with F^1 =
-  // [I dt I; 0 I]: add dt x the velocity rows to the position rows, then the
-  // same on the columns (the velocity rows/columns are unchanged by F). The
-  // D rows [F^1, -F^1, 0] do not read the old D states: the new D rows are
-  // the new A rows minus the new B rows, and likewise the D-D block.
-  constexpr int kAB = 2 * dad::kBlock;
-  constexpr int kPos[6] = {dad::kPaN, dad::kPaE, dad::kPaD, dad::kPbN, dad::kPbE, dad::kPbD};
-  for (int p : kPos) {
-    for (int c = 0; c < kAB; ++c) P(p, c) += dt * P(p + 3, c);
-  }
-  for (int p : kPos) {
-    for (int r = 0; r < kAB; ++r) P(r, p) += dt * P(r, p + 3);
-  }
-  for (int k = 0; k < dad::kBlock; ++k) {
-    for (int c = 0; c < kAB; ++c) {
-      const float d = P(kBlockA + k, c) - P(kBlockB + k, c);
-      P(kBlockD + k, c) = d;
-      P(c, kBlockD + k) = d;
-    }
-  }
-  for (int k = 0; k < dad::kBlock; ++k) {
-    for (int l = 0; l < dad::kBlock; ++l) {
-      P(kBlockD + k, kBlockD + l) = P(kBlockD + k, kBlockA + l) - P(kBlockD + k, kBlockB + l);
-    }
-  }
-}
-
-namespace {
-// Exactly symmetric from the lower triangle (STYLE §7: P stays symmetric).
-void mirror_lower(DadKf::StateMat& P) {
-  for (int b = 0; b < dad::kStates; ++b) {
-    for (int a = b + 1; a < dad::kStates; ++a) P(b, a) = P(a, b);
-  }
-}
-}  // namespace
-
-void DadKf::predict_blocks(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const StateMat& Q) {
-  predict_moments(x, P, aa, ab, dt);
-  P += Q;
-  mirror_lower(P);
-}
-
-void DadKf::predict_sparse(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const Vec3f& var_a,
-                           const Vec3f& var_b, float rigid_var) {
-  predict_moments(x, P, aa, ab, dt);
-  add_process_noise(P, var_a, var_b, rigid_var, dt);
-  mirror_lower(P);
-}
-
-namespace {
-
-// K^T = S^-1 (H P), column by column (vector right-hand sides: see header).
-bool solve_gain_t(const DadKf::MeasMat& S, const Eigen::Matrix<float, dad::kMeas, dad::kStates>& HP,
-                  Eigen::Matrix<float, dad::kMeas, dad::kStates>& Kt) {
-  const Eigen::LDLT<DadKf::MeasMat> ldlt(S);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return false;
-  const DadKf::MeasVec d = ldlt.vectorD();
-  for (int i = 0; i < dad::kMeas; ++i) {
-    if (!(d(i) > 0.0f) || !finite(d(i))) return false;
-  }
-  for (int c = 0; c < dad::kStates; ++c) {
-    const DadKf::MeasVec rhs = HP.col(c);
-    DadKf::MeasVec sol = rhs;
-    ldlt.solveInPlace(sol);  // into a plain vector: solving into a Block takes a malloc path
-    Kt.col(c) = sol;
-  }
-  return Kt.allFinite();
-}
-
-}  // namespace
-
-bool DadKf::update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
-  const HMat H = measurement_matrix();
-  const Eigen::Matrix<float, dad::kMeas, dad::kStates> HP = H.lazyProduct(P);
-  const MeasMat S = HP.lazyProduct(H.transpose()) + MeasMat(r.asDiagonal());
-  Eigen::Matrix<float, dad::kMeas, dad::kStates> Kt;
-  if (!solve_gain_t(S, HP, Kt)) return false;
-  const Eigen::Matrix<float, dad::kStates, dad::kMeas> K = Kt.transpose();
-  const MeasVec nu = z - H.lazyProduct(x);
-  const StateVec xn = x + K.lazyProduct(nu);
-  x = xn;
-  const StateMat IKH = StateMat::Identity() - K.lazyProduct(H);
-  const StateMat Pn = IKH.lazyProduct(P);  // eq 5.1.28
-  P = 0.5f * (Pn + Pn.transpose());
-  return true;
-}
-
-bool DadKf::update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
-  // H is a selection and R is diagonal, so the batch update of eq
-  // 5.1.26-5.1.28 equals nine scalar updates in turn (the measurements are
-  // independent given the state): for measurement i on state s,
-  //   S = P(s,s) + r_i,  k = P(:,s) / S,  x += k (z_i - x_s),  P -= k P(s,:).
-  // No factorisation and no 18x9 gain: 9 x 171 multiply-adds on the lower
-  // triangle, mirrored once, against ~5k for the batch form (LDLT of S, 18
-  // solves, K (H P)) - what fits the DAD-KF into the M4 budget.
-  // Each scalar update is a complete update by itself, so if a later S is
-  // not positive (P not positive semi-definite) the filter stops there with
-  // the measurements taken so far and returns false; a first S that fails
-  // (or a non-finite r) leaves x and P unchanged.
-  for (int i = 0; i < dad::kMeas; ++i) {
-    if (!(r(i) > 0.0f) || !finite(r(i))) return false;
-  }
-  float c[dad::kStates];
-  bool ok = true;
-  for (int i = 0; i < dad::kMeas && ok; ++i) {
-    const int s = dad::kMeasState[i];
-    const float S = P(s, s) + r(i);  // H P H^T + R for this measurement
-    if (!(S > 0.0f) || !finite(S)) {
-      ok = false;
-      break;
-    }
-    const float inv_s = 1.0f / S;
-    const float nu = z(i) - x(s);
-    // Column s of the symmetric P from its lower triangle (the half kept current).
-    for (int a = 0; a < dad::kStates; ++a) c[a] = a >= s ? P(a, s) : P(s, a);
-    for (int a = 0; a < dad::kStates; ++a) x(a) += c[a] * inv_s * nu;
-    for (int b = 0; b < dad::kStates; ++b) {
-      const float kb = c[b] * inv_s;
-      for (int a = b; a < dad::kStates; ++a) P(a, b) -= c[a] * kb;  // lower triangle (column-major)
-    }
-  }
-  mirror_lower(P);
-  return ok;
-}
 
 namespace dad {
 
@@ -261,7 +49,7 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
   for (int k = 0; k < 2; ++k) {
     for (int l = 0; l < 2; ++l) P[kAxDp + k][kAxDp + l] = P[kAxDp + k][kAxPa + l] - P[kAxDp + k][kAxPb + l];
   }
-  // Q (add_process_noise for one axis), on the lower triangle.
+  // Q for one axis (dadkf_ref::process_noise in the tests), on the lower triangle.
   const float g[2] = {h, dt};  // G = [dt^2/2; dt] (eq 5.1.16)
   for (int r = 0; r < 2; ++r) {
     for (int c = 0; c < 2; ++c) {
@@ -287,7 +75,7 @@ void axis_predict(AxisKf& kf, float aa, float ab, float dt, float var_a, float v
 }
 
 bool axis_update(AxisKf& kf, const float z[3], const float r[3]) {
-  // Scalar updates in turn, as update_blocks: S = P(s,s) + r, k = P(:,s)/S.
+  // Scalar updates in turn (dadkf_ref::update_blocks in the tests): S = P(s,s) + r, k = P(:,s)/S.
   float* x = kf.x;
   auto& P = kf.P;
   bool ok = true;
@@ -331,12 +119,8 @@ void axis_rederive_dv(AxisKf& kf, float ev_var) {
   kf.x[kAxDv] = kf.x[kAxVa] - kf.x[kAxVb];
 }
 
-}  // namespace dad
-
-namespace {
-
-dad::AxisKf axis_of(const DadKf::StateVec& x, const DadKf::StateMat& P, int j) {
-  dad::AxisKf a;
+AxisKf axis_of(const DadKf::StateVec& x, const DadKf::StateMat& P, int j) {
+  AxisKf a;
   for (int k = 0; k < dad::kAxisStates; ++k) {
     a.x[k] = x(dad::full_index(j, k));
     for (int l = 0; l < dad::kAxisStates; ++l) a.P[k][l] = P(dad::full_index(j, k), dad::full_index(j, l));
@@ -344,7 +128,7 @@ dad::AxisKf axis_of(const DadKf::StateVec& x, const DadKf::StateMat& P, int j) {
   return a;
 }
 
-void put_axes(const dad::AxisKf (&axes)[dad::kAxes], DadKf::StateVec& x, DadKf::StateMat& P) {
+void put_axes(const AxisKf (&axes)[kAxes], DadKf::StateVec& x, DadKf::StateMat& P) {
   P.setZero();
   for (int j = 0; j < dad::kAxes; ++j) {
     for (int k = 0; k < dad::kAxisStates; ++k) {
@@ -354,47 +138,19 @@ void put_axes(const dad::AxisKf (&axes)[dad::kAxes], DadKf::StateVec& x, DadKf::
   }
 }
 
-}  // namespace
-
-void DadKf::predict_axes(StateVec& x, StateMat& P, const Vec3f& aa, const Vec3f& ab, float dt, const Vec3f& var_a,
-                         const Vec3f& var_b, float rigid_var) {
-  dad::AxisKf axes[dad::kAxes];
-  const float ua[3] = {aa.x, aa.y, aa.z}, ub[3] = {ab.x, ab.y, ab.z};
-  const float qa[3] = {var_a.x, var_a.y, var_a.z}, qb[3] = {var_b.x, var_b.y, var_b.z};
-  for (int j = 0; j < dad::kAxes; ++j) {
-    axes[j] = axis_of(x, P, j);
-    dad::axis_predict(axes[j], ua[j], ub[j], dt, qa[j], qb[j], rigid_var);
-  }
-  put_axes(axes, x, P);
-}
-
-bool DadKf::update_axes(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r) {
-  for (int i = 0; i < dad::kMeas; ++i) {
-    if (!(r(i) > 0.0f) || !finite(r(i))) return false;
-  }
-  dad::AxisKf axes[dad::kAxes];
-  bool ok = true;
-  for (int j = 0; j < dad::kAxes; ++j) {
-    axes[j] = axis_of(x, P, j);
-    const float zj[3] = {z(dad::kZaN + j), z(dad::kZbN + j), z(dad::kZdN + j)};
-    const float rj[3] = {r(dad::kZaN + j), r(dad::kZbN + j), r(dad::kZdN + j)};
-    if (!dad::axis_update(axes[j], zj, rj)) ok = false;
-  }
-  put_axes(axes, x, P);
-  return ok;
-}
+}  // namespace dad
 
 DadKf::StateVec DadKf::x() const {
   StateVec x;
   StateMat P;
-  put_axes(axis_, x, P);
+  dad::put_axes(axis_, x, P);
   return x;
 }
 
 DadKf::StateMat DadKf::P() const {
   StateVec x;
   StateMat P;
-  put_axes(axis_, x, P);
+  dad::put_axes(axis_, x, P);
   return P;
 }
 
@@ -674,13 +430,57 @@ void DadKf::update(const DadKfInput& in) {
 
   // Radii and the polar positions (eq 5.1.7-5.1.15).
   update_radius(in, fa, fb, ok_a, ok_b, u);
+  float rho_a = 0.0f, rho_b = 0.0f;
+  radii(rho_a, rho_b);
+  update_polar(rho_a, rho_b, u);
+  const Vec3f za = polar_a_.value(), zb = polar_b_.value();
+
+  // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
+  const Vec3f dref = -s_.d_m * u;
+  const Vec3f e_proc = predicted_separation(acc_a, acc_b, dt) - dref;
+  const Vec3f e_meas = (za - zb) - dref;
+  const float ep[3] = {e_proc.x, e_proc.y, e_proc.z};
+  if (max_abs(e_proc) > s_.shock_threshold_m) out_.flags |= kDadShock;
+
+  Vec3f var_a = process_accel_var(ep, base_var, dt), var_b = var_a;
+  if (!ok_a) var_a = Vec3f{miss_var, miss_var, miss_var};
+  if (!ok_b) var_b = Vec3f{miss_var, miss_var, miss_var};
+  float r[dad::kMeas];
+  bool updated = filter_axes(acc_a, acc_b, var_a, var_b, za, zb, dref, e_meas, rho_a, rho_b, dt, r);
+  if (!updated) out_.flags |= kDadSolveFailed;
+
+  // Guard: never NaN/Inf; an absurd state restarts at the measurement.
+  if (!axes_finite()) {
+    restart_at(in, za, zb);
+    updated = false;
+  }
+  const float em[3] = {e_meas.x, e_meas.y, e_meas.z};
+  for (int j = 0; j < 3; ++j) {
+    out_.e_proc_m[j] = ep[j];
+    out_.e_meas_m[j] = em[j];
+  }
+  for (int i = 0; i < dad::kMeas; ++i) out_.r_diag[i] = r[i];
+  out_.q_accel_var_a = max_abs(var_a);
+  out_.q_accel_var_b = max_abs(var_b);
+  out_.rho_a_m = rho_a;
+  out_.rho_b_m = rho_b;
+  prev_inc_deg_ = inc;
+  prev_azi_deg_ = azi;
+  u_prev_ = u;
+  publish(updated);
+}
+
+void DadKf::radii(float& rho_a, float& rho_b) {
   const bool dual = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kDualAcc;
   const bool own_b = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kSingleAccEach;
   const bool have_a = dual ? dual_.estimated() : rho_a_est_.estimated();
-  const float rho_a = dual ? dual_.rho_m() : rho_a_est_.rho_m();
-  float rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.d_m;
+  rho_a = dual ? dual_.rho_m() : rho_a_est_.rho_m();
+  rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.d_m;
   if (!have_a || (own_b && !rho_b_est_.estimated())) out_.flags |= kDadRadiusPrior;
   if (!have_a && !own_b) rho_b = s_.rho_b_m;
+}
+
+void DadKf::update_polar(float rho_a, float rho_b, const Vec3f& u) {
   // Eq 5.1.13-5.1.15 with one radius telescope to x_c + rho (u_t - u_0).
   // When the radius model is one constant for the run (no forgetting: the
   // rig), the whole sweep is scaled by the current, best estimate. Summing
@@ -698,34 +498,34 @@ void DadKf::update(const DadKfInput& in) {
     polar_a_.add(polar_displacement(rho_a, u_prev_, u));
     polar_b_.add(polar_displacement(rho_b, u_prev_, u));
   }
-  const Vec3f za = polar_a_.value(), zb = polar_b_.value();
+}
 
-  // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
-  const Vec3f dref = -s_.d_m * u;
+Vec3f DadKf::predicted_separation(const Vec3f& acc_a, const Vec3f& acc_b, float dt) const {
   const float h = 0.5f * dt * dt;
   auto dp_next = [&](int j, float da) {
     const float* x = axis_[j].x;
     return x[dad::kAxDp] + (x[dad::kAxVa] - x[dad::kAxVb]) * dt + da * h;
   };
-  const Vec3f dp_pred{dp_next(0, acc_a.x - acc_b.x), dp_next(1, acc_a.y - acc_b.y), dp_next(2, acc_a.z - acc_b.z)};
-  const Vec3f e_proc = dp_pred - dref;
-  const Vec3f e_meas = (za - zb) - dref;
-  const float ep[3] = {e_proc.x, e_proc.y, e_proc.z};
-  if (max_abs(e_proc) > s_.shock_threshold_m) out_.flags |= kDadShock;
+  return {dp_next(0, acc_a.x - acc_b.x), dp_next(1, acc_a.y - acc_b.y), dp_next(2, acc_a.z - acc_b.z)};
+}
 
+Vec3f DadKf::process_accel_var(const float e_proc[3], float base_var, float dt) const {
   // Q from the process disagreement: the acceleration error that would make
   // e_proc in one tick, 2 e / dt^2, shared by both IMUs.
   float qv[3];
   for (int j = 0; j < 3; ++j) {
     // Only the part of |e_proc| above the reference's own tick-to-tick noise.
-    float excess = std::fabs(ep[j]) - s_.ref_noise_m;
+    float excess = std::fabs(e_proc[j]) - s_.ref_noise_m;
     if (excess < 0.0f) excess = 0.0f;
     const float e_acc = 2.0f * excess / (dt * dt);
     qv[j] = clamp_var(base_var + s_.q_gain * e_acc * e_acc);
   }
-  Vec3f var_a{qv[0], qv[1], qv[2]}, var_b = var_a;
-  if (!ok_a) var_a = Vec3f{miss_var, miss_var, miss_var};
-  if (!ok_b) var_b = Vec3f{miss_var, miss_var, miss_var};
+  return {qv[0], qv[1], qv[2]};
+}
+
+bool DadKf::filter_axes(const Vec3f& acc_a, const Vec3f& acc_b, const Vec3f& var_a, const Vec3f& var_b,
+                        const Vec3f& za, const Vec3f& zb, const Vec3f& dref, const Vec3f& e_meas, float rho_a,
+                        float rho_b, float dt, float (&r)[dad::kMeas]) {
   // Predict and update, axis by axis (the per-axis form: header).
   const float sig = deg_to_rad(s_.angle_sigma_deg);
   const float em[3] = {e_meas.x, e_meas.y, e_meas.z};
@@ -734,7 +534,6 @@ void DadKf::update(const DadKfInput& in) {
   const float zav[3] = {za.x, za.y, za.z}, zbv[3] = {zb.x, zb.y, zb.z}, drv[3] = {dref.x, dref.y, dref.z};
   const float rigid_var = s_.rigid_sigma_m * s_.rigid_sigma_m;
   bool updated = true;
-  float r[dad::kMeas];
   for (int j = 0; j < dad::kAxes; ++j) {
     dad::axis_predict(axis_[j], ua[j], ub[j], dt, qa[j], qb[j], rigid_var);
     // R from the measurement disagreement.
@@ -747,41 +546,26 @@ void DadKf::update(const DadKfInput& in) {
     if (!dad::axis_update(axis_[j], zj, rj)) updated = false;
     dad::axis_rederive_dv(axis_[j], rigid_var / (dt * dt));
   }
-  if (!updated) out_.flags |= kDadSolveFailed;
+  return updated;
+}
 
-  // Guard: never NaN/Inf; an absurd state restarts at the measurement.
-  if (!axes_finite()) {
-    DadKfInput restart = in;
-    restart.md_valid = false;
-    const Vec3f keep_a = za, keep_b = zb;
-    start(restart);
-    polar_a_.reset(keep_a);
-    polar_b_.reset(keep_b);
-    xc_a_ = keep_a;
-    xc_b_ = keep_b;
-    const float ka[3] = {keep_a.x, keep_a.y, keep_a.z}, kb[3] = {keep_b.x, keep_b.y, keep_b.z};
-    for (int j = 0; j < dad::kAxes; ++j) {
-      axis_[j].x[dad::kAxPa] = ka[j];
-      axis_[j].x[dad::kAxPb] = kb[j];
-      axis_[j].x[dad::kAxDp] = ka[j] - kb[j];
-    }
-    ++resets_;
-    out_.flags |= kDadReset;
-    updated = false;
+[[gnu::cold]] void DadKf::restart_at(const DadKfInput& in, const Vec3f& za, const Vec3f& zb) {
+  DadKfInput restart = in;
+  restart.md_valid = false;
+  const Vec3f keep_a = za, keep_b = zb;
+  start(restart);
+  polar_a_.reset(keep_a);
+  polar_b_.reset(keep_b);
+  xc_a_ = keep_a;
+  xc_b_ = keep_b;
+  const float ka[3] = {keep_a.x, keep_a.y, keep_a.z}, kb[3] = {keep_b.x, keep_b.y, keep_b.z};
+  for (int j = 0; j < dad::kAxes; ++j) {
+    axis_[j].x[dad::kAxPa] = ka[j];
+    axis_[j].x[dad::kAxPb] = kb[j];
+    axis_[j].x[dad::kAxDp] = ka[j] - kb[j];
   }
-  for (int j = 0; j < 3; ++j) {
-    out_.e_proc_m[j] = ep[j];
-    out_.e_meas_m[j] = em[j];
-  }
-  for (int i = 0; i < dad::kMeas; ++i) out_.r_diag[i] = r[i];
-  out_.q_accel_var_a = max_abs(var_a);
-  out_.q_accel_var_b = max_abs(var_b);
-  out_.rho_a_m = rho_a;
-  out_.rho_b_m = rho_b;
-  prev_inc_deg_ = inc;
-  prev_azi_deg_ = azi;
-  u_prev_ = u;
-  publish(updated);
+  ++resets_;
+  out_.flags |= kDadReset;
 }
 
 void DadKf::publish(bool updated) {

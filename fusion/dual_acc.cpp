@@ -182,8 +182,7 @@ uint32_t AccAzimuth::step(float perp_rate_dps, const RatioRates& ratio, float in
   const float s = clamp_sin(inclination_deg, 1.0e-6f, nullptr);
   const float max_gain = 1.0f / s_.min_sin;
   direction_age_s_ = direction_age_s_ < 1.0e9f ? direction_age_s_ + s_.dt_s : direction_age_s_;
-  float gz = 0.0f, gy = 0.0f;  // dz = gz W, dy = gy W
-  bool have_dir = false, no_az_rate = false;
+  Split split;
   if (!ratio.valid) {
     flags |= kAccRatioInvalid;
     // No rates this tick (a reset backward difference, a shock): the
@@ -191,74 +190,86 @@ uint32_t AccAzimuth::step(float perp_rate_dps, const RatioRates& ratio, float in
     // splits W for up to direction_hold_s. Adding a zero rate while the arm
     // moves would lose that motion from the integral forever.
     if (direction_age_s_ <= s_.direction_hold_s) {
-      gz = last_gz_;
-      gy = last_gy_;
-      have_dir = true;
+      split.gz = last_gz_;
+      split.gy = last_gy_;
+      split.have_dir = true;
       flags |= kAccDirectionHeld;
     } else {
       flags |= kAccNoDirection;
     }
   } else {
-    float rz = bound(ratio.azimuth_rate_dps, kMaxRate_dps);
-    float ry = bound(ratio.inclination_rate_dps, kMaxRate_dps);
-    if (s_.direction_tc_s > 0.0f) {
-      if (have_filt_) {
-        const float a = s_.dt_s / (s_.direction_tc_s + s_.dt_s);
-        filt_rz_ += a * (rz - filt_rz_);
-        filt_ry_ += a * (ry - filt_ry_);
-      } else {
-        filt_rz_ = rz;
-        filt_ry_ = ry;
-        have_filt_ = true;
-      }
-      rz = filt_rz_;
-      ry = filt_ry_;
-    }
-    const float perp_r = std::sqrt(ry * ry + (rz * s) * (rz * s));  // |w_perp| of the source
-    // The ratio source sees the azimuth turn but the arm is near vertical:
-    // the turn is (nearly) a spin about the arm, invisible to the
-    // accelerometers (|rz| / perp_r = 1/sin ty beyond 1/min_sin), whatever W.
-    if (std::fabs(rz) >= s_.ratio_min_rate_dps && std::fabs(rz) > max_gain * perp_r) {
-      flags |= kAccAzimuthUnobservable;
-    }
-    const bool inconsistent = s_.consistency_rel >= 0.0f && w > s_.consistency_abs_dps &&
-                              std::fabs(perp_r - w) > s_.consistency_rel * w + s_.consistency_abs_dps;
-    if (inconsistent && direction_age_s_ <= s_.direction_hold_s) {
-      gz = last_gz_;
-      gy = last_gy_;
-      have_dir = true;
-      flags |= kAccDirectionHeld;
-    } else if (inconsistent || !(perp_r >= s_.ratio_min_rate_dps)) {
-      flags |= kAccNoDirection;
-    } else {
-      // eq 4.1.4-4.1.7 in the perpendicular-rate plane: k = W / perp_r.
-      gz = rz / perp_r;
-      gy = ry / perp_r;
-      // Pure inclination motion: the ratio source's azimuth rate is within
-      // its resolution of zero, and W is all inclination. Hold the azimuth
-      // rather than scale the ratio noise by W / perp_r.
-      no_az_rate = std::fabs(rz) < s_.ratio_min_rate_dps;
-      have_dir = true;
-      last_gz_ = gz;
-      last_gy_ = gy;
-      direction_age_s_ = 0.0f;
-    }
+    split = ratio_split(ratio, w, s, max_gain, flags);
   }
   float dz = 0.0f, dy = 0.0f;
-  if (have_dir) {
-    dy = bound(w * gy, kMaxRate_dps);
-    if ((flags & kAccAzimuthUnobservable) || std::fabs(gz) > max_gain) {
+  if (split.have_dir) {
+    dy = bound(w * split.gy, kMaxRate_dps);
+    if ((flags & kAccAzimuthUnobservable) || std::fabs(split.gz) > max_gain) {
       // |gz| = |rz| / sqrt(ry^2 + rz^2 sin^2 ty) <= 1/sin ty: beyond 1/min_sin
       // the azimuth part of W (theta_z' sin ty) is too small to be divided
       // out; an azimuth turn about a vertical arm is a spin the two
       // accelerometers do not see at all (dual_acc.hpp).
       flags |= kAccAzimuthUnobservable;
-    } else if (no_az_rate) {
+    } else if (split.no_az_rate) {
       flags |= kAccNoAzimuthRate;
     } else {
-      dz = bound(w * gz, kMaxRate_dps);
+      dz = bound(w * split.gz, kMaxRate_dps);
     }
   }
+  integrate(dz, dy);
+  return flags;
+}
+
+AccAzimuth::Split AccAzimuth::ratio_split(const RatioRates& ratio, float w, float s, float max_gain,
+                                          uint32_t& flags) {
+  Split split;
+  float rz = bound(ratio.azimuth_rate_dps, kMaxRate_dps);
+  float ry = bound(ratio.inclination_rate_dps, kMaxRate_dps);
+  if (s_.direction_tc_s > 0.0f) {
+    if (have_filt_) {
+      const float a = s_.dt_s / (s_.direction_tc_s + s_.dt_s);
+      filt_rz_ += a * (rz - filt_rz_);
+      filt_ry_ += a * (ry - filt_ry_);
+    } else {
+      filt_rz_ = rz;
+      filt_ry_ = ry;
+      have_filt_ = true;
+    }
+    rz = filt_rz_;
+    ry = filt_ry_;
+  }
+  const float perp_r = std::sqrt(ry * ry + (rz * s) * (rz * s));  // |w_perp| of the source
+  // The ratio source sees the azimuth turn but the arm is near vertical:
+  // the turn is (nearly) a spin about the arm, invisible to the
+  // accelerometers (|rz| / perp_r = 1/sin ty beyond 1/min_sin), whatever W.
+  if (std::fabs(rz) >= s_.ratio_min_rate_dps && std::fabs(rz) > max_gain * perp_r) {
+    flags |= kAccAzimuthUnobservable;
+  }
+  const bool inconsistent = s_.consistency_rel >= 0.0f && w > s_.consistency_abs_dps &&
+                            std::fabs(perp_r - w) > s_.consistency_rel * w + s_.consistency_abs_dps;
+  if (inconsistent && direction_age_s_ <= s_.direction_hold_s) {
+    split.gz = last_gz_;
+    split.gy = last_gy_;
+    split.have_dir = true;
+    flags |= kAccDirectionHeld;
+  } else if (inconsistent || !(perp_r >= s_.ratio_min_rate_dps)) {
+    flags |= kAccNoDirection;
+  } else {
+    // eq 4.1.4-4.1.7 in the perpendicular-rate plane: k = W / perp_r.
+    split.gz = rz / perp_r;
+    split.gy = ry / perp_r;
+    // Pure inclination motion: the ratio source's azimuth rate is within
+    // its resolution of zero, and W is all inclination. Hold the azimuth
+    // rather than scale the ratio noise by W / perp_r.
+    split.no_az_rate = std::fabs(rz) < s_.ratio_min_rate_dps;
+    split.have_dir = true;
+    last_gz_ = split.gz;
+    last_gy_ = split.gy;
+    direction_age_s_ = 0.0f;
+  }
+  return split;
+}
+
+void AccAzimuth::integrate(float dz, float dy) {
   const float dt = s_.dt_s;
   const float inc_z = have_prev_ ? 0.5f * dt * (prev_dz_ + dz) : dt * dz;
   const float inc_y = have_prev_ ? 0.5f * dt * (prev_dy_ + dy) : dt * dy;
@@ -268,7 +279,6 @@ uint32_t AccAzimuth::step(float perp_rate_dps, const RatioRates& ratio, float in
   prev_dz_ = dz;
   prev_dy_ = dy;
   have_prev_ = true;
-  return flags;
 }
 
 }  // namespace fusion

@@ -32,8 +32,6 @@ constexpr std::size_t idx(AzimuthSource s) { return static_cast<std::size_t>(s);
 
 Vec3f vec(const float v[3]) { return {v[0], v[1], v[2]}; }
 
-bool positive_finite(float v, float max) { return finite(v) && v > 0.0f && v <= max; }
-
 // Hold the last value and add the reasons (the value stays what it was).
 void hold(AzimuthOutput& o, uint32_t reasons) {
   o.flags = reasons | kSrcHeld;
@@ -56,110 +54,6 @@ uint32_t att_to_src(uint32_t att) {
 }
 
 }  // namespace
-
-[[gnu::cold]] OrientationCore::Status OrientationCore::init(const Settings& settings) {
-  const Settings def{};
-  Settings s = settings;
-  bool adjusted = false;
-  auto fix = [&adjusted](float& v, float d, bool ok) {
-    if (!ok) {
-      v = d;
-      adjusted = true;
-    }
-  };
-  fix(s.d_m, def.d_m, positive_finite(s.d_m, 100.0f) && s.d_m >= 0.01f);
-  fix(s.rho_a_m, def.rho_a_m, finite(s.rho_a_m) && std::fabs(s.rho_a_m) <= 100.0f);
-  fix(s.rho_b_m, s.rho_a_m + s.d_m, finite(s.rho_b_m) && std::fabs(s.rho_b_m) <= 100.0f);
-  fix(s.declination_deg, def.declination_deg, finite(s.declination_deg) && std::fabs(s.declination_deg) <= 180.0f);
-  fix(s.dt_s, def.dt_s, positive_finite(s.dt_s, 1.0f));
-  fix(s.latitude_deg, def.latitude_deg, finite(s.latitude_deg) && std::fabs(s.latitude_deg) <= 90.0f);
-  fix(s.kf_min_q_deg2, def.kf_min_q_deg2, positive_finite(s.kf_min_q_deg2, 1.0e6f));
-  fix(s.kf_min_r_deg2, def.kf_min_r_deg2, positive_finite(s.kf_min_r_deg2, 1.0e6f));
-  fix(s.acc_rate_threshold_dps, def.acc_rate_threshold_dps,
-      finite(s.acc_rate_threshold_dps) && s.acc_rate_threshold_dps >= 0.0f);
-  fix(s.acc_ratio_min_rate_dps, def.acc_ratio_min_rate_dps, positive_finite(s.acc_ratio_min_rate_dps, 1.0e4f));
-  fix(s.acc_min_inclination_deg, def.acc_min_inclination_deg, positive_finite(s.acc_min_inclination_deg, 45.0f));
-  fix(s.acc_ratio_direction_tc_s, def.acc_ratio_direction_tc_s,
-      finite(s.acc_ratio_direction_tc_s) && s.acc_ratio_direction_tc_s >= 0.0f && s.acc_ratio_direction_tc_s <= 10.0f);
-  fix(s.max_rate_dps, def.max_rate_dps, positive_finite(s.max_rate_dps, 1.0e6f));
-  fix(s.max_accel_g, def.max_accel_g, positive_finite(s.max_accel_g, 1.0e6f));
-  fix(s.max_field_mgauss, def.max_field_mgauss, positive_finite(s.max_field_mgauss, 1.0e8f));
-  fix(s.accel_gate_g, def.accel_gate_g, positive_finite(s.accel_gate_g, 100.0f));
-  fix(s.gravity_hold_max_s, def.gravity_hold_max_s, finite(s.gravity_hold_max_s) && s.gravity_hold_max_s >= 0.0f &&
-                                                        s.gravity_hold_max_s <= 60.0f);
-  fix(s.kf_q_scale, def.kf_q_scale, positive_finite(s.kf_q_scale, 1.0e12f));
-  fix(s.gravity_tc_s, def.gravity_tc_s, finite(s.gravity_tc_s) && s.gravity_tc_s >= 0.0f && s.gravity_tc_s <= 60.0f);
-  fix(s.field_tc_s, def.field_tc_s, finite(s.field_tc_s) && s.field_tc_s >= 0.0f && s.field_tc_s <= 60.0f);
-  fix(s.field_jump_mgauss, def.field_jump_mgauss, positive_finite(s.field_jump_mgauss, 1.0e6f));
-  fix(s.accel_settle_s, def.accel_settle_s, finite(s.accel_settle_s) && s.accel_settle_s >= 0.0f && s.accel_settle_s <= 60.0f);
-  fix(s.rest_bias_max_change_dps, def.rest_bias_max_change_dps, positive_finite(s.rest_bias_max_change_dps, 100.0f));
-  fix(s.rest_bias_shock_g, def.rest_bias_shock_g, positive_finite(s.rest_bias_shock_g, 1000.0f));
-  fix(s.rest_bias.block_s, def.rest_bias.block_s, positive_finite(s.rest_bias.block_s, 600.0f) && s.rest_bias.block_s >= 0.05f);
-  fix(s.rest_bias.max_turn_deg, def.rest_bias.max_turn_deg, positive_finite(s.rest_bias.max_turn_deg, 10.0f));
-  fix(s.rest_bias.max_dynamic_g, def.rest_bias.max_dynamic_g, positive_finite(s.rest_bias.max_dynamic_g, 10.0f));
-  fix(s.rest_bias.max_rate_step_dps, def.rest_bias.max_rate_step_dps,
-      positive_finite(s.rest_bias.max_rate_step_dps, 100.0f));
-  if (s.init_samples < 1) {
-    s.init_samples = def.init_samples;
-    adjusted = true;
-  }
-  if (s.kf_init_samples < 2) {
-    s.kf_init_samples = def.kf_init_samples;
-    adjusted = true;
-  }
-  if (s.ratio_window_samples < 1 || s.ratio_window_samples > AngleRate::kMaxWindow) {
-    s.ratio_window_samples = def.ratio_window_samples;
-    adjusted = true;
-  }
-  s_ = s;
-  out_ = OrientationOutput{};
-  unit_ = {};
-  acc_started_ = false;
-  acc_gap_ = false;
-
-  GyroIntegrator::Settings gs;
-  gs.dt_s = s_.dt_s;
-  gs.earth_rate_compensation = s_.earth_rate_compensation;
-  gs.latitude_deg = s_.latitude_deg;
-  gs.declination_deg = s_.declination_deg;
-  gs.bias_from_rest = s_.gyro_bias_from_rest;
-  gs.limits = s_.limits;
-  BaselineKf::Settings ks;
-  ks.init_samples = s_.kf_init_samples;
-  ks.dt_s = s_.dt_s;
-  ks.min_q_deg2 = s_.kf_min_q_deg2;
-  ks.min_r_deg2 = s_.kf_min_r_deg2;
-  ks.q_scale = s_.kf_q_scale;
-  RestBias::Settings rs = s_.rest_bias;
-  rs.dt_s = s_.dt_s;
-  for (auto& u : unit_) {
-    u.gyro.init(gs);
-    u.rest.init(rs);
-    u.kf.init(ks);
-    u.angle_rate.init(s_.dt_s, s_.ratio_window_samples);
-  }
-  const float min_sin = sin_rad(deg_to_rad(s_.acc_min_inclination_deg));
-  tangential_.init(s_.dt_s, min_sin);
-  AccAzimuth::Settings as;
-  as.dt_s = s_.dt_s;
-  as.threshold_dps = s_.acc_rate_threshold_dps;
-  as.ratio_min_rate_dps = s_.acc_ratio_min_rate_dps;
-  as.min_sin = min_sin;
-  acc_[0].init(as);  // the integrated tangential direction is smooth already: no low-pass (no lag)
-  if (s_.acc_correction && s_.acc_correction_dual_acc) {
-    as.direction_tc_s = s_.acc_ratio_direction_tc_s;
-    as.consistency_rel = 0.5f;  // |perp_r - W| > 0.5 W + 3 deg/s: disturbed magnetometer
-  }
-  acc_[1].init(as);
-  acc_[2].init(as);
-  AccCorrection::Settings cs = s_.acc_correction_settings;
-  cs.d_m = s_.d_m;
-  cs.rho_a_m = s_.rho_a_m;
-  cs.dt_s = s_.dt_s;
-  if (!corr_.init(cs)) adjusted = true;
-  s_.acc_correction_settings = corr_.settings();
-  return adjusted ? Status::kSettingsAdjusted : Status::kOk;
-}
 
 bool OrientationCore::usable(const ImuInput& in, uint32_t& flags) const {
   flags = 0;
@@ -235,35 +129,21 @@ Vec3f OrientationCore::carry_field(UnitState& st, const Vec3f& m, const Vec3f& w
   return st.field;
 }
 
+OrientationCore::UnitOutputs OrientationCore::outputs_of(std::size_t u) {
+  return {out_.unit[u], out_.azimuth[u == kUnitA ? idx(AzimuthSource::mag_a) : idx(AzimuthSource::mag_b)],
+          out_.azimuth[u == kUnitA ? idx(AzimuthSource::gyro_a) : idx(AzimuthSource::gyro_b)],
+          out_.inclination[u], u == kUnitA ? out_.kf_a : out_.kf_b};
+}
+
 void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
                                   const Vec3f* dyn_g) {
   UnitState& st = unit_[u];
-  UnitOutput& uo = out_.unit[u];
-  AzimuthOutput& mag = out_.azimuth[u == kUnitA ? idx(AzimuthSource::mag_a) : idx(AzimuthSource::mag_b)];
-  AzimuthOutput& gyro = out_.azimuth[u == kUnitA ? idx(AzimuthSource::gyro_a) : idx(AzimuthSource::gyro_b)];
-  InclinationOutput& inc = out_.inclination[u];
-  KfOutput& kf = u == kUnitA ? out_.kf_a : out_.kf_b;
-  uo.present = ok;
+  const UnitOutputs o = outputs_of(u);
+  o.unit.present = ok;
 
   fix = AttitudeFix{};
   if (!ok) {
-    hold(mag, in_flags);
-    inc.flags = in_flags | kSrcHeld;
-    inc.valid = false;
-    uo.tool_azimuth_valid = false;
-    uo.tool_azimuth_flags = in_flags | kSrcHeld;
-    uo.gravity_toolface_valid = uo.magnetic_toolface_valid = false;
-    if (st.gyro.started()) {
-      st.gyro.mark_gap();
-      st.gap = true;
-      hold(gyro, in_flags | kSrcGap);
-    } else {
-      hold(gyro, in_flags | kSrcInitialising);
-    }
-    st.angle_rate.reset();
-    st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
-    st.have_field = false;  // a gap: the carried field restarts at the next sample
-    st.rest.reset();        // and a rest must be seen whole
+    hold_absent_unit(st, o, in_flags);
   } else {
     const Vec3f f = vec(in.accel_g), m_raw = vec(in.mag_mgauss), w = vec(in.gyro_dps);
     const Vec3f turn = vec(in.turn_deg);
@@ -273,160 +153,211 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity
     // alone, so the rig's own motion neither tilts nor untrusts it.
     const AttitudeFix raw = attitude_fix(dyn_g != nullptr ? f - *dyn_g : f, m, s_.declination_deg, s_.limits);
-    // Gravity gate and tracker: a disturbed accelerometer gives no tilt; the
-    // last good down vector is carried by this unit's gyro instead
-    // (d' = d x w for a vector fixed in NED, in sensor axes).
-    const bool gate_ok = raw.inclination_valid() && std::fabs(raw.gravity_g - 1.0f) <= s_.accel_gate_g;
-    if (!gate_ok) {
-      st.accel_quiet = 0;
-    } else if (st.accel_quiet < 0xFFFFFFFFu) {
-      ++st.accel_quiet;
-    }
-    const bool accel_ok = gate_ok && static_cast<float>(st.accel_quiet) * s_.dt_s >= s_.accel_settle_s;
-    bool tracked = false;
-    if (st.have_down) {  // propagate every tick (gyro bias removed once known)
-      const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
-      Vec3f d = st.down + s_.dt_s * cross(st.down, wr);
-      // Rig (and field cart): y_s stays horizontal, the arm cannot roll, so
-      // gravity has no y_s component. Projecting it out removes what a
-      // shock's spurious gyro rotation about z_s or x_s would tilt
-      // (at the 73 deg dip of Calgary a tilt error e about north is an
-      // azimuth error of ~3.3 e).
-      if (s_.no_roll_constraint) d.y = 0.0f;
-      if (unit_vector(d, d)) {
-        st.down = d;
-      } else {
-        st.have_down = false;
-      }
-    }
-    if (accel_ok) {
-      // Complementary pull towards the accelerometer (time constant
-      // accel_settle_s), so one tilted sample that slips through the gate
-      // moves the carried gravity by only dt/tau of its error.
-      if (!st.have_down) {
-        st.down = raw.down;
-      } else {
-        const float k = s_.gravity_tc_s > s_.dt_s ? s_.dt_s / s_.gravity_tc_s : 1.0f;
-        Vec3f d = st.down + k * (raw.down - st.down);
-        if (!unit_vector(d, d)) d = raw.down;
-        st.down = d;
-      }
-      st.have_down = true;
-      st.down_age = 0;
-    } else if (st.have_down && static_cast<float>(st.down_age) * s_.dt_s < s_.gravity_hold_max_s) {
-      ++st.down_age;
-      tracked = true;
-    } else {
-      st.have_down = false;
-    }
+    const bool accel_ok = gate_gravity(st, raw);
+    const bool tracked = track_gravity(st, raw, w, accel_ok);
     // The magnetometer azimuths tilt-compensate with the carried gravity (the
     // accelerometer smoothed by the gyro, gravity_tc_s) whenever there is one:
     // 5 mg of accelerometer noise is a 0.3 deg tilt, i.e. ~1 deg of azimuth at
     // a 73 deg dip, more than the magnetometer's own 0.85 deg.
     const bool carried = st.have_down && (tracked || s_.gravity_tc_s > s_.dt_s);
     fix = carried ? attitude_fix(-st.down, m, s_.declination_deg, s_.limits) : raw;
-    uint32_t base = att_to_src(fix.flags) & ~kSrcDynamic;
-    if (tracked) base |= kSrcDynamic;  // informational: tilt from the gyro-held gravity
-    const uint32_t disturbed = (!accel_ok && !tracked && raw.inclination_valid()) ? kSrcAccelDisturbed : 0u;
-    uo.field_mgauss = fix.field_mgauss;
-    uo.gravity_g = dyn_g != nullptr ? norm(f) : raw.gravity_g;  // |f| itself (the SLF's shock indicator)
-    uo.dip_deg = fix.dip_deg;
-
-    // Magnetometer rig azimuth (heading of y_s).
-    const bool mag_ok = fix.rig_azimuth_valid() && disturbed == 0u;
-    if (mag_ok) {
-      set(mag, fix.rig_azimuth_deg, base & kSrcInformational);
-      st.mag_ever_valid = true;
-    } else {
-      hold(mag, base | disturbed | ((fix.flags & kAttRigAxisVertical) ? kSrcAxisVertical : 0u));
-    }
-    // Tool-axis azimuth (ill-conditioned near vertical: held).
-    if (fix.tool_azimuth_valid() && disturbed == 0u) {
-      uo.tool_azimuth_deg = fix.tool_azimuth_deg;
-      uo.tool_azimuth_valid = true;
-      uo.tool_azimuth_flags = base & kSrcInformational;
-    } else {
-      uo.tool_azimuth_valid = false;
-      uo.tool_azimuth_flags = base | disturbed | ((fix.flags & kAttToolVertical) ? kSrcAxisVertical : 0u) | kSrcHeld;
-    }
-    // Gravity inclination (both conventions): the accelerometer, or while it
-    // is disturbed its last good gravity carried by the gyro (kSrcDynamic).
-    if (accel_ok || tracked) {
-      const AttitudeFix& g = accel_ok ? raw : fix;  // the accelerometer itself when it is trusted
-      inc.inclination_deg = g.rig_inclination_deg;
-      inc.mwd_inclination_deg = g.mwd_inclination_deg;
-      inc.flags = tracked ? kSrcDynamic : 0u;
-      inc.valid = true;
-    } else {
-      inc.flags = (att_to_src(raw.flags) & ~kSrcDynamic) | (raw.inclination_valid() ? kSrcAccelDisturbed : 0u) | kSrcHeld;
-      inc.valid = false;
-    }
-    // Toolfaces (hold when undefined).
-    uo.gravity_toolface_valid = accel_ok && raw.gravity_toolface_valid();
-    if (uo.gravity_toolface_valid) uo.gravity_toolface_deg = raw.gravity_toolface_deg;
-    uo.magnetic_toolface_valid = fix.magnetic_toolface_valid();
-    if (uo.magnetic_toolface_valid) uo.magnetic_toolface_deg = fix.magnetic_toolface_deg;
-
-    // Gyro: rest window, then integration.
-    if (!st.gyro.started()) {
-      st.sum_f = st.sum_f + f;
-      st.sum_m = st.sum_m + m;
-      st.sum_w = st.sum_w + w;
-      ++st.init_count;
-      uint32_t gflags = kSrcInitialising;
-      if (st.init_count >= s_.init_samples) {
-        const float k = 1.0f / static_cast<float>(st.init_count);
-        if (st.gyro.start(k * st.sum_f, k * st.sum_m, k * st.sum_w)) {
-          const RigAngles a0 = st.gyro.angles();
-          st.init_azimuth_deg = wrap360_deg(a0.azimuth_deg - s_.declination_deg);  // magnetic
-          st.init_inclination_deg = a0.inclination_deg;
-          gflags = 0;
-        } else {
-          gflags = kSrcNotStarted;
-        }
-        st.sum_f = st.sum_m = st.sum_w = Vec3f{};
-        st.init_count = 0;
-      }
-      if (gflags != 0) {
-        gyro.azimuth_deg = mag.azimuth_deg;  // a finite placeholder
-        gyro.flags = gflags;
-        gyro.valid = false;
-      }
-    } else {
-      st.gyro.step(w);
-      // In-run bias at rests (raw field: the carried one follows the gyro).
-      Vec3f rest_rate;
-      if (s_.gyro_rest_bias && st.rest.update(w, f, m_raw, rest_rate)) {
-        if (st.gyro.update_bias(rest_rate, s_.rest_bias_max_change_dps, s_.rest_bias_undo)) {
-          ++st.rest_updates;
-        } else {
-          ++st.rest_refused;
-        }
-      }
-    }
-    uo.gyro_rest_updates = st.rest_updates;
-    uo.gyro_rest_refused = st.rest_refused;
-    if (st.gyro.started()) {
-      const RigAngles a = st.gyro.angles();
-      set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
-      if (a.flags & kAttRigAxisVertical) {
-        gyro.flags |= kSrcAxisVertical;  // value still the integrated one; flagged
-        gyro.valid = false;
-      }
-      uo.gyro_inclination_deg = a.inclination_deg;
-      uo.gyro_tool_azimuth_deg = a.tool_azimuth_deg;
-      const Vec3f b = st.gyro.bias_dps();
-      uo.gyro_bias_dps[0] = b.x;
-      uo.gyro_bias_dps[1] = b.y;
-      uo.gyro_bias_dps[2] = b.z;
-    }
+    const float gravity_g = dyn_g != nullptr ? norm(f) : raw.gravity_g;  // |f| itself (the SLF's shock indicator)
+    const bool mag_ok = report_attitude(st, o, raw, fix, accel_ok, tracked, gravity_g);
+    step_gyro_source(st, o, f, m, m_raw, w);
 
     // Baseline KF: the gyro source's calibrated rate once it has started.
     const Vec3f rate = st.gyro.started() ? st.gyro.corrected_rate_dps() : w;
     // Measurements: this unit's magnetometer azimuth source and gravity inclination.
-    st.kf.update(rate, true, mag.azimuth_deg, mag_ok, inc.inclination_deg, inc.valid);
+    st.kf.update(rate, true, o.mag.azimuth_deg, mag_ok, o.inc.inclination_deg, o.inc.valid);
   }
+  report_kf(st, o.kf, ok, in_flags);
+}
 
+void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint32_t in_flags) {
+  UnitOutput& uo = o.unit;
+  hold(o.mag, in_flags);
+  o.inc.flags = in_flags | kSrcHeld;
+  o.inc.valid = false;
+  uo.tool_azimuth_valid = false;
+  uo.tool_azimuth_flags = in_flags | kSrcHeld;
+  uo.gravity_toolface_valid = uo.magnetic_toolface_valid = false;
+  if (st.gyro.started()) {
+    st.gyro.mark_gap();
+    st.gap = true;
+    hold(o.gyro, in_flags | kSrcGap);
+  } else {
+    hold(o.gyro, in_flags | kSrcInitialising);
+  }
+  st.angle_rate.reset();
+  st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
+  st.have_field = false;  // a gap: the carried field restarts at the next sample
+  st.rest.reset();        // and a rest must be seen whole
+}
+
+bool OrientationCore::gate_gravity(UnitState& st, const AttitudeFix& raw) const {
+  // Gravity gate: a disturbed accelerometer gives no tilt, and after a trip
+  // it must pass the gate for accel_settle_s before it is trusted again.
+  const bool gate_ok = raw.inclination_valid() && std::fabs(raw.gravity_g - 1.0f) <= s_.accel_gate_g;
+  if (!gate_ok) {
+    st.accel_quiet = 0;
+  } else if (st.accel_quiet < 0xFFFFFFFFu) {
+    ++st.accel_quiet;
+  }
+  return gate_ok && static_cast<float>(st.accel_quiet) * s_.dt_s >= s_.accel_settle_s;
+}
+
+bool OrientationCore::track_gravity(UnitState& st, const AttitudeFix& raw, const Vec3f& w, bool accel_ok) const {
+  // Gravity tracker: the last good down vector is carried by this unit's
+  // gyro while the accelerometer is not trusted (d' = d x w for a vector
+  // fixed in NED, in sensor axes). True while it is the carried one alone.
+  bool tracked = false;
+  if (st.have_down) {  // propagate every tick (gyro bias removed once known)
+    const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
+    Vec3f d = st.down + s_.dt_s * cross(st.down, wr);
+    // Rig (and field cart): y_s stays horizontal, the arm cannot roll, so
+    // gravity has no y_s component. Projecting it out removes what a
+    // shock's spurious gyro rotation about z_s or x_s would tilt
+    // (at the 73 deg dip of Calgary a tilt error e about north is an
+    // azimuth error of ~3.3 e).
+    if (s_.no_roll_constraint) d.y = 0.0f;
+    if (unit_vector(d, d)) {
+      st.down = d;
+    } else {
+      st.have_down = false;
+    }
+  }
+  if (accel_ok) {
+    // Complementary pull towards the accelerometer (time constant
+    // accel_settle_s), so one tilted sample that slips through the gate
+    // moves the carried gravity by only dt/tau of its error.
+    if (!st.have_down) {
+      st.down = raw.down;
+    } else {
+      const float k = s_.gravity_tc_s > s_.dt_s ? s_.dt_s / s_.gravity_tc_s : 1.0f;
+      Vec3f d = st.down + k * (raw.down - st.down);
+      if (!unit_vector(d, d)) d = raw.down;
+      st.down = d;
+    }
+    st.have_down = true;
+    st.down_age = 0;
+  } else if (st.have_down && static_cast<float>(st.down_age) * s_.dt_s < s_.gravity_hold_max_s) {
+    ++st.down_age;
+    tracked = true;
+  } else {
+    st.have_down = false;
+  }
+  return tracked;
+}
+
+bool OrientationCore::report_attitude(UnitState& st, const UnitOutputs& o, const AttitudeFix& raw,
+                                      const AttitudeFix& fix, bool accel_ok, bool tracked, float gravity_g) {
+  UnitOutput& uo = o.unit;
+  AzimuthOutput& mag = o.mag;
+  InclinationOutput& inc = o.inc;
+  uint32_t base = att_to_src(fix.flags) & ~kSrcDynamic;
+  if (tracked) base |= kSrcDynamic;  // informational: tilt from the gyro-held gravity
+  const uint32_t disturbed = (!accel_ok && !tracked && raw.inclination_valid()) ? kSrcAccelDisturbed : 0u;
+  uo.field_mgauss = fix.field_mgauss;
+  uo.gravity_g = gravity_g;
+  uo.dip_deg = fix.dip_deg;
+
+  // Magnetometer rig azimuth (heading of y_s).
+  const bool mag_ok = fix.rig_azimuth_valid() && disturbed == 0u;
+  if (mag_ok) {
+    set(mag, fix.rig_azimuth_deg, base & kSrcInformational);
+    st.mag_ever_valid = true;
+  } else {
+    hold(mag, base | disturbed | ((fix.flags & kAttRigAxisVertical) ? kSrcAxisVertical : 0u));
+  }
+  // Tool-axis azimuth (ill-conditioned near vertical: held).
+  if (fix.tool_azimuth_valid() && disturbed == 0u) {
+    uo.tool_azimuth_deg = fix.tool_azimuth_deg;
+    uo.tool_azimuth_valid = true;
+    uo.tool_azimuth_flags = base & kSrcInformational;
+  } else {
+    uo.tool_azimuth_valid = false;
+    uo.tool_azimuth_flags = base | disturbed | ((fix.flags & kAttToolVertical) ? kSrcAxisVertical : 0u) | kSrcHeld;
+  }
+  // Gravity inclination (both conventions): the accelerometer, or while it
+  // is disturbed its last good gravity carried by the gyro (kSrcDynamic).
+  if (accel_ok || tracked) {
+    const AttitudeFix& g = accel_ok ? raw : fix;  // the accelerometer itself when it is trusted
+    inc.inclination_deg = g.rig_inclination_deg;
+    inc.mwd_inclination_deg = g.mwd_inclination_deg;
+    inc.flags = tracked ? kSrcDynamic : 0u;
+    inc.valid = true;
+  } else {
+    inc.flags = (att_to_src(raw.flags) & ~kSrcDynamic) | (raw.inclination_valid() ? kSrcAccelDisturbed : 0u) | kSrcHeld;
+    inc.valid = false;
+  }
+  // Toolfaces (hold when undefined).
+  uo.gravity_toolface_valid = accel_ok && raw.gravity_toolface_valid();
+  if (uo.gravity_toolface_valid) uo.gravity_toolface_deg = raw.gravity_toolface_deg;
+  uo.magnetic_toolface_valid = fix.magnetic_toolface_valid();
+  if (uo.magnetic_toolface_valid) uo.magnetic_toolface_deg = fix.magnetic_toolface_deg;
+  return mag_ok;
+}
+
+void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m,
+                                       const Vec3f& m_raw, const Vec3f& w) {
+  UnitOutput& uo = o.unit;
+  AzimuthOutput& gyro = o.gyro;
+  // Gyro: rest window, then integration.
+  if (!st.gyro.started()) {
+    st.sum_f = st.sum_f + f;
+    st.sum_m = st.sum_m + m;
+    st.sum_w = st.sum_w + w;
+    ++st.init_count;
+    uint32_t gflags = kSrcInitialising;
+    if (st.init_count >= s_.init_samples) {
+      const float k = 1.0f / static_cast<float>(st.init_count);
+      if (st.gyro.start(k * st.sum_f, k * st.sum_m, k * st.sum_w)) {
+        const RigAngles a0 = st.gyro.angles();
+        st.init_azimuth_deg = wrap360_deg(a0.azimuth_deg - s_.declination_deg);  // magnetic
+        st.init_inclination_deg = a0.inclination_deg;
+        gflags = 0;
+      } else {
+        gflags = kSrcNotStarted;
+      }
+      st.sum_f = st.sum_m = st.sum_w = Vec3f{};
+      st.init_count = 0;
+    }
+    if (gflags != 0) {
+      gyro.azimuth_deg = o.mag.azimuth_deg;  // a finite placeholder
+      gyro.flags = gflags;
+      gyro.valid = false;
+    }
+  } else {
+    st.gyro.step(w);
+    // In-run bias at rests (raw field: the carried one follows the gyro).
+    Vec3f rest_rate;
+    if (s_.gyro_rest_bias && st.rest.update(w, f, m_raw, rest_rate)) {
+      if (st.gyro.update_bias(rest_rate, s_.rest_bias_max_change_dps, s_.rest_bias_undo)) {
+        ++st.rest_updates;
+      } else {
+        ++st.rest_refused;
+      }
+    }
+  }
+  uo.gyro_rest_updates = st.rest_updates;
+  uo.gyro_rest_refused = st.rest_refused;
+  if (st.gyro.started()) {
+    const RigAngles a = st.gyro.angles();
+    set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
+    if (a.flags & kAttRigAxisVertical) {
+      gyro.flags |= kSrcAxisVertical;  // value still the integrated one; flagged
+      gyro.valid = false;
+    }
+    uo.gyro_inclination_deg = a.inclination_deg;
+    uo.gyro_tool_azimuth_deg = a.tool_azimuth_deg;
+    const Vec3f b = st.gyro.bias_dps();
+    uo.gyro_bias_dps[0] = b.x;
+    uo.gyro_bias_dps[1] = b.y;
+    uo.gyro_bias_dps[2] = b.z;
+  }
+}
+
+void OrientationCore::report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags) {
   // KF output (also when the unit is absent: prediction/holding state).
   kf.azimuth_deg = st.kf.azimuth_deg();
   kf.inclination_deg = st.kf.inclination_deg();
@@ -447,10 +378,9 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
 
 void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b,
                                   const AttitudeFix& fa, const AttitudeFix& fb) {
-  DualAccOutput& d = out_.dual_acc;
-  AzimuthOutput* outs[3] = {&out_.azimuth[idx(AzimuthSource::acc_tangential)],
-                            &out_.azimuth[idx(AzimuthSource::acc_ratio_a)],
-                            &out_.azimuth[idx(AzimuthSource::acc_ratio_b)]};
+  AzimuthOutput* const outs[3] = {&out_.azimuth[idx(AzimuthSource::acc_tangential)],
+                                  &out_.azimuth[idx(AzimuthSource::acc_ratio_a)],
+                                  &out_.azimuth[idx(AzimuthSource::acc_ratio_b)]};
   const bool both = ok_a && ok_b;
 
   // Start when both gyro sources have their rest attitude.
@@ -465,18 +395,44 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   }
 
   if (!both) {
-    const uint32_t why = kSrcNeedsBothUnits | (ok_a ? 0u : kSrcUnitMissing) | (ok_b ? 0u : kSrcUnitMissing);
-    d.valid = false;
-    d.flags = why;
-    d.perp_rate_dps = d.centripetal_radps2 = d.tangential_y_radps2 = d.tangential_z_radps2 = 0.0f;
-    tangential_.mark_gap();
-    for (auto& acc : acc_) acc.mark_gap();
-    for (auto& us : unit_) us.angle_rate.reset();
-    if (acc_started_) acc_gap_ = true;
-    for (auto* o : outs) hold(*o, why | (acc_started_ ? kSrcGap : kSrcInitialising));
+    hold_dual_sources(ok_a, ok_b, outs);
     return;
   }
 
+  bool trusted = false;
+  const DualAccSample ds = dual_acc_of_tick(a, b, trusted);
+  const float incl = split_inclination(ds, fa, fb);
+
+  if (!acc_started_) {
+    for (auto* o : outs) {
+      o->azimuth_deg = out_.azimuth[idx(AzimuthSource::mag_a)].azimuth_deg;
+      o->flags = kSrcInitialising;
+      o->valid = false;
+    }
+    return;
+  }
+
+  push_ratio_angles(ds, a, b);
+  step_acc_sources(ds, incl, trusted, outs);
+}
+
+bool OrientationCore::dual_acc_corrected() const { return s_.acc_correction && s_.acc_correction_dual_acc; }
+
+void OrientationCore::hold_dual_sources(bool ok_a, bool ok_b, AzimuthOutput* const outs[3]) {
+  DualAccOutput& d = out_.dual_acc;
+  const uint32_t why = kSrcNeedsBothUnits | (ok_a ? 0u : kSrcUnitMissing) | (ok_b ? 0u : kSrcUnitMissing);
+  d.valid = false;
+  d.flags = why;
+  d.perp_rate_dps = d.centripetal_radps2 = d.tangential_y_radps2 = d.tangential_z_radps2 = 0.0f;
+  tangential_.mark_gap();
+  for (auto& acc : acc_) acc.mark_gap();
+  for (auto& us : unit_) us.angle_rate.reset();
+  if (acc_started_) acc_gap_ = true;
+  for (std::size_t i = 0; i < 3; ++i) hold(*outs[i], why | (acc_started_ ? kSrcGap : kSrcInitialising));
+}
+
+DualAccSample OrientationCore::dual_acc_of_tick(const ImuInput& a, const ImuInput& b, bool& trusted) {
+  DualAccOutput& d = out_.dual_acc;
   const DualAccGeometry geo{s_.d_m, s_.rho_a_m};
   DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), geo);
   // Acceleration correction (acc_correction.hpp): trusted, its W and
@@ -506,7 +462,11 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   d.flags = (ds.perp_rate_dps < s_.acc_rate_threshold_dps && !(use_corr && corr_trusted)) ? kSrcBelowRateThreshold : 0u;
   if (!ds.valid) d.flags |= kSrcBadInput;
   d.valid = flags_valid(d.flags);
+  trusted = use_corr && corr_trusted;
+  return ds;
+}
 
+float OrientationCore::split_inclination(const DualAccSample& ds, const AttitudeFix& fa, const AttitudeFix& fb) const {
   // sin(theta_y) for the split: the centre's gravity inclination, else IMU A's.
   float incl = ds.centre_inclination_valid ? ds.centre_inclination_deg
                                            : (fa.inclination_valid() ? fa.rig_inclination_deg : fb.rig_inclination_deg);
@@ -515,8 +475,7 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   // acceleration only while both accelerometers are clean: a hammer hit
   // rings differently at the two units, and f_c amplifies that
   // (1 + rho_A/D = 1.67 times IMU A's): 60-100 deg inclination jumps on case1.
-  const bool dacc = s_.acc_correction && s_.acc_correction_dual_acc;
-  if (dacc) {
+  if (dual_acc_corrected()) {
     const InclinationOutput& ia = out_.inclination[kUnitA];
     const InclinationOutput& ib = out_.inclination[kUnitB];
     const bool va = finite(ia.inclination_deg) && !(ia.flags & (kSrcUnitMissing | kSrcBadInput | kSrcNoGravity));
@@ -526,19 +485,14 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
     else if (vb) incl = ib.inclination_deg;
   }
   if (!finite(incl)) incl = 0.0f;
+  return incl;
+}
 
-  if (!acc_started_) {
-    for (auto* o : outs) {
-      o->azimuth_deg = out_.azimuth[idx(AzimuthSource::mag_a)].azimuth_deg;
-      o->flags = kSrcInitialising;
-      o->valid = false;
-    }
-    return;
-  }
-
+void OrientationCore::push_ratio_angles(const DualAccSample& ds, const ImuInput& a, const ImuInput& b) {
   // Ratio sources 2/3: each unit's magnetometer azimuth, tilt-compensated with
   // the centre-of-rotation gravity f_c (no centripetal term, unlike either
   // IMU's own), and the inclination of f_c (dual_acc.hpp).
+  const bool dacc = dual_acc_corrected();
   const bool centre_ok = ds.centre_inclination_valid &&
                          std::fabs(norm(ds.centre_accel_g) - 1.0f) <= s_.accel_gate_g;
   for (std::size_t u = 0; u < kUnitCount; ++u) {
@@ -564,8 +518,11 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
       unit_[u].angle_rate.reset();
     }
   }
-  const bool trusted_here = use_corr && corr_trusted;
-  if (dacc && !trusted_here) {
+}
+
+void OrientationCore::step_acc_sources(const DualAccSample& ds, float incl, bool trusted_here,
+                                       AzimuthOutput* const outs[3]) {
+  if (dual_acc_corrected() && !trusted_here) {
     // Untrusted (shock, settling) the tangential terms are ringing, not
     // rotation: integrating them left case1's state at 130 deg/s for good.
     // Hold the state; the direction resumes from it when trusted again.
@@ -591,7 +548,6 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
     if (!ds.valid) f |= kSrcBadInput;
     set(*outs[i], wrap360_deg(acc_[i].azimuth_deg() + s_.declination_deg), f);
   }
-
 }
 
 // The correction runs before the units (their gravity gates use its a_dyn),
@@ -615,18 +571,6 @@ void OrientationCore::update_correction(bool ok_a, bool ok_b, const ImuInput& a,
   ci.up_b = -ub.down;
   corr_.update(ci);
   out_.acc_correction = corr_.output();
-}
-
-bool OrientationCore::set_runtime(float d_m, float declination_deg) {
-  if (!finite(d_m) || d_m < 0.01f || d_m > 100.0f) return false;
-  if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return false;
-  s_.d_m = d_m;
-  s_.rho_b_m = s_.rho_a_m + d_m;
-  s_.declination_deg = declination_deg;
-  s_.acc_correction_settings.d_m = d_m;
-  corr_.set_geometry(d_m, s_.rho_a_m);
-  for (UnitState& u : unit_) u.gyro.set_declination(declination_deg);
-  return true;
 }
 
 void OrientationCore::update(const ImuInput& a, const ImuInput& b) {

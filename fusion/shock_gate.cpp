@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "fusion/angles.hpp"
+#include "fusion/settings_fix.hpp"
 
 namespace fusion {
 
@@ -24,13 +25,7 @@ bool plausible_rate(const float v[3]) {
 [[gnu::cold]] bool ShockGate::init(const Settings& settings) {
   const Settings def{};
   Settings s = settings;
-  bool ok = true;
-  auto fix = [&ok](float& v, float d, bool good) {
-    if (!good) {
-      v = d;
-      ok = false;
-    }
-  };
+  SettingsFix fix;
   fix(s.trip_g, def.trip_g, finite(s.trip_g) && s.trip_g > 0.0f && s.trip_g <= 50.0f);
   fix(s.saturation_g, def.saturation_g, finite(s.saturation_g) && s.saturation_g > 1.0f && s.saturation_g <= 100.0f);
   fix(s.hold_s, def.hold_s, finite(s.hold_s) && s.hold_s >= 0.0f && s.hold_s <= 10.0f);
@@ -38,6 +33,7 @@ bool plausible_rate(const float v[3]) {
   fix(s.dt_s, def.dt_s, finite(s.dt_s) && s.dt_s > 0.0f && s.dt_s <= 1.0f);
   fix(s.extrapolate_max_s, def.extrapolate_max_s,
       finite(s.extrapolate_max_s) && s.extrapolate_max_s >= 0.0f && s.extrapolate_max_s <= 10.0f);
+  bool ok = !fix.adjusted;
   if (s.pre_ticks < 2 || s.pre_ticks > kMaxPre) {
     s.pre_ticks = def.pre_ticks;
     ok = false;
@@ -61,72 +57,11 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
   out_.excess_g = 0.0f;
   if (!s_.enabled) return;
   ImuInput* in[kUnits] = {&a, &b};
-  bool tripped = false;
-  for (std::size_t u = 0; u < kUnits; ++u) {
-    const ImuInput& x = *in[u];
-    if (!x.valid || !finite3(x.accel_g)) continue;  // the sources reject it themselves
-    const float f = std::sqrt(x.accel_g[0] * x.accel_g[0] + x.accel_g[1] * x.accel_g[1] + x.accel_g[2] * x.accel_g[2]);
-    const float excess = std::fabs(f - 1.0f);
-    if (finite(excess) && excess > out_.excess_g) out_.excess_g = excess;
-    bool saturated = false;
-    for (float v : x.accel_g) saturated = saturated || std::fabs(v) >= s_.saturation_g;
-    if (!(excess <= s_.trip_g) || saturated) tripped = true;
-  }
-  const auto ticks_of = [this](float t_s) { return static_cast<uint32_t>(t_s / s_.dt_s + 0.5f); };
+  const bool tripped = measure_excess(in);
   if (tripped) {
     out_.flags |= kShockGateTripped;
     since_trip_ = 0;
-    if (!open_) {
-      open_ = true;
-      expired_ = false;
-      open_ticks_ = 0;
-      ++out_.trips;
-      // A hit while the last gate's bridge waits for its post window: the
-      // m quiet rates since that gate closed are the freshest rate there is
-      // (the older history is from before the last hit), so they end that
-      // bridge (r1 over m ticks) and are held through this gate, as their
-      // mean centred (m + 1) / 2 ticks before it.
-      const uint32_t fresh = bridge_phase_ == Bridge::kPost ? bridge_post_ : 0u;
-      if (fresh > 0u) bridge_finish(in, fresh);
-      bridge_c0_ = 0.0f;
-      if (fresh > 0u) {
-        for (std::size_t u = 0; u < kUnits; ++u) {
-          held_ok_[u] = ring_count_[u] >= fresh;
-          if (held_ok_[u]) mean_of_last(u, fresh, held_[u].data());
-          slope_[u].fill(0.0f);
-        }
-        bridge_c0_ = 0.5f * static_cast<float>(fresh + 1u);
-      } else {
-        // The bridging line: least squares over each unit's last pre_ticks
-        // rates, x = tick index relative to the window's middle (so mean and
-        // slope are independent), evaluated one tick past the window's end.
-        const uint32_t n = s_.pre_ticks;
-        const float mid = 0.5f * static_cast<float>(n - 1u);
-        float sxx = 0.0f;
-        for (uint32_t i = 0; i < n; ++i) sxx += (static_cast<float>(i) - mid) * (static_cast<float>(i) - mid);
-        for (std::size_t u = 0; u < kUnits; ++u) {
-          held_ok_[u] = ring_count_[u] >= n;
-          if (!held_ok_[u]) continue;
-          for (std::size_t k = 0; k < 3; ++k) {
-            float sum = 0.0f, sxy = 0.0f;
-            for (uint32_t i = 0; i < n; ++i) {  // i = 0: the oldest of the window
-              const float r = ring_[u][(ring_head_ + kMaxPre - n + i) % kMaxPre][k];
-              sum += r;
-              sxy += (static_cast<float>(i) - mid) * r;
-            }
-            slope_[u][k] = sxy / sxx;
-            held_[u][k] = sum / static_cast<float>(n) + slope_[u][k] * (static_cast<float>(n) - mid);
-          }
-        }
-      }
-      bridge_phase_ = Bridge::kIdle;
-      if (s_.correct_bridge && !(s_.extrapolate_max_s > 0.0f)) {
-        bridge_phase_ = Bridge::kHeld;
-        bridge_k_ = 0;
-        bridge_ok_ = held_ok_;
-        for (auto& m : bridge_) m.fill(0.0f);
-      }
-    }
+    if (!open_) open_gate(in);
   } else if (open_) {
     ++since_trip_;
     if (since_trip_ >= ticks_of(s_.hold_s)) {
@@ -145,22 +80,7 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
   if (open_ && expired_) out_.flags |= kShockGateExpired;
 
   if (open_ && !expired_) {
-    bool bridged = false;
-    for (std::size_t u = 0; u < kUnits; ++u) {
-      ImuInput& x = *in[u];
-      if (!x.valid) continue;
-      if (!held_ok_[u]) {
-        out_.flags |= kShockGateNoHistory;
-        continue;
-      }
-      const float steps = static_cast<float>(std::min(open_ticks_ - 1u, ticks_of(s_.extrapolate_max_s)));
-      for (std::size_t k = 0; k < 3; ++k) x.gyro_dps[k] = held_[u][k] + slope_[u][k] * steps;
-      bridged = true;
-    }
-    if (bridged) {
-      out_.flags |= kShockGateBridging;
-      ++out_.bridged_ticks;
-    }
+    hold_rates(in);
     bridge_step(in);
     return;  // shock ticks never enter the pre-shock history
   }
@@ -176,6 +96,98 @@ void ShockGate::update(ImuInput& a, ImuInput& b) {
   }
   ring_head_ = (ring_head_ + 1u) % kMaxPre;
   bridge_step(in);
+}
+
+uint32_t ShockGate::ticks_of(float t_s) const { return static_cast<uint32_t>(t_s / s_.dt_s + 0.5f); }
+
+bool ShockGate::measure_excess(ImuInput* const in[kUnits]) {
+  bool tripped = false;
+  for (std::size_t u = 0; u < kUnits; ++u) {
+    const ImuInput& x = *in[u];
+    if (!x.valid || !finite3(x.accel_g)) continue;  // the sources reject it themselves
+    const float f = std::sqrt(x.accel_g[0] * x.accel_g[0] + x.accel_g[1] * x.accel_g[1] + x.accel_g[2] * x.accel_g[2]);
+    const float excess = std::fabs(f - 1.0f);
+    if (finite(excess) && excess > out_.excess_g) out_.excess_g = excess;
+    bool saturated = false;
+    for (float v : x.accel_g) saturated = saturated || std::fabs(v) >= s_.saturation_g;
+    if (!(excess <= s_.trip_g) || saturated) tripped = true;
+  }
+  return tripped;
+}
+
+void ShockGate::open_gate(ImuInput* const in[kUnits]) {
+  open_ = true;
+  expired_ = false;
+  open_ticks_ = 0;
+  ++out_.trips;
+  // A hit while the last gate's bridge waits for its post window: the
+  // m quiet rates since that gate closed are the freshest rate there is
+  // (the older history is from before the last hit), so they end that
+  // bridge (r1 over m ticks) and are held through this gate, as their
+  // mean centred (m + 1) / 2 ticks before it.
+  const uint32_t fresh = bridge_phase_ == Bridge::kPost ? bridge_post_ : 0u;
+  if (fresh > 0u) bridge_finish(in, fresh);
+  bridge_c0_ = 0.0f;
+  if (fresh > 0u) {
+    for (std::size_t u = 0; u < kUnits; ++u) {
+      held_ok_[u] = ring_count_[u] >= fresh;
+      if (held_ok_[u]) mean_of_last(u, fresh, held_[u].data());
+      slope_[u].fill(0.0f);
+    }
+    bridge_c0_ = 0.5f * static_cast<float>(fresh + 1u);
+  } else {
+    fit_held_lines();
+  }
+  bridge_phase_ = Bridge::kIdle;
+  if (s_.correct_bridge && !(s_.extrapolate_max_s > 0.0f)) {
+    bridge_phase_ = Bridge::kHeld;
+    bridge_k_ = 0;
+    bridge_ok_ = held_ok_;
+    for (auto& m : bridge_) m.fill(0.0f);
+  }
+}
+
+void ShockGate::fit_held_lines() {
+  // The bridging line: least squares over each unit's last pre_ticks
+  // rates, x = tick index relative to the window's middle (so mean and
+  // slope are independent), evaluated one tick past the window's end.
+  const uint32_t n = s_.pre_ticks;
+  const float mid = 0.5f * static_cast<float>(n - 1u);
+  float sxx = 0.0f;
+  for (uint32_t i = 0; i < n; ++i) sxx += (static_cast<float>(i) - mid) * (static_cast<float>(i) - mid);
+  for (std::size_t u = 0; u < kUnits; ++u) {
+    held_ok_[u] = ring_count_[u] >= n;
+    if (!held_ok_[u]) continue;
+    for (std::size_t k = 0; k < 3; ++k) {
+      float sum = 0.0f, sxy = 0.0f;
+      for (uint32_t i = 0; i < n; ++i) {  // i = 0: the oldest of the window
+        const float r = ring_[u][(ring_head_ + kMaxPre - n + i) % kMaxPre][k];
+        sum += r;
+        sxy += (static_cast<float>(i) - mid) * r;
+      }
+      slope_[u][k] = sxy / sxx;
+      held_[u][k] = sum / static_cast<float>(n) + slope_[u][k] * (static_cast<float>(n) - mid);
+    }
+  }
+}
+
+void ShockGate::hold_rates(ImuInput* const in[kUnits]) {
+  bool bridged = false;
+  for (std::size_t u = 0; u < kUnits; ++u) {
+    ImuInput& x = *in[u];
+    if (!x.valid) continue;
+    if (!held_ok_[u]) {
+      out_.flags |= kShockGateNoHistory;
+      continue;
+    }
+    const float steps = static_cast<float>(std::min(open_ticks_ - 1u, ticks_of(s_.extrapolate_max_s)));
+    for (std::size_t k = 0; k < 3; ++k) x.gyro_dps[k] = held_[u][k] + slope_[u][k] * steps;
+    bridged = true;
+  }
+  if (bridged) {
+    out_.flags |= kShockGateBridging;
+    ++out_.bridged_ticks;
+  }
 }
 
 void ShockGate::mean_of_last(std::size_t u, uint32_t m, float mean[3]) const {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "fusion/angles.hpp"
+#include "fusion/settings_fix.hpp"
 
 namespace fusion {
 
@@ -77,12 +78,7 @@ float call(F fn, const X& x, uint32_t& flags) {
   s_ = s;
   Status st = Status::kOk;
   const Settings def{};
-  auto fix = [&](float& v, float d, bool ok) {
-    if (!ok) {
-      v = d;
-      st = Status::kSettingsAdjusted;
-    }
-  };
+  SettingsFix fix;
   fix(s_.dt_s, def.dt_s, finite(s_.dt_s) && s_.dt_s > 0.0f && s_.dt_s <= 1.0f);
   fix(s_.error_floor_deg, def.error_floor_deg, finite(s_.error_floor_deg) && s_.error_floor_deg > 0.0f);
   fix(s_.rate_error_floor_dps, def.rate_error_floor_dps,
@@ -90,6 +86,7 @@ float call(F fn, const X& x, uint32_t& flags) {
   fix(s_.shock_hold_s, def.shock_hold_s, finite(s_.shock_hold_s) && s_.shock_hold_s > 0.0f);
   fix(s_.shock_dose_threshold_g, def.shock_dose_threshold_g, finite(s_.shock_dose_threshold_g) && s_.shock_dose_threshold_g >= 0.0f);
   fix(s_.max_rate_dps, def.max_rate_dps, finite(s_.max_rate_dps) && s_.max_rate_dps > 0.0f);
+  if (fix.adjusted) st = Status::kSettingsAdjusted;
   if (s_.rate_window_samples < 1 || s_.rate_window_samples > kMaxWindow) {
     s_.rate_window_samples = def.rate_window_samples;
     st = Status::kSettingsAdjusted;

@@ -16,6 +16,21 @@ float hold(float& held, float e, float decay) {
   held = e > released ? e : released;
   return held;
 }
+
+// The uncertainty model's error for these features (kSlkfModelClamped when
+// it clamped them); `fallback` without a model (kSlkfUntrained) or for a
+// value that is not a positive finite error.
+template <class Features>
+float modelled_error(float (*model)(const Features&, uint8_t&), const Features& f, float fallback, uint32_t& flags) {
+  if (model == nullptr) {
+    flags |= kSlkfUntrained;
+    return fallback;
+  }
+  uint8_t mf = 0;
+  const float e = model(f, mf);
+  if (mf & kModelClamped) flags |= kSlkfModelClamped;
+  return finite(e) && e > 0.0f ? e : fallback;
+}
 }
 
 [[gnu::cold]] SlKf::Status SlKf::init(const Settings& s) {
@@ -86,14 +101,37 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
       out.valid = false;
       return;
     }
-    a.x[kAngle] = z;
-    a.x[kBias] = 0.0f;
-    const float e0 = kSqrtHalfPi * (z_err > 0.0f ? z_err : s_.no_model_angle_error_deg);
-    a.p_aa = e0 * e0 + s_.min_r_deg2;
-    a.p_ab = 0.0f;
-    a.p_bb = s_.initial_bias_sigma_dps * s_.initial_bias_sigma_dps;
-    a.started = true;
+    start_axis(a, z, z_err);
   }
+  const Noise q = predict(a, out.q_features, circular, have_rate, rate, rate_err, angle_rate, angle_rate_valid,
+                          shock, qm, flags);
+  float innov = 0.0f;
+  const float r = correct(a, out.r_features, out.q_features, circular, have_z, z, z_err, rm, flags, innov);
+  guard_axis(a, circular, have_z, z, q.bias, flags);
+  out.angle_deg = a.x[kAngle];
+  out.bias_dps = a.x[kBias];
+  out.valid = a.started;
+  out.flags = a.started ? flags : (flags | kSlkfNotStarted);
+  out.q_angle_deg2 = q.angle;
+  out.r_deg2 = r;
+  out.var_angle_deg2 = a.p_aa;
+  out.var_bias_dps2 = a.p_bb;
+  out.innovation_deg = innov;
+}
+
+void SlKf::start_axis(Axis& a, float z, float z_err) const {
+  a.x[kAngle] = z;
+  a.x[kBias] = 0.0f;
+  const float e0 = kSqrtHalfPi * (z_err > 0.0f ? z_err : s_.no_model_angle_error_deg);
+  a.p_aa = e0 * e0 + s_.min_r_deg2;
+  a.p_ab = 0.0f;
+  a.p_bb = s_.initial_bias_sigma_dps * s_.initial_bias_sigma_dps;
+  a.started = true;
+}
+
+SlKf::Noise SlKf::predict(Axis& a, SlkfQFeatures& qf, bool circular, bool have_rate, float rate, float rate_err,
+                          float angle_rate, bool angle_rate_valid, float shock,
+                          float (*qm)(const SlkfQFeatures&, uint8_t&), uint32_t& flags) const {
   const float dt = s_.dt_s;
   // --- process (Fig 4.2.1): angle += (fused rate - bias) dt -----------------
   const float u = have_rate ? rate : 0.0f;
@@ -101,21 +139,11 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   float pred = a.x[kAngle] + (u - a.x[kBias]) * dt;
   if (circular) pred = wrap360_deg(pred);
   // Q from the uncertainty model (Fig 4.2.4): process vs measurement rates.
-  SlkfQFeatures& qf = out.q_features;
   qf[kQRateDisagreement] = squash((have_rate && angle_rate_valid) ? std::fabs(u - angle_rate) : 1000.0f, kRateScaleDps);
   qf[kQFusedRateError] = squash(have_rate ? rate_err : 1000.0f, kRateScaleDps);
   qf[kQShock] = squash(finite(shock) ? shock : 0.0f, kShockScaleG);
-  float e_rate = s_.no_model_rate_error_dps;
-  if (!have_rate) {
-    e_rate = 10.0f * s_.no_model_rate_error_dps;
-  } else if (qm != nullptr) {
-    uint8_t mf = 0;
-    const float e = qm(qf, mf);
-    if (mf & kModelClamped) flags |= kSlkfModelClamped;
-    if (finite(e) && e > 0.0f) e_rate = e;
-  } else {
-    flags |= kSlkfUntrained;
-  }
+  float e_rate = !have_rate ? 10.0f * s_.no_model_rate_error_dps
+                            : modelled_error(qm, qf, s_.no_model_rate_error_dps, flags);
   e_rate = hold(a.e_rate_held, e_rate, q_decay_);
   const float sq = kSqrtHalfPi * e_rate * dt;
   float q_angle = sq * sq;
@@ -129,25 +157,22 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   a.p_aa = p_aa;
   a.p_ab = p_ab;
   a.p_bb = p_bb;
+  return {q_angle, q_bias};
+}
 
+float SlKf::correct(Axis& a, SlkfRFeatures& rf, const SlkfQFeatures& qf, bool circular, bool have_z, float z,
+                    float z_err, float (*rm)(const SlkfRFeatures&, uint8_t&), uint32_t& flags,
+                    float& innov) const {
   // --- measurement (Fig 4.2.2): the SLF angle, R from the uncertainty model -
-  SlkfRFeatures& rf = out.r_features;
-  float innov = 0.0f;
+  const float pred = a.x[kAngle];
+  innov = 0.0f;
   if (have_z) innov = circular ? circular_diff_deg(z, pred) : z - pred;
   rf[kRInnovation] = squash(have_z ? std::fabs(innov) : 180.0f, kAngleScaleDeg);
   rf[kRFusedAngleError] = squash(have_z ? z_err : 180.0f, kAngleScaleDeg);
   rf[kRShock] = qf[kQShock];
   float r = 0.0f;
   if (have_z) {
-    float e_angle = s_.no_model_angle_error_deg;
-    if (rm != nullptr) {
-      uint8_t mf = 0;
-      const float e = rm(rf, mf);
-      if (mf & kModelClamped) flags |= kSlkfModelClamped;
-      if (finite(e) && e > 0.0f) e_angle = e;
-    } else {
-      flags |= kSlkfUntrained;
-    }
+    float e_angle = modelled_error(rm, rf, s_.no_model_angle_error_deg, flags);
     e_angle = hold(a.e_angle_held, e_angle, r_decay_);
     const float sr = kSqrtHalfPi * e_angle;
     r = sr * sr;
@@ -171,6 +196,10 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   } else {
     flags |= kSlkfCoasting;
   }
+  return r;
+}
+
+void SlKf::guard_axis(Axis& a, bool circular, bool have_z, float z, float q_bias, uint32_t& flags) const {
   // Keep P positive definite against float round-off (|p_ab|^2 < p_aa p_bb).
   if (!(a.p_aa > 0.0f)) a.p_aa = s_.min_q_angle_deg2;
   if (!(a.p_bb > 0.0f)) a.p_bb = q_bias;
@@ -192,15 +221,6 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
     if (a.x[kAngle] < 0.0f) a.x[kAngle] = 0.0f;
     if (a.x[kAngle] > 180.0f) a.x[kAngle] = 180.0f;
   }
-  out.angle_deg = a.x[kAngle];
-  out.bias_dps = a.x[kBias];
-  out.valid = a.started;
-  out.flags = a.started ? flags : (flags | kSlkfNotStarted);
-  out.q_angle_deg2 = q_angle;
-  out.r_deg2 = r;
-  out.var_angle_deg2 = a.p_aa;
-  out.var_bias_dps2 = a.p_bb;
-  out.innovation_deg = innov;
 }
 
 }  // namespace fusion

@@ -279,90 +279,25 @@ void tangent(const BasicStation<T>& s, T (&l)[3]) {
   l[2] = t.cos_inc;
 }
 
-/// ASC (thesis §5.2.2, wellpath.md §3). Scratch layout (7n scalars):
-/// tangents lam[c][i] (3n), spline second derivatives z[c][i] (3n) for the
-/// three components c at stations i, and the solver's modified
-/// super-diagonal cp[i] (n).
+/// The ASC spline over the stations (thesis §5.2.2, wellpath.md §3), in
+/// the caller's scratch (7n scalars): tangents lam[c][i] (3n), spline second
+/// derivatives z[c][i] (3n) for the three components c at stations i, and
+/// the solver's modified super-diagonal cp[i] (n).
 template <typename T>
-PathResult asc_path(std::span<const BasicStation<T>> st, const Position& tie_on,
-                    std::span<PathPoint<T>> out, std::span<T> scratch) {
-  const std::size_t n = st.size();
-  if (scratch.size() < asc_scratch_size(n)) return {Status::kBufferTooSmall, 0};
-  T* lam[3] = {scratch.data(), scratch.data() + n, scratch.data() + 2 * n};
-  T* z[3] = {scratch.data() + 3 * n, scratch.data() + 4 * n, scratch.data() + 5 * n};
-  T* cp = scratch.data() + 6 * n;
-  for (std::size_t i = 0; i < n; ++i) {
-    T l[3];
-    tangent(st[i], l);  // eq 5.2.3
-    for (int c = 0; c < 3; ++c) {
-      lam[c][i] = l[c];
-      z[c][i] = T(0);
-    }
-    cp[i] = T(0);
-  }
-  const auto h = [&](std::size_t i) { return static_cast<T>(st[i + 1].md_m - st[i].md_m); };  // eq 5.2.2
-  // Divided difference of component c over interval i.
-  const auto slope = [&](std::size_t i, int c) { return (lam[c][i + 1] - lam[c][i]) / h(i); };
+struct AscSpline {
+  std::span<const BasicStation<T>> st;
+  std::size_t n;
+  T* lam[3];
+  T* z[3];
+  T* cp;
 
-  if (n == 3) {
-    // Not-a-knot with three stations: both end conditions say z is linear
-    // over the two intervals, and with the one interior equation
-    // h0 z0 + 2(h0+h1) z1 + h1 z2 = r1 the unique solution is one parabola,
-    // z constant = r1 / (3(h0 + h1)).
-    for (int c = 0; c < 3; ++c) {
-      const T r1 = T(6) * (slope(1, c) - slope(0, c));
-      const T zc = r1 / (T(3) * (h(0) + h(1)));
-      z[c][0] = z[c][1] = z[c][2] = zc;
-    }
-  } else if (n >= 4) {
-    // Unknowns z1 … z(n−2), at least two. Interior rows (wellpath.md §3):
-    //   h(i−1) z(i−1) + 2(h(i−1) + h(i)) z(i) + h(i) z(i+1) = r(i),
-    //   r(i) = 6[(λ(i+1) − λ(i))/h(i) − (λ(i) − λ(i−1))/h(i−1)].
-    // Not-a-knot: z0 = z1 − h0 (z2 − z1)/h1 substituted into row 1 gives
-    //   (h0 + 2h1) z1 + (h1 − h0) z2 = h1 r1/(h0 + h1),
-    // and the mirror at the far end (a = h(n−3), b = h(n−2)):
-    //   (a − b) z(n−3) + (2a + b) z(n−2) = a r(n−2)/(a + b).
-    // Every row is strictly diagonally dominant (|h1 − h0| < h0 + 2h1), so
-    // the Thomas algorithm needs no pivoting; one factorisation serves the
-    // three components.
-    const std::size_t last = n - 2;
-    T prev_cp = T(0);
-    for (std::size_t i = 1; i <= last; ++i) {
-      T sub = h(i - 1), diag = T(2) * (h(i - 1) + h(i)), sup = h(i), scale = T(1);
-      if (i == 1) {
-        sub = T(0);
-        diag = h(0) + T(2) * h(1);
-        sup = h(1) - h(0);
-        scale = h(1) / (h(0) + h(1));
-      } else if (i == last) {
-        const T a = h(n - 3), b = h(n - 2);
-        sub = a - b;
-        diag = T(2) * a + b;
-        sup = T(0);
-        scale = a / (a + b);
-      }
-      const T w = diag - sub * prev_cp;
-      if (!(w > T(0))) return {Status::kNumerical, i};
-      cp[i] = sup / w;
-      for (int c = 0; c < 3; ++c) {
-        const T r = scale * T(6) * (slope(i, c) - slope(i - 1, c));
-        const T prev_d = (i == 1) ? T(0) : z[c][i - 1];
-        z[c][i] = (r - sub * prev_d) / w;  // forward-eliminated right-hand side
-      }
-      prev_cp = cp[i];
-    }
-    for (int c = 0; c < 3; ++c) {
-      for (std::size_t i = last; i-- > 1;) z[c][i] -= cp[i] * z[c][i + 1];
-      // Not-a-knot ends (wellpath.md §3).
-      z[c][0] = z[c][1] - h(0) * (z[c][2] - z[c][1]) / h(1);
-      z[c][n - 1] = z[c][n - 2] + h(n - 2) * (z[c][n - 2] - z[c][n - 3]) / h(n - 3);
-    }
-  }
-  // n == 1: a point. n == 2: z = 0, the tangent interpolated linearly.
+  T h(std::size_t i) const { return static_cast<T>(st[i + 1].md_m - st[i].md_m); }  // eq 5.2.2
+  /// Divided difference of component c over interval i.
+  T slope(std::size_t i, int c) const { return (lam[c][i + 1] - lam[c][i]) / h(i); }
 
-  // Curvature at station i: κ = |λ × λ′| (λ is unit at the stations), with
-  // λ′ the spline's first derivative there.
-  const auto curvature_dls = [&](std::size_t i) {
+  /// Curvature at station i: κ = |λ × λ′| (λ is unit at the stations), with
+  /// λ′ the spline's first derivative there; as a dogleg severity.
+  T curvature_dls(std::size_t i) const {
     if (n < 2) return T(0);
     T d[3];
     for (int c = 0; c < 3; ++c) {
@@ -379,27 +314,117 @@ PathResult asc_path(std::span<const BasicStation<T>> st, const Position& tie_on,
     const T cz = lam[0][i] * d[1] - lam[1][i] * d[0];
     const T kappa = std::sqrt(cx * cx + cy * cy + cz * cz);  // rad per metre
     return kappa * kRadToDeg<T> * static_cast<T>(kDlsLength_m);
-  };
+  }
+};
 
+/// The spline's tangents (eq 5.2.3), second derivatives and cp zeroed.
+template <typename T>
+AscSpline<T> asc_spline(std::span<const BasicStation<T>> st, std::span<T> scratch) {
+  const std::size_t n = st.size();
+  AscSpline<T> sp{st, n, {scratch.data(), scratch.data() + n, scratch.data() + 2 * n},
+                  {scratch.data() + 3 * n, scratch.data() + 4 * n, scratch.data() + 5 * n}, scratch.data() + 6 * n};
+  for (std::size_t i = 0; i < n; ++i) {
+    T l[3];
+    tangent(st[i], l);  // eq 5.2.3
+    for (int c = 0; c < 3; ++c) {
+      sp.lam[c][i] = l[c];
+      sp.z[c][i] = T(0);
+    }
+    sp.cp[i] = T(0);
+  }
+  return sp;
+}
+
+/// The second derivatives z with not-a-knot ends (wellpath.md §3).
+template <typename T>
+PathResult solve_second_derivatives(AscSpline<T>& sp) {
+  const std::size_t n = sp.n;
+  T* const* z = sp.z;
+  T* cp = sp.cp;
+  if (n == 3) {
+    // Not-a-knot with three stations: both end conditions say z is linear
+    // over the two intervals, and with the one interior equation
+    // h0 z0 + 2(h0+h1) z1 + h1 z2 = r1 the unique solution is one parabola,
+    // z constant = r1 / (3(h0 + h1)).
+    for (int c = 0; c < 3; ++c) {
+      const T r1 = T(6) * (sp.slope(1, c) - sp.slope(0, c));
+      const T zc = r1 / (T(3) * (sp.h(0) + sp.h(1)));
+      z[c][0] = z[c][1] = z[c][2] = zc;
+    }
+  } else if (n >= 4) {
+    // Unknowns z1 … z(n−2), at least two. Interior rows (wellpath.md §3):
+    //   h(i−1) z(i−1) + 2(h(i−1) + h(i)) z(i) + h(i) z(i+1) = r(i),
+    //   r(i) = 6[(λ(i+1) − λ(i))/h(i) − (λ(i) − λ(i−1))/h(i−1)].
+    // Not-a-knot: z0 = z1 − h0 (z2 − z1)/h1 substituted into row 1 gives
+    //   (h0 + 2h1) z1 + (h1 − h0) z2 = h1 r1/(h0 + h1),
+    // and the mirror at the far end (a = h(n−3), b = h(n−2)):
+    //   (a − b) z(n−3) + (2a + b) z(n−2) = a r(n−2)/(a + b).
+    // Every row is strictly diagonally dominant (|h1 − h0| < h0 + 2h1), so
+    // the Thomas algorithm needs no pivoting; one factorisation serves the
+    // three components.
+    const std::size_t last = n - 2;
+    T prev_cp = T(0);
+    for (std::size_t i = 1; i <= last; ++i) {
+      T sub = sp.h(i - 1), diag = T(2) * (sp.h(i - 1) + sp.h(i)), sup = sp.h(i), scale = T(1);
+      if (i == 1) {
+        sub = T(0);
+        diag = sp.h(0) + T(2) * sp.h(1);
+        sup = sp.h(1) - sp.h(0);
+        scale = sp.h(1) / (sp.h(0) + sp.h(1));
+      } else if (i == last) {
+        const T a = sp.h(n - 3), b = sp.h(n - 2);
+        sub = a - b;
+        diag = T(2) * a + b;
+        sup = T(0);
+        scale = a / (a + b);
+      }
+      const T w = diag - sub * prev_cp;
+      if (!(w > T(0))) return {Status::kNumerical, i};
+      cp[i] = sup / w;
+      for (int c = 0; c < 3; ++c) {
+        const T r = scale * T(6) * (sp.slope(i, c) - sp.slope(i - 1, c));
+        const T prev_d = (i == 1) ? T(0) : z[c][i - 1];
+        z[c][i] = (r - sub * prev_d) / w;  // forward-eliminated right-hand side
+      }
+      prev_cp = cp[i];
+    }
+    for (int c = 0; c < 3; ++c) {
+      for (std::size_t i = last; i-- > 1;) z[c][i] -= cp[i] * z[c][i + 1];
+      // Not-a-knot ends (wellpath.md §3).
+      z[c][0] = z[c][1] - sp.h(0) * (z[c][2] - z[c][1]) / sp.h(1);
+      z[c][n - 1] = z[c][n - 2] + sp.h(n - 2) * (z[c][n - 2] - z[c][n - 3]) / sp.h(n - 3);
+    }
+  }
+  // n == 1: a point. n == 2: z = 0, the tangent interpolated linearly.
+  return {Status::kOk, 0};
+}
+
+/// The positions along the spline from the tie-on (eq 5.2.1-5.2.6), with
+/// the dogleg severity at each station.
+template <typename T>
+PathResult integrate_asc(const AscSpline<T>& sp, const Position& tie_on, std::span<PathPoint<T>> out) {
+  const std::size_t n = sp.n;
+  T* const* lam = sp.lam;
+  T* const* z = sp.z;
   Position p = tie_on;
-  out[0] = PathPoint<T>{p, curvature_dls(0)};
+  out[0] = PathPoint<T>{p, sp.curvature_dls(0)};
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const T li = h(i);
+    const T li = sp.h(i);
     T d[3];
     for (int c = 0; c < 3; ++c) {
       // eq 5.2.3–5.2.6, and eq 5.2.1 in Horner form:
       //   Δ = l·A + l²/2·B + l³/3·C + l⁴/4·D
       const T A = lam[c][i];
-      const T B = slope(i, c) - li * z[c][i + 1] / T(6) - li * z[c][i] / T(3);
+      const T B = sp.slope(i, c) - li * z[c][i + 1] / T(6) - li * z[c][i] / T(3);
       const T C = z[c][i] / T(2);
       const T D = (z[c][i + 1] - z[c][i]) / (T(6) * li);
       // The outer factor l is applied in double (exact ΔMD), as in step().
       d[c] = A + li * (B / T(2) + li * (C / T(3) + li * D / T(4)));
     }
-    const T dls = curvature_dls(i + 1);
+    const T dls = sp.curvature_dls(i + 1);
     if (!finite(d[0]) || !finite(d[1]) || !finite(d[2]) || !finite(dls))
       return {Status::kNumerical, i + 1};
-    const double l_exact_m = st[i + 1].md_m - st[i].md_m;
+    const double l_exact_m = sp.st[i + 1].md_m - sp.st[i].md_m;
     p.north_m += l_exact_m * static_cast<double>(d[0]);
     p.east_m += l_exact_m * static_cast<double>(d[1]);
     p.tvd_m += l_exact_m * static_cast<double>(d[2]);
@@ -407,6 +432,18 @@ PathResult asc_path(std::span<const BasicStation<T>> st, const Position& tie_on,
   }
   if (!finite(out[0].dls_deg_30m)) return {Status::kNumerical, 0};
   return {Status::kOk, 0};
+}
+
+/// ASC (thesis §5.2.2, wellpath.md §3): the spline, its second
+/// derivatives, then the path along it.
+template <typename T>
+PathResult asc_path(std::span<const BasicStation<T>> st, const Position& tie_on,
+                    std::span<PathPoint<T>> out, std::span<T> scratch) {
+  if (scratch.size() < asc_scratch_size(st.size())) return {Status::kBufferTooSmall, 0};
+  AscSpline<T> sp = asc_spline(st, scratch);
+  const PathResult solved = solve_second_derivatives(sp);
+  if (solved.status != Status::kOk) return solved;
+  return integrate_asc(sp, tie_on, out);
 }
 
 }  // namespace

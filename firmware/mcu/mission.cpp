@@ -154,53 +154,43 @@ void print_sample(char unit, const adis16448::Sample& s) {
   line(t);
 }
 
-}  // namespace
-
-int run_mission(const char* pack_path, const char* calib_path, cortexm::TickScheduler& sched) {
+/// Points the chips at the pack (or, without one, the built-in source) and
+/// says which units it has and its first row's time. False: the pack cannot
+/// be read (said on the console).
+bool open_source(const char* pack_path, bool (&units)[2], double& first_t_s) {
   Text<160> t;
-  int failures = 0;
-  auto check = [&](bool ok, const char* what) {
-    Text<160> c;
-    c.str(ok ? "ok   " : "FAIL ").str("mission: ").str(what);
-    line(c);
-    if (!ok) ++failures;
-  };
-
-  const bool builtin = pack_path == nullptr;
-  bool units[2] = {true, true};
-  double first_t_s = 0.0;
-  if (builtin) {
+  if (pack_path == nullptr) {
     g_src_a.source = &g_builtin;
     g_src_b.source = &g_builtin;
     line(t.str("mission: built-in source, 1 s of a 10 deg/s turn"));
-  } else {
-    if (!g_file.open(pack_path)) {
-      t.str("mission: cannot open sample pack ").str(pack_path).str(" (host errno ").dec(semihost::last_errno());
-      line(t.str(")"));
-      return 1;
-    }
-    const hal::sim::PackStatus ps = g_stream.open();
-    if (hal::sim::pack_failed(ps)) {
-      t.str("mission: ").str(pack_path).str(": ").str(hal::sim::to_string(ps));
-      line(t);
-      return 1;
-    }
-    const hal::sim::PackHeader& h = g_stream.header();
-    t.str("mission: pack ").str(pack_path).str(" rows ").dec(h.rows).str(" t ");
-    t.fixed(static_cast<float>(h.t_first_s), 3).str(" .. ").fixed(static_cast<float>(h.t_last_s), 3).str(" s");
-    line(t);
-    units[0] = h.has_unit(0);
-    units[1] = h.has_unit(1);
-    first_t_s = h.t_first_s;
-    g_src_a.source = &g_pack_a;
-    g_src_b.source = &g_pack_b;
+    return true;
   }
+  if (!g_file.open(pack_path)) {
+    t.str("mission: cannot open sample pack ").str(pack_path).str(" (host errno ").dec(semihost::last_errno());
+    line(t.str(")"));
+    return false;
+  }
+  const hal::sim::PackStatus ps = g_stream.open();
+  if (hal::sim::pack_failed(ps)) {
+    t.str("mission: ").str(pack_path).str(": ").str(hal::sim::to_string(ps));
+    line(t);
+    return false;
+  }
+  const hal::sim::PackHeader& h = g_stream.header();
+  t.str("mission: pack ").str(pack_path).str(" rows ").dec(h.rows).str(" t ");
+  t.fixed(static_cast<float>(h.t_first_s), 3).str(" .. ").fixed(static_cast<float>(h.t_last_s), 3).str(" s");
+  line(t);
+  units[0] = h.has_unit(0);
+  units[1] = h.has_unit(1);
+  first_t_s = h.t_first_s;
+  g_src_a.source = &g_pack_a;
+  g_src_b.source = &g_pack_b;
+  return true;
+}
 
-  // The board as fw_host::SimBoard wires it: a unit absent from the pack has
-  // no chip (its chip select reads 0x0000).
-  static TimedSpi spi_a(g_bus.device(0), sched);
-  static TimedSpi spi_b(g_bus.device(1), sched);
-  firmware::ImuPorts ports[2];
+/// The board as fw_host::SimBoard wires it: a unit absent from the pack has
+/// no chip (its chip select reads 0x0000).
+void wire_board(const bool (&units)[2], TimedSpi& spi_a, TimedSpi& spi_b, firmware::ImuPorts (&ports)[2]) {
   if (units[0]) {
     g_bus.attach(0, &g_chip_a);
     ports[0] = {&spi_a, &g_drdy_a, &g_reset_a};
@@ -213,26 +203,19 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
   } else {
     ports[1] = {&spi_b, nullptr, nullptr};
   }
+}
 
-  firmware::LoopSettings settings;
-  // As fw_host::run_sim: before the first row the chips repeat it while the
-  // probe boots, which is not data. (Rounded by hand: llround would link
-  // newlib's errno machinery, 1 KiB of .data.)
-  const double first_s = first_t_s - 0.5 / 204.8;
-  const double first_ns = first_s * 1e9;
-  settings.fusion_start_ns = builtin ? 0 : static_cast<int64_t>(first_ns < 0.0 ? first_ns - 0.5 : first_ns + 0.5);
-  if (!builtin) settings.depth = &g_depth;
-  settings.work_clock = &sched;
-  static firmware::ProbeLoop loop(g_sim, ports[0], ports[1], settings);
-  // The calibration blob goes into the board's storage, as probe-fw puts
-  // --calib into the simulated board's (no blob: identity, flagged).
+/// The calibration blob goes into the board's storage, as probe-fw puts
+/// --calib into the simulated board's (no blob: identity, flagged). False:
+/// the blob cannot be opened (said on the console).
+bool load_calibration(firmware::ProbeLoop& loop, const char* calib_path) {
   static hal::sim::SimNvStorage<fusion::calib::kBlobSize> storage;
+  Text<160> t;
   if (calib_path != nullptr) {
     semihost::FileReader calib;  // 0.5 KiB on the stack, only while reading
     if (!calib.open(calib_path)) {
-      t.clear();
       line(t.str("mission: cannot open calibration blob ").str(calib_path));
-      return 1;
+      return false;
     }
     uint8_t chunk[64];
     size_t at = 0;
@@ -243,54 +226,51 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
     }
   }
   const fusion::calib::BlobStatus cal = loop.load_calibration(calib_path != nullptr ? &storage : nullptr);
-  t.clear();
   t.str("mission: calibration ").str(calib_path != nullptr ? calib_path : "none").str(": ");
   line(t.str(cal == fusion::calib::BlobStatus::kOk ? "loaded" : "not loaded, identity in use"));
+  return true;
+}
 
-  cortexm::Watchdog wd;
-  const bool have_wd = wd.present() && wd.start(kWatchdogUs) == hal::Status::kOk;
-  t.clear();
-  t.str("mission: watchdog ").str(have_wd ? "armed, " : "absent, ").dec(kWatchdogUs).str(" us");
-  line(t);
-
-  const int up = loop.bring_up();
-  drain_events(loop);
-  t.clear();
-  t.str("mission: units up ").dec(up);
-  line(t);
-
-  firmware::AppliedLinkSettings applied;
+/// What the run's ticks add up to.
+struct Tally {
   Stat quiet[kStages], disturbed[kStages];
   uint32_t ticks = 0, boot_ticks = 0, missed_ticks = 0, pets = 0, both_valid = 0;
   int64_t last_t_ns = 0;
   hal::Status end = hal::Status::kOk;
+};
+
+/// The 204.8 Hz loop until the samples end: every tick stepped, framed and
+/// timed by stage (quiet and disturbed ticks apart); the watchdog petted.
+void run_ticks(firmware::ProbeLoop& loop, cortexm::TickScheduler& sched, TimedSpi& spi_a, TimedSpi& spi_b,
+               cortexm::Watchdog* wd, bool builtin, double first_s, Tally& r) {
+  firmware::AppliedLinkSettings applied;
   firmware::Tick tick;
   sched.wait_for_tick();  // start on a tick boundary
   while (true) {
     const uint32_t elapsed = sched.wait_for_tick();
-    if (elapsed > 1) missed_ticks += elapsed - 1;
-    if (have_wd) {
-      wd.pet();
-      ++pets;
+    if (elapsed > 1) r.missed_ticks += elapsed - 1;
+    if (wd != nullptr) {
+      wd->pet();
+      ++r.pets;
     }
     spi_a.take_ns();
     spi_b.take_ns();
-    end = loop.step(tick);
+    r.end = loop.step(tick);
     const int64_t chips_ns = spi_a.take_ns() + spi_b.take_ns();
     drain_events(loop);
-    if (end != hal::Status::kOk) break;
-    last_t_ns = tick.t_ns;
+    if (r.end != hal::Status::kOk) break;
+    r.last_t_ns = tick.t_ns;
     if (static_cast<double>(tick.t_ns) * 1e-9 < first_s) {
-      ++boot_ticks;
+      ++r.boot_ticks;
       g_link.service(tick.t_ns);
       continue;
     }
-    ++ticks;
-    if (builtin && (ticks <= 2 || ticks == 205)) {
+    ++r.ticks;
+    if (builtin && (r.ticks <= 2 || r.ticks == 205)) {
       print_sample('A', tick.sample[0]);
       print_sample('B', tick.sample[1]);
     }
-    both_valid += (tick.valid[0] && tick.valid[1]) ? 1u : 0u;
+    r.both_valid += (tick.valid[0] && tick.valid[1]) ? 1u : 0u;
     const int64_t f0 = sched.now_ns();
     g_link.on_tick(tick, firmware::link_inputs(loop));
     firmware::apply_link_settings(g_link, loop, applied);
@@ -303,36 +283,40 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
                                 framing_ns,           c.total_ns - chips_ns + framing_ns};
     // A disturbed tick is one the surface sees flagged: a magnetometer with a
     // large modelled error, or a shock (telemetry_from_tick's flags).
-    const uint32_t fl = firmware::telemetry_from_tick(tick, ticks, 0).flags;
+    const uint32_t fl = firmware::telemetry_from_tick(tick, r.ticks, 0).flags;
     const bool dist = (fl & (comms::health::kMagDisturbed | comms::health::kShock)) != 0;
-    Stat* s = dist ? disturbed : quiet;
+    Stat* s = dist ? r.disturbed : r.quiet;
     for (int k = 0; k < kStages; ++k) s[k].add(v[k]);
   }
-  // Let the link's queue drain into the UART (qemu's never fills; bounded).
-  for (int i = 0; i < 1000 && !g_link.tx_queue().empty(); ++i) g_link.service(last_t_ns);
-  if (have_wd) wd.stop();
+}
 
-  t.clear();
-  t.str("mission: end ").str(end == hal::Status::kEndOfStream ? "end of samples" : "error").str(", ticks ").dec(ticks);
-  t.str(" (boot ").dec(boot_ticks).str("), quiet ").dec(quiet[kTotal].n).str(", disturbed ").dec(disturbed[kTotal].n);
+/// The run's figures on the console: ticks, instructions by stage, the
+/// loop's timing and the link's counters.
+void print_report(const Tally& r, const firmware::ProbeLoop& loop) {
+  Text<160> t;
+  t.str("mission: end ").str(r.end == hal::Status::kEndOfStream ? "end of samples" : "error");
+  t.str(", ticks ").dec(r.ticks).str(" (boot ").dec(r.boot_ticks).str("), quiet ").dec(r.quiet[kTotal].n);
+  t.str(", disturbed ").dec(r.disturbed[kTotal].n);
   line(t);
   // Instruction counts: under qemu -icount shift=0 one ns of the SysTick
   // clock is one instruction (hal/cortexm/README.md); printed as "instr".
   for (int k = 0; k < kStages; ++k) {
     t.clear();
-    t.str("m4 stage ").str(kStageName[k]).str(" quiet ").dec(quiet[k].mean()).str(" disturbed ");
-    t.dec(disturbed[k].mean()).str(" max ").dec(quiet[k].max > disturbed[k].max ? quiet[k].max : disturbed[k].max);
+    t.str("m4 stage ").str(kStageName[k]).str(" quiet ").dec(r.quiet[k].mean()).str(" disturbed ");
+    t.dec(r.disturbed[k].mean()).str(" max ");
+    t.dec(r.quiet[k].max > r.disturbed[k].max ? r.quiet[k].max : r.disturbed[k].max);
     t.str(" instr");
     line(t);
   }
   t.clear();
-  t.str("m4 instructions_per_tick quiet ").dec(quiet[kTotal].mean()).str(" disturbed ").dec(disturbed[kTotal].mean());
-  t.str(" max ").dec(quiet[kTotal].max > disturbed[kTotal].max ? quiet[kTotal].max : disturbed[kTotal].max);
+  t.str("m4 instructions_per_tick quiet ").dec(r.quiet[kTotal].mean());
+  t.str(" disturbed ").dec(r.disturbed[kTotal].mean());
+  t.str(" max ").dec(r.quiet[kTotal].max > r.disturbed[kTotal].max ? r.quiet[kTotal].max : r.disturbed[kTotal].max);
   line(t);
   const firmware::LoopTiming& lt = loop.timing();
   t.clear();
-  t.str("m4 loop overruns ").dec(lt.overruns).str(" missed_ticks ").dec(missed_ticks).str(" max_work_ns ");
-  t.dec(lt.max_work_ns).str(" watchdog_pets ").dec(pets);
+  t.str("m4 loop overruns ").dec(lt.overruns).str(" missed_ticks ").dec(r.missed_ticks).str(" max_work_ns ");
+  t.dec(lt.max_work_ns).str(" watchdog_pets ").dec(r.pets);
   line(t);
   const firmware::LinkCounters& lc = g_link.counters();
   const comms::TxCounters& tc = g_link.tx_counters();
@@ -341,23 +325,83 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
   t.dec(lc.events_queued).str(" frames_dropped ").dec(tc.frames_dropped).str(" bytes_sent ").dec(tc.bytes_sent);
   t.str(" uart_overruns ").dec(g_uart.tx_overruns());
   line(t);
+}
 
+/// The mission's checks, one console line each; the number that failed.
+int check_run(const Tally& r, const firmware::ProbeLoop& loop, int up, const bool (&units)[2], bool builtin) {
+  int failures = 0;
+  auto check = [&](bool ok, const char* what) {
+    Text<160> c;
+    c.str(ok ? "ok   " : "FAIL ").str("mission: ").str(what);
+    line(c);
+    if (!ok) ++failures;
+  };
+  const firmware::LoopTiming& lt = loop.timing();
+  const firmware::LinkCounters& lc = g_link.counters();
+  const comms::TxCounters& tc = g_link.tx_counters();
   check(up == (units[0] ? 1 : 0) + (units[1] ? 1 : 0), "every unit came up");
-  check(end == hal::Status::kEndOfStream, "ran to the end of the samples");
+  check(r.end == hal::Status::kEndOfStream, "ran to the end of the samples");
   if (builtin) {
-    check(ticks == 205 && both_valid == 205, "205 ticks in 1 s, every one with both IMUs");
+    check(r.ticks == 205 && r.both_valid == 205, "205 ticks in 1 s, every one with both IMUs");
   } else {
     check(g_stream.status() == hal::sim::PackStatus::kEnd && g_stream.misses() == 0,
           "every pack row read and checked, none missed");
   }
-  check(ticks > 0 && quiet[kTotal].n + disturbed[kTotal].n > 0, "fused ticks");
+  check(r.ticks > 0 && r.quiet[kTotal].n + r.disturbed[kTotal].n > 0, "fused ticks");
   const auto& ca = loop.unit(0).counters();
   const auto& cb = loop.unit(1).counters();
   check(ca.crc_errors + cb.crc_errors + ca.bus_errors + cb.bus_errors == 0, "no CRC or bus errors");
   check(g_chip_a.violations().total() + g_chip_b.violations().total() == 0, "no SPI protocol violations");
   check(tc.frames_dropped == 0 && lc.tx_write_errors == 0, "no frame dropped by the link");
-  check(missed_ticks == 0 && lt.overruns == 0, "no scheduler tick missed, no loop overrun");
-  return failures == 0 ? 0 : 1;
+  check(r.missed_ticks == 0 && lt.overruns == 0, "no scheduler tick missed, no loop overrun");
+  return failures;
+}
+
+}  // namespace
+
+int run_mission(const char* pack_path, const char* calib_path, cortexm::TickScheduler& sched) {
+  const bool builtin = pack_path == nullptr;
+  bool units[2] = {true, true};
+  double first_t_s = 0.0;
+  if (!open_source(pack_path, units, first_t_s)) return 1;
+
+  static TimedSpi spi_a(g_bus.device(0), sched);
+  static TimedSpi spi_b(g_bus.device(1), sched);
+  firmware::ImuPorts ports[2];
+  wire_board(units, spi_a, spi_b, ports);
+
+  firmware::LoopSettings settings;
+  // As fw_host::run_sim: before the first row the chips repeat it while the
+  // probe boots, which is not data. (Rounded by hand: llround would link
+  // newlib's errno machinery, 1 KiB of .data.)
+  const double first_s = first_t_s - 0.5 / 204.8;
+  const double first_ns = first_s * 1e9;
+  settings.fusion_start_ns = builtin ? 0 : static_cast<int64_t>(first_ns < 0.0 ? first_ns - 0.5 : first_ns + 0.5);
+  if (!builtin) settings.depth = &g_depth;
+  settings.work_clock = &sched;
+  static firmware::ProbeLoop loop(g_sim, ports[0], ports[1], settings);
+  if (!load_calibration(loop, calib_path)) return 1;
+
+  Text<160> t;
+  cortexm::Watchdog wd;
+  const bool have_wd = wd.present() && wd.start(kWatchdogUs) == hal::Status::kOk;
+  t.str("mission: watchdog ").str(have_wd ? "armed, " : "absent, ").dec(kWatchdogUs).str(" us");
+  line(t);
+
+  const int up = loop.bring_up();
+  drain_events(loop);
+  t.clear();
+  t.str("mission: units up ").dec(up);
+  line(t);
+
+  Tally tally;
+  run_ticks(loop, sched, spi_a, spi_b, have_wd ? &wd : nullptr, builtin, first_s, tally);
+  // Let the link's queue drain into the UART (qemu's never fills; bounded).
+  for (int i = 0; i < 1000 && !g_link.tx_queue().empty(); ++i) g_link.service(tally.last_t_ns);
+  if (have_wd) wd.stop();
+
+  print_report(tally, loop);
+  return check_run(tally, loop, up, units, builtin) == 0 ? 0 : 1;
 }
 
 }  // namespace mcu

@@ -5,6 +5,7 @@ probe_test(test_position
   SOURCES
     test_polar.cpp
     test_dadkf.cpp
+    dadkf_reference.cpp
     test_survey.cpp
   LIBS fusion probe_sim_core)
 

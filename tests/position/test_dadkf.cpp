@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "dadkf_reference.hpp"
 #include "fusion/dadkf.hpp"
 #include "helpers.hpp"
 
@@ -18,6 +19,7 @@ namespace {
 using fusion::DadKf;
 using fusion::Vec3f;
 namespace dad = fusion::dad;
+namespace ref = fusion::dadkf_ref;
 
 DadKf::StateMat random_spd(std::mt19937& rng) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
@@ -44,13 +46,13 @@ TEST(DadKfBlocks, PredictEqualsDenseOnRandomData) {
     const float dt = trial % 2 ? 1.0f / 204.8f : 0.05f + 0.2f * std::fabs(u(rng));
     const Vec3f var_a{std::fabs(u(rng)), 0.3f, 2.0f};
     const Vec3f var_b{0.1f, std::fabs(u(rng)), 0.7f};
-    const DadKf::StateMat Q = DadKf::process_noise(var_a, var_b, 1e-6f, dt);
+    const DadKf::StateMat Q = ref::process_noise(var_a, var_b, 1e-6f, dt);
     DadKf::StateVec xd = x, xb = x, xs = x;
     DadKf::StateMat Pd = P, Pb = P, Ps = P;
-    DadKf::predict_dense(xd, Pd, aa, ab, dt, Q);
-    DadKf::predict_blocks(xb, Pb, aa, ab, dt, Q);
+    ref::predict_dense(xd, Pd, aa, ab, dt, Q);
+    ref::predict_blocks(xb, Pb, aa, ab, dt, Q);
     // What update() runs: Q added from its nonzeros.
-    DadKf::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
+    ref::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
     EXPECT_EQ(xs, xb) << trial;
     EXPECT_LT(rel_diff(Pd, Ps), 1e-5) << trial;
     EXPECT_EQ(Ps, Ps.transpose());
@@ -71,15 +73,15 @@ TEST(DadKfBlocks, UpdateEqualsDenseOnRandomData) {
     DadKf::StateVec x;
     for (int i = 0; i < dad::kStates; ++i) x(i) = u(rng);
     const DadKf::StateMat P = random_spd(rng);
-    DadKf::MeasVec z, r;
+    ref::MeasVec z, r;
     for (int i = 0; i < dad::kMeas; ++i) {
       z(i) = u(rng);
       r(i) = 1e-4f + 0.01f * std::fabs(u(rng));
     }
     DadKf::StateVec xd = x, xb = x;
     DadKf::StateMat Pd = P, Pb = P;
-    ASSERT_TRUE(DadKf::update_dense(xd, Pd, z, r));
-    ASSERT_TRUE(DadKf::update_blocks(xb, Pb, z, r));
+    ASSERT_TRUE(ref::update_dense(xd, Pd, z, r));
+    ASSERT_TRUE(ref::update_blocks(xb, Pb, z, r));
     EXPECT_LT((xd - xb).cwiseAbs().maxCoeff(), 2e-4f * (1.0f + xd.cwiseAbs().maxCoeff())) << trial;
     EXPECT_LT(rel_diff(Pd, Pb), 2e-4) << trial;
     EXPECT_EQ(Pb, Pb.transpose());
@@ -91,7 +93,7 @@ TEST(DadKfBlocks, UpdateEqualsDenseOnRandomData) {
     }
   }
   // H is the selection of kMeasState.
-  const DadKf::HMat H = DadKf::measurement_matrix();
+  const ref::HMat H = ref::measurement_matrix();
   EXPECT_FLOAT_EQ(H.sum(), static_cast<float>(dad::kMeas));
   EXPECT_EQ(H(dad::kZbE, dad::kPbE), 1.0f);
   EXPECT_EQ(H(dad::kZdD, dad::kDpD), 1.0f);
@@ -133,9 +135,9 @@ TEST(DadKfAxes, PredictAxesEqualsTheEighteenStateForms) {
     const Vec3f var_a{std::fabs(u(rng)), 0.3f, 2.0f}, var_b{0.1f, std::fabs(u(rng)), 0.7f};
     DadKf::StateVec xd = x, xs = x, xa = x;
     DadKf::StateMat Pd = P, Ps = P, Pa = P;
-    DadKf::predict_dense(xd, Pd, aa, ab, dt, DadKf::process_noise(var_a, var_b, 1e-6f, dt));
-    DadKf::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
-    DadKf::predict_axes(xa, Pa, aa, ab, dt, var_a, var_b, 1e-6f);
+    ref::predict_dense(xd, Pd, aa, ab, dt, ref::process_noise(var_a, var_b, 1e-6f, dt));
+    ref::predict_sparse(xs, Ps, aa, ab, dt, var_a, var_b, 1e-6f);
+    ref::predict_axes(xa, Pa, aa, ab, dt, var_a, var_b, 1e-6f);
     EXPECT_EQ(max_cross_axis(Ps), 0.0f) << trial;
     EXPECT_LT(max_cross_axis(Pd), 1e-7f) << trial;
     EXPECT_LT((xa - xs).cwiseAbs().maxCoeff(), 1e-6f * (1.0f + xs.cwiseAbs().maxCoeff())) << trial;
@@ -152,16 +154,16 @@ TEST(DadKfAxes, UpdateAxesEqualsTheEighteenStateForms) {
     DadKf::StateVec x;
     for (int i = 0; i < dad::kStates; ++i) x(i) = u(rng);
     const DadKf::StateMat P = random_axis_spd(rng);
-    DadKf::MeasVec z, r;
+    ref::MeasVec z, r;
     for (int i = 0; i < dad::kMeas; ++i) {
       z(i) = u(rng);
       r(i) = 1e-4f + 0.01f * std::fabs(u(rng));
     }
     DadKf::StateVec xd = x, xb = x, xa = x;
     DadKf::StateMat Pd = P, Pb = P, Pa = P;
-    ASSERT_TRUE(DadKf::update_dense(xd, Pd, z, r));
-    ASSERT_TRUE(DadKf::update_blocks(xb, Pb, z, r));
-    ASSERT_TRUE(DadKf::update_axes(xa, Pa, z, r));
+    ASSERT_TRUE(ref::update_dense(xd, Pd, z, r));
+    ASSERT_TRUE(ref::update_blocks(xb, Pb, z, r));
+    ASSERT_TRUE(ref::update_axes(xa, Pa, z, r));
     EXPECT_LT(max_cross_axis(Pb), 1e-7f) << trial;
     EXPECT_LT(max_cross_axis(Pd), 1e-7f) << trial;
     EXPECT_LT((xa - xb).cwiseAbs().maxCoeff(), 2e-4f * (1.0f + xb.cwiseAbs().maxCoeff())) << trial;
@@ -173,17 +175,17 @@ TEST(DadKfAxes, UpdateAxesEqualsTheEighteenStateForms) {
   // A non-positive innovation variance is refused and leaves the filter as it was.
   DadKf::StateVec x = DadKf::StateVec::Zero();
   DadKf::StateMat P = -DadKf::StateMat::Identity();
-  const DadKf::MeasVec z = DadKf::MeasVec::Ones(), r = DadKf::MeasVec::Constant(1e-3f);
-  EXPECT_FALSE(DadKf::update_axes(x, P, z, r));
+  const ref::MeasVec z = ref::MeasVec::Ones(), r = ref::MeasVec::Constant(1e-3f);
+  EXPECT_FALSE(ref::update_axes(x, P, z, r));
   EXPECT_EQ(x, DadKf::StateVec::Zero());
 }
 
 TEST(DadKfBlocks, UpdateRefusesIndefiniteInnovation) {
   DadKf::StateVec x = DadKf::StateVec::Zero();
   DadKf::StateMat P = -DadKf::StateMat::Identity();
-  DadKf::MeasVec z = DadKf::MeasVec::Ones(), r = DadKf::MeasVec::Constant(1e-3f);
-  EXPECT_FALSE(DadKf::update_blocks(x, P, z, r));
-  EXPECT_FALSE(DadKf::update_dense(x, P, z, r));
+  ref::MeasVec z = ref::MeasVec::Ones(), r = ref::MeasVec::Constant(1e-3f);
+  EXPECT_FALSE(ref::update_blocks(x, P, z, r));
+  EXPECT_FALSE(ref::update_dense(x, P, z, r));
   EXPECT_EQ(x, DadKf::StateVec::Zero());  // unchanged
 }
 

@@ -110,6 +110,15 @@ class AccCorrection {
 
  private:
   void reset_filters();
+  // The steps of update(), in order. Inline: each is called once, in
+  // acc_correction.cpp (where it is defined), and folds back into update().
+  /// The body's angular acceleration from the ring of mean gyro rates w
+  /// (rad/s^2; zero and kAccCorrWarmup until the window is full).
+  inline Vec3f angular_acceleration(const Vec3f& w, uint32_t& flags);
+  /// The low-passed features and the gates (innovation, gyro disagreement, settling).
+  inline void filter_features(const Vec3f& err1, const Vec3f& err2, const Vec3f& gyro_disagree_dps, uint32_t& flags);
+  /// The ANFIS residual per axis (Fig 3.3.6) into out_, returned in g.
+  inline Vec3f model_residuals(uint32_t& flags);
   Settings s_;
   AccCorrModels models_;
   AccCorrectionOutput out_;

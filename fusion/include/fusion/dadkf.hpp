@@ -14,14 +14,13 @@
 // that tick to the measurement (kDadShock).
 //
 // update() runs the exact per-axis form (three 6-state filters,
-// dad::AxisKf); predict_dense/update_dense and predict_blocks/update_blocks
-// are the 18-state forms the tests compare it with. No heap. A non-finite or
+// dad::AxisKf); tests/position/dadkf_reference.hpp holds the 18-state forms
+// (dense and block) the tests compare it with. No heap. A non-finite or
 // absurd state resets the filter to the measurement (kDadReset). Equations,
 // the discretisation of eq 5.1.18, Q and R, numerics: fusion/README.md
 // "DAD-KF (dadkf.hpp)".
 #include <cstdint>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "fusion/position.hpp"
@@ -60,7 +59,9 @@ struct AxisKf {
   float P[kAxisStates][kAxisStates] = {};
 };
 /// x <- F x + G u and P <- F P F^T + Q for one axis (u_a, u_b the NED
-/// accelerations of A and B on this axis; var_* as process_noise()).
+/// accelerations of A and B on this axis, var_* their variances (m/s^2)^2,
+/// rigid_var the independent dp variance (m^2); Q as fusion/README.md
+/// "DAD-KF (dadkf.hpp)").
 void axis_predict(AxisKf& kf, float accel_a, float accel_b, float dt_s, float var_a, float var_b,
                   float rigid_var_m2);
 /// The axis's three scalar measurements in turn (z, r in kAxisMeasState
@@ -133,11 +134,7 @@ class DadKf {
  public:
   using StateVec = Eigen::Matrix<float, dad::kStates, 1>;
   using StateMat = Eigen::Matrix<float, dad::kStates, dad::kStates>;
-  using MeasVec = Eigen::Matrix<float, dad::kMeas, 1>;
-  using MeasMat = Eigen::Matrix<float, dad::kMeas, dad::kMeas>;
-  using HMat = Eigen::Matrix<float, dad::kMeas, dad::kStates>;
   static_assert(sizeof(StateMat) == dad::kStates * dad::kStates * sizeof(float), "fixed-size, no heap");
-  static_assert(sizeof(MeasMat) == dad::kMeas * dad::kMeas * sizeof(float), "fixed-size, no heap");
 
   enum class Mode : uint8_t { kMeasuredDepth, kAccelerometers };
   enum class AccRadius : uint8_t {
@@ -202,42 +199,26 @@ class DadKf {
   StateVec x() const;
   StateMat P() const;
 
-  // --- the filter steps, exposed for the block-vs-dense tests ---
-  /// Process noise for per-axis acceleration variances of A and B (m/s^2)^2
-  /// and the independent dp variance (m^2), with the structure of
-  /// fusion/README.md "DAD-KF (dadkf.hpp)" (Q_dd = Q_A + Q_B, Q_Ad = Q_A, Q_Bd = -Q_B).
-  static StateMat process_noise(const Vec3f& accel_var_a, const Vec3f& accel_var_b, float rigid_var_m2, float dt_s);
-  /// x <- F x + G u, P <- F P F^T + Q; dense matrices (eq 5.1.25).
-  static void predict_dense(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
-                            const StateMat& Q);
-  /// The same from the blocks of F, in place (equal up to rounding).
-  static void predict_blocks(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt_s,
-                             const StateMat& Q);
-  /// predict_blocks with Q added from its nonzeros (what update() uses):
-  /// equals predict_blocks(..., process_noise(var_a, var_b, rigid_var, dt)).
-  static void predict_sparse(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt,
-                             const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2);
-  /// Eq 5.1.26-5.1.28 with the explicit H and R = diag(r): dense. False if S
-  /// is not positive definite (nothing changed).
-  static bool update_dense(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
-  /// The same as nine scalar updates (H a selection, R diagonal), in place.
-  static bool update_blocks(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
-  static HMat measurement_matrix();
-  /// predict_sparse / update_blocks in the per-axis form (what update()
-  /// runs): the axis blocks of x and P are filtered on their own and the
-  /// cross-axis terms of P are set to zero. Equal to the 18-state forms
-  /// when P has no cross-axis covariance, which the filter never creates.
-  static void predict_axes(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt,
-                           const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2);
-  static bool update_axes(StateVec& x, StateMat& P, const MeasVec& z, const MeasVec& r_diag);
-
  private:
-  /// x <- F x + G u and P <- F P F^T (lower triangle current), no Q.
-  static void predict_moments(StateVec& x, StateMat& P, const Vec3f& accel_a, const Vec3f& accel_b, float dt);
-  static void add_process_noise(StateMat& P, const Vec3f& var_a, const Vec3f& var_b, float rigid_var_m2, float dt);
   void start(const DadKfInput& in);
   void update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb, bool acc_a_ok, bool acc_b_ok,
                      const Vec3f& u);
+  // The steps of update(), in order. Inline: each is called once, in
+  // dadkf.cpp (where it is defined), and folds back into update().
+  /// The radii in use (estimated, else the geometry prior: kDadRadiusPrior).
+  inline void radii(float& rho_a, float& rho_b);
+  /// The polar positions of both IMUs (eq 5.1.13-5.1.15) for arm direction u.
+  inline void update_polar(float rho_a, float rho_b, const Vec3f& u);
+  /// The separation A - B the states predict for the next tick.
+  inline Vec3f predicted_separation(const Vec3f& acc_a, const Vec3f& acc_b, float dt) const;
+  /// Q's acceleration variance per axis from the process disagreement e_proc.
+  inline Vec3f process_accel_var(const float e_proc[3], float base_var, float dt) const;
+  /// Predict and update the three axis filters; r: this tick's R. False if an update failed.
+  inline bool filter_axes(const Vec3f& acc_a, const Vec3f& acc_b, const Vec3f& var_a, const Vec3f& var_b,
+                          const Vec3f& za, const Vec3f& zb, const Vec3f& dref, const Vec3f& e_meas, float rho_a,
+                          float rho_b, float dt, float (&r)[dad::kMeas]);
+  /// An absurd state: start again at the polar positions za, zb (kDadReset).
+  inline void restart_at(const DadKfInput& in, const Vec3f& za, const Vec3f& zb);
   void publish(bool updated);
 
   Settings s_;
@@ -260,5 +241,12 @@ class DadKf {
   bool have_md_ref_ = false;
   uint32_t resets_ = 0;
 };
+
+namespace dad {
+/// Axis `axis`'s filter from the blocks of an 18-state x and P, and the
+/// 18-state x and P of three axis filters (cross-axis terms zero).
+AxisKf axis_of(const DadKf::StateVec& x, const DadKf::StateMat& P, int axis);
+void put_axes(const AxisKf (&axes)[kAxes], DadKf::StateVec& x, DadKf::StateMat& P);
+}  // namespace dad
 
 }  // namespace fusion

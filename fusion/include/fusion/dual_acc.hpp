@@ -154,6 +154,19 @@ class AccAzimuth {
   float inclination_rate_dps() const { return prev_dy_; }
 
  private:
+  /// The split of W into azimuth and inclination rates: dz = gz W, dy = gy W.
+  struct Split {
+    float gz = 0.0f, gy = 0.0f;
+    bool have_dir = false;
+    bool no_az_rate = false;  ///< pure inclination motion: the azimuth holds
+  };
+  // ratio_split and integrate are steps of step(), inline: called once, in
+  // dual_acc.cpp (where they are defined), they fold back into it.
+  /// The split from the ratio source's rates (low-passed with direction_tc_s),
+  /// held or refused where they disagree with W.
+  inline Split ratio_split(const RatioRates& ratio, float w, float sin_inclination, float max_gain, uint32_t& flags);
+  /// Trapezoidal integration of this tick's rates (deg/s).
+  inline void integrate(float dz_dps, float dy_dps);
   Settings s_;
   float azimuth_deg_ = 0.0f, inclination_deg_ = 0.0f;
   float prev_dz_ = 0.0f, prev_dy_ = 0.0f;

@@ -308,15 +308,59 @@ class OrientationCore {
     bool have_field = false;
     uint32_t field_n = 0;     // readings since the carried field (re)started
   };
+  /// One unit's outputs: its UnitOutput, magnetometer and gyro azimuth
+  /// sources, gravity inclination and baseline KF.
+  struct UnitOutputs {
+    UnitOutput& unit;
+    AzimuthOutput& mag;
+    AzimuthOutput& gyro;
+    InclinationOutput& inc;
+    KfOutput& kf;
+  };
+  /// init()'s second step: the gyros, rest-bias estimators, KFs and dual-acc
+  /// sources from s_; false if the acceleration correction adjusted its
+  /// settings.
+  bool init_sources();
   Vec3f carry_field(UnitState& st, const Vec3f& m, const Vec3f& w) const;
   /// The shock gate's bridge correction (ImuInput::turn_deg) on this unit's gyro-carried states.
   void apply_turn(UnitState& st, const Vec3f& turn_deg);
   bool usable(const ImuInput& in, uint32_t& flags) const;
+  inline UnitOutputs outputs_of(std::size_t u);
   void update_unit(std::size_t u, const ImuInput& in, bool ok, uint32_t in_flags, AttitudeFix& fix,
                    const Vec3f* dyn_g);
+  // The steps of update_unit, in order. Inline: each is called once, in
+  // orientation.cpp (where it is defined), and folds back into its caller.
+  /// No usable input: every source holds, the integrators mark the gap.
+  inline void hold_absent_unit(UnitState& st, const UnitOutputs& o, uint32_t in_flags);
+  /// The gravity gate: true when the accelerometer is trusted this tick.
+  inline bool gate_gravity(UnitState& st, const AttitudeFix& raw) const;
+  /// The carried gravity: propagated by the gyro, pulled to a trusted
+  /// accelerometer; true while the gyro alone carries it (kSrcDynamic).
+  inline bool track_gravity(UnitState& st, const AttitudeFix& raw, const Vec3f& w, bool accel_ok) const;
+  /// Magnetometer and tool-axis azimuths, gravity inclination, toolfaces and
+  /// the unit's field figures; true when the magnetometer azimuth is valid.
+  inline bool report_attitude(UnitState& st, const UnitOutputs& o, const AttitudeFix& raw, const AttitudeFix& fix,
+                              bool accel_ok, bool tracked, float gravity_g);
+  /// The gyro source: the rest window, then integration and in-run bias.
+  inline void step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m, const Vec3f& m_raw,
+                               const Vec3f& w);
+  static inline void report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags);
   void update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b);
   void update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b, const AttitudeFix& fa,
                    const AttitudeFix& fb);
+  // The steps of update_dual, in order (inline, as above).
+  inline bool dual_acc_corrected() const;  ///< acc_correction and acc_correction_dual_acc
+         /// One unit absent: the three dual-acc sources hold, their integrators mark the gap.
+         inline void hold_dual_sources(bool ok_a, bool ok_b, AzimuthOutput* const outs[3]);
+  /// The tick's dual-acc rate (out_.dual_acc), corrected where the correction
+  /// serves; `trusted`: the corrected values, trusted.
+  inline DualAccSample dual_acc_of_tick(const ImuInput& a, const ImuInput& b, bool& trusted);
+  /// The inclination that splits W into azimuth and inclination rates.
+  inline float split_inclination(const DualAccSample& ds, const AttitudeFix& fa, const AttitudeFix& fb) const;
+  /// The ratio sources' angles of this tick into each unit's AngleRate.
+  inline void push_ratio_angles(const DualAccSample& ds, const ImuInput& a, const ImuInput& b);
+  /// The tangential direction, then the three accelerometer azimuths.
+  inline void step_acc_sources(const DualAccSample& ds, float incl, bool trusted, AzimuthOutput* const outs[3]);
 
   Settings s_;
   OrientationOutput out_;

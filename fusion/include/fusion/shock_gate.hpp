@@ -80,6 +80,17 @@ class ShockGate {
   // deg per deg/s of r1 - r0, divided by k1 at the end), whether the unit
   // can still be corrected, and where the correction is.
   enum class Bridge : uint8_t { kIdle, kHeld, kPost };
+  // The steps of update(). Inline: called from shock_gate.cpp only, where
+  // they are defined, they fold back into update().
+  inline uint32_t ticks_of(float t_s) const;  ///< a time in whole ticks (rounded)
+         /// out_.excess_g of this tick; true if either unit trips the gate.
+         inline bool measure_excess(ImuInput* const in[kUnits]);
+  /// The gate opens: the held line of each unit's rate, and the bridge's start.
+  inline void open_gate(ImuInput* const in[kUnits]);
+  /// The least-squares line through each unit's last pre_ticks rates.
+  inline void fit_held_lines();
+  /// The gated tick's rates from the held lines (kShockGateBridging).
+  inline void hold_rates(ImuInput* const in[kUnits]);
   void bridge_step(ImuInput* const in[kUnits]);
   void bridge_finish(ImuInput* const in[kUnits], uint32_t m);
   void mean_of_last(std::size_t u, uint32_t m, float mean[3]) const;

@@ -117,6 +117,23 @@ class SlKf {
   void step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float z, float z_err, bool have_rate,
             float rate, float rate_err, float angle_rate, bool angle_rate_valid, float shock,
             float (*qm)(const SlkfQFeatures&, uint8_t&), float (*rm)(const SlkfRFeatures&, uint8_t&));
+  // The steps of step(), in order. Inline: each is called once, in slkf.cpp
+  // (where it is defined), and folds back into step().
+  struct Noise {
+    float angle, bias;  ///< this tick's Q diagonal
+  };
+  /// The first measurement starts the axis: angle z, P from its modelled error.
+  inline void start_axis(Axis& a, float z, float z_err) const;
+  /// The process (Fig 4.2.1) with Q from its uncertainty model (Fig 4.2.4).
+  inline Noise predict(Axis& a, SlkfQFeatures& qf, bool circular, bool have_rate, float rate, float rate_err,
+                       float angle_rate, bool angle_rate_valid, float shock,
+                       float (*qm)(const SlkfQFeatures&, uint8_t&), uint32_t& flags) const;
+  /// The measurement (Fig 4.2.2) with R from its uncertainty model; returns R (0 without z).
+  inline float correct(Axis& a, SlkfRFeatures& rf, const SlkfQFeatures& qf, bool circular, bool have_z, float z,
+                       float z_err, float (*rm)(const SlkfRFeatures&, uint8_t&), uint32_t& flags,
+                       float& innov) const;
+  /// P kept positive definite, a non-finite state reset, the inclination bounded.
+  inline void guard_axis(Axis& a, bool circular, bool have_z, float z, float q_bias, uint32_t& flags) const;
   Settings s_;
   float r_decay_ = 0.0f, q_decay_ = 0.0f;  // per-tick factors of the release times
   SlkfOutput out_;

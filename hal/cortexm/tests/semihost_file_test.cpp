@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "check.hpp"
 #include "cortexm/format.hpp"
 #include "cortexm/semihost.hpp"
 
@@ -16,14 +17,8 @@ namespace {
 using cortexm::Text;
 namespace semihost = cortexm::semihost;
 
-int g_failures = 0;
-
-void check(bool ok, const char* what) {
-  Text<96> t;
-  t.str(ok ? "ok   " : "FAIL ").str(what);
-  semihost::write_line(t.c_str());
-  if (!ok) ++g_failures;
-}
+using cortexm_test::check;
+using cortexm_test::g_failures;
 
 // CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib's crc32().
 uint32_t crc32_update(uint32_t crc, const uint8_t* p, size_t n) {

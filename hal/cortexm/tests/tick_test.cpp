@@ -15,6 +15,7 @@
 // report (README.md, "WFI and icount"); the WFI section below measures that.
 #include <cstdint>
 
+#include "check.hpp"
 #include "cortexm/format.hpp"
 #include "cortexm/semihost.hpp"
 #include "cortexm/tick_scheduler.hpp"
@@ -25,14 +26,8 @@ using cortexm::Text;
 using cortexm::TickScheduler;
 namespace semihost = cortexm::semihost;
 
-int g_failures = 0;
-
-void check(bool ok, const char* what) {
-  Text<96> t;
-  t.str(ok ? "ok   " : "FAIL ").str(what);
-  semihost::write_line(t.c_str());
-  if (!ok) ++g_failures;
-}
+using cortexm_test::check;
+using cortexm_test::g_failures;
 
 // Exactly two instructions per iteration (subs, bne).
 __attribute__((noinline)) void spin(uint32_t iterations) {
@@ -72,16 +67,10 @@ Sample sample(TickScheduler& s) {
 
 int64_t abs64(int64_t v) { return v < 0 ? -v : v; }
 
-}  // namespace
-
-int main() {
-  TickScheduler sched;
-  timer0_start();
-  sched.start();
-  sched.set_idle(TickScheduler::Idle::kSpin);
+// Line up with a tick, then 2048 more (10 s), polled: every interval, every
+// 16 ticks and now_ns() against the reference.
+void check_spin_ticks(TickScheduler& sched) {
   Text<128> t;
-
-  // Line up with a tick, then 2048 more (10 s).
   check(sched.wait_for_tick() == 1, "first wait: one tick");
   const Sample s0 = sample(sched);
   Sample prev = s0;
@@ -145,9 +134,12 @@ int main() {
   check(max_dev <= 1, "now_ns() agrees with the reference within a count");
   check(TickScheduler::tick_counts(2048) == 250'000'000 && TickScheduler::tick_counts(16) == 1'953'125,
         "tick_counts(n) = floor(n * 1953125 / 16)");
+}
 
-  // WFI (the default): each wait still returns 1 and counts a tick, but on
-  // qemu 7.2 with sleep=off the reference shows how much time really passed.
+// WFI (the default): each wait still returns 1 and counts a tick, but on
+// qemu 7.2 with sleep=off the reference shows how much time really passed.
+void check_wfi_ticks(TickScheduler& sched) {
+  Text<128> t;
   sched.set_idle(TickScheduler::Idle::kWfi);
   sched.wait_for_tick();
   const Sample w0 = sample(sched);
@@ -156,13 +148,17 @@ int main() {
   const Sample w1 = sample(sched);
   sched.set_idle(TickScheduler::Idle::kSpin);
   const uint32_t wfi_ref = w0.ref_tick - w1.ref_tick;
-  t.clear();
   t.str("WFI: 16 waits returned ").dec(wfi_sum).str(", ticks() +").dec(w1.tick - w0.tick);
   t.str(", reference ").dec(wfi_ref).str(" counts = ").fixed(static_cast<float>(wfi_ref) / 122070.3125f, 2);
   t.str(" tick periods");
   semihost::write_line(t.c_str());
   check(wfi_sum == 16 && w1.tick - w0.tick == 16, "WFI waits: one tick each");
+}
 
+// Work longer than a tick comes back as missed ticks; shorter work, masked
+// interrupts and delay_us() do not lose one.
+void check_overruns(TickScheduler& sched) {
+  Text<128> t;
   // Overrun: 2.5 ticks of work after a tick. Ticks n+1 and n+2 pass during
   // it: the next wait returns 2 at once (1 missed), the one after waits for
   // n+3 and returns 1.
@@ -172,7 +168,6 @@ int main() {
   const uint32_t late = sched.wait_for_tick();
   const int64_t o1 = sched.now_ns();
   const uint32_t next = sched.wait_for_tick();
-  t.clear();
   t.str("after 2.5 ticks of work: wait_for_tick() = ").dec(late).str(" (missed ").dec(late - 1);
   t.str(") in ").dec(o1 - o0).str(" ns, then ").dec(next);
   semihost::write_line(t.c_str());
@@ -193,7 +188,18 @@ int main() {
   sched.delay_us(1500);
   const int64_t d1 = sched.now_ns();
   check(d1 - d0 >= 1'500'000 && d1 - d0 < 1'501'000, "delay_us(1500)");
+}
 
+}  // namespace
+
+int main() {
+  TickScheduler sched;
+  timer0_start();
+  sched.start();
+  sched.set_idle(TickScheduler::Idle::kSpin);
+  check_spin_ticks(sched);
+  check_wfi_ticks(sched);
+  check_overruns(sched);
   semihost::write_line(g_failures == 0 ? "tick_test: PASS" : "tick_test: FAIL");
   return g_failures == 0 ? 0 : 1;
 }

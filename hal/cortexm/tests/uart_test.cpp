@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "check.hpp"
 #include "cortexm/cmsdk_uart.hpp"
 #include "cortexm/format.hpp"
 #include "cortexm/semihost.hpp"
@@ -18,14 +19,8 @@ using cortexm::CmsdkUart;
 using cortexm::Text;
 namespace semihost = cortexm::semihost;
 
-int g_failures = 0;
-
-void check(bool ok, const char* what) {
-  Text<96> t;
-  t.str(ok ? "ok   " : "FAIL ").str(what);
-  semihost::write_line(t.c_str());
-  if (!ok) ++g_failures;
-}
+using cortexm_test::check;
+using cortexm_test::g_failures;
 
 // Write all of `data`, retrying while the UART is busy (on qemu it never is).
 size_t write_all(CmsdkUart& uart, const uint8_t* data, size_t len, uint32_t& calls) {
