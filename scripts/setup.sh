@@ -14,6 +14,7 @@ packages=(
   libmodbus-dev mbpoll can-utils
   libfuzzylite-dev fuzzylite
   zlib1g-dev
+  universal-ctags
 )
 
 missing=()

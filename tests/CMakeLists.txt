@@ -36,3 +36,11 @@ endforeach()
 # narrates it). Exit 77 outside a git work tree: skipped.
 add_test(NAME house.present_tense COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-present-tense.sh)
 set_tests_properties(house.present_tense PROPERTIES SKIP_RETURN_CODE 77)
+
+# House rules on the probe path: no source file over 700 lines, no function
+# over 100 (scripts/check-sizes.sh, Universal Ctags); every #include keeps to
+# the floors of DESIGN §2 (scripts/check-layers.sh, the floors in its header).
+# Exit 77 outside a git work tree: skipped.
+add_test(NAME house.sizes COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-sizes.sh)
+add_test(NAME house.layers COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers.sh)
+set_tests_properties(house.sizes house.layers PROPERTIES SKIP_RETURN_CODE 77)
