@@ -92,9 +92,12 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
     }
   };
   fix(s_.dt_s, d.dt_s, positive(s_.dt_s) && s_.dt_s <= 1.0f);
+  fix(s_.gyro_lag_ticks, d.gyro_lag_ticks, finite(s_.gyro_lag_ticks) && s_.gyro_lag_ticks >= 0.0f && s_.gyro_lag_ticks <= 1.0f);
+  fix(s_.sample_lag_ticks, d.sample_lag_ticks,
+      finite(s_.sample_lag_ticks) && s_.sample_lag_ticks >= 0.0f && s_.sample_lag_ticks <= 1.0f);
   fix(s_.declination_deg, d.declination_deg, finite(s_.declination_deg) && std::fabs(s_.declination_deg) <= 180.0f);
   fix(s_.latitude_deg, d.latitude_deg, finite(s_.latitude_deg) && std::fabs(s_.latitude_deg) <= 90.0f);
-  for (float Settings::*m : {&Settings::acc_tau_s, &Settings::mag_tau_s, &Settings::mag_norm_frac,
+  for (float Settings::*m : {&Settings::acc_tau_s, &Settings::mag_tau_s, &Settings::mag_tau_min_s, &Settings::mag_corr_s, &Settings::mag_norm_frac,
                               &Settings::mag_dip_deg, &Settings::mag_new_s, &Settings::mag_new_min_rate_dps,
                               &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_rate_dps, &Settings::rest_accel_g,
                               &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
@@ -104,6 +107,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
                               &Settings::mag_heading_sigma_deg}) {
     fix(s_.*m, d.*m, positive(s_.*m));
   }
+  fix(s_.mag_tau_min_s, s_.mag_tau_s, s_.mag_tau_min_s <= s_.mag_tau_s);
   fix(s_.mag_min_ok_s, d.mag_min_ok_s, finite(s_.mag_min_ok_s) && s_.mag_min_ok_s >= 0.0f);
   fix(s_.vertical_limit_deg, d.vertical_limit_deg,
       finite(s_.vertical_limit_deg) && s_.vertical_limit_deg >= 0.0f && s_.vertical_limit_deg < 90.0f);
@@ -122,7 +126,9 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   have_ref_ = have_cand_ = false;
   mag_ok_ticks_ = reject_ticks_ = 0;
   mag_n_ = 0;
+  innov_var_deg2_ = 0.0f;
   sat_hold_ = 0;
+  have_prev_w_ = false;
   set_declination(s_.declination_deg);
   return st;
 }
@@ -168,6 +174,7 @@ void Ahrs::update(const AhrsInput& in) {
       return;
     }
   }
+  q_sample_ = q_gyro_;
   if (started_) predict(w);
   started_ = true;
   out_.flags &= ~kAhrsNotStarted;
@@ -192,7 +199,22 @@ bool Ahrs::restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
 }
 
 void Ahrs::predict(const Vec3f& w_dps) {
-  q_gyro_ = quat_mul(q_gyro_, quat_from_rotation_vector(deg_to_rad(s_.dt_s) * w_dps));
+  // The turn between two ticks from the rate samples, which lag their tick
+  // by gyro_lag_ticks: the rate at the interval's midpoint interpolated
+  // between this sample and the last (0.5: this sample, an interval mean;
+  // 0: the trapezoid of two instants), plus the coning term. Half a tick
+  // wrong is 1.7 deg at 700 deg/s.
+  const float dt = s_.dt_s;
+  const Vec3f w = deg_to_rad(1.0f) * w_dps;
+  const float c = 0.5f - s_.gyro_lag_ticks;
+  const Vec3f phi = have_prev_w_ ? dt * ((1.0f - c) * w + c * prev_w_) + (dt * dt / 12.0f) * cross(prev_w_, w) : dt * w;
+  prev_w_ = w;
+  have_prev_w_ = true;
+  q_gyro_ = quat_mul(q_gyro_, quat_from_rotation_vector(phi));
+  // The accelerometer and magnetometer samples are the same window's means:
+  // they belong to the attitude sample_lag_ticks before the tick.
+  q_sample_ = s_.sample_lag_ticks > 0.0f ? quat_mul(q_gyro_, quat_from_rotation_vector((-s_.sample_lag_ticks * dt) * w))
+                                         : q_gyro_;
   quat_normalise(q_gyro_);
   // Attitude error growth: angle random walk, and the bias error integrated.
   const float sb = std::sqrt(bias_var_) * s_.dt_s;
@@ -207,7 +229,7 @@ void Ahrs::correct_tilt(const Vec3f& accel_g) {
   // The specific force in the strapdown frame, low-passed there; the tilt
   // correction turns its direction onto Up in full (the low-pass is the
   // smoothing), so q_tilt * q_gyro has gravity where the data says it is.
-  const Vec3f f_lp = acc_lp_.step(rotate(q_gyro_, accel_g));
+  const Vec3f f_lp = acc_lp_.step(rotate(q_sample_, accel_g));
   Vec3f v;
   tilt_corr_rad_ = Vec3f{};
   if (!unit_vector(rotate(q_tilt_, f_lp), v)) return;
@@ -231,7 +253,7 @@ void Ahrs::correct_tilt(const Vec3f& accel_g) {
 
 void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
   const Quatf q6 = quat_mul(q_tilt_, q_gyro_);
-  const Vec3f m = rotate(q6, mag_mgauss);
+  const Vec3f m = rotate(quat_mul(q_tilt_, q_sample_), mag_mgauss);
   const float horiz = std::sqrt(m.x * m.x + m.y * m.y);
   const float norm = std::sqrt(horiz * horiz + m.z * m.z);
   if (!(norm > 1.0f) || !(horiz > 0.02f * norm)) {
@@ -294,17 +316,30 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
     out_.flags |= kAhrsMagRejected;  // agreeing again, not yet for long enough
     return;
   }
-  // Heading pull: first order towards -psi (the offset that puts the field
-  // at magnetic north), its rate the vertical bias error.
-  // From the first field on, the running mean of the heading until it has
-  // mag_tau_s of samples (the first sample's noise and tilt error would
-  // otherwise decay only with mag_tau_s), then the first-order pull.
+  // Heading update, a scalar Kalman step towards -psi (the offset that puts
+  // the field at magnetic north). The magnetometer's heading error is mostly
+  // systematic (calibration residuals, the local field, the tilt error times
+  // tan(dip)), correlated over mag_corr_s, so one tick counts as
+  // mag_corr_s / dt_s of a measurement of mag_heading_sigma_deg: while the
+  // gyro's heading is good (a known bias) the field steers it little, as its
+  // error grows the field takes over. The gain stays between dt/mag_tau_s
+  // (slowest) and dt/mag_tau_min_s, and starts as the running mean of the
+  // first samples.
   if (mag_n_ < 0xFFFFFFFFu) ++mag_n_;
-  const float k = std::fmax(s_.dt_s / s_.mag_tau_s, 1.0f / static_cast<float>(mag_n_));
+  const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
+  const float r_tick = sm * sm * (s_.mag_corr_s / s_.dt_s);
+  const float k_kf = var_heading_ / (var_heading_ + r_tick);
+  const float k_lo = s_.dt_s / s_.mag_tau_s, k_hi = s_.dt_s / s_.mag_tau_min_s;
+  const float k = std::fmax(clampf(k_kf, k_lo, k_hi), 1.0f / static_cast<float>(mag_n_));
   const float err = deg_to_rad(wrap180_deg(rad_to_deg(-psi - heading_rad_)));
   heading_rad_ = deg_to_rad(wrap180_deg(rad_to_deg(heading_rad_ + k * err)));
-  const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
-  var_heading_ = (1.0f - k) * (1.0f - k) * var_heading_ + (1.0f - (1.0f - k) * (1.0f - k)) * sm * sm;
+  // How far this unit's field disagrees with its own heading, lately: what
+  // the tool fusion weighs the units by besides their sigmas.
+  const float e_deg = rad_to_deg(err);
+  const float ki = s_.dt_s / s_.mag_tau_s;
+  innov_var_deg2_ = mag_n_ <= 1 ? e_deg * e_deg : innov_var_deg2_ + ki * (e_deg * e_deg - innov_var_deg2_);
+  out_.heading_innovation_rms_deg = std::sqrt(innov_var_deg2_);
+  var_heading_ = (1.0f - k) * (1.0f - k) * var_heading_ + k * k * r_tick;
   if ((out_.flags & kAhrsRest) == 0) {
     const Quatf q = quat_mul(about_down(heading_rad_), q6);
     const Vec3f c_body = (k * err / deg_to_rad(s_.dt_s)) * quat_ned_to_sensor(q, Vec3f{0.0f, 0.0f, 1.0f});
@@ -441,8 +476,12 @@ ToolFusionOutput fuse_units(const AhrsOutput* a, const AhrsOutput* b, float decl
   }
   // Heading weights from each unit's heading variance; tilt is averaged with
   // the same weights (the units share the body, so both see the same tilt).
-  const float va = a->angles.sigma_azimuth_deg * a->angles.sigma_azimuth_deg + 1e-6f;
-  const float vb = b->angles.sigma_azimuth_deg * b->angles.sigma_azimuth_deg + 1e-6f;
+  // Each unit's heading variance plus how far its field has lately
+  // disagreed with its heading: a unit whose field is noisier or disturbed
+  // (vibration, a nearby magnet under the norm and dip tests) weighs less.
+  const float ia = a->heading_innovation_rms_deg, ib = b->heading_innovation_rms_deg;
+  const float va = a->angles.sigma_azimuth_deg * a->angles.sigma_azimuth_deg + ia * ia + 1e-6f;
+  const float vb = b->angles.sigma_azimuth_deg * b->angles.sigma_azimuth_deg + ib * ib + 1e-6f;
   const float wa = (a->flags & kAhrsNoHeading) ? 0.0f : (ub && (b->flags & kAhrsNoHeading) ? 1.0f : vb / (va + vb));
   Quatf qb = b->q;
   if (a->q.w * qb.w + a->q.x * qb.x + a->q.y * qb.y + a->q.z * qb.z < 0.0f) qb = Quatf{-qb.w, -qb.x, -qb.y, -qb.z};

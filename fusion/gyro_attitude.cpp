@@ -117,11 +117,11 @@ bool GyroIntegrator::step(const Vec3f& rate_dps) {
   const Vec3f w = kRadPerDeg_f * w_dps;
   const float dt = s_.dt_s;
   Vec3f phi;
-  if (have_prev_) {
-    phi = (0.5f * dt) * (prev_rate_radps_ + w) + (dt * dt / 12.0f) * cross(prev_rate_radps_, w);
-  } else {
-    phi = dt * w;
-  }
+  // A rate sample is the mean over the tick that ends at it (the device's
+  // decimation; fusion/README.md "Full attitude"): the turn over the tick
+  // is that sample, plus the coning term of two consecutive intervals.
+  phi = dt * w;
+  if (have_prev_) phi = phi + (dt * dt / 12.0f) * cross(prev_rate_radps_, w);
   const Quatf before = q_;
   q_ = quat_mul(q_, quat_from_rotation_vector(phi));
   if (!quat_normalise(q_)) {

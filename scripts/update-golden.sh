@@ -5,4 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --build build/host --target test_ahrs_chain
 PROBE_UPDATE_GOLDEN=1 build/host/bin/test_ahrs_chain
+
+cmake --build build/host --target test_eval_golden
+PROBE_UPDATE_GOLDEN=1 build/host/bin/test_eval_golden
+
 git --no-pager diff --stat -- tests/golden

@@ -116,8 +116,15 @@ Scores run(const Motion& r, Ahrs::Settings s = {}) {
     const double t = static_cast<double>(k) * kDt;
     const Angles a = r.path(t);
     const M3 m = attitude(a);
-    double w[3], f_s[3], b_s[3];
-    body_rate(r.path, t, w);
+    double w[3] = {0, 0, 0}, f_s[3], b_s[3];
+    // The rate sample is the mean over the tick ending at t (four
+    // sub-interval midpoints, as probe-sim and the device's decimation);
+    // the accelerometer and magnetometer samples are the instant's.
+    for (int j = 0; j < 4; ++j) {
+      double wj[3];
+      body_rate(r.path, t - (j + 0.5) * kDt / 4, wj);
+      for (int i = 0; i < 3; ++i) w[i] += 0.25 * wj[i];
+    }
     const double up[3] = {0, 0, -1};
     to_sensor(m, up, f_s);
     double field[3] = {r.field_ned_mgauss[0], r.field_ned_mgauss[1], r.field_ned_mgauss[2]};
@@ -238,6 +245,28 @@ TEST(Ahrs, AClippedGyroDoesNotLoseTheAttitude) {
   EXPECT_LT(s.tf_rms, 3.0);
   EXPECT_LT(s.inc_rms, 1.0);
   EXPECT_GT(s.last.saturated_ticks, 7u * 204u);
+}
+
+// A horizontal tool swept in azimuth at up to 700 deg/s (the arm sweeps of
+// a hand or a rig): the turn between ticks must come from the rate samples
+// as they are timed. Taken as instants (the trapezoid) the same samples
+// leave the heading ~half a tick off while it turns.
+Motion sweep_run() {
+  Motion r;
+  r.path = [](double t) {
+    const double a = t < 5 ? 0.0 : 90.0 * (1 - std::cos(2 * kPi * 1.2 * (t - 5)));  // peak 2*pi*1.2*90 = 679 deg/s
+    return Angles{90, 20 + a, 0};
+  };
+  r.seconds = 30;
+  return r;
+}
+
+TEST(Ahrs, FastSweepTakesTheRateSamplesAsTimed) {
+  const Scores s = run(sweep_run());
+  EXPECT_LT(s.az_rms, 0.2);
+  Ahrs::Settings instants;
+  instants.gyro_lag_ticks = 0.0f;
+  EXPECT_GT(run(sweep_run(), instants).az_rms, 2.0 * s.az_rms);
 }
 
 TEST(Ahrs, GyroBiasAtRest) {

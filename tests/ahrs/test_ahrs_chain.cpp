@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -123,6 +124,10 @@ class Golden {
   }
   void check(const std::string& run, const Figures& f) {
     ASSERT_GT(f.scored, 1000u) << run;
+    if (std::getenv("PROBE_PRINT") != nullptr) {
+      std::printf("%-24s azimuth %.3f (A %.3f, B %.3f) toolface %.3f inclination %.3f\n", run.c_str(), f.azimuth,
+                  f.unit_azimuth[0], f.unit_azimuth[1], f.toolface, f.inclination);
+    }
     if (update_) {
       j_["runs"][run] = {{"azimuth_rms_deg", round4(f.azimuth)},
                          {"toolface_rms_deg", round4(f.toolface)},

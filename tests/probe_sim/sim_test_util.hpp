@@ -76,8 +76,8 @@ inline std::vector<double> gyro_azimuth(const SimRun& r, const Trajectory& traj,
   const double dt = 1.0 / kSampleRate_hz;
   for (size_t k = 0; k < r.samples.size(); ++k) {
     if (k > 0) {
-      // Midpoint of the two samples around the step.
-      const Vec3 w = 0.5 * (v3(unit(r.samples[k - 1], u).gyro_dps) + v3(unit(r.samples[k], u).gyro_dps)) - bias;
+      // A rate sample is the mean over the tick that ends at it.
+      const Vec3 w = v3(unit(r.samples[k], u).gyro_dps) - bias;
       q = quat_integrate(q, kRadPerDeg * w, dt);
     }
     out.push_back(rig_azimuth_deg(matrix_from_quat(q).transposed()));

@@ -117,9 +117,16 @@ TEST(ProbeSimPhysics, AlongArmAccelDifferenceIsMinusDTimesPerpendicularRateSquar
     double max_centripetal = 0.0, max_err = 0.0, max_err_yz = 0.0;
     for (size_t k = 1; k + 1 < r.samples.size(); ++k) {
       const SampleRow& s = r.samples[k];
-      const Vec3 w = kRadPerDeg * v3(s.a->gyro_dps);  // rad/s, sensor axes
       const Vec3 wb = kRadPerDeg * v3(s.b->gyro_dps);
-      EXPECT_EQ(w.x, wb.x);  // one rigid body: the same rate everywhere
+      EXPECT_EQ(kRadPerDeg * s.a->gyro_dps[0], wb.x);  // one rigid body: the same rate everywhere
+      // The accelerometers see the instant's rate; the gyro sample is the
+      // mean over the tick (checked against the instants around it below).
+      const BodyState now = sim.trajectory().eval(s.t_s);
+      const Vec3 w = body_rate_radps(now.ang);
+      Vec3 mean{};
+      for (int j = 0; j < 4; ++j)
+        mean += 0.25 * body_rate_radps(sim.trajectory().eval(s.t_s - (j + 0.5) / (4.0 * kSampleRate_hz)).ang);
+      EXPECT_NEAR(kRadPerDeg * s.a->gyro_dps[1], mean.y, 1e-9);
       const double dax_mps2 = (s.b->accel_g[0] - s.a->accel_g[0]) * kG_mps2;
       const double expected = -D * (w.y * w.y + w.z * w.z);
       max_err = std::max(max_err, std::fabs(dax_mps2 - expected));
@@ -210,7 +217,7 @@ TEST(ProbeSimPhysics, IntegratedNoiselessGyroReproducesTruthAngles) {
       }
     }
     EXPECT_LT(max_err_deg, 1e-4) << name;
-    // (2) The 204.8 Hz gyro samples themselves (midpoint rule): azimuth and
+    // (2) The 204.8 Hz gyro samples themselves (each the tick's mean rate): azimuth and
     // inclination within 0.01 deg over the whole run.
     const SimRun r = run(sc, 1, SimOptions::noiseless());
     const std::vector<double> az = gyro_azimuth(r, sim.trajectory(), 0, 1e-9);

@@ -194,7 +194,16 @@ const Field<SlKf::Settings> kSlkf[] = {
 };
 
 const Field<Ahrs::Settings> kAhrs[] = {
-    {"mag_tau_s", &Ahrs::Settings::mag_tau_s, above(0, 600, "s"), "heading pull towards the magnetometer"},
+    {"gyro_lag_ticks", &Ahrs::Settings::gyro_lag_ticks, closed(0, 1, "ticks"),
+     "how far a rate sample lags its tick: 0.5 the mean over the tick ending at it, 0 an instant"},
+    {"sample_lag_ticks", &Ahrs::Settings::sample_lag_ticks, closed(0, 1, "ticks"),
+     "how far an accelerometer and magnetometer sample lags its tick (0: the instant)"},
+    {"mag_tau_s", &Ahrs::Settings::mag_tau_s, above(0, 600, "s"),
+     "heading from the magnetometer: the slowest time constant of its Kalman gain"},
+    {"mag_tau_min_s", &Ahrs::Settings::mag_tau_min_s, above(0, 600, "s"),
+     "... and the fastest (a heading whose variance has grown, after a long refusal)"},
+    {"mag_corr_s", &Ahrs::Settings::mag_corr_s, above(0, 3600, "s"),
+     "correlation time of the field's heading error (mag_heading_sigma_deg)"},
     {"acc_tau_s", &Ahrs::Settings::acc_tau_s, above(0, 600, "s"), "low-pass of the strapdown-frame specific force"},
     {"mag_norm_frac", &Ahrs::Settings::mag_norm_frac, above(0, 10),
      "a field whose norm differs from the reference by more than this fraction is refused"},

@@ -49,6 +49,7 @@ struct AhrsOutput {
   float bias_sigma_dps = 0.0f;
   float field_ref_mgauss = 0.0f, dip_ref_deg = 0.0f;  ///< the accepted Earth field
   float field_mgauss = 0.0f, dip_deg = 0.0f;          ///< the last field's norm and dip
+  float heading_innovation_rms_deg = 0.0f;  ///< field heading minus the filter's, RMS over ~mag_tau_s
   uint32_t flags = kAhrsNotStarted | kAhrsNoHeading;
   uint32_t mag_rejected_ticks = 0;  ///< count of ticks whose field was refused
   uint32_t saturated_ticks = 0;     ///< ticks with a saturated gyro or accelerometer axis
@@ -58,11 +59,23 @@ class Ahrs {
  public:
   struct Settings {
     float dt_s = 1.0f / 204.8f;
+    /// Sample timing, in ticks before the sample's tick. A rate sample is
+    /// the mean over the tick that ends at it (0.5); the accelerometer and
+    /// magnetometer samples are the tick's instant (0). What real recordings
+    /// (BROAD) and probe-sim give; an ADIS16448 averaging four 819.2 Hz
+    /// samples is 0.375 on every channel.
+    float gyro_lag_ticks = 0.5f;
+    float sample_lag_ticks = 0.0f;
     float declination_deg = 0.0f;
     float latitude_deg = 51.08f;      ///< Earth-rate compensation (0 with earth_rate false)
     bool earth_rate = true;
     float acc_tau_s = 3.0f;           ///< low-pass of the strapdown-frame specific force
-    float mag_tau_s = 9.0f;           ///< heading pull towards the magnetometer
+    /// Heading from the magnetometer: a Kalman gain on a field whose error
+    /// is mag_heading_sigma_deg, correlated over mag_corr_s, held between
+    /// the time constants mag_tau_min_s and mag_tau_s.
+    float mag_tau_s = 9.0f;
+    float mag_tau_min_s = 2.0f;
+    float mag_corr_s = 10.0f;
     // Magnetic disturbance: a field whose norm differs from the reference by
     // more than mag_norm_frac or whose dip by more than mag_dip_deg is refused;
     // it must agree for mag_min_ok_s before it steers the heading again.
@@ -133,6 +146,7 @@ class Ahrs {
   Settings s_;
   AhrsOutput out_;
   Quatf q_gyro_, q_tilt_;
+  Quatf q_sample_;  // q_gyro_ at the samples' own time (sample lag)
   float heading_rad_ = 0.0f;  // rotation about Down applied last
   bool started_ = false, have_heading_ = false;
   Lowpass2 acc_lp_;
@@ -149,7 +163,10 @@ class Ahrs {
   bool have_ref_ = false;
   uint32_t mag_ok_ticks_ = 0, reject_ticks_ = 0;
   uint32_t mag_n_ = 0;  // heading corrections taken (the running-mean start)
-  uint32_t sat_hold_ = 0;  // ticks left on the TRIAD attitude after a clipped gyro
+  float innov_var_deg2_ = 0.0f;
+  uint32_t sat_hold_ = 0;
+  Vec3f prev_w_;  // the previous tick's rate, rad/s (trapezoidal integration)
+  bool have_prev_w_ = false;  // ticks left on the TRIAD attitude after a clipped gyro
   float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;
   bool have_cand_ = false;
   Vec3f earth_rate_ned_dps_;

@@ -107,8 +107,19 @@ void Simulator::step(SampleRow& row, TruthRow& truth) {
   const BodyState s = traj_->eval(t);
   row = SampleRow{};
   row.t_s = t;
+  // A rate sample is the mean rate over the tick that ends at it (the
+  // device's decimation averages its 819.2 Hz samples; taken here at the
+  // midpoints of the four sub-intervals, so the mean is exact to O(dt^3));
+  // the accelerometer and magnetometer samples are the instant's. This is
+  // the timing real recordings show and fusion::Ahrs assumes by default
+  // (Ahrs::Settings::gyro_lag_ticks 0.5, sample_lag_ticks 0).
+  BodyState mid[4];
+  for (int j = 0; j < 4; ++j) mid[j] = traj_->eval(t - (static_cast<double>(j) + 0.5) / kInternalRate_hz);
   for (int u = 0; u < 2; ++u) {
     PhysicalInput in = ideal_input(s, u);
+    Vec3 rate{};
+    for (const BodyState& m : mid) rate += 0.25 * ideal_input(m, u).rate_dps;
+    in.rate_dps = rate;
     if (!magnets_->empty()) in.field_mgauss += magnets_->at_unit(s, u);
     if (!field_offsets_->empty()) in.field_mgauss += field_offsets_->at_unit(t, u);
     if (!shocks_->empty()) {

@@ -37,7 +37,7 @@
 // Null unless the run has at least 3 stations and its truth is a field
 // frame (origin at the first station: IMU A within 5 cm of it there).
 //
-// Training rows (probe-eval --wellpath-training-out DIR; scripts/train-models.sh):
+// Training rows (probe-eval --set training.wellpath_out_dir=DIR; scripts/train-models.sh):
 //   DIR/wellpath_global.csv   one row per station with both units:
 //     d_ddtgfs_mgauss,d_ddgfhi_mgauss,azi_diff_deg (the global features),
 //     weight_a (WellpathAnfis::teaching_weight_a of each unit's azimuth error

@@ -1,0 +1,87 @@
+// probe-eval's JSON (DESIGN.md §6) on the rig scenarios the READMEs quote,
+// against the golden files tests/golden/probe-eval/<scenario>_<seed>.json:
+// every number of today's output must lie within the golden value's margin
+// (5 % of it plus 0.005 in its unit), every null must stay null, and no key
+// may appear or vanish. PROBE_UPDATE_GOLDEN=1 (scripts/update-golden.sh)
+// rewrites the files from today's output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fw_host/run.hpp"
+#include "probe_eval/eval.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+constexpr double kMarginFrac = 0.05, kMarginAbs = 0.005;
+
+nlohmann::json evaluate(const std::string& name, uint64_t seed) {
+  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
+  probe::sim::Simulator sim(sc, seed);
+  std::vector<probe::SampleRow> samples(sim.tick_count());
+  std::vector<probe::TruthRow> truth(sim.tick_count());
+  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  probe_eval::EvalResult r;
+  r.scenario = sc.name;
+  r.seed = static_cast<long long>(seed);
+  firmware::LoopSettings loop;
+  loop.mounting = sc.mounting == probe::sim::ScenarioMounting::kTool ? fusion::Mounting::kTool : fusion::Mounting::kRig;
+  EXPECT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob, {}, loop)) << err;
+  return nlohmann::json::parse(probe_eval::to_json(r));
+}
+
+void compare(const nlohmann::json& want, const nlohmann::json& got, const std::string& at) {
+  if (want.is_object()) {
+    ASSERT_TRUE(got.is_object()) << at;
+    for (const auto& [k, v] : want.items()) {
+      ASSERT_TRUE(got.contains(k)) << at << "." << k << " is gone";
+      compare(v, got.at(k), at + "." + k);
+    }
+    for (const auto& [k, v] : got.items()) EXPECT_TRUE(want.contains(k)) << at << "." << k << " is new";
+  } else if (want.is_array()) {
+    ASSERT_TRUE(got.is_array() && got.size() == want.size()) << at;
+    for (size_t i = 0; i < want.size(); ++i) compare(want[i], got[i], at + "[" + std::to_string(i) + "]");
+  } else if (want.is_null()) {
+    EXPECT_TRUE(got.is_null()) << at << " was null, is " << got.dump();
+  } else if (want.is_number()) {
+    ASSERT_TRUE(got.is_number()) << at << " was " << want.dump() << ", is " << got.dump();
+    const double w = want.get<double>(), g = got.get<double>();
+    EXPECT_NEAR(g, w, kMarginFrac * std::fabs(w) + kMarginAbs) << at;
+  } else {
+    EXPECT_EQ(got, want) << at;
+  }
+}
+
+void check(const std::string& name, uint64_t seed) {
+  const std::string path = std::string(PROBE_REPO_DIR) + "/tests/golden/probe-eval/" + name + "_" +
+                           std::to_string(seed) + ".json";
+  const nlohmann::json got = evaluate(name, seed);
+  if (std::getenv("PROBE_UPDATE_GOLDEN") != nullptr) {
+    std::ofstream(path) << got.dump(2) << "\n";
+    return;
+  }
+  std::ifstream in(path);
+  ASSERT_TRUE(in.good()) << path << ": no golden file (scripts/update-golden.sh writes it)";
+  nlohmann::json want;
+  in >> want;
+  compare(want, got, name);
+}
+
+// The rig scenarios of the thesis (DESIGN.md §6) and a tool scenario, on
+// the seeds the READMEs quote.
+TEST(EvalGolden, Case1) { check("case1", 1001); }
+TEST(EvalGolden, Verify1) { check("verify1", 9001); }
+TEST(EvalGolden, Verify2) { check("verify2", 9001); }
+TEST(EvalGolden, Field65) { check("field65", 1001); }
+TEST(EvalGolden, Drilling) { check("drilling", 1001); }
+
+}  // namespace
