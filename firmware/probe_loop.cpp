@@ -10,23 +10,7 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       driver_a_(*a.spi, clock, a.reset, settings.driver),
       driver_b_(*b.spi, clock, b.reset, settings.driver),
       drivers_{&driver_a_, &driver_b_} {
-  fusion::OrientationCore::Settings orientation = settings.orientation;
-  // A tool rolls: the rig's no-roll constraint holds only on the rig.
-  if (tool_mounting()) orientation.no_roll_constraint = false;
-  core_.init(orientation);
-  fusion::ShockGate::Settings gate = settings.shock_gate;
-  gate.dt_s = core_.settings().dt_s;
-  // The shock gate's hit test (| |f| - 1 g | beyond a threshold) is the rig's:
-  // on a tool a hand's or the string's acceleration trips it and it holds
-  // stale rates. The full-attitude filters take the raw rates.
-  if (tool_mounting()) gate.enabled = false;
-  shock_.init(gate);
-  fusion::Slf::Settings slf = settings.slf;
-  slf.dt_s = core_.settings().dt_s;
-  slf_.init(slf);
-  fusion::SlKf::Settings slkf = settings.slkf;
-  slkf.dt_s = core_.settings().dt_s;
-  slkf_.init(slkf);
+  start_mounting(settings.orientation, true);
   fusion::DadKf::Settings dad = settings.dadkf;
   dad.d_m = core_.settings().d_m;
   dad.dt_s = core_.settings().dt_s;
@@ -43,6 +27,27 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   mc.mag_norm_frac = ahrs.mag_norm_frac;
   mc.mag_dip_deg = ahrs.mag_dip_deg;
   mag_check_.init(mc);
+}
+
+void ProbeLoop::start_mounting(const fusion::OrientationCore::Settings& orientation_in, bool restart_slf) {
+  fusion::OrientationCore::Settings orientation = orientation_in;
+  // A tool rolls: the rig's no-roll constraint holds only on the rig.
+  orientation.no_roll_constraint = tool_mounting() ? false : settings_.orientation.no_roll_constraint;
+  core_.init(orientation);
+  fusion::ShockGate::Settings gate = settings_.shock_gate;
+  gate.dt_s = core_.settings().dt_s;
+  // The shock gate's hit test (| |f| - 1 g | beyond a threshold) is the rig's:
+  // on a tool a hand's or the string's acceleration trips it and it holds
+  // stale rates. The full-attitude filters take the raw rates.
+  if (tool_mounting()) gate.enabled = false;
+  shock_.init(gate);
+  if (!restart_slf) return;
+  fusion::Slf::Settings slf = settings_.slf;
+  slf.dt_s = core_.settings().dt_s;
+  slf_.init(slf);
+  fusion::SlKf::Settings slkf = settings_.slkf;
+  slkf.dt_s = core_.settings().dt_s;
+  slkf_.init(slkf);
   reported_slf_ = slf_.output();
   reported_slkf_ = slkf_.output();
 }
@@ -250,24 +255,9 @@ bool ProbeLoop::set_mounting(fusion::Mounting m) {
   if (m == settings_.mounting) return true;
   settings_.mounting = m;
   // The constructor's mounting rules on the settings in effect (D and the
-  // declination as set_runtime left them).
-  fusion::OrientationCore::Settings orientation = core_.settings();
-  orientation.no_roll_constraint = tool_mounting() ? false : settings_.orientation.no_roll_constraint;
-  core_.init(orientation);
-  fusion::ShockGate::Settings gate = settings_.shock_gate;
-  gate.dt_s = core_.settings().dt_s;
-  if (tool_mounting()) gate.enabled = false;
-  shock_.init(gate);
-  if (!tool_mounting()) {
-    fusion::Slf::Settings slf = settings_.slf;
-    slf.dt_s = core_.settings().dt_s;
-    slf_.init(slf);
-    fusion::SlKf::Settings slkf = settings_.slkf;
-    slkf.dt_s = core_.settings().dt_s;
-    slkf_.init(slkf);
-    reported_slf_ = slf_.output();
-    reported_slkf_ = slkf_.output();
-  }
+  // declination as set_runtime left them); back on the rig the SLF and
+  // SL-KF, which did not run on the tool, start afresh.
+  start_mounting(core_.settings(), !tool_mounting());
   return true;
 }
 

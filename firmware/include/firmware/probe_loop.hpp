@@ -229,6 +229,9 @@ class ProbeLoop {
   fusion::SlkfOutput reported_slkf_{};
   bool tool_mounting() const { return settings_.mounting == fusion::Mounting::kTool; }
   void report_tool_attitude();
+  /// The orientation core and shock gate for the mounting in effect (and,
+  /// with restart_slf, the SLF and SL-KF): the constructor's and set_mounting's.
+  void start_mounting(const fusion::OrientationCore::Settings& orientation, bool restart_slf);
   fusion::DadKf dadkf_{};
   fusion::SurveyTaker survey_{};
   double pending_md_m_ = 0.0;
