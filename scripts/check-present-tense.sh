@@ -2,8 +2,8 @@
 # check-present-tense.sh: the code and its documents say what the project does
 # now; its development history lives in git. Lists every line of a tracked
 # file (working tree, *.csv data files excepted) that numbers a work period
-# or an issue ("session 6", "issue 5's", "sessions 7-8", "the behaviour
-# before ...") and exits 1 if there is any; 0 when there is none, 77 (ctest:
+# or a ticket (the word for either followed by its number, or a range of
+# them, or "the behaviour before ...") and exits 1 if there is any; 0 when there is none, 77 (ctest:
 # skipped) outside a git work tree. ctest runs it as house.present_tense.
 # Fix a hit by saying what the code does now, or delete the line when it only
 # tells history.
