@@ -20,8 +20,6 @@ namespace {
 const char* const kToolScenarios[] = {"drilling", "freehand", "sweep", "rotation_magnet", "axial_interference",
                                       "saturation"};
 
-Vec3 deg(const Vec3& v) { return kDegPerRad * v; }
-
 /// Body rate from the attitude alone: w = 2 vec(q* dq/dt), q body -> NED, with
 /// dq/dt by the 4th-order central difference (hemisphere kept continuous).
 Vec3 rate_from_quaternions(const Trajectory& tr, double t, double h) {
@@ -500,9 +498,13 @@ TEST(ProbeSimToolScenarios, DrillingRollsAt60RpmAndMoreWithStickSlipAndRestsAtSt
       }
       // The survey stations: at rest, md constant.
       for (auto [a, b] : {std::pair{0.0, 15.0}, {40.0, 52.0}, {68.0, 80.0}, {103.0, 115.0}}) {
-        if (t >= a && t <= b) ASSERT_TRUE(body_at_rest(s)) << "t=" << t;
+        if (t >= a && t <= b) {
+          ASSERT_TRUE(body_at_rest(s)) << "t=" << t;
+        }
       }
-      if (k > 0) ASSERT_GE(*r.samples[k].md_m, *r.samples[k - 1].md_m);
+      if (k > 0) {
+        ASSERT_GE(*r.samples[k].md_m, *r.samples[k - 1].md_m);
+      }
     }
     // Rotary 1's stick-slip: the rate falls near 0 and rises towards 2x the mean.
     const ToolMotionSpec& rot1 = sim.resolved().tool.motion[0];
@@ -620,7 +622,9 @@ TEST(ProbeSimToolScenarios, AxialInterferenceAppearsAfterTheStartDuringATemperat
     const Vec3 db = v3(r.samples[k].b->mag_mgauss) - sim.ideal_input(b, 1).field_mgauss;
     const Vec3 da = v3(r.samples[k].a->mag_mgauss) - sim.ideal_input(b, 0).field_mgauss;
     EXPECT_LT(norm(da), 1e-9);
-    if (t <= 20.0) EXPECT_LT(norm(db), 1e-9) << t;
+    if (t <= 20.0) {
+      EXPECT_LT(norm(db), 1e-9) << t;
+    }
     if (t >= 22.0) {
       EXPECT_NEAR(db.x, 35.0, 1e-9) << t;  // along x_s, whatever the attitude
       EXPECT_NEAR(std::hypot(db.y, db.z), 0.0, 1e-9);
