@@ -103,6 +103,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
                               &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
                               &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
                               &Settings::bias_sigma_motion_dps, &Settings::bias_sigma_mag_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
+                              &Settings::scale_min_rate_dps, &Settings::scale_spin_s, &Settings::scale_sigma_init, &Settings::scale_max,
                               &Settings::accel_range_g, &Settings::saturation_hold_s, &Settings::arw_deg_per_sqrt_s,
                               &Settings::mag_heading_sigma_deg}) {
     fix(s_.*m, d.*m, positive(s_.*m));
@@ -119,6 +120,9 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   bias_ = Vec3f{};
   const float b0 = deg_to_rad(s_.bias_sigma_init_dps);
   bias_var_ = b0 * b0;
+  scale_x_ = 0.0f;
+  scale_var_ = s_.scale_sigma_init * s_.scale_sigma_init;
+  rate_x_dps_ = spin_x_lp_dps_ = 0.0f;
   var_tilt_ = var_heading_ = 0.0f;
   tilt_corr_rad_ = Vec3f{};
   rest_lp_started_ = false;
@@ -161,7 +165,10 @@ void Ahrs::update(const AhrsInput& in) {
 
   detect_rest(in.gyro_dps, in.accel_g);
   const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
-  const Vec3f w = in.gyro_dps - bias_ - quat_ned_to_sensor(q, earth_rate_ned_dps_);
+  const Vec3f g = in.gyro_dps - bias_;
+  rate_x_dps_ = g.x;
+  spin_x_lp_dps_ += (s_.dt_s / s_.scale_spin_s) * (g.x - spin_x_lp_dps_);
+  const Vec3f w = g - Vec3f{scale_x_ * g.x, 0.0f, 0.0f} - quat_ned_to_sensor(q, earth_rate_ned_dps_);
   // A clipped gyro integrates less turn than the tool made: while it clips
   // (and saturation_hold_s after) the attitude is the accelerometer's and
   // magnetometer's of each tick (TRIAD), and the low-pass starts afresh
@@ -376,10 +383,23 @@ void Ahrs::bias_measure(const Vec3f& z_dps, float sigma_dps) {
   // The motion corrections see the bias through the acc_tau_s low-pass: a
   // gain faster than a tenth of it would ring.
   if (sigma_dps >= s_.bias_sigma_motion_dps) kg = std::fmin(kg, s_.dt_s / (10.0f * s_.acc_tau_s));
-  bias_ = bias_ + kg * (z_dps - bias_);
-  bias_var_ *= 1.0f - kg;
   const float lim = s_.bias_max_dps;
-  bias_ = Vec3f{clampf(bias_.x, -lim, lim), clampf(bias_.y, -lim, lim), clampf(bias_.z, -lim, lim)};
+  const Vec3f e = z_dps - bias_;
+  // While the tool spins about x_s the x rate error is the scale's
+  // (z_x = b_x + s w_x, the scale term dominating): a scalar Kalman step on
+  // s with the rate as regressor, its gain held under dt / (4 acc_tau_s);
+  // the x bias waits for a slower turn or a rest.
+  const float m = s_.scale_min_rate_dps, w = rate_x_dps_, spin = spin_x_lp_dps_;
+  const bool spinning = (w >= m && spin >= m) || (w <= -m && spin <= -m);
+  if (spinning) {
+    const float h = deg_to_rad(w);
+    const float kh = std::fmin(scale_var_ * h * h / (scale_var_ * h * h + r), s_.dt_s / (4.0f * s_.acc_tau_s));
+    scale_x_ = clampf(scale_x_ + (kh / h) * deg_to_rad(e.x), -s_.scale_max, s_.scale_max);
+    scale_var_ *= 1.0f - kh;
+  }
+  bias_ = Vec3f{spinning ? bias_.x : clampf(bias_.x + kg * e.x, -lim, lim), clampf(bias_.y + kg * e.y, -lim, lim),
+                clampf(bias_.z + kg * e.z, -lim, lim)};
+  bias_var_ *= 1.0f - kg;
 }
 
 void Ahrs::publish() {
@@ -395,6 +415,7 @@ void Ahrs::publish() {
   out_.angles.sigma_toolface_deg =
       std::sqrt(st * st + sh * sh * cos_inc * cos_inc) / std::fmax(std::fabs(sin_inc), 0.087f);
   out_.bias_dps = bias_;
+  out_.scale_error_x = scale_x_;
   out_.bias_sigma_dps = rad_to_deg(std::sqrt(bias_var_));
   out_.field_ref_mgauss = ref_norm_;
   out_.dip_ref_deg = ref_dip_;

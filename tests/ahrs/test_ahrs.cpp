@@ -78,6 +78,7 @@ struct Motion {
   double seconds = 60;
   double gyro_noise_dps = 0.2, accel_noise_g = 0.002, mag_noise_mgauss = 2.4;
   double bias_dps[3] = {0.0, 0.0, 0.0};
+  double gyro_scale_x = 0.0;  // the x gyro reads (1 + this) times the rate
   double field_ned_mgauss[3] = {161.15, 0.0, 537.61};  // Calgary: Bh 16115 nT, down 53761 nT
   double field_scale_after_s = -1, field_scale = 1;    // the field scaled from that time on
   double gyro_clip_dps = 1e9;                           // the gyro's range
@@ -136,7 +137,7 @@ Scores run(const Motion& r, Ahrs::Settings s = {}) {
     if (r.mag_extra) r.mag_extra(t, mx);
     AhrsInput in;
     auto clip = [&r](double v) { return std::max(-r.gyro_clip_dps, std::min(r.gyro_clip_dps, v)); };
-    in.gyro_dps = Vec3f{float(clip(w[0] + r.bias_dps[0] + r.gyro_noise_dps * n01(rng))),
+    in.gyro_dps = Vec3f{float(clip((1.0 + r.gyro_scale_x) * w[0] + r.bias_dps[0] + r.gyro_noise_dps * n01(rng))),
                         float(clip(w[1] + r.bias_dps[1] + r.gyro_noise_dps * n01(rng))),
                         float(clip(w[2] + r.bias_dps[2] + r.gyro_noise_dps * n01(rng)))};
     in.accel_g = Vec3f{float(f_s[0] + fx[0] + r.accel_noise_g * n01(rng)),
@@ -226,6 +227,36 @@ TEST(Ahrs, DrillingRotationAboutTheToolAxis) {
   EXPECT_LT(s.az_rms, 0.5);
   EXPECT_LT(s.inc_rms, 0.2);
   EXPECT_LT(s.tf_rms, 1.0);
+}
+
+TEST(Ahrs, LearnsTheToolAxisGyroScaleWhileSpinning) {
+  // 800 deg/s about x_s (+-15 % stick-slip at 0.3 Hz, inside the gyro's
+  // range) at 50 deg inclination, with an x gyro scale error of +-5e-4: the
+  // roll 0.4 deg/s wrong, which the tilt correction turns into azimuth
+  // drift. Without the scale state the azimuth is 2.2 deg RMS off; learnt,
+  // the scale comes within 1e-4 and the azimuth within 0.3 deg. An exact
+  // gyro learns no scale.
+  for (const double scale : {5e-4, -5e-4, 0.0}) {
+    Motion r;
+    r.path = [](double t) {
+      const double spin =
+          t < 5 ? 0.0 : 800.0 * (t - 5) - 0.15 * 800.0 / (2 * kPi * 0.3) * std::sin(2 * kPi * 0.3 * (t - 5));
+      return Angles{50, 200, std::fmod(spin, 360.0)};
+    };
+    r.gyro_scale_x = scale;
+    r.seconds = 120;
+    r.score_from_s = 60;
+    Ahrs::Settings fixed;
+    fixed.scale_min_rate_dps = 1e4f;  // never spinning fast enough: no scale learnt
+    const Scores learnt = run(r), not_learnt = run(r, fixed);
+    EXPECT_NEAR(learnt.last.scale_error_x, scale, scale == 0.0 ? 3e-5 : 1e-4) << scale;
+    EXPECT_EQ(not_learnt.last.scale_error_x, 0.0f);
+    EXPECT_LT(learnt.az_rms, 0.3) << scale;
+    if (scale != 0.0) {
+      EXPECT_GT(not_learnt.az_rms, 1.0) << scale;
+      EXPECT_LT(learnt.tf_rms, 0.2) << scale;
+    }
+  }
 }
 
 TEST(Ahrs, AClippedGyroDoesNotLoseTheAttitude) {

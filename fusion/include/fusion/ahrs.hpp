@@ -46,6 +46,7 @@ struct AhrsOutput {
   Quatf q;               ///< sensor -> NED (magnetic north unless declination is set)
   ToolAngles angles;     ///< inclination, azimuth (+declination), toolface
   Vec3f bias_dps;        ///< estimated gyro bias
+  float scale_error_x = 0.0f;  ///< estimated x_s gyro scale error (rate_x = (1 - this) (sample_x - bias_x))
   float bias_sigma_dps = 0.0f;
   float field_ref_mgauss = 0.0f, dip_ref_deg = 0.0f;  ///< the accepted Earth field
   float field_mgauss = 0.0f, dip_deg = 0.0f;          ///< the last field's norm and dip
@@ -106,6 +107,16 @@ class Ahrs {
     float bias_sigma_motion_dps = 0.1f;
     float bias_sigma_mag_dps = 0.2f;  ///< the heading correction's measurement of the vertical bias
     float bias_max_dps = 5.0f;        ///< clip
+    // Scale error of the x_s gyro: while the tool has spun one way about
+    // x_s faster than scale_min_rate_dps for scale_spin_s (a drill string,
+    // not a hand's swing), the corrections' x rate error is the scale's: at
+    // 900 deg/s, 1e-4 turns the roll 0.09 deg/s wrong, and the tilt
+    // correction turns cos(inclination) of that into azimuth drift. Within
+    // +-scale_max, starting at 0 with scale_sigma_init.
+    float scale_min_rate_dps = 100.0f;
+    float scale_spin_s = 2.0f;
+    float scale_sigma_init = 0.002f;
+    float scale_max = 0.01f;
     // Saturation (ADIS16448: 1000 deg/s, 18 g): an axis within 2 % of its range.
     float gyro_range_dps = 1000.0f;
     float accel_range_g = 18.0f;
@@ -152,6 +163,9 @@ class Ahrs {
   Lowpass2 acc_lp_;
   Vec3f bias_;
   float bias_var_ = 0.0f;
+  float scale_x_ = 0.0f, scale_var_ = 0.0f;  // x_s gyro scale error and its variance
+  float rate_x_dps_ = 0.0f;     // this tick's bias-corrected x rate (the scale's regressor)
+  float spin_x_lp_dps_ = 0.0f;  // its scale_spin_s low-pass (sustained rotation)
   float var_tilt_ = 0.0f, var_heading_ = 0.0f;  // rad^2
   Vec3f tilt_corr_rad_;       // this tick's tilt correction, NED
   // Rest detector.
