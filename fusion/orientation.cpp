@@ -402,6 +402,12 @@ void OrientationCore::update_dual(bool ok_a, bool ok_b, const ImuInput& a, const
   bool trusted = false;
   const DualAccSample ds = dual_acc_of_tick(a, b, trusted);
   const float incl = split_inclination(ds, fa, fb);
+  // On a rolling tool the dual-acc W (the tool axis's turn rate) stays in
+  // out_.dual_acc; the azimuths built on the rig's split are not made.
+  if (!s_.no_roll_constraint) {
+    for (auto* o : outs) hold(*o, kSrcRigOnly);
+    return;
+  }
 
   if (!acc_started_) {
     for (auto* o : outs) {

@@ -160,3 +160,33 @@ TEST(DualAcc, HorizontalArmReducesToThesisRatioFactors) {
   EXPECT_TRUE(fb & kAccBelowThreshold);
   EXPECT_NE(b.azimuth_rate_dps(), 0.0f);
 }
+
+TEST(DualAcc, OnARollingToolTheAccelerometerAzimuthsAreNotMade) {
+  // The same fast motion with the no-roll constraint off (the tool
+  // mounting): W, the axis's turn rate, is still measured, but the three
+  // azimuths built on the rig's split are never valid and say why.
+  probe::sim::Simulator sim(orient_test::scenario_from_text(kFast), 1, probe::sim::SimOptions::noiseless());
+  OrientationCore::Settings st;
+  st.init_samples = 150;
+  st.kf_init_samples = 150;
+  st.no_roll_constraint = false;
+  OrientationCore core;
+  ASSERT_EQ(core.init(st), OrientationCore::Status::kOk);
+  const AzimuthSource acc[] = {AzimuthSource::acc_tangential, AzimuthSource::acc_ratio_a, AzimuthSource::acc_ratio_b};
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  size_t fast_ticks = 0;
+  while (!sim.done()) {
+    sim.step(row, truth);
+    core.update(orient_test::to_input(row.a), orient_test::to_input(row.b));
+    const OrientationOutput& o = core.output();
+    if (o.tick <= st.init_samples + 1) continue;
+    for (const AzimuthSource s : acc) {
+      EXPECT_FALSE(o[s].valid) << name(s) << " t=" << truth.t_s;
+      EXPECT_TRUE(o[s].flags & kSrcRigOnly) << name(s) << " t=" << truth.t_s;
+      EXPECT_TRUE(std::isfinite(o[s].azimuth_deg));
+    }
+    if (o.dual_acc.perp_rate_dps > 140.0f) ++fast_ticks;
+  }
+  EXPECT_GT(fast_ticks, 300u);
+}

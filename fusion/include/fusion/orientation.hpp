@@ -86,6 +86,10 @@ inline constexpr uint32_t kSrcKfFloored = 1u << 14;         ///< info: a KF Q or
 inline constexpr uint32_t kSrcAccelDisturbed = 1u << 15;    ///< | |f| - 1 g | > accel_gate_g and no gyro-held gravity
 inline constexpr uint32_t kSrcAzimuthUnobservable = 1u << 16; ///< dual-acc: azimuth rate not observable from the accelerations (arm near vertical): held
 inline constexpr uint32_t kSrcNoAzimuthRate = 1u << 17;     ///< info: dual-acc: pure inclination motion, azimuth held (right value)
+/// dual-acc on a rolling tool (no_roll_constraint false): the split of W into
+/// azimuth and inclination rates needs the rig's no-roll sensor frame, and
+/// with both units on the tool axis a roll gives them no difference at all.
+inline constexpr uint32_t kSrcRigOnly = 1u << 18;
 inline constexpr uint32_t kSrcInformational =
     kSrcNearVertical | kSrcGap | kSrcDynamic | kSrcKfFloored | kSrcNoAzimuthRate;
 inline constexpr bool flags_valid(uint32_t flags) { return (flags & ~kSrcInformational) == 0; }
