@@ -246,7 +246,12 @@ void Adis16448::retry_or_fail(const char* why) {
       was_failed_ = true;
       post(Event::kFailed);
     }
-    enter(State::kFailed, settings_.failed_retry_us);
+    // Backoff: each failure in a row doubles the wait before the next try.
+    uint64_t wait_us = settings_.failed_retry_us;
+    for (uint8_t i = 0; i < failures_in_row_ && wait_us < settings_.failed_retry_max_us; ++i) wait_us *= 2u;
+    if (wait_us > settings_.failed_retry_max_us) wait_us = settings_.failed_retry_max_us;
+    if (failures_in_row_ < 255) ++failures_in_row_;
+    enter(State::kFailed, static_cast<uint32_t>(wait_us));
     return;
   }
   enter(State::kPowerOn, 0);  // try again from a reset
@@ -391,10 +396,14 @@ void Adis16448::step_configure() {
   samples_since_check_ = 0;
   have_prev_ = false;
   identical_in_row_ = 0;
-  stuck_ = false;
+  for (uint16_t& n : channel_same_) n = 0;
+  moving_in_row_ = 0;
+  moved_channels_ = 0;
+  // A stuck unit stays stuck through its re-initialisation: it rejoins when
+  // its samples move (read()), not when its registers answer again.
   diag_error_ = false;
   good_since_up_ = 0;
-  if (was_failed_) {
+  if (was_failed_ && !stuck_) {
     was_failed_ = false;
     ++counters_.recoveries;
     post(Event::kRecovered);
@@ -418,6 +427,50 @@ void Adis16448::note_drdy_timeout() {
   ++counters_.drdy_timeouts;
   if (drdy_misses_in_row_ < 255) ++drdy_misses_in_row_;
   if (drdy_misses_in_row_ >= settings_.drdy_timeouts_to_reinit) fail_running("data-ready line silent");
+}
+
+Adis16448::FrozenCheck Adis16448::check_frozen(const uint16_t (&data)[burst::kDataWords]) {
+  if (settings_.stuck_samples == 0) return FrozenCheck::kOk;
+  // Gyro and accelerometer words (two's complement): near full scale a
+  // clipped channel reads its limit steadily, which is not a frozen chip.
+  // Within 2 % of the ranges (1000 deg/s, 18 g) counts as clipped.
+  constexpr size_t first[2] = {0, burst::kAccl - burst::kGyro};
+  constexpr int32_t near_limit[2] = {static_cast<int32_t>(0.98f * 1000.0f / scale::kGyroDpsPerLsb),
+                                     static_cast<int32_t>(0.98f * 18.0f / scale::kAcclGPerLsb)};
+  uint16_t longest = 0;
+  bool all_moving = true;
+  for (int c = 0; c < kInertialChannels; ++c) {
+    const size_t w = first[c / 3] + static_cast<size_t>(c % 3);
+    const int32_t v = static_cast<int16_t>(data[w]);
+    const bool at_limit = v >= near_limit[c / 3] || v <= -near_limit[c / 3];
+    uint16_t& n = channel_same_[c];
+    if (have_prev_ && data[w] == prev_words_[w] && !at_limit) {
+      if (n < 0xFFFF) ++n;
+    } else {
+      if (have_prev_) moved_channels_ = static_cast<uint8_t>(moved_channels_ | (1u << c));
+      n = 0;
+    }
+    if (n > longest) longest = n;
+    all_moving = all_moving && (n == 0 || at_limit);
+  }
+  // Judged once every channel has moved since bring-up (or while stuck): a
+  // unit whose output has never changed is quiet input (a replay's pre-roll,
+  // a noiseless simulation at rest), not a chip that stopped.
+  const bool armed = moved_channels_ == (1u << kInertialChannels) - 1u;
+  if (!armed && !stuck_) return FrozenCheck::kOk;
+  if (longest + 1u >= settings_.stuck_samples) return FrozenCheck::kStuck;
+  if (stuck_) {
+    moving_in_row_ = all_moving ? static_cast<uint16_t>(moving_in_row_ + 1u) : 0u;
+    if (moving_in_row_ < settings_.moving_samples) return FrozenCheck::kWithhold;
+    stuck_ = false;  // moving again: it rejoins with this sample
+    if (was_failed_) {
+      was_failed_ = false;
+      ++counters_.recoveries;
+      post(Event::kRecovered);
+    }
+  }
+  if (settings_.frozen_samples > 0 && longest + 1u >= settings_.frozen_samples) return FrozenCheck::kWithhold;
+  return FrozenCheck::kOk;
 }
 
 ReadResult Adis16448::read(Sample& out, int64_t t_ns) {
@@ -455,18 +508,26 @@ ReadResult Adis16448::read(Sample& out, int64_t t_ns) {
   // A real sensor's noise never repeats all eleven words; a frozen one does.
   bool same = have_prev_;
   for (size_t i = 0; same && i < burst::kDataWords; ++i) same = data[i] == prev_words_[i];
-  for (size_t i = 0; i < burst::kDataWords; ++i) prev_words_[i] = data[i];
-  have_prev_ = true;
   if (same) {
     ++counters_.repeated_samples;
-    if (++identical_in_row_ >= settings_.stuck_samples) {
-      ++counters_.stuck_events;
-      stuck_ = true;
-      fail_running("output stuck (identical bursts)");
-      return ReadResult::kNotRunning;
-    }
+    if (identical_in_row_ < 0xFFFF) ++identical_in_row_;
   } else {
     identical_in_row_ = 0;
+  }
+  const FrozenCheck frozen = check_frozen(data);
+  for (size_t i = 0; i < burst::kDataWords; ++i) prev_words_[i] = data[i];
+  have_prev_ = true;
+  if (frozen == FrozenCheck::kStuck) {
+    ++counters_.withheld_samples;
+    if (!stuck_) ++counters_.stuck_events;
+    stuck_ = true;
+    fail_running("output stuck (a channel frozen)");
+    return ReadResult::kFrozen;
+  }
+  if (frozen == FrozenCheck::kWithhold) {
+    ++counters_.withheld_samples;
+    drdy_misses_in_row_ = 0;
+    return ReadResult::kFrozen;
   }
 
   out.t_ns = t_ns;
@@ -477,6 +538,7 @@ ReadResult Adis16448::read(Sample& out, int64_t t_ns) {
   drdy_misses_in_row_ = 0;
   if (good_since_up_ < kGoodSamplesToForgive && ++good_since_up_ == kGoodSamplesToForgive) {
     bringup_attempts_ = 0;
+    failures_in_row_ = 0;
   }
 
   // Round-robin configuration check, one register per period (PX4).

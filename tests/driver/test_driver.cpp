@@ -30,9 +30,13 @@ class FixedSource final : public hal::sim::SampleSource {
   bool sample_at(int64_t, hal::sim::PhysicalSample& out) override {
     ++calls;
     out = s;
-    // Vary one value per sample so consecutive bursts differ (a real chip's
-    // noise does this; identical bursts mean "stuck").
-    out.gyro_dps[0] = s.gyro_dps[0] + static_cast<float>(calls % 2) * 0.04f;
+    // Every gyro and accelerometer channel moves by one LSB each sample, as
+    // a real chip's noise does (a channel holding its value means frozen).
+    const float odd = static_cast<float>(calls % 2);
+    for (int k = 0; k < 3; ++k) {
+      out.gyro_dps[k] = s.gyro_dps[k] + odd * 0.04f;
+      out.accel_g[k] = s.accel_g[k] + odd / 1200.0f;
+    }
     return true;
   }
 };
@@ -140,13 +144,13 @@ TEST(Driver, BurstDecodesWithinOneLsb) {
   rig.settle();
   adis16448::Sample s;
   ASSERT_EQ(rig.read_next(s), ReadResult::kOk);
-  // gyro x alternates by one LSB: accept either.
+  // The gyro and accelerometer channels alternate by one LSB: accept either.
   EXPECT_NEAR(s.gyro_dps[0], 1.02f, 0.021f + 0.04f / 2);
-  EXPECT_NEAR(s.gyro_dps[1], -2.0f, 0.02f);
-  EXPECT_NEAR(s.gyro_dps[2], 3.52f, 0.02f);
-  EXPECT_NEAR(s.accel_g[0], 0.25f, 0.5f / 1200.0f);
-  EXPECT_NEAR(s.accel_g[1], -0.5f, 0.5f / 1200.0f);
-  EXPECT_NEAR(s.accel_g[2], 0.8f, 0.5f / 1200.0f);
+  EXPECT_NEAR(s.gyro_dps[1], -1.98f, 0.021f + 0.04f / 2);
+  EXPECT_NEAR(s.gyro_dps[2], 3.54f, 0.021f + 0.04f / 2);
+  EXPECT_NEAR(s.accel_g[0], 0.25f, 1.5f / 1200.0f);
+  EXPECT_NEAR(s.accel_g[1], -0.5f, 1.5f / 1200.0f);
+  EXPECT_NEAR(s.accel_g[2], 0.8f, 1.5f / 1200.0f);
   EXPECT_NEAR(s.mag_mgauss[0], 150.0f, 0.072f);
   EXPECT_NEAR(s.mag_mgauss[1], -40.0f, 0.072f);
   EXPECT_NEAR(s.mag_mgauss[2], 520.0f, 0.072f);
@@ -317,23 +321,107 @@ TEST(Driver, RecoversAfterATransientDeadPeriod) {
   EXPECT_EQ(rig.read_next(s), ReadResult::kOk);
 }
 
-TEST(Driver, StuckOutputForcesReinitialisation) {
+TEST(Driver, FrozenOutputIsWithheldThenStuckUntilItMovesAgain) {
+  // The registers freeze: from the frozen_samples-th repeat the samples are
+  // withheld, at stuck_samples the unit is stuck and re-initialised; it
+  // comes back up (its registers answer) but its samples stay withheld
+  // until every channel has moved for moving_samples bursts in a row.
   adis16448::Settings st;
-  st.stuck_samples = 30;
   Rig rig(st);
   rig.driver.start();
   rig.settle();
-  rig.chip.faults().stuck = true;
   adis16448::Sample s;
-  int ok = 0;
-  for (int i = 0; i < 40 && rig.driver.running(); ++i) ok += rig.read_next(s) == ReadResult::kOk;
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk);
+  rig.chip.faults().stuck = true;
+  int ok = 0, frozen = 0;
+  for (int i = 0; i < 60 && rig.driver.running(); ++i) {
+    const ReadResult r = rig.read_next(s);
+    ok += r == ReadResult::kOk;
+    frozen += r == ReadResult::kFrozen;
+  }
   EXPECT_FALSE(rig.driver.running());
   EXPECT_EQ(rig.driver.counters().stuck_events, 1u);
   EXPECT_TRUE(rig.driver.flags().stuck);
-  EXPECT_EQ(ok, 30);  // identical samples are still delivered until declared stuck
+  // The registers freeze on the last good sample's values: with it, a
+  // channel has held its value frozen_samples times at the (frozen_samples
+  // - 1)-th frozen burst, the first withheld.
+  EXPECT_EQ(ok, st.frozen_samples - 2);
+  EXPECT_EQ(frozen, st.stuck_samples - st.frozen_samples + 1);
+  // Still frozen after the re-initialisation: withheld, and stuck again.
+  rig.settle();
+  ASSERT_TRUE(rig.driver.running());
+  for (int i = 0; i < 20 && rig.driver.running(); ++i) EXPECT_EQ(rig.read_next(s), ReadResult::kFrozen);
+  EXPECT_TRUE(rig.driver.flags().stuck);
+  // Moving again: withheld for moving_samples, then delivered.
   rig.chip.faults().stuck = false;
   rig.settle();
-  EXPECT_TRUE(rig.driver.running());
+  ASSERT_TRUE(rig.driver.running());
+  int withheld = 0;
+  while (rig.read_next(s) == ReadResult::kFrozen && withheld < 100) ++withheld;
+  EXPECT_EQ(withheld, st.moving_samples - 1);
+  EXPECT_FALSE(rig.driver.flags().stuck);
+  EXPECT_EQ(rig.read_next(s), ReadResult::kOk);
+}
+
+TEST(Driver, AUnitThatHasNotMovedIsNotJudgedFrozen) {
+  // A replay's pre-roll or a noiseless simulation at rest repeats one
+  // sample: until every channel has moved once, nothing is withheld.
+  Rig rig;
+  rig.driver.start();
+  rig.settle();
+  rig.chip.faults().stuck = true;  // frozen from the first sample on
+  adis16448::Sample s;
+  for (int i = 0; i < 100; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk) << i;
+  EXPECT_EQ(rig.driver.counters().stuck_events, 0u);
+}
+
+TEST(Driver, AStuckUnitFailsAfterItsAttemptsAndIsRetriedWithABackoff) {
+  adis16448::Settings st;
+  Rig rig(st);
+  rig.driver.start();
+  rig.settle();
+  adis16448::Sample s;
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk);
+  rig.chip.faults().stuck = true;
+  // Each attempt: up, frozen for stuck_samples, re-initialised.
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    for (int i = 0; i < 100 && rig.driver.running(); ++i) rig.read_next(s);
+    rig.settle();
+  }
+  ASSERT_EQ(rig.driver.state(), State::kFailed);
+  EXPECT_EQ(rig.driver.counters().unit_failures, 1u);
+  // The retries come after 5 s, then 10 s, then 20 s.
+  int64_t last = rig.clock.now_ns();
+  std::vector<double> waits_s;
+  for (int k = 0; k < 3; ++k) {
+    while (rig.driver.state() == State::kFailed) {
+      rig.clock.advance_ns(10'000'000);
+      rig.driver.service();
+    }
+    waits_s.push_back(static_cast<double>(rig.clock.now_ns() - last) * 1e-9);
+    rig.settle();
+    while (rig.driver.running()) rig.read_next(s);
+    rig.settle();
+    ASSERT_EQ(rig.driver.state(), State::kFailed) << k;
+    last = rig.clock.now_ns();
+  }
+  ASSERT_EQ(waits_s.size(), 3u);
+  EXPECT_NEAR(waits_s[0], 5.0, 0.05);
+  EXPECT_NEAR(waits_s[1], 10.0, 0.05);
+  EXPECT_NEAR(waits_s[2], 20.0, 0.05);
+}
+
+TEST(Driver, ClippedChannelsAreNotFrozen) {
+  // A gyro held at its range limit reads a constant: clipped, not frozen.
+  Rig rig;
+  rig.driver.start();
+  rig.settle();
+  adis16448::Sample s;
+  for (int i = 0; i < 10; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk) << i;
+  rig.source.s.gyro_dps[0] = 1500.0f;
+  for (int i = 0; i < 200; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk) << i;
+  EXPECT_GT(s.gyro_dps[0], 999.0f);
+  EXPECT_EQ(rig.driver.counters().stuck_events, 0u);
 }
 
 TEST(Driver, ConfigurationChangeWhileRunningIsDetected) {

@@ -117,8 +117,8 @@ class CapturingPort final : public hal::SerialPort {
 // start again from their init state.
 TEST(SurfaceLinkMounting, SwitchesTheRunningLoopToTheToolAndBack) {
   auto rows = test_common::rest_rows(26.0, 30.0);
-  // A little sensor noise, so the drivers do not take identical bursts for a
-  // stuck unit (and re-initialise both) halfway through.
+  // Sensor noise of a few LSB per channel, as a real chip's, so the drivers
+  // do not take a channel holding its value for a frozen unit.
   uint32_t lcg = 12345u;
   auto noise = [&lcg](double scale) {
     lcg = lcg * 1664525u + 1013904223u;
@@ -126,9 +126,9 @@ TEST(SurfaceLinkMounting, SwitchesTheRunningLoopToTheToolAndBack) {
   };
   for (probe::SampleRow& r : rows) {
     for (auto* u : {&r.a, &r.b}) {
-      for (double& v : (*u)->accel_g) v += noise(0.002);
+      for (double& v : (*u)->accel_g) v += noise(0.01);
       for (double& v : (*u)->mag_mgauss) v += noise(0.5);
-      for (double& v : (*u)->gyro_dps) v += noise(0.05);
+      for (double& v : (*u)->gyro_dps) v += noise(0.4);
     }
   }
   fw_host::SimBoard board(rows);

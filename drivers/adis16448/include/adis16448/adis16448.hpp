@@ -66,7 +66,8 @@ struct Counters {
   uint32_t diag_errors = 0;         ///< other DIAG_STAT error bits: sample kept, flagged
   uint32_t drdy_timeouts = 0;       ///< data-ready watchdog fired
   uint32_t repeated_samples = 0;    ///< burst identical to the previous one
-  uint32_t stuck_events = 0;        ///< identical for Settings::stuck_samples in a row
+  uint32_t stuck_events = 0;        ///< a channel frozen for Settings::stuck_samples
+  uint32_t withheld_samples = 0;    ///< frozen-looking or not yet moving again: not delivered
   uint32_t config_mismatches = 0;   ///< round-robin check found a register changed
   uint32_t prod_id_mismatches = 0;
   uint32_t self_test_failures = 0;
@@ -84,6 +85,7 @@ enum class ReadResult : uint8_t {
   kBusError,    ///< dropped
   kSpiFailure,  ///< DIAG_STAT[3]: dropped
   kNotRunning,  ///< unit is bringing up, recovering or failed
+  kFrozen,      ///< a channel has held one value too long, or a stuck unit's samples have not moved yet: withheld
 };
 
 /// Events for the firmware to report (one pending at a time, latest wins
@@ -100,9 +102,22 @@ struct Settings {
   bool require_crc = true;        ///< MSC_CTRL[4]; early AMLZ parts lack it (set false)
   uint8_t failure_threshold = 10; ///< leaky counter limit (PX4)
   uint8_t max_bringup_attempts = 3;
-  uint32_t failed_retry_us = 5'000'000;
+  uint32_t failed_retry_us = 5'000'000;  ///< the first retry of a failed unit
   uint16_t config_check_every = 20;  ///< samples between register checks (~100 ms)
-  uint16_t stuck_samples = 2048;     ///< identical bursts in a row → stuck (10 s)
+  /// Frozen output. A gyro or accelerometer channel's noise is ~3 LSB
+  /// (datasheet noise densities at 204.8 Hz), so it repeats a value with
+  /// p < 0.1: a channel holding one value (away from its range limit, where
+  /// a clipped reading is legitimately constant) for frozen_samples bursts
+  /// has its samples withheld, for stuck_samples the unit is stuck and
+  /// re-initialised. A stuck unit rejoins only once every channel has moved
+  /// for moving_samples bursts in a row. The checks start once every channel
+  /// has moved since bring-up. 0 turns them off.
+  uint16_t frozen_samples = 12;      ///< 59 ms
+  uint16_t stuck_samples = 41;       ///< 0.2 s
+  uint16_t moving_samples = 20;
+  /// A failed unit is retried after failed_retry_us, doubling with each
+  /// failure in a row up to failed_retry_max_us.
+  uint32_t failed_retry_max_us = 80'000'000;
   uint8_t drdy_timeouts_to_reinit = 8;
   uint32_t step_deadline_us = 1'000'000;  ///< every bring-up wait (PX4's 1 s)
 };
@@ -165,6 +180,9 @@ class Adis16448 {
   void step_configure();
   bool check_config_entry(int index);
   void note_failure();
+  enum class FrozenCheck : uint8_t { kOk, kWithhold, kStuck };
+  /// The per-channel frozen-output test of this burst (before prev_words_ moves on).
+  FrozenCheck check_frozen(const uint16_t (&data)[burst::kDataWords]);
   void set_error(const char* prefix, uint16_t got, uint16_t want, const char* suffix);
 
   hal::SpiDevice& spi_;
@@ -186,7 +204,12 @@ class Adis16448 {
   int next_check_ = 0;
   uint16_t prev_words_[burst::kDataWords] = {};
   bool have_prev_ = false;
-  uint16_t identical_in_row_ = 0;
+  uint16_t identical_in_row_ = 0;   ///< whole bursts identical (the repeated_samples counter)
+  static constexpr int kInertialChannels = 6;  ///< gyro x y z, accel x y z
+  uint16_t channel_same_[kInertialChannels] = {};  ///< bursts each channel has held its value
+  uint16_t moving_in_row_ = 0;                      ///< bursts with every channel moving (stuck unit rejoining)
+  uint8_t moved_channels_ = 0;                      ///< bit per channel that has changed since bring-up
+  uint8_t failures_in_row_ = 0;                     ///< kFailed entries without a good run between: the backoff
   uint32_t good_since_up_ = 0;
   bool diag_error_ = false;
   bool stuck_ = false;
