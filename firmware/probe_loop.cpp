@@ -370,7 +370,10 @@ hal::Status ProbeLoop::step(Tick& out) {
   out.slf = reported_slf_;
   out.slkf = reported_slkf_;
   out.mounting = settings_.mounting;
-  for (int u = 0; u < kUnits; ++u) out.unit_attitude[u] = ahrs_[u].output().angles;
+  for (int u = 0; u < kUnits; ++u) {
+    out.unit_attitude[u] = ahrs_[u].output().angles;
+    out.unit_attitude_flags[u] = ahrs_[u].output().flags;
+  }
   out.tool_attitude = tool_.angles;
 
   const int64_t work = work_now() - work_start;

@@ -79,27 +79,33 @@ struct ConfigSnapshot {
 
 }  // namespace
 
+namespace {
+// An angle is valid only while a unit feeds it: with neither unit's sample
+// this tick the filters coast on nothing (the SL-KF ends tens of degrees off).
+bool fed(const Tick& tick) { return tick.fused && (tick.valid[0] || tick.valid[1]); }
+}  // namespace
+
 ReportedAttitude reported_attitude(const Tick& tick) {
   if (tick.mounting == fusion::Mounting::kTool) {
     const fusion::ToolAngles& a = tick.tool_attitude;
-    return {a.azimuth_deg, a.inclination_deg, tick.fused && a.azimuth_valid && a.inclination_valid};
+    return {a.azimuth_deg, a.inclination_deg, fed(tick) && a.azimuth_valid && a.inclination_valid};
   }
   // The SL-KF (thesis §4.2) is the probe's answer; before it has started
   // (no valid SLF angle yet) IMU A's baseline KF stands in.
   const fusion::SlkfOutput& k = tick.slkf;
-  if (tick.fused && k.azimuth.valid && k.inclination.valid) {
+  if (fed(tick) && k.azimuth.valid && k.inclination.valid) {
     return {k.azimuth.angle_deg, k.inclination.angle_deg, true};
   }
   const fusion::KfOutput& kf = tick.orientation.kf_a;
-  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && tick.fused};
+  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && fed(tick)};
 }
 
 ReportedToolface reported_toolface(const Tick& tick) {
   ReportedToolface r;
   if (tick.mounting == fusion::Mounting::kTool) {
     const fusion::ToolAngles& a = tick.tool_attitude;
-    r = {a.toolface_deg, a.magnetic_toolface_deg, tick.fused && a.toolface_valid,
-         tick.fused && a.magnetic_toolface_valid};
+    r = {a.toolface_deg, a.magnetic_toolface_deg, fed(tick) && a.toolface_valid,
+         fed(tick) && a.magnetic_toolface_valid};
     return r;
   }
   const int u = reporting_unit(tick);
@@ -160,11 +166,17 @@ comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint
   if (u >= 0) {
     for (int k = 0; k < 3; ++k) t.rate_dps[k] = guard(tick.sample[u].gyro_dps[static_cast<size_t>(k)], flags);
   }
-  // Shock: an accelerometer outside its gate this tick (fusion flags it on
-  // the inclination source it spoils).
+  // Shock. On the rig: an accelerometer outside its gate this tick (fusion
+  // flags it on the inclination source it spoils). On the tool, where a
+  // hand's or the string's acceleration passes that gate: a hit, the
+  // specific force's content above 30 Hz (fusion::kAhrsHit).
+  const bool tool = tick.mounting == fusion::Mounting::kTool;
   for (const fusion::InclinationOutput& inc : tick.orientation.inclination) {
-    if ((inc.flags & (fusion::kSrcAccelDisturbed | fusion::kSrcDynamic)) != 0) flags |= h::kShock;
+    if (!tool && (inc.flags & (fusion::kSrcAccelDisturbed | fusion::kSrcDynamic)) != 0) flags |= h::kShock;
     if ((inc.flags & fusion::kSrcBadInput) != 0) flags |= h::kNonFiniteGuarded;
+  }
+  for (int k = 0; k < kUnits; ++k) {
+    if (tool && tick.valid[k] && (tick.unit_attitude_flags[k] & fusion::kAhrsHit) != 0) flags |= h::kShock;
   }
   // SLF weights (AzimuthSource order, all zero when the SLF has no azimuth)
   // and the SLF azimuth. Magnetic disturbance: a valid magnetometer whose

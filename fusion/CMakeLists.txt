@@ -21,7 +21,8 @@ probe_path_library(fusion
   wellpath_anfis.cpp
   shock_gate.cpp
   tool_attitude.cpp
-  ahrs.cpp)
+  ahrs.cpp
+  ahrs_init.cpp)
 target_include_directories(fusion PUBLIC include)
 # fusion_trig: fusion/trig.hpp on its own (header-only float sin/cos/tan,
 # free of the rest of fusion) for probe-path code below fusion: hal/sim's
@@ -44,9 +45,11 @@ target_link_libraries(fusion PUBLIC anfis_models)
 # instructions a tick): ahrs.cpp at -O2 costs 1.0 KiB and saves 1.5k
 # instructions (it runs for both units every tick). At -Os instead of -O2,
 # baseline_kf.cpp would grow the image and cost 3.4k, slf.cpp would save
-# 3.2 KiB for +1.0k, slf_models.cpp 2.1 KiB for +1.2k, orientation.cpp
-# 1.6 KiB for +0.6k, attitude.cpp 0.9 KiB for +0.9k, acc_correction.cpp
-# 0.8 KiB for +1.1k: these stay -O2. The rest is -Os, where dadkf.cpp saves
+# 3.2 KiB for +1.0k, slf_models.cpp 2.1 KiB for +1.2k, attitude.cpp 0.9 KiB
+# for +0.9k, acc_correction.cpp 0.8 KiB for +1.1k: these stay -O2.
+# orientation.cpp is -Os: 1.6 KiB for +0.6k, the cheapest flash there is, so
+# ahrs.cpp can stay fast (ahrs_init.cpp, its set-up, is -Os). The rest is
+# -Os, where dadkf.cpp saves
 # 2.2 KiB for +0.3k, dual_acc.cpp 1.4 KiB for +0.2k, slkf.cpp 1.5 KiB for
 # +0.06k, angles.cpp 1.3 KiB for +0.15k and position.cpp 0.4 KiB for no
 # measurable instructions; gyro_attitude.cpp, shock_gate.cpp and
@@ -54,7 +57,7 @@ target_link_libraries(fusion PUBLIC anfis_models)
 # instructions for 13 KiB of flash.
 if(NOT PROBE_HOST)
   set_source_files_properties(
-    ahrs.cpp attitude.cpp baseline_kf.cpp orientation.cpp orientation_settings.cpp slf.cpp slf_models.cpp
+    ahrs.cpp attitude.cpp baseline_kf.cpp orientation_settings.cpp slf.cpp slf_models.cpp
     acc_correction.cpp acc_corr_models.cpp
     PROPERTIES COMPILE_OPTIONS "-O2")
 endif()

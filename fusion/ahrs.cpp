@@ -40,28 +40,22 @@ Quatf rotation_between(const Vec3f& from, const Vec3f& to) {
 
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-bool positive(float v) { return finite(v) && v > 0.0f; }
-
 constexpr Vec3f kUp{0.0f, 0.0f, -1.0f};  // NED: the specific force at rest points up
 
 }  // namespace
 
-void Ahrs::Lowpass2::init(float tau_s, float dt_s) {
-  // Butterworth at fc = sqrt(2) / (2 pi tau) (a first-order filter's time
-  // constant with a second-order roll-off: a hand's 1 Hz back-and-forth
-  // acceleration is ~45 dB down at tau = 3 s), as a trapezoidal state-variable
-  // filter: at this cutoff (fc/fs ~ 4e-4) a direct-form biquad's float
-  // coefficients misplace the poles and its output walks by a tenth of a
-  // degree at rest; the state-variable form's states move by small increments.
-  const float fc = 1.41421356f / (kTwoPi_f * tau_s);
-  const float g = tan_rad(kPi_f * fc * dt_s);
-  const float k = 1.41421356f;  // 1/Q
-  a1 = 1.0f / (1.0f + g * (g + k));
-  a2 = g * a1;
-  a3 = g * a2;
-  ic1 = ic2 = sum = Vec3f{};
-  n = 0;
-  warm = tau_s / dt_s > 1.0f ? static_cast<uint32_t>(tau_s / dt_s) : 1u;
+Vec3f Ahrs::Highpass2::step(const Vec3f& x) {
+  if (!started) {  // as if the first sample had always been there: no step response
+    x1 = x2 = x;
+    y1 = y2 = Vec3f{};
+    started = true;
+  }
+  const Vec3f y = b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+  x2 = x1;
+  x1 = x;
+  y2 = y1;
+  y1 = y;
+  return y;
 }
 
 Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
@@ -71,6 +65,7 @@ Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
     const Vec3f mean = (1.0f / static_cast<float>(n)) * sum;
     ic1 = Vec3f{};
     ic2 = mean;
+    y = mean;
     return mean;
   }
   const Vec3f v3 = x - ic2;
@@ -78,81 +73,13 @@ Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
   const Vec3f v2 = ic2 + a2 * ic1 + a3 * v3;
   ic1 = 2.0f * v1 - ic1;
   ic2 = 2.0f * v2 - ic2;
+  y = v2;
   return v2;
-}
-
-Ahrs::Status Ahrs::init(const Settings& settings) {
-  Status st = Status::kOk;
-  s_ = settings;
-  const Settings d{};
-  auto fix = [&st](float& v, float def, bool ok) {
-    if (!ok) {
-      v = def;
-      st = Status::kSettingsAdjusted;
-    }
-  };
-  fix(s_.dt_s, d.dt_s, positive(s_.dt_s) && s_.dt_s <= 1.0f);
-  fix(s_.gyro_lag_ticks, d.gyro_lag_ticks, finite(s_.gyro_lag_ticks) && s_.gyro_lag_ticks >= 0.0f && s_.gyro_lag_ticks <= 1.0f);
-  fix(s_.sample_lag_ticks, d.sample_lag_ticks,
-      finite(s_.sample_lag_ticks) && s_.sample_lag_ticks >= 0.0f && s_.sample_lag_ticks <= 1.0f);
-  fix(s_.declination_deg, d.declination_deg, finite(s_.declination_deg) && std::fabs(s_.declination_deg) <= 180.0f);
-  fix(s_.latitude_deg, d.latitude_deg, finite(s_.latitude_deg) && std::fabs(s_.latitude_deg) <= 90.0f);
-  for (float Settings::*m : {&Settings::acc_tau_s, &Settings::mag_tau_s, &Settings::mag_tau_min_s, &Settings::mag_corr_s, &Settings::mag_norm_frac,
-                              &Settings::mag_dip_deg, &Settings::mag_new_s, &Settings::mag_new_min_rate_dps,
-                              &Settings::mag_max_reject_s, &Settings::rest_gyro_dps, &Settings::rest_rate_dps, &Settings::rest_accel_g,
-                              &Settings::rest_min_s, &Settings::rest_tau_s, &Settings::bias_sigma_init_dps,
-                              &Settings::bias_walk_dps_per_s, &Settings::bias_sigma_rest_dps,
-                              &Settings::bias_sigma_motion_dps, &Settings::bias_sigma_mag_dps, &Settings::bias_max_dps, &Settings::gyro_range_dps,
-                              &Settings::scale_min_rate_dps, &Settings::scale_spin_s, &Settings::scale_sigma_init, &Settings::scale_max,
-                              &Settings::accel_range_g, &Settings::saturation_hold_s, &Settings::arw_deg_per_sqrt_s,
-                              &Settings::mag_heading_sigma_deg}) {
-    fix(s_.*m, d.*m, positive(s_.*m));
-  }
-  fix(s_.mag_tau_min_s, s_.mag_tau_s, s_.mag_tau_min_s <= s_.mag_tau_s);
-  fix(s_.mag_min_ok_s, d.mag_min_ok_s, finite(s_.mag_min_ok_s) && s_.mag_min_ok_s >= 0.0f);
-  fix(s_.vertical_limit_deg, d.vertical_limit_deg,
-      finite(s_.vertical_limit_deg) && s_.vertical_limit_deg >= 0.0f && s_.vertical_limit_deg < 90.0f);
-  out_ = AhrsOutput{};
-  q_gyro_ = q_tilt_ = Quatf{};
-  heading_rad_ = 0.0f;
-  started_ = have_heading_ = false;
-  acc_lp_.init(s_.acc_tau_s, s_.dt_s);
-  bias_ = Vec3f{};
-  const float b0 = deg_to_rad(s_.bias_sigma_init_dps);
-  bias_var_ = b0 * b0;
-  scale_x_ = 0.0f;
-  scale_var_ = s_.scale_sigma_init * s_.scale_sigma_init;
-  rate_x_dps_ = spin_x_lp_dps_ = 0.0f;
-  var_tilt_ = var_heading_ = 0.0f;
-  tilt_corr_rad_ = Vec3f{};
-  rest_lp_started_ = false;
-  rest_ticks_ = 0;
-  have_ref_ = have_cand_ = false;
-  mag_ok_ticks_ = reject_ticks_ = 0;
-  mag_n_ = 0;
-  innov_var_deg2_ = 0.0f;
-  sat_hold_ = 0;
-  have_prev_w_ = false;
-  set_declination(s_.declination_deg);
-  return st;
-}
-
-void Ahrs::set_declination(float declination_deg) {
-  if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return;
-  s_.declination_deg = declination_deg;
-  // Earth rate in the magnetic NED frame the filter works in.
-  if (!s_.earth_rate) {
-    earth_rate_ned_dps_ = Vec3f{};
-    return;
-  }
-  const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(declination_deg);
-  const float h = kEarthRate_dps_f * cos_rad(lat);
-  earth_rate_ned_dps_ = Vec3f{h * cos_rad(dec), -h * sin_rad(dec), -kEarthRate_dps_f * sin_rad(lat)};
 }
 
 void Ahrs::update(const AhrsInput& in) {
   out_.flags &= ~(kAhrsMagRejected | kAhrsRest | kAhrsGyroSaturated | kAhrsAccelSaturated | kAhrsBadInput |
-                  kAhrsNewField);
+                  kAhrsNewField | kAhrsHit);
   if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
     out_.flags |= kAhrsBadInput;
     return;
@@ -163,6 +90,7 @@ void Ahrs::update(const AhrsInput& in) {
   if (accel_sat) out_.flags |= kAhrsAccelSaturated;
   if (gyro_sat || accel_sat) ++out_.saturated_ticks;
 
+  detect_hit(in.accel_g);
   detect_rest(in.gyro_dps, in.accel_g);
   const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
   const Vec3f g = in.gyro_dps - bias_;
@@ -200,6 +128,7 @@ bool Ahrs::restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
   q_tilt_ = Quatf{};
   heading_rad_ = 0.0f;
   acc_lp_.init(s_.acc_tau_s, s_.dt_s);
+  hist_i_ = hist_n_ = 0;  // the strapdown frame starts afresh
   const float sm = deg_to_rad(s_.mag_heading_sigma_deg);
   var_tilt_ = var_heading_ = 4.0f * sm * sm;
   return true;
@@ -236,7 +165,18 @@ void Ahrs::correct_tilt(const Vec3f& accel_g) {
   // The specific force in the strapdown frame, low-passed there; the tilt
   // correction turns its direction onto Up in full (the low-pass is the
   // smoothing), so q_tilt * q_gyro has gravity where the data says it is.
-  const Vec3f f_lp = acc_lp_.step(rotate(q_sample_, accel_g));
+  // The input runs kTiltDelay ticks late, so the samples of a hit's onset
+  // that came before its detection stay out with the rest of it; through a
+  // hit the low-pass pauses (gravity barely moves in the strapdown frame in
+  // a fifth of a second, and 10 ms late is nothing to a 3 s low-pass).
+  const Vec3f f_now = rotate(q_sample_, accel_g);
+  const Vec3f f_in = hist_n_ >= kTiltDelay ? f_hist_[hist_i_] : f_now;
+  f_hist_[hist_i_] = f_now;
+  hist_i_ = (hist_i_ + 1u) % kTiltDelay;
+  if (hist_n_ < kTiltDelay) ++hist_n_;
+  const bool hit = tilt_hold_ > 0 && acc_lp_.n > 0;
+  if (tilt_hold_ > 0) --tilt_hold_;
+  const Vec3f f_lp = hit ? acc_lp_.y : acc_lp_.step(f_in);
   Vec3f v;
   tilt_corr_rad_ = Vec3f{};
   if (!unit_vector(rotate(q_tilt_, f_lp), v)) return;
@@ -249,7 +189,7 @@ void Ahrs::correct_tilt(const Vec3f& accel_g) {
   const float sys = deg_to_rad(0.2f);
   const float k = s_.dt_s / s_.acc_tau_s;
   var_tilt_ = (1.0f - k) * (1.0f - k) * var_tilt_ + (1.0f - (1.0f - k) * (1.0f - k)) * sys * sys;
-  if ((out_.flags & kAhrsRest) == 0 && acc_lp_.n >= acc_lp_.warm) {
+  if ((out_.flags & kAhrsRest) == 0 && acc_lp_.n >= acc_lp_.warm && !hit) {
     // In motion the correction rate is the horizontal bias error seen
     // through the attitude (bias b too small by e turns the estimate by e).
     const Quatf qt = quat_mul(q_tilt_, q_gyro_);
@@ -354,6 +294,19 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
   }
 }
 
+void Ahrs::detect_hit(const Vec3f& accel_g) {
+  const float a = norm(hit_hp_.step(accel_g));
+  out_.hit_g = a;
+  if (a > s_.hit_g) {
+    if (hit_hold_ == 0) ++out_.hits;
+    hit_hold_ = static_cast<uint32_t>(s_.hit_hold_s / s_.dt_s) + 1u;
+    tilt_hold_ = hit_hold_ + kTiltDelay;
+  } else if (hit_hold_ > 0) {
+    --hit_hold_;
+  }
+  if (hit_hold_ > 0) out_.flags |= kAhrsHit;
+}
+
 void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g) {
   if (!rest_lp_started_) {
     rest_w_lp_ = gyro_dps;
@@ -419,19 +372,6 @@ void Ahrs::publish() {
   out_.bias_sigma_dps = rad_to_deg(std::sqrt(bias_var_));
   out_.field_ref_mgauss = ref_norm_;
   out_.dip_ref_deg = ref_dip_;
-}
-
-void MagConsistency::init(const Settings& s) {
-  s_ = s;
-  const Settings d{};
-  if (!positive(s_.dt_s)) s_.dt_s = d.dt_s;
-  if (!positive(s_.tau_s)) s_.tau_s = d.tau_s;
-  if (!positive(s_.disagree_mgauss)) s_.disagree_mgauss = d.disagree_mgauss;
-  if (!positive(s_.mag_norm_frac)) s_.mag_norm_frac = d.mag_norm_frac;
-  if (!positive(s_.mag_dip_deg)) s_.mag_dip_deg = d.mag_dip_deg;
-  have_ = false;
-  diff_ = Vec3f{};
-  disagreeing_ = 0;
 }
 
 int MagConsistency::update(const Vec3f& mag_a, const Vec3f& mag_b, const AhrsOutput& prev_a,

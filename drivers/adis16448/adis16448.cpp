@@ -431,20 +431,21 @@ void Adis16448::note_drdy_timeout() {
 
 Adis16448::FrozenCheck Adis16448::check_frozen(const uint16_t (&data)[burst::kDataWords]) {
   if (settings_.stuck_samples == 0) return FrozenCheck::kOk;
-  // Gyro and accelerometer words (two's complement): near full scale a
-  // clipped channel reads its limit steadily, which is not a frozen chip.
-  // Within 2 % of the ranges (1000 deg/s, 18 g) counts as clipped.
-  constexpr size_t first[2] = {0, burst::kAccl - burst::kGyro};
-  constexpr int32_t near_limit[2] = {static_cast<int32_t>(0.98f * 1000.0f / scale::kGyroDpsPerLsb),
-                                     static_cast<int32_t>(0.98f * 18.0f / scale::kAcclGPerLsb)};
+  // Gyro and accelerometer words (two's complement, data[0..5]: the burst
+  // has XGYRO..ZACCL in a row): near full scale a clipped channel reads its
+  // limit steadily, which is not a frozen chip. Within 2 % of the ranges
+  // (1000 deg/s, 18 g) counts as clipped.
+  static_assert(burst::kAccl - burst::kGyro == 3, "gyro then accelerometer words");
+  constexpr int32_t kGyroLimit = static_cast<int32_t>(0.98f * 1000.0f / scale::kGyroDpsPerLsb);
+  constexpr int32_t kAcclLimit = static_cast<int32_t>(0.98f * 18.0f / scale::kAcclGPerLsb);
   uint16_t longest = 0;
   bool all_moving = true;
   for (int c = 0; c < kInertialChannels; ++c) {
-    const size_t w = first[c / 3] + static_cast<size_t>(c % 3);
-    const int32_t v = static_cast<int16_t>(data[w]);
-    const bool at_limit = v >= near_limit[c / 3] || v <= -near_limit[c / 3];
+    const int32_t v = static_cast<int16_t>(data[c]);
+    const int32_t lim = c < 3 ? kGyroLimit : kAcclLimit;
+    const bool at_limit = v >= lim || v <= -lim;
     uint16_t& n = channel_same_[c];
-    if (have_prev_ && data[w] == prev_words_[w] && !at_limit) {
+    if (have_prev_ && data[c] == prev_words_[c] && !at_limit) {
       if (n < 0xFFFF) ++n;
     } else {
       if (have_prev_) moved_channels_ = static_cast<uint8_t>(moved_channels_ | (1u << c));

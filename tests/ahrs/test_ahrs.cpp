@@ -278,6 +278,57 @@ TEST(Ahrs, AClippedGyroDoesNotLoseTheAttitude) {
   EXPECT_GT(s.last.saturated_ticks, 7u * 204u);
 }
 
+Motion sweep_run();
+
+// A bit hit on a tool at rest: a 48 Hz ring of 5 g decaying over 80 ms
+// with a 1 g, 30 ms push under it (the mean a real hit leaves).
+void hit_at(double t0, double t, double f[3]) {
+  const double dt = t - t0;
+  if (dt < 0 || dt > 0.5) return;
+  const double ring = 5.0 * std::exp(-dt / 0.08) * std::sin(2 * kPi * 48.0 * dt);
+  const double push = dt < 0.03 ? 1.0 : 0.0;
+  f[1] += ring + push;
+  f[2] += 0.5 * ring;
+}
+
+TEST(Ahrs, AHitIsFlaggedAndDoesNotTiltTheEstimate) {
+  Motion r;
+  r.path = [](double) { return Angles{60, 200, 30}; };
+  r.accel_extra = [](double t, double f[3]) { hit_at(20.0, t, f); };
+  r.seconds = 40;
+  r.score_from_s = 20;
+  Ahrs::Settings blind;
+  blind.hit_g = 1000.0f;  // no hit is ever seen
+  const Scores seen = run(r), unseen = run(r, blind);
+  EXPECT_EQ(seen.last.hits, 1u);
+  EXPECT_EQ(unseen.last.hits, 0u);
+  // Held through the hit, the tilt does not take its push.
+  EXPECT_LT(seen.inc_rms, 0.5 * unseen.inc_rms) << seen.inc_rms << " vs " << unseen.inc_rms;
+  EXPECT_LT(seen.inc_rms, 0.05);
+}
+
+TEST(Ahrs, FastMotionAndHandTranslationAreNotHits) {
+  // A 700 deg/s sweep, a 960 deg/s spin about the tool axis and a hand's
+  // 9.6 g back-and-forth at 3 Hz: none of it lies above 30 Hz.
+  Motion sweep = sweep_run();
+  Motion spin;
+  spin.path = [](double t) { return Angles{60, 200, std::fmod(t < 5 ? 0.0 : 960.0 * (t - 5), 360.0)}; };
+  spin.seconds = 30;
+  Motion hand;
+  hand.path = [](double) { return Angles{80, 100, 10}; };
+  hand.accel_extra = [](double t, double f[3]) {
+    const double a = t > 5 && t < 25 ? 9.6 * std::sin(2 * kPi * 3.0 * t) : 0.0;
+    f[0] += a;
+    f[1] += 0.3 * a;
+  };
+  hand.seconds = 30;
+  for (const Motion* m : {&sweep, &spin, &hand}) {
+    const Scores s = run(*m);
+    EXPECT_EQ(s.last.hits, 0u);
+    EXPECT_LT(s.last.hit_g, 0.5f);
+  }
+}
+
 // A horizontal tool swept in azimuth at up to 700 deg/s (the arm sweeps of
 // a hand or a rig): the turn between ticks must come from the rate samples
 // as they are timed. Taken as instants (the trapezoid) the same samples

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "firmware/surface_link.hpp"
 #include "fw_host/run.hpp"
 #include "probe/csv.hpp"
 #include "probe_sim/scenario.hpp"
@@ -30,6 +31,10 @@ struct Figures {
   double azimuth = 0, toolface = 0, inclination = 0;
   double unit_azimuth[2] = {0, 0};  ///< each unit's own full attitude
   size_t scored = 0;
+  /// Hits the units reported (the start of each kAhrsHit window, either
+  /// unit), and telemetry frames flagged kShock.
+  std::vector<double> hit_times_s;
+  size_t shock_frames = 0;
 };
 
 double cdiff(double a, double b) {
@@ -51,9 +56,16 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
   size_t n = 0;
   const double t0 = rows.front().t_s;
   size_t ti = 0;
+  Figures f;
+  bool in_hit = false;
   const bool ok = fw_host::run_sim(
       rows, "", "", [&](const firmware::Tick& tick) {
         const double t = static_cast<double>(tick.t_ns) * 1e-9;
+        const bool hit = ((tick.valid[0] ? tick.unit_attitude_flags[0] : 0u) |
+                          (tick.valid[1] ? tick.unit_attitude_flags[1] : 0u)) & fusion::kAhrsHit;
+        if (hit && !in_hit) f.hit_times_s.push_back(t);
+        in_hit = hit;
+        if (firmware::telemetry_from_tick(tick, 0, 0).flags & comms::health::kShock) ++f.shock_frames;
         while (ti + 1 < truth.size() && truth[ti].t_s < t - 1e-4) ++ti;
         const probe::TruthRow& tr = truth[ti];
         if (std::fabs(tr.t_s - t) > 1e-4 || !tr.valid || t - t0 < 3.0) return;
@@ -73,7 +85,6 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
       },
       report, err, loop, calibration);
   EXPECT_TRUE(ok) << err;
-  Figures f;
   f.scored = n;
   if (n > 0) {
     const double nd = static_cast<double>(n);
@@ -94,6 +105,29 @@ Figures broad(const std::string& name) {
   EXPECT_TRUE(probe::read_truth_csv(dir + name + ".truth.csv.gz", truth, err)) << err.message;
   if (rows.empty() || truth.empty()) return {};
   return score(rows, truth, nullptr);
+}
+
+// The hits a scenario scheduled (its shocks' times).
+std::vector<double> scheduled_hits(const std::string& name) {
+  std::vector<double> t;
+  for (const auto& h : probe::sim::load_scenario_file(probe::sim::find_scenario(name)).shocks) t.push_back(h.t_s);
+  return t;
+}
+
+// Every reported hit lies within 0.3 s after a scheduled one, and every
+// scheduled one is reported; the telemetry flags shock on the hit ticks.
+void expect_hits_at(const Figures& f, const std::vector<double>& scheduled, const std::string& run) {
+  for (double t : f.hit_times_s) {
+    bool near = false;
+    for (double h : scheduled) near = near || (t >= h - 0.01 && t <= h + 0.3);
+    EXPECT_TRUE(near) << run << ": a hit reported at " << t << " s, none scheduled then";
+  }
+  for (double h : scheduled) {
+    bool seen = false;
+    for (double t : f.hit_times_s) seen = seen || (t >= h - 0.01 && t <= h + 0.3);
+    EXPECT_TRUE(seen) << run << ": the hit at " << h << " s was not reported";
+  }
+  EXPECT_EQ(f.shock_frames > 0, !scheduled.empty()) << run;
 }
 
 Figures scenario(const std::string& name, uint64_t seed) {
@@ -158,15 +192,37 @@ class Golden {
   bool update_ = false;
 };
 
-TEST(ToolChainBroad, Broad02SlowRotation) { Golden::instance().check("broad02", broad("broad02")); }
-TEST(ToolChainBroad, Broad16FastTranslation) { Golden::instance().check("broad16", broad("broad16")); }
-TEST(ToolChainBroad, Broad24Tapping) { Golden::instance().check("broad24", broad("broad24")); }
-TEST(ToolChainBroad, Broad29Magnet) { Golden::instance().check("broad29", broad("broad29")); }
+// Hand-held motion is not a hit: slow rotations, the fast-translation trial
+// (9.6 g), moving past a magnet. The tapping trial's taps are.
+TEST(ToolChainBroad, Broad02SlowRotation) {
+  const Figures f = broad("broad02");
+  Golden::instance().check("broad02", f);
+  EXPECT_TRUE(f.hit_times_s.empty());
+}
+TEST(ToolChainBroad, Broad16FastTranslation) {
+  const Figures f = broad("broad16");
+  Golden::instance().check("broad16", f);
+  EXPECT_TRUE(f.hit_times_s.empty()) << f.hit_times_s.size() << " hits, the first at " << f.hit_times_s.front();
+  EXPECT_EQ(f.shock_frames, 0u);
+}
+TEST(ToolChainBroad, Broad24Tapping) {
+  const Figures f = broad("broad24");
+  Golden::instance().check("broad24", f);
+  EXPECT_GE(f.hit_times_s.size(), 15u);
+}
+TEST(ToolChainBroad, Broad29Magnet) {
+  const Figures f = broad("broad29");
+  Golden::instance().check("broad29", f);
+  EXPECT_TRUE(f.hit_times_s.empty());
+}
 
 TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
   for (uint64_t seed = 7001; seed <= 7005; ++seed) {
     const Figures f = scenario("drilling", seed);
     Golden::instance().check("drilling_" + std::to_string(seed), f);
+    // The bit hits, and nothing in 60-160 rpm of stick-slip rotation with
+    // lateral vibration, are hits.
+    expect_hits_at(f, scheduled_hits("drilling"), "drilling_" + std::to_string(seed));
     // A drilling run's toolface goal: 1 deg RMS.
     EXPECT_LT(f.toolface, 1.0) << seed;
   }
@@ -174,7 +230,9 @@ TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
 
 TEST(ToolChainHeldOut, SweepSeeds7001To7005) {
   for (uint64_t seed = 7001; seed <= 7005; ++seed) {
-    Golden::instance().check("sweep_" + std::to_string(seed), scenario("sweep", seed));
+    const Figures f = scenario("sweep", seed);
+    Golden::instance().check("sweep_" + std::to_string(seed), f);
+    expect_hits_at(f, {}, "sweep_" + std::to_string(seed));  // 300-700 deg/s sweeps: no hit
   }
 }
 
@@ -190,7 +248,9 @@ TEST(ToolChainHeldOut, OneDisturbedMagnetometerDoesNotPullTheTool) {
 }
 
 TEST(ToolChainHeldOut, FreehandAndSaturation) {
-  Golden::instance().check("freehand_7001", scenario("freehand", 7001));
+  const Figures free = scenario("freehand", 7001);
+  Golden::instance().check("freehand_7001", free);
+  expect_hits_at(free, scheduled_hits("freehand"), "freehand_7001");
   Golden::instance().check("saturation_7001", scenario("saturation", 7001));
 }
 

@@ -1,5 +1,7 @@
 probe_test(test_firmware SOURCES test_round_trip.cpp test_degrade.cpp test_record_replay.cpp
   LIBS probe_fw_host probe_fw_link hal_trace comms_rs485 test_common)
+probe_test(test_firmware_faults SOURCES test_faults.cpp
+  LIBS probe_fw_host probe_fw_link probe_sim_core comms_rs485 test_common)
 add_executable(test_probe_fw_cli test_probe_fw_cli.cpp)
 probe_target(test_probe_fw_cli)
 target_link_libraries(test_probe_fw_cli PRIVATE probe_io test_common GTest::gtest GTest::gtest_main)

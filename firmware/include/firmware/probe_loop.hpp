@@ -138,6 +138,7 @@ struct Tick {
   /// Full attitude of each unit and of the tool (fusion/ahrs.hpp), tool
   /// convention (fusion/tool_attitude.hpp); filled on both mountings.
   fusion::ToolAngles unit_attitude[kUnits]{};
+  uint32_t unit_attitude_flags[kUnits] = {0, 0};  ///< fusion::kAhrs* bits (kAhrsHit: a hit on that unit)
   fusion::ToolAngles tool_attitude{};
   fusion::Mounting mounting = fusion::Mounting::kRig;
   uint8_t calibration_flags = 0;  ///< fusion::calib::CalibrationFlag bits of the calibration in use

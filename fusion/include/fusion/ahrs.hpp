@@ -12,7 +12,8 @@
 // centripetal terms and hand-held translation out of the tilt: they average
 // out over acc_tau_s there, gravity does not. Gyro bias: at rest from the
 // low-passed rate, in motion from the tilt and heading corrections (they
-// are the bias seen through the attitude). Derivations and choices:
+// are the bias seen through the attitude). A hit (content above 30 Hz
+// beyond 1 g) holds the tilt's input. Derivations and choices:
 // fusion/README.md "Full attitude". Probe path: no heap, floats, every
 // output finite for every input.
 #include <array>
@@ -33,6 +34,7 @@ inline constexpr uint32_t kAhrsGyroSaturated = 1u << 4;   ///< info: a gyro axis
 inline constexpr uint32_t kAhrsAccelSaturated = 1u << 5;  ///< info: an accelerometer axis at its range
 inline constexpr uint32_t kAhrsBadInput = 1u << 6;        ///< non-finite input: tick skipped
 inline constexpr uint32_t kAhrsNewField = 1u << 7;        ///< info: a new steady field was taken as the reference
+inline constexpr uint32_t kAhrsHit = 1u << 8;             ///< info: a hit this tick or within hit_hold_s
 
 struct AhrsInput {
   Vec3f gyro_dps;
@@ -54,6 +56,8 @@ struct AhrsOutput {
   uint32_t flags = kAhrsNotStarted | kAhrsNoHeading;
   uint32_t mag_rejected_ticks = 0;  ///< count of ticks whose field was refused
   uint32_t saturated_ticks = 0;     ///< ticks with a saturated gyro or accelerometer axis
+  uint32_t hits = 0;                ///< hits seen (one per hit_hold_s window)
+  float hit_g = 0.0f;               ///< this tick's specific force above hit_hp_hz, |.| in g
 };
 
 class Ahrs {
@@ -123,6 +127,18 @@ class Ahrs {
     /// After the gyro clips, the attitude stays the accelerometer's and
     /// magnetometer's (TRIAD) this long before the strapdown takes over.
     float saturation_hold_s = 0.25f;
+    /// Hit (a bit, a hammer, a tap): the specific force's content above
+    /// hit_hp_hz (second-order Butterworth high-pass) beyond hit_g. Rotation,
+    /// centripetal terms, hand-held translation and drill-string vibration
+    /// stay below it: BROAD's hand-held trials reach 0.7 g there, probe-sim's
+    /// lateral vibration 0.6 g, its bit hits 5 g and the BROAD taps 11 g.
+    /// While it is above, and hit_hold_s after (its ringing tail), the tilt
+    /// low-pass pauses and the tilt correction teaches the bias nothing.
+    /// 0.05 s: longer holds let the tilt miss what the BROAD taps really
+    /// turned the IMU (broad24 toolface 0.44 -> 0.47 deg at 0.2 s).
+    float hit_hp_hz = 30.0f;
+    float hit_g = 1.0f;
+    float hit_hold_s = 0.05f;
     // Uncertainty model: gyro angle random walk and the heading noise of one
     // magnetometer sample.
     float arw_deg_per_sqrt_s = 0.01f;
@@ -139,9 +155,16 @@ class Ahrs {
   const Settings& settings() const { return s_; }
 
  private:
+  struct Highpass2 {  // second-order Butterworth high-pass, per axis; starts on its first sample
+    float b0 = 0.0f, b1 = 0.0f, b2 = 0.0f, a1 = 0.0f, a2 = 0.0f;
+    Vec3f x1, x2, y1, y2;
+    bool started = false;
+    void init(float fc_hz, float dt_s);
+    Vec3f step(const Vec3f& x);
+  };
   struct Lowpass2 {  // second-order Butterworth, per axis; starts on the mean of its first samples
     float a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
-    Vec3f ic1, ic2, sum;
+    Vec3f ic1, ic2, sum, y;  // y: the last output
     uint32_t n = 0, warm = 1;
     void init(float tau_s, float dt_s);
     Vec3f step(const Vec3f& x);
@@ -151,6 +174,7 @@ class Ahrs {
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
   void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g);
+  void detect_hit(const Vec3f& accel_g);
   void bias_measure(const Vec3f& z_dps, float sigma_dps);
   void publish();
 
@@ -161,6 +185,12 @@ class Ahrs {
   float heading_rad_ = 0.0f;  // rotation about Down applied last
   bool started_ = false, have_heading_ = false;
   Lowpass2 acc_lp_;
+  Highpass2 hit_hp_;
+  uint32_t hit_hold_ = 0;   // ticks left in the hit window
+  uint32_t tilt_hold_ = 0;  // ticks the tilt's (delayed) input stays held
+  static constexpr uint32_t kTiltDelay = 2;
+  Vec3f f_hist_[kTiltDelay];  // the last kTiltDelay tilt inputs (strapdown frame)
+  uint32_t hist_i_ = 0, hist_n_ = 0;
   Vec3f bias_;
   float bias_var_ = 0.0f;
   float scale_x_ = 0.0f, scale_var_ = 0.0f;  // x_s gyro scale error and its variance

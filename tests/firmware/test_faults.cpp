@@ -1,0 +1,179 @@
+// Dead and frozen sensors through the whole loop (simulated chips fed from a
+// probe-sim case1 run on held-out seed 9301, the driver, calibration, SLF and
+// SL-KF, the surface link's telemetry): an angle is reported valid only
+// while a unit feeds it, a frozen unit leaves the fusion within a second and
+// comes back only when its samples move.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "comms/messages.hpp"
+#include "firmware/surface_link.hpp"
+#include "fw_host/run.hpp"
+#include "fw_host/sim_board.hpp"
+#include "hal/sim/lines.hpp"
+#include "probe/csv.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+
+namespace {
+
+constexpr uint64_t kSeed = 9301;  // no tuning has seen it
+
+struct Case {
+  std::vector<probe::SampleRow> rows;
+  std::vector<probe::TruthRow> truth;
+};
+
+const Case& case1() {
+  static const Case c = [] {
+    Case r;
+    probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), kSeed);
+    r.rows.resize(sim.tick_count());
+    r.truth.resize(sim.tick_count());
+    for (size_t k = 0; k < r.rows.size(); ++k) sim.step(r.rows[k], r.truth[k]);
+    return r;
+  }();
+  return c;
+}
+
+struct TickView {
+  double t_s = 0;
+  bool valid[2] = {false, false};
+  firmware::ReportedAttitude att;
+  uint32_t telemetry_flags = 0;
+  double azimuth_error_deg = 0;  ///< reported azimuth minus truth
+  bool b_stuck = false;
+};
+
+struct FaultRun {
+  std::vector<TickView> ticks;
+  fw_host::RunReport report;
+};
+
+using Hook = std::function<void(fw_host::SimBoard&, double t_s)>;
+
+double cdiff(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d <= -180) d += 360;
+  if (d > 180) d -= 360;
+  return d;
+}
+
+// The loop on the simulated board with the simulated probe's calibration,
+// as probe-fw --samples runs it; `hook` injects faults before each tick.
+FaultRun run(const std::vector<probe::SampleRow>& rows, const Hook& hook) {
+  const Case& c = case1();
+  fw_host::SimBoard board(rows);
+  firmware::LoopSettings settings;
+  settings.fusion_start_ns = static_cast<int64_t>(std::llround((rows.front().t_s - 0.5 / 204.8) * 1e9));
+  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), settings);
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  hal::sim::SimNvStorage<4096> storage;
+  storage.write(0, blob.data(), blob.size());
+  loop.load_calibration(&storage);
+  fw_host::RunOptions opt;
+  opt.loop = settings;
+  opt.first_t_s = rows.front().t_s;
+  opt.stop_after_t_s = rows.back().t_s + 2.0;
+  FaultRun r;
+  size_t ti = 0;
+  uint32_t index = 0;
+  r.report = fw_host::run_loop(loop, board.clock(), opt, [&](const firmware::Tick& tick) {
+    TickView v;
+    v.t_s = static_cast<double>(tick.t_ns) * 1e-9;
+    v.valid[0] = tick.valid[0];
+    v.valid[1] = tick.valid[1];
+    v.att = firmware::reported_attitude(tick);
+    v.telemetry_flags = firmware::telemetry_from_tick(tick, index++, 0).flags;
+    while (ti + 1 < c.truth.size() && c.truth[ti].t_s < v.t_s - 1e-4) ++ti;
+    v.azimuth_error_deg = cdiff(v.att.azimuth_deg, c.truth[ti].azimuth_deg);
+    v.b_stuck = tick.result[1] == adis16448::ReadResult::kFrozen;
+    r.ticks.push_back(v);
+    hook(board, v.t_s);
+  });
+  return r;
+}
+
+double azimuth_rms(const FaultRun& r, double from_s, double to_s) {
+  double s = 0;
+  size_t n = 0;
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < from_s || v.t_s > to_s || !v.att.valid) continue;
+    s += v.azimuth_error_deg * v.azimuth_error_deg;
+    ++n;
+  }
+  return n ? std::sqrt(s / static_cast<double>(n)) : std::nan("");
+}
+
+TEST(Faults, BothUnitsDeadMidRunNoAngleIsReportedValid) {
+  // Both chips stop answering at 20 s and come back at 30 s.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    const bool dead = t >= 20.0 && t < 30.0;
+    board.chip(0)->faults().dead = dead;
+    board.chip(1)->faults().dead = dead;
+  });
+  namespace h = comms::health;
+  size_t dead_ticks = 0, valid_after = 0, after = 0;
+  for (const TickView& v : r.ticks) {
+    if (!v.valid[0] && !v.valid[1]) {
+      ++dead_ticks;
+      EXPECT_FALSE(v.att.valid) << v.t_s;
+      EXPECT_EQ(v.telemetry_flags & (h::kAzimuthValid | h::kInclinationValid | h::kImuAValid | h::kImuBValid), 0u)
+          << v.t_s;
+    }
+    if (v.t_s > 45.0) {
+      ++after;
+      valid_after += v.att.valid;
+    }
+  }
+  // The loop ticks on its watchdog through the dead window.
+  EXPECT_GT(dead_ticks, 1500u);
+  // Back: the angles are valid again (the failed units are retried after
+  // 5 s, then 10 s).
+  EXPECT_GT(valid_after, after * 9 / 10);
+  const double before_rms = azimuth_rms(r, 5.0, 20.0), after_rms = azimuth_rms(r, 45.0, 59.0);
+  std::printf("[faults] both dead 20-30 s: SL-KF azimuth %.3f deg RMS 5-20 s, %.3f deg 45-59 s\n", before_rms, after_rms);
+  EXPECT_LT(after_rms, 1.0);  // back on track, not coasting on what it carried through
+  bool failed = false, recovered = false;
+  for (const std::string& e : r.report.events) {
+    failed |= e.find("FAILED") != std::string::npos;
+    recovered |= e.find("recovered") != std::string::npos || e.find("RECOVERED") != std::string::npos;
+  }
+  EXPECT_TRUE(failed);
+  EXPECT_TRUE(recovered);
+}
+
+TEST(Faults, AFrozenUnitLeavesTheFusionWithinASecond) {
+  // Unit B's rows are empty from 10 s: its simulated chip keeps its last
+  // values (registers frozen, data-ready still toggling).
+  std::vector<probe::SampleRow> frozen = case1().rows, single = case1().rows;
+  for (probe::SampleRow& row : frozen) {
+    if (row.t_s >= 10.0) row.b.reset();
+  }
+  for (probe::SampleRow& row : single) row.b.reset();
+  const FaultRun rf = run(frozen, [](fw_host::SimBoard&, double) {});
+  const FaultRun rs = run(single, [](fw_host::SimBoard&, double) {});
+  double b_out_at = -1;
+  size_t b_fused_after = 0;
+  for (const TickView& v : rf.ticks) {
+    if (v.t_s >= 10.0 && !v.valid[1] && b_out_at < 0) b_out_at = v.t_s;
+    if (v.t_s >= 11.0) b_fused_after += v.valid[1];
+  }
+  ASSERT_GT(b_out_at, 0.0);
+  EXPECT_LT(b_out_at - 10.0, 1.0);
+  EXPECT_EQ(b_fused_after, 0u);
+  EXPECT_GE(rf.report.unit[1].counters.stuck_events, 1u);
+  // What the fusion makes of the rest: as good as with B absent throughout.
+  const double frozen_rms = azimuth_rms(rf, 12.0, 59.0), single_rms = azimuth_rms(rs, 12.0, 59.0);
+  std::printf("[faults] frozen B: SL-KF azimuth %.3f deg RMS from 12 s; B absent throughout %.3f\n", frozen_rms,
+              single_rms);
+  EXPECT_LT(frozen_rms, 1.5 * single_rms);
+}
+
+}  // namespace
