@@ -9,4 +9,12 @@ PROBE_UPDATE_GOLDEN=1 build/host/bin/test_ahrs_chain
 cmake --build build/host --target test_eval_golden
 PROBE_UPDATE_GOLDEN=1 build/host/bin/test_eval_golden
 
-git --no-pager diff --stat -- tests/golden
+# The Cortex-M4 image's cost (bench/golden/m4.json), when it is built.
+if [[ -f build/cortex-m4/CMakeCache.txt ]] && command -v qemu-system-arm >/dev/null; then
+  cmake --build build/cortex-m4 --target probe-m4.elf
+  cmake --build build/host --target probe-sim probe-samples
+  firmware/mcu/budget_golden.sh arm-none-eabi-size build/cortex-m4/bin/probe-m4.elf build/host/bin \
+    tools/probe-calib/sim_probe_calib.bin bench/golden/m4.json build/cortex-m4/budget-update --update
+fi
+
+git --no-pager diff --stat -- tests/golden bench/golden

@@ -43,6 +43,17 @@ if(PROBE_QEMU_ARM)
   set_tests_properties(probe-m4.host-compare PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
 
+# The image's instructions a tick (total and per stage), flash and static
+# RAM against bench/golden/m4.json and the budgets (budget_golden.sh;
+# scripts/update-golden.sh rewrites the file).
+if(PROBE_QEMU_ARM)
+  add_test(NAME probe-m4.budget
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/budget_golden.sh ${CORTEXM_SIZE} $<TARGET_FILE:probe-m4.elf>
+            ${PROBE_HOST_BIN_DIR} ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin
+            ${PROJECT_SOURCE_DIR}/bench/golden/m4.json ${CMAKE_CURRENT_BINARY_DIR}/budget)
+  set_tests_properties(probe-m4.budget PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
 # Commands over the image's UART (qemu -serial pty) while it runs case1
 # (commands_test.sh): ping, set-decimation 4 and read-config d_m are acked and
 # the decimation takes effect.
