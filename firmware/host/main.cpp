@@ -295,15 +295,17 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (link) opt.hooks = link->hooks();
   const fw_host::RunReport report = fw_host::run_loop(
       loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr, &trace_depth); });
-  if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
+  // A replay that failed leaves no --out: its rows stop at the divergence
+  // and would pass for a whole run (OutWriter's file is renamed on close only).
   if (bus.diverged()) return fail(bus.divergence()->message());
   if (bus.read_error()) return fail(bus.read_error()->message);
   if (!bus.finished()) {
     return fail("replay ended with " + std::to_string(bus.record_count() - bus.records_consumed()) +
                 " of " + std::to_string(bus.record_count()) + " records unused");
   }
+  if (!out.close(err)) return fail(err.message);
   return 0;
 }
 
@@ -431,10 +433,10 @@ int main(int argc, char** argv) {
                         run_err, loop_settings, calib == "none" ? nullptr : &blob, extras)) {
     return fail(run_err);
   }
-  if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
   tools->summary(stdout);
   if (const int rc = close_link(link); rc != 0) return rc;
   if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
+  if (!out.close(err)) return fail(err.message);
   return 0;
 }

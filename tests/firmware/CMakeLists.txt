@@ -2,7 +2,7 @@ probe_test(test_firmware SOURCES test_round_trip.cpp test_degrade.cpp test_recor
   LIBS probe_fw_host probe_fw_link hal_trace comms_rs485 test_common)
 add_executable(test_probe_fw_cli test_probe_fw_cli.cpp)
 probe_target(test_probe_fw_cli)
-target_link_libraries(test_probe_fw_cli PRIVATE probe_io test_common GTest::gtest GTest::gtest_main)
+target_link_libraries(test_probe_fw_cli PRIVATE probe_io hal_trace test_common GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_probe_fw_cli PRIVATE PROBE_FW_BIN="$<TARGET_FILE:probe-fw>"
   PROBE_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/hal/linux/probe.example.toml")
 add_dependencies(test_probe_fw_cli probe-fw)

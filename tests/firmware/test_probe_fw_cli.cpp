@@ -5,11 +5,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "hal/trace/format.hpp"
 #include "probe/csv.hpp"
 
 #include "test_common/run_tool.hpp"
@@ -291,6 +294,44 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   EXPECT_EQ(lines(r.err), 1u) << r.err;
   r = run("--hal sim --samples " + in + " --salvage");
   EXPECT_NE(r.code, 0);  // --salvage is for --trace
+}
+
+// A replay that diverges from its trace is an error, and its --out keeps
+// what it had: rows that stop at the divergence would pass for a whole run.
+TEST(ProbeFwCli, ADivergedReplayLeavesNoOut) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "dv.csv", trc = dir + "dv.trc", changed = dir + "dv_changed.trc",
+                    out = dir + "dv_out.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 300; ++i) text += good_row(i / 204.8) + "\n";
+  write_file(in, text);
+  ASSERT_EQ(run("--hal sim --samples " + in + " --record " + trc).code, 0);
+  // One MOSI word changed late in the trace: the firmware asks for
+  // something else there, so the replay diverges.
+  hal::trace::Trace t;
+  hal::trace::TraceError terr;
+  ASSERT_EQ(hal::trace::load_trace_file(trc, t, terr), hal::trace::LoadResult::kOk) << terr.message;
+  size_t spi = 0, changed_at = 0;
+  for (size_t i = 0; i < t.records.size(); ++i) spi += std::holds_alternative<hal::trace::SpiRecord>(t.records[i]);
+  for (size_t i = 0, k = 0; i < t.records.size(); ++i) {
+    auto* r = std::get_if<hal::trace::SpiRecord>(&t.records[i]);
+    if (r == nullptr || ++k < spi * 3 / 4) continue;
+    r->mosi[0] ^= 0x0100;
+    changed_at = i;
+    break;
+  }
+  ASSERT_GT(changed_at, 0u);
+  const std::vector<uint8_t> bytes = hal::trace::encode_trace(t);
+  write_file(changed, std::string(bytes.begin(), bytes.end()));
+  write_file(out, "yesterday's rows\n");
+  const Result r = run("--hal sim --trace " + changed + " --out " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("diverged"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out), "yesterday's rows\n");
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "dv_out.csv" || name.rfind("dv_out.csv", 0) != 0) << "left behind: " << name;
+  }
 }
 
 }  // namespace

@@ -11,3 +11,8 @@ probe_test(test_probe_sim
 # The round trip: every built-in scenario through the simulated chip and
 # the driver stays within one LSB.
 probe_test(test_probe_sim_chip SOURCES test_chip_round_trip.cpp LIBS probe_sim_core probe_fw_host)
+
+# probe-sim run as a binary: its output files.
+probe_test(test_probe_sim_cli SOURCES test_probe_sim_cli.cpp LIBS test_common)
+target_compile_definitions(test_probe_sim_cli PRIVATE PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>")
+add_dependencies(test_probe_sim_cli probe-sim)

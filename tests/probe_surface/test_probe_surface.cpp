@@ -451,6 +451,38 @@ TEST(ProbeSurface, Errors) {
   fs::remove_all(dir);
 }
 
+// A run that fails (here: a typo in --in) leaves the output files of an
+// earlier run exactly as they were, and no temporary file beside them; a run
+// that succeeds replaces them.
+TEST(ProbeSurface, AFailedRunKeepsTheEarlierOutputs) {
+  const auto dir = temp_dir("keep_outputs");
+  const std::string outs = " --csv '" + (dir / "tel.csv").string() + "' --surveys '" +
+                           (dir / "surveys.csv").string() + "' --wits0 '" + (dir / "out.wits").string() + "'";
+  for (const char* name : {"tel.csv", "surveys.csv", "out.wits"}) {
+    std::ofstream(dir / name) << "yesterday's " << name << "\n";
+  }
+  EXPECT_EQ(run(dir, "--in '" + (dir / "typo.bin").string() + "'" + outs), 1);
+  EXPECT_EQ(lines(read_file(dir / "stderr")).size(), 1u);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"out.wits", "stderr", "stdout", "surveys.csv", "tel.csv"}));
+  for (const char* name : {"tel.csv", "surveys.csv", "out.wits"}) {
+    EXPECT_EQ(read_file(dir / name), std::string("yesterday's ") + name + "\n");
+  }
+
+  const Stream s = build_stream();
+  write_file(dir / "stream.bin", s.bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "'" + outs), 0) << read_file(dir / "stderr");
+  check_telemetry_csv(read_file(dir / "tel.csv"), s);
+  EXPECT_EQ(lines(read_file(dir / "surveys.csv")).size(), 3u);
+  EXPECT_EQ(read_file(dir / "out.wits").rfind("&&\r\n", 0), 0u);
+  size_t files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 6u) << "no temporary file is left";
+  fs::remove_all(dir);
+}
+
 // ---- --send against a scripted probe on a pty --------------------------------
 
 /// What the fake probe does with each command frame it receives.

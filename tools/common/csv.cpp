@@ -273,19 +273,6 @@ void format_number(std::string& s, double v) {
   s += buf;
 }
 
-// Closing is where a full disk shows: report it with the file's name.
-bool close_file(std::FILE*& f, const std::string& path, CsvError& err) {
-  if (!f) return true;
-  const bool bad = std::ferror(f) != 0;
-  const bool close_bad = std::fclose(f) != 0;
-  f = nullptr;
-  if (bad || close_bad) {
-    err.message = path + ": write error (disk full?)";
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 namespace {
@@ -478,19 +465,30 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
   });
 }
 
+namespace {
+
+// Closing is where a full disk shows: report it with the file's name.
+bool commit(OutputFile& out, CsvError& err) {
+  std::string why;
+  if (out.commit(why)) return true;
+  err.message = out.path() + ": " + why + " (disk full?)";
+  return false;
+}
+
+}  // namespace
+
 bool SampleCsvWriter::open(const std::string& path, const std::string& extra_header, CsvError& err) {
-  path_ = path;
-  f_ = std::fopen(path.c_str(), "wb");
-  if (!f_) {
-    err.message = path + ": cannot create: " + std::strerror(errno);
+  std::string why;
+  if (!out_.open(path, why)) {
+    err.message = path + ": cannot create: " + why;
     return false;
   }
-  std::fprintf(f_, "%s%s\n", kSampleHeader, extra_header.c_str());
+  std::fprintf(out_.get(), "%s%s\n", kSampleHeader, extra_header.c_str());
   return true;
 }
 
 void SampleCsvWriter::write(const SampleRow& row, const std::string& extra_cells) {
-  if (!f_) return;
+  if (!out_) return;
   std::string s;
   s.reserve(256);
   format_number(s, row.t_s);
@@ -510,33 +508,28 @@ void SampleCsvWriter::write(const SampleRow& row, const std::string& extra_cells
   if (row.md_m) format_number(s, *row.md_m);
   s += extra_cells;
   s += '\n';
-  std::fwrite(s.data(), 1, s.size(), f_);
+  std::fwrite(s.data(), 1, s.size(), out_.get());
 }
 
-bool SampleCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
-
-SampleCsvWriter::~SampleCsvWriter() {
-  if (f_) std::fclose(f_);
-}
+bool SampleCsvWriter::close(CsvError& err) { return commit(out_, err); }
 
 bool TruthCsvWriter::open(const std::string& path, CsvError& err, bool with_dyn, bool tool_form) {
   with_dyn_ = with_dyn;
   tool_form_ = tool_form;
-  path_ = path;
-  f_ = std::fopen(path.c_str(), "wb");
-  if (!f_) {
-    err.message = path + ": cannot create: " + std::strerror(errno);
+  std::string why;
+  if (!out_.open(path, why)) {
+    err.message = path + ": cannot create: " + why;
     return false;
   }
   std::string header = kTruthHeader;
   if (tool_form_) header += std::string(",") + kTruthToolHeader;
   if (with_dyn_) header += std::string(",") + kTruthDynHeader;
-  std::fprintf(f_, "%s\n", header.c_str());
+  std::fprintf(out_.get(), "%s\n", header.c_str());
   return true;
 }
 
 void TruthCsvWriter::write(const TruthRow& r) {
-  if (!f_) return;
+  if (!out_) return;
   std::string s;
   s.reserve(160);
   format_number(s, r.t_s);
@@ -567,13 +560,9 @@ void TruthCsvWriter::write(const TruthRow& r) {
     }
   }
   s += '\n';
-  std::fwrite(s.data(), 1, s.size(), f_);
+  std::fwrite(s.data(), 1, s.size(), out_.get());
 }
 
-bool TruthCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
-
-TruthCsvWriter::~TruthCsvWriter() {
-  if (f_) std::fclose(f_);
-}
+bool TruthCsvWriter::close(CsvError& err) { return commit(out_, err); }
 
 }  // namespace probe

@@ -6,11 +6,11 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <string>
 
 #include "probe/csv.hpp"
+#include "probe/output_file.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 #include "probe_sim/trace_sink.hpp"
@@ -82,12 +82,13 @@ int main(int argc, char** argv) {
     probe::TruthCsvWriter tw;
     if (!sw.open(samples, "", err)) return fail(err.message);
     if (!tw.open(truth, err, truth_dyn, sim.tool_truth())) return fail(err.message);
+    const std::string params_path = samples + ".params.toml";
+    probe::OutputFile params;
     {
-      const std::string params_path = samples + ".params.toml";
-      std::ofstream p(params_path);
-      p << probe::sim::scenario_to_toml(sim.resolved(), seed);
-      if (noiseless) p << "# run with --noiseless: sensor errors, magnets and shocks were off\n";
-      if (!p) return fail(params_path + ": cannot write the parameter file");
+      std::string why;
+      if (!params.open(params_path, why)) return fail(params_path + ": cannot create: " + why);
+      std::fputs(probe::sim::scenario_to_toml(sim.resolved(), seed).c_str(), params.get());
+      if (noiseless) std::fputs("# run with --noiseless: sensor errors, magnets and shocks were off\n", params.get());
     }
 
     using clock = std::chrono::steady_clock;
@@ -117,11 +118,18 @@ int main(int argc, char** argv) {
       }
     }
     if (printed) std::fprintf(stderr, "\rprobe-sim: %s 100.0%% done%30s\n", sc.name.c_str(), "");
-    if (!sw.close(err)) return fail(err.message);
-    if (!tw.close(err)) return fail(err.message);
+    // Every file is written under a temporary name; they take their names
+    // only once the whole run has succeeded (the trace last: it runs the
+    // firmware over the rows).
     if (trace_sink) {
       std::string terr;
       if (!trace_sink->close(terr)) return fail(terr);
+    }
+    if (!sw.close(err)) return fail(err.message);
+    if (!tw.close(err)) return fail(err.message);
+    {
+      std::string why;
+      if (!params.commit(why)) return fail(params_path + ": " + why);
     }
   } catch (const probe::sim::ScenarioError& e) {
     return fail(e.what());

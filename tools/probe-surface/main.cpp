@@ -33,6 +33,7 @@
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "fusion/wellpath.hpp"
+#include "probe/output_file.hpp"
 
 namespace {
 
@@ -97,35 +98,9 @@ std::string health_text(uint32_t flags) {
   return s;
 }
 
-/// An output file; write errors are sticky and reported at close().
-class OutFile {
- public:
-  bool open(const std::string& path) {
-    path_ = path;
-    f_ = std::fopen(path.c_str(), "wb");
-    return f_ != nullptr;
-  }
-  explicit operator bool() const { return f_ != nullptr; }
-  FILE* get() const { return f_; }
-  const std::string& path() const { return path_; }
-  /// False (errno set) when any write or the close failed.
-  bool close() {
-    if (f_ == nullptr) return true;
-    const bool bad = std::ferror(f_) != 0;
-    const int saved = errno;
-    const bool close_ok = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (bad) errno = saved;
-    return !bad && close_ok;
-  }
-  ~OutFile() {
-    if (f_ != nullptr) std::fclose(f_);
-  }
-
- private:
-  FILE* f_ = nullptr;
-  std::string path_;
-};
+/// The output files: written under a temporary name beside the target and
+/// renamed onto it only when the run succeeds (probe/output_file.hpp).
+using OutFile = probe::OutputFile;
 
 struct Counts {
   uint32_t telemetry = 0, survey = 0, status = 0, event = 0, ack = 0, nack = 0;
@@ -732,16 +707,24 @@ int main(int argc, char** argv) {
         {&dec.csv, &csv_path}, {&dec.surveys, &surveys_path}, {&dec.wits, &wits_path}};
     for (const auto& [file, path] : outs) {
       if (path->empty()) continue;
-      if (!file->open(*path)) {
-        fail_line("cannot write " + *path + ": " + std::strerror(errno));
+      std::string why;
+      if (!file->open(*path, why)) {
+        fail_line("cannot write " + *path + ": " + why);
         return kExitBadFile;
       }
     }
     dec.start_files();
     int rc = run(in_path, baud, duration_s, send, listen, dec);
+    // Only a run that succeeded puts its files under their names; a failed
+    // one leaves the targets as they were.
     for (const auto& [file, path] : outs) {
-      if (!file->close()) {
-        fail_line("error writing " + *path + ": " + std::strerror(errno));
+      if (rc != kExitOk) {
+        file->discard();
+        continue;
+      }
+      std::string why;
+      if (!file->commit(why)) {
+        fail_line("error writing " + *path + ": " + why);
         rc = kExitBadFile;
       }
     }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "fw_host/run.hpp"
+#include "probe/output_file.hpp"
 
 namespace probe::sim {
 
@@ -39,13 +40,16 @@ class FirmwareTraceSink final : public TraceSink {
 }  // namespace
 
 std::unique_ptr<TraceSink> open_trace_sink(const std::string& path, std::string& err) {
-  // Fail early on an unwritable path rather than after the whole simulation.
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (f == nullptr) {
-    err = "--trace " + path + ": cannot create the file";
+  // Fail early on an unwritable path rather than after the whole
+  // simulation, without touching a trace already there: a temporary file
+  // beside it, removed at once.
+  probe::OutputFile probe_file;
+  std::string why;
+  if (!probe_file.open(path, why)) {
+    err = "--trace " + path + ": cannot create the file: " + why;
     return nullptr;
   }
-  std::fclose(f);
+  probe_file.discard();
   return std::make_unique<FirmwareTraceSink>(path, "probe-sim --trace samples=(generated)");
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "probe/output_file.hpp"
+
 namespace probe {
 
 /// One IMU's values in one row, in its own sensor axes.
@@ -84,16 +86,19 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
 /// Writers: shortest round-trip formatting ("%.9g"); empty cells for absent
 /// values. `extra_header` (e.g. ",azimuth_deg,...") is appended to the header
 /// and `extra` cells to each row by the caller via write_sample_row's suffix.
+/// Rows go to a temporary file beside the target (probe/output_file.hpp):
+/// close() puts it under its name; a writer destroyed without close() (a
+/// failed run) leaves the target as it was.
 class SampleCsvWriter {
  public:
   bool open(const std::string& path, const std::string& extra_header, CsvError& err);
   void write(const SampleRow& row, const std::string& extra_cells = {});
   bool close(CsvError& err);
-  ~SampleCsvWriter();
+  /// Drop the rows written: the target keeps what it had.
+  void discard() { out_.discard(); }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  OutputFile out_;
 };
 
 class TruthCsvWriter {
@@ -106,11 +111,10 @@ class TruthCsvWriter {
   bool open(const std::string& path, CsvError& err, bool with_dyn = false, bool tool_form = false);
   void write(const TruthRow& row);
   bool close(CsvError& err);
-  ~TruthCsvWriter();
+  void discard() { out_.discard(); }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  OutputFile out_;
   bool with_dyn_ = false;
   bool tool_form_ = false;
 };
