@@ -14,3 +14,8 @@ target_compile_definitions(test_can_hil PRIVATE
 add_dependencies(test_can_hil probe-fw probe-sim probe-can)
 probe_test_tmpdir(env test_can_hil)
 gtest_discover_tests(test_can_hil DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS hil ENVIRONMENT "${env}")
+
+# probe-can's argument checks (no bus needed).
+probe_test(test_probe_can_cli SOURCES test_cli.cpp LIBS test_common)
+target_compile_definitions(test_probe_can_cli PRIVATE PROBE_CAN_BIN="$<TARGET_FILE:probe-can>")
+add_dependencies(test_probe_can_cli probe-can)

@@ -66,7 +66,8 @@ TEST(CommandText, RefusedExactlyWhereTheProbeWouldNack) {
         "set-decimation 99999", "start-cal heat 10", "start-cal mag 0", "start-cal mag 3601", "read-config nokey",
         "read-config 99", "write-config protocol_version 1", "write-config telemetry_decimation 2.5",
         "write-config baud 1234", "write-config d_m", "ping now", "survey 1", "set-mounting", "set-mounting 1",
-        "set-mounting sideways", "set-mounting rig tool", "write-config mounting 2"}) {
+        "set-mounting sideways", "set-mounting rig tool", "write-config mounting 2", "set-md 0x10", "set-md 0x1p4",
+        "set-d 1e-45", "set-d 0x0.1", "set-ref 0xDB3D 70 0", "write-config d_m 1e-40"}) {
     const auto r = parse_command_text(bad);
     EXPECT_FALSE(r.ok) << "'" << bad << "' accepted";
     EXPECT_FALSE(r.error.empty());

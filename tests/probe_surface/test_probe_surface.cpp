@@ -442,6 +442,19 @@ TEST(ProbeSurface, Errors) {
   EXPECT_EQ(run(dir, "--in /nonexistent --send 'set-mounting sideways'"), 2);
   EXPECT_EQ(read_file(dir / "stderr"),
             "probe-surface: --send 'set-mounting sideways': 'sideways' is not a mounting (rig, tool)\n");
+  // Numeric options: finite decimals within their range, the limits readable.
+  for (const char* bad : {"--timeout nan", "--timeout inf", "--timeout 0x1", "--timeout 1e-45", "--timeout 61",
+                          "--duration nan", "--duration 1e300", "--duration -1", "--retries 0x3", "--retries 1e1"}) {
+    EXPECT_EQ(run(dir, "--in x --send ping " + std::string(bad)), 2) << bad;
+    const std::string err = read_file(dir / "stderr");
+    EXPECT_EQ(lines(err).size(), 1u) << err;
+    EXPECT_EQ(err.rfind("probe-surface: --", 0), 0u) << err;
+    EXPECT_LT(err.size(), 120u) << err;
+  }
+  EXPECT_EQ(read_file(dir / "stderr"), "probe-surface: --retries: '1e1' is not a whole number in [0, 20] (see --help)\n");
+  EXPECT_EQ(run(dir, "--in x --send ping --timeout nan"), 2);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: --timeout: 'nan' is not a decimal number in [0.01, 60] (see --help)\n");
   EXPECT_EQ(run(dir, "--in x --listen"), 2);
   EXPECT_EQ(run(dir, "--in x --send ping --retries 99"), 2);
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "fusion/calibration.hpp"
+#include "probe/cli_number.hpp"
 #include "probe/csv.hpp"
 #include "probe_calib/calib.hpp"
 
@@ -204,14 +205,14 @@ int run(int argc, char** argv) {
   app.add_option("--out", out_path, "calibration blob to write");
   app.add_flag("--json", json, "print the results as one JSON object");
   app.add_option("--field", opt.field_mgauss, "reference total field, mgauss (default 561.25 = 56125 nT)")
-      ->check(CLI::Range(1.0, 10000.0));
+      ->check(probe::cli::decimal_in(1.0, 10000.0));
   app.add_option("--field-horizontal", opt.field_horizontal_mgauss,
                  "reference horizontal field for --method 2d, mgauss (default 161.15)")
-      ->check(CLI::Range(1.0, 10000.0));
+      ->check(probe::cli::decimal_in(1.0, 10000.0));
   app.add_option("--latitude", opt.latitude_deg, "latitude for the Earth rate, deg (default 51.08)")
-      ->check(CLI::Range(-90.0, 90.0));
+      ->check(probe::cli::decimal_in(-90.0, 90.0));
   app.add_option("--min-coverage", opt.min_coverage, "refuse below this coverage fraction (default 0.75)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(probe::cli::decimal_in(0.0, 1.0));
   CLI::App* show_cmd = app.add_subcommand("show", "print a calibration blob");
   std::string show_path;
   bool show_json = false;

@@ -18,6 +18,7 @@
 #include "hal/linux/sys.hpp"
 #include "hal/sim/can_multicast.hpp"
 #include "probe_can/format.hpp"
+#include "probe/cli_number.hpp"
 
 namespace {
 
@@ -106,19 +107,19 @@ int main(int argc, char** argv) {
   int node = canbus::kDefaultNode;
   auto* dump = app.add_subcommand("dump", "print every frame on the bus (candump format)");
   dump->add_option("--bus", bus_spec, "sim (default group), sim:GROUP:PORT, or a SocketCAN interface");
-  dump->add_option("--count", count, "exit after this many frames")->check(CLI::NonNegativeNumber);
+  dump->add_option("--count", count, "exit after this many frames")->check(probe::cli::integer_in(0, 2147483647));
   dump->add_option("--timeout", timeout_s, "exit after this many seconds (0: run until SIGINT)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(probe::cli::decimal_in(0.0, 30.0 * 86400.0));
   dump->add_flag("--decode", decode, "append the tool-bus meaning of the probe's frames");
-  dump->add_option("--node", node, "probe node id for --decode (1..127)")->check(CLI::Range(1, 127));
+  dump->add_option("--node", node, "probe node id for --decode (1..127)")->check(probe::cli::integer_in(1, 127));
   std::string frame_text;
   double wait_s = 0.0;
   auto* send = app.add_subcommand("send", "send one frame, e.g. 601#0101 (ping, sequence 1)");
   send->add_option("--bus", bus_spec, "sim (default group), sim:GROUP:PORT, or a SocketCAN interface");
   send->add_option("frame", frame_text, "ID#DATA in cansend's format")->required();
   send->add_option("--wait-reply", wait_s, "wait this many seconds for the probe's reply and print it")
-      ->check(CLI::NonNegativeNumber);
-  send->add_option("--node", node, "probe node id whose reply to wait for (1..127)")->check(CLI::Range(1, 127));
+      ->check(probe::cli::decimal_in(0.0, 3600.0));
+  send->add_option("--node", node, "probe node id whose reply to wait for (1..127)")->check(probe::cli::integer_in(1, 127));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

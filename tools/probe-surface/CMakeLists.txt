@@ -4,7 +4,7 @@
 add_library(probe_surface_cmd STATIC command_text.cpp)
 probe_target(probe_surface_cmd)
 target_include_directories(probe_surface_cmd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(probe_surface_cmd PUBLIC comms_rs485)
+target_link_libraries(probe_surface_cmd PUBLIC comms_rs485 PRIVATE probe_io)
 
 add_executable(probe-surface main.cpp)
 probe_target(probe-surface)

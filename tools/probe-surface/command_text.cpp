@@ -1,5 +1,7 @@
 #include "command_text.hpp"
 
+#include "probe/number_text.hpp"
+
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -26,14 +28,9 @@ std::string lower(std::string s) {
   return s;
 }
 
-/// A finite number that is the whole word.
-bool number(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0' && errno == 0 && std::isfinite(v);
-}
+/// A physical value: a plain decimal number that is the whole word (no hex,
+/// inf, nan or denormal: probe/number_text.hpp).
+bool number(const std::string& s, double& v) { return probe::parse_decimal(s, v); }
 
 /// A whole-number word in [lo, hi].
 bool integer(const std::string& s, long lo, long hi, long& v) {

@@ -33,6 +33,7 @@
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "fusion/wellpath.hpp"
+#include "probe/cli_number.hpp"
 #include "probe/output_file.hpp"
 
 namespace {
@@ -42,6 +43,9 @@ constexpr int kExitBadFile = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitNacked = 3;
 constexpr int kExitNoReply = 4;
+
+/// --duration at most 30 days: a field run, not a value whose clock arithmetic overflows.
+constexpr double kMaxDurationS = 30.0 * 86400.0;
 
 volatile sig_atomic_t g_stop = 0;
 void on_stop_signal(int) { g_stop = 1; }
@@ -666,9 +670,9 @@ int main(int argc, char** argv) {
                      surface::command_text_usage())
       ->allow_extra_args(false);  // one command per --send: 'set-md 1' is one argument
   app.add_option("--timeout", send.timeout_s, "--send: seconds to wait for each reply (default 1)")
-      ->check(CLI::Range(0.01, 60.0));
+      ->check(probe::cli::decimal_in(0.01, 60.0));
   app.add_option("--retries", send.retries, "--send: attempts after the first when no reply comes (default 3)")
-      ->check(CLI::Range(0, 20));
+      ->check(probe::cli::integer_in(0, 20));
   app.add_flag("--listen", listen, "--send: keep decoding after the commands, as without --send");
   app.add_option("--baud", baud, "line rate for a tty (8N1)")
       ->check([](const std::string& s) -> std::string {
@@ -679,7 +683,7 @@ int main(int argc, char** argv) {
         return {};
       });
   app.add_option("--duration", duration_s, "stop after S seconds (default: EOF, hang-up or Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(probe::cli::decimal_in(0.0, kMaxDurationS));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

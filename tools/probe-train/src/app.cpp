@@ -9,6 +9,8 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+
+#include "probe/cli_number.hpp"
 #include <system_error>
 
 #include <unistd.h>
@@ -62,35 +64,35 @@ void add_fit_options(CLI::App& a, FitArgs& f, bool with_out_dir) {
       ->check(CLI::IsMember({"cluster", "grid"}))
       ->capture_default_str();
   a.add_option("--rules", f.rules, "number of rules (cluster: radius searched to give it; grid: m^N)")
-      ->check(CLI::Range(1, 255))
+      ->check(probe::cli::integer_in(1, 255))
       ->capture_default_str();
-  a.add_option("--mfs", f.mfs, "grid: MFs per input (instead of --rules)")->check(CLI::Range(1, 255));
+  a.add_option("--mfs", f.mfs, "grid: MFs per input (instead of --rules)")->check(probe::cli::integer_in(1, 255));
   a.add_option("--radius", f.radius, "cluster: fixed range of influence ra (normalised units) instead of searching")
-      ->check(CLI::Range(0.01, 4.0));
+      ->check(probe::cli::decimal_in(0.01, 4.0));
   a.add_option("--squash", f.spec.structure.cluster.squash, "cluster: squash factor (rb = squash * ra)")
-      ->check(CLI::Range(0.1, 10.0))
+      ->check(probe::cli::decimal_in(0.1, 10.0))
       ->default_val(dc.squash);
-  a.add_option("--accept", f.spec.structure.cluster.accept, "cluster: accept ratio")->check(CLI::Range(0.0, 1.0))->default_val(dc.accept);
-  a.add_option("--reject", f.spec.structure.cluster.reject, "cluster: reject ratio")->check(CLI::Range(0.0, 1.0))->default_val(dc.reject);
+  a.add_option("--accept", f.spec.structure.cluster.accept, "cluster: accept ratio")->check(probe::cli::decimal_in(0.0, 1.0))->default_val(dc.accept);
+  a.add_option("--reject", f.spec.structure.cluster.reject, "cluster: reject ratio")->check(probe::cli::decimal_in(0.0, 1.0))->default_val(dc.reject);
   a.add_option("--cluster-points", f.spec.structure.cluster.max_points, "cluster: at most this many rows are clustered")
-      ->check(CLI::Range(10, 20000))
+      ->check(probe::cli::integer_in(10, 20000))
       ->default_val(dc.max_points);
   a.add_option("--seed", f.spec.seed, "seed of the 5:1 split (and of the clustering subset)")->default_val(1);
-  a.add_option("--epochs", f.spec.train.epochs, "maximum epochs")->check(CLI::Range(1, 100000))->default_val(dt.epochs);
+  a.add_option("--epochs", f.spec.train.epochs, "maximum epochs")->check(probe::cli::integer_in(1, 100000))->default_val(dt.epochs);
   a.add_option("--patience", f.spec.train.patience, "early stop after this many epochs without a better validation RMSE")
-      ->check(CLI::Range(1, 100000))
+      ->check(probe::cli::integer_in(1, 100000))
       ->default_val(dt.patience);
   a.add_option("--step", f.spec.train.step, "initial gradient step size k (normalised units)")
-      ->check(CLI::Range(1e-6, 1.0))
+      ->check(probe::cli::decimal_in(1e-6, 1.0))
       ->default_val(dt.step);
   a.add_option("--ridge", f.spec.train.ridge, "least-squares regularisation, relative to the mean diagonal")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(probe::cli::decimal_in(0.0, 1.0))
       ->default_val(dt.ridge);
   a.add_flag("--fix-premise", f.spec.train.fix_premise, "least squares only: keep the initial membership functions");
   a.add_option("--fixed-slope", f.spec.train.fixed_slope,
                "keep every MF's slope b at this value (a and c are still trained); 2 is the slope the probe "
                "evaluates without log2/exp2")
-      ->check(CLI::Range(0.5, 5.0));
+      ->check(probe::cli::decimal_in(0.5, 5.0));
   a.add_option("--name", f.spec.name, "model name: C identifier, file names NAME.hpp and NAME.fis")->required();
   if (with_out_dir) a.add_option("--out-dir", f.out_dir, "folder to write NAME.hpp and NAME.fis into")->required();
   a.add_flag("--quiet", f.quiet, "no progress line per epoch");
