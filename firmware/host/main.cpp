@@ -23,6 +23,7 @@
 #include "hal/linux/board.hpp"
 #include "hal/sim/lines.hpp"
 #include "hal/trace/replay.hpp"
+#include "probe/cli_number.hpp"
 #include "probe/settings_toml.hpp"
 
 namespace {
@@ -323,6 +324,12 @@ int main(int argc, char** argv) {
   auto* trace_opt = app.add_option("--trace", trace_path, "replay a recorded SPI trace instead");
   samples_opt->excludes(trace_opt);
   app.add_option("--out", out_path, "write one row per tick (sample-CSV columns)");
+  probe::SampleTimeLimits time_limits;
+  time_limits.first_row_from_zero = true;
+  app.add_option("--max-gap", time_limits.max_gap_s,
+                 "--samples: longest step between consecutive sample times, s (default 1); a longer gap, or a "
+                 "first row outside [0, max-gap] s, is refused with its file and line")
+      ->check(probe::cli::decimal_in(0.01, 3600.0));
   app.add_option("--record", record_path,
                  "record the run into a trace file (SPI, data-ready and reset lines, depth, the link's input); "
                  "--samples or --hal linux")
@@ -400,7 +407,7 @@ int main(int argc, char** argv) {
   if (!apply_settings(settings_args, mounting_name, loop_settings)) return 2;
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
-  if (!probe::read_sample_csv(samples_path, rows, err)) return fail(err.message);
+  if (!probe::read_sample_csv(samples_path, rows, err, time_limits)) return fail(err.message);
 
   OutWriter out;
   if (!out.open(out_path, err)) return fail(err.message);

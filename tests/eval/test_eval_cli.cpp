@@ -77,6 +77,12 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
   const size_t r1 = s.find('\n') + 1, r2 = s.find('\n', r1) + 1, r3 = s.find('\n', r2) + 1;
   const std::string back = tmp("back.csv");
   std::ofstream(back) << header << s.substr(r2, r3 - r2) << s.substr(r1, r2 - r1);
+  // A gap of 1e6 s after the second row, and a first row 1e6 s after t = 0:
+  // the simulated probe would tick through them.
+  auto at = [](const std::string& row, const char* time) { return time + row.substr(row.find(',')); };
+  const std::string gap = tmp("gap.csv"), late = tmp("late.csv");
+  std::ofstream(gap) << header << s.substr(r1, r3 - r1) << at(s.substr(r2, r3 - r2), "1e+06");
+  std::ofstream(late) << header << at(s.substr(r1, r2 - r1), "1e+06");
 
   struct Case {
     std::string args, expect;
@@ -85,6 +91,9 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
       {"--samples " + samples_ + " --truth " + short_truth, "rows but"},
       {"--samples " + no_col + " --truth " + truth_, "header column"},
       {"--samples " + back + " --truth " + truth_, "time does not increase"},
+      {"--samples " + gap + " --truth " + truth_, "gap.csv:4: t_s 1e+06 comes"},
+      {"--samples " + late + " --truth " + truth_, "late.csv:2: the first t_s 1e+06 is not in [0, 1] s"},
+      {"--samples " + samples_ + " --truth " + truth_ + " --max-gap nan", "--max-gap: 'nan' is not a decimal number"},
       {"--samples " + samples_, "--truth"},
       {"--scenario nosuch --seed 1", "nosuch"},
       {"--scenario case1", "--seed"},

@@ -334,4 +334,47 @@ TEST(ProbeFwCli, ADivergedReplayLeavesNoOut) {
   }
 }
 
+// Sample times far apart would make the simulated board tick through the
+// whole gap (and write a row for every tick of it): a gap beyond --max-gap
+// (default 1 s), or a first row outside [0, max-gap] s, is refused with the
+// file and line. timeout(1) bounds the runs should one slip through.
+TEST(ProbeFwCli, SampleTimeGapsAreRefusedWithTheirLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string head = std::string(probe::kSampleHeader) + "\n";
+  struct Case {
+    std::string name, rows, needle;
+  };
+  const Case cases[] = {
+      {"huge.csv", good_row(0) + "\n1e308" + good_row(0).substr(8) + "\n", "huge.csv:3: t_s 1e308 is beyond +-1e+09 s"},
+      {"late.csv", "1000000" + good_row(0).substr(8) + "\n", "late.csv:2: the first t_s 1000000 is not in [0, 1] s"},
+      {"early.csv", "-5" + good_row(0).substr(8) + "\n", "early.csv:2: the first t_s -5 is not in [0, 1] s"},
+      {"gap.csv", good_row(0) + "\n" + good_row(0.0049) + "\n1000000" + good_row(0).substr(8) + "\n",
+       "gap.csv:4: t_s 1000000 comes 1e+06 s after the row before, a gap longer than 1 s (--max-gap)"},
+  };
+  for (const Case& c : cases) {
+    write_file(dir + c.name, head + c.rows);
+    const Result r = test_common::run_tool(std::string("timeout 60 ") + PROBE_FW_BIN,
+                                           "--hal sim --samples " + dir + c.name + " --out " + dir + "gap_out.csv");
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+  }
+  // --max-gap widens it: a 3 s pause runs, and stops.
+  std::string text = head;
+  for (int i = 0; i < 100; ++i) text += good_row(i / 204.8) + "\n";
+  for (int i = 0; i < 100; ++i) text += good_row(3.5 + i / 204.8) + "\n";
+  write_file(dir + "pause.csv", text);
+  Result r = run("--hal sim --samples " + dir + "pause.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("pause.csv:102:"), std::string::npos) << r.err;
+  r = run("--hal sim --samples " + dir + "pause.csv --max-gap 5 --out " + dir + "pause_out.csv");
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* bad : {"nan", "0", "1e9", "0x1"}) {
+    r = run("--hal sim --samples " + dir + "pause.csv --max-gap " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find("--max-gap"), std::string::npos) << r.err;
+  }
+  EXPECT_NE(run("--help").out.find("--max-gap"), std::string::npos);
+}
+
 }  // namespace

@@ -1,5 +1,7 @@
 #include "probe/csv.hpp"
 
+#include "probe/number_text.hpp"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -332,6 +334,11 @@ bool read_rows(const std::string& path, const char* header, size_t min_columns, 
 }  // namespace
 
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
+  return read_sample_csv(path, rows, err, SampleTimeLimits{});
+}
+
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err,
+                     const SampleTimeLimits& limits) {
   rows.clear();
   return read_rows(path, kSampleHeader, kSampleColumns, err, [](std::string_view, size_t&) { return true; },
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
@@ -343,6 +350,23 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
     if (!rows.empty() && !(r.t_s > rows.back().t_s)) {
       err.message = where(path, line_no) + "time does not increase (t_s " + std::string(trim(cells[0])) +
                     " after " + std::to_string(rows.back().t_s) + ")";
+      return false;
+    }
+    if (!(std::fabs(r.t_s) <= kMaxSampleTimeS)) {
+      err.message = where(path, line_no) + "t_s " + quote_text(trim(cells[0])) + " is beyond +-" +
+                    limit_text(kMaxSampleTimeS) + " s";
+      return false;
+    }
+    if (!rows.empty() && r.t_s - rows.back().t_s > limits.max_gap_s) {
+      err.message = where(path, line_no) + "t_s " + quote_text(trim(cells[0])) + " comes " +
+                    limit_text(r.t_s - rows.back().t_s) + " s after the row before, a gap longer than " +
+                    limit_text(limits.max_gap_s) + " s (--max-gap)";
+      return false;
+    }
+    if (rows.empty() && limits.first_row_from_zero && !(r.t_s >= 0.0 && r.t_s <= limits.max_gap_s)) {
+      err.message = where(path, line_no) + "the first t_s " + quote_text(trim(cells[0])) +
+                    " is not in [0, " + limit_text(limits.max_gap_s) +
+                    "] s: the simulated probe powers on just before t = 0 and would tick through the gap (--max-gap)";
       return false;
     }
     if (!parse_unit(path, line_no, cells, 1, 'a', r.a, err)) return false;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "probe/cli_number.hpp"
 #include "probe/settings_toml.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_eval/training_export.hpp"
@@ -71,6 +72,12 @@ int main(int argc, char** argv) {
       "rig|tool: which constraints the fusion may use (DESIGN.md §4); default: a scenario's own (its "
       "mounting key), tool for --samples");
   app.add_flag("--json", json, "print the JSON object of DESIGN.md §6");
+  probe::SampleTimeLimits time_limits;
+  time_limits.first_row_from_zero = true;
+  // Kept off the option list (at most ten): the footer names it. Checked
+  // after parsing, as a hidden option's errors would not carry its name.
+  std::string max_gap_text;
+  auto* max_gap_opt = app.add_option("--max-gap", max_gap_text)->group("");
   app.add_option("--out-dir", out_dir, "also write per-tick CSVs of every source and the truth");
   std::string calib = fw_host::sim_probe_calibration_path();
   app.add_option("--calib", calib,
@@ -89,7 +96,9 @@ int main(int argc, char** argv) {
   app.footer(
       "Settings: --settings FILE.toml, then each --set table.key=value (e.g. --set shock_gate.enabled=false);\n"
       "--mounting, when given, wins over loop.mounting. probe-eval --list-settings prints every key with its\n"
-      "type, default, range and doc (tools/probe-eval/README.md).");
+      "type, default, range and doc (tools/probe-eval/README.md).\n"
+      "--max-gap S: with --samples, the longest step allowed between consecutive sample times (default 1 s,\n"
+      "0.01-3600); a longer gap, or a first row outside [0, S] s, is refused naming the file and line.");
   scen_opt->excludes(samples_opt)->excludes(truth_opt);
   seed_opt->needs(scen_opt);
   samples_opt->needs(truth_opt);
@@ -102,6 +111,12 @@ int main(int argc, char** argv) {
     std::string what = e.what();
     if (const auto nl = what.find('\n'); nl != std::string::npos) what.resize(nl);
     return fail(what + " (see --help)");
+  }
+  if (max_gap_opt->count() > 0) {
+    std::string text = max_gap_text;
+    const std::string why = probe::cli::decimal_in(0.01, 3600.0)(text);
+    if (!why.empty()) return fail("--max-gap: " + why + " (see --help)");
+    probe::parse_decimal(max_gap_text, time_limits.max_gap_s);
   }
   fusion::Mounting mounting = fusion::Mounting::kTool;
   if (mounting_opt->count() > 0 && !fusion::parse_mounting(mounting_name.c_str(), mounting)) {
@@ -162,7 +177,7 @@ int main(int argc, char** argv) {
       }
     } else {
       probe::CsvError cerr;
-      if (!probe::read_sample_csv(samples_path, samples, cerr)) return fail(cerr.message);
+      if (!probe::read_sample_csv(samples_path, samples, cerr, time_limits)) return fail(cerr.message);
       if (!probe::read_truth_csv(truth_path, truth, cerr)) return fail(cerr.message);
       std::string why;
       if (!probe_eval::check_truth_matches(samples, truth, samples_path, truth_path, why)) return fail(why);

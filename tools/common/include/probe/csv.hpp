@@ -74,6 +74,24 @@ struct CsvError {
 /// all empty on each row. Extra columns after md_m are allowed and ignored (so
 /// a probe-fw --out file reads back as samples).
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err);
+
+/// Bounds on a sample file's times. A 204.8 Hz file steps 1/204.8 s; a step
+/// of minutes or years is a broken file, and a tool that runs the firmware
+/// over it would tick through every moment of the gap.
+struct SampleTimeLimits {
+  /// Longest step allowed between consecutive rows, s (probe-fw and
+  /// probe-eval --max-gap). A longer one is refused naming its line.
+  double max_gap_s = 1.0;
+  /// The simulated board powers on just before t = 0 and ticks up to the
+  /// first row: set, the first row's t_s must lie in [0, max_gap_s] (the
+  /// tools that run the firmware over the file); unset, anywhere.
+  bool first_row_from_zero = false;
+};
+/// Every row's t_s must also lie within +-kMaxSampleTimeS (the firmware's
+/// clock counts int64 nanoseconds).
+inline constexpr double kMaxSampleTimeS = 1.0e9;
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err,
+                     const SampleTimeLimits& limits);
 /// Read a whole truth CSV, rig or tool form (DESIGN.md §5). The header starts
 /// with kTruthHeader; "toolface_deg,valid" right after it makes a tool file
 /// (TruthRow::tool_form; valid must be 0 or 1), and kTruthDynHeader after
