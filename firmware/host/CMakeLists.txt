@@ -3,7 +3,7 @@
 add_library(probe_fw_host STATIC sim_board.cpp run.cpp)
 probe_target(probe_fw_host)
 target_include_directories(probe_fw_host PUBLIC include)
-target_link_libraries(probe_fw_host PUBLIC firmware hal_sim hal_trace probe_io)
+target_link_libraries(probe_fw_host PUBLIC firmware hal_sim hal_trace probe_io PRIVATE probe_calib_file)
 target_compile_definitions(probe_fw_host PRIVATE
   PROBE_SIM_CALIBRATION_BLOB="${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin")
 

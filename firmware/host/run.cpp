@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "fw_host/sim_board.hpp"
+#include "probe/calib_file.hpp"
 #include "hal/sim/lines.hpp"
 #include "hal/trace/recorder.hpp"
 
@@ -138,24 +139,8 @@ static std::string describe_calibration(fusion::calib::BlobStatus status, const 
 }
 
 bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) {
-    err = path + ": cannot open calibration blob";
-    return false;
-  }
-  bytes.clear();
-  uint8_t buf[512];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) {
-    bytes.insert(bytes.end(), buf, buf + n);
-    if (bytes.size() > 4096) break;
-  }
-  std::fclose(f);
-  if (bytes.size() > 4096) {
-    err = path + ": not a calibration blob (larger than the 4 KiB storage)";
-    return false;
-  }
-  return true;
+  fusion::calib::CalibrationSet set;
+  return probe::read_calibration_file(path, bytes, set, err);
 }
 
 const char* sim_probe_calibration_path() { return PROBE_SIM_CALIBRATION_BLOB; }

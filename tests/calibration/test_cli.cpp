@@ -152,6 +152,13 @@ TEST(CalibrationCli, ErrorsAreOneClearLine) {
   expect_one_line_error(run_cmd(kCalib + " show " + tmp("erased.bin")), 1, "calibration_missing");
   expect_one_line_error(run_cmd(kCalib + " show " + tmp("junk.bin")), 1, "calibration_corrupt");
   expect_one_line_error(run_cmd(kCalib + " show /no/such.bin"), 1, "cannot open");
+  // A directory, and a good blob with a byte after it: named, never a library message.
+  expect_one_line_error(run_cmd(kCalib + " show " + testing::TempDir()), 1, "is a directory, not a calibration blob");
+  {
+    std::ofstream(tmp("long.bin"), std::ios::binary)
+        << read_text(std::string(PROBE_CALIB_DIR) + "/sim_probe_calib.bin") << '\0';
+  }
+  expect_one_line_error(run_cmd(kCalib + " show " + tmp("long.bin")), 1, "long.bin: not a usable calibration blob: bytes after");
   expect_one_line_error(run_cmd(kCalib + " show"), 2, "blob");
   EXPECT_EQ(run_cmd(kCalib + " --help").code, 0);
 }

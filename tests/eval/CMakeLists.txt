@@ -2,7 +2,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 probe_test(test_eval SOURCES test_eval_cli.cpp LIBS probe_io test_common nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_definitions(test_eval PRIVATE PROBE_EVAL_BIN="$<TARGET_FILE:probe-eval>"
-                                             PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>")
+                                             PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>"
+  PROBE_SIM_CALIB="${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin")
 add_dependencies(test_eval probe-eval probe-sim)
 
 # The accuracy claims through the whole chain (seeds 9001-9006).

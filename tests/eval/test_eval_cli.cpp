@@ -81,6 +81,13 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
   // the simulated probe would tick through them.
   auto at = [](const std::string& row, const char* time) { return time + row.substr(row.find(',')); };
   const std::string gap = tmp("gap.csv"), late = tmp("late.csv");
+  // A calibration blob with one byte changed, and a directory for one.
+  const std::string flipped = tmp("flipped.bin"), header_dir = ::testing::TempDir();
+  {
+    std::string blob = slurp(PROBE_SIM_CALIB);
+    blob[100] = static_cast<char>(blob[100] ^ 0x01);
+    std::ofstream(flipped, std::ios::binary) << blob;
+  }
   std::ofstream(gap) << header << s.substr(r1, r3 - r1) << at(s.substr(r2, r3 - r2), "1e+06");
   std::ofstream(late) << header << at(s.substr(r1, r2 - r1), "1e+06");
 
@@ -94,6 +101,8 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
       {"--samples " + gap + " --truth " + truth_, "gap.csv:4: t_s 1e+06 comes"},
       {"--samples " + late + " --truth " + truth_, "late.csv:2: the first t_s 1e+06 is not in [0, 1] s"},
       {"--samples " + samples_ + " --truth " + truth_ + " --max-gap nan", "--max-gap: 'nan' is not a decimal number"},
+      {"--samples " + samples_ + " --truth " + truth_ + " --calib " + flipped, "flipped.bin: not a usable calibration blob: CRC"},
+      {"--scenario verify1 --seed 1 --calib " + header_dir, "is a directory, not a calibration blob"},
       {"--samples " + samples_, "--truth"},
       {"--scenario nosuch --seed 1", "nosuch"},
       {"--scenario case1", "--seed"},

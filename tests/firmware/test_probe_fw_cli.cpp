@@ -377,4 +377,38 @@ TEST(ProbeFwCli, SampleTimeGapsAreRefusedWithTheirLine) {
   EXPECT_NE(run("--help").out.find("--max-gap"), std::string::npos);
 }
 
+// A calibration file named with --calib that cannot be used is one line
+// naming it and exit 2, never a run on the identity calibration; --calib
+// none stays the way to run without one.
+TEST(ProbeFwCli, AnUnusableCalibrationFileIsRefused) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "cal.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) text += good_row(i / 204.8) + "\n";
+  write_file(in, text);
+  const std::string good = slurp(PROBE_SIM_CALIB);
+  ASSERT_EQ(good.size(), 308u);
+  std::string flipped = good;
+  flipped[100] = static_cast<char>(flipped[100] ^ 0x01);
+  write_file(dir + "flipped.bin", flipped);
+  write_file(dir + "long.bin", good + "x");
+  write_file(dir + "erased.bin", std::string(308, '\xFF'));
+  struct Case {
+    std::string path, needle;
+  };
+  for (const Case& c : {Case{dir + "flipped.bin", "flipped.bin: not a usable calibration blob: CRC"},
+                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 308-byte blob"},
+                        Case{dir + "erased.bin", "erased.bin: not a usable calibration blob"},
+                        Case{dir, "is a directory, not a calibration blob"},
+                        Case{dir + "missing.bin", "missing.bin: cannot open"}}) {
+    const Result r = run("--hal sim --samples " + in + " --calib " + c.path);
+    EXPECT_EQ(r.code, 2) << c.path;
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "") << "the run did not start";
+  }
+  EXPECT_EQ(run("--hal sim --samples " + in + " --calib none").code, 0);
+  EXPECT_EQ(run("--hal sim --samples " + in + " --calib " + PROBE_SIM_CALIB).code, 0);
+}
+
 }  // namespace

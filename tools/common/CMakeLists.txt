@@ -20,3 +20,10 @@ add_library(probe_settings STATIC settings_toml.cpp)
 probe_target(probe_settings)
 target_include_directories(probe_settings PUBLIC include)
 target_link_libraries(probe_settings PUBLIC firmware PRIVATE tomlplusplus::tomlplusplus)
+
+# probe_calib_file: a calibration blob file named on a command line, checked
+# whole (probe/calib_file.hpp): probe-fw, probe-eval, probe-calib show.
+add_library(probe_calib_file STATIC calib_file.cpp)
+probe_target(probe_calib_file)
+target_include_directories(probe_calib_file PUBLIC include)
+target_link_libraries(probe_calib_file PUBLIC fusion)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "fusion/calibration.hpp"
+#include "probe/calib_file.hpp"
 #include "probe/cli_number.hpp"
 #include "probe/csv.hpp"
 #include "probe_calib/calib.hpp"
@@ -88,15 +89,10 @@ const char* method_text(fc::MagMethod m) {
 
 /// `probe-calib show`: the blob as text (or JSON).
 int show(const std::string& path, bool json) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(path + ": cannot open");
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes;
   fc::CalibrationSet set;
-  const fc::BlobStatus st = fc::parse(bytes, set);
-  if (st != fc::BlobStatus::kOk) {
-    return fail(path + ": not a usable calibration blob: " + fc::to_string(st) +
-                (fc::status_flags(st) & fc::kCalibrationMissing ? " (calibration_missing)" : " (calibration_corrupt)"));
-  }
+  std::string err;
+  if (!probe::read_calibration_file(path, bytes, set, err)) return fail(err);
   const uint32_t crc = static_cast<uint32_t>(bytes[fc::kCrcOffset]) | (static_cast<uint32_t>(bytes[fc::kCrcOffset + 1]) << 8) |
                        (static_cast<uint32_t>(bytes[fc::kCrcOffset + 2]) << 16) |
                        (static_cast<uint32_t>(bytes[fc::kCrcOffset + 3]) << 24);

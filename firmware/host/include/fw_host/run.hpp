@@ -101,7 +101,9 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
 /// The simulated probe's calibration (tools/probe-calib/sim_probe_calib.bin,
 /// computed by probe-calib from a tumble run of the simulated units): what the
 /// simulated board's storage holds unless told otherwise. False with `err`
-/// when the file cannot be read.
+/// (one line naming the file) unless the file is exactly one blob that
+/// parses (probe/calib_file.hpp): a corrupt, erased or longer file, or a
+/// directory, is refused rather than run with the identity calibration.
 bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err);
 const char* sim_probe_calibration_path();
 
