@@ -103,6 +103,8 @@ class OutWriter {
   }
   void write(const firmware::Tick& tick, const std::vector<probe::SampleRow>* rows,
              const fw_host::CsvSampleSource* lookup, const fw_host::TraceDepthInput* depth = nullptr) {
+    if (tick.valid[0] || tick.valid[1]) ++usable_ticks_;
+    ++ticks_;
     if (!enabled_) return;
     probe::SampleRow row = fw_host::to_row(tick);
     if (rows != nullptr && lookup != nullptr) {
@@ -114,8 +116,16 @@ class OutWriter {
     writer_.write(row, fw_host::estimate_cells(tick));
   }
   bool close(probe::CsvError& err) { return !enabled_ || writer_.close(err); }
+  /// Empty when some tick had a valid sample from either unit; else the
+  /// line that says the run had nothing usable (it exits non-zero).
+  std::string nothing_usable(const fw_host::RunReport& report) const {
+    if (usable_ticks_ > 0) return {};
+    return "nothing usable: " + std::to_string(ticks_) + " ticks, none with a valid sample from IMU A or B (" +
+           std::to_string(report.units_up_at_start) + " units up at start)";
+  }
 
  private:
+  uint64_t ticks_ = 0, usable_ticks_ = 0;
   bool enabled_ = false;
   probe::SampleCsvWriter writer_;
 };
@@ -306,6 +316,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     return fail("replay ended with " + std::to_string(bus.record_count() - bus.records_consumed()) +
                 " of " + std::to_string(bus.record_count()) + " records unused");
   }
+  if (const std::string why = out.nothing_usable(report); !why.empty()) return fail(why);
   if (!out.close(err)) return fail(err.message);
   return 0;
 }
@@ -444,6 +455,7 @@ int main(int argc, char** argv) {
   tools->summary(stdout);
   if (const int rc = close_link(link); rc != 0) return rc;
   if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
+  if (const std::string why = out.nothing_usable(report); !why.empty()) return fail(why);
   if (!out.close(err)) return fail(err.message);
   return 0;
 }

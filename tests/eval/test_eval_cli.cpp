@@ -81,6 +81,18 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
   // the simulated probe would tick through them.
   auto at = [](const std::string& row, const char* time) { return time + row.substr(row.find(',')); };
   const std::string gap = tmp("gap.csv"), late = tmp("late.csv");
+  // The samples with both units' columns empty: nothing usable.
+  const std::string nounit = tmp("nounit.csv");
+  {
+    std::ofstream o(nounit);
+    o << header;
+    for (size_t pos = r1; pos < s.size();) {
+      const size_t end = s.find('\n', pos);
+      const std::string row = s.substr(pos, end - pos);
+      o << row.substr(0, row.find(',')) << std::string(21, ',') << "\n";
+      pos = end + 1;
+    }
+  }
   // A calibration blob with one byte changed, and a directory for one.
   const std::string flipped = tmp("flipped.bin"), header_dir = ::testing::TempDir();
   {
@@ -103,6 +115,7 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
       {"--samples " + samples_ + " --truth " + truth_ + " --max-gap nan", "--max-gap: 'nan' is not a decimal number"},
       {"--samples " + samples_ + " --truth " + truth_ + " --calib " + flipped, "flipped.bin: not a usable calibration blob: CRC"},
       {"--scenario verify1 --seed 1 --calib " + header_dir, "is a directory, not a calibration blob"},
+      {"--samples " + nounit + " --truth " + truth_, "nothing usable: "},
       {"--samples " + samples_, "--truth"},
       {"--scenario nosuch --seed 1", "nosuch"},
       {"--scenario case1", "--seed"},

@@ -411,4 +411,39 @@ TEST(ProbeFwCli, AnUnusableCalibrationFileIsRefused) {
   EXPECT_EQ(run("--hal sim --samples " + in + " --calib " + PROBE_SIM_CALIB).code, 0);
 }
 
+// A run with nothing usable (no unit populated, a trace of no records)
+// exits non-zero with one line, and writes no --out.
+TEST(ProbeFwCli, NothingUsableExitsNonZero) {
+  const std::string dir = ::testing::TempDir();
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) {
+    char row[64];
+    std::snprintf(row, sizeof row, "%.6f,,,,,,,,,,,,,,,,,,,,,\n", i / 204.8);
+    text += row;
+  }
+  write_file(dir + "nounit.csv", text);
+  Result r = run("--hal sim --samples " + dir + "nounit.csv --out " + dir + "nounit_out.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("nothing usable: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("none with a valid sample from IMU A or B"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "nounit_out.csv"));
+
+  // A trace with its header and no records.
+  std::string good = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) good += good_row(i / 204.8) + "\n";
+  write_file(dir + "nothing.csv", good);
+  ASSERT_EQ(run("--hal sim --samples " + dir + "nothing.csv --record " + dir + "full.trc").code, 0);
+  hal::trace::Trace t;
+  hal::trace::TraceError terr;
+  ASSERT_EQ(hal::trace::load_trace_file(dir + "full.trc", t, terr), hal::trace::LoadResult::kOk) << terr.message;
+  t.records.clear();
+  const std::vector<uint8_t> bytes = hal::trace::encode_trace(t);
+  write_file(dir + "empty.trc", std::string(bytes.begin(), bytes.end()));
+  r = run("--hal sim --trace " + dir + "empty.trc --out " + dir + "empty_out.csv");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "empty_out.csv"));
+}
+
 }  // namespace

@@ -265,7 +265,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   TickScorer scorer(samples.front().t_s);
   const bool present[2] = {samples.front().a.has_value(), samples.front().b.has_value()};
   uint64_t dropped = 0;
-  size_t ticks = 0;
+  size_t ticks = 0, usable = 0;
   double first_t = 0.0, last_t = 0.0;
   PositionEval position(calibration_blob);
   WellpathEval wellpath;
@@ -276,6 +276,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
     last_t = e.t_s;
     ++ticks;
     for (int u = 0; u < 2; ++u) dropped += (present[u] && !tick.valid[u]) ? 1u : 0u;
+    if (tick.valid[0] || tick.valid[1]) ++usable;
     const long ti = truth_index(truth, e.t_s);
     scorer.add(e, ti >= 0 ? &truth[static_cast<size_t>(ti)] : nullptr);
     if (ti >= 0) {
@@ -288,6 +289,7 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
 
   if (!fw_host::run_sim(samples, "", "", on_tick, result.report, err, loop, calibration_blob)) return false;
   result.ticks = ticks;
+  result.usable_ticks = usable;
   result.duration_s = ticks > 0 ? last_t - first_t + kTickS : 0.0;
   scorer.finish(result);
   result.mounting = loop.mounting;

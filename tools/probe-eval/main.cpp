@@ -203,6 +203,11 @@ int main(int argc, char** argv) {
                             calib == "none" ? nullptr : &blob, observer, loop)) {
     return fail(err);
   }
+  if (result.usable_ticks == 0) {
+    return fail("nothing usable: " + std::to_string(result.ticks) +
+                " ticks, none with a valid sample from IMU A or B (" +
+                std::to_string(result.report.units_up_at_start) + " units up at start)");
+  }
   if (!training_out.out_dir.empty() && !training.close(err)) return fail(err);
   if (!training_out.wellpath_out_dir.empty() &&
       !probe_eval::write_wellpath_training(training_out.wellpath_out_dir, result.wellpath, err)) {

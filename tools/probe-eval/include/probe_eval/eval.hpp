@@ -94,6 +94,9 @@ struct EvalResult {
   std::string scenario;          ///< name, or "" for --samples runs
   std::optional<long long> seed;
   size_t ticks = 0;
+  /// Ticks with a valid sample from at least one unit: 0 is a run with
+  /// nothing usable (probe-eval exits non-zero).
+  size_t usable_ticks = 0;
   double duration_s = 0.0;
   std::array<Score, kAzimuthKeys.size()> azimuth{};
   std::array<Score, kInclinationKeys.size()> inclination{};
