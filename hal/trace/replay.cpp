@@ -1,6 +1,7 @@
 #include "hal/trace/replay.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <utility>
 #include <variant>
 
@@ -116,13 +117,65 @@ bool ReplayBus::open_memory(std::vector<uint8_t> bytes, TraceError& err) {
   return true;
 }
 
+namespace {
+
+const char* record_kind(const TraceRecord& r) {
+  switch (r.index()) {
+    case 0: return "spi";
+    case 1: return "data-ready";
+    case 2: return "output";
+    case 3: return "depth";
+    default: return "serial-read";
+  }
+}
+
+/// The clock times a record carries, in order (a depth record's time is the
+/// sample asked about, not the clock: none).
+int clock_times(const TraceRecord& r, int64_t (&t)[2]) {
+  if (std::holds_alternative<DepthRecord>(r)) return 0;
+  t[0] = record_time_ns(r);
+  if (const auto* d = std::get_if<DataReadyRecord>(&r)) {
+    t[1] = d->done_ns;
+    return 2;
+  }
+  return 1;
+}
+
+}  // namespace
+
+bool ReplayBus::check_time(const TraceRecord& rec, uint64_t index, int64_t& clock_ns, TraceError& err) const {
+  int64_t t[2] = {0, 0};
+  const int n = clock_times(rec, t);
+  for (int i = 0; i < n; ++i) {
+    // Steps in double: a damaged time near INT64_MAX must not overflow.
+    const double step_s = (static_cast<double>(t[i]) - static_cast<double>(clock_ns)) * 1e-9;
+    const char* why = nullptr;
+    if (t[i] < clock_ns) why = " before the record before it (record times never go back)";
+    else if (t[i] - clock_ns > kMaxRecordGapNs) why = " after the record before it (at most 60 s between records)";
+    if (why != nullptr) {
+      char step[32];
+      std::snprintf(step, sizeof step, "%.6g s", step_s < 0 ? -step_s : step_s);
+      err.kind = TraceError::Kind::kBadRecord;
+      err.record_index = index;
+      err.message = path_ + ": " + record_kind(rec) + " record " + std::to_string(index) + " at t=" +
+                    format_seconds(t[i]) + " s is " + step + why;
+      return false;
+    }
+    clock_ns = t[i];
+  }
+  return true;
+}
+
 bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
   depth_records_ = 0;
   serial_reads_.fill(0);
   salvage_warning_.clear();
   TraceRecord rec;
   TraceReader::Next n;
+  int64_t clock_ns = reader.header().start_ns;
+  uint64_t index = 0;
   while ((n = reader.next(rec, err)) == TraceReader::Next::kRecord) {
+    if (!check_time(rec, index++, clock_ns, err)) return false;
     if (std::holds_alternative<DepthRecord>(rec)) {
       ++depth_records_;
     } else if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {

@@ -460,3 +460,50 @@ TEST(Replay, RefusesCorruptOrMissingFilesAndReplaysFromAFile) {
   EXPECT_FALSE(bus.open(path, err));
   EXPECT_EQ(err.kind, TraceError::Kind::kIo);
 }
+
+// Record times are checked when the trace is opened: a time that goes back,
+// or leaps more than kMaxRecordGapNs past the record before (an SPI record
+// at INT64_MAX would make the replayed clock leap and report an overrun of
+// 9.2e12 ms), is refused naming the record.
+TEST(Replay, RecordTimesMustIncreaseWithinASpan) {
+  auto spi_at = [](int64_t t_ns) {
+    SpiRecord r;
+    r.t_ns = t_ns;
+    r.clock_hz = 1'000'000;
+    r.mosi = {0x5600};
+    r.miso = {0x0000};
+    return r;
+  };
+  struct Case {
+    std::vector<TraceRecord> records;
+    const char* needle;
+  };
+  DataReadyRecord wait;
+  wait.t_ns = 2'000'000;
+  wait.done_ns = 1'000'000;  // returned before it started
+  const Case cases[] = {
+      {{spi_at(1'000'000), spi_at(INT64_MAX)},
+       "<memory>: spi record 1 at t=9223372036.854775 s is 9.22337e+09 s after the record before it (at most 60 s"},
+      {{spi_at(5'000'000), spi_at(4'000'000)}, "spi record 1 at t=0.004000 s is 0.001 s before the record before it"},
+      {{spi_at(INT64_MIN)}, "spi record 0 at t="},
+      {{spi_at(0), wait}, "data-ready record 1 at t=0.001000 s is 0.001 s before"},
+      {{spi_at(0), spi_at(61'000'000'000)}, "spi record 1 at t=61.000000 s is 61 s after"},
+  };
+  for (const Case& c : cases) {
+    Trace t;
+    t.header.start_ns = 0;
+    t.records = c.records;
+    ReplayBus bus;
+    TraceError err;
+    EXPECT_FALSE(bus.open_memory(encode_trace(t), err)) << c.needle;
+    EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
+    EXPECT_NE(err.message.find(c.needle), std::string::npos) << err.message;
+    EXPECT_EQ(err.message.find('\n'), std::string::npos);
+  }
+  // 59 s between records (a slow bring-up, a long stall) is still a trace.
+  Trace ok;
+  ok.records = {spi_at(0), spi_at(59'000'000'000)};
+  ReplayBus bus;
+  TraceError err;
+  EXPECT_TRUE(bus.open_memory(encode_trace(ok), err)) << err.message;
+}

@@ -63,6 +63,13 @@ struct ReplayOptions {
   bool salvage_truncated = false;
 };
 
+/// Longest step between the clock times of consecutive records (and from the
+/// header's start_ns to the first): a live loop touches its bus every few
+/// milliseconds, so a longer jump is a damaged time, which would make the
+/// replayed clock leap (a false overrun of years). Record times never go
+/// back. open() refuses a trace that breaks either, naming the record.
+inline constexpr int64_t kMaxRecordGapNs = 60'000'000'000;
+
 class ReplayBus {
  public:
   explicit ReplayBus(ReplayOptions options = {});
@@ -166,6 +173,8 @@ class ReplayBus {
   Status set_line(uint8_t line, bool active) noexcept;
   Status serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) noexcept;
   bool verify(TraceReader& reader, TraceError& err);
+  /// kMaxRecordGapNs and monotonic times; `clock_ns` is the time so far.
+  bool check_time(const TraceRecord& rec, uint64_t index, int64_t& clock_ns, TraceError& err) const;
   Status spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words);
   /// The record the next call must match; nullptr past the end or on error
   /// (`blocked` then says what to return).
