@@ -76,6 +76,8 @@ TEST(WellpathCli, FileErrorsAreOneLineAndNonZero) {
   expect_error(t, run_on(t, H + "0,0,0\n30,1\n"), 1, "expected 3 columns");
   expect_error(t, run_on(t, H + "0,0,0\n30,1,2,3\n"), 1, "expected 3 columns");
   expect_error(t, run_on(t, H + "0,0,0\n1e6,1,2\n"), 1, "beyond");
+  expect_error(t, run_on(t, H + "-30,0,0\n0,1,2\n"), 1, "in.csv:2: md_m -30 is negative (measured depth is >= 0)");
+  expect_error(t, run_on(t, "md_ft,inc_deg,azi_deg\n-1e-3,0,0\n", {"--units", "ft"}), 1, "md_ft -0.001 is negative");
   expect_error(t, run_on(t, "md_m,inc_deg,azi_deg,north_m,east_m\n0,0,0,1,2\n"), 1, "tie-on needs all of");
   expect_error(t, run_on(t, "md_m,inc_deg,azi_deg,north_m,east_m,tvd_m\n0,0,0,1,,3\n"), 1, "east_m is empty");
   // Line numbers point at the culprit.

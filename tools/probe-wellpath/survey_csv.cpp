@@ -150,6 +150,12 @@ bool read_survey(const std::string& path, const std::string& text, Units units, 
             " " + u;
       return false;
     }
+    // Measured depth is the length along the hole from the depth datum: a
+    // negative one is a sign error in the file, not a station above it.
+    if (md_m < 0.0) {
+      err = where(path, line_no) + md_col + " " + fmt(md) + " is negative (measured depth is >= 0)";
+      return false;
+    }
     if (!out.stations.empty()) {
       const wp::StationD& prev = out.stations.back();
       const int prev_line = out.line.back();
