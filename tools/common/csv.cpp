@@ -428,6 +428,14 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
                   std::string(trim(cells[i])) + "'";
     return false;
   };
+  // Angles are degrees; a writer may not wrap them, but beyond one turn
+  // either way the cell is not an angle (1e308 would pass as one).
+  auto bad_angle = [&](size_t line_no, const std::vector<std::string_view>& cells, size_t i, double v) {
+    if (v >= -360.0 && v <= 360.0) return false;
+    err.message = where(path, line_no) + "column " + names[i] + " " + quote_text(trim(cells[i])) +
+                  " is outside [-360, 360] deg";
+    return true;
+  };
   return read_rows(path, kTruthHeader, kTruthColumns, err, on_header,
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
     TruthRow r;
@@ -435,6 +443,7 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
     double* head[3] = {&r.t_s, &r.azimuth_deg, &r.inclination_deg};
     for (size_t i = 0; i < 3; ++i) {
       if (!parse_number(cells[i], *head[i])) return bad_number(line_no, cells, i);
+      if (i > 0 && bad_angle(line_no, cells, i, *head[i])) return false;
     }
     // Positions: all three cells of a unit empty = unknown (not scored).
     for (size_t u = 0; u < 2; ++u) {
@@ -459,6 +468,7 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
     }
     if (tool_form) {
       if (!parse_number(cells[kTruthColumns], r.toolface_deg)) return bad_number(line_no, cells, kTruthColumns);
+      if (bad_angle(line_no, cells, kTruthColumns, r.toolface_deg)) return false;
       const std::string_view v = trim(cells[kTruthColumns + 1]);
       if (v != "0" && v != "1") {
         err.message = where(path, line_no) + "column valid is not 0 or 1: '" + std::string(v) + "'";
