@@ -23,6 +23,7 @@
 #include "hal/linux/board.hpp"
 #include "hal/sim/lines.hpp"
 #include "hal/trace/replay.hpp"
+#include "probe/cli_number.hpp"
 #include "probe/settings_toml.hpp"
 
 namespace {
@@ -102,6 +103,8 @@ class OutWriter {
   }
   void write(const firmware::Tick& tick, const std::vector<probe::SampleRow>* rows,
              const fw_host::CsvSampleSource* lookup, const fw_host::TraceDepthInput* depth = nullptr) {
+    if (tick.valid[0] || tick.valid[1]) ++usable_ticks_;
+    ++ticks_;
     if (!enabled_) return;
     probe::SampleRow row = fw_host::to_row(tick);
     if (rows != nullptr && lookup != nullptr) {
@@ -113,8 +116,16 @@ class OutWriter {
     writer_.write(row, fw_host::estimate_cells(tick));
   }
   bool close(probe::CsvError& err) { return !enabled_ || writer_.close(err); }
+  /// Empty when some tick had a valid sample from either unit; else the
+  /// line that says the run had nothing usable (it exits non-zero).
+  std::string nothing_usable(const fw_host::RunReport& report) const {
+    if (usable_ticks_ > 0) return {};
+    return "nothing usable: " + std::to_string(ticks_) + " ticks, none with a valid sample from IMU A or B (" +
+           std::to_string(report.units_up_at_start) + " units up at start)";
+  }
 
  private:
+  uint64_t ticks_ = 0, usable_ticks_ = 0;
   bool enabled_ = false;
   probe::SampleCsvWriter writer_;
 };
@@ -295,15 +306,18 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (link) opt.hooks = link->hooks();
   const fw_host::RunReport report = fw_host::run_loop(
       loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr, &trace_depth); });
-  if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
+  // A replay that failed leaves no --out: its rows stop at the divergence
+  // and would pass for a whole run (OutWriter's file is renamed on close only).
   if (bus.diverged()) return fail(bus.divergence()->message());
   if (bus.read_error()) return fail(bus.read_error()->message);
   if (!bus.finished()) {
     return fail("replay ended with " + std::to_string(bus.record_count() - bus.records_consumed()) +
                 " of " + std::to_string(bus.record_count()) + " records unused");
   }
+  if (const std::string why = out.nothing_usable(report); !why.empty()) return fail(why);
+  if (!out.close(err)) return fail(err.message);
   return 0;
 }
 
@@ -321,6 +335,12 @@ int main(int argc, char** argv) {
   auto* trace_opt = app.add_option("--trace", trace_path, "replay a recorded SPI trace instead");
   samples_opt->excludes(trace_opt);
   app.add_option("--out", out_path, "write one row per tick (sample-CSV columns)");
+  probe::SampleTimeLimits time_limits;
+  time_limits.first_row_from_zero = true;
+  app.add_option("--max-gap", time_limits.max_gap_s,
+                 "--samples: longest step between consecutive sample times, s (default 1); a longer gap, or a "
+                 "first row outside [0, max-gap] s, is refused with its file and line")
+      ->check(probe::cli::decimal_in(0.01, 3600.0));
   app.add_option("--record", record_path,
                  "record the run into a trace file (SPI, data-ready and reset lines, depth, the link's input); "
                  "--samples or --hal linux")
@@ -398,7 +418,7 @@ int main(int argc, char** argv) {
   if (!apply_settings(settings_args, mounting_name, loop_settings)) return 2;
   std::vector<probe::SampleRow> rows;
   probe::CsvError err;
-  if (!probe::read_sample_csv(samples_path, rows, err)) return fail(err.message);
+  if (!probe::read_sample_csv(samples_path, rows, err, time_limits)) return fail(err.message);
 
   OutWriter out;
   if (!out.open(out_path, err)) return fail(err.message);
@@ -431,10 +451,11 @@ int main(int argc, char** argv) {
                         run_err, loop_settings, calib == "none" ? nullptr : &blob, extras)) {
     return fail(run_err);
   }
-  if (!out.close(err)) return fail(err.message);
   fw_host::print_report(stdout, report);
   tools->summary(stdout);
   if (const int rc = close_link(link); rc != 0) return rc;
   if (report.units_up_at_start == 0 && report.ticks == 0) return fail("no IMU came up");
+  if (const std::string why = out.nothing_usable(report); !why.empty()) return fail(why);
+  if (!out.close(err)) return fail(err.message);
   return 0;
 }

@@ -77,6 +77,31 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
   const size_t r1 = s.find('\n') + 1, r2 = s.find('\n', r1) + 1, r3 = s.find('\n', r2) + 1;
   const std::string back = tmp("back.csv");
   std::ofstream(back) << header << s.substr(r2, r3 - r2) << s.substr(r1, r2 - r1);
+  // A gap of 1e6 s after the second row, and a first row 1e6 s after t = 0:
+  // the simulated probe would tick through them.
+  auto at = [](const std::string& row, const char* time) { return time + row.substr(row.find(',')); };
+  const std::string gap = tmp("gap.csv"), late = tmp("late.csv");
+  // The samples with both units' columns empty: nothing usable.
+  const std::string nounit = tmp("nounit.csv");
+  {
+    std::ofstream o(nounit);
+    o << header;
+    for (size_t pos = r1; pos < s.size();) {
+      const size_t end = s.find('\n', pos);
+      const std::string row = s.substr(pos, end - pos);
+      o << row.substr(0, row.find(',')) << std::string(21, ',') << "\n";
+      pos = end + 1;
+    }
+  }
+  // A calibration blob with one byte changed, and a directory for one.
+  const std::string flipped = tmp("flipped.bin"), header_dir = ::testing::TempDir();
+  {
+    std::string blob = slurp(PROBE_SIM_CALIB);
+    blob[100] = static_cast<char>(blob[100] ^ 0x01);
+    std::ofstream(flipped, std::ios::binary) << blob;
+  }
+  std::ofstream(gap) << header << s.substr(r1, r3 - r1) << at(s.substr(r2, r3 - r2), "1e+06");
+  std::ofstream(late) << header << at(s.substr(r1, r2 - r1), "1e+06");
 
   struct Case {
     std::string args, expect;
@@ -85,6 +110,12 @@ TEST_F(EvalCli, TruncatedInconsistentAndBrokenInputsGiveOneLine) {
       {"--samples " + samples_ + " --truth " + short_truth, "rows but"},
       {"--samples " + no_col + " --truth " + truth_, "header column"},
       {"--samples " + back + " --truth " + truth_, "time does not increase"},
+      {"--samples " + gap + " --truth " + truth_, "gap.csv:4: t_s 1e+06 comes"},
+      {"--samples " + late + " --truth " + truth_, "late.csv:2: the first t_s 1e+06 is not in [0, 1] s"},
+      {"--samples " + samples_ + " --truth " + truth_ + " --max-gap nan", "--max-gap: 'nan' is not a decimal number"},
+      {"--samples " + samples_ + " --truth " + truth_ + " --calib " + flipped, "flipped.bin: not a usable calibration blob: CRC"},
+      {"--scenario verify1 --seed 1 --calib " + header_dir, "is a directory, not a calibration blob"},
+      {"--samples " + nounit + " --truth " + truth_, "nothing usable: "},
       {"--samples " + samples_, "--truth"},
       {"--scenario nosuch --seed 1", "nosuch"},
       {"--scenario case1", "--seed"},

@@ -5,11 +5,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "hal/trace/format.hpp"
 #include "probe/csv.hpp"
 
 #include "test_common/run_tool.hpp"
@@ -291,6 +294,156 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   EXPECT_EQ(lines(r.err), 1u) << r.err;
   r = run("--hal sim --samples " + in + " --salvage");
   EXPECT_NE(r.code, 0);  // --salvage is for --trace
+}
+
+// A replay that diverges from its trace is an error, and its --out keeps
+// what it had: rows that stop at the divergence would pass for a whole run.
+TEST(ProbeFwCli, ADivergedReplayLeavesNoOut) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "dv.csv", trc = dir + "dv.trc", changed = dir + "dv_changed.trc",
+                    out = dir + "dv_out.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 300; ++i) text += good_row(i / 204.8) + "\n";
+  write_file(in, text);
+  ASSERT_EQ(run("--hal sim --samples " + in + " --record " + trc).code, 0);
+  // One MOSI word changed late in the trace: the firmware asks for
+  // something else there, so the replay diverges.
+  hal::trace::Trace t;
+  hal::trace::TraceError terr;
+  ASSERT_EQ(hal::trace::load_trace_file(trc, t, terr), hal::trace::LoadResult::kOk) << terr.message;
+  size_t spi = 0, changed_at = 0;
+  for (size_t i = 0; i < t.records.size(); ++i) spi += std::holds_alternative<hal::trace::SpiRecord>(t.records[i]);
+  for (size_t i = 0, k = 0; i < t.records.size(); ++i) {
+    auto* r = std::get_if<hal::trace::SpiRecord>(&t.records[i]);
+    if (r == nullptr || ++k < spi * 3 / 4) continue;
+    r->mosi[0] ^= 0x0100;
+    changed_at = i;
+    break;
+  }
+  ASSERT_GT(changed_at, 0u);
+  const std::vector<uint8_t> bytes = hal::trace::encode_trace(t);
+  write_file(changed, std::string(bytes.begin(), bytes.end()));
+  write_file(out, "yesterday's rows\n");
+  const Result r = run("--hal sim --trace " + changed + " --out " + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("diverged"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out), "yesterday's rows\n");
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "dv_out.csv" || name.rfind("dv_out.csv", 0) != 0) << "left behind: " << name;
+  }
+}
+
+// Sample times far apart would make the simulated board tick through the
+// whole gap (and write a row for every tick of it): a gap beyond --max-gap
+// (default 1 s), or a first row outside [0, max-gap] s, is refused with the
+// file and line. timeout(1) bounds the runs should one slip through.
+TEST(ProbeFwCli, SampleTimeGapsAreRefusedWithTheirLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string head = std::string(probe::kSampleHeader) + "\n";
+  struct Case {
+    std::string name, rows, needle;
+  };
+  const Case cases[] = {
+      {"huge.csv", good_row(0) + "\n1e308" + good_row(0).substr(8) + "\n", "huge.csv:3: t_s 1e308 is beyond +-1e+09 s"},
+      {"late.csv", "1000000" + good_row(0).substr(8) + "\n", "late.csv:2: the first t_s 1000000 is not in [0, 1] s"},
+      {"early.csv", "-5" + good_row(0).substr(8) + "\n", "early.csv:2: the first t_s -5 is not in [0, 1] s"},
+      {"gap.csv", good_row(0) + "\n" + good_row(0.0049) + "\n1000000" + good_row(0).substr(8) + "\n",
+       "gap.csv:4: t_s 1000000 comes 1e+06 s after the row before, a gap longer than 1 s (--max-gap)"},
+  };
+  for (const Case& c : cases) {
+    write_file(dir + c.name, head + c.rows);
+    const Result r = test_common::run_tool(std::string("timeout 60 ") + PROBE_FW_BIN,
+                                           "--hal sim --samples " + dir + c.name + " --out " + dir + "gap_out.csv");
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+  }
+  // --max-gap widens it: a 3 s pause runs, and stops.
+  std::string text = head;
+  for (int i = 0; i < 100; ++i) text += good_row(i / 204.8) + "\n";
+  for (int i = 0; i < 100; ++i) text += good_row(3.5 + i / 204.8) + "\n";
+  write_file(dir + "pause.csv", text);
+  Result r = run("--hal sim --samples " + dir + "pause.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("pause.csv:102:"), std::string::npos) << r.err;
+  r = run("--hal sim --samples " + dir + "pause.csv --max-gap 5 --out " + dir + "pause_out.csv");
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* bad : {"nan", "0", "1e9", "0x1"}) {
+    r = run("--hal sim --samples " + dir + "pause.csv --max-gap " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find("--max-gap"), std::string::npos) << r.err;
+  }
+  EXPECT_NE(run("--help").out.find("--max-gap"), std::string::npos);
+}
+
+// A calibration file named with --calib that cannot be used is one line
+// naming it and exit 2, never a run on the identity calibration; --calib
+// none stays the way to run without one.
+TEST(ProbeFwCli, AnUnusableCalibrationFileIsRefused) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "cal.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) text += good_row(i / 204.8) + "\n";
+  write_file(in, text);
+  const std::string good = slurp(PROBE_SIM_CALIB);
+  ASSERT_EQ(good.size(), 308u);
+  std::string flipped = good;
+  flipped[100] = static_cast<char>(flipped[100] ^ 0x01);
+  write_file(dir + "flipped.bin", flipped);
+  write_file(dir + "long.bin", good + "x");
+  write_file(dir + "erased.bin", std::string(308, '\xFF'));
+  struct Case {
+    std::string path, needle;
+  };
+  for (const Case& c : {Case{dir + "flipped.bin", "flipped.bin: not a usable calibration blob: CRC"},
+                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 308-byte blob"},
+                        Case{dir + "erased.bin", "erased.bin: not a usable calibration blob"},
+                        Case{dir, "is a directory, not a calibration blob"},
+                        Case{dir + "missing.bin", "missing.bin: cannot open"}}) {
+    const Result r = run("--hal sim --samples " + in + " --calib " + c.path);
+    EXPECT_EQ(r.code, 2) << c.path;
+    EXPECT_EQ(lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "") << "the run did not start";
+  }
+  EXPECT_EQ(run("--hal sim --samples " + in + " --calib none").code, 0);
+  EXPECT_EQ(run("--hal sim --samples " + in + " --calib " + PROBE_SIM_CALIB).code, 0);
+}
+
+// A run with nothing usable (no unit populated, a trace of no records)
+// exits non-zero with one line, and writes no --out.
+TEST(ProbeFwCli, NothingUsableExitsNonZero) {
+  const std::string dir = ::testing::TempDir();
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) {
+    char row[64];
+    std::snprintf(row, sizeof row, "%.6f,,,,,,,,,,,,,,,,,,,,,\n", i / 204.8);
+    text += row;
+  }
+  write_file(dir + "nounit.csv", text);
+  Result r = run("--hal sim --samples " + dir + "nounit.csv --out " + dir + "nounit_out.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("nothing usable: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("none with a valid sample from IMU A or B"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "nounit_out.csv"));
+
+  // A trace with its header and no records.
+  std::string good = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 50; ++i) good += good_row(i / 204.8) + "\n";
+  write_file(dir + "nothing.csv", good);
+  ASSERT_EQ(run("--hal sim --samples " + dir + "nothing.csv --record " + dir + "full.trc").code, 0);
+  hal::trace::Trace t;
+  hal::trace::TraceError terr;
+  ASSERT_EQ(hal::trace::load_trace_file(dir + "full.trc", t, terr), hal::trace::LoadResult::kOk) << terr.message;
+  t.records.clear();
+  const std::vector<uint8_t> bytes = hal::trace::encode_trace(t);
+  write_file(dir + "empty.trc", std::string(bytes.begin(), bytes.end()));
+  r = run("--hal sim --trace " + dir + "empty.trc --out " + dir + "empty_out.csv");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "empty_out.csv"));
 }
 
 }  // namespace

@@ -442,12 +442,57 @@ TEST(ProbeSurface, Errors) {
   EXPECT_EQ(run(dir, "--in /nonexistent --send 'set-mounting sideways'"), 2);
   EXPECT_EQ(read_file(dir / "stderr"),
             "probe-surface: --send 'set-mounting sideways': 'sideways' is not a mounting (rig, tool)\n");
+  // Numeric options: finite decimals within their range, the limits readable.
+  for (const char* bad : {"--timeout nan", "--timeout inf", "--timeout 0x1", "--timeout 1e-45", "--timeout 61",
+                          "--duration nan", "--duration 1e300", "--duration -1", "--retries 0x3", "--retries 1e1"}) {
+    EXPECT_EQ(run(dir, "--in x --send ping " + std::string(bad)), 2) << bad;
+    const std::string err = read_file(dir / "stderr");
+    EXPECT_EQ(lines(err).size(), 1u) << err;
+    EXPECT_EQ(err.rfind("probe-surface: --", 0), 0u) << err;
+    EXPECT_LT(err.size(), 120u) << err;
+  }
+  EXPECT_EQ(read_file(dir / "stderr"), "probe-surface: --retries: '1e1' is not a whole number in [0, 20] (see --help)\n");
+  EXPECT_EQ(run(dir, "--in x --send ping --timeout nan"), 2);
+  EXPECT_EQ(read_file(dir / "stderr"),
+            "probe-surface: --timeout: 'nan' is not a decimal number in [0.01, 60] (see --help)\n");
   EXPECT_EQ(run(dir, "--in x --listen"), 2);
   EXPECT_EQ(run(dir, "--in x --send ping --retries 99"), 2);
 
   // An empty recording is not an error: nothing decoded.
   EXPECT_EQ(run(dir, "--in '" + (dir / "empty.bin").string() + "'"), 0);
   EXPECT_NE(read_file(dir / "stdout").find("frames ok 0, bad 0"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// A run that fails (here: a typo in --in) leaves the output files of an
+// earlier run exactly as they were, and no temporary file beside them; a run
+// that succeeds replaces them.
+TEST(ProbeSurface, AFailedRunKeepsTheEarlierOutputs) {
+  const auto dir = temp_dir("keep_outputs");
+  const std::string outs = " --csv '" + (dir / "tel.csv").string() + "' --surveys '" +
+                           (dir / "surveys.csv").string() + "' --wits0 '" + (dir / "out.wits").string() + "'";
+  for (const char* name : {"tel.csv", "surveys.csv", "out.wits"}) {
+    std::ofstream(dir / name) << "yesterday's " << name << "\n";
+  }
+  EXPECT_EQ(run(dir, "--in '" + (dir / "typo.bin").string() + "'" + outs), 1);
+  EXPECT_EQ(lines(read_file(dir / "stderr")).size(), 1u);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"out.wits", "stderr", "stdout", "surveys.csv", "tel.csv"}));
+  for (const char* name : {"tel.csv", "surveys.csv", "out.wits"}) {
+    EXPECT_EQ(read_file(dir / name), std::string("yesterday's ") + name + "\n");
+  }
+
+  const Stream s = build_stream();
+  write_file(dir / "stream.bin", s.bytes);
+  ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "'" + outs), 0) << read_file(dir / "stderr");
+  check_telemetry_csv(read_file(dir / "tel.csv"), s);
+  EXPECT_EQ(lines(read_file(dir / "surveys.csv")).size(), 3u);
+  EXPECT_EQ(read_file(dir / "out.wits").rfind("&&\r\n", 0), 0u);
+  size_t files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 6u) << "no temporary file is left";
   fs::remove_all(dir);
 }
 

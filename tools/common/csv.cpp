@@ -1,5 +1,7 @@
 #include "probe/csv.hpp"
 
+#include "probe/number_text.hpp"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -273,19 +275,6 @@ void format_number(std::string& s, double v) {
   s += buf;
 }
 
-// Closing is where a full disk shows: report it with the file's name.
-bool close_file(std::FILE*& f, const std::string& path, CsvError& err) {
-  if (!f) return true;
-  const bool bad = std::ferror(f) != 0;
-  const bool close_bad = std::fclose(f) != 0;
-  f = nullptr;
-  if (bad || close_bad) {
-    err.message = path + ": write error (disk full?)";
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 namespace {
@@ -345,6 +334,11 @@ bool read_rows(const std::string& path, const char* header, size_t min_columns, 
 }  // namespace
 
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err) {
+  return read_sample_csv(path, rows, err, SampleTimeLimits{});
+}
+
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err,
+                     const SampleTimeLimits& limits) {
   rows.clear();
   return read_rows(path, kSampleHeader, kSampleColumns, err, [](std::string_view, size_t&) { return true; },
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
@@ -356,6 +350,23 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
     if (!rows.empty() && !(r.t_s > rows.back().t_s)) {
       err.message = where(path, line_no) + "time does not increase (t_s " + std::string(trim(cells[0])) +
                     " after " + std::to_string(rows.back().t_s) + ")";
+      return false;
+    }
+    if (!(std::fabs(r.t_s) <= kMaxSampleTimeS)) {
+      err.message = where(path, line_no) + "t_s " + quote_text(trim(cells[0])) + " is beyond +-" +
+                    limit_text(kMaxSampleTimeS) + " s";
+      return false;
+    }
+    if (!rows.empty() && r.t_s - rows.back().t_s > limits.max_gap_s) {
+      err.message = where(path, line_no) + "t_s " + quote_text(trim(cells[0])) + " comes " +
+                    limit_text(r.t_s - rows.back().t_s) + " s after the row before, a gap longer than " +
+                    limit_text(limits.max_gap_s) + " s (--max-gap)";
+      return false;
+    }
+    if (rows.empty() && limits.first_row_from_zero && !(r.t_s >= 0.0 && r.t_s <= limits.max_gap_s)) {
+      err.message = where(path, line_no) + "the first t_s " + quote_text(trim(cells[0])) +
+                    " is not in [0, " + limit_text(limits.max_gap_s) +
+                    "] s: the simulated probe powers on just before t = 0 and would tick through the gap (--max-gap)";
       return false;
     }
     if (!parse_unit(path, line_no, cells, 1, 'a', r.a, err)) return false;
@@ -417,6 +428,14 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
                   std::string(trim(cells[i])) + "'";
     return false;
   };
+  // Angles are degrees; a writer may not wrap them, but beyond one turn
+  // either way the cell is not an angle (1e308 would pass as one).
+  auto bad_angle = [&](size_t line_no, const std::vector<std::string_view>& cells, size_t i, double v) {
+    if (v >= -360.0 && v <= 360.0) return false;
+    err.message = where(path, line_no) + "column " + names[i] + " " + quote_text(trim(cells[i])) +
+                  " is outside [-360, 360] deg";
+    return true;
+  };
   return read_rows(path, kTruthHeader, kTruthColumns, err, on_header,
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
     TruthRow r;
@@ -424,6 +443,7 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
     double* head[3] = {&r.t_s, &r.azimuth_deg, &r.inclination_deg};
     for (size_t i = 0; i < 3; ++i) {
       if (!parse_number(cells[i], *head[i])) return bad_number(line_no, cells, i);
+      if (i > 0 && bad_angle(line_no, cells, i, *head[i])) return false;
     }
     // Positions: all three cells of a unit empty = unknown (not scored).
     for (size_t u = 0; u < 2; ++u) {
@@ -448,6 +468,7 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
     }
     if (tool_form) {
       if (!parse_number(cells[kTruthColumns], r.toolface_deg)) return bad_number(line_no, cells, kTruthColumns);
+      if (bad_angle(line_no, cells, kTruthColumns, r.toolface_deg)) return false;
       const std::string_view v = trim(cells[kTruthColumns + 1]);
       if (v != "0" && v != "1") {
         err.message = where(path, line_no) + "column valid is not 0 or 1: '" + std::string(v) + "'";
@@ -478,19 +499,30 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
   });
 }
 
+namespace {
+
+// Closing is where a full disk shows: report it with the file's name.
+bool commit(OutputFile& out, CsvError& err) {
+  std::string why;
+  if (out.commit(why)) return true;
+  err.message = out.path() + ": " + why + " (disk full?)";
+  return false;
+}
+
+}  // namespace
+
 bool SampleCsvWriter::open(const std::string& path, const std::string& extra_header, CsvError& err) {
-  path_ = path;
-  f_ = std::fopen(path.c_str(), "wb");
-  if (!f_) {
-    err.message = path + ": cannot create: " + std::strerror(errno);
+  std::string why;
+  if (!out_.open(path, why)) {
+    err.message = path + ": cannot create: " + why;
     return false;
   }
-  std::fprintf(f_, "%s%s\n", kSampleHeader, extra_header.c_str());
+  std::fprintf(out_.get(), "%s%s\n", kSampleHeader, extra_header.c_str());
   return true;
 }
 
 void SampleCsvWriter::write(const SampleRow& row, const std::string& extra_cells) {
-  if (!f_) return;
+  if (!out_) return;
   std::string s;
   s.reserve(256);
   format_number(s, row.t_s);
@@ -510,33 +542,28 @@ void SampleCsvWriter::write(const SampleRow& row, const std::string& extra_cells
   if (row.md_m) format_number(s, *row.md_m);
   s += extra_cells;
   s += '\n';
-  std::fwrite(s.data(), 1, s.size(), f_);
+  std::fwrite(s.data(), 1, s.size(), out_.get());
 }
 
-bool SampleCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
-
-SampleCsvWriter::~SampleCsvWriter() {
-  if (f_) std::fclose(f_);
-}
+bool SampleCsvWriter::close(CsvError& err) { return commit(out_, err); }
 
 bool TruthCsvWriter::open(const std::string& path, CsvError& err, bool with_dyn, bool tool_form) {
   with_dyn_ = with_dyn;
   tool_form_ = tool_form;
-  path_ = path;
-  f_ = std::fopen(path.c_str(), "wb");
-  if (!f_) {
-    err.message = path + ": cannot create: " + std::strerror(errno);
+  std::string why;
+  if (!out_.open(path, why)) {
+    err.message = path + ": cannot create: " + why;
     return false;
   }
   std::string header = kTruthHeader;
   if (tool_form_) header += std::string(",") + kTruthToolHeader;
   if (with_dyn_) header += std::string(",") + kTruthDynHeader;
-  std::fprintf(f_, "%s\n", header.c_str());
+  std::fprintf(out_.get(), "%s\n", header.c_str());
   return true;
 }
 
 void TruthCsvWriter::write(const TruthRow& r) {
-  if (!f_) return;
+  if (!out_) return;
   std::string s;
   s.reserve(160);
   format_number(s, r.t_s);
@@ -567,13 +594,9 @@ void TruthCsvWriter::write(const TruthRow& r) {
     }
   }
   s += '\n';
-  std::fwrite(s.data(), 1, s.size(), f_);
+  std::fwrite(s.data(), 1, s.size(), out_.get());
 }
 
-bool TruthCsvWriter::close(CsvError& err) { return close_file(f_, path_, err); }
-
-TruthCsvWriter::~TruthCsvWriter() {
-  if (f_) std::fclose(f_);
-}
+bool TruthCsvWriter::close(CsvError& err) { return commit(out_, err); }
 
 }  // namespace probe

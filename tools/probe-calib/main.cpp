@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "fusion/calibration.hpp"
+#include "probe/calib_file.hpp"
+#include "probe/cli_number.hpp"
 #include "probe/csv.hpp"
 #include "probe_calib/calib.hpp"
 
@@ -87,15 +89,10 @@ const char* method_text(fc::MagMethod m) {
 
 /// `probe-calib show`: the blob as text (or JSON).
 int show(const std::string& path, bool json) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(path + ": cannot open");
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes;
   fc::CalibrationSet set;
-  const fc::BlobStatus st = fc::parse(bytes, set);
-  if (st != fc::BlobStatus::kOk) {
-    return fail(path + ": not a usable calibration blob: " + fc::to_string(st) +
-                (fc::status_flags(st) & fc::kCalibrationMissing ? " (calibration_missing)" : " (calibration_corrupt)"));
-  }
+  std::string err;
+  if (!probe::read_calibration_file(path, bytes, set, err)) return fail(err);
   const uint32_t crc = static_cast<uint32_t>(bytes[fc::kCrcOffset]) | (static_cast<uint32_t>(bytes[fc::kCrcOffset + 1]) << 8) |
                        (static_cast<uint32_t>(bytes[fc::kCrcOffset + 2]) << 16) |
                        (static_cast<uint32_t>(bytes[fc::kCrcOffset + 3]) << 24);
@@ -204,14 +201,14 @@ int run(int argc, char** argv) {
   app.add_option("--out", out_path, "calibration blob to write");
   app.add_flag("--json", json, "print the results as one JSON object");
   app.add_option("--field", opt.field_mgauss, "reference total field, mgauss (default 561.25 = 56125 nT)")
-      ->check(CLI::Range(1.0, 10000.0));
+      ->check(probe::cli::decimal_in(1.0, 10000.0));
   app.add_option("--field-horizontal", opt.field_horizontal_mgauss,
                  "reference horizontal field for --method 2d, mgauss (default 161.15)")
-      ->check(CLI::Range(1.0, 10000.0));
+      ->check(probe::cli::decimal_in(1.0, 10000.0));
   app.add_option("--latitude", opt.latitude_deg, "latitude for the Earth rate, deg (default 51.08)")
-      ->check(CLI::Range(-90.0, 90.0));
+      ->check(probe::cli::decimal_in(-90.0, 90.0));
   app.add_option("--min-coverage", opt.min_coverage, "refuse below this coverage fraction (default 0.75)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(probe::cli::decimal_in(0.0, 1.0));
   CLI::App* show_cmd = app.add_subcommand("show", "print a calibration blob");
   std::string show_path;
   bool show_json = false;

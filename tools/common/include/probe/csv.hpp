@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "probe/output_file.hpp"
+
 namespace probe {
 
 /// One IMU's values in one row, in its own sensor axes.
@@ -72,6 +74,24 @@ struct CsvError {
 /// all empty on each row. Extra columns after md_m are allowed and ignored (so
 /// a probe-fw --out file reads back as samples).
 bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err);
+
+/// Bounds on a sample file's times. A 204.8 Hz file steps 1/204.8 s; a step
+/// of minutes or years is a broken file, and a tool that runs the firmware
+/// over it would tick through every moment of the gap.
+struct SampleTimeLimits {
+  /// Longest step allowed between consecutive rows, s (probe-fw and
+  /// probe-eval --max-gap). A longer one is refused naming its line.
+  double max_gap_s = 1.0;
+  /// The simulated board powers on just before t = 0 and ticks up to the
+  /// first row: set, the first row's t_s must lie in [0, max_gap_s] (the
+  /// tools that run the firmware over the file); unset, anywhere.
+  bool first_row_from_zero = false;
+};
+/// Every row's t_s must also lie within +-kMaxSampleTimeS (the firmware's
+/// clock counts int64 nanoseconds).
+inline constexpr double kMaxSampleTimeS = 1.0e9;
+bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvError& err,
+                     const SampleTimeLimits& limits);
 /// Read a whole truth CSV, rig or tool form (DESIGN.md §5). The header starts
 /// with kTruthHeader; "toolface_deg,valid" right after it makes a tool file
 /// (TruthRow::tool_form; valid must be 0 or 1), and kTruthDynHeader after
@@ -84,16 +104,19 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
 /// Writers: shortest round-trip formatting ("%.9g"); empty cells for absent
 /// values. `extra_header` (e.g. ",azimuth_deg,...") is appended to the header
 /// and `extra` cells to each row by the caller via write_sample_row's suffix.
+/// Rows go to a temporary file beside the target (probe/output_file.hpp):
+/// close() puts it under its name; a writer destroyed without close() (a
+/// failed run) leaves the target as it was.
 class SampleCsvWriter {
  public:
   bool open(const std::string& path, const std::string& extra_header, CsvError& err);
   void write(const SampleRow& row, const std::string& extra_cells = {});
   bool close(CsvError& err);
-  ~SampleCsvWriter();
+  /// Drop the rows written: the target keeps what it had.
+  void discard() { out_.discard(); }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  OutputFile out_;
 };
 
 class TruthCsvWriter {
@@ -106,11 +129,10 @@ class TruthCsvWriter {
   bool open(const std::string& path, CsvError& err, bool with_dyn = false, bool tool_form = false);
   void write(const TruthRow& row);
   bool close(CsvError& err);
-  ~TruthCsvWriter();
+  void discard() { out_.discard(); }
 
  private:
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  OutputFile out_;
   bool with_dyn_ = false;
   bool tool_form_ = false;
 };
