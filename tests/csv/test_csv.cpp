@@ -6,6 +6,7 @@
 #include <zlib.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -346,3 +347,34 @@ TEST(CsvGzip, AnEmptyCompressedFileSaysSo) {
 }
 
 }  // namespace
+
+TEST(SampleCsv, AFileWithoutNewlinesIsReadNoFurtherThanALine) {
+  // 8 MB of digits and commas with no newline after the header: refused at
+  // the reader's line limit (64 KiB), not read into memory whole.
+  const std::string p = tmp("no_newlines.csv");
+  {
+    std::FILE* f = std::fopen(p.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fputs((std::string(probe::kSampleHeader) + "\n").c_str(), f);
+    const std::string chunk(1 << 20, '7');
+    for (int i = 0; i < 8; ++i) std::fwrite(chunk.data(), 1, chunk.size(), f);
+    std::fclose(f);
+  }
+  std::vector<SampleRow> rows;
+  CsvError err;
+  EXPECT_FALSE(probe::read_sample_csv(p, rows, err));
+  EXPECT_NE(err.message.find(p + ":2: a line longer than 65536 bytes"), std::string::npos) << err.message;
+  EXPECT_LT(err.message.size(), 200u);
+}
+
+TEST(SampleCsv, ABadCellIsQuotedShort) {
+  // A 10 000-character cell: the message quotes at most ~80 characters of it.
+  std::string row = sample_row(0.1);
+  row.replace(row.find(",0.01,"), 6, "," + std::string(10000, 'x') + ",");
+  const std::string p = write("long_cell.csv", std::string(probe::kSampleHeader) + "\n" + sample_row(0) + "\n" + row + "\n");
+  std::vector<SampleRow> rows;
+  CsvError err;
+  EXPECT_FALSE(probe::read_sample_csv(p, rows, err));
+  EXPECT_NE(err.message.find("column a_ax_g is not a finite number"), std::string::npos) << err.message.substr(0, 200);
+  EXPECT_LT(err.message.size(), p.size() + 200);
+}

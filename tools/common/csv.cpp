@@ -113,7 +113,9 @@ class LineSource {
   bool gzip() const { return gzip_; }
 
   /// One line without its '\n'; false at the end of the file or on an error
-  /// (then error() says what, and a partial line is dropped).
+  /// (then error() says what, and a partial line is dropped). A line longer
+  /// than kMaxLineBytes is an error: no row of these files comes near it,
+  /// and a file without newlines is read no further than that.
   bool read_line(std::string& line) {
     line.clear();
     bool any = false;
@@ -123,6 +125,11 @@ class LineSource {
       const size_t avail = out_len_ - out_pos_;
       const void* nl = std::memchr(start, '\n', avail);
       const size_t take = nl ? static_cast<size_t>(static_cast<const char*>(nl) - start) : avail;
+      if (line.size() + take > kMaxLineBytes) {
+        error_ = "a line longer than " + std::to_string(kMaxLineBytes) + " bytes (not a CSV file of this kind)";
+        line.clear();
+        return false;
+      }
       line.append(start, take);
       any = true;
       out_pos_ += take;
@@ -133,6 +140,7 @@ class LineSource {
     }
   }
 
+  static constexpr size_t kMaxLineBytes = 65536;
   /// Why the last read_line returned false, or "" at a clean end.
   const std::string& error() const { return error_; }
 
@@ -224,7 +232,7 @@ bool check_header(const std::string& path, LineSource& src, const char* expected
     while (i < g.size() && i < w.size() && trim(g[i]) == w[i]) ++i;
     if (i < w.size()) {
       err.message = where(path, 1) + "header column " + std::to_string(i + 1) + " is '" +
-                    (i < g.size() ? std::string(g[i]) : std::string("(missing)")) +
+                    (i < g.size() ? quote_text(g[i]) : std::string("(missing)")) +
                     "', expected '" + std::string(w[i]) + "'";
     } else {
       err.message = where(path, 1) + "header has extra columns after " + std::to_string(columns);
@@ -261,7 +269,7 @@ bool parse_unit(const std::string& path, size_t line_no, const std::vector<std::
   for (size_t i = 0; i < 10; ++i) {
     if (!parse_number(cells[first + i], *dst[i])) {
       err.message = where(path, line_no) + "column " + sample_column_name(first + i) +
-                    " is not a finite number: '" + std::string(trim(cells[first + i])) + "'";
+                    " is not a finite number: '" + quote_text(trim(cells[first + i])) + "'";
       return false;
     }
   }
@@ -344,11 +352,11 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
                    [&](size_t line_no, const std::vector<std::string_view>& cells) {
     SampleRow r;
     if (!parse_number(cells[0], r.t_s)) {
-      err.message = where(path, line_no) + "t_s is not a finite number: '" + std::string(trim(cells[0])) + "'";
+      err.message = where(path, line_no) + "t_s is not a finite number: '" + quote_text(trim(cells[0])) + "'";
       return false;
     }
     if (!rows.empty() && !(r.t_s > rows.back().t_s)) {
-      err.message = where(path, line_no) + "time does not increase (t_s " + std::string(trim(cells[0])) +
+      err.message = where(path, line_no) + "time does not increase (t_s " + quote_text(trim(cells[0])) +
                     " after " + std::to_string(rows.back().t_s) + ")";
       return false;
     }
@@ -374,7 +382,7 @@ bool read_sample_csv(const std::string& path, std::vector<SampleRow>& rows, CsvE
     if (!trim(cells[21]).empty()) {
       double md = 0.0;
       if (!parse_number(cells[21], md)) {
-        err.message = where(path, line_no) + "md_m is not a finite number: '" + std::string(trim(cells[21])) + "'";
+        err.message = where(path, line_no) + "md_m is not a finite number: '" + quote_text(trim(cells[21])) + "'";
         return false;
       }
       r.md_m = md;
@@ -425,7 +433,7 @@ bool read_truth_csv(const std::string& path, std::vector<TruthRow>& rows, CsvErr
   };
   auto bad_number = [&](size_t line_no, const std::vector<std::string_view>& cells, size_t i) {
     err.message = where(path, line_no) + "column " + names[i] + " is not a finite number: '" +
-                  std::string(trim(cells[i])) + "'";
+                  quote_text(trim(cells[i])) + "'";
     return false;
   };
   // Angles are degrees; a writer may not wrap them, but beyond one turn
