@@ -1,8 +1,9 @@
-// Dead and frozen sensors through the whole loop (simulated chips fed from a
-// probe-sim case1 run on held-out seed 9301, the driver, calibration, SLF and
-// SL-KF, the surface link's telemetry): an angle is reported valid only
-// while a unit feeds it, a frozen unit leaves the fusion within a second and
-// comes back only when its samples move.
+// Faults through the whole loop (simulated chips fed from a probe-sim case1
+// run on held-out seed 9301, the driver, calibration, SLF and SL-KF, the
+// surface link's telemetry): both units dead, one frozen, a CRC storm, a
+// DIAG error, a lost data-ready line. An angle is reported valid only while
+// a unit feeds it, a frozen unit leaves the fusion within a second and comes
+// back only when its samples move, a failed unit comes back on its retry.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -174,6 +175,70 @@ TEST(Faults, AFrozenUnitLeavesTheFusionWithinASecond) {
   std::printf("[faults] frozen B: SL-KF azimuth %.3f deg RMS from 12 s; B absent throughout %.3f\n", frozen_rms,
               single_rms);
   EXPECT_LT(frozen_rms, 1.5 * single_rms);
+}
+
+double share_valid(const FaultRun& r, double from_s, double to_s) {
+  size_t n = 0, v = 0;
+  for (const TickView& t : r.ticks) {
+    if (t.t_s < from_s || t.t_s > to_s) continue;
+    ++n;
+    v += t.att.valid;
+  }
+  return n ? static_cast<double>(v) / static_cast<double>(n) : 0.0;
+}
+
+size_t unit_valid_ticks(const FaultRun& r, int unit, double from_s, double to_s) {
+  size_t v = 0;
+  for (const TickView& t : r.ticks) v += t.t_s >= from_s && t.t_s <= to_s && t.valid[unit];
+  return v;
+}
+
+TEST(Faults, ACrcStormOnOneUnitIsCountedAndTheOtherCarriesTheAngles) {
+  // Every burst of unit A has a wrong CRC from 20 to 22 s: dropped and
+  // counted, A re-initialised by its leaky failure counter and failed after
+  // its attempts, B carries the angles; A's retry after the storm brings it
+  // back.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(0)->faults().bad_crc_next_bursts = t >= 20.0 && t < 22.0 ? 1000u : 0u;
+  });
+  EXPECT_GE(r.report.unit[0].counters.crc_errors, 11u);
+  EXPECT_GE(r.report.unit[0].counters.reinits, 1u);
+  EXPECT_EQ(r.report.unit[0].counters.unit_failures, 1u);
+  EXPECT_GE(r.report.unit[0].counters.recoveries, 1u);
+  EXPECT_EQ(r.report.unit[0].state, adis16448::State::kRunning);
+  EXPECT_EQ(unit_valid_ticks(r, 0, 20.1, 20.5), 0u);
+  EXPECT_GT(unit_valid_ticks(r, 0, 50.0, 59.0), 1500u);  // back
+  EXPECT_GT(share_valid(r, 20.0, 59.0), 0.99);
+  const double rms = azimuth_rms(r, 20.0, 59.0);
+  std::printf("[faults] CRC storm on A at 20 s: SL-KF azimuth %.3f deg RMS 20-59 s\n", rms);
+  EXPECT_LT(rms, 1.0);
+}
+
+TEST(Faults, ADiagErrorKeepsTheSampleAndCountsIt) {
+  // DIAG_STAT reports an overrange on B for 5 s: the samples are kept (the
+  // data passed their CRC) and every one counted.
+  const FaultRun base = run(case1().rows, [](fw_host::SimBoard&, double) {});
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(1)->faults().force_diag = t >= 20.0 && t < 25.0 ? adis16448::diag::kOverrange : 0;
+  });
+  EXPECT_GT(r.report.unit[1].counters.diag_errors, 1000u);
+  EXPECT_EQ(unit_valid_ticks(r, 1, 20.1, 24.9), unit_valid_ticks(base, 1, 20.1, 24.9));
+  EXPECT_NEAR(azimuth_rms(r, 20.0, 59.0), azimuth_rms(base, 20.0, 59.0), 0.01);
+}
+
+TEST(Faults, ALostDataReadyLineOnOneUnit) {
+  // A's data-ready line stops from 20 to 30 s while its chip keeps sampling:
+  // B's edges pace the loop (one watchdog miss when A's first edge fails)
+  // and A's bursts, read on them, are fresh data and stay in the fusion.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(0)->faults().no_data_ready = t >= 20.0 && t < 30.0;
+  });
+  EXPECT_GE(r.ticks.size(), case1().rows.size() - 2);
+  EXPECT_GE(r.report.unit[0].counters.drdy_timeouts, 1u);
+  EXPECT_EQ(r.report.unit[0].counters.reinits, 0u);
+  EXPECT_GT(unit_valid_ticks(r, 0, 21.0, 29.0), 1600u);
+  EXPECT_GT(share_valid(r, 20.0, 59.0), 0.99);
+  EXPECT_LT(azimuth_rms(r, 20.0, 59.0), 1.0);
 }
 
 }  // namespace
