@@ -41,6 +41,8 @@ if(PROBE_QEMU_ARM)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/host_compare.sh $<TARGET_FILE:probe-m4.elf> ${PROBE_HOST_BIN_DIR}
             ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin ${CMAKE_CURRENT_BINARY_DIR}/host_compare)
   set_tests_properties(probe-m4.host-compare PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+else()
+  cortexm_missing_qemu_test(probe-m4.host-compare)
 endif()
 
 # The image's instructions a tick (total and per stage), flash and static
@@ -52,6 +54,8 @@ if(PROBE_QEMU_ARM)
             ${PROBE_HOST_BIN_DIR} ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin
             ${PROJECT_SOURCE_DIR}/bench/golden/m4.json ${CMAKE_CURRENT_BINARY_DIR}/budget)
   set_tests_properties(probe-m4.budget PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+else()
+  cortexm_missing_qemu_test(probe-m4.budget)
 endif()
 
 # Commands over the image's UART (qemu -serial pty) while it runs case1
@@ -62,4 +66,6 @@ if(PROBE_QEMU_ARM)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/commands_test.sh $<TARGET_FILE:probe-m4.elf> ${PROBE_HOST_BIN_DIR}
             ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin ${CMAKE_CURRENT_BINARY_DIR}/commands)
   set_tests_properties(probe-m4.commands PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+else()
+  cortexm_missing_qemu_test(probe-m4.commands)
 endif()

@@ -58,6 +58,16 @@ function(cortexm_add_image target)
     VERBATIM)
 endfunction()
 
+# cortexm_missing_qemu_test(<name>): without qemu-system-arm (or timeout) a
+# qemu test is registered as a failure that says so, not left out: a
+# ctest run that skipped the image's tests would pass with them missing.
+# scripts/setup.sh installs qemu-system-arm.
+function(cortexm_missing_qemu_test name)
+  add_test(NAME ${name}
+    COMMAND sh -c "echo '${name}: qemu-system-arm or timeout not found at configure time (scripts/setup.sh installs qemu-system-arm; reconfigure)' >&2; exit 1")
+  set_tests_properties(${name} PROPERTIES LABELS qemu)
+endfunction()
+
 function(cortexm_add_qemu_test)
   cmake_parse_arguments(PARSE_ARGV 0 arg "SERIAL_FILE" "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT;SERIAL_EXPECT"
                         "SEMIHOST_ARGS")
@@ -71,7 +81,8 @@ function(cortexm_add_qemu_test)
     set(arg_ICOUNT 0)
   endif()
   if(NOT CORTEXM_QEMU OR NOT CORTEXM_TIMEOUT)
-    message(WARNING "qemu-system-arm or timeout not found: test ${arg_NAME} not added")
+    message(WARNING "qemu-system-arm or timeout not found: test ${arg_NAME} registered as a failure")
+    cortexm_missing_qemu_test(${arg_NAME})
     return()
   endif()
   set(extra "")
