@@ -84,9 +84,27 @@ TEST(ProbeTrainCli, VerifyPassesOnTheCommittedModels) {
 }
 
 TEST(ProbeTrainCli, VerifyFailsWhenACommittedFileIsAltered) {
+  // The verify mechanics on the manifest's two demo models (seconds to
+  // retrain, where the whole set takes minutes; ctest anfis_verify checks the
+  // whole set once): their committed files, a manifest of their lines.
   const fs::path committed = fs::path(PROBE_REPO_DIR) / "anfis/generated";
   const fs::path copy = scratch("models");
-  for (const auto& e : fs::directory_iterator(committed)) fs::copy_file(e.path(), copy / e.path().filename());
+  const fs::path manifest = scratch("manifest") / "manifest.txt";
+  {
+    std::ifstream in(fs::path(PROBE_REPO_DIR) / "anfis/models/manifest.txt");
+    std::ofstream out(manifest);
+    std::string line;
+    int lines = 0;
+    while (std::getline(in, line)) {
+      if (line.find("--name demo_") == std::string::npos) continue;
+      out << line << "\n";
+      ++lines;
+    }
+    ASSERT_EQ(lines, 2);
+  }
+  for (const char* name : {"demo_err3.hpp", "demo_err3.fis", "demo_sinc2d.hpp", "demo_sinc2d.fis"}) {
+    fs::copy_file(committed / name, copy / name);
+  }
   // Alter one digit of one table entry in the first header.
   fs::path victim;
   for (const auto& e : fs::directory_iterator(copy)) {
@@ -99,7 +117,8 @@ TEST(ProbeTrainCli, VerifyFailsWhenACommittedFileIsAltered) {
   const std::size_t digit = text.find_first_of("123456789", at);
   text[digit] = text[digit] == '9' ? '8' : static_cast<char>(text[digit] + 1);
   std::ofstream(victim, std::ios::binary | std::ios::trunc) << text;
-  const std::string base = std::string("--verify --quiet --repo ") + PROBE_REPO_DIR + " --models-dir " + copy.string();
+  const std::string base = std::string("--verify --quiet --repo ") + PROBE_REPO_DIR + " --manifest " +
+                           manifest.string() + " --models-dir " + copy.string();
   CliRun r = run(base);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find(victim.filename().string() + " differs"), std::string::npos) << r.err;
