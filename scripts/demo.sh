@@ -31,8 +31,8 @@ else
   exit 1
 fi
 echo "== probe-eval: every azimuth source and the baseline KFs against the truth =="
-"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --mounting rig --out-dir "$out/eval"
-"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --mounting rig --json >"$out/case1_eval.json"
+"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --mounting rig --calib sim --out-dir "$out/eval"
+"$bin/probe-eval" --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv" --mounting rig --calib sim --json >"$out/case1_eval.json"
 echo "== plots (thesis Fig 4.1.7-4.1.9, 4.1.11) =="
 # probe-eval knows the disturbance intervals when it simulates the scenario itself.
 "$bin/probe-eval" --scenario case1 --seed 1001 --out-dir "$out/eval" >/dev/null

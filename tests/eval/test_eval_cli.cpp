@@ -396,4 +396,24 @@ TEST(EvalCliOptions, TrainingExportIsASetting) {
   }
 }
 
+// DESIGN.md §6: a built-in scenario runs with the simulated probe's
+// calibration, a sample file uncalibrated unless told; the JSON names the
+// blob and its CRC-32.
+TEST_F(EvalCli, TheCalibrationDefaultsByModeAndIsNamed) {
+  const nlohmann::json file = json_of(run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --json"));
+  EXPECT_EQ(file["calibration"]["blob"], "none");
+  EXPECT_TRUE(file["calibration"]["crc32"].is_null());
+  EXPECT_NE(file["calibration"]["status"].get<std::string>().find("identity"), std::string::npos);
+  const nlohmann::json sim =
+      json_of(run(PROBE_EVAL_BIN, "--samples " + samples_ + " --truth " + truth_ + " --calib sim --mounting rig --json"));
+  EXPECT_EQ(sim["calibration"]["blob"], "sim");
+  EXPECT_EQ(sim["calibration"]["crc32"].get<std::string>().size(), 10u);
+  const nlohmann::json scen = json_of(run(PROBE_EVAL_BIN, "--scenario verify1 --seed 9101 --json"));
+  EXPECT_EQ(scen["calibration"], sim["calibration"]);
+  // The same samples, calibrated as they were made and on the scenario's
+  // mounting, score as the scenario.
+  EXPECT_NEAR(sim["azimuth_rms_deg"]["slf"].get<double>(), scen["azimuth_rms_deg"]["slf"].get<double>(), 1e-6);
+  EXPECT_NE(file["azimuth_rms_deg"]["mag_b"], sim["azimuth_rms_deg"]["mag_b"]);
+}
+
 }  // namespace

@@ -273,7 +273,7 @@ TEST(EvalScoring, JsonExtendsTheContractOnToolFiles) {
   EXPECT_EQ(top, (std::vector<std::string>{"scenario", "seed", "ticks", "duration_s", "azimuth_rms_deg",
                                            "azimuth_max_abs_deg", "inclination_rms_deg", "position_rms_m",
                                            "wellpath", "health", "toolface_rms_deg", "scored_ticks", "uncertainty",
-                                           "mounting"}));
+                                           "mounting", "calibration"}));
   r.mounting = fusion::Mounting::kRig;
   EXPECT_EQ(json_of(r)["mounting"], "rig");
 }

@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 
+#include "fusion/calibration.hpp"
 #include "fw_host/run.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
@@ -34,6 +35,8 @@ std::string direct_json(const std::string& scenario, uint64_t seed, const std::f
   std::string err;
   EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
   EXPECT_TRUE(probe_eval::evaluate(samples, truth, result, err, nullptr, &blob, {}, loop)) << err;
+  result.calibration_blob = "sim";  // what probe-eval names it
+  result.calibration_crc32 = fusion::calib::crc32(blob);
   return probe_eval::to_json(result) + "\n";
 }
 

@@ -346,6 +346,12 @@ std::string to_json(const EvalResult& r) {
   }
   j["uncertainty"] = unc;
   j["mounting"] = fusion::name(r.mounting);
+  char crc[16] = "";
+  if (r.calibration_crc32) std::snprintf(crc, sizeof crc, "0x%08X", static_cast<unsigned>(*r.calibration_crc32));
+  j["calibration"] = nlohmann::ordered_json{
+      {"blob", r.calibration_blob},
+      {"crc32", r.calibration_crc32 ? nlohmann::ordered_json(crc) : nlohmann::ordered_json(nullptr)},
+      {"status", r.report.calibration}};
   return j.dump();
 }
 
@@ -421,6 +427,13 @@ std::string to_table(const EvalResult& r) {
                 static_cast<unsigned long long>(r.crc_errors), static_cast<unsigned long long>(r.dropped_samples),
                 static_cast<unsigned long long>(r.overruns), static_cast<unsigned long long>(r.nan_outputs),
                 r.report.calibration.c_str());
+  s += buf;
+  if (r.calibration_crc32) {
+    std::snprintf(buf, sizeof buf, "calibration blob: %s (CRC-32 0x%08X)\n", r.calibration_blob.c_str(),
+                  static_cast<unsigned>(*r.calibration_crc32));
+  } else {
+    std::snprintf(buf, sizeof buf, "calibration blob: none (identity)\n");
+  }
   s += buf;
   return s;
 }

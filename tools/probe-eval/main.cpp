@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "fusion/calibration.hpp"
 #include "probe/cli_number.hpp"
 #include "probe/settings_toml.hpp"
 #include "probe_eval/eval.hpp"
@@ -79,10 +80,10 @@ int main(int argc, char** argv) {
   std::string max_gap_text;
   auto* max_gap_opt = app.add_option("--max-gap", max_gap_text)->group("");
   app.add_option("--out-dir", out_dir, "also write per-tick CSVs of every source and the truth");
-  std::string calib = fw_host::sim_probe_calibration_path();
+  std::string calib;
   app.add_option("--calib", calib,
-                 "calibration blob for the simulated board's storage, or 'none'; default: the simulated "
-                 "probe's calibration (what probe-sim's units need)");
+                 "FILE|sim|none: the calibration blob in the simulated board's storage ('sim': the simulated "
+                 "probe's, what probe-sim's units need); default: sim for --scenario, none for --samples");
   std::string settings_file;
   app.add_option("--settings", settings_file,
                  "settings file (TOML): the fusion, loop and training-export settings, [table] key = value "
@@ -189,7 +190,13 @@ int main(int argc, char** argv) {
 
   std::vector<probe_eval::TickEstimates> per_tick;
   std::vector<uint8_t> blob;
-  if (calib != "none" && !fw_host::read_blob_file(calib, blob, err)) return fail(err);
+  // DESIGN.md §6: a built-in scenario's units are the simulated probe's; a
+  // file's are not (another board's blob applied to them is wrong by
+  // degrees), so a file runs uncalibrated unless told.
+  if (calib.empty()) calib = scenario.empty() ? "none" : "sim";
+  const std::string calib_path = calib == "sim" ? fw_host::sim_probe_calibration_path() : calib;
+  if (calib != "none" && !fw_host::read_blob_file(calib_path, blob, err)) return fail(err);
+
   probe_eval::TrainingExport training;
   probe_eval::TickObserver observer;
   if (!training_out.out_dir.empty()) {
@@ -203,6 +210,8 @@ int main(int argc, char** argv) {
                             calib == "none" ? nullptr : &blob, observer, loop)) {
     return fail(err);
   }
+  result.calibration_blob = calib == "sim" || calib == "none" ? calib : calib_path;
+  if (calib != "none") result.calibration_crc32 = fusion::calib::crc32(blob);
   if (result.usable_ticks == 0) {
     return fail("nothing usable: " + std::to_string(result.ticks) +
                 " ticks, none with a valid sample from IMU A or B (" +

@@ -116,6 +116,10 @@ struct EvalResult {
   uint64_t overruns = 0;
   uint64_t nan_outputs = 0;      ///< non-finite estimates (must be 0)
   fw_host::RunReport report;
+  /// The calibration in the board's storage: "sim", "none" or the file's
+  /// path, and the CRC-32 of its bytes (none: empty).
+  std::string calibration_blob = "none";
+  std::optional<uint32_t> calibration_crc32;
 };
 
 /// Check that the truth matches the samples tick for tick. False with a
