@@ -304,8 +304,23 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   opt.realtime = realtime;
   opt.stop_flag = &g_stop;
   if (link) opt.hooks = link->hooks();
-  const fw_host::RunReport report = fw_host::run_loop(
-      loop, bus.clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr, &trace_depth); });
+  // A salvaged trace cut inside a tick: that tick's missing transfers read
+  // as bus errors the live run never had, so it is dropped (not framed, not
+  // written) and the replay ends with the tick before.
+  if (opt.hooks.tick) {
+    opt.hooks.tick = [inner = opt.hooks.tick, &bus](const firmware::Tick& tick, firmware::ProbeLoop& l) {
+      if (!bus.cut_inside_a_tick()) inner(tick, l);
+    };
+  }
+  bool dropped_partial = false;
+  const fw_host::RunReport report = fw_host::run_loop(loop, bus.clock(), opt, [&](const firmware::Tick& tick) {
+    if (bus.cut_inside_a_tick()) {
+      dropped_partial = true;
+      return;
+    }
+    out.write(tick, nullptr, nullptr, &trace_depth);
+  });
+  if (dropped_partial) std::fprintf(stderr, "probe-fw: the trace was cut inside its last tick: that tick is dropped\n");
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
   // A replay that failed leaves no --out: its rows stop at the divergence

@@ -194,6 +194,7 @@ bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
 void ReplayBus::start() {
   have_next_ = false;
   at_end_ = false;
+  spi_past_end_ = false;
   consumed_ = 0;
   divergence_.reset();
   read_error_.reset();
@@ -266,7 +267,10 @@ Status ReplayBus::spi(uint8_t cs, const hal::SpiTransfer& t) noexcept {
 Status ReplayBus::spi_assertion(uint8_t cs, const hal::SpiTransfer& t, size_t first, size_t words) {
   Status blocked = Status::kOk;
   const TraceRecord* rec = peek(blocked);
-  if (!rec) return blocked;
+  if (!rec) {
+    if (blocked == Status::kEndOfStream) spi_past_end_ = true;
+    return blocked;
+  }
 
   const auto* s = std::get_if<SpiRecord>(rec);
   if (!s || s->cs != cs || s->hold_cs != t.hold_cs || s->mosi.size() != words ||

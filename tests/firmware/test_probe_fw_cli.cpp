@@ -278,12 +278,29 @@ TEST(ProbeFwCli, RecordThenReplayFromFiles) {
   ASSERT_TRUE(probe::read_sample_csv(salvaged, part, err)) << err.message;
   ASSERT_GT(part.size(), 80u);  // half the file: the boot's transfers, then ~115 ticks of 400
   ASSERT_LT(part.size(), live.size());
-  for (size_t i = 0; i + 1 < part.size(); ++i) {
+  for (size_t i = 0; i < part.size(); ++i) {
     EXPECT_EQ(part[i].t_s, live[i].t_s);
     ASSERT_TRUE(part[i].a && part[i].b) << i;
     EXPECT_EQ(part[i].a->accel_g, live[i].a->accel_g) << i;
     EXPECT_EQ(part[i].md_m, live[i].md_m) << i;
   }
+  // Cut anywhere within a tick's worth of bytes (so once between one unit's
+  // burst and the other's): the partial last tick is dropped, never written
+  // with a bus error the live run did not have; every row is the live run's.
+  bool dropped = false;
+  for (size_t k = 0; k < 24; ++k) {
+    const std::string cut_k = dir + "rr_cut_k.trc";
+    write_file(cut_k, bytes.substr(0, bytes.size() / 2 + 11 * k));
+    r = run("--hal sim --trace " + cut_k + " --salvage --out " + salvaged);
+    ASSERT_EQ(r.code, 0) << r.err;
+    dropped = dropped || r.err.find("cut inside its last tick") != std::string::npos;
+    ASSERT_TRUE(probe::read_sample_csv(salvaged, part, err)) << err.message;
+    for (size_t i = 0; i < part.size(); ++i) {
+      ASSERT_TRUE(part[i].a && part[i].b) << "cut " << k << " row " << i << " of " << part.size();
+      ASSERT_EQ(part[i].b->gyro_dps, live[i].b->gyro_dps) << "cut " << k << " row " << i;
+    }
+  }
+  EXPECT_TRUE(dropped);
   // A corrupt trace is never salvaged.
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x10;

@@ -118,6 +118,10 @@ class ReplayBus {
   /// Non-empty when a truncated trace was opened with salvage_truncated:
   /// "x.trc: truncated: ... (replaying the N records before it, not CRC-checked)".
   const std::string& salvage_warning() const { return salvage_warning_; }
+  /// An SPI transfer asked for a record after the last one: a salvaged trace
+  /// whose recorder lost power inside a tick (between one unit's burst and
+  /// the other's). That tick is partial: the live run never had it.
+  bool cut_inside_a_tick() const { return spi_past_end_; }
   /// Set when the file became unreadable between verification and replay.
   const std::optional<TraceError>& read_error() const { return read_error_; }
 
@@ -193,6 +197,7 @@ class ReplayBus {
   TraceRecord next_{};
   bool have_next_ = false;
   bool at_end_ = false;
+  bool spi_past_end_ = false;
   uint64_t record_count_ = 0;
   uint64_t consumed_ = 0;
   std::optional<Divergence> divergence_;
