@@ -26,3 +26,12 @@ set_tests_properties(fuzz_trace PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 300
   LABELS fuzz)
+
+# The calibration blob (fusion/calibration.cpp: what the probe loads from its
+# storage) and the sample and truth CSV readers (tools/common/csv.cpp).
+add_test(NAME fuzz_files
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --work ${CMAKE_BINARY_DIR}/fuzz fuzz_calibration_blob fuzz_sample_csv)
+set_tests_properties(fuzz_files PROPERTIES
+  SKIP_RETURN_CODE 77
+  TIMEOUT 300
+  LABELS fuzz)

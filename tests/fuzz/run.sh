@@ -34,19 +34,25 @@ fi
 comms_src=("$root"/comms/rs485/src/*.cpp)
 modbus_src=("$root"/comms/modbus/src/*.cpp)
 trace_src=("$root"/hal/trace/format.cpp "$root"/hal/trace/crc32.cpp "$root"/hal/status.cpp)
+calib_src=("$root"/fusion/calibration.cpp)
+csv_src=("$root"/tools/common/csv.cpp "$root"/tools/common/number_text.cpp "$root"/tools/common/output_file.cpp)
 declare -A sources=(
+  [fuzz_calibration_blob]="$here/fuzz_calibration_blob.cpp ${calib_src[*]}"
+  [fuzz_sample_csv]="$here/fuzz_sample_csv.cpp ${csv_src[*]} -lz"
   [fuzz_frame_receiver]="$here/fuzz_frame_receiver.cpp ${comms_src[*]}"
   [fuzz_command_parser]="$here/fuzz_command_parser.cpp ${comms_src[*]}"
   [fuzz_modbus_request]="$here/fuzz_modbus_request.cpp ${modbus_src[*]}"
   [fuzz_trace_reader]="$here/fuzz_trace_reader.cpp ${trace_src[*]}"
 )
 includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include"
-  -I"$root/hal/trace/include")
+  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/tools/common/include")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader)
+  targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader fuzz_calibration_blob
+    fuzz_sample_csv)
 fi
 
 mkdir -p "$work/artifacts"
+export FUZZ_WORK="$work"  # where a target may write its scratch files
 status=0
 for t in "${targets[@]}"; do
   if [ -z "${sources[$t]:-}" ]; then
