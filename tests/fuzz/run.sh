@@ -38,6 +38,7 @@ calib_src=("$root"/fusion/calibration.cpp)
 csv_src=("$root"/tools/common/csv.cpp "$root"/tools/common/number_text.cpp "$root"/tools/common/output_file.cpp)
 declare -A sources=(
   [fuzz_calibration_blob]="$here/fuzz_calibration_blob.cpp ${calib_src[*]}"
+  [fuzz_sample_pack]="$here/fuzz_sample_pack.cpp $root/hal/sim/sample_pack.cpp"
   [fuzz_sample_csv]="$here/fuzz_sample_csv.cpp ${csv_src[*]} -lz"
   [fuzz_frame_receiver]="$here/fuzz_frame_receiver.cpp ${comms_src[*]}"
   [fuzz_command_parser]="$here/fuzz_command_parser.cpp ${comms_src[*]}"
@@ -45,10 +46,11 @@ declare -A sources=(
   [fuzz_trace_reader]="$here/fuzz_trace_reader.cpp ${trace_src[*]}"
 )
 includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include"
-  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/tools/common/include")
+  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/tools/common/include"
+  -I"$root/hal/sim/include")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader fuzz_calibration_blob
-    fuzz_sample_csv)
+    fuzz_sample_csv fuzz_sample_pack)
 fi
 
 mkdir -p "$work/artifacts"
