@@ -3,33 +3,7 @@
 // the yardstick the SLF and SL-KF must beat. Reproduced as described, failure
 // modes included - do not improve it.
 //
-// State x = [theta_z, theta_y] (rig azimuth = heading of y_s, rig inclination;
-// deg). Process model: gyro integration, x += [theta_z', theta_y'] dt, F = I,
-// with the rig rates from the body rate by inverting
-// w_s = (-theta_z' cos ty, theta_y', -theta_z' sin ty) (DESIGN.md §4):
-//   theta_y' = w_y,
-//   theta_z' = -(w_x cos ty + w_z sin ty)   (w projected on the vertical axis).
-// This least-squares inverse uses both w_x and w_z, so it is well conditioned
-// at every ty: with the arm vertical (ty = 0) the azimuth rotation is the spin
-// w_x = -theta_z' - using w_z = -theta_z' sin ty alone would be singular there,
-// and w_x alone at ty = 90. The component of w outside the rig's two axes
-// (a roll the rig cannot make) is ignored.
-// Measurements: the magnetometer rig azimuth (tilt-compensated) and the
-// gravity inclination, H = I; a measurement flagged invalid gets a zero H row.
-// Innovation of the azimuth is circular (wrap to (-180, 180]).
-//
-// Q and R are constant, from the first `init_samples` (1000) ticks, which
-// must be at rest (§4.1.3: "computed based on the standard deviation value of
-// the first 1000 measurement datum from the gyroscope and magnetometer"):
-//   R = diag(var(measured azimuth), var(measured inclination)) (circular var);
-//   Q = diag(var(theta_z' dt), var(theta_y' dt)): the variance of the per-tick
-//       gyro-integrated increments, i.e. what one process step adds.
-// The variances are floored at min_q_deg2 / min_r_deg2 (noiseless data would
-// give 0/0 gains); kKfFloored says so. The state then starts at the window's
-// mean measurements with P0 = R. With the ADIS16448 numbers (0.27 deg/s,
-// ~1 deg azimuth noise) K ~ sqrt(Q/R) ~ 1.5e-3 per tick: the filter trusts
-// the gyro with a ~3 s time constant, which is exactly why it drifts after
-// the shocks and follows a disturbed magnetometer (Fig 4.1.11/4.1.12).
+// More: fusion/README.md "Header notes", baseline_kf.hpp.
 #include <cstdint>
 
 #include <Eigen/Core>

@@ -4,22 +4,14 @@
 // q = [w x y z] (thesis q1..q4, q1 real) rotates sensor-axis vectors into
 // (magnetic) NED: v_ned = q v_s q*. Eq 2.3, q' = 1/2 Omega(w) q with the
 // thesis's 4x4 matrix, is exactly q' = 1/2 q (x) (0, w_s): body rates multiply
-// on the right. Discretisation (second order, exact for a rate that is linear
-// over the tick): the rotation vector of tick k is
-//   phi = (w_{k-1} + w_k)/2 dt + (w_{k-1} x w_k) dt^2 / 12   (trapezoid + coning)
+// on the right. A rate sample is the mean over the tick that ends at it (what
+// the BROAD recordings show and probe-sim makes), so the rotation vector of
+// tick k is
+//   phi = w_k dt + (w_{k-1} x w_k) dt^2 / 12   (interval mean + coning)
 // and q_k = q_{k-1} (x) exp(phi/2) with the exact exponential (series below
-// 1e-3 rad). The samples are taken as the rate AT the tick time, as the
-// simulator produces them. q is renormalised every tick.
+// 1e-3 rad). q is renormalised every tick.
 //
-// Start: from the accelerometer + magnetometer attitude at rest (mean f and B
-// over the init window; attitude.hpp's north/east/down), so the gyro azimuth
-// starts on the magnetic one. Optional gyro bias from the same window
-// (mean rate - Earth rate in sensor axes): a turn-on bias calibration at rest,
-// which the thesis assumes done ("constant bias ... removed using calibration
-// methods", §4.1.3). Earth rate (Omega (cos lat, 0, -sin lat) in true NED,
-// turned into the magnetic frame by the declination) is subtracted in sensor
-// axes each tick when enabled: ~11.7 deg/h about the vertical at Calgary,
-// 0.2 deg over a 60 s run otherwise.
+// More: fusion/README.md "Header notes", gyro_attitude.hpp.
 #include <cstdint>
 
 #include "fusion/attitude.hpp"

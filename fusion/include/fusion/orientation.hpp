@@ -15,20 +15,7 @@
 // is given per unit too (undefined at vertical). Inclinations acc_a, acc_b
 // are the rig theta_y (0 = x_s up) with the MWD value (0 = x_s down) beside.
 //
-// Start-up: the first `init_samples` valid ticks of each unit must be at rest.
-// Their mean specific force and field give the initial attitude of that
-// unit's gyro source (and its turn-on gyro bias when gyro_bias_from_rest);
-// the accelerometer sources start when both units have started (acc_tangential
-// and acc_ratio_a from IMU A's initial azimuth, acc_ratio_b from IMU B's).
-// The KFs learn Q and R over their first kf_init_samples valid ticks.
-//
-// Units: a unit whose ImuInput.valid is false, or whose values are
-// non-finite or beyond the sanity limits, is absent for that tick; the other
-// unit's sources keep running (single-IMU mode) and sources needing both say
-// kSrcNeedsBothUnits. A source that cannot be computed holds its last value
-// (kSrcHeld); the accelerometer azimuths keep integrating their raw rate
-// below the 140 deg/s threshold but are not valid there. Every output is
-// finite for every input. Choices and measured numbers: fusion/README.md.
+// More: fusion/README.md "Header notes", orientation.hpp.
 #include <array>
 #include <cstddef>
 #include <cstdint>

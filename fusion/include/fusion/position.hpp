@@ -14,16 +14,7 @@
 // y_s = (sin tz, -cos tz, 0), z_s = (-cos ty cos tz, -cos ty sin tz, -sin ty).
 // A free tool with roll needs its toolface as well; that is not modelled here.
 //
-// Rotation radius, three ways (each a literal one-tick equation here; the
-// estimators in RadiusEstimator accumulate them as least squares):
-//   eq 5.1.7  rho = dS / sqrt(d ty^2 + (sin ty d tz)^2)   (dS: arc length, from md)
-//   eq 5.1.8  rho = -a_x / w_perp^2, a_x the along-arm kinematic acceleration
-//             (specific force with gravity removed), w_perp^2 = ty'^2 +
-//             tz'^2 sin^2 ty: the general form of the thesis's ty'^2 + tz'^2,
-//             which holds only with the arm horizontal (DESIGN.md §10).
-//   eq 5.1.9  (rho + D)/rho = a_xB / a_xA  =>  rho = D a_xA / (a_xB - a_xA).
-// Displacements per tick (eq 5.1.10-5.1.12) rho (u_t - u_t-1), summed per
-// IMU from the initial position (eq 5.1.13-5.1.15).
+// More: fusion/README.md "Header notes", position.hpp.
 #include <cstdint>
 
 #include "fusion/angles.hpp"

@@ -10,34 +10,7 @@
 // |source - reference| (the teaching signal of §4.1.2, trained on probe-sim
 // runs against the rig encoder truth). Block d turns the errors into weights.
 //
-// Choices where the thesis is silent (tested in tests/slf):
-//  - Inputs. Each model reads absolute circular differences |c - s_j| to the
-//    sources of the other blocks and of the other unit. The magnetometer
-//    models also read the unit's field-magnitude and dip anomaly against the
-//    field that unit measured in its start-up rest window: the industry's
-//    magnetic QC (wellpath.md §4), and what lets the model tell WHICH
-//    magnetometer of a disagreeing pair is disturbed. The gyro models read a
-//    shock indicator (peak-held | |f| - 1 g | of both units) because a shock
-//    is when the gyro integrals jump (Fig 4.1.8).
-//  - Weights. "The ratio between one error and the sum of the errors"
-//    (§4.1.2) read as inverse-variance weighting: w_i = 1 / (e_i^2 + e0^2),
-//    normalised over the valid sources. With independent errors this is the
-//    minimum-variance combination, and it drives the weight of a source whose
-//    modelled error is large to ~0 (Fig 4.1.10). e0 (error_floor_deg) keeps a
-//    near-zero modelled error from taking all the weight.
-//  - Fusion. The weighted circular mean (angles.hpp) for azimuth, so 359 and
-//    1 average to 0; the weighted arithmetic mean for inclination (0..180).
-//    A result always lies inside the arc spanned by the valid sources.
-//  - Shared models. Unit A's and unit B's sources of one kind use the same
-//    model with the features mirrored (own unit first): the physics is the
-//    same, and it doubles the training data.
-//  - Rates (Fig 4.2.3): sources are the per-tick differences of the two gyro
-//    integrals and the backward difference of the SLF angle over
-//    rate_window_samples (the magnetometer/accelerometer information); same
-//    weighting. The fused rates drive the SL-KF's process (slkf.hpp).
-//  - No trained models (Settings::models null, e.g. while generating the
-//    first training data): every valid source gets the same weight and
-//    kSlfUntrained is set.
+// More: fusion/README.md "Header notes", slf.hpp.
 #include <array>
 #include <cmath>
 #include <cstddef>

@@ -6,25 +6,7 @@
 // between the process and measurement states (Fig 4.2.4). Settings -> init ->
 // update -> output(); probe path, float, no heap.
 //
-// Choices (tested in tests/slf):
-//  - State per axis x = [angle_deg, rate_bias_dps] (kAngle, kBias). The
-//    thesis's state is the angle; the fused rate's slowly varying bias (gyro
-//    bias instability, the post-shock offsets of Fig 4.1.8) is added as a
-//    second state because with the angle alone it shows up as a lag error of
-//    bias x filter time constant. Process: angle += (rate - bias) dt,
-//    bias random walk (bias_walk_dps_per_sqrt_s). Measurement H = [1 0].
-//  - Q and R: the models give the expected |error| e of the fused rate (Q)
-//    and of the fused angle (R) from [|rate - angle-rate|, SLF's modelled
-//    rate error, shock] and [|innovation|, SLF's modelled angle error,
-//    shock]. For a zero-mean Gaussian sigma = sqrt(pi/2) E|e|, so
-//    Q_angle = (sqrt(pi/2) e_rate dt)^2 and R = (sqrt(pi/2) e_angle)^2, floored.
-//  - Azimuth innovations are circular (359 vs 1 is 2 deg) and the state is
-//    wrapped to [0, 360); inclination is clamped to [0, 180].
-//  - Start: the first tick with a valid SLF angle sets the angle (bias 0);
-//    without a fused rate the filter only updates (rate 0, Q from the
-//    no-rate variance); without a fused angle it only predicts (kSlkfCoasting).
-//  - Covariance kept symmetric: P is stored as its three distinct entries
-//    and the update uses the Joseph-equivalent scalar form.
+// More: fusion/README.md "Header notes", slkf.hpp.
 #include <array>
 #include <cstdint>
 

@@ -4,23 +4,7 @@
 // fusion, so the simulated chips' built-in source (hal/sim) uses the same
 // functions as the filters and the host build matches the M4 image.
 //
-// Why not std::sin: newlib's sinf/cosf/tanf carry the Payne-Hanek reduction
-// for any float (__kernel_rem_pio2f 1.6 KB, two_over_pi 0.8 KB, the
-// kernels and __ieee754_rem_pio2f 1.5 KB: 4.3 KB of the 128 KB flash
-// budget, which the image nearly fills). The probe's angles are a few turns at most, so:
-//   reduction: k = nearest integer to x 2/pi, r = x - k pi/2 with pi/2 split
-//     in three floats (Cody-Waite), the first two with 12 significant bits,
-//     so k times them is exact for |k| < 4096 (|x| up to 6000 rad; measured
-//     reduction error <= 3e-8 rad there); beyond, x is first taken modulo
-//     2 pi in float (fmod is exact; 2 pi is not, so the result is off by
-//     ~|x| 1e-7 / 2 pi: a finite value for a garbage angle).
-//   kernels on |r| <= pi/4: sin r = r + r z P(z), cos r = 1 - z/2 + z^2 Q(z),
-//     z = r^2, P and Q cubics fitted (weighted least squares, this repo's
-//     own fit) to 4e-8 and 7e-8 absolute in float evaluation.
-// Measured against double std::sin/cos over +-5999 rad (tests/fusion_orientation
-// test_angles.cpp, Trig.*): within 9.4e-8 absolute; 2.6e-4 at 1e4 rad, past
-// the exact reduction; NaN and +-Inf give NaN, as std::sin does (callers
-// that guard with finite() keep working).
+// More: fusion/README.md "Header notes", trig.hpp.
 #include <cmath>
 #include <cstdint>
 

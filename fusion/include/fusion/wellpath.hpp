@@ -8,23 +8,7 @@
 // (std::span), and no NaN/Inf from any input: every function validates what
 // it is given and returns a Status; outputs stay finite on every path.
 //
-// Precision. Every function is a template on the scalar T of the per-station
-// maths, instantiated for float (the probe: single-precision FPU of the M4F)
-// and double (host tools). Two quantities are double in both, because they
-// grow over thousands of metres and float's 24-bit mantissa resolves only
-// ~0.5 mm at 5 km:
-//   - measured depth (Station::md_m): 10 km to 0.1 mm needs 27 bits;
-//   - accumulated positions (Position): a sum of hundreds of ~30 m steps.
-// Each step's trigonometry (its direction per metre of MD) is computed in
-// T and multiplied by the exact ΔMD in double; in float the step's relative
-// error is ~1e-7, a few µm per 30 m station, which does not accumulate into
-// the mm (measured against the double path in tests/wellpath). probe-wellpath uses double throughout, because the ISCWSA
-// clearance-set positions are listed rounded to 1 cm, so reproducing them
-// "within 5 mm" leaves sub-µm margin at some stations (see fusion/README.md).
-//
-// Conventions (DESIGN.md §4): NED; inclination from vertical-down in
-// [0, 180]; azimuth clockwise from north, any finite value is wrapped into
-// [0, 360); north/east/tvd in metres; dogleg severity in deg per 30 m.
+// More: fusion/README.md "Header notes", wellpath.hpp.
 #include <cstddef>
 #include <cstdint>
 #include <span>

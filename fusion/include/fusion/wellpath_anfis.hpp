@@ -3,33 +3,7 @@
 // station angles of IMU A and IMU B in, one horizontal path out, robust to a
 // magnetic disturbance on one of the two IMUs (the field65 scenario).
 //
-//   local level (§5.2.2, Fig 5.2.2), one ANFIS per IMU:
-//     correction_deg = LF_u(azimuth_u, inclination_u)
-//     the heading correction of the station-to-station step, taught by the
-//     GNSS displacement of the step (tools/probe-eval/wellpath_eval.hpp).
-//     Modelling the *correction of the step direction* rather than absolute
-//     positions keeps the model a property of the sensor (its systematic
-//     azimuth error at that attitude: residual calibration, misalignment,
-//     the manufacturing differences of Fig 5.2.6-5.2.7), so it carries from
-//     run to run and is independent of where the path starts.
-//   global level (§5.2.3, Fig 5.2.3):
-//     w_A = GF(DDTGFS_A - DDTGFS_B, DDGFHI_A - DDGFHI_B, |azi_A - azi_B|)
-//     DDTGFS = | |B| - B_ref |            (eq 5.2.7)
-//     DDGFHI = | |B_h| - B_h,ref |        (eq 5.2.8, with the tilt-compensated
-//                                           horizontal field: DESIGN.md §10)
-//     the differences between the units are the inputs, as the thesis says
-//     ("the differences between the two sensors are used as input values");
-//     the model's output is clamped to [0, 1], w_B = 1 - w_A.
-//   fused azimuth = circular weighted mean of the locally corrected azimuths,
-//   inclination = weighted linear mean; the step to the previous fused
-//   station is a minimum-curvature step (wellpath.hpp), which on stations
-//   1 m apart is the spline to a fraction of a millimetre.
-//
-// Both IMUs sit on one rigid body (the cart, the tool), so at a station they
-// share one attitude: B's survey at A's station md_k is the same direction,
-// and an A-B azimuth difference is sensor error or disturbance, never path
-// geometry. The global features use the units' raw (uncorrected) azimuths,
-// so the global table does not depend on the local ones (one training round).
+// More: fusion/README.md "Header notes", wellpath_anfis.hpp.
 
 // Untrained models (the generated tables absent, as in a first retraining)
 // give zero correction and w_A = 0.5 (kWpLocalUntrained / kWpGlobalUntrained).
