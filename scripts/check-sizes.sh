@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # check-sizes.sh: rooms of a size one can hold. Lists every probe-path source
-# file (scripts/probe-path.sh) longer than 700 lines and every function in
-# one longer than 100 lines, and exits 1 if there is any; 0 when there is
+# file (scripts/probe-path.sh) longer than 700 lines, every function in one
+# longer than 100 lines and every header opening with more than 20 comment
+# lines, and exits 1 if there is any; 0 when there is
 # none, 77 (ctest: skipped) outside a git work tree, 2 when it cannot check
 # (no Universal Ctags: scripts/setup.sh installs it). ctest runs it as
 # house.sizes. Fix a hit by splitting the function into named steps (or the
@@ -24,6 +25,7 @@ if ! ctags --version 2>/dev/null | grep -q 'Universal Ctags'; then
 fi
 max_file=${MAX_FILE_LINES:-700}
 max_fn=${MAX_FUNCTION_LINES:-100}
+max_header=${MAX_HEADER_COMMENT_LINES:-20}
 
 mapfile -t files < <(scripts/probe-path.sh)
 if ((${#files[@]} == 0)); then
@@ -36,6 +38,14 @@ for f in "${files[@]}"; do
   n=$(wc -l < "$f")
   if ((n > max_file)); then
     hits+=("$f: $n lines (file limit $max_file)")
+  fi
+  # A header opens with what a reader needs to use it; derivations and
+  # choices go to the module README, once.
+  if [[ $f == *.hpp ]]; then
+    c=$(awk 'NR == 1 && /^#pragma/ { next } /^\/\// { c++; next } { exit } END { print c + 0 }' "$f")
+    if ((c > max_header)); then
+      hits+=("$f: opens with $c comment lines (header limit $max_header; the rest belongs in the module README)")
+    fi
   fi
 done
 
@@ -72,4 +82,4 @@ if ((${#hits[@]} > 0)); then
   echo "check-sizes: ${#hits[@]} room(s) too large on the probe path; split them into named steps"
   exit 1
 fi
-echo "check-sizes: ok (${#files[@]} files, none over $max_file lines, no function over $max_fn)"
+echo "check-sizes: ok (${#files[@]} files, none over $max_file lines, no function over $max_fn, no header opening over $max_header)"

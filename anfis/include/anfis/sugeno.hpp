@@ -10,16 +10,7 @@
 //   layer 4  wbar_i * f_i, f_i = p_i1 x_1 + ... + p_iN x_N + r_i   eq 4.1.8, 4.1.11
 //   layer 5  y = sum_i wbar_i f_i
 //
-// Tables come from tools/probe-train (anfis/generated/*.hpp); the layout is
-// the one MATLAB's FIS format uses, so each rule names one MF per input
-// (grid partition: MFs shared between rules; clustering: one MF per rule
-// and input). Guards, each reported in Output::flags:
-//   - an input outside the trained range [in_min, in_max] is clamped to it
-//     (kClamped) and the model is evaluated there;
-//   - a NaN/Inf input is rejected (kRejected): y = fallback;
-//   - a total firing strength below kMinFiring (all rules ~0, or float
-//     underflow of the product) gives y = fallback (kNoFiring).
-// fallback is a table entry: the mean of the training targets (probe-train).
+// More: anfis/README.md "Header notes", sugeno.hpp.
 #include <array>
 #include <cstddef>
 #include <cstdint>

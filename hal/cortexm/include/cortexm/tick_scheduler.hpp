@@ -14,17 +14,7 @@
 // current one, 40 ns per count: monotonic, exact to a count, never drifting
 // against the tick.
 //
-//   cortexm::TickScheduler sched;
-//   sched.start();
-//   for (;;) {
-//     const uint32_t n = sched.wait_for_tick();  // sleeps (WFI) until a tick
-//     overruns += n - 1;                         // ticks the loop missed
-//     run_one_cycle();
-//   }
-//
-// TickScheduler and SysTickClock drive the same SysTick: start only one.
-// Interrupts must not stay masked for a whole tick (4.9 ms), or a tick is
-// lost and the clock falls behind by a period.
+// More: hal/cortexm/README.md "Header notes", tick_scheduler.hpp.
 #include <cstdint>
 
 #include "hal/clock.hpp"

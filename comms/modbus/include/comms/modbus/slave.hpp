@@ -3,27 +3,7 @@
 // Protocol V1.1b3 §6 function codes, §7 exception codes; Modbus over Serial
 // Line V1.02 §2 for addressing and broadcast).
 //
-// Function codes:
-//   0x03 Read Holding Registers, 0x04 Read Input Registers (§6.3, §6.4):
-//        quantity 1..125, else exception 03; range outside the map → 02.
-//   0x06 Write Single Register (§6.6): address outside the writable map → 02,
-//        value refused by the register bank → 03; the reply echoes the request.
-//   0x10 Write Multiple Registers (§6.12): quantity 1..123 and byte count
-//        2 × quantity, else 03; range → 02; any value refused → 03 and
-//        nothing is written (all or nothing).
-//   0x08 Diagnostics (§6.8), sub-functions 0x0000 Return Query Data (echo),
-//        0x000B..0x000F and 0x0012 (the serial-line counters, §6.8.1, data
-//        field 0x0000 else 03); any other sub-function → 01.
-//   anything else → 01.
-// A request whose length does not fit its function code → 03 (the data
-// field cannot be a valid value). The checks run in the order of the spec's
-// state diagrams (Figures 13-25): function, quantity/value, address, write.
-//
-// Addressing (Serial Line §2.2): 1..247 individual, 0 broadcast. A
-// broadcast write is carried out and never answered; a broadcast read or
-// diagnostic has no meaning and is dropped (counted in no_response). A frame
-// for another address is ignored. Requests arrive through the framer, so only
-// frames with a good CRC get here.
+// More: comms/modbus/README.md "Header notes", slave.hpp.
 #include <cstddef>
 #include <cstdint>
 
