@@ -362,8 +362,8 @@ int main(int argc, char** argv) {
       ->excludes(trace_opt);
   std::string calib = fw_host::sim_probe_calibration_path();
   app.add_option("--calib", calib,
-                 "calibration blob in the simulated board's storage, or 'none' (erased storage); "
-                 "default: the simulated probe's calibration");
+                 "FILE|sim|none: the calibration blob in the simulated board's storage ('sim': the simulated "
+                 "probe's, 'none': erased storage); default: sim");
   LinkArgs link_args;
   add_link_options(app, link_args);
   fw_host::ToolLinkArgs tool_args;  // --modbus-address, --can (fw_host/tool_links.hpp)
@@ -426,7 +426,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!trace_path.empty()) {
-    return replay(trace_path, out_path, calib, link_args, realtime, salvage, mounting_name, settings_args);
+    return replay(trace_path, out_path, calib == "sim" ? fw_host::sim_probe_calibration_path() : calib, link_args,
+                  realtime, salvage, mounting_name, settings_args);
   }
 
   firmware::LoopSettings loop_settings;  // rig unless told (--mounting, loop.mounting)
@@ -442,6 +443,7 @@ int main(int argc, char** argv) {
   fw_host::CsvSampleSource md_lookup(rows, 0);
   std::vector<uint8_t> blob;
   std::string run_err;
+  if (calib == "sim") calib = fw_host::sim_probe_calibration_path();
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, run_err)) return fail(run_err);
   std::unique_ptr<fw_host::HostLink> link;
   if (const int rc = open_link(modbus_mode ? LinkArgs{} : link_args, link, false); rc != 0) return rc;

@@ -128,6 +128,24 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   EXPECT_NEAR(std::sqrt(rb), 1.0, 0.02);
 }
 
+TEST(ProbeFwCli, CalibSimNamesTheDefault) {
+  // --calib sim is the simulated probe's blob, the default; none differs.
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "calib_in.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 300; ++i) {
+    std::string row = good_row(i / 204.8);
+    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.04 * (i % 7)) + ",") + "\n";
+  }
+  write_file(in, text);
+  const std::string by_default = dir + "calib_default.csv", sim = dir + "calib_sim.csv", none = dir + "calib_none.csv";
+  ASSERT_EQ(run("--hal sim --samples " + in + " --out " + by_default).code, 0);
+  ASSERT_EQ(run("--hal sim --samples " + in + " --calib sim --out " + sim).code, 0);
+  ASSERT_EQ(run("--hal sim --samples " + in + " --calib none --out " + none).code, 0);
+  EXPECT_EQ(slurp(sim), slurp(by_default));
+  EXPECT_NE(slurp(none), slurp(by_default));
+}
+
 TEST(ProbeFwCli, LinuxBoardWithoutDevicesNamesTheMissingOne) {
   // This machine has no spidev: the example config must fail on its first
   // device with one line naming the config key and the path.
