@@ -271,6 +271,13 @@ TEST(Settings, SetErrorsNameSetTheKeyAndWhatIsWrong) {
             "--set: orientation.field_tc_s: expected a number, got '1\\nslf.peer_floor=false'");
   EXPECT_EQ(set_error("shock_gate.pre_ticks=1e3"), "--set: shock_gate.pre_ticks: expected an integer, got a float");
   EXPECT_EQ(set_error("loop.mounting=pipe"), "--set: loop.mounting: 'pipe' is not one of rig, tool");
+  // A number on the command line is a plain decimal (TOML would take these).
+  for (const char* v : {"0x10", "0o17", "0b11", "1_0", "nan", "inf", "+inf", "1e-45"}) {
+    EXPECT_EQ(set_error(std::string("orientation.field_tc_s=") + v),
+              std::string("--set: orientation.field_tc_s: expected a plain decimal number, got '") + v + "'");
+  }
+  EXPECT_EQ(set_error("shock_gate.pre_ticks=0x10"),
+            "--set: shock_gate.pre_ticks: expected a plain decimal number, got '0x10'");
 }
 
 TEST(Settings, ABadSourceSetsNothing) {

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -608,6 +609,19 @@ bool Schema::apply_assignment(std::string_view assignment, std::string& err) {
     return false;
   }
   const std::string value(trim(assignment.substr(eq + 1)));
+  // A number on the command line is a plain decimal: no hex, octal or
+  // binary, no digit separators, no inf or nan, and no denormal where a
+  // physical value is meant (TOML would take them all).
+  if ((e->kind == Kind::kUint || e->kind == Kind::kFloat) && !value.empty() &&
+      value.find_first_of("\r\n") == std::string::npos) {
+    const bool plain = !value.empty() && value.find_first_not_of("0123456789+-.eE") == std::string::npos &&
+                       value.find_first_of("0123456789") != std::string::npos;
+    const double v = plain ? std::strtod(value.c_str(), nullptr) : 0.0;
+    if (!plain || !std::isfinite(v) || (v != 0.0 && std::fabs(v) < 1.1754944e-38)) {
+      err = source + ": " + std::string(name) + ": expected a plain decimal number, got '" + printable(value) + "'";
+      return false;
+    }
+  }
   // The value in TOML syntax: what a settings file would have after "key = ".
   std::optional<toml::table> doc;
   if (value.find_first_of("\r\n") == std::string::npos) {
