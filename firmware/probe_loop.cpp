@@ -14,14 +14,16 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   fusion::DadKf::Settings dad = settings.dadkf;
   dad.d_m = core_.settings().d_m;
   dad.dt_s = core_.settings().dt_s;
-  dadkf_.init(dad);
-  survey_.init(settings.survey);
+  if (dadkf_.init(dad) != fusion::DadKf::Status::kOk) settings_adjusted_ |= kAdjustedDadkf;
+  if (survey_.init(settings.survey) != fusion::SurveyTaker::Status::kOk) settings_adjusted_ |= kAdjustedSurvey;
   fusion::Ahrs::Settings ahrs = settings.ahrs;
   ahrs.dt_s = core_.settings().dt_s;
   ahrs.declination_deg = core_.settings().declination_deg;
   ahrs.latitude_deg = core_.settings().latitude_deg;
   ahrs.earth_rate = core_.settings().earth_rate_compensation;
-  for (auto& f : ahrs_) f.init(ahrs);
+  for (auto& f : ahrs_) {
+    if (f.init(ahrs) != fusion::Ahrs::Status::kOk) settings_adjusted_ |= kAdjustedAhrs;
+  }
   fusion::MagConsistency::Settings mc;
   mc.dt_s = ahrs.dt_s;
   mc.mag_norm_frac = ahrs.mag_norm_frac;
@@ -33,21 +35,21 @@ void ProbeLoop::start_mounting(const fusion::OrientationCore::Settings& orientat
   fusion::OrientationCore::Settings orientation = orientation_in;
   // A tool rolls: the rig's no-roll constraint holds only on the rig.
   orientation.no_roll_constraint = tool_mounting() ? false : settings_.orientation.no_roll_constraint;
-  core_.init(orientation);
+  if (core_.init(orientation) != fusion::OrientationCore::Status::kOk) settings_adjusted_ |= kAdjustedOrientation;
   fusion::ShockGate::Settings gate = settings_.shock_gate;
   gate.dt_s = core_.settings().dt_s;
   // The shock gate's hit test (| |f| - 1 g | beyond a threshold) is the rig's:
   // on a tool a hand's or the string's acceleration trips it and it holds
   // stale rates. The full-attitude filters take the raw rates.
   if (tool_mounting()) gate.enabled = false;
-  shock_.init(gate);
+  if (!shock_.init(gate)) settings_adjusted_ |= kAdjustedShockGate;
   if (!restart_slf) return;
   fusion::Slf::Settings slf = settings_.slf;
   slf.dt_s = core_.settings().dt_s;
-  slf_.init(slf);
+  if (slf_.init(slf) != fusion::Slf::Status::kOk) settings_adjusted_ |= kAdjustedSlf;
   fusion::SlKf::Settings slkf = settings_.slkf;
   slkf.dt_s = core_.settings().dt_s;
-  slkf_.init(slkf);
+  if (slkf_.init(slkf) != fusion::SlKf::Status::kOk) settings_adjusted_ |= kAdjustedSlkf;
   reported_slf_ = slf_.output();
   reported_slkf_ = slkf_.output();
 }

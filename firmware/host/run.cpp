@@ -72,6 +72,7 @@ probe::SampleRow to_row(const firmware::Tick& tick) {
 RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOptions& opt,
                    const std::function<void(const firmware::Tick&)>& on_tick) {
   RunReport r;
+  r.settings_adjusted = loop.settings_adjusted();
   r.units_up_at_start = loop.bring_up();
   drain_events(loop, clock, r, opt.hooks);
   // Half a tick of tolerance so the sample at exactly first_t_s is kept.
@@ -446,6 +447,16 @@ std::string estimate_cells(const firmware::Tick& tick) {
 }
 
 void print_report(std::FILE* f, const RunReport& r) {
+  if (r.settings_adjusted != 0) {
+    static constexpr const char* kNames[] = {"orientation", "shock_gate", "slf", "slkf", "dadkf", "survey", "ahrs"};
+    std::string names;
+    for (size_t i = 0; i < sizeof kNames / sizeof kNames[0]; ++i) {
+      if ((r.settings_adjusted & (1u << i)) == 0) continue;
+      names += names.empty() ? "" : ", ";
+      names += kNames[i];
+    }
+    std::fprintf(f, "settings: out-of-range values replaced by the defaults in %s\n", names.c_str());
+  }
   std::fprintf(f, "ticks %" PRIu64 " (single-IMU %" PRIu64 "), units up at start %d, ended: %s\n",
                r.ticks, r.ticks_single_imu, r.units_up_at_start,
                r.end == hal::Status::kEndOfStream ? "end of data" : hal::to_string(r.end));

@@ -241,4 +241,34 @@ TEST(Faults, ALostDataReadyLineOnOneUnit) {
   EXPECT_LT(azimuth_rms(r, 20.0, 59.0), 1.0);
 }
 
+TEST(Faults, SettingsOutOfRangeAreReportedNotSilentlyReplaced) {
+  // A filter's init() replaces an out-of-range setting by its default; the
+  // loop keeps which did, and the run's report names them.
+  const std::vector<probe::SampleRow> rows(case1().rows.begin(), case1().rows.begin() + 400);
+  {
+    fw_host::SimBoard board(rows);
+    firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1));
+    EXPECT_EQ(loop.settings_adjusted(), 0u);
+  }
+  firmware::LoopSettings bad;
+  bad.ahrs.acc_tau_s = -1.0f;
+  bad.slkf.min_r_deg2 = -1.0f;
+  fw_host::SimBoard board(rows);
+  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), bad);
+  EXPECT_EQ(loop.settings_adjusted(), firmware::kAdjustedAhrs | firmware::kAdjustedSlkf);
+  fw_host::RunOptions opt;
+  opt.first_t_s = rows.front().t_s;
+  opt.stop_after_t_s = rows.back().t_s + 1.0;
+  const fw_host::RunReport report = fw_host::run_loop(loop, board.clock(), opt, [](const firmware::Tick&) {});
+  EXPECT_EQ(report.settings_adjusted, loop.settings_adjusted());
+  char text[4096] = {};
+  std::FILE* f = fmemopen(text, sizeof text - 1, "w");
+  ASSERT_NE(f, nullptr);
+  fw_host::print_report(f, report);
+  std::fclose(f);
+  EXPECT_NE(std::string(text).find("settings: out-of-range values replaced by the defaults in slkf, ahrs"),
+            std::string::npos)
+      << text;
+}
+
 }  // namespace

@@ -156,6 +156,18 @@ struct LoopEvent {
   adis16448::Event event = adis16448::Event::kNone;
 };
 
+/// ProbeLoop::settings_adjusted() bits: a filter whose init() found settings
+/// out of range and used its defaults for them.
+enum SettingsAdjusted : uint16_t {
+  kAdjustedOrientation = 1u << 0,
+  kAdjustedShockGate = 1u << 1,
+  kAdjustedSlf = 1u << 2,
+  kAdjustedSlkf = 1u << 3,
+  kAdjustedDadkf = 1u << 4,
+  kAdjustedSurvey = 1u << 5,
+  kAdjustedAhrs = 1u << 6,
+};
+
 class ProbeLoop {
  public:
   ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b, const LoopSettings& settings = {});
@@ -201,6 +213,9 @@ class ProbeLoop {
   const fusion::DadKf& dadkf() const { return dadkf_; }
   const fusion::SurveyTaker& survey() const { return survey_; }
   const fusion::OrientationCore::Settings& orientation_settings() const { return core_.settings(); }
+  /// SettingsAdjusted bits of every filter whose init() replaced settings
+  /// out of range by its defaults (since construction; 0: none).
+  uint16_t settings_adjusted() const { return settings_adjusted_; }
   /// Pop one pending event (unit failed, recovered...), kNone if none.
   LoopEvent take_event();
 
@@ -213,6 +228,7 @@ class ProbeLoop {
   hal::Clock& clock_;
   ImuPorts ports_[kUnits];
   LoopSettings settings_;
+  uint16_t settings_adjusted_ = 0;
   adis16448::Adis16448 driver_a_;
   adis16448::Adis16448 driver_b_;
   adis16448::Adis16448* drivers_[kUnits];

@@ -75,6 +75,9 @@ struct RunReport {
   std::vector<std::string> events;  ///< "t=1.234 s IMU B failed: PROD_ID ..." in order
   std::string calibration;          ///< "ok (ellipsoid, A+B)", "missing: identity in use", ...
   hal::Status end = hal::Status::kOk;  ///< why the run ended
+  /// firmware::SettingsAdjusted bits: filters that replaced out-of-range
+  /// settings by their defaults (print_report names them).
+  uint16_t settings_adjusted = 0;
 };
 
 /// Convert a firmware tick to a sample-CSV row (units that gave no valid
