@@ -29,6 +29,19 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   mc.mag_norm_frac = ahrs.mag_norm_frac;
   mc.mag_dip_deg = ahrs.mag_dip_deg;
   mag_check_.init(mc);
+  for (int u = 0; u < kUnits; ++u) {
+    if (fusion::calib::check_axis_map(settings_.unit_axes[u]) != nullptr) {
+      settings_.unit_axes[u] = fusion::calib::AxisMap{};
+      settings_adjusted_ |= kAdjustedAxes;
+    }
+  }
+  fold_unit_axes();
+}
+
+void ProbeLoop::fold_unit_axes() {
+  for (int u = 0; u < kUnits; ++u) {
+    applied_[u] = fusion::calib::in_tool_axes(calibration_.set.unit[static_cast<size_t>(u)], settings_.unit_axes[u]);
+  }
 }
 
 void ProbeLoop::start_mounting(const fusion::OrientationCore::Settings& orientation_in, bool restart_slf) {
@@ -62,6 +75,7 @@ fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
     n = fusion::calib::kBlobSize;
   }
   calibration_ = fusion::calib::load(std::span<const uint8_t>(bytes, n));
+  fold_unit_axes();
   return calibration_.status;
 }
 
@@ -80,7 +94,7 @@ void ProbeLoop::fuse(Tick& out) {
       raw.accel_g[static_cast<size_t>(k)] = s.accel_g[k];
       raw.mag_mgauss[static_cast<size_t>(k)] = s.mag_mgauss[k];
     }
-    const uint8_t bad = fusion::calib::apply(calibration_.set.unit[static_cast<size_t>(u)], raw, cal);
+    const uint8_t bad = fusion::calib::apply(applied_[u], raw, cal);
     for (int k = 0; k < 3; ++k) {
       in[u].gyro_dps[k] = cal.gyro_dps[static_cast<size_t>(k)];
       in[u].accel_g[k] = cal.accel_g[static_cast<size_t>(k)];

@@ -122,6 +122,36 @@ uint8_t apply(const UnitCalibration& cal, const ImuVectors& raw, ImuVectors& out
   return flags;
 }
 
+const char* check_axis_map(const AxisMap& m) {
+  unsigned seen = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    if (m.axis[k] > 2 || (m.sign[k] != 1 && m.sign[k] != -1)) return "axis map: axis or sign out of range";
+    seen |= 1u << m.axis[k];
+  }
+  if (seen != 7u) return "axis map: a sensor axis is used twice";
+  // det P = sign0·sign1·sign2 · (parity of the permutation): +1 is right-handed.
+  const int parity = (m.axis[0] == 0 || m.axis[1] == 1 || m.axis[2] == 2) && !(m.axis == std::array<uint8_t, 3>{0, 1, 2})
+                         ? -1
+                         : 1;
+  if (m.sign[0] * m.sign[1] * m.sign[2] * parity != 1) return "axis map: left-handed (a mirror, not a mounting)";
+  return nullptr;
+}
+
+UnitCalibration in_tool_axes(const UnitCalibration& cal, const AxisMap& m) {
+  auto turn = [&m](const Mat3& c) {
+    Mat3 r{};
+    for (size_t k = 0; k < 3; ++k) {
+      for (size_t j = 0; j < 3; ++j) r[k][j] = static_cast<float>(m.sign[k]) * c[m.axis[k]][j];
+    }
+    return r;
+  };
+  UnitCalibration out = cal;
+  out.gyro.scale_misalignment = turn(cal.gyro.scale_misalignment);
+  out.accel.scale_misalignment = turn(cal.accel.scale_misalignment);
+  out.mag.soft_iron = turn(cal.mag.soft_iron);
+  return out;
+}
+
 const char* check_parameters(const UnitCalibration& cal) {
   if (const char* e = check_offset(cal.gyro.bias_dps, kMaxGyroBias_dps, "gyro: bias not finite",
                                    "gyro: bias beyond 50 deg/s")) {

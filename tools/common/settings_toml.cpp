@@ -41,11 +41,71 @@ using Orientation = OrientationCore::Settings;
 constexpr EnumName kMountings[] = {{"rig", static_cast<int>(fusion::Mounting::kRig)},
                                    {"tool", static_cast<int>(fusion::Mounting::kTool)}};
 
+
+// The 24 proper rotations that map sensor axes onto the tool frame, spelt
+// "+x+y+z" (tool x, y, z as signed sensor axes), the form of probe.toml's
+// [mounting] a/b lists run together.
+constexpr EnumName kAxisMaps[] = {
+    {"+x+y+z", 0},
+    {"+x-y-z", 1},
+    {"-x+y-z", 2},
+    {"-x-y+z", 3},
+    {"+x+z-y", 4},
+    {"+x-z+y", 5},
+    {"-x+z+y", 6},
+    {"-x-z-y", 7},
+    {"+y+x-z", 8},
+    {"+y-x+z", 9},
+    {"-y+x+z", 10},
+    {"-y-x-z", 11},
+    {"+y+z+x", 12},
+    {"+y-z-x", 13},
+    {"-y+z-x", 14},
+    {"-y-z+x", 15},
+    {"+z+x+y", 16},
+    {"+z-x-y", 17},
+    {"-z+x-y", 18},
+    {"-z-x+y", 19},
+    {"+z+y-x", 20},
+    {"+z-y+x", 21},
+    {"-z+y+x", 22},
+    {"-z-y-x", 23},
+};
+
+fusion::calib::AxisMap axis_map_of(int v) {
+  fusion::calib::AxisMap m;
+  const char* n = kAxisMaps[v >= 0 && v < 24 ? v : 0].name;
+  for (size_t k = 0; k < 3; ++k) {
+    m.sign[k] = n[2 * k] == '-' ? int8_t{-1} : int8_t{1};
+    m.axis[k] = static_cast<uint8_t>(n[2 * k + 1] - 'x');
+  }
+  return m;
+}
+int axis_map_index(const fusion::calib::AxisMap& m) {
+  for (int v = 0; v < 24; ++v) {
+    if (axis_map_of(v) == m) return v;
+  }
+  return 0;
+}
+template <int U>
+Field<LoopSettings> axes_field(const char* key, const char* doc) {
+  Field<LoopSettings> f;
+  f.key = key;
+  f.doc = doc;
+  f.names = kAxisMaps;
+  f.get_enum = [](const LoopSettings& s) { return axis_map_index(s.unit_axes[U]); };
+  f.set_enum = [](LoopSettings& s, int v) { s.unit_axes[U] = axis_map_of(v); };
+  return f;
+}
+
 const Field<LoopSettings> kLoop[] = {
     enum_field<&LoopSettings::mounting>(
         "mounting", kMountings,
         "which constraints the fusion uses (DESIGN.md §4): rig, the lab arm's no-roll 2-DOF sources, SLF and SL-KF; "
         "tool, the full-attitude filters; a program's --mounting, when given, wins"),
+    axes_field<0>("axes_a", "IMU A's mounting: tool x, y, z as signed sensor axes (DESIGN.md §4), applied with the "
+                            "calibration before any fusion"),
+    axes_field<1>("axes_b", "IMU B's mounting, as axes_a"),
     {"run_dadkf", &LoopSettings::run_dadkf, {}, "run the DAD-KF positions (thesis §5.1.2) on the reported angles"},
     {"drdy_timeout_us", &LoopSettings::drdy_timeout_us, closed(1000, 1'000'000, "us"),
      "data-ready watchdog: a tick without an edge for this long is a timeout"},

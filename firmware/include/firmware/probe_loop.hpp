@@ -53,6 +53,11 @@ struct LoopSettings {
   /// (fusion/ahrs.hpp), whose fused angles then fill the SLF and SL-KF
   /// outputs that telemetry, positions and surveys read.
   fusion::Mounting mounting = fusion::Mounting::kRig;
+  /// Each unit's mounting map, sensor axes to the tool frame (DESIGN.md §4),
+  /// applied with the calibration before any fusion; identity by default.
+  /// A map that is not a proper rotation is replaced by the identity
+  /// (kAdjustedAxes).
+  fusion::calib::AxisMap unit_axes[kUnits] = {};
   adis16448::Settings driver{};
   /// Data-ready watchdog: two sample periods (PX4).
   uint32_t drdy_timeout_us = 9'766;
@@ -166,6 +171,7 @@ enum SettingsAdjusted : uint16_t {
   kAdjustedDadkf = 1u << 4,
   kAdjustedSurvey = 1u << 5,
   kAdjustedAhrs = 1u << 6,
+  kAdjustedAxes = 1u << 7,  ///< LoopSettings::unit_axes
 };
 
 class ProbeLoop {
@@ -256,6 +262,9 @@ class ProbeLoop {
   int64_t last_position_ns_ = 0;
   bool have_position_tick_ = false;
   fusion::calib::LoadedCalibration calibration_{};
+  /// calibration_'s units in the tool frame (unit_axes folded in): what apply() runs.
+  fusion::calib::UnitCalibration applied_[kUnits] = {};
+  void fold_unit_axes();
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;
   int next_event_unit_ = 0;

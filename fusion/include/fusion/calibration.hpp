@@ -71,6 +71,21 @@ constexpr float kApplyInputLimit = 1.0e6f;
 /// Calibrated = matrix · (raw − offset) per triad. Returns ApplyFlag bits.
 uint8_t apply(const UnitCalibration& cal, const ImuVectors& raw, ImuVectors& out);
 
+/// One unit's mounting (DESIGN.md §4): the tool frame's axes as signed sensor
+/// axes, tool[k] = sign[k] · sensor[axis[k]]. A proper rotation: each sensor
+/// axis once, right-handed (24 maps); identity by default.
+struct AxisMap {
+  std::array<uint8_t, 3> axis{0, 1, 2};  ///< 0 = x, 1 = y, 2 = z
+  std::array<int8_t, 3> sign{1, 1, 1};   ///< +1 or −1
+  bool operator==(const AxisMap&) const = default;
+};
+/// nullptr when `m` is a proper rotation, else a fixed reason.
+const char* check_axis_map(const AxisMap& m);
+/// `cal` with its output in the tool frame: each triad's matrix becomes P·C
+/// (the offsets stay in sensor axes, where they are subtracted), so apply()
+/// gives tool-frame vectors at no cost per sample. `m` must pass check_axis_map.
+UnitCalibration in_tool_axes(const UnitCalibration& cal, const AxisMap& m);
+
 /// Which method produced the magnetometer calibration (stored in the blob).
 enum class MagMethod : uint8_t {
   kNone = 0,       ///< identity

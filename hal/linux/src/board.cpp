@@ -26,10 +26,10 @@ std::shared_ptr<GpioChip> LinuxBoard::chip(GpioProvider& gpio, const std::string
 }
 
 std::unique_ptr<LinuxBoard> LinuxBoard::open(const BoardConfig& cfg, Sys& sys, GpioProvider& gpio,
-                                             std::string& err) {
+                                             std::string& err, hal::Clock* clock) {
   // One line and a null board for every failure, even an allocation failure.
   try {
-    return open_impl(cfg, sys, gpio, err);
+    return open_impl(cfg, sys, gpio, err, clock);
   } catch (const std::exception& e) {
     err = std::string("board: ") + e.what();
   } catch (...) {
@@ -39,8 +39,8 @@ std::unique_ptr<LinuxBoard> LinuxBoard::open(const BoardConfig& cfg, Sys& sys, G
 }
 
 std::unique_ptr<LinuxBoard> LinuxBoard::open_impl(const BoardConfig& cfg, Sys& sys, GpioProvider& gpio,
-                                                  std::string& err) {
-  std::unique_ptr<LinuxBoard> b(new LinuxBoard(cfg));
+                                                  std::string& err, hal::Clock* clock) {
+  std::unique_ptr<LinuxBoard> b(new LinuxBoard(cfg, clock));
   std::string e;
   for (int u = 0; u < kBoardUnits; ++u) {
     const UnitConfig& unit = cfg.unit[u];
@@ -49,7 +49,7 @@ std::unique_ptr<LinuxBoard> LinuxBoard::open_impl(const BoardConfig& cfg, Sys& s
     sc.path = unit.spi;
     sc.chip_select = static_cast<uint8_t>(u);
     sc.max_speed_hz = cfg.spi_max_speed_hz;
-    b->spi_[u] = LinuxSpiDevice::open(sys, b->clock_, sc, e);
+    b->spi_[u] = LinuxSpiDevice::open(sys, b->clock(), sc, e);
     if (!b->spi_[u]) {
       err = std::string("spi.") + kUnitName[u] + ": " + e;
       return nullptr;
@@ -61,7 +61,7 @@ std::unique_ptr<LinuxBoard> LinuxBoard::open_impl(const BoardConfig& cfg, Sys& s
     const std::string dkey = std::string("gpio.data_ready.") + kUnitName[u];
     auto dchip = b->chip(gpio, unit.data_ready.chip, dkey, err);
     if (!dchip) return nullptr;
-    b->drdy_[u] = open_data_ready(*dchip, unit.data_ready.chip, unit.data_ready.offset, b->clock_, e);
+    b->drdy_[u] = open_data_ready(*dchip, unit.data_ready.chip, unit.data_ready.offset, b->clock(), e);
     if (!b->drdy_[u]) {
       err = dkey + ": " + e;
       return nullptr;

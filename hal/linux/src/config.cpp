@@ -349,6 +349,15 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   if (!out.integer("decimation", 1, 1024, dec, false) || !out.finish()) return false;
   cfg.output_decimation = static_cast<uint16_t>(dec);
 
+  // [calibration] (optional): the blob's file, relative to the config's folder.
+  Section cal = top.sub("calibration", false);
+  if (!cal.str("file", cfg.calibration_file, false) || !cal.finish()) return false;
+  if (cal.present() && cfg.calibration_file.empty()) return ctx.fail("calibration.file: empty (omit [calibration] to run uncalibrated)");
+  if (!cfg.calibration_file.empty() && cfg.calibration_file[0] != '/') {
+    const size_t slash = cfg.source.rfind('/');
+    if (slash != std::string::npos) cfg.calibration_file = cfg.source.substr(0, slash + 1) + cfg.calibration_file;
+  }
+
   // [settings] (optional): passed on as TOML text; its keys are probe-fw's to check.
   Section set = top.sub("settings", false);
   if (!ctx.ok) return false;

@@ -37,14 +37,16 @@ class LinuxBoard {
  public:
   /// Opens every device named in `cfg` with the real system calls and libgpiod.
   static std::unique_ptr<LinuxBoard> open(const BoardConfig& cfg, std::string& err);
-  /// The same through injected seams (tests).
-  static std::unique_ptr<LinuxBoard> open(const BoardConfig& cfg, Sys& sys, GpioProvider& gpio, std::string& err);
+  /// The same through injected seams (tests); `clock` null: the board's
+  /// CLOCK_MONOTONIC clock, else the one every device times itself on.
+  static std::unique_ptr<LinuxBoard> open(const BoardConfig& cfg, Sys& sys, GpioProvider& gpio, std::string& err,
+                                          hal::Clock* clock = nullptr);
 
   LinuxBoard(const LinuxBoard&) = delete;
   LinuxBoard& operator=(const LinuxBoard&) = delete;
   ~LinuxBoard() = default;
 
-  hal::Clock& clock() { return clock_; }
+  hal::Clock& clock() { return *clock_in_use_; }
   /// Ports of unit 0 (A) or 1 (B); all null for an unfitted unit.
   UnitPorts ports(int unit);
   hal::SpiDevice* spi(int unit) { return spi_[unit].get(); }
@@ -65,14 +67,15 @@ class LinuxBoard {
   std::vector<std::string> describe() const;
 
  private:
-  explicit LinuxBoard(const BoardConfig& cfg) : cfg_(cfg) {}
+  LinuxBoard(const BoardConfig& cfg, hal::Clock* clock) : cfg_(cfg), clock_in_use_(clock != nullptr ? clock : &clock_) {}
   static std::unique_ptr<LinuxBoard> open_impl(const BoardConfig& cfg, Sys& sys, GpioProvider& gpio,
-                                               std::string& err);
+                                               std::string& err, hal::Clock* clock);
   std::shared_ptr<GpioChip> chip(GpioProvider& gpio, const std::string& name, const std::string& key,
                                  std::string& err);
 
   BoardConfig cfg_;
   LinuxClock clock_;
+  hal::Clock* clock_in_use_;
   std::map<std::string, std::shared_ptr<GpioChip>> chips_;
   std::unique_ptr<LinuxSpiDevice> spi_[kBoardUnits];
   std::unique_ptr<LinuxDataReady> drdy_[kBoardUnits];

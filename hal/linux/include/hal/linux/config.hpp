@@ -66,6 +66,10 @@ struct BoardConfig {
   FusionMounting fusion = FusionMounting::kTool;  ///< [mounting] fusion, default tool
   GeomagneticConfig geomagnetic;
   uint16_t output_decimation = 8;  ///< telemetry every N ticks of 204.8 Hz, 1..1024
+  /// [calibration] file: the calibration blob (fusion/calibration.hpp), a
+  /// relative path taken from the config file's folder; empty: none
+  /// configured (the probe runs uncalibrated, flagged).
+  std::string calibration_file;
   /// [settings] (optional): the fusion and loop settings in the settings-file
   /// format (tools/common probe/settings_toml.hpp), kept here as TOML text
   /// (the table's content, its sub-tables at the top) for probe-fw to apply
