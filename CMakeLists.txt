@@ -43,6 +43,7 @@ endforeach()
 add_subdirectory(firmware)
 
 if(PROBE_HOST)
+  add_subdirectory(host)
   add_subdirectory(tools)
   add_subdirectory(bench)
   if(BUILD_TESTING)

@@ -1,0 +1,2 @@
+# host: the host side's libraries, below the tools and above the firmware.
+add_subdirectory(board)
