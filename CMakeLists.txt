@@ -28,7 +28,7 @@ else()
   set(PROBE_HOST ON)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   include(CTest)
-  # Host tools' command lines (probe-fw lives in firmware/host).
+  # Host tools' command lines.
   find_package(CLI11 CONFIG REQUIRED)
 endif()
 
