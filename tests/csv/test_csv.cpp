@@ -1,4 +1,4 @@
-// The CSV readers of tools/common (DESIGN.md §5): the truth file's tool form
+// The CSV readers of host/io (DESIGN.md §5): the truth file's tool form
 // (toolface_deg, valid), unknown positions (empty cells), one-line errors
 // naming file, line and column, and gzip-compressed input (told by the magic
 // bytes; truncated or corrupt data is an error, never a crash).

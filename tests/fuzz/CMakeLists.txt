@@ -28,7 +28,7 @@ set_tests_properties(fuzz_trace PROPERTIES
   LABELS fuzz)
 
 # The calibration blob (fusion/calibration.cpp: what the probe loads from its
-# storage), the sample and truth CSV readers (tools/common/csv.cpp) and the
+# storage), the sample and truth CSV readers (host/io/csv.cpp) and the
 # sample pack reader (hal/sim/sample_pack.cpp: the M4F image's input).
 add_test(NAME fuzz_files
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --work ${CMAKE_BINARY_DIR}/fuzz fuzz_calibration_blob fuzz_sample_csv

@@ -1,4 +1,4 @@
-// libFuzzer target: the sample and truth CSV readers (tools/common/csv.cpp),
+// libFuzzer target: the sample and truth CSV readers (host/io/csv.cpp),
 // what probe-fw, probe-eval and probe-wellpath read from recorded files.
 // Input: byte 0 picks the mode (mod 3), the rest is
 //   - 0: a sample file, raw;

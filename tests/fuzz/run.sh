@@ -35,7 +35,7 @@ comms_src=("$root"/comms/rs485/src/*.cpp)
 modbus_src=("$root"/comms/modbus/src/*.cpp)
 trace_src=("$root"/hal/trace/format.cpp "$root"/hal/trace/crc32.cpp "$root"/hal/status.cpp)
 calib_src=("$root"/fusion/calibration.cpp)
-csv_src=("$root"/tools/common/csv.cpp "$root"/tools/common/number_text.cpp "$root"/tools/common/output_file.cpp)
+csv_src=("$root"/host/io/csv.cpp "$root"/host/io/number_text.cpp "$root"/host/io/output_file.cpp)
 declare -A sources=(
   [fuzz_calibration_blob]="$here/fuzz_calibration_blob.cpp ${calib_src[*]}"
   [fuzz_sample_pack]="$here/fuzz_sample_pack.cpp $root/hal/sim/sample_pack.cpp"
@@ -46,7 +46,7 @@ declare -A sources=(
   [fuzz_trace_reader]="$here/fuzz_trace_reader.cpp ${trace_src[*]}"
 )
 includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include"
-  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/tools/common/include"
+  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/host/io/include"
   -I"$root/hal/sim/include")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader fuzz_calibration_blob

@@ -1,4 +1,4 @@
-# The sample pack (hal/sim/sample_pack.hpp, tools/common's packer) against the
+# The sample pack (hal/sim/sample_pack.hpp, host/io's packer) against the
 # CSV path it must reproduce (fw_host::CsvSampleSource), and probe-samples.
 probe_test(test_sample_pack
   SOURCES test_sample_pack.cpp test_end_to_end.cpp test_probe_samples_cli.cpp
