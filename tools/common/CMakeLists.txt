@@ -5,3 +5,9 @@ add_library(probe_settings STATIC settings_toml.cpp)
 probe_target(probe_settings)
 target_include_directories(probe_settings PUBLIC include)
 target_link_libraries(probe_settings PUBLIC firmware PRIVATE tomlplusplus::tomlplusplus)
+
+# probe_cli: the tools' numeric option checks (probe/cli_number.hpp,
+# header-only, on host/io's probe/number_text.hpp).
+add_library(probe_cli INTERFACE)
+target_include_directories(probe_cli INTERFACE include)
+target_link_libraries(probe_cli INTERFACE probe_io CLI11::CLI11)

@@ -10,6 +10,6 @@ target_link_libraries(probe_calib_core PUBLIC fusion Eigen3::Eigen)
 
 add_executable(probe-calib main.cpp)
 probe_target(probe-calib)
-target_link_libraries(probe-calib PRIVATE probe_calib_core probe_io probe_calib_file CLI11::CLI11)
+target_link_libraries(probe-calib PRIVATE probe_calib_core probe_io probe_calib_file probe_cli CLI11::CLI11)
 
 install(TARGETS probe-calib RUNTIME DESTINATION bin)

@@ -7,4 +7,4 @@ target_link_libraries(probe_can_format PUBLIC hal)
 
 add_executable(probe-can main.cpp)
 probe_target(probe-can)
-target_link_libraries(probe-can PRIVATE probe_can_format comms_can hal_sim_can hal_linux probe_io CLI11::CLI11)
+target_link_libraries(probe-can PRIVATE probe_can_format comms_can hal_sim_can hal_linux probe_io probe_cli CLI11::CLI11)

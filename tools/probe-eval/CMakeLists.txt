@@ -7,4 +7,4 @@ target_link_libraries(probe_eval_core PUBLIC probe_fw_host probe_io PRIVATE nloh
 
 add_executable(probe-eval main.cpp)
 probe_target(probe-eval)
-target_link_libraries(probe-eval PRIVATE probe_eval_core probe_sim_core probe_settings CLI11::CLI11)
+target_link_libraries(probe-eval PRIVATE probe_eval_core probe_sim_core probe_settings probe_cli CLI11::CLI11)

@@ -8,4 +8,4 @@ target_link_libraries(probe_surface_cmd PUBLIC comms_rs485 PRIVATE probe_io)
 
 add_executable(probe-surface main.cpp)
 probe_target(probe-surface)
-target_link_libraries(probe-surface PRIVATE probe_surface_cmd comms_rs485 fusion probe_io CLI11::CLI11)
+target_link_libraries(probe-surface PRIVATE probe_surface_cmd comms_rs485 fusion probe_io probe_cli CLI11::CLI11)

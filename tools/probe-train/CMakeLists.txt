@@ -10,7 +10,7 @@ add_library(anfis_train STATIC
   src/app.cpp)
 probe_target(anfis_train)
 target_include_directories(anfis_train PUBLIC include)
-target_link_libraries(anfis_train PUBLIC Eigen3::Eigen CLI11::CLI11 PRIVATE probe_io)
+target_link_libraries(anfis_train PUBLIC Eigen3::Eigen CLI11::CLI11 PRIVATE probe_io probe_cli)
 # Reproducible floating point for `probe-train --verify` (README.md): no fused
 # multiply-add contraction, and Eigen's scalar code paths (the same summation
 # order with SSE, AVX or NEON). PUBLIC: every user of these Eigen types must
