@@ -33,6 +33,7 @@ else()
 endif()
 
 # Probe path: builds for the host and for the Cortex-M4F.
+add_subdirectory(mathf)
 add_subdirectory(hal)
 add_subdirectory(drivers/adis16448)
 foreach(dir fusion anfis comms/rs485 comms/modbus comms/can)

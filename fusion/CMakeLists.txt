@@ -24,11 +24,7 @@ probe_path_library(fusion
   ahrs.cpp
   ahrs_init.cpp)
 target_include_directories(fusion PUBLIC include)
-# fusion_trig: fusion/trig.hpp on its own (header-only float sin/cos/tan,
-# free of the rest of fusion) for probe-path code below fusion: hal/sim's
-# built-in source, so newlib's sinf/cosf leave the M4 image altogether.
-add_library(fusion_trig INTERFACE)
-target_include_directories(fusion_trig INTERFACE include)
+target_link_libraries(fusion PUBLIC mathf)
 # Fixed-size Eigen (baseline KF; EIGEN_NO_MALLOC from probe_path_library).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 target_link_libraries(fusion PUBLIC Eigen3::Eigen)

@@ -3,9 +3,13 @@
 #include <cmath>
 
 #include "fusion/angles.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 namespace fusion {
+
+using mathf::sincos_rad;
+using mathf::sin_rad;
+using mathf::cos_rad;
 
 namespace {
 
@@ -236,7 +240,7 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
     cand_norm_ += k * (norm - cand_norm_);
     cand_dip_ += k * (dip - cand_dip_);
     cand_s_ += s_.dt_s;
-    cand_turn_deg_ += fusion::norm(w_dps) * s_.dt_s;
+    cand_turn_deg_ += mathf::norm(w_dps) * s_.dt_s;
   }
   const bool earth = std::fabs(norm - ref_norm_) < s_.mag_norm_frac * ref_norm_ &&
                      std::fabs(dip - ref_dip_) < s_.mag_dip_deg;
@@ -384,7 +388,7 @@ int MagConsistency::update(const Vec3f& mag_a, const Vec3f& mag_b, const AhrsOut
   }
   const float k = std::fmin(1.0f, s_.dt_s / s_.tau_s);
   diff_ = diff_ + k * (d - diff_);
-  if (fusion::norm(diff_) <= s_.disagree_mgauss) return -1;
+  if (mathf::norm(diff_) <= s_.disagree_mgauss) return -1;
   // Both need an accepted field to be compared against.
   if (prev_a.field_ref_mgauss <= 0.0f || prev_b.field_ref_mgauss <= 0.0f) return -1;
   ++disagreeing_;

@@ -6,9 +6,13 @@
 
 #include "fusion/ahrs.hpp"
 #include "fusion/angles.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 namespace fusion {
+
+using mathf::sin_rad;
+using mathf::cos_rad;
+using mathf::tan_rad;
 
 namespace {
 bool positive(float v) { return finite(v) && v > 0.0f; }

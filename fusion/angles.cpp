@@ -1,10 +1,12 @@
 #include "fusion/angles.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 #include <cstring>
 
 namespace fusion {
+
+using mathf::sincos_rad;
 
 namespace detail {
 

@@ -1,5 +1,5 @@
 #include "fusion/attitude.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cfloat>
 #include <cmath>

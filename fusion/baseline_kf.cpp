@@ -1,9 +1,11 @@
 #include "fusion/baseline_kf.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 
 namespace fusion {
+
+using mathf::sincos_rad;
 
 [[gnu::cold]] void BaselineKf::init(const Settings& settings) {
   *this = BaselineKf{};

@@ -1,11 +1,14 @@
 #include "fusion/dual_acc.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 
 #include "fusion/attitude.hpp"
 
 namespace fusion {
+
+using mathf::sin_rad;
+using mathf::cos_rad;
 
 namespace {
 float clamp_sin(float incl_deg, float min_sin, bool* floored) {

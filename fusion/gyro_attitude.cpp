@@ -1,9 +1,13 @@
 #include "fusion/gyro_attitude.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 
 namespace fusion {
+
+using mathf::sincos_rad;
+using mathf::sin_rad;
+using mathf::cos_rad;
 
 Quatf quat_mul(const Quatf& a, const Quatf& b) {
   return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,

@@ -1,5 +1,5 @@
 #include "fusion/orientation.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 

@@ -4,9 +4,11 @@
 
 #include "fusion/orientation.hpp"
 #include "fusion/settings_fix.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 namespace fusion {
+
+using mathf::sin_rad;
 
 namespace {
 

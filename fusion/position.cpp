@@ -1,9 +1,13 @@
 #include "fusion/position.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 
 namespace fusion {
+
+using mathf::sincos_rad;
+using mathf::sin_rad;
+using mathf::cos_rad;
 
 namespace {
 

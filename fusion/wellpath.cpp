@@ -9,9 +9,13 @@
 #include <type_traits>
 
 #include "fusion/angles.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 namespace fusion::wellpath {
+
+using mathf::sin_rad;
+using mathf::cos_rad;
+using mathf::tan_rad;
 
 namespace {
 
@@ -30,7 +34,7 @@ bool position_valid(const Position& p) {
   return ok(p.north_m) && ok(p.east_m) && ok(p.tvd_m);
 }
 
-/// sin, cos and tan in T: float goes to fusion/trig.hpp (newlib's sinf,
+/// sin, cos and tan in T: float goes to mathf/trig.hpp (newlib's sinf,
 /// cosf and tanf, with their 4.3 KB of range reduction, leave the M4 image),
 /// double (host tools, the mcm/asc references) keeps std.
 float sin_of(float x) { return sin_rad(x); }

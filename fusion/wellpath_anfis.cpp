@@ -1,5 +1,5 @@
 #include "fusion/wellpath_anfis.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 #include <cmath>
 
@@ -19,6 +19,8 @@
 #endif
 
 namespace fusion {
+
+using mathf::sincos_rad;
 
 namespace {
 

@@ -7,7 +7,7 @@ probe_path_library(hal_sim
   builtin_source.cpp
   sample_pack.cpp)
 target_include_directories(hal_sim PUBLIC include)
-target_link_libraries(hal_sim PUBLIC hal adis16448_regs PRIVATE fusion_trig)
+target_link_libraries(hal_sim PUBLIC hal adis16448_regs PRIVATE mathf)
 
 # hal_sim_can: the simulated CAN bus (struct can_frame over UDP multicast on
 # 127.0.0.1, shared by processes). Host only: sockets.

@@ -2,7 +2,7 @@
 // axis, for runs without a sample CSV and for the Cortex-M4 image.
 #include <cmath>
 
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 #include "hal/sim/sample.hpp"
 
 namespace hal::sim {
@@ -49,7 +49,7 @@ bool BuiltinSource::sample_at(int64_t t_ns, PhysicalSample& out) {
   const float vertical = std::sqrt(kFieldTotalMgauss * kFieldTotalMgauss -
                                    kFieldHorizontalMgauss * kFieldHorizontalMgauss);
   float sin_psi, cos_psi;
-  fusion::sincos_rad(psi, sin_psi, cos_psi);  // fusion/trig.hpp: no newlib sinf/cosf in the M4 image
+  mathf::sincos_rad(psi, sin_psi, cos_psi);  // mathf/trig.hpp: no newlib sinf/cosf in the M4 image
   out.mag_mgauss[0] = kFieldHorizontalMgauss * cos_psi;
   out.mag_mgauss[1] = kFieldHorizontalMgauss * sin_psi;
   out.mag_mgauss[2] = -vertical;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "fusion/angles.hpp"
-#include "fusion/trig.hpp"
+#include "mathf/trig.hpp"
 
 using namespace fusion;
 
@@ -141,13 +141,13 @@ TEST(Angles, CircularStatsAcrossZero) {
 }
 
 TEST(Trig, SinCosTanWithinTheirBoundEverywhere) {
-  // fusion/trig.hpp against double std::sin/cos: every step of 1e-3 rad
+  // mathf/trig.hpp against double std::sin/cos: every step of 1e-3 rad
   // over +-5999 rad (the exact-reduction range), the float neighbours
   // of every multiple of pi/4 there (the quadrant edges), and tiny angles.
   double worst_s = 0.0, worst_c = 0.0;
   const auto check = [&](float x) {
     float s, c;
-    fusion::sincos_rad(x, s, c);
+    mathf::sincos_rad(x, s, c);
     const double xd = static_cast<double>(x);
     worst_s = std::max(worst_s, std::fabs(static_cast<double>(s) - std::sin(xd)));
     worst_c = std::max(worst_c, std::fabs(static_cast<double>(c) - std::cos(xd)));
@@ -162,7 +162,7 @@ TEST(Trig, SinCosTanWithinTheirBoundEverywhere) {
   for (float x = 1e-30f; x < 1e-2f; x *= 1.7f) {
     check(x);
     check(-x);
-    EXPECT_EQ(fusion::sin_rad(x), x);  // below 1e-4 rad sin x rounds to x in float
+    EXPECT_EQ(mathf::sin_rad(x), x);  // below 1e-4 rad sin x rounds to x in float
     if (x > 1e-4f) break;
   }
   std::printf("[trig] worst |sin - sin_exact| %.3g, |cos - cos_exact| %.3g\n", worst_s, worst_c);
@@ -171,22 +171,22 @@ TEST(Trig, SinCosTanWithinTheirBoundEverywhere) {
   // tan = sin / cos: relative error where cos is not tiny.
   for (int i = -1500; i <= 1500; ++i) {
     const float x = static_cast<float>(i) * 1e-3f;
-    EXPECT_NEAR(static_cast<double>(fusion::tan_rad(x)), std::tan(static_cast<double>(x)),
+    EXPECT_NEAR(static_cast<double>(mathf::tan_rad(x)), std::tan(static_cast<double>(x)),
                 4e-7 * (1.0 + std::fabs(std::tan(static_cast<double>(x)))));
   }
   // Beyond the reduction range a finite angle still gives a finite sine and
   // cosine in [-1, 1]; NaN and +-Inf give NaN, as std::sin does.
   for (float x : {6001.0f, -1.0e5f, 3.0e9f, -3.4e38f, 3.4e38f}) {
     float s, c;
-    fusion::sincos_rad(x, s, c);
+    mathf::sincos_rad(x, s, c);
     EXPECT_TRUE(std::isfinite(s) && std::isfinite(c) && std::fabs(s) <= 1.0f && std::fabs(c) <= 1.0f) << x;
     EXPECT_NEAR(s * s + c * c, 1.0f, 1e-6f) << x;
   }
-  EXPECT_NEAR(fusion::sin_rad(1.0e4f), std::sin(1.0e4), 5e-4);  // off by ~|x| 3e-8 there (2 pi in float)
+  EXPECT_NEAR(mathf::sin_rad(1.0e4f), std::sin(1.0e4), 5e-4);  // off by ~|x| 3e-8 there (2 pi in float)
   for (float x : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
                   -std::numeric_limits<float>::infinity()}) {
     float s, c;
-    fusion::sincos_rad(x, s, c);
+    mathf::sincos_rad(x, s, c);
     EXPECT_TRUE(std::isnan(s) && std::isnan(c)) << x;
   }
 }

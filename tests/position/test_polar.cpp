@@ -24,17 +24,17 @@ TEST(Polar, RigAxesAreDesignSection4) {
       EXPECT_NEAR(u.x, std::sin(ty * kDeg) * std::cos(tz * kDeg), 1e-6f);
       EXPECT_NEAR(u.y, std::sin(ty * kDeg) * std::sin(tz * kDeg), 1e-6f);
       EXPECT_NEAR(u.z, -std::cos(ty * kDeg), 1e-6f);
-      EXPECT_NEAR(fusion::norm(a.x_s - u), 0.0f, 1e-6f);
+      EXPECT_NEAR(mathf::norm(a.x_s - u), 0.0f, 1e-6f);
       // Orthonormal and right-handed: y_s = z_s x x_s, y_s horizontal.
-      EXPECT_NEAR(fusion::norm(fusion::cross(a.z_s, a.x_s) - a.y_s), 0.0f, 2e-6f);
-      EXPECT_NEAR(fusion::dot(a.x_s, a.z_s), 0.0f, 1e-6f);
+      EXPECT_NEAR(mathf::norm(mathf::cross(a.z_s, a.x_s) - a.y_s), 0.0f, 2e-6f);
+      EXPECT_NEAR(mathf::dot(a.x_s, a.z_s), 0.0f, 1e-6f);
       EXPECT_NEAR(a.y_s.z, 0.0f, 1e-7f);
       // At rest the specific force is +1 g "up" in NED, i.e. gravity reaction:
       // expressed in sensor axes and converted back it gives zero kinematic acceleration.
       const Vec3f up{0.0f, 0.0f, -1.0f};
-      const Vec3f f_s{fusion::dot(up, a.x_s), fusion::dot(up, a.y_s), fusion::dot(up, a.z_s)};
+      const Vec3f f_s{mathf::dot(up, a.x_s), mathf::dot(up, a.y_s), mathf::dot(up, a.z_s)};
       const Vec3f acc = fusion::kinematic_accel_ned_mps2(f_s, a);
-      EXPECT_LT(fusion::max_abs(acc), 2e-5f) << ty << " " << tz;
+      EXPECT_LT(mathf::max_abs(acc), 2e-5f) << ty << " " << tz;
       EXPECT_NEAR(fusion::along_arm_accel_mps2(f_s.x, ty), 0.0f, 2e-5f);
     }
   }
@@ -100,7 +100,7 @@ TEST(Polar, KahanSumDoesNotDrift) {
   EXPECT_NEAR(k.value().x, 1.0f + 8.85f, 2e-3f);
   EXPECT_NEAR(k.value().y, -1.0f, 1e-7f);
   k.add(Vec3f{std::nanf(""), 0.0f, 0.0f});  // ignored
-  EXPECT_TRUE(fusion::finite(k.value()));
+  EXPECT_TRUE(mathf::finite(k.value()));
 }
 
 TEST(Polar, RadiusEstimatorLeastSquaresAndGate) {

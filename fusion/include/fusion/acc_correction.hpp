@@ -19,9 +19,12 @@
 #include <array>
 #include <cstdint>
 
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 /// AccCorrection flag bits (Output::flags). kAccCorrInformational do not untrust.
 inline constexpr uint32_t kAccCorrNeedsBothUnits = 1u << 0;  ///< a unit absent this tick

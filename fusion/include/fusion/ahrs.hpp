@@ -21,9 +21,12 @@
 
 #include "fusion/gyro_attitude.hpp"
 #include "fusion/tool_attitude.hpp"
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 // AhrsOutput::flags bits.
 inline constexpr uint32_t kAhrsNotStarted = 1u << 0;      ///< no usable sample yet (no tilt)

@@ -16,9 +16,17 @@
 // (attitude.hpp)".
 #include <cstdint>
 
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
+
+/// Unit vector of a, scaled by its largest component first so no finite input
+/// overflows (|1e30 * 1e30| would). Returns false (out = 0) for a zero or
+/// non-finite vector; `length` (optional) receives |a|, saturated at FLT_MAX.
+bool unit_vector(const Vec3f& a, Vec3f& out, float* length = nullptr);
 
 /// Why a quantity of `AttitudeFix` is not valid (bit field).
 // AttitudeFlag bits (uint32_t constants, so they mix with plain masks without casts).

@@ -9,9 +9,12 @@
 #include <Eigen/Core>
 #include <Eigen/Cholesky>
 
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 // KfFlag bits (uint32_t constants, so they mix with plain masks without casts).
 inline constexpr uint32_t kKfLearning = 1u << 0;   ///< collecting the first init_samples for Q and R

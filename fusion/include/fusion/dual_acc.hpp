@@ -20,9 +20,12 @@
 #include <array>
 #include <cstdint>
 
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 struct DualAccGeometry {
   float d_m = 0.6f;      ///< IMU A to IMU B along the arm

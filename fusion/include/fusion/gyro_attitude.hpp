@@ -15,9 +15,12 @@
 #include <cstdint>
 
 #include "fusion/attitude.hpp"
-#include "fusion/vec3f.hpp"
+#include "fusion/angles.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 inline constexpr float kEarthRate_dps_f = 4.17807462e-3f;  ///< 7.2921150e-5 rad/s
 

@@ -18,9 +18,11 @@
 #include <cstdint>
 
 #include "fusion/angles.hpp"
-#include "fusion/vec3f.hpp"
+#include "mathf/vec3f.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 /// Arm direction u (NED) for the rig angles, degrees (DESIGN.md §4).
 Vec3f arm_direction(float inclination_deg, float azimuth_deg);

@@ -21,10 +21,12 @@
 #include <cstdint>
 
 #include "fusion/angles.hpp"
-#include "fusion/vec3f.hpp"
+#include "mathf/vec3f.hpp"
 #include "fusion/wellpath.hpp"
 
 namespace fusion {
+
+using mathf::Vec3f;
 
 struct SurveyInput {
   float inc_deg = 0.0f;  ///< fused inclination for the path, [0, 180]

@@ -1,14 +1,14 @@
 #pragma once
 // Float sine, cosine and tangent for the probe path (DESIGN.md §3: float
-// maths, never a heap, no exceptions). Header-only and free of the rest of
-// fusion, so the simulated chips' built-in source (hal/sim) uses the same
-// functions as the filters and the host build matches the M4 image.
+// maths, never a heap, no exceptions). Header-only, so the simulated chips'
+// built-in source (hal/sim) uses the same functions as fusion's filters and
+// the host build matches the M4 image.
 //
-// More: fusion/README.md "Header notes", trig.hpp.
+// More: mathf/README.md "Header notes", trig.hpp.
 #include <cmath>
 #include <cstdint>
 
-namespace fusion {
+namespace mathf {
 
 namespace trig_detail {
 inline constexpr float kTwoOverPi = 0.636619772367581343f;
@@ -75,4 +75,4 @@ inline float tan_rad(float x) {
   return s / c;
 }
 
-}  // namespace fusion
+}  // namespace mathf

@@ -3,9 +3,9 @@
 // Kept dependency-free so the per-tick maths compiles the same everywhere.
 #include <cmath>
 
-#include "fusion/angles.hpp"
+#include "mathf/scalar.hpp"
 
-namespace fusion {
+namespace mathf {
 
 struct Vec3f {
   float x = 0.0f, y = 0.0f, z = 0.0f;
@@ -26,9 +26,4 @@ inline float max_abs(const Vec3f& a) {
   return x > y ? (x > z ? x : z) : (y > z ? y : z);
 }
 
-/// Unit vector of a, scaled by its largest component first so no finite input
-/// overflows (|1e30 * 1e30| would). Returns false (out = 0) for a zero or
-/// non-finite vector; `length` (optional) receives |a|, saturated at FLT_MAX.
-bool unit_vector(const Vec3f& a, Vec3f& out, float* length = nullptr);
-
-}  // namespace fusion
+}  // namespace mathf
