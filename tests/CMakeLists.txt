@@ -38,8 +38,9 @@ add_test(NAME house.present_tense COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-pres
 set_tests_properties(house.present_tense PROPERTIES SKIP_RETURN_CODE 77)
 
 # House rules on the probe path: no source file over 700 lines, no function
-# over 100 (scripts/check-sizes.sh, Universal Ctags); every #include keeps to
-# the floors of DESIGN §2 (scripts/check-layers.sh, the floors in its header).
+# over 100 (scripts/check-sizes.sh, Universal Ctags); every #include of every
+# C/C++ file keeps to the floors of DESIGN §2, tools above host above the probe
+# path (scripts/check-layers.sh, the floors in its header).
 # Exit 77 outside a git work tree: skipped.
 add_test(NAME house.sizes COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-sizes.sh)
 add_test(NAME house.layers COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers.sh)
