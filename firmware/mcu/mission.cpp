@@ -131,7 +131,7 @@ firmware::SurfaceLink g_link(&g_uart, firmware::LinkSettings{});
 void line(const cortexm::Formatter& t) { semihost::write_line(t.c_str()); }
 void print_sample(char unit, const adis16448::Sample& s);
 
-// The host's run loop (firmware/host/run.cpp drain_events) hands every loop
+// The host's run loop (host/board/run.cpp drain_events) hands every loop
 // event to the link with the driver's last error: the same here, so both
 // builds frame the same events in the same order.
 void drain_events(firmware::ProbeLoop& loop) {
