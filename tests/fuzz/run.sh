@@ -46,7 +46,7 @@ declare -A sources=(
   [fuzz_trace_reader]="$here/fuzz_trace_reader.cpp ${trace_src[*]}"
 )
 includes=(-I"$root/comms/rs485/include" -I"$root/comms/modbus/include" -I"$root/hal/include"
-  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/host/io/include"
+  -I"$root/hal/trace/include" -I"$root/fusion/include" -I"$root/mathf/include" -I"$root/host/io/include"
   -I"$root/hal/sim/include")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(fuzz_frame_receiver fuzz_command_parser fuzz_modbus_request fuzz_trace_reader fuzz_calibration_blob
