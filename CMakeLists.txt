@@ -28,11 +28,12 @@ else()
   set(PROBE_HOST ON)
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   include(CTest)
-  # Host tools' command lines (probe-fw lives in firmware/host).
+  # Host tools' command lines.
   find_package(CLI11 CONFIG REQUIRED)
 endif()
 
 # Probe path: builds for the host and for the Cortex-M4F.
+add_subdirectory(mathf)
 add_subdirectory(hal)
 add_subdirectory(drivers/adis16448)
 foreach(dir fusion anfis comms/rs485 comms/modbus comms/can)
@@ -43,6 +44,7 @@ endforeach()
 add_subdirectory(firmware)
 
 if(PROBE_HOST)
+  add_subdirectory(host)
   add_subdirectory(tools)
   add_subdirectory(bench)
   if(BUILD_TESTING)
