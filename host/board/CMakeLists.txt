@@ -19,3 +19,9 @@ probe_target(probe_fw_links)
 target_include_directories(probe_fw_links PUBLIC include)
 target_link_libraries(probe_fw_links PUBLIC probe_fw_host comms_modbus comms_can hal_linux hal_sim_can
   PRIVATE CLI11::CLI11)
+
+# probe_fw_board: the board run of probe-fw --hal linux (fw_host/board_run.hpp),
+# seams injectable for the tests.
+add_library(probe_fw_board STATIC board_run.cpp)
+probe_target(probe_fw_board)
+target_link_libraries(probe_fw_board PUBLIC probe_fw_host hal_linux)

@@ -126,7 +126,7 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
   return r;
 }
 
-static std::string describe_calibration(fusion::calib::BlobStatus status, const fusion::calib::LoadedCalibration& c) {
+std::string describe_calibration(fusion::calib::BlobStatus status, const fusion::calib::LoadedCalibration& c) {
   if (status == fusion::calib::BlobStatus::kMissing) return "missing: identity calibration in use";
   if (status != fusion::calib::BlobStatus::kOk) {
     return std::string("corrupt (") + fusion::calib::to_string(status) + "): identity calibration in use";

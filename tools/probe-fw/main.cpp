@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <string>
 
+#include "fw_host/board_run.hpp"
 #include "fw_host/link.hpp"
 #include "fw_host/tool_links.hpp"
 #include "fw_host/run.hpp"
@@ -155,15 +156,11 @@ extern "C" void on_signal(int) { g_stop = 1; }
 
 // The board: devices from the config, the loop until SIGINT/SIGTERM.
 int run_linux(const std::string& config_path, const std::string& out_path, bool realtime,
-              const std::string& record_path) {
+              const std::string& record_path, const std::string& calib) {
   std::string err;
   const auto cfg = hal::linux_io::load_board_config(config_path, err);
   if (!cfg) return fail(err);
-  firmware::LoopSettings settings;
-  // [mounting] fusion: a tool in a borehole rolls (tool, the default); the lab arm does not (rig).
-  settings.mounting = cfg->fusion == hal::linux_io::FusionMounting::kRig ? fusion::Mounting::kRig : fusion::Mounting::kTool;
-  settings.orientation.d_m = cfg->d_m;
-  settings.orientation.declination_deg = cfg->geomagnetic.declination_deg;
+  firmware::LoopSettings settings = fw_host::board_loop_settings(*cfg);
   // [settings]: the settings-file tables (probe/settings_toml.hpp), checked
   // before any device is opened; its loop.mounting is [mounting] fusion's.
   {
@@ -176,67 +173,22 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
                   "\" is not [mounting] fusion (\"" + fusion::name(board_mounting) + "\"), which sets the board's");
     }
   }
-  auto board = hal::linux_io::LinuxBoard::open(*cfg, err);
-  if (!board) return fail(err);
-  for (const std::string& line : board->describe()) std::fprintf(stderr, "probe-fw: %s\n", line.c_str());
-  firmware::ImuPorts ports[firmware::kUnits];
-  for (int u = 0; u < firmware::kUnits; ++u) {
-    const auto p = board->ports(u);
-    ports[u] = {p.spi, p.data_ready, p.reset};
-  }
-  // An unfitted unit (no [spi.b]) still needs an SPI device for the loop:
-  // an empty simulated chip select, which reads 0x0000, so the driver
-  // reports the unit absent and the loop runs single-IMU.
-  hal::sim::SimClock empty_clock;
-  hal::sim::SimSpiBus empty_bus(empty_clock);
-  for (int u = 0; u < firmware::kUnits; ++u) {
-    if (ports[u].spi == nullptr) ports[u] = {&empty_bus.device(static_cast<uint8_t>(u)), nullptr, nullptr};
-  }
-  if (board->spi(0) == nullptr && board->spi(1) == nullptr) return fail(config_path + ": no IMU configured");
-  // --record: the field trace a laptop replays (probe-fw --trace). Every
-  // call on the board's devices and the link's reads go into it, with the
-  // configuration's D and declination, so the replay runs as the board did.
-  fw_host::TraceRecording recording(board->clock());
-  hal::SerialPort* serial = board->serial();
-  if (!record_path.empty()) {
-    fw_host::TraceRunInfo info;
-    info.first_t_s = -INFINITY;  // a board run reports every tick
-    for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
-    info.d_m = settings.orientation.d_m;
-    info.declination_deg = settings.orientation.declination_deg;
-    info.mounting = settings.mounting;
-    if (!recording.open(record_path, "probe-fw --hal linux config=" + config_path, info, err)) return fail(err);
-    recording.wrap(ports);
-    serial = recording.wrap_serial(serial);
-    std::fprintf(stderr, "probe-fw: recording into %s\n", record_path.c_str());
-  }
-  firmware::ProbeLoop loop(board->clock(), ports[0], ports[1], settings);
   OutWriter out;
   probe::CsvError cerr;
   if (!out.open(out_path, cerr)) return fail(cerr.message);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  fw_host::RunOptions opt;
-  opt.first_t_s = -1e300;
+  fw_host::BoardRunOptions opt;
+  opt.calib = calib;
+  opt.record_path = record_path;
+  opt.realtime = realtime;
   opt.stop_flag = &g_stop;
-  opt.realtime = realtime;  // the board's data-ready edges pace it anyway
-  // The surface link on the configured serial port, when there is one.
-  std::unique_ptr<firmware::SurfaceLink> link;
-  if (serial != nullptr) {
-    link = std::make_unique<firmware::SurfaceLink>(serial, link_settings(settings.orientation.declination_deg != 0.0f));
-    opt.hooks.tick = [&, applied = firmware::AppliedLinkSettings{}](const firmware::Tick& tick, firmware::ProbeLoop& l) mutable {
-      link->on_tick(tick, firmware::link_inputs(l));
-      firmware::apply_link_settings(*link, l, applied);
-    };
-    opt.hooks.event = [&](const firmware::LoopEvent& e, const firmware::ProbeLoop&, int64_t t_ns, const char* text) {
-      link->on_loop_event(e, t_ns, text);
-    };
-  }
-  const fw_host::RunReport report =
-      fw_host::run_loop(loop, board->clock(), opt, [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); });
+  opt.build_version = PROBE_VERSION;
+  opt.on_tick = [&](const firmware::Tick& tick) { out.write(tick, nullptr, nullptr); };
+  const fw_host::BoardRunResult r = fw_host::run_board(*cfg, settings, opt);
+  if (!r.ok) return fail(r.error);
   if (!out.close(cerr)) return fail(cerr.message);
-  fw_host::print_report(stdout, report);
-  if (recording.is_open() && !recording.close(err)) return fail(err);
+  fw_host::print_report(stdout, r.report);
   return 0;
 }
 
@@ -361,9 +313,9 @@ int main(int argc, char** argv) {
                  "--samples or --hal linux")
       ->excludes(trace_opt);
   std::string calib = fw_host::sim_probe_calibration_path();
-  app.add_option("--calib", calib,
-                 "FILE|sim|none: the calibration blob in the simulated board's storage ('sim': the simulated "
-                 "probe's, 'none': erased storage); default: sim");
+  auto* calib_opt = app.add_option("--calib", calib,
+                 "FILE|sim|none: the calibration blob in the probe's storage ('sim': the simulated "
+                 "probe's, 'none': erased storage); default: sim; --hal linux: the config's [calibration] file");
   LinkArgs link_args;
   add_link_options(app, link_args);
   fw_host::ToolLinkArgs tool_args;  // --modbus-address, --can (fw_host/tool_links.hpp)
@@ -415,12 +367,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "probe-fw: --rs485-mode modbus and --can run with --hal sim --samples only, for now\n");
     return kExitUnsupported;
   }
+  const bool calib_given = calib_opt->count() > 0;
   if (hal_name == "linux") {
+    if (calib == "sim") calib = fw_host::sim_probe_calibration_path();
     if (config_path.empty()) return fail("--hal linux needs --config probe.toml (see hal/linux/probe.example.toml)");
     if (!samples_path.empty() || !trace_path.empty()) return fail("--hal linux reads the board, not --samples/--trace");
     if (!link_args.path.empty()) return fail("--hal linux takes the serial device from the config ([serial] device), not --rs485");
     if (settings_args.given()) return fail("--hal linux takes its settings from the config ([settings]), not --settings/--set");
-    return run_linux(config_path, out_path, realtime, record_path);
+    return run_linux(config_path, out_path, realtime, record_path, calib_given ? calib : std::string());
   }
   if (samples_path.empty() && trace_path.empty()) return fail("give --samples S.csv or --trace X.trc");
   std::signal(SIGINT, on_signal);

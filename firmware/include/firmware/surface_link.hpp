@@ -146,6 +146,11 @@ class SurfaceLink {
   // ---- Settings the loop reads -------------------------------------------
   LinkSettingsInEffect settings() const;
   const comms::ConfigStore& config() const { return config_; }
+  /// A start-up value of a configuration key (the board's probe.toml), as a
+  /// write-config would set it but without a reply; kNone when taken.
+  comms::NackReason configure(comms::ConfigKey key, float value) {
+    return config_.write(static_cast<uint8_t>(key), value);
+  }
   /// Incremented whenever a command changed a setting (set-md, set-d,
   /// set-reference, decimation, streaming, set-mounting, write-config): the loop compares
   /// it with the value it last applied.

@@ -109,6 +109,9 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
 /// directory, is refused rather than run with the identity calibration.
 bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err);
 const char* sim_probe_calibration_path();
+/// "ok (ellipsoid, units A+B)", "missing: identity calibration in use",
+/// "corrupt (bad CRC): identity calibration in use".
+std::string describe_calibration(fusion::calib::BlobStatus status, const fusion::calib::LoadedCalibration& c);
 
 /// What a replay needs to know about the recorded run besides the SPI
 /// traffic, kept in the trace header's description as "key=value" words.

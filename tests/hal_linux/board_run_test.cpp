@@ -1,0 +1,280 @@
+// probe-fw --hal linux's board run (fw_host::run_board) on a simulated board
+// behind the system calls (sim_kernel.hpp): the configuration's calibration,
+// mounting map, geomagnetic reference, declination and telemetry rate each
+// change what the probe reports, and a corrupt blob is one line and a flag.
+// The motion is probe-sim's level turn on held-out seed 9411 (no tuning has
+// seen it): its simulated units carry the sensor errors the simulated
+// probe's calibration blob corrects.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "comms/commands.hpp"
+#include "comms/frame.hpp"
+#include "comms/messages.hpp"
+#include "firmware/surface_link.hpp"
+#include "fw_host/board_run.hpp"
+#include "fw_host/sim_board.hpp"
+#include "hal/linux/config.hpp"
+#include "probe_sim/scenario.hpp"
+#include "probe_sim/simulator.hpp"
+#include "sim_kernel.hpp"
+#include "test_common/run_tool.hpp"
+
+namespace {
+
+constexpr uint64_t kSeed = 9411;
+
+struct Data {
+  std::vector<probe::SampleRow> rows;
+  std::vector<probe::TruthRow> truth;
+};
+
+const Data& level_turn() {
+  static const Data d = [] {
+    Data r;
+    probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("level_turn")), kSeed);
+    const size_t n = std::min<size_t>(sim.tick_count(), 204 * 40);  // 40 s
+    r.rows.resize(n);
+    r.truth.resize(n);
+    for (size_t k = 0; k < n; ++k) sim.step(r.rows[k], r.truth[k]);
+    return r;
+  }();
+  return d;
+}
+
+std::string config_text(const std::string& extra_mounting = "", const std::string& tail = "") {
+  return std::string(R"([spi]
+a = "/dev/spidev0.0"
+b = "/dev/spidev0.1"
+[gpio]
+chip = "gpiochip0"
+data_ready.a = 17
+data_ready.b = 22
+reset.a = 27
+reset.b = 23
+[serial]
+device = "/dev/ttyS1"
+direction = "none"
+[geometry]
+d_m = 0.6
+[mounting]
+convention = "rig"
+fusion = "tool"
+)") + extra_mounting + R"(
+[geomagnetic]
+btotal_mgauss = 561.25
+dip_deg = 73.3139
+declination_deg = 0.0
+)" + tail;
+}
+
+struct BoardRunView {
+  fw_host::BoardRunResult result;
+  std::string log;
+  std::vector<firmware::Tick> ticks;
+  std::vector<comms::Telemetry> telemetry;
+  std::vector<comms::Survey> surveys;
+  std::vector<comms::Ack> acks;
+};
+
+/// Runs the board on `rows` with the configuration `toml`; `calib` is
+/// probe-fw's --calib, `commands` what the surface sends from the start.
+BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleRow>& rows, const std::string& calib = "",
+              const std::vector<uint8_t>& commands = {}) {
+  BoardRunView r;
+  std::string err;
+  const auto cfg = hal::linux_io::parse_board_config(toml, test_common::temp_path("probe.toml"), err);
+  EXPECT_TRUE(cfg.has_value()) << err;
+  if (!cfg) return r;
+  fw_host::SimBoard board(rows);
+  simk::Kernel kernel(board);
+  volatile int stop = 0;
+  kernel.stop_flag = &stop;
+  kernel.serial_in.assign(commands.begin(), commands.end());
+  std::FILE* log = std::tmpfile();
+  fw_host::BoardRunOptions opt;
+  opt.calib = calib;
+  opt.stop_flag = &stop;
+  opt.sys = &kernel;
+  opt.gpio = &kernel;
+  opt.clock = &board.clock();
+  opt.log = log;
+  opt.on_tick = [&](const firmware::Tick& t) { r.ticks.push_back(t); };
+  r.result = fw_host::run_board(*cfg, fw_host::board_loop_settings(*cfg), opt);
+  std::rewind(log);
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, log) != nullptr) r.log += buf;
+  std::fclose(log);
+  comms::FrameReceiver rx;
+  rx.feed(kernel.serial_out.data(), kernel.serial_out.size(), [&](const comms::FrameView& f) {
+    comms::Telemetry t;
+    comms::Survey s;
+    comms::Ack a;
+    if (comms::parse_message(f, t)) r.telemetry.push_back(t);
+    if (comms::parse_message(f, s)) r.surveys.push_back(s);
+    if (comms::parse_message(f, a)) r.acks.push_back(a);
+  });
+  return r;
+}
+
+double cdiff(double a, double b) { return std::remainder(a - b, 360.0); }
+
+/// RMS of the reported azimuth against truth over the ticks after 10 s.
+double azimuth_rms(const BoardRunView& r, const Data& d, double offset_deg = 0.0) {
+  double s = 0;
+  size_t n = 0;
+  for (const firmware::Tick& t : r.ticks) {
+    const firmware::ReportedAttitude a = firmware::reported_attitude(t);
+    const double t_s = static_cast<double>(t.t_ns) * 1e-9;
+    const long k = std::lround(t_s * 204.8);
+    if (t_s < 10.0 || !a.valid || k < 0 || k >= static_cast<long>(d.truth.size())) continue;
+    const double e = cdiff(a.azimuth_deg, d.truth[static_cast<size_t>(k)].azimuth_deg + offset_deg);
+    s += e * e;
+    ++n;
+  }
+  EXPECT_GT(n, 1000u);
+  return n > 0 ? std::sqrt(s / static_cast<double>(n)) : 1e9;
+}
+
+std::string write_file(const std::string& name, const std::vector<uint8_t>& bytes) {
+  const std::string p = test_common::temp_path(name);
+  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                           static_cast<std::streamsize>(bytes.size()));
+  return p;
+}
+
+std::vector<uint8_t> sim_blob() {
+  std::ifstream in(PROBE_SIM_CALIB, std::ios::binary);
+  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+std::vector<uint8_t> command(comms::FrameSender& tx, comms::MessageId id, uint8_t key = 0) {
+  comms::Command c;
+  c.id = id;
+  c.read_config.key = key;
+  uint8_t out[comms::kMaxWireFrame];
+  const comms::EncodeResult e = comms::encode_command(tx, c, out, sizeof out);
+  return std::vector<uint8_t>(out, out + e.size);
+}
+
+TEST(BoardRun, TheConfiguredCalibrationIsAppliedAndNamed) {
+  const Data& d = level_turn();
+  const std::string blob = write_file("calib.bin", sim_blob());
+  const std::string section = "[calibration]\nfile = \"" + blob + "\"\n";
+  const BoardRunView cal = run_board(config_text("", section), d.rows);
+  const BoardRunView none = run_board(config_text(), d.rows);
+  ASSERT_TRUE(cal.result.ok) << cal.result.error;
+  ASSERT_TRUE(none.result.ok) << none.result.error;
+  EXPECT_NE(cal.log.find("calibration: " + blob + " crc32 0x"), std::string::npos) << cal.log;
+  EXPECT_NE(cal.log.find("ok (ellipsoid"), std::string::npos) << cal.log;
+  EXPECT_NE(none.log.find("calibration: none configured"), std::string::npos) << none.log;
+  const double rms_cal = azimuth_rms(cal, d), rms_none = azimuth_rms(none, d);
+  std::printf("level_turn %llu: azimuth RMS %.3f deg calibrated, %.3f deg uncalibrated\n",
+              static_cast<unsigned long long>(kSeed), rms_cal, rms_none);
+  EXPECT_LT(rms_cal, 1.0);
+  EXPECT_GT(rms_none, 2.0 * rms_cal);
+  ASSERT_FALSE(cal.telemetry.empty());
+  EXPECT_EQ(cal.telemetry.back().flags & comms::health::kCalibrationMissing, 0u);
+  EXPECT_NE(none.telemetry.back().flags & comms::health::kCalibrationMissing, 0u);
+  // --calib none wins over the file.
+  const BoardRunView forced = run_board(config_text("", section), d.rows, "none");
+  EXPECT_NE(forced.telemetry.back().flags & comms::health::kCalibrationMissing, 0u);
+}
+
+TEST(BoardRun, ACorruptBlobIsOneLineAndAFlagAndTheProbeRunsOn) {
+  const Data& d = level_turn();
+  std::vector<uint8_t> bad = sim_blob();
+  bad[100] ^= 0x40;
+  const std::string path = write_file("bad.bin", bad);
+  const BoardRunView r = run_board(config_text("", "[calibration]\nfile = \"" + path + "\"\n"), d.rows);
+  ASSERT_TRUE(r.result.ok) << r.result.error;
+  EXPECT_NE(r.log.find("corrupt (CRC mismatch)"), std::string::npos) << r.log;
+  EXPECT_GT(r.ticks.size(), d.rows.size() - 300);
+  size_t flagged = 0;
+  for (const auto& t : r.telemetry) flagged += (t.flags & comms::health::kCalibrationMissing) != 0;
+  EXPECT_EQ(flagged, r.telemetry.size());
+  // A missing file too.
+  const BoardRunView m = run_board(config_text("", "[calibration]\nfile = \"nowhere.bin\"\n"), d.rows);
+  ASSERT_TRUE(m.result.ok) << m.result.error;
+  EXPECT_NE(m.log.find("nowhere.bin: No such file or directory: running uncalibrated"), std::string::npos) << m.log;
+}
+
+TEST(BoardRun, TheMountingMapTurnsEachUnitIntoTheToolFrame) {
+  const Data& d = level_turn();
+  // IMU B mounted turned 90° about its z: its sensor x is the tool's y, its
+  // sensor y the tool's -x, so tool (x, y, z) = sensor (-y, +x, +z). (A turn
+  // about the tool axis would move only the toolface.)
+  std::vector<probe::SampleRow> turned = d.rows;
+  for (auto& row : turned) {
+    auto turn = [](auto& v) {
+      const auto x = v[0], y = v[1];
+      v[0] = y;   // sensor x = tool y
+      v[1] = -x;  // sensor y = -tool x
+    };
+    turn(row.b->gyro_dps);
+    turn(row.b->accel_g);
+    turn(row.b->mag_mgauss);
+  }
+  const BoardRunView straight = run_board(config_text(), d.rows, "none");
+  const BoardRunView mapped = run_board(config_text("b = [\"-y\", \"+x\", \"+z\"]\n"), turned, "none");
+  const BoardRunView unmapped = run_board(config_text(), turned, "none");
+  ASSERT_TRUE(mapped.result.ok && unmapped.result.ok && straight.result.ok);
+  const double rs = azimuth_rms(straight, d), rm = azimuth_rms(mapped, d), ru = azimuth_rms(unmapped, d);
+  std::printf("B turned 90 deg: azimuth RMS %.3f mapped, %.3f unmapped, %.3f as mounted straight\n", rm, ru, rs);
+  EXPECT_LT(std::fabs(rm - rs), 0.05 + 0.05 * rs);
+  EXPECT_GT(ru, rs + 1.0);
+}
+
+TEST(BoardRun, DecimationSetsTheTelemetryRate) {
+  const Data& d = level_turn();
+  const BoardRunView r4 = run_board(config_text("", "[output]\ndecimation = 4\n"), d.rows, "none");
+  const BoardRunView r32 = run_board(config_text("", "[output]\ndecimation = 32\n"), d.rows, "none");
+  ASSERT_TRUE(r4.result.ok && r32.result.ok);
+  const double n = static_cast<double>(r4.ticks.size());
+  EXPECT_NEAR(static_cast<double>(r4.telemetry.size()), n / 4.0, 3.0);
+  EXPECT_NEAR(static_cast<double>(r32.telemetry.size()), n / 32.0, 3.0);
+}
+
+TEST(BoardRun, TheGeomagneticReferenceIsTheLinksAndItsSurveyQc) {
+  const Data& d = level_turn();
+  comms::FrameSender tx(500);
+  std::vector<uint8_t> cmds;
+  for (uint8_t key : {uint8_t{1}, uint8_t{2}, uint8_t{3}, uint8_t{4}, uint8_t{5}}) {
+    const auto c = command(tx, comms::MessageId::kReadConfig, key);
+    cmds.insert(cmds.end(), c.begin(), c.end());
+  }
+  const auto survey = command(tx, comms::MessageId::kTakeSurvey);
+  cmds.insert(cmds.end(), survey.begin(), survey.end());
+  const std::string cal =
+      "[calibration]\nfile = \"" + write_file("calib.bin", sim_blob()) + "\"\n[output]\ndecimation = 16\n";
+  std::string site = config_text("", cal);
+  const BoardRunView good = run_board(site, d.rows, "", cmds);
+  std::string wrong = site;
+  wrong.replace(wrong.find("btotal_mgauss = 561.25"), 22, "btotal_mgauss = 480.00");
+  wrong.replace(wrong.find("declination_deg = 0.0"), 21, "declination_deg = 12.5");
+  const BoardRunView off = run_board(wrong, d.rows, "", cmds);
+  ASSERT_TRUE(good.result.ok && off.result.ok);
+  ASSERT_EQ(good.acks.size(), 6u);
+  ASSERT_EQ(off.acks.size(), 6u);
+  EXPECT_FLOAT_EQ(good.acks[0].value, 0.6f);
+  EXPECT_FLOAT_EQ(good.acks[1].value, 16.0f);
+  EXPECT_FLOAT_EQ(good.acks[2].value, 561.25f);
+  EXPECT_FLOAT_EQ(good.acks[3].value, 73.3139f);
+  EXPECT_FLOAT_EQ(off.acks[2].value, 480.0f);
+  EXPECT_FLOAT_EQ(off.acks[4].value, 12.5f);
+  ASSERT_EQ(good.surveys.size(), 1u);
+  ASSERT_EQ(off.surveys.size(), 1u);
+  EXPECT_EQ(good.surveys[0].btotal_qc, comms::QcVerdict::kPass);
+  EXPECT_EQ(off.surveys[0].btotal_qc, comms::QcVerdict::kFail);
+  // The declination turns the reported azimuth true, by that much.
+  EXPECT_NE(off.telemetry.back().flags & comms::health::kTrueAzimuth, 0u);
+  EXPECT_EQ(good.telemetry.back().flags & comms::health::kTrueAzimuth, 0u);
+  EXPECT_LT(azimuth_rms(off, d, 12.5), 1.0);
+}
+
+}  // namespace
