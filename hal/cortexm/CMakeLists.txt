@@ -1,13 +1,16 @@
 # hal_cortexm: the bare-metal Cortex-M4F backend (qemu mps2-an386): startup,
 # semihosting console, exit and host files, formatter, SysTick clock and
-# 204.8 Hz tick scheduler, CMSDK UART and watchdog; and the functions
-# that turn sources into a checked, size-reported image and a qemu test.
+# 204.8 Hz tick scheduler, CMSDK UART, GPIO and watchdog, PL022 SPI
+# master; and the functions that turn sources into a checked, size-reported
+# image and a qemu test.
 probe_path_library(hal_cortexm
   semihost.cpp
   format.cpp
   systick_clock.cpp
   tick_scheduler.cpp
   cmsdk_uart.cpp
+  cmsdk_gpio.cpp
+  pl022_spi.cpp
   watchdog.cpp
   stack.cpp)
 target_include_directories(hal_cortexm PUBLIC include)

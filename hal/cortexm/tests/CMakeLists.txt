@@ -49,3 +49,16 @@ cortexm_add_image(cortexm-semihost-file.elf SOURCES semihost_file_test.cpp)
 cortexm_add_qemu_test(NAME cortexm.semihost_file IMAGE cortexm-semihost-file.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/semihost_file_test.expected TIMEOUT 30
   SEMIHOST_ARGS semihost_file_test ${CMAKE_CURRENT_SOURCE_DIR}/semihost_input.csv)
+
+# Pl022Bus in loopback on qemu's PL022: ADIS16448-sized frames and bursts,
+# chip-select timing (one select a burst, the stall between frames) and
+# bounded failures (port disabled, BSY stuck, RX never filling).
+cortexm_add_image(cortexm-pl022.elf SOURCES pl022_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.pl022 IMAGE cortexm-pl022.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/pl022_test.expected TIMEOUT 30)
+
+# CMSDK GPIO lines on a RAM-backed register block driven by a port model
+# (qemu 7.2 does not model the mps2 GPIO), and the timeout on qemu's GPIO0.
+cortexm_add_image(cortexm-gpio.elf SOURCES gpio_test.cpp)
+cortexm_add_qemu_test(NAME cortexm.gpio IMAGE cortexm-gpio.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/gpio_test.expected TIMEOUT 30)
