@@ -69,3 +69,30 @@ if(PROBE_QEMU_ARM)
 else()
   cortexm_missing_qemu_test(probe-m4.commands)
 endif()
+
+# probe-m4-mps2.elf: the same loop on the board's real peripherals (PL022
+# SPI, CMSDK GPIO chip selects, resets and data-ready; mps2_main.cpp)
+# instead of the simulated chips, under the same budgets. On qemu there is
+# no ADIS16448 behind the PL022 and no GPIO model: the test checks that the
+# image starts, brings up nothing (reported as such) and steps on
+# without a fault. -icount shift=3: bring-up busy-waits through the
+# ADIS16448 power-on and reset times (12 s of wall time at shift=0, 1.7 s
+# at shift=3).
+cortexm_add_image(probe-m4-mps2.elf
+  STACK_SIZE ${PROBE_M4_STACK_SIZE}
+  SOURCES mps2_main.cpp errno.cpp
+  LIBRARIES firmware hal)
+add_test(NAME probe-m4-mps2.memory
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/memory_budget.sh ${CORTEXM_SIZE} $<TARGET_FILE:probe-m4-mps2.elf>
+          ${PROBE_M4_FLASH_BUDGET} ${PROBE_M4_RAM_BUDGET})
+set_tests_properties(probe-m4-mps2.memory PROPERTIES TIMEOUT 30)
+cortexm_add_qemu_test(NAME probe-m4-mps2 IMAGE probe-m4-mps2.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_expected_output.txt
+  EXIT_CODE 0 TIMEOUT 120 ICOUNT 3 SERIAL_FILE
+  SEMIHOST_ARGS probe-m4-mps2 --steps 20)
+if(PROBE_STACK_USAGE)
+  add_test(NAME probe-m4-mps2.stack-static
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/stack-usage.sh ${CMAKE_BINARY_DIR}
+            --elf $<TARGET_FILE:probe-m4-mps2.elf> --limit ${PROBE_M4_STACK_SIZE})
+  set_tests_properties(probe-m4-mps2.stack-static PROPERTIES TIMEOUT 120 LABELS stack)
+endif()
