@@ -70,6 +70,8 @@ bool Pl022Bus::set_clock(uint32_t max_hz) {
 }
 
 bool Pl022Bus::wait_sr(uint32_t mask, uint32_t want, uint32_t timeout_us) {
+  // The common case costs no clock read: the flag is already there.
+  if ((reg(kSspSr) & mask) == want) return true;
   const int64_t deadline = clock_.now_ns() + static_cast<int64_t>(timeout_us) * 1000;
   for (uint32_t polls = 0; polls < kMaxPolls; ++polls) {
     if ((reg(kSspSr) & mask) == want) return true;

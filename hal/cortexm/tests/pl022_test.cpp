@@ -163,6 +163,18 @@ void check_bursts(Pl022Bus& bus, Pl022Device& dev, Pl022Device& other, Recording
   check(dev.transfer(t) == hal::Status::kOk && same(out, in, 14), "burst of 14 words: every word back");
   check(cs.n == 2 && cs.paired(), "burst of 14: CS asserted once for the whole burst");
   check(bus.sclk_hz() == 961'538, "burst at 1 MHz asked: 961538 Hz");
+  // The driver's own cost of a burst (qemu shifts at once: no line time;
+  // -icount shift=0: one ns is one instruction, SysTick reads included).
+  // No stall for this one: the wait would be counted as well.
+  cortexm::SysTickClock counter;
+  t.stall_us = 0;
+  const int64_t c0 = counter.now_ns();
+  dev.transfer(t);
+  const int64_t c1 = counter.now_ns();
+  t.stall_us = 40;
+  Text<96> cost;
+  cost.str("burst of 14 words: ").dec(c1 - c0).str(" instructions");
+  semihost::write_line(cost.c_str());
   t.words = 13;
   for (size_t i = 0; i < 14; ++i) in[i] = 0;
   cs.clear();
