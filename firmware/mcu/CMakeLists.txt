@@ -2,11 +2,16 @@
 # Stack: 12 KiB, checked by probe-m4.stack-static below (the static worst
 # chain, also with the exception handlers nested on it, hal/cortexm/README.md
 # "Static stack analysis"). Static RAM (stack + .data + .bss) has a 32 KiB
-# budget, flash (.text + .data) 128 KiB, checked by probe-m4.memory below;
+# budget, flash (.text + .data) 128 KiB on the probe's image
+# (probe-m4-mps2.elf: the loop on real peripherals), checked by the .memory
+# tests below. probe-m4.elf also carries what a probe does not: the two
+# simulated ADIS16448s, the sample-pack reader and the semihosted files
+# (13.5 KiB measured), so its flash budget is the probe's plus 16 KiB.
 # scripts/bench.sh measures them and the painted high-water mark (current
-# figures: bench/README.md). Re-measure when a stage joins the loop.
+# figures: bench/golden/m4.json). Re-measure when a stage joins the loop.
 set(PROBE_M4_STACK_SIZE 0x3000)
 set(PROBE_M4_FLASH_BUDGET 131072)
+set(PROBE_M4_SIM_FLASH_BUDGET 147456)
 set(PROBE_M4_RAM_BUDGET 32768)
 cortexm_add_image(probe-m4.elf
   STACK_SIZE ${PROBE_M4_STACK_SIZE}
@@ -14,7 +19,7 @@ cortexm_add_image(probe-m4.elf
   LIBRARIES firmware hal_sim hal adis16448_regs)
 add_test(NAME probe-m4.memory
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/memory_budget.sh ${CORTEXM_SIZE} $<TARGET_FILE:probe-m4.elf>
-          ${PROBE_M4_FLASH_BUDGET} ${PROBE_M4_RAM_BUDGET})
+          ${PROBE_M4_SIM_FLASH_BUDGET} ${PROBE_M4_RAM_BUDGET})
 set_tests_properties(probe-m4.memory PROPERTIES TIMEOUT 30)
 cortexm_add_qemu_test(NAME probe-m4 IMAGE probe-m4.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/expected_output.txt

@@ -6,8 +6,10 @@
 # arm-none-eabi-size gives flash (text + data) and static RAM (data + bss).
 # Each figure must lie within the golden file's margin of its golden value
 # (margin_frac of it, and at least margin_instructions for a stage), and the
-# totals within the budgets (60 000 / 80 000 instructions a tick, 128 KiB
-# flash, 32 KiB static RAM). --update rewrites the golden file instead
+# totals within the budgets (60 000 / 80 000 instructions a tick, 144 KiB
+# flash: the probe's 128 KiB, which probe-m4-mps2.memory checks on the
+# real-peripheral image, plus 16 KiB for the simulated chips and sample
+# reader this image carries; 32 KiB static RAM). --update rewrites the golden file instead
 # (scripts/update-golden.sh).
 #
 # usage: budget_golden.sh SIZE_TOOL IMAGE HOST_BIN_DIR CALIB_BLOB GOLDEN WORK_DIR [--update]
@@ -120,6 +122,6 @@ budget() {  # budget NAME GOT LIMIT
 }
 budget "instructions a tick, quiet" "${quiet[total]}" 60000
 budget "instructions a tick, disturbed" "${disturbed[total]}" 80000
-budget "flash" "$flash" 131072
+budget "flash (the probe's 128 KiB + 16 KiB of simulated board)" "$flash" 147456
 budget "static RAM" "$ram" 32768
 exit $fail

@@ -4,7 +4,8 @@ probe_test(test_hal_linux
   SOURCES spi_test.cpp gpio_test.cpp serial_test.cpp can_test.cpp config_test.cpp clock_test.cpp
   LIBS hal_linux util)
 target_compile_definitions(test_hal_linux PRIVATE
-  HAL_LINUX_EXAMPLE_TOML="${PROJECT_SOURCE_DIR}/hal/linux/probe.example.toml")
+  HAL_LINUX_EXAMPLE_TOML="${PROJECT_SOURCE_DIR}/hal/linux/probe.example.toml"
+  HAL_LINUX_EXAMPLE_DIR="${PROJECT_SOURCE_DIR}/hal/linux")
 
 # The board run (probe-fw --hal linux) end to end on simulated chips behind
 # the system calls (sim_kernel.hpp).

@@ -63,8 +63,8 @@ direction = "none"
 [geometry]
 d_m = 0.6
 [mounting]
-convention = "rig"
 fusion = "tool"
+convention = "borehole"
 )") + extra_mounting + R"(
 [geomagnetic]
 btotal_mgauss = 561.25

@@ -63,7 +63,8 @@ TEST(BoardConfig, TheExampleFileLoads) {
   ASSERT_EQ(cfg->can.filters.size(), 1u);
   EXPECT_EQ(cfg->can.filters[0].id, 0x600u);
   EXPECT_EQ(cfg->can.filters[0].mask, 0x700u);
-  EXPECT_EQ(cfg->convention, hal::linux_io::MountingConvention::kRig);
+  EXPECT_EQ(cfg->convention, hal::linux_io::MountingConvention::kBorehole);
+  EXPECT_EQ(cfg->calibration_file, std::string(HAL_LINUX_EXAMPLE_DIR) + "/calib.bin");
   EXPECT_FLOAT_EQ(cfg->d_m, 0.6f);
   EXPECT_EQ(cfg->output_decimation, 8);
 }
@@ -147,6 +148,10 @@ TEST(BoardConfig, OutOfRangeValuesAreNamed) {
             "t.toml: mounting.convention: 'sideways' is not one of rig, borehole");
   EXPECT_EQ(error_of(with("convention = \"borehole\"", "convention = \"borehole\"\nfusion = \"free\"")),
             "t.toml: mounting.fusion: 'free' is not one of rig, tool");
+  EXPECT_EQ(error_of(with("[mounting]", "[calibration]\nfile = \"\"\n[mounting]")),
+            "t.toml: calibration.file: must not be empty");
+  EXPECT_EQ(error_of(with("[mounting]", "[calibration]\nblob = \"c.bin\"\n[mounting]")),
+            "t.toml: unknown key calibration.blob");
 }
 
 TEST(BoardConfig, FusionMountingDefaultsToTheTool) {
@@ -154,10 +159,14 @@ TEST(BoardConfig, FusionMountingDefaultsToTheTool) {
   auto plain = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\""), "t.toml", err);
   ASSERT_TRUE(plain) << err;
   EXPECT_EQ(plain->fusion, hal::linux_io::FusionMounting::kTool);
-  auto rig = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\"\nfusion = \"rig\""),
-                                "t.toml", err);
+  EXPECT_EQ(plain->convention, hal::linux_io::MountingConvention::kBorehole);
+  auto rig = parse_board_config(with("convention = \"borehole\"", "fusion = \"rig\""), "t.toml", err);
   ASSERT_TRUE(rig) << err;
   EXPECT_EQ(rig->fusion, hal::linux_io::FusionMounting::kRig);
+  EXPECT_EQ(rig->convention, hal::linux_io::MountingConvention::kRig);
+  // The convention follows the fusion: a file that names the other is refused.
+  EXPECT_EQ(error_of(with("convention = \"borehole\"", "convention = \"borehole\"\nfusion = \"rig\"")),
+            "t.toml: mounting.convention: 'borehole' is not the convention of mounting.fusion = 'rig' (rig)");
 }
 
 TEST(BoardConfig, MountingMustBeARightHandedAxisPermutation) {

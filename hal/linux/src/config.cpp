@@ -309,15 +309,6 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
 
   // [mounting]
   Section mnt = top.sub("mounting", true);
-  std::string conv;
-  if (!mnt.str("convention", conv, true)) return false;
-  if (conv == "rig") {
-    cfg.convention = MountingConvention::kRig;
-  } else if (conv == "borehole") {
-    cfg.convention = MountingConvention::kBorehole;
-  } else {
-    return ctx.fail("mounting.convention: '" + conv + "' is not one of rig, borehole");
-  }
   std::string fusion_mounting = "tool";
   if (!mnt.str("fusion", fusion_mounting, false)) return false;
   if (fusion_mounting == "rig") {
@@ -327,6 +318,20 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   } else {
     return ctx.fail("mounting.fusion: '" + fusion_mounting + "' is not one of rig, tool");
   }
+  // The angles' convention follows the fusion: the rig's filters report the
+  // arm's θy, the tool's the borehole inclination. The key names it; given,
+  // it must agree, so a file never claims a convention the outputs lack.
+  const char* implied = cfg.fusion == FusionMounting::kRig ? "rig" : "borehole";
+  std::string conv = implied;
+  if (!mnt.str("convention", conv, false)) return false;
+  if (conv != "rig" && conv != "borehole") {
+    return ctx.fail("mounting.convention: '" + conv + "' is not one of rig, borehole");
+  }
+  if (conv != implied) {
+    return ctx.fail("mounting.convention: '" + conv + "' is not the convention of mounting.fusion = '" +
+                    fusion_mounting + "' (" + implied + ")");
+  }
+  cfg.convention = cfg.fusion == FusionMounting::kRig ? MountingConvention::kRig : MountingConvention::kBorehole;
   for (int u = 0; u < kBoardUnits; ++u) {
     if (!cfg.unit[u].fitted && mnt.has(kUnitName[u]))
       return ctx.fail(std::string("mounting.") + kUnitName[u] + ": given, but spi." + kUnitName[u] +
@@ -352,7 +357,6 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   // [calibration] (optional): the blob's file, relative to the config's folder.
   Section cal = top.sub("calibration", false);
   if (!cal.str("file", cfg.calibration_file, false) || !cal.finish()) return false;
-  if (cal.present() && cfg.calibration_file.empty()) return ctx.fail("calibration.file: empty (omit [calibration] to run uncalibrated)");
   if (!cfg.calibration_file.empty() && cfg.calibration_file[0] != '/') {
     const size_t slash = cfg.source.rfind('/');
     if (slash != std::string::npos) cfg.calibration_file = cfg.source.substr(0, slash + 1) + cfg.calibration_file;
