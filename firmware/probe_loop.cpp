@@ -12,7 +12,7 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
       drivers_{&driver_a_, &driver_b_} {
   start_mounting(settings.orientation, true);
   fusion::DadKf::Settings dad = settings.dadkf;
-  dad.d_m = core_.settings().d_m;
+  dad.geometry = core_.settings().geometry;
   dad.dt_s = core_.settings().dt_s;
   if (dadkf_.init(dad) != fusion::DadKf::Status::kOk) settings_adjusted_ |= kAdjustedDadkf;
   if (survey_.init(settings.survey) != fusion::SurveyTaker::Status::kOk) settings_adjusted_ |= kAdjustedSurvey;
@@ -243,9 +243,17 @@ bool ProbeLoop::set_measured_depth(double md_m, bool take_survey) {
   return true;
 }
 
-bool ProbeLoop::set_runtime(float d_m, float declination_deg) {
+bool ProbeLoop::set_runtime(const fusion::Geometry& geometry, float declination_deg) {
   const float before = core_.settings().declination_deg;
-  if (!core_.set_runtime(d_m, declination_deg)) return false;
+  const fusion::Geometry was = core_.settings().geometry;
+  if (!core_.set_runtime(geometry, declination_deg)) return false;
+  if (geometry.rho_a_m != was.rho_a_m || geometry.rho_b_m != was.rho_b_m) {
+    // The DAD-KF's positions and radius sums were made with the old arm
+    // (eq 5.1.13 x_c, eq 5.1.9 D): it starts again on the new one.
+    fusion::DadKf::Settings dad = dadkf_.settings();
+    dad.geometry = geometry;
+    dadkf_.init(dad);
+  }
   slf_.shift_azimuth(declination_deg - before);
   slkf_.shift_azimuth(declination_deg - before);
   for (auto& f : ahrs_) f.set_declination(declination_deg);

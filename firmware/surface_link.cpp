@@ -590,6 +590,8 @@ LinkSettingsInEffect SurfaceLink::settings() const {
   s.md_m = md_m_;
   s.md_valid = md_valid_;
   s.d_m = config_.get(ConfigKey::kDM);
+  s.rho_a_m = config_.get(ConfigKey::kRhoAM);
+  s.rho_b_m = config_.get(ConfigKey::kRhoBM);
   s.btotal_mgauss = config_.get(ConfigKey::kBTotalMgauss);
   s.dip_deg = config_.get(ConfigKey::kDipDeg);
   s.declination_deg = config_.get(ConfigKey::kDeclinationDeg);
@@ -598,22 +600,24 @@ LinkSettingsInEffect SurfaceLink::settings() const {
   return s;
 }
 
-HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg) {
-  if (!applied.primed) {
-    applied.primed = true;
-    applied.d_m = d_m;
-    applied.declination_deg = declination_deg;
-    return HandOver::kUnchanged;
-  }
-  const fusion::OrientationCore::Settings& now = loop.orientation_settings();
-  const bool new_d = d_m != applied.d_m, new_dec = declination_deg != applied.declination_deg;
+HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg,
+                           float rho_a_m, float rho_b_m) {
+  const bool new_a = rho_a_m != applied.rho_a_m, new_b = rho_b_m != applied.rho_b_m, new_d = d_m != applied.d_m;
+  const bool new_dec = declination_deg != applied.declination_deg, primed = applied.primed;
+  applied.primed = true;
   applied.d_m = d_m;
+  applied.rho_a_m = rho_a_m;
+  applied.rho_b_m = rho_b_m;
   applied.declination_deg = declination_deg;
-  if (!new_d && !new_dec) return HandOver::kUnchanged;
-  // The link validated the values before acking; the loop checks again.
-  return loop.set_runtime(new_d ? d_m : now.d_m, new_dec ? declination_deg : now.declination_deg)
-             ? HandOver::kApplied
-             : HandOver::kRefused;
+  if (!primed || !(new_a || new_b || new_d || new_dec)) return HandOver::kUnchanged;
+  const fusion::OrientationCore::Settings& now = loop.orientation_settings();
+  fusion::Geometry g = now.geometry;
+  if (new_a) g.rho_a_m = rho_a_m;
+  if (new_b) g.rho_b_m = rho_b_m;
+  if (new_d) g = fusion::with_d(g, d_m);
+  // The link validated each value before acking; the loop checks the whole.
+  return loop.set_runtime(g, new_dec ? declination_deg : now.declination_deg) ? HandOver::kApplied
+                                                                              : HandOver::kRefused;
 }
 
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied) {
@@ -632,7 +636,8 @@ bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSe
     applied.md_m = s.md_m;
     taken = loop.set_measured_depth(static_cast<double>(s.md_m), true) || taken;
   }
-  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg) == HandOver::kApplied || taken;
+  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg, s.rho_a_m, s.rho_b_m) == HandOver::kApplied ||
+         taken;
 }
 
 }  // namespace firmware

@@ -27,8 +27,10 @@ constexpr float kMaxRate_dps = 2000.0f;
   const Settings def{};
   Settings s = settings;
   SettingsFix fix;
-  fix(s.d_m, def.d_m, positive_finite(s.d_m, 100.0f) && s.d_m >= 0.01f);
-  fix(s.rho_a_m, def.rho_a_m, finite(s.rho_a_m) && std::fabs(s.rho_a_m) <= 100.0f);
+  if (!geometry_valid(s.geometry)) {
+    s.geometry = def.geometry;
+    fix.adjusted = true;
+  }
   fix(s.dt_s, def.dt_s, positive_finite(s.dt_s, 1.0f));
   fix(s.feature_tc_s, def.feature_tc_s, finite(s.feature_tc_s) && s.feature_tc_s >= 0.0f && s.feature_tc_s <= 60.0f);
   fix(s.innovation_tc_s, def.innovation_tc_s,
@@ -50,9 +52,10 @@ constexpr float kMaxRate_dps = 2000.0f;
   return ok;
 }
 
-void AccCorrection::set_geometry(float d_m, float rho_a_m) {
-  if (positive_finite(d_m, 100.0f) && d_m >= 0.01f) s_.d_m = d_m;
-  if (finite(rho_a_m) && std::fabs(rho_a_m) <= 100.0f) s_.rho_a_m = rho_a_m;
+bool AccCorrection::set_geometry(const Geometry& geometry) {
+  if (!geometry_valid(geometry)) return false;
+  s_.geometry = geometry;
+  return true;
 }
 
 void AccCorrection::reset_filters() {
@@ -90,8 +93,8 @@ void AccCorrection::update(const AccCorrectionInput& in) {
   o.k_gyro_radps2 = kg;
   o.gyro_perp_rate_dps = rad_to_deg(std::sqrt(perp2));
 
-  // Err terms (g). D k / g is the predicted difference; rho_B = rho_A + D.
-  const float d = s_.d_m, ra = s_.rho_a_m, rb = s_.rho_a_m + s_.d_m;
+  // Err terms (g). D k / g is the predicted difference (eq 3.3.19).
+  const float ra = s_.geometry.rho_a_m, rb = s_.geometry.rho_b_m, d = s_.geometry.d_m();
   const Vec3f diff = fb - fa;
   o.k_meas_radps2 = (kG_mps2_f / d) * diff;
   const Vec3f err1 = diff - (d / kG_mps2_f) * kg;                       // eq 3.3.20, 3.3.27, 3.3.28

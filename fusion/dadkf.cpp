@@ -191,9 +191,10 @@ bool DadKf::axes_finite() const {
       adjusted = true;
     }
   };
-  fix(s_.d_m, def.d_m, 1.0e-3f, 100.0f);
-  fix(s_.rho_a_m, def.rho_a_m, 0.0f, 1.0e4f);
-  fix(s_.rho_b_m, def.rho_b_m, 0.0f, 1.0e4f);
+  if (!geometry_valid(s_.geometry)) {
+    s_.geometry = def.geometry;
+    adjusted = true;
+  }
   fix(s_.dt_s, def.dt_s, 1.0e-5f, 1.0f);
   fix(s_.accel_sigma_mps2, def.accel_sigma_mps2, 1.0e-5f, 1.0e3f);
   fix(s_.angle_sigma_deg, def.angle_sigma_deg, 1.0e-4f, 90.0f);
@@ -237,10 +238,10 @@ bool DadKf::axes_finite() const {
   md_ref_age_ = 0;
   resets_ = 0;
   RadiusEstimator::Settings ra;
-  ra.prior_m = s_.rho_a_m;
+  ra.prior_m = s_.geometry.rho_a_m;
   ra.rho_max_m = s_.rho_max_m;
   RadiusEstimator::Settings rb = ra;
-  rb.prior_m = s_.rho_b_m;
+  rb.prior_m = s_.geometry.rho_b_m;
   if (s_.mode == Mode::kMeasuredDepth) {
     ra.memory = s_.md_memory_rad2;
     ra.min_info = s_.md_min_info_rad2;
@@ -257,13 +258,13 @@ bool DadKf::axes_finite() const {
   // DualAccRadius never forgets; RadiusEstimator does with memory > 0.
   const bool dual = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kDualAcc;
   constant_radius_ = dual || ra.memory == 0.0f;
-  dual_.init(s_.rho_a_m, s_.d_m, s_.acc_dual_min_info, s_.rho_max_m);
+  dual_.init(s_.geometry.rho_a_m, s_.geometry.d_m(), s_.acc_dual_min_info, s_.rho_max_m);
   return adjusted ? Status::kSettingsAdjusted : Status::kOk;
 }
 
 void DadKf::start(const DadKfInput& in) {
   const Vec3f u = arm_direction(in.inclination_deg, in.azimuth_deg);
-  const Vec3f pa = s_.rho_a_m * u, pb = s_.rho_b_m * u;  // eq 5.1.13 x_c
+  const Vec3f pa = s_.geometry.rho_a_m * u, pb = s_.geometry.rho_b_m * u;  // eq 5.1.13 x_c
   polar_a_.reset(pa);
   polar_b_.reset(pb);
   xc_a_ = pa;
@@ -273,8 +274,8 @@ void DadKf::start(const DadKfInput& in) {
   // P0: A and B independent, the differences consistent with them; no
   // cross-axis terms (what makes the per-axis form exact).
   const float sig = deg_to_rad(s_.angle_sigma_deg);
-  const float vpa = clamp_var(s_.rho_a_m * s_.rho_a_m * sig * sig + 1.0e-6f);
-  const float vpb = clamp_var(s_.rho_b_m * s_.rho_b_m * sig * sig + 1.0e-6f);
+  const float vpa = clamp_var(s_.geometry.rho_a_m * s_.geometry.rho_a_m * sig * sig + 1.0e-6f);
+  const float vpb = clamp_var(s_.geometry.rho_b_m * s_.geometry.rho_b_m * sig * sig + 1.0e-6f);
   const float vv = 1.0e-4f;  // (1 cm/s)^2: at rest
   const float rig = s_.rigid_sigma_m * s_.rigid_sigma_m;
   for (int j = 0; j < dad::kAxes; ++j) {
@@ -358,8 +359,8 @@ void DadKf::update_radius(const DadKfInput& in, const Vec3f& fa, const Vec3f& fb
       if (!ok_b) return;
       const float ax_b = along_arm_accel_mps2(fb.x, in.inclination_deg);
       // (rho + D)/rho = a_xB/a_xA  <=>  -a_xA = rho * (-(a_xB - a_xA)/D)
-      const float w2_acc = -(ax_b - ax_a) / s_.d_m;
-      const float noise = 2.0f * s_.accel_sigma_mps2 / s_.d_m;
+      const float w2_acc = -(ax_b - ax_a) / s_.geometry.d_m();
+      const float noise = 2.0f * s_.accel_sigma_mps2 / s_.geometry.d_m();
       if (std::fabs(w2_acc - w2) > s_.acc_rate_consistency * w2 + noise) return;  // a hit, not a rotation
       // Eq 5.1.9 on the y_s components only: y_s is horizontal on the rig,
       // so f_y carries no gravity and a_yA / a_yB = rho / (rho + D) holds
@@ -436,7 +437,7 @@ void DadKf::update(const DadKfInput& in) {
   const Vec3f za = polar_a_.value(), zb = polar_b_.value();
 
   // DAD reference (eq 5.1.22-5.1.24): A - B = -D u.
-  const Vec3f dref = -s_.d_m * u;
+  const Vec3f dref = -s_.geometry.d_m() * u;
   const Vec3f e_proc = predicted_separation(acc_a, acc_b, dt) - dref;
   const Vec3f e_meas = (za - zb) - dref;
   const float ep[3] = {e_proc.x, e_proc.y, e_proc.z};
@@ -475,9 +476,9 @@ void DadKf::radii(float& rho_a, float& rho_b) {
   const bool own_b = s_.mode == Mode::kAccelerometers && s_.acc_radius == AccRadius::kSingleAccEach;
   const bool have_a = dual ? dual_.estimated() : rho_a_est_.estimated();
   rho_a = dual ? dual_.rho_m() : rho_a_est_.rho_m();
-  rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.d_m;
+  rho_b = own_b ? rho_b_est_.rho_m() : rho_a + s_.geometry.d_m();
   if (!have_a || (own_b && !rho_b_est_.estimated())) out_.flags |= kDadRadiusPrior;
-  if (!have_a && !own_b) rho_b = s_.rho_b_m;
+  if (!have_a && !own_b) rho_b = s_.geometry.rho_b_m;
 }
 
 void DadKf::update_polar(float rho_a, float rho_b, const Vec3f& u) {
@@ -540,7 +541,7 @@ bool DadKf::filter_axes(const Vec3f& acc_a, const Vec3f& acc_b, const Vec3f& var
     const float e2 = s_.r_gain * em[j] * em[j];
     r[dad::kZaN + j] = clamp_var(rho_a * rho_a * sig * sig + 1.0e-8f + e2);
     r[dad::kZbN + j] = clamp_var(rho_b * rho_b * sig * sig + 1.0e-8f + e2);
-    r[dad::kZdN + j] = clamp_var(s_.d_m * s_.d_m * sig * sig + 1.0e-8f + e2);
+    r[dad::kZdN + j] = clamp_var(s_.geometry.d_m() * s_.geometry.d_m() * sig * sig + 1.0e-8f + e2);
     const float zj[3] = {zav[j], zbv[j], drv[j]};
     const float rj[3] = {r[dad::kZaN + j], r[dad::kZbN + j], r[dad::kZdN + j]};
     if (!dad::axis_update(axis_[j], zj, rj)) updated = false;

@@ -25,12 +25,13 @@ constexpr float kMaxRate_dps = 1.0e5f;
 constexpr float kMaxRate_radps = 1.0e5f * kRadPerDeg_f;
 }  // namespace
 
-DualAccSample dual_acc_sample(const Vec3f& a, const Vec3f& b, const DualAccGeometry& g) {
+DualAccSample dual_acc_sample(const Vec3f& a, const Vec3f& b, const Geometry& g) {
   DualAccSample r;
-  if (!finite(a) || !finite(b) || !finite(g.d_m) || !(g.d_m > 0.0f) || !finite(g.rho_a_m)) return r;
+  const float d_m = g.d_m();
+  if (!finite(a) || !finite(b) || !finite(d_m) || !(d_m > 0.0f) || !finite(g.rho_a_m)) return r;
   const Vec3f diff = b - a;  // g
   if (!finite(diff)) return r;
-  const float k = kG_mps2_f / g.d_m;  // g -> m/s^2, per metre of D
+  const float k = kG_mps2_f / d_m;  // g -> m/s^2, per metre of D
   r.centripetal_radps2 = -diff.x * k;
   r.tangential_y_radps2 = diff.y * k;
   r.tangential_z_radps2 = diff.z * k;
@@ -39,7 +40,7 @@ DualAccSample dual_acc_sample(const Vec3f& a, const Vec3f& b, const DualAccGeome
     return r;
   }
   r.perp_rate_dps = rad_to_deg(std::sqrt(std::fabs(r.centripetal_radps2)));
-  r.centre_accel_g = a - (g.rho_a_m / g.d_m) * diff;
+  r.centre_accel_g = a - (g.rho_a_m / d_m) * diff;  // the rotational part is rho (f_B - f_A) / D
   const AttitudeFix c = gravity_attitude(r.centre_accel_g);
   r.centre_inclination_valid = c.inclination_valid();
   r.centre_inclination_deg = c.rig_inclination_deg;

@@ -439,8 +439,7 @@ void OrientationCore::hold_dual_sources(bool ok_a, bool ok_b, AzimuthOutput* con
 
 DualAccSample OrientationCore::dual_acc_of_tick(const ImuInput& a, const ImuInput& b, bool& trusted) {
   DualAccOutput& d = out_.dual_acc;
-  const DualAccGeometry geo{s_.d_m, s_.rho_a_m};
-  DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), geo);
+  DualAccSample ds = dual_acc_sample(vec(a.accel_g), vec(b.accel_g), s_.geometry);
   // Acceleration correction (acc_correction.hpp): trusted, its W and
   // tangential terms replace the raw ones; untrusted below the threshold
   // (where the raw W is accelerometer noise and bias) they are integrated

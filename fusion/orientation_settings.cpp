@@ -14,9 +14,10 @@ namespace {
 [[gnu::cold]] bool adjust_to_limits(OrientationCore::Settings& s) {
   const OrientationCore::Settings def{};
   SettingsFix fix;
-  fix(s.d_m, def.d_m, positive_finite(s.d_m, 100.0f) && s.d_m >= 0.01f);
-  fix(s.rho_a_m, def.rho_a_m, finite(s.rho_a_m) && std::fabs(s.rho_a_m) <= 100.0f);
-  fix(s.rho_b_m, s.rho_a_m + s.d_m, finite(s.rho_b_m) && std::fabs(s.rho_b_m) <= 100.0f);
+  if (!geometry_valid(s.geometry)) {
+    s.geometry = def.geometry;
+    fix.adjusted = true;
+  }
   fix(s.declination_deg, def.declination_deg, finite(s.declination_deg) && std::fabs(s.declination_deg) <= 180.0f);
   fix(s.dt_s, def.dt_s, positive_finite(s.dt_s, 1.0f));
   fix(s.latitude_deg, def.latitude_deg, finite(s.latitude_deg) && std::fabs(s.latitude_deg) <= 90.0f);
@@ -113,22 +114,19 @@ namespace {
   acc_[1].init(as);
   acc_[2].init(as);
   AccCorrection::Settings cs = s_.acc_correction_settings;
-  cs.d_m = s_.d_m;
-  cs.rho_a_m = s_.rho_a_m;
+  cs.geometry = s_.geometry;
   cs.dt_s = s_.dt_s;
   const bool corr_ok = corr_.init(cs);
   s_.acc_correction_settings = corr_.settings();
   return corr_ok;
 }
 
-bool OrientationCore::set_runtime(float d_m, float declination_deg) {
-  if (!finite(d_m) || d_m < 0.01f || d_m > 100.0f) return false;
+bool OrientationCore::set_runtime(const Geometry& geometry, float declination_deg) {
   if (!finite(declination_deg) || std::fabs(declination_deg) > 180.0f) return false;
-  s_.d_m = d_m;
-  s_.rho_b_m = s_.rho_a_m + d_m;
+  if (!corr_.set_geometry(geometry)) return false;
+  s_.geometry = geometry;
   s_.declination_deg = declination_deg;
-  s_.acc_correction_settings.d_m = d_m;
-  corr_.set_geometry(d_m, s_.rho_a_m);
+  s_.acc_correction_settings.geometry = geometry;
   for (UnitState& u : unit_) u.gyro.set_declination(declination_deg);
   return true;
 }

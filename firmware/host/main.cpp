@@ -162,7 +162,7 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   firmware::LoopSettings settings;
   // [mounting] fusion: a tool in a borehole rolls (tool, the default); the lab arm does not (rig).
   settings.mounting = cfg->fusion == hal::linux_io::FusionMounting::kRig ? fusion::Mounting::kRig : fusion::Mounting::kTool;
-  settings.orientation.d_m = cfg->d_m;
+  settings.orientation.geometry = fusion::Geometry{cfg->rho_a_m, cfg->rho_b_m};
   settings.orientation.declination_deg = cfg->geomagnetic.declination_deg;
   // [settings]: the settings-file tables (probe/settings_toml.hpp), checked
   // before any device is opened; its loop.mounting is [mounting] fusion's.
@@ -202,7 +202,9 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     fw_host::TraceRunInfo info;
     info.first_t_s = -INFINITY;  // a board run reports every tick
     for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
-    info.d_m = settings.orientation.d_m;
+    info.d_m = settings.orientation.geometry.d_m();
+    info.rho_a_m = settings.orientation.geometry.rho_a_m;
+    info.rho_b_m = settings.orientation.geometry.rho_b_m;
     info.declination_deg = settings.orientation.declination_deg;
     info.mounting = settings.mounting;
     if (!recording.open(record_path, "probe-fw --hal linux config=" + config_path, info, err)) return fail(err);

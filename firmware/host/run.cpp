@@ -153,6 +153,10 @@ std::string trace_description_keys(const TraceRunInfo& info) {
   if (n > 0 && std::isfinite(info.d_m)) {
     n += std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " d_m=%.9g", static_cast<double>(info.d_m));
   }
+  if (n > 0 && std::isfinite(info.rho_a_m) && std::isfinite(info.rho_b_m)) {
+    n += std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " rho_a_m=%.9g rho_b_m=%.9g",
+                       static_cast<double>(info.rho_a_m), static_cast<double>(info.rho_b_m));
+  }
   if (n > 0 && std::isfinite(info.declination_deg)) {
     std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " declination_deg=%.9g",
                   static_cast<double>(info.declination_deg));
@@ -187,6 +191,8 @@ TraceRunInfo parse_trace_description(const std::string& description) {
   }
   double v = 0.0;
   if (value(" d_m=", v) && std::isfinite(v) && v > 0.0) info.d_m = static_cast<float>(v);
+  if (value(" rho_a_m=", v) && std::isfinite(v) && v >= 0.0) info.rho_a_m = static_cast<float>(v);
+  if (value(" rho_b_m=", v) && std::isfinite(v) && v > 0.0) info.rho_b_m = static_cast<float>(v);
   if (value(" declination_deg=", v) && std::isfinite(v)) info.declination_deg = static_cast<float>(v);
   const size_t u = d.rfind(" unrecorded=");
   if (u != std::string::npos) {
@@ -236,7 +242,12 @@ firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace:
   firmware::LoopSettings settings;
   settings.fusion_start_ns = fusion_start_ns(info.first_t_s);
   if (bus.depth_records() != 0) settings.depth = &depth;
-  if (std::isfinite(info.d_m)) settings.orientation.d_m = info.d_m;
+  fusion::Geometry& g = settings.orientation.geometry;
+  if (std::isfinite(info.rho_a_m) && std::isfinite(info.rho_b_m)) {
+    g = fusion::Geometry{info.rho_a_m, info.rho_b_m};
+  } else if (std::isfinite(info.d_m)) {
+    g = fusion::with_d(g, info.d_m);
+  }
   if (std::isfinite(info.declination_deg)) settings.orientation.declination_deg = info.declination_deg;
   settings.mounting = info.mounting;
   return settings;

@@ -64,7 +64,7 @@ void ToolLinks::on_tick(const firmware::Tick& tick, firmware::ProbeLoop& loop) {
     const firmware::HandOver handed = firmware::hand_over_runtime(loop, mb_applied_, d_m, dec_deg);
     if (handed != firmware::HandOver::kUnchanged) {
       const fusion::OrientationCore::Settings& now = loop.orientation_settings();
-      std::fprintf(stderr, "probe-fw: modbus: D %.3f m, declination %.2f deg %s\n", static_cast<double>(now.d_m),
+      std::fprintf(stderr, "probe-fw: modbus: D %.3f m, declination %.2f deg %s\n", static_cast<double>(now.geometry.d_m()),
                    static_cast<double>(now.declination_deg),
                    handed == firmware::HandOver::kApplied ? "in use from the next tick" : "refused by the loop");
     }

@@ -144,11 +144,11 @@ TEST(AccCorrection, NeverNaNForGarbage) {
   EXPECT_TRUE(corr.output().flags & kAccCorrSaturated);
   // Invalid settings are replaced.
   AccCorrection::Settings bad;
-  bad.d_m = std::numeric_limits<float>::quiet_NaN();
+  bad.geometry.rho_b_m = std::numeric_limits<float>::quiet_NaN();
   bad.alpha_window = 3;
   EXPECT_FALSE(corr.init(bad));
   EXPECT_EQ(corr.settings().alpha_window, 32u);
-  EXPECT_FLOAT_EQ(corr.settings().d_m, 0.6f);
+  EXPECT_FLOAT_EQ(corr.settings().geometry.d_m(), 0.6f);
 }
 
 TEST(AccCorrection, OrientationCoreNeverNaNForGarbage) {

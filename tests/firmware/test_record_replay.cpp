@@ -214,7 +214,7 @@ TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
   }
   EXPECT_GE(stations, 1);  // the set-md's station, at 250 m
   EXPECT_FLOAT_EQ(s.declination_deg, 12.5f);
-  EXPECT_FLOAT_EQ(s.d_m, 0.75f);
+  EXPECT_FLOAT_EQ(s.geometry.d_m(), 0.75f);
 
   // Without the link the replay meets the first serial-read record at the
   // next bus call: divergence, not a quietly different run.
@@ -234,12 +234,14 @@ TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
   fw_host::SimBoard board(rows);
   firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
   firmware::LoopSettings settings;
-  settings.orientation.d_m = 0.75f;
+  settings.orientation.geometry = fusion::Geometry{0.25f, 1.0f};
   settings.orientation.declination_deg = -4.25f;
   fw_host::TraceRecording recording(board.clock());
   fw_host::TraceRunInfo info;
   info.first_t_s = -INFINITY;
-  info.d_m = settings.orientation.d_m;
+  info.d_m = settings.orientation.geometry.d_m();
+  info.rho_a_m = settings.orientation.geometry.rho_a_m;
+  info.rho_b_m = settings.orientation.geometry.rho_b_m;
   info.declination_deg = settings.orientation.declination_deg;
   std::string err;
   ASSERT_TRUE(recording.open(path, "probe-fw --hal linux config=probe.toml", info, err)) << err;
@@ -258,6 +260,8 @@ TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
   const fw_host::TraceRunInfo back = fw_host::parse_trace_description(bus.header().description);
   EXPECT_EQ(back.first_t_s, -INFINITY);
   EXPECT_EQ(back.d_m, 0.75f);
+  EXPECT_EQ(back.rho_a_m, 0.25f);
+  EXPECT_EQ(back.rho_b_m, 1.0f);
   EXPECT_EQ(back.declination_deg, -4.25f);
   firmware::ImuPorts rports[firmware::kUnits];
   fw_host::trace_ports(bus, back, rports);
@@ -274,7 +278,8 @@ TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
   EXPECT_TRUE(bus.finished());
   EXPECT_GT(live.size(), rows.size());  // the boot ticks are reported too
   EXPECT_EQ(rep, live);
-  EXPECT_FLOAT_EQ(rloop.orientation_settings().d_m, 0.75f);
+  EXPECT_EQ(rloop.orientation_settings().geometry.rho_a_m, 0.25f);
+  EXPECT_EQ(rloop.orientation_settings().geometry.rho_b_m, 1.0f);
 }
 
 TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {

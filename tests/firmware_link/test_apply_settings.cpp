@@ -22,8 +22,7 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
   const auto rows = test_common::rest_rows(12.0, 30.0);
   fw_host::SimBoard board(rows);
   firmware::LoopSettings ls;
-  ls.orientation.d_m = 0.5f;  // the probe's own configuration (probe.toml)
-  ls.orientation.rho_b_m = ls.orientation.rho_a_m + 0.5f;
+  ls.orientation.geometry = fusion::with_d(fusion::Geometry{}, 0.5f);  // the probe's own configuration (probe.toml)
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), ls);
   test_common::QueuedSerialPort port;
   firmware::SurfaceLink link(&port);
@@ -84,8 +83,8 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
   EXPECT_EQ(stations, 1) << "one station for the one set-md, from the still window after it";
   EXPECT_DOUBLE_EQ(station_md, 12.0);
   EXPECT_FLOAT_EQ(loop.orientation_settings().declination_deg, 12.5f);
-  EXPECT_FLOAT_EQ(loop.orientation_settings().d_m, 0.75f);
-  EXPECT_FLOAT_EQ(loop.orientation_settings().rho_b_m, loop.orientation_settings().rho_a_m + 0.75f);
+  EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.d_m(), 0.75f);
+  EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.rho_b_m, loop.orientation_settings().geometry.rho_a_m + 0.75f);
   // The SL-KF turned with the declination (no step to converge through).
   EXPECT_NEAR(fusion::circular_diff_deg(az_after, az_before), 12.5f, 0.3f);
 }

@@ -73,11 +73,11 @@ TEST(Core, SettingsAreValidated) {
   OrientationCore core;
   OrientationCore::Settings s;
   EXPECT_EQ(core.init(s), OrientationCore::Status::kOk);
-  s.d_m = 0.0f;
+  s.geometry.rho_b_m = s.geometry.rho_a_m;  // D = 0
   s.dt_s = std::numeric_limits<float>::quiet_NaN();
   s.ratio_window_samples = 1000;
   EXPECT_EQ(core.init(s), OrientationCore::Status::kSettingsAdjusted);
-  EXPECT_FLOAT_EQ(core.settings().d_m, 0.6f);
+  EXPECT_FLOAT_EQ(core.settings().geometry.d_m(), 0.6f);
   EXPECT_FLOAT_EQ(core.settings().dt_s, 1.0f / 204.8f);
   EXPECT_EQ(core.settings().ratio_window_samples, 20u);
 }
@@ -270,11 +270,15 @@ TEST(Core, RuntimeDeclinationAndSeparation) {
   while (truth.t_s < 10.0) tick();  // at rest, every source started
   const OrientationOutput before = core.output();
   ASSERT_TRUE(before[AzimuthSource::mag_a].valid && before[AzimuthSource::gyro_b].valid);
-  EXPECT_FALSE(core.set_runtime(0.0f, 10.0f)) << "D = 0";
-  EXPECT_FALSE(core.set_runtime(0.6f, 200.0f)) << "declination beyond 180";
-  EXPECT_FALSE(core.set_runtime(std::numeric_limits<float>::quiet_NaN(), 0.0f));
+  const Geometry rig{};
+  EXPECT_FALSE(core.set_runtime(with_d(rig, 0.0f), 10.0f)) << "D = 0";
+  EXPECT_FALSE(core.set_runtime(Geometry{-0.1f, 1.0f}, 10.0f)) << "IMU A behind the centre";
+  EXPECT_FALSE(core.set_runtime(Geometry{0.4f, 101.0f}, 10.0f)) << "IMU B beyond 100 m";
+  EXPECT_FALSE(core.set_runtime(rig, 200.0f)) << "declination beyond 180";
+  EXPECT_FALSE(core.set_runtime(with_d(rig, std::numeric_limits<float>::quiet_NaN()), 0.0f));
   EXPECT_EQ(core.settings().declination_deg, 0.0f) << "a refused change changes nothing";
-  ASSERT_TRUE(core.set_runtime(0.6f, 14.5f));
+  EXPECT_EQ(core.settings().geometry.rho_b_m, 1.0f) << "a refused change changes nothing";
+  ASSERT_TRUE(core.set_runtime(rig, 14.5f));
   tick();
   const OrientationOutput after = core.output();
   for (AzimuthSource s : {AzimuthSource::mag_a, AzimuthSource::mag_b, AzimuthSource::gyro_a, AzimuthSource::gyro_b}) {
@@ -284,10 +288,10 @@ TEST(Core, RuntimeDeclinationAndSeparation) {
   while (truth.t_s < 15.0) tick();
   const float w06 = core.output().dual_acc.perp_rate_dps;
   ASSERT_GT(w06, 1.0f);
-  ASSERT_TRUE(core.set_runtime(0.3f, 14.5f));
+  ASSERT_TRUE(core.set_runtime(with_d(core.settings().geometry, 0.3f), 14.5f));
   tick();
   EXPECT_NEAR(core.output().dual_acc.perp_rate_dps / w06, std::sqrt(2.0f), 0.05f);
-  EXPECT_EQ(core.settings().rho_b_m, core.settings().rho_a_m + 0.3f);
+  EXPECT_EQ(core.settings().geometry.rho_b_m, core.settings().geometry.rho_a_m + 0.3f);
 }
 
 // The gyro-carried magnetic field (Settings::field_tc_s): at rest it cuts the

@@ -50,7 +50,7 @@ Vec3f arr(const std::array<double, 3>& v) {
 
 TEST(DualAcc, PerpendicularRateWithinOnePercentAbove140) {
   probe::sim::Simulator sim(orient_test::scenario_from_text(kFast), 1, probe::sim::SimOptions::noiseless());
-  const DualAccGeometry geo{0.6f, 0.4f};
+  const Geometry geo{0.4f, 1.0f};
   probe::SampleRow row;
   probe::TruthRow truth;
   double worst_rel = 0.0, worst_thesis_rel = 0.0;

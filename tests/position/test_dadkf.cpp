@@ -283,11 +283,12 @@ TEST(DadKfGuards, SettingsAreValidated) {
   DadKf kf;
   DadKf::Settings s;
   EXPECT_EQ(kf.init(s), DadKf::Status::kOk);
-  s.d_m = -1.0f;
+  s.geometry.rho_a_m = -1.0f;
   s.angle_sigma_deg = std::nanf("");
   s.md_window_ticks = 0;
   EXPECT_EQ(kf.init(s), DadKf::Status::kSettingsAdjusted);
-  EXPECT_FLOAT_EQ(kf.settings().d_m, 0.6f);
+  EXPECT_FLOAT_EQ(kf.settings().geometry.rho_a_m, 0.4f);
+  EXPECT_FLOAT_EQ(kf.settings().geometry.d_m(), 0.6f);
   EXPECT_FLOAT_EQ(kf.settings().angle_sigma_deg, 0.5f);
   EXPECT_EQ(kf.settings().md_window_ticks, 20u);
 }

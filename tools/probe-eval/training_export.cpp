@@ -75,7 +75,7 @@ bool TrainingExport::open(const std::string& dir, const Settings& s, const firmw
   fusion::Slf::Settings ss = loop.slf;
   ss.dt_s = loop.orientation.dt_s;
   shadow_.init(ss);
-  d_m_ = loop.orientation.d_m;
+  d_m_ = loop.orientation.geometry.d_m();
   return true;
 }
 

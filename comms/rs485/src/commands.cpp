@@ -24,6 +24,10 @@ constexpr ConfigKeySpec kSpecs[kConfigKeyCount] = {
     // The firmware keeps it at the mounting the loop runs (the tool until
     // the first tick tells).
     {ConfigKey::kMounting, "mounting", 0.0f, 1.0f, false, true, false, static_cast<float>(Mounting::kTool)},
+    // The geometry (rho_B - rho_A = D at the defaults). Each key is checked
+    // alone; the loop refuses a combination with D outside [0.01, 100] m.
+    {ConfigKey::kRhoAM, "rho_a_m", 0.0f, kRhoMaxM, false, false, false, 0.4f},
+    {ConfigKey::kRhoBM, "rho_b_m", 0.0f, kRhoMaxM, true, false, false, 1.0f},
 };
 
 constexpr bool keys_in_order() {

@@ -188,19 +188,20 @@ class ProbeLoop {
 
   const adis16448::Adis16448& unit(int i) const { return *drivers_[i]; }
   const LoopTiming& timing() const { return timing_; }
-  /// Apply what the surface set (set-d, set-reference): IMU separation and
-  /// declination, from the next tick on (fusion::OrientationCore::set_runtime);
-  /// the SL-KF's azimuth turns with the declination. False (nothing changed)
-  /// for values out of range.
-  bool set_runtime(float d_m, float declination_deg);
+  /// Apply what the surface set (set-d, the rho keys, set-reference): the
+  /// geometry and the declination, from the next tick on
+  /// (fusion::OrientationCore::set_runtime); the SLF's and SL-KF's azimuths
+  /// turn with the declination, and a new geometry restarts the DAD-KF on
+  /// it. False (nothing changed) for values out of range.
+  bool set_runtime(const fusion::Geometry& geometry, float declination_deg);
   /// Switch the fusion's mounting (LoopSettings::mounting; the surface's
   /// set-mounting), from the next tick on. A switch restarts the orientation
   /// core (its init window and baseline KFs start again) and the shock gate,
   /// with the mounting's settings as the constructor sets them: on the tool
   /// no no-roll constraint and no shock gate, on the rig the configured ones;
-  /// D and the declination set through set_runtime() are kept. Switching to
-  /// the rig also restarts the SLF and the SL-KF from their init state (they
-  /// did not run on the tool). The full-attitude filters run on both
+  /// the geometry and the declination set through set_runtime() are kept.
+  /// Switching to the rig also restarts the SLF and the SL-KF from their
+  /// init state (they did not run on the tool). The full-attitude filters run on both
   /// mountings and go on. The mounting in effect: true, nothing restarted.
   /// False (nothing changed) for a value that is not a mounting.
   bool set_mounting(fusion::Mounting m);

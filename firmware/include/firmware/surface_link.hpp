@@ -117,7 +117,9 @@ struct LinkCounters {
 struct LinkSettingsInEffect {
   float md_m = 0.0f;             ///< last set-md (valid with md_valid)
   bool md_valid = false;
-  float d_m = 0.6f;              ///< IMU separation
+  float d_m = 0.6f;              ///< IMU separation (set-d, key d_m)
+  float rho_a_m = 0.4f;          ///< key rho_a_m
+  float rho_b_m = 1.0f;          ///< key rho_b_m
   float btotal_mgauss = 561.25f; ///< geomagnetic reference
   float dip_deg = 73.31f;
   float declination_deg = 0.0f;
@@ -241,6 +243,7 @@ struct AppliedLinkSettings {
   bool primed = false;        ///< the link's start values are recorded
   uint32_t generation = 0;
   float d_m = 0.0f;           ///< the link's values when last looked at
+  float rho_a_m = 0.0f, rho_b_m = 0.0f;
   float declination_deg = 0.0f;
   bool md_valid = false;      ///< the last set-md handed to the loop
   float md_m = 0.0f;
@@ -261,9 +264,13 @@ struct AppliedLinkSettings {
 bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSettings& applied);
 
 /// The step every link shares (the RS485 link above, Modbus holding
-/// registers): given the D and declination a link holds now, hand the ones
-/// that changed since the last call to the loop; the first call only records.
+/// registers): given the geometry and declination a link holds now, hand the
+/// ones that changed since the last call to the loop; the first call only
+/// records. A new rho_A or rho_B moves that IMU alone; a new D (set-d) puts
+/// IMU B at rho_A + D (after a new rho_A of the same call, and over a new
+/// rho_B). A link without rho keys (Modbus) passes the defaults -1.
 enum class HandOver : uint8_t { kUnchanged, kApplied, kRefused };
-HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg);
+HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg,
+                           float rho_a_m = -1.0f, float rho_b_m = -1.0f);
 
 }  // namespace firmware

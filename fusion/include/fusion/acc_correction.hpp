@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 
+#include "fusion/geometry.hpp"
 #include "fusion/vec3f.hpp"
 
 namespace fusion {
@@ -85,8 +86,7 @@ inline constexpr bool acc_corr_trusted(uint32_t flags) { return (flags & ~kAccCo
 class AccCorrection {
  public:
   struct Settings {
-    float d_m = 0.6f;                   ///< IMU A to IMU B along the arm
-    float rho_a_m = 0.4f;               ///< centre of rotation to IMU A
+    Geometry geometry{};                ///< rho_A, rho_B (D = rho_B - rho_A)
     float dt_s = 1.0f / 204.8f;
     uint32_t alpha_window = 32;         ///< ticks of the alpha derivative (even, 4..kMaxWindow)
     float feature_tc_s = 0.05f;         ///< low-pass of the model inputs
@@ -102,8 +102,9 @@ class AccCorrection {
 
   /// Invalid settings are replaced by the defaults: returns false then.
   bool init(const Settings& settings, const AccCorrModels& models = trained_acc_corr_models());
-  /// Geometry change at run time (set-d): nothing else is reset.
-  void set_geometry(float d_m, float rho_a_m);
+  /// Geometry change at run time (set-d, the rho keys): nothing else is
+  /// reset. An invalid geometry (geometry_valid) changes nothing: false.
+  bool set_geometry(const Geometry& geometry);
   void update(const AccCorrectionInput& in);
   const AccCorrectionOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include "fusion/geometry.hpp"
 #include "fusion/position.hpp"
 
 namespace fusion {
@@ -146,12 +147,11 @@ class DadKf {
   struct Settings {
     Mode mode = Mode::kMeasuredDepth;
     AccRadius acc_radius = AccRadius::kDualAcc;
-    // Geometry (§4.1.3, DESIGN.md §4). rho_a/rho_b give the initial
-    // positions (eq 5.1.13 x_c = rho u(ty0, tz0)) and the radius prior until
-    // the radius has been estimated; D is the DAD reference (eq 5.1.22).
-    float d_m = 0.6f;
-    float rho_a_m = 0.4f;
-    float rho_b_m = 1.0f;
+    /// Geometry (§4.1.3, geometry.hpp): rho_A, rho_B give the initial
+    /// positions (eq 5.1.13 x_c = rho u(ty0, tz0)) and the radius prior until
+    /// the radius has been estimated; D is the DAD reference (eq 5.1.22).
+    /// The loop sets it to the orientation core's.
+    Geometry geometry{};
     float dt_s = 1.0f / 204.8f;      ///< used when the input's dt_s is unusable
     // Noise model.
     float accel_sigma_mps2 = 0.1f;   ///< base acceleration error (gravity removal with ~0.5 deg of attitude error)

@@ -20,14 +20,10 @@
 #include <array>
 #include <cstdint>
 
+#include "fusion/geometry.hpp"
 #include "fusion/vec3f.hpp"
 
 namespace fusion {
-
-struct DualAccGeometry {
-  float d_m = 0.6f;      ///< IMU A to IMU B along the arm
-  float rho_a_m = 0.4f;  ///< centre of rotation to IMU A (for f_c)
-};
 
 struct DualAccSample {
   float centripetal_radps2 = 0.0f;  ///< -(f_B - f_A)_x g / D = w_y^2 + w_z^2 (signed, raw)
@@ -40,7 +36,7 @@ struct DualAccSample {
   bool valid = false;               ///< finite inputs and geometry
 };
 
-DualAccSample dual_acc_sample(const Vec3f& accel_a_g, const Vec3f& accel_b_g, const DualAccGeometry& geometry);
+DualAccSample dual_acc_sample(const Vec3f& accel_a_g, const Vec3f& accel_b_g, const Geometry& geometry);
 
 /// Why an accelerometer azimuth step did not produce a usable rate.
 // AccFlag bits (uint32_t constants, so they mix with plain masks without casts).

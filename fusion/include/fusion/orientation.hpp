@@ -24,6 +24,7 @@
 #include "fusion/attitude.hpp"
 #include "fusion/baseline_kf.hpp"
 #include "fusion/dual_acc.hpp"
+#include "fusion/geometry.hpp"
 #include "fusion/gyro_attitude.hpp"
 
 namespace fusion {
@@ -154,10 +155,10 @@ struct OrientationOutput {
 class OrientationCore {
  public:
   struct Settings {
-    // Geometry (§4.1.3): IMU A at rho_a_m, IMU B at rho_b_m from the centre of rotation, D apart.
-    float d_m = 0.6f;
-    float rho_a_m = 0.4f;
-    float rho_b_m = 1.0f;
+    /// IMU A at rho_A, IMU B at rho_B from the centre of rotation (§4.1.3,
+    /// geometry.hpp): the dual-accelerometer rates and f_c, and the
+    /// acceleration correction. The loop hands the same to the DAD-KF.
+    Geometry geometry{};
     float declination_deg = 0.0f;      ///< true = magnetic + declination, every azimuth
     float dt_s = 1.0f / 204.8f;        ///< 4.8828125 ms (DESIGN.md §4)
     float latitude_deg = 51.08f;       ///< for Earth-rate compensation (Calgary)
@@ -209,7 +210,7 @@ class OrientationCore {
     /// On, it also takes the split's inclination and the ratio sources'
     /// angles from the units' carried gravity instead of f_c.
     bool acc_correction_dual_acc = false;
-    /// Geometry (d_m, rho_a_m) and dt are taken from the fields above.
+    /// Its geometry and dt are taken from the fields above.
     AccCorrection::Settings acc_correction_settings{};
     // Attitude conditioning (attitude.hpp).
     AttitudeLimits limits;
@@ -267,14 +268,13 @@ class OrientationCore {
   /// Resets everything. Invalid settings (non-finite, D <= 0, dt outside
   /// (0, 1] s, ...) are replaced by their defaults: kSettingsAdjusted.
   Status init(const Settings& settings);
-  /// The settings the surface may change while the probe runs (set-d,
-  /// set-reference): IMU separation D (rho_b follows as rho_a + D) and the
-  /// declination, taken from the next update on without a restart. Every
-  /// azimuth source turns with the declination at once; the baseline KFs
-  /// see it as a step in their measurement and converge to it. Out of range
-  /// (D outside [0.01, 100] m, |declination| > 180, non-finite): nothing
-  /// changes, false.
-  bool set_runtime(float d_m, float declination_deg);
+  /// The settings the surface may change while the probe runs (set-d, the
+  /// rho keys, set-reference): the geometry and the declination, taken from
+  /// the next update on without a restart. Every azimuth source turns with
+  /// the declination at once; the baseline KFs see it as a step in their
+  /// measurement and converge to it. Out of range (!geometry_valid,
+  /// |declination| > 180, non-finite): nothing changes, false.
+  bool set_runtime(const Geometry& geometry, float declination_deg);
   void update(const ImuInput& a, const ImuInput& b);
   const OrientationOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }

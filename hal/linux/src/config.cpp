@@ -303,9 +303,38 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
     if (!can.finish()) return false;
   }
 
-  // [geometry]
+  // [geometry]: D alone (IMU A at the rig's rho_A, IMU B at rho_A + D), both
+  // radii (D their difference), or either radius with D; all three must agree.
   Section geo = top.sub("geometry", true);
-  if (!geo.number("d_m", 0.0, 10.0, true, cfg.d_m, true, " m") || !geo.finish()) return false;
+  const bool have_a = geo.has("rho_a_m"), have_b = geo.has("rho_b_m"), have_d = geo.has("d_m");
+  if (!geo.number("rho_a_m", 0.0, 100.0, false, cfg.rho_a_m, false, " m") ||
+      !geo.number("rho_b_m", 0.0, 100.0, true, cfg.rho_b_m, false, " m") ||
+      !geo.number("d_m", 0.0, 10.0, true, cfg.d_m, !(have_a && have_b), " m") || !geo.finish()) {
+    return false;
+  }
+  if (have_a != have_b && !have_d) return geo.missing("d_m", "or both rho_a_m and rho_b_m");
+  if (have_a && have_b) {
+    const float diff_m = cfg.rho_b_m - cfg.rho_a_m;
+    if (!(diff_m > 0.0f && diff_m <= 10.0f)) {
+      return ctx.fail("geometry.rho_b_m: " + fmt_num(cfg.rho_b_m) + " - rho_a_m " + fmt_num(cfg.rho_a_m) +
+                      " is a D out of range (0, 10] m");
+    }
+    if (have_d && std::fabs(diff_m - cfg.d_m) > 1.0e-6f * std::fmax(1.0f, cfg.d_m)) {
+      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " is not rho_b_m - rho_a_m = " + fmt_num(diff_m) + " m");
+    }
+    cfg.d_m = diff_m;
+  } else if (have_b) {
+    cfg.rho_a_m = cfg.rho_b_m - cfg.d_m;
+    if (!(cfg.rho_a_m >= 0.0f)) {
+      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " puts IMU A before the centre of rotation (rho_b_m " +
+                      fmt_num(cfg.rho_b_m) + " m)");
+    }
+  } else {
+    cfg.rho_b_m = cfg.rho_a_m + cfg.d_m;
+    if (!(cfg.rho_b_m <= 100.0f)) {
+      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " puts IMU B beyond 100 m");
+    }
+  }
 
   // [mounting]
   Section mnt = top.sub("mounting", true);

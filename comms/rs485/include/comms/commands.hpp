@@ -22,6 +22,7 @@ namespace comms {
 inline constexpr float kMdMinM = 0.0f;
 inline constexpr float kMdMaxM = 20000.0f;
 inline constexpr float kDMaxM = 10.0f;          ///< D in (0, 10] m
+inline constexpr float kRhoMaxM = 100.0f;       ///< rho_A in [0, 100] m, rho_B in (0, 100] m
 inline constexpr float kBTotalMinMgauss = 200.0f;  ///< Earth's field is ~220–670 mgauss
 inline constexpr float kBTotalMaxMgauss = 700.0f;
 inline constexpr float kDipMaxDeg = 90.0f;      ///< dip in [−90, 90]
@@ -93,8 +94,10 @@ enum class ConfigKey : uint8_t {
   kDipTolDeg = 13,          ///< (0, 10]
   kProtocolVersion = 14,    ///< read-only: kFrameVersion
   kMounting = 15,           ///< 0 rig, 1 tool (integer): the mounting the loop runs (set-mounting)
+  kRhoAM = 16,              ///< centre of rotation to IMU A, [0, 100] m (IMU B stays)
+  kRhoBM = 17,              ///< centre of rotation to IMU B, (0, 100] m (IMU A stays)
 };
-inline constexpr uint8_t kConfigKeyCount = 15;
+inline constexpr uint8_t kConfigKeyCount = 17;
 const char* to_string(ConfigKey k);
 
 struct ConfigKeySpec {

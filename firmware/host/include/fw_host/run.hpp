@@ -119,6 +119,7 @@ struct TraceRunInfo {
   /// The board configuration's geometry and declination (probe.toml), when
   /// the run had them: NaN leaves the loop's defaults, as run_sim runs.
   float d_m = NAN;
+  float rho_a_m = NAN, rho_b_m = NAN;  ///< without them IMU B replays at rho_A + d_m
   float declination_deg = NAN;
   /// Links the run took commands over that the trace does not hold
   /// ("modbus", "can", "modbus+can"; empty: none): the replay warns.
@@ -128,7 +129,7 @@ struct TraceRunInfo {
   fusion::Mounting mounting = fusion::Mounting::kRig;
 };
 /// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
-/// when set, " d_m=0.6 declination_deg=-4.5 unrecorded=can", and
+/// when set, " d_m=0.6 rho_a_m=0.4 rho_b_m=1 declination_deg=-4.5 unrecorded=can", and
 /// " mounting=tool" on the tool mounting.
 std::string trace_description_keys(const TraceRunInfo& info);
 /// Reads the keys back, from the last " first_t_s=" on (what the recorder

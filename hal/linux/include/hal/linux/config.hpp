@@ -61,6 +61,10 @@ struct BoardConfig {
   GpioLineConfig serial_de;  ///< when serial.direction = "gpio"
   bool can_enabled = false;
   CanConfig can;
+  /// [geometry]: IMU A and IMU B from the centre of rotation, and D, always
+  /// consistent here (d_m = rho_b_m - rho_a_m, whichever keys were given).
+  float rho_a_m = 0.4f;
+  float rho_b_m = 1.0f;
   float d_m = 0.0f;
   MountingConvention convention = MountingConvention::kBorehole;
   FusionMounting fusion = FusionMounting::kTool;  ///< [mounting] fusion, default tool
