@@ -34,9 +34,10 @@ using Orientation = OrientationCore::Settings;
 // ---- The tables ------------------------------------------------------------
 // Ranges are the ones each module's init() accepts (outside them it would
 // silently put its default back), narrowed where a wider value means nothing.
-// Not here: the geometry, declination and latitude (the board's [geometry]
-// and [geomagnetic], the surface's set-d and set-reference), dt (the loop's
-// 204.8 Hz), the model tables and the driver's settings.
+// Not here: the declination and latitude (the board's [geomagnetic], the
+// surface's set-reference), dt (the loop's 204.8 Hz), the model tables and
+// the driver's settings. The geometry is (also the board's [geometry], the
+// surface's set-d and rho keys).
 
 constexpr EnumName kMountings[] = {{"rig", static_cast<int>(fusion::Mounting::kRig)},
                                    {"tool", static_cast<int>(fusion::Mounting::kTool)}};
@@ -51,6 +52,15 @@ const Field<LoopSettings> kLoop[] = {
      "data-ready watchdog: a tick without an edge for this long is a timeout"},
     {"bringup_timeout_us", &LoopSettings::bringup_timeout_us, closed(10'000, 60'000'000, "us"),
      "bring-up gives up waiting for the units after this and runs with whatever is up"},
+};
+
+// Each radius alone; together they must leave D = rho_b - rho_a in [0.01, 100]
+// m (fusion::geometry_valid), else the filters take the rig's and say so.
+const Field<fusion::Geometry> kGeometry[] = {
+    {"rho_a_m", &fusion::Geometry::rho_a_m, closed(0, 100, "m"),
+     "centre of rotation to IMU A (thesis §4.1.3; the rig: 0.4); IMU B must be at least 0.01 m beyond it"},
+    {"rho_b_m", &fusion::Geometry::rho_b_m, above(0, 100, "m"),
+     "centre of rotation to IMU B (the rig: 1.0); D = rho_b_m - rho_a_m"},
 };
 
 const Field<Orientation> kOrientation[] = {
@@ -684,6 +694,10 @@ std::string Schema::list() const {
 
 void add_loop_settings(Schema& schema, LoopSettings& s) {
   schema.add("loop", "firmware::LoopSettings (firmware/probe_loop.hpp): the 204.8 Hz loop", s, kLoop);
+  schema.add("geometry",
+             "fusion::Geometry (fusion/geometry.hpp): both IMUs' radii from the centre of rotation, for the "
+             "dual-accelerometer sources, the acceleration correction and the DAD-KF (a scenario's own in probe-eval)",
+             s.orientation.geometry, kGeometry);
   schema.add("orientation",
              "fusion::OrientationCore::Settings (fusion/orientation.hpp): the azimuth and inclination sources, the "
              "baseline KFs",

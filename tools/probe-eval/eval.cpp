@@ -267,7 +267,10 @@ bool evaluate(const std::vector<probe::SampleRow>& samples, const std::vector<pr
   uint64_t dropped = 0;
   size_t ticks = 0, usable = 0;
   double first_t = 0.0, last_t = 0.0;
-  PositionEval position(calibration_blob);
+  // The position estimators on the loop's arm (eq 5.1.13 x_c, eq 5.1.22 D).
+  fusion::DadKf::Settings md = PositionEval::md_settings(), acc = PositionEval::acc_settings();
+  md.geometry = acc.geometry = loop.orientation.geometry;
+  PositionEval position(calibration_blob, md, acc);
   WellpathEval wellpath;
 
   auto on_tick = [&](const firmware::Tick& tick) {

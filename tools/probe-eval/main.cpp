@@ -35,6 +35,18 @@ fusion::Mounting scenario_mounting(const probe::sim::Scenario& sc) {
   return sc.mounting == probe::sim::ScenarioMounting::kTool ? fusion::Mounting::kTool : fusion::Mounting::kRig;
 }
 
+// A rig scenario's geometry (its [rig] imu_a_m, imu_b_m); a cart's D is its
+// separation_m with IMU A at the default radius; a free tool's levers are not
+// an arm through a centre of rotation: the defaults.
+fusion::Geometry scenario_geometry(const probe::sim::Scenario& sc) {
+  const fusion::Geometry def{};
+  if (sc.kind == probe::sim::ScenarioKind::kRig) {
+    return fusion::Geometry{static_cast<float>(sc.rig.rho_a_m), static_cast<float>(sc.rig.rho_b_m)};
+  }
+  if (sc.kind == probe::sim::ScenarioKind::kField) return fusion::with_d(def, static_cast<float>(sc.field.separation_m));
+  return def;
+}
+
 /// The [training] table: probe-eval's training-data export.
 struct TrainingOut {
   std::string out_dir;           ///< SLF/SL-KF/acc-correction rows (TrainingExport)
@@ -146,12 +158,23 @@ int main(int argc, char** argv) {
     return fail(e.what());
   }
   // The settings: the loop's defaults on the run's mounting (a scenario's
-  // own, tool for a file: DESIGN.md §6), then the file, each --set, and
-  // --mounting when given.
+  // own, tool for a file: DESIGN.md §6) and geometry (a scenario's own, the
+  // defaults for --samples), then the file, each --set, and --mounting when
+  // given.
   loop.mounting = sc ? scenario_mounting(*sc) : fusion::Mounting::kTool;
+  if (sc) loop.orientation.geometry = scenario_geometry(*sc);
   std::string err;
   if (!schema.apply(settings_file, assignments, err)) return fail(err);
   if (mounting_opt->count() > 0) loop.mounting = mounting;
+  // Each radius passed its range; the pair must leave IMU B beyond IMU A
+  // (the filters would otherwise put the rig's geometry back).
+  if (const fusion::Geometry g = loop.orientation.geometry; !fusion::geometry_valid(g)) {
+    char line[160];
+    std::snprintf(line, sizeof line, "geometry.rho_b_m: %g is not at least %g m beyond geometry.rho_a_m %g",
+                  static_cast<double>(g.rho_b_m), static_cast<double>(fusion::kGeometryMinDM),
+                  static_cast<double>(g.rho_a_m));
+    return fail(line);
+  }
 
   std::vector<probe::SampleRow> samples;
   std::vector<probe::TruthRow> truth;

@@ -74,6 +74,8 @@ PositionScore PositionEval::Scores::score() const {
   s.a = a.rms();
   s.b = b.rms();
   s.valid_ticks = a.n;
+  s.rho_a_m = rho_a_m;
+  s.rho_b_m = rho_b_m;
   return s;
 }
 
@@ -136,16 +138,16 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
     if (!di_started_) {
       const fusion::Vec3f u = axes.x_s;
       const auto& st = md_.settings();
-      di_[0].reset(st.rho_a_m * u);
-      di_[1].reset(st.rho_b_m * u);
+      di_[0].reset(st.geometry.rho_a_m * u);
+      di_[1].reset(st.geometry.rho_b_m * u);
       di_started_ = true;
       // The lab-scale model puts IMU A at rho_A u from the centre of
       // rotation. A truth whose frame is not that (a field run: origin at
       // the first station) is not a run these estimators apply to: null
       // (as is a truth that does not know where IMU A started).
-      const double dn = static_cast<double>(st.rho_a_m * u.x) - truth.a_ned_m[0];
-      const double de = static_cast<double>(st.rho_a_m * u.y) - truth.a_ned_m[1];
-      const double dd = static_cast<double>(st.rho_a_m * u.z) - truth.a_ned_m[2];
+      const double dn = static_cast<double>(st.geometry.rho_a_m * u.x) - truth.a_ned_m[0];
+      const double de = static_cast<double>(st.geometry.rho_a_m * u.y) - truth.a_ned_m[1];
+      const double dd = static_cast<double>(st.geometry.rho_a_m * u.z) - truth.a_ned_m[2];
       applies_ = truth.have_position[0] && std::sqrt(dn * dn + de * de + dd * dd) < 0.05;
     } else {
       for (int u = 0; u < 2; ++u) {
@@ -162,6 +164,8 @@ void PositionEval::add(const firmware::Tick& tick, const probe::SampleRow& sampl
       ++nan_;
       return;
     }
+    sc.rho_a_m = o.rho_a_m;
+    sc.rho_b_m = o.rho_b_m;
     // Scored only where the truth knows the position.
     if (truth.have_position[0]) sc.a.add(o.pos_a_ned_m, truth.a_ned_m);
     if (truth.have_position[1]) sc.b.add(o.pos_b_ned_m, truth.b_ned_m);

@@ -5,6 +5,7 @@
 // a_n_m..b_d_m. Fed once per firmware tick with the tick, its sample row
 // (for md_m, which the firmware loop does not carry) and its truth row.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -56,6 +57,8 @@ PositionAngles position_angles(const firmware::Tick& tick, const float gyro_dps[
 struct PositionScore {
   std::optional<std::array<double, 3>> a, b;
   size_t valid_ticks = 0;
+  /// The DAD-KF's radii in use at its last valid tick (NaN: none; not in the JSON).
+  float rho_a_m = NAN, rho_b_m = NAN;
 };
 
 struct PositionResult {
@@ -99,6 +102,7 @@ class PositionEval {
   };
   struct Scores {
     Acc3 a, b;
+    float rho_a_m = NAN, rho_b_m = NAN;
     PositionScore score() const;
   };
   fusion::calib::CalibrationSet cal_;
