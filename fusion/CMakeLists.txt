@@ -5,6 +5,7 @@ probe_path_library(fusion
   attitude.cpp
   gyro_attitude.cpp
   dual_acc.cpp
+  geometry.cpp
   baseline_kf.cpp
   orientation.cpp
   orientation_settings.cpp

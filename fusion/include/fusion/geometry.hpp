@@ -6,7 +6,7 @@
 // correction (eq 3.3.20-3.3.32) and the DAD-KF (eq 5.1.13, 5.1.22) all read.
 // There is no radial offset from the tool axis: the full-attitude filters
 // (ahrs.hpp) low-pass the centripetal terms away instead of modelling them.
-// Probe path: float, header only.
+// Probe path: float, no heap.
 #include "fusion/angles.hpp"
 
 namespace fusion {
@@ -21,10 +21,9 @@ struct Geometry {
 /// 100 m, and D = rho_B - rho_A in [0.01, 100] m (IMU B beyond IMU A).
 inline constexpr float kGeometryMaxM = 100.0f;
 inline constexpr float kGeometryMinDM = 0.01f;
-inline bool geometry_valid(const Geometry& g) {
-  return finite(g.rho_a_m) && finite(g.rho_b_m) && g.rho_a_m >= 0.0f && g.rho_b_m <= kGeometryMaxM &&
-         g.d_m() >= kGeometryMinDM;
-}
+/// Out of line (geometry.cpp): every init() and set_runtime() calls it, and
+/// one copy is what the M4's flash can spare.
+bool geometry_valid(const Geometry& g);
 
 /// set-d: IMU B moves to rho_A + D, IMU A stays.
 inline Geometry with_d(const Geometry& g, float d_m) { return Geometry{g.rho_a_m, g.rho_a_m + d_m}; }
