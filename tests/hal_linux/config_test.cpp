@@ -149,6 +149,32 @@ TEST(BoardConfig, OutOfRangeValuesAreNamed) {
             "t.toml: mounting.fusion: 'free' is not one of rig, tool");
 }
 
+TEST(BoardConfig, GeometryTakesTheRadiiAndChecksD) {
+  std::string err;
+  auto cfg = parse_board_config(with("d_m = 0.6", "d_m = 0.75"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;  // D alone: IMU A at the rig's 0.4 m, IMU B at 0.4 + D
+  EXPECT_EQ(cfg->rho_a_m, 0.4f);
+  EXPECT_EQ(cfg->rho_b_m, 0.4f + 0.75f);
+  cfg = parse_board_config(with("d_m = 0.6", "rho_a_m = 0.25\nrho_b_m = 1.45"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;
+  EXPECT_EQ(cfg->rho_a_m, 0.25f);
+  EXPECT_EQ(cfg->rho_b_m, 1.45f);
+  EXPECT_EQ(cfg->d_m, 1.45f - 0.25f);
+  cfg = parse_board_config(with("d_m = 0.6", "rho_a_m = 0.25\nrho_b_m = 1.45\nd_m = 1.2"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;
+  cfg = parse_board_config(with("d_m = 0.6", "rho_b_m = 1.45\nd_m = 1.2"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;
+  EXPECT_NEAR(cfg->rho_a_m, 0.25f, 1e-6f);
+  EXPECT_EQ(error_of(with("d_m = 0.6", "rho_a_m = 0.25\nrho_b_m = 1.45\nd_m = 0.6")),
+            "t.toml: geometry.d_m: 0.6 is not rho_b_m - rho_a_m = 1.2 m");
+  EXPECT_EQ(error_of(with("d_m = 0.6", "rho_a_m = 0.25")),
+            "t.toml: missing key geometry.d_m");
+  EXPECT_EQ(error_of(with("d_m = 0.6", "rho_a_m = 0.5\nrho_b_m = 0.4")),
+            "t.toml: geometry.rho_b_m: 0.4 - rho_a_m 0.5 is a D out of range (0, 10] m");
+  EXPECT_EQ(error_of(with("d_m = 0.6", "rho_b_m = 0.5\nd_m = 0.6")),
+            "t.toml: geometry.d_m: 0.6 puts IMU A before the centre of rotation (rho_b_m 0.5 m)");
+}
+
 TEST(BoardConfig, FusionMountingDefaultsToTheTool) {
   std::string err;
   auto plain = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\""), "t.toml", err);

@@ -68,13 +68,14 @@ TEST(Settings, EveryKeyFamilyIsThere) {
   probe::settings::add_loop_settings(schema, s);
   std::set<std::string> tables;
   for (const Entry& e : schema.entries()) tables.insert(e.table);
-  EXPECT_EQ(tables, (std::set<std::string>{"loop", "orientation", "rest_bias", "acc_correction", "shock_gate", "slf",
-                                           "slkf", "ahrs", "dadkf", "survey"}));
+  EXPECT_EQ(tables, (std::set<std::string>{"loop", "geometry", "orientation", "rest_bias", "acc_correction",
+                                           "shock_gate", "slf", "slkf", "ahrs", "dadkf", "survey"}));
   // The ablations of probe-eval's command line, each a key.
   for (const char* k : {"shock_gate.enabled", "shock_gate.correct_bridge", "orientation.acc_correction",
                         "orientation.acc_correction_dual_acc", "orientation.field_tc_s",
                         "orientation.field_jump_mgauss", "slkf.q_release_s", "orientation.gyro_rest_bias",
-                        "orientation.rest_bias_undo", "slf.peer_floor", "loop.mounting", "ahrs.mag_tau_s"}) {
+                        "orientation.rest_bias_undo", "slf.peer_floor", "loop.mounting", "ahrs.mag_tau_s",
+                        "geometry.rho_a_m", "geometry.rho_b_m"}) {
     const std::string name(k);
     const size_t dot = name.find('.');
     EXPECT_NE(schema.find(name.substr(0, dot), name.substr(dot + 1)), nullptr) << k;

@@ -312,7 +312,6 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
       !geo.number("d_m", 0.0, 10.0, true, cfg.d_m, !(have_a && have_b), " m") || !geo.finish()) {
     return false;
   }
-  if (have_a != have_b && !have_d) return geo.missing("d_m", "or both rho_a_m and rho_b_m");
   if (have_a && have_b) {
     const float diff_m = cfg.rho_b_m - cfg.rho_a_m;
     if (!(diff_m > 0.0f && diff_m <= 10.0f)) {
