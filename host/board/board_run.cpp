@@ -73,7 +73,7 @@ firmware::LoopSettings board_loop_settings(const hal::linux_io::BoardConfig& cfg
       s.unit_axes[u].sign[k] = cfg.unit[u].mounting[k].sign;
     }
   }
-  s.orientation.d_m = cfg.d_m;
+  s.orientation.geometry = fusion::Geometry{cfg.rho_a_m, cfg.rho_b_m};
   s.orientation.declination_deg = cfg.geomagnetic.declination_deg;
   return s;
 }
@@ -145,7 +145,9 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     TraceRunInfo info;
     info.first_t_s = -INFINITY;  // a board run reports every tick
     for (int u = 0; u < firmware::kUnits; ++u) info.drdy_line[u] = ports[u].data_ready != nullptr;
-    info.d_m = settings.orientation.d_m;
+    info.d_m = settings.orientation.geometry.d_m();
+    info.rho_a_m = settings.orientation.geometry.rho_a_m;
+    info.rho_b_m = settings.orientation.geometry.rho_b_m;
     info.declination_deg = settings.orientation.declination_deg;
     info.mounting = settings.mounting;
     if (!recording.open(opt.record_path, "probe-fw --hal linux config=" + cfg.source, info, err)) {
@@ -177,7 +179,9 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     link = std::make_unique<firmware::SurfaceLink>(serial, ls);
     using comms::ConfigKey;
     const std::pair<ConfigKey, float> seeds[] = {
-        {ConfigKey::kDM, settings.orientation.d_m},
+        {ConfigKey::kDM, settings.orientation.geometry.d_m()},
+        {ConfigKey::kRhoAM, settings.orientation.geometry.rho_a_m},
+        {ConfigKey::kRhoBM, settings.orientation.geometry.rho_b_m},
         {ConfigKey::kBTotalMgauss, cfg.geomagnetic.btotal_mgauss},
         {ConfigKey::kDipDeg, cfg.geomagnetic.dip_deg},
         {ConfigKey::kDeclinationDeg, settings.orientation.declination_deg},

@@ -19,7 +19,8 @@
 namespace fw_host {
 
 /// The loop settings the configuration sets (before its [settings] table):
-/// [mounting] fusion and a/b, [geometry] d_m, [geomagnetic] declination_deg.
+/// [mounting] fusion and a/b, [geometry] (both radii), [geomagnetic]
+/// declination_deg.
 firmware::LoopSettings board_loop_settings(const hal::linux_io::BoardConfig& cfg);
 
 /// Which calibration a run uses, for its start-up line and report.
