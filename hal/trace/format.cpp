@@ -17,6 +17,7 @@ enum Wire : uint8_t {
   kWireOutput = 3,
   kWireDepth = 4,       ///< format version 2
   kWireSerialRead = 5,  ///< format version 2
+  kWireStorageRead = 6, ///< format version 3
   kWireFooter = 0xFF,
 };
 
@@ -25,6 +26,7 @@ constexpr uint32_t kDataReadyBytes = 8 + 8 + 1 + 1 + 4 + 8;
 constexpr uint32_t kOutputBytes = 8 + 1 + 1 + 1;
 constexpr uint32_t kDepthBytes = 8 + 1 + 8;
 constexpr uint32_t kSerialReadFixedBytes = 8 + 1 + 1 + 4 + 4 + 4;
+constexpr uint32_t kStorageReadFixedBytes = 8 + 1 + 4 + 4 + 4;
 constexpr uint32_t kFooterPayloadBytes = 8 + 4;
 constexpr uint32_t kRecordPrefixBytes = 1 + 4;
 constexpr uint8_t kSpiFlagHoldCs = 0x01;
@@ -69,6 +71,7 @@ const char* wire_name(uint8_t kind) {
     case kWireOutput: return "output";
     case kWireDepth: return "depth";
     case kWireSerialRead: return "serial-read";
+    case kWireStorageRead: return "storage-read";
     case kWireFooter: return "footer";
     default: return "unknown";
   }
@@ -139,6 +142,15 @@ void encode_record(std::vector<uint8_t>& b, const TraceRecord& rec) {
     put_u32(b, r->timeout_us);
     put_u32(b, static_cast<uint32_t>(r->data.size()));
     b.insert(b.end(), r->data.begin(), r->data.end());
+  } else if (const auto* n = std::get_if<StorageReadRecord>(&rec)) {
+    put_u8(b, kWireStorageRead);
+    put_u32(b, kStorageReadFixedBytes + static_cast<uint32_t>(n->data.size()));
+    put_i64(b, n->t_ns);
+    put_u8(b, static_cast<uint8_t>(n->status));
+    put_u32(b, n->storage_bytes);
+    put_u32(b, n->offset);
+    put_u32(b, n->len);
+    b.insert(b.end(), n->data.begin(), n->data.end());
   }
 }
 
@@ -249,6 +261,9 @@ bool valid_for_writing(const TraceRecord& rec) {
     return r->cap <= kMaxSerialReadBytes && r->data.size() <= r->cap;
   }
   if (const auto* m = std::get_if<DepthRecord>(&rec)) return !m->valid || std::isfinite(m->md_m);
+  if (const auto* n = std::get_if<StorageReadRecord>(&rec)) {
+    return n->len <= kMaxStorageReadBytes && n->data.size() == (n->status == Status::kOk ? n->len : 0u);
+  }
   const auto* s = std::get_if<SpiRecord>(&rec);
   if (!s) return true;
   const size_t n = s->mosi.size();
@@ -558,7 +573,9 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
   offset_ += 1;
   const uint8_t kind = prefix[0];
   const bool v2_kind = kind == kWireDepth || kind == kWireSerialRead;
-  if (kind != kWireSpi && kind != kWireDataReady && kind != kWireOutput && kind != kWireFooter && !v2_kind) {
+  const bool v3_kind = kind == kWireStorageRead;
+  if (kind != kWireSpi && kind != kWireDataReady && kind != kWireOutput && kind != kWireFooter && !v2_kind &&
+      !v3_kind) {
     char hex[8];
     std::snprintf(hex, sizeof hex, "0x%02X", kind);
     set_error(err, TraceError::Kind::kBadRecord, start, where() + ": unknown record kind " + hex);
@@ -568,6 +585,12 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
     set_error(err, TraceError::Kind::kBadRecord, start,
               where() + ": a " + wire_name(kind) + " record in a version " + std::to_string(header_.version) +
                   " file (it came with version 2)");
+    return Next::kError;
+  }
+  if (v3_kind && header_.version < 3) {
+    set_error(err, TraceError::Kind::kBadRecord, start,
+              where() + ": a " + wire_name(kind) + " record in a version " + std::to_string(header_.version) +
+                  " file (it came with version 3)");
     return Next::kError;
   }
   const ReadWhat what{nullptr, kind, start, false};
@@ -584,6 +607,9 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
     case kWireOutput: len_ok = len == kOutputBytes; break;
     case kWireDepth: len_ok = len == kDepthBytes; break;
     case kWireSerialRead: len_ok = len >= kSerialReadFixedBytes && len - kSerialReadFixedBytes <= kMaxSerialReadBytes; break;
+    case kWireStorageRead:
+      len_ok = len >= kStorageReadFixedBytes && len - kStorageReadFixedBytes <= kMaxStorageReadBytes;
+      break;
     case kWireFooter: len_ok = len == kFooterPayloadBytes; break;
     default: break;
   }
@@ -695,6 +721,23 @@ TraceReader::Next TraceReader::next(TraceRecord& rec, TraceError& err) {
       return bad(std::to_string(n) + " bytes returned for a read of at most " + std::to_string(r.cap));
     }
     r.data.assign(p + kSerialReadFixedBytes, p + kSerialReadFixedBytes + n);
+  } else if (kind == kWireStorageRead) {
+    StorageReadRecord r;
+    r.t_ns = get_i64(p);
+    if (!valid_status(p[8])) return bad("unknown status " + std::to_string(p[8]));
+    r.status = static_cast<Status>(p[8]);
+    r.storage_bytes = get_u32(p + 9);
+    r.offset = get_u32(p + 13);
+    r.len = get_u32(p + 17);
+    const uint32_t n = len - kStorageReadFixedBytes;
+    // A failed read returned nothing; a good one exactly what was asked.
+    const uint32_t expect = r.status == Status::kOk ? r.len : 0;
+    if (r.len > kMaxStorageReadBytes || n != expect) {
+      return bad(std::to_string(n) + " bytes for a read of " + std::to_string(r.len) + " that returned " +
+                 hal::to_string(r.status));
+    }
+    r.data.assign(p + kStorageReadFixedBytes, p + len);
+    rec = std::move(r);
   } else {
     OutputRecord o;
     o.t_ns = get_i64(p);

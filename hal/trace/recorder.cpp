@@ -1,5 +1,7 @@
 #include "hal/trace/recorder.hpp"
 
+#include <algorithm>
+#include <cstdint>
 #include <ctime>
 #include <utility>
 
@@ -146,6 +148,27 @@ Status RecordingSerialPort::read(uint8_t* data, size_t cap, size_t& got, uint32_
     r.cap = static_cast<uint32_t>(cap);
     r.timeout_us = timeout_us;
     if (got != 0) r.data.assign(data, data + got);
+    rec_.record(TraceRecord{std::move(r)});
+  } catch (...) {
+    rec_.record_lost();
+  }
+  return st;
+}
+
+Status RecordingNvStorage::read(size_t offset, uint8_t* data, size_t len) {
+  if (offset > UINT32_MAX || len > kMaxStorageReadBytes || (len != 0 && data == nullptr)) {
+    return Status::kInvalidArgument;
+  }
+  const int64_t t_ns = rec_.clock().now_ns();
+  const Status st = inner_.read(offset, data, len);
+  try {
+    StorageReadRecord r;
+    r.t_ns = t_ns;
+    r.status = st;
+    r.storage_bytes = static_cast<uint32_t>(std::min<size_t>(inner_.size(), UINT32_MAX));
+    r.offset = static_cast<uint32_t>(offset);
+    r.len = static_cast<uint32_t>(len);
+    if (st == Status::kOk && len != 0) r.data.assign(data, data + len);
     rec_.record(TraceRecord{std::move(r)});
   } catch (...) {
     rec_.record_lost();

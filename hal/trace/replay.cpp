@@ -1,6 +1,7 @@
 #include "hal/trace/replay.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <utility>
 #include <variant>
@@ -33,12 +34,16 @@ CallDescription describe(const TraceRecord& r) {
   } else if (const auto* m = std::get_if<DepthRecord>(&r)) {
     c.kind = CallDescription::Kind::kDepth;
     c.sample_ns = m->t_ns;
-  } else {
-    const auto& sr = std::get<SerialReadRecord>(r);
+  } else if (const auto* sr = std::get_if<SerialReadRecord>(&r)) {
     c.kind = CallDescription::Kind::kSerialRead;
-    c.index = sr.port;
-    c.cap = sr.cap;
-    c.timeout_us = sr.timeout_us;
+    c.index = sr->port;
+    c.cap = sr->cap;
+    c.timeout_us = sr->timeout_us;
+  } else {
+    const auto& n = std::get<StorageReadRecord>(r);
+    c.kind = CallDescription::Kind::kStorageRead;
+    c.offset = n.offset;
+    c.cap = n.len;
   }
   return c;
 }
@@ -69,6 +74,8 @@ std::string describe_text(const CallDescription& c, const CallDescription& other
       if (!same_kind || c.cap != other.cap) s += " of " + std::to_string(c.cap) + " bytes";
       if (same_kind && c.timeout_us != other.timeout_us) s += " timeout " + std::to_string(c.timeout_us) + " us";
       return s;
+    case CallDescription::Kind::kStorageRead:
+      return "storage read of " + std::to_string(c.cap) + " bytes at offset " + std::to_string(c.offset);
   }
   return s;
 }
@@ -91,6 +98,7 @@ ReplayBus::ReplayBus(ReplayOptions options) : options_(options), at_end_(true) {
     serials_[i].bus = this;
     serials_[i].port = static_cast<uint8_t>(i);
   }
+  storage_.bus = this;
 }
 
 bool ReplayBus::open(const std::string& path, TraceError& err) {
@@ -125,7 +133,8 @@ const char* record_kind(const TraceRecord& r) {
     case 1: return "data-ready";
     case 2: return "output";
     case 3: return "depth";
-    default: return "serial-read";
+    case 4: return "serial-read";
+    default: return "storage-read";
   }
 }
 
@@ -169,6 +178,9 @@ bool ReplayBus::check_time(const TraceRecord& rec, uint64_t index, int64_t& cloc
 bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
   depth_records_ = 0;
   serial_reads_.fill(0);
+  storage_reads_ = 0;
+  storage_bytes_ = 0;
+  first_storage_read_.reset();
   salvage_warning_.clear();
   TraceRecord rec;
   TraceReader::Next n;
@@ -180,6 +192,11 @@ bool ReplayBus::verify(TraceReader& reader, TraceError& err) {
       ++depth_records_;
     } else if (const auto* r = std::get_if<SerialReadRecord>(&rec)) {
       ++serial_reads_[r->port];
+    } else if (const auto* st = std::get_if<StorageReadRecord>(&rec)) {
+      if (storage_reads_++ == 0) {
+        first_storage_read_ = *st;
+        storage_bytes_ = st->storage_bytes;
+      }
     }
   }
   if (n != TraceReader::Next::kEnd) {
@@ -382,6 +399,33 @@ Status ReplayBus::serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& g
     std::copy(r->data.begin(), r->data.end(), data);  // data.size() <= cap, the reader checked
     got = r->data.size();
     const Status st = r->status;
+    consume();
+    return st;
+  } catch (...) {
+    return Status::kIoError;
+  }
+}
+
+Status ReplayBus::storage_read(size_t offset, uint8_t* data, size_t len) noexcept {
+  // Same refusal as RecordingNvStorage: such a call never reached a recording.
+  if (offset > UINT32_MAX || len > kMaxStorageReadBytes || (len != 0 && data == nullptr)) {
+    return Status::kInvalidArgument;
+  }
+  try {
+    Status blocked = Status::kOk;
+    const TraceRecord* rec = peek(blocked);
+    if (!rec) return blocked;
+    const auto* n = std::get_if<StorageReadRecord>(rec);
+    if (!n || n->offset != offset || n->len != len) {
+      CallDescription c;
+      c.kind = CallDescription::Kind::kStorageRead;
+      c.offset = offset;
+      c.cap = static_cast<uint32_t>(len);
+      return diverge(*rec, std::move(c));
+    }
+    clock_.advance_to(n->t_ns);
+    std::copy(n->data.begin(), n->data.end(), data);  // len bytes when ok, none otherwise (the reader checked)
+    const Status st = n->status;
     consume();
     return st;
   } catch (...) {

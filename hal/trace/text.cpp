@@ -85,6 +85,13 @@ std::string format_event_line(const TraceRecord& rec) {
                        std::to_string(r->data.size());
     return line;
   }
+  if (const auto* n = std::get_if<StorageReadRecord>(&rec)) {
+    // The CRC names the blob: two traces with the same calibration show the same one.
+    char crc[16];
+    std::snprintf(crc, sizeof crc, "%08X", crc32_update(0, n->data.data(), n->data.size()));
+    return "# " + std::to_string(floor_us(n->t_ns)) + " storage-read offset " + std::to_string(n->offset) +
+           " len " + std::to_string(n->len) + " " + status_token(n->status) + " crc32 " + crc;
+  }
   const auto& o = std::get<OutputRecord>(rec);
   std::string line = "# " + std::to_string(floor_us(o.t_ns)) + " output line " + std::to_string(unsigned{o.line}) +
                      (o.active ? " active" : " inactive");

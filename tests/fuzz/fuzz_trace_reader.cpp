@@ -69,7 +69,7 @@ std::vector<uint8_t> recipe_trace(const uint8_t* data, size_t size) {
   int64_t t_ns = 0;
   while (in.n > 0 && t.records.size() < 2000) {
     t_ns += in.byte();
-    switch (in.byte() % 5) {
+    switch (in.byte() % 6) {
       case 0: {
         SpiRecord r;
         r.t_ns = t_ns;
@@ -116,6 +116,19 @@ std::vector<uint8_t> recipe_trace(const uint8_t* data, size_t size) {
         r.timeout_us = in.byte();
         const size_t n = in.byte() % (r.cap + 1);
         for (size_t i = 0; i < n; ++i) r.data.push_back(in.byte());
+        t.records.emplace_back(std::move(r));
+        break;
+      }
+      case 5: {
+        StorageReadRecord r;
+        r.t_ns = t_ns;
+        r.status = in.status();
+        r.storage_bytes = in.u32();
+        r.offset = in.byte();
+        r.len = in.byte();
+        if (r.status == hal::Status::kOk) {
+          for (uint32_t i = 0; i < r.len; ++i) r.data.push_back(in.byte());
+        }
         t.records.emplace_back(std::move(r));
         break;
       }

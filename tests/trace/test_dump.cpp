@@ -149,6 +149,29 @@ TEST(ProbeTraceDump, DepthAndLinkReadsAreEventsAndCounted) {
   std::remove(path.c_str());
 }
 
+// Format version 3's storage read: an event with the CRC-32 of the bytes
+// read (the calibration blob), counted and described by info.
+TEST(ProbeTraceDump, StorageReadIsAnEventAndCounted) {
+  Trace t = dump_trace();
+  t.records.insert(t.records.begin(), StorageReadRecord{-1'900'000, Status::kOk, 4096, 0, 3, {1, 2, 3}});
+  const std::string path = write_file("v3.trc", encode_trace(t));
+  const uint8_t blob[] = {1, 2, 3};
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08X", crc32_update(0, blob, 3));
+  Result r = run_tool("dump --events '" + path + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(std::string("# -1900 storage-read offset 0 len 3 ok crc32 ") + crc + "\n"), std::string::npos)
+      << r.out;
+  r = run_tool("info '" + path + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("records       8 (spi 4, data-ready 2, output 1, storage-read 1)\n"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find(std::string("storage       read of 3 bytes at offset 0: ok, crc32 ") + crc + "\n"),
+            std::string::npos)
+      << r.out;
+  std::remove(path.c_str());
+}
+
 TEST(ProbeTraceDump, SameLinesAsTheLibraryFormatter) {
   // Guards the formatter itself against the contract, independent of the tool.
   SpiRecord s = spi(-1, 7, {0x0001, 0xFFFF}, {0xA5A5, 0x0000});
@@ -166,7 +189,7 @@ TEST(ProbeTraceInfo, SummarisesHeaderCountsAndDuration) {
   const std::string path = write_file("info.trc", encode_trace(dump_trace()));
   const Result r = run_tool("info '" + path + "'");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("format        version 2\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("format        version 3\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("description   probe-sim --scenario case1 --seed 1 --trace x.trc\n"), std::string::npos);
   EXPECT_NE(r.out.find("created       2023-11-14T22:13:20Z\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("records       7 (spi 4, data-ready 2, output 1)\n"), std::string::npos) << r.out;

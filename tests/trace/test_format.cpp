@@ -151,7 +151,7 @@ TEST(TraceFormat, LayoutIsExplicitLittleEndian) {
   t.records.push_back(spi(0x1122334455667788, 3, {0x3E00}, {0xBEEF}, false));
   const auto b = encode_trace(t);
   const std::vector<uint8_t> expect = {
-      'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C', 2, 0, 0, 0,             // magic, version 2, reserved
+      'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C', 3, 0, 0, 0,             // magic, version 3, reserved
       0xFE, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,                  // start_ns
       8, 7, 6, 5, 4, 3, 2, 1,                                          // created
       1, 0, 'p', 2, 0, 0, 0, 'd', 'd',                                 // producer, description
@@ -195,9 +195,63 @@ TEST(TraceFormat, DepthAndSerialReadLayout) {
   expect_same(t, back);
 }
 
+// The record of format version 3, byte by byte (hal/trace/README.md), and
+// its round trip: a read that returned the blob, one that failed (no bytes).
+TEST(TraceFormat, StorageReadLayoutAndRoundTrip) {
+  Trace t;
+  t.records.push_back(StorageReadRecord{0x0102030405060708, Status::kOk, 4096, 0x10, 3, {0xAB, 0xCD, 0xEF}});
+  t.records.push_back(StorageReadRecord{0x0102030405060709, Status::kIoError, 64, 0, 308, {}});
+  const auto b = encode_trace(t);
+  const std::vector<uint8_t> expect = {
+      6, 24, 0, 0, 0,                                  // storage-read record, 21 + 3 bytes
+      8, 7, 6, 5, 4, 3, 2, 1,                          // t_ns
+      0,                                               // status
+      0x00, 0x10, 0, 0, 0x10, 0, 0, 0, 3, 0, 0, 0,     // storage_bytes 4096, offset 16, len 3
+      0xAB, 0xCD, 0xEF,                                // the bytes read
+      6, 21, 0, 0, 0,                                  // a failed read: no bytes
+      9, 7, 6, 5, 4, 3, 2, 1,
+      static_cast<uint8_t>(Status::kIoError),
+      64, 0, 0, 0, 0, 0, 0, 0, 0x34, 0x01, 0, 0,       // storage_bytes 64, offset 0, len 308
+  };
+  const size_t header = encode_trace(Trace{}).size() - 17;
+  ASSERT_EQ(b.size(), header + expect.size() + 17);
+  EXPECT_TRUE(std::equal(expect.begin(), expect.end(), b.begin() + static_cast<std::ptrdiff_t>(header)));
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kOk) << err.message;
+  EXPECT_EQ(back.header.version, 3u);
+  expect_same(t, back);
+}
+
+// A storage read whose byte count does not fit its status and length is
+// refused by the reader and kept out of a file by the writer.
+TEST(TraceFormat, StorageReadBytesMustMatchItsLength) {
+  Trace t;
+  t.records.push_back(StorageReadRecord{5, Status::kOk, 4096, 0, 2, {1, 2}});
+  auto b = encode_trace(t);
+  const size_t at = encode_trace(Trace{}).size() - 17 + 5;  // the record's payload
+  b[at + 17] = 3;                                           // len 3 for two bytes
+  const uint32_t crc = crc32_update(0, b.data(), b.size() - 4);
+  for (int i = 0; i < 4; ++i) b[b.size() - 4 + static_cast<size_t>(i)] = static_cast<uint8_t>(crc >> (8 * i));
+  Trace back;
+  TraceError err;
+  ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
+  EXPECT_NE(err.message.find("storage-read record 0"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("2 bytes for a read of 3"), std::string::npos) << err.message;
+  std::vector<uint8_t> bytes;
+  TraceWriter w;
+  ASSERT_TRUE(w.open_memory(bytes, {}, err));
+  w.write(StorageReadRecord{0, Status::kOk, 4096, 0, 3, {1, 2}});       // fewer bytes than asked
+  w.write(StorageReadRecord{0, Status::kTimeout, 4096, 0, 2, {1, 2}});  // bytes from a failed read
+  EXPECT_FALSE(w.close(err));
+  EXPECT_EQ(w.stats().records_rejected, 2u);
+}
+
 // A version 1 file (before the depth and serial-read records) still reads;
-// a version 2 record inside one is refused, by name.
-TEST(TraceReader, ReadsVersion1AndRefusesItsMissingKinds) {
+// a version 2 record inside one is refused, by name; the same for version 2
+// and the storage read of version 3.
+TEST(TraceReader, ReadsVersions1And2AndRefusesTheirMissingKinds) {
   const auto with_version = [](Trace t, uint8_t version) {
     auto b = encode_trace(t);
     b[8] = version;
@@ -219,6 +273,22 @@ TEST(TraceReader, ReadsVersion1AndRefusesItsMissingKinds) {
   ASSERT_EQ(load_trace_memory(with_version(sample_trace(), 1), back, err), LoadResult::kFailed);
   EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
   EXPECT_NE(err.message.find("a depth record in a version 1 file"), std::string::npos) << err.message;
+
+  // Version 2 (before the storage read) reads too, and refuses a storage
+  // read by name, as version 1 refuses a depth record.
+  Trace v2 = sample_trace();
+  ASSERT_EQ(load_trace_memory(with_version(v2, 2), back, err), LoadResult::kOk) << err.message;
+  EXPECT_EQ(back.header.version, 2u);
+  v2.header.version = 2;
+  expect_same(v2, back);
+  v2.records.insert(v2.records.begin() + 2, StorageReadRecord{-1'249'000'000, Status::kOk, 4096, 0, 1, {0x5A}});
+  ASSERT_EQ(load_trace_memory(with_version(v2, 2), back, err), LoadResult::kFailed);
+  EXPECT_EQ(err.kind, TraceError::Kind::kBadRecord);
+  EXPECT_NE(err.message.find("record 2"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("a storage-read record in a version 2 file (it came with version 3)"), std::string::npos)
+      << err.message;
+  ASSERT_EQ(load_trace_memory(with_version(v2, 1), back, err), LoadResult::kFailed);
+  EXPECT_NE(err.message.find("a storage-read record in a version 1 file"), std::string::npos) << err.message;
 }
 
 // Fields the reader checks in the version 2 records.
@@ -361,10 +431,10 @@ TEST(TraceReader, NamesBadMagicVersionCrcAndTrailingBytes) {
   EXPECT_NE(err.message.find("bad magic at byte 2"), std::string::npos) << err.message;
 
   b = good;
-  b[8] = 3;
+  b[8] = 4;
   ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
   EXPECT_EQ(err.kind, TraceError::Kind::kBadVersion);
-  EXPECT_NE(err.message.find("version 3 (this reader knows 1 to 2)"), std::string::npos) << err.message;
+  EXPECT_NE(err.message.find("version 4 (this reader knows 1 to 3)"), std::string::npos) << err.message;
   b[8] = 0;
   ASSERT_EQ(load_trace_memory(b, back, err), LoadResult::kFailed);
   EXPECT_EQ(err.kind, TraceError::Kind::kBadVersion);

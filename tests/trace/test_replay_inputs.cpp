@@ -1,10 +1,12 @@
-// The inputs a trace holds besides the bus (format version 2): the surface
-// link's serial reads and the loop's depth queries, recorded and replayed
-// in order with the SPI traffic, and every mismatch caught as divergence.
+// The inputs a trace holds besides the bus (format versions 2 and 3): the
+// surface link's serial reads, the loop's depth queries and its storage
+// read, recorded and replayed in order with the SPI traffic, and every
+// mismatch caught as divergence.
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <deque>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -270,4 +272,95 @@ TEST(ReplayInputs, AnOversizedReadIsCutAlikeOnBothSides) {
   EXPECT_EQ(big[0], 'a');
   EXPECT_FALSE(bus.diverged());
   EXPECT_TRUE(bus.finished());
+}
+
+namespace {
+
+// Storage of `n` bytes holding 0, 1, 2, ...; reads past the end fail.
+class CountingStorage final : public hal::NvStorage {
+ public:
+  explicit CountingStorage(size_t n) : n_(n) {}
+  size_t size() const override { return n_; }
+  Status read(size_t offset, uint8_t* data, size_t len) override {
+    if (offset > n_ || len > n_ - offset) return Status::kInvalidArgument;
+    for (size_t i = 0; i < len; ++i) data[i] = static_cast<uint8_t>(offset + i);
+    return Status::kOk;
+  }
+  Status write(size_t, const uint8_t*, size_t) override {
+    ++writes;
+    return Status::kOk;
+  }
+  int writes = 0;
+
+ private:
+  size_t n_;
+};
+
+}  // namespace
+
+// The loop's storage read (format version 3): recorded with the bytes and
+// the storage's size, answered in order with the SPI traffic, and a read of
+// another place in the storage is divergence.
+TEST(ReplayInputs, StorageReadsComeBackInOrder) {
+  FakeClock clock(1'000);
+  FakeSpi spi(clock, 0);
+  CountingStorage storage(512);
+  std::vector<uint8_t> bytes;
+  {
+    TraceRecorder rec(clock);
+    TraceError err;
+    ASSERT_TRUE(rec.open(std::make_unique<trace_test::MemorySink>(bytes), {}, err)) << err.message;
+    RecordingSpiDevice dev(spi, rec);
+    RecordingNvStorage nv(storage, rec);
+    EXPECT_EQ(nv.size(), 512u);
+    uint8_t blob[8] = {};
+    EXPECT_EQ(nv.read(4, blob, sizeof blob), Status::kOk);
+    EXPECT_EQ(blob[0], 4);
+    EXPECT_EQ(nv.read(510, blob, 4), Status::kInvalidArgument);  // past the end: recorded, no bytes
+    EXPECT_EQ(nv.write(0, blob, 1), Status::kOk);                 // forwarded, not recorded
+    EXPECT_EQ(storage.writes, 1);
+    uint16_t mosi = 0x5600, miso = 0;
+    EXPECT_EQ(dev.transfer({&mosi, &miso, 1, 1'000'000, 9, false}), Status::kOk);
+    ASSERT_TRUE(rec.close(err)) << err.message;
+  }
+  {
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    EXPECT_EQ(bus.storage_read_records(), 2u);
+    ASSERT_TRUE(bus.first_storage_read().has_value());
+    EXPECT_EQ(bus.first_storage_read()->offset, 4u);
+    EXPECT_EQ(bus.storage().size(), 512u);
+    uint8_t blob[8] = {};
+    EXPECT_EQ(bus.storage().read(4, blob, sizeof blob), Status::kOk);
+    for (size_t i = 0; i < sizeof blob; ++i) EXPECT_EQ(blob[i], 4 + i);
+    EXPECT_EQ(bus.storage().read(510, blob, 4), Status::kInvalidArgument);
+    EXPECT_EQ(bus.storage().write(0, blob, 1), Status::kOk);  // the firmware's output: dropped
+    uint16_t mosi = 0x5600, miso = 0;
+    EXPECT_EQ(bus.device(0).transfer({&mosi, &miso, 1, 1'000'000, 9, false}), Status::kOk);
+    EXPECT_TRUE(bus.finished());
+  }
+  {
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    uint8_t blob[8] = {};
+    EXPECT_EQ(bus.storage().read(0, blob, sizeof blob), Status::kDiverged);
+    ASSERT_TRUE(bus.diverged());
+    const std::string m = bus.divergence()->message();
+    EXPECT_NE(m.find("expected storage read of 8 bytes at offset 4 got storage read of 8 bytes at offset 0"),
+              std::string::npos)
+        << m;
+  }
+  {
+    // A replay that skips the read: its first transfer meets the storage record.
+    ReplayBus bus;
+    TraceError err;
+    ASSERT_TRUE(bus.open_memory(bytes, err)) << err.message;
+    uint16_t mosi = 0x5600, miso = 0;
+    EXPECT_EQ(bus.device(0).transfer({&mosi, &miso, 1, 1'000'000, 9, false}), Status::kDiverged);
+    EXPECT_NE(bus.divergence()->message().find("expected storage read of 8 bytes at offset 4 got cs0 mosi 5600"),
+              std::string::npos)
+        << bus.divergence()->message();
+  }
 }

@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "hal/trace/format.hpp"
 #include "hal/trace/text.hpp"
@@ -107,6 +108,7 @@ int run_info(const std::string& path, bool salvage) {
   }
   uint64_t n_spi = 0, n_dr = 0, n_out = 0, n_depth = 0, n_depth_valid = 0;
   std::map<unsigned, std::pair<uint64_t, uint64_t>> serial;  // port -> reads, bytes
+  std::vector<hal::trace::StorageReadRecord> storage;  // the loop reads its calibration once
   bool any = false;
   int64_t first = 0, last = 0;
   std::map<unsigned, CsStats> cs;
@@ -140,10 +142,11 @@ int run_info(const std::string& path, bool salvage) {
     } else if (const auto* m = std::get_if<hal::trace::DepthRecord>(&rec)) {
       ++n_depth;
       if (m->valid) ++n_depth_valid;
+    } else if (const auto* sr = std::get_if<hal::trace::SerialReadRecord>(&rec)) {
+      ++serial[sr->port].first;
+      serial[sr->port].second += sr->data.size();
     } else {
-      const auto& sr = std::get<hal::trace::SerialReadRecord>(rec);
-      ++serial[sr.port].first;
-      serial[sr.port].second += sr.data.size();
+      storage.push_back(std::get<hal::trace::StorageReadRecord>(rec));
     }
     first = any ? std::min(first, t0) : t0;
     last = any ? std::max(last, t1) : t1;
@@ -178,13 +181,14 @@ int run_info(const std::string& path, bool salvage) {
   uint64_t n_serial = 0;
   for (const auto& [k, c] : serial) n_serial += c.first;
   std::printf("records       %llu (spi %llu, data-ready %llu, output %llu",
-              static_cast<unsigned long long>(n_spi + n_dr + n_out + n_depth + n_serial),
+              static_cast<unsigned long long>(n_spi + n_dr + n_out + n_depth + n_serial + storage.size()),
               static_cast<unsigned long long>(n_spi), static_cast<unsigned long long>(n_dr),
               static_cast<unsigned long long>(n_out));
   if (n_depth + n_serial != 0) {
     std::printf(", depth %llu, serial-read %llu", static_cast<unsigned long long>(n_depth),
                 static_cast<unsigned long long>(n_serial));
   }
+  if (!storage.empty()) std::printf(", storage-read %zu", storage.size());
   std::printf(")\n");
   if (any) {
     std::printf("first         %s s\n", hal::trace::format_seconds(first).c_str());
@@ -213,6 +217,11 @@ int run_info(const std::string& path, bool salvage) {
   for (const auto& [k, c] : serial) {
     std::printf("serial %-6u %llu reads, %llu bytes received\n", k, static_cast<unsigned long long>(c.first),
                 static_cast<unsigned long long>(c.second));
+  }
+  for (const auto& sr : storage) {
+    std::printf("storage       read of %u bytes at offset %u: %s, crc32 %08X\n", sr.len, sr.offset,
+                hal::trace::status_token(sr.status).c_str(),
+                hal::trace::crc32_update(0, sr.data.data(), sr.data.size()));
   }
   if (salvaged) {
     std::printf("crc           not checked (truncated file)\n");

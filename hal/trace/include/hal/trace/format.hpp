@@ -15,9 +15,10 @@
 namespace hal::trace {
 
 inline constexpr uint8_t kMagic[8] = {'P', 'R', 'O', 'B', 'E', 'T', 'R', 'C'};
-/// Version 2 added the depth and serial-read records (a version 1 file is
-/// read as before; the writer always writes version 2).
-inline constexpr uint16_t kFormatVersion = 2;
+/// Version 2 added the depth and serial-read records, version 3 the storage
+/// read (older files are read as they were written; the writer always
+/// writes version 3).
+inline constexpr uint16_t kFormatVersion = 3;
 inline constexpr uint16_t kMinFormatVersion = 1;
 
 // Limits that keep a corrupt length field from asking for gigabytes. A real
@@ -27,6 +28,8 @@ inline constexpr uint32_t kMaxProducerBytes = 1u << 10;
 inline constexpr uint32_t kMaxTransferWords = 1u << 16;
 /// A serial read asks for a small buffer (the link reads 64 bytes at most).
 inline constexpr uint32_t kMaxSerialReadBytes = 1u << 16;
+/// A storage read asks for one blob (the calibration is 308 bytes).
+inline constexpr uint32_t kMaxStorageReadBytes = 1u << 16;
 
 struct TraceHeader {
   uint16_t version = kFormatVersion;
@@ -94,7 +97,22 @@ struct SerialReadRecord {
   bool operator==(const SerialReadRecord&) const = default;
 };
 
-using TraceRecord = std::variant<SpiRecord, DataReadyRecord, OutputRecord, DepthRecord, SerialReadRecord>;
+/// One NvStorage::read call and what it returned (format version 3): the
+/// calibration blob the loop loads from the probe's storage before bring-up.
+/// It is not on the SPI bus; without it a replay would need to be told which
+/// calibration the live run had.
+struct StorageReadRecord {
+  int64_t t_ns = 0;             ///< when the read started
+  Status status = Status::kOk;
+  uint32_t storage_bytes = 0;   ///< the storage's size() at the read (the loop checks it first)
+  uint32_t offset = 0;          ///< byte offset read from
+  uint32_t len = 0;             ///< bytes asked for (≤ kMaxStorageReadBytes)
+  std::vector<uint8_t> data;    ///< the bytes read: `len` of them when status is kOk, else none
+  bool operator==(const StorageReadRecord&) const = default;
+};
+
+using TraceRecord =
+    std::variant<SpiRecord, DataReadyRecord, OutputRecord, DepthRecord, SerialReadRecord, StorageReadRecord>;
 
 /// Time of a record (its start) for ordering and reports.
 int64_t record_time_ns(const TraceRecord& r);

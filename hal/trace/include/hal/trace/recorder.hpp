@@ -15,6 +15,7 @@
 #include "hal/gpio.hpp"
 #include "hal/serial.hpp"
 #include "hal/spi.hpp"
+#include "hal/storage.hpp"
 #include "hal/trace/format.hpp"
 
 namespace hal::trace {
@@ -117,6 +118,25 @@ class RecordingSerialPort final : public hal::SerialPort {
   hal::SerialPort& inner_;
   TraceRecorder& rec_;
   uint8_t port_;
+};
+
+/// The probe's non-volatile storage: every read is recorded (the storage's
+/// size, offset, length, status and the bytes returned), so a replay loads
+/// the calibration the live run loaded. Writes are forwarded only: they are
+/// the firmware's output, which the replay produces again.
+class RecordingNvStorage final : public hal::NvStorage {
+ public:
+  RecordingNvStorage(hal::NvStorage& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  size_t size() const override { return inner_.size(); }
+  /// A read a record cannot describe (offset past 4 GiB, more than
+  /// kMaxStorageReadBytes, null buffer) is refused with kInvalidArgument
+  /// before it reaches the storage; replay refuses it the same way.
+  Status read(size_t offset, uint8_t* data, size_t len) override;
+  Status write(size_t offset, const uint8_t* data, size_t len) override { return inner_.write(offset, data, len); }
+
+ private:
+  hal::NvStorage& inner_;
+  TraceRecorder& rec_;
 };
 
 }  // namespace hal::trace

@@ -19,13 +19,14 @@
 #include "hal/gpio.hpp"
 #include "hal/serial.hpp"
 #include "hal/spi.hpp"
+#include "hal/storage.hpp"
 #include "hal/trace/format.hpp"
 
 namespace hal::trace {
 
 /// A HAL call, either as recorded (expected) or as the driver made it (got).
 struct CallDescription {
-  enum class Kind : uint8_t { kNone, kSpi, kDataReady, kOutput, kDepth, kSerialRead };
+  enum class Kind : uint8_t { kNone, kSpi, kDataReady, kOutput, kDepth, kSerialRead, kStorageRead };
   Kind kind = Kind::kNone;
   uint8_t index = 0;              ///< chip select or line
   std::vector<uint16_t> mosi;     ///< kSpi
@@ -35,7 +36,8 @@ struct CallDescription {
   uint32_t timeout_us = 0;        ///< kDataReady, kSerialRead
   bool active = false;            ///< kOutput
   int64_t sample_ns = 0;          ///< kDepth: the sample time asked about
-  uint32_t cap = 0;               ///< kSerialRead: buffer size
+  uint32_t cap = 0;               ///< kSerialRead: buffer size; kStorageRead: bytes asked for
+  uint64_t offset = 0;            ///< kStorageRead: byte offset
 };
 
 struct Divergence {
@@ -100,6 +102,19 @@ class ReplayBus {
   /// recorded, kDiverged when the next record is anything else.
   Status depth(int64_t sample_ns, bool& valid, double& md_m) noexcept;
 
+  /// The probe's non-volatile storage as the recorded run read it (format
+  /// version 3): each read is matched against the next record like every
+  /// HAL call (a storage-read record with the same offset and length) and
+  /// returns the recorded bytes and status. size() is the recorded storage's
+  /// size (0 when the trace holds no storage read). Writes are the replayed
+  /// firmware's output: accepted and dropped.
+  hal::NvStorage& storage() { return storage_; }
+  /// The first storage read the trace holds (found in the verification
+  /// pass), so a replay can compare it with another calibration before the
+  /// loop reaches it; empty when there is none (a version 1 or 2 trace).
+  const std::optional<StorageReadRecord>& first_storage_read() const { return first_storage_read_; }
+  uint64_t storage_read_records() const { return storage_reads_; }
+
   /// What the verification pass counted: a replay must serve the depth
   /// queries and serial reads a trace holds (else its records are left over
   /// and the next SPI call meets one of them).
@@ -162,6 +177,13 @@ class ReplayBus {
     hal::SerialPort* out = nullptr;
     uint8_t port = 0;
   };
+  class Storage final : public hal::NvStorage {
+   public:
+    size_t size() const override { return bus->storage_bytes_; }
+    Status read(size_t offset, uint8_t* data, size_t len) override { return bus->storage_read(offset, data, len); }
+    Status write(size_t, const uint8_t*, size_t) override { return Status::kOk; }
+    ReplayBus* bus = nullptr;
+  };
   class ReplayClock final : public hal::Clock {
    public:
     int64_t now_ns() override { return now; }
@@ -176,6 +198,7 @@ class ReplayBus {
   Status wait(uint8_t line, uint32_t timeout_us, int64_t& edge_ns) noexcept;
   Status set_line(uint8_t line, bool active) noexcept;
   Status serial_read(uint8_t port, uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) noexcept;
+  Status storage_read(size_t offset, uint8_t* data, size_t len) noexcept;
   bool verify(TraceReader& reader, TraceError& err);
   /// kMaxRecordGapNs and monotonic times; `clock_ns` is the time so far.
   bool check_time(const TraceRecord& rec, uint64_t index, int64_t& clock_ns, TraceError& err) const;
@@ -210,6 +233,10 @@ class ReplayBus {
   uint64_t depth_records_ = 0;
   std::string salvage_warning_;
   std::array<uint64_t, 256> serial_reads_{};
+  Storage storage_;
+  uint64_t storage_reads_ = 0;
+  size_t storage_bytes_ = 0;
+  std::optional<StorageReadRecord> first_storage_read_;
 };
 
 }  // namespace hal::trace

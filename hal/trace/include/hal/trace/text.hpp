@@ -30,7 +30,8 @@ std::string format_dump_line(const SpiRecord& r);
 /// `dump --events` line of a data-ready or output record ("# ..."), of an
 /// SPI record's non-ok status, of a depth reading ("# t_us depth md_m 12.3456")
 /// and of a serial read that returned bytes or failed ("# t_us serial-read
-/// port 0 ok bytes 17"); empty for an SPI record that succeeded, a depth
+/// port 0 ok bytes 17") and of a storage read ("# t_us storage-read offset
+/// 0 len 308 ok crc32 1A2B3C4D", the CRC-32 of the bytes read); empty for an SPI record that succeeded, a depth
 /// query without a reading and an empty serial read.
 std::string format_event_line(const TraceRecord& r);
 
