@@ -328,7 +328,7 @@ void BM_ReplayCase1(benchmark::State& state) {
 BENCHMARK(BM_ReplayCase1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// The firmware alone replaying the recorded SPI trace, as probe-fw --trace
-/// runs it (same calibration blob in storage; no output file, no link). The
+/// runs it (the recorded calibration from the trace; no output file, no link). The
 /// timed loop includes opening the in-memory trace (a copy of its bytes).
 void BM_ReplayTraceCase1(benchmark::State& state) {
   const Recording& r = recording();
@@ -344,9 +344,7 @@ void BM_ReplayTraceCase1(benchmark::State& state) {
     fw_host::trace_ports(bus, info, ports);
     fw_host::TraceDepthInput depth(bus);
     firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, depth));
-    hal::sim::SimNvStorage<4096> storage;
-    storage.write(0, r.blob.data(), std::min(r.blob.size(), storage.size()));
-    loop.load_calibration(&storage);
+    loop.load_calibration(&bus.storage());  // the recorded run's blob, from its storage read
     fw_host::RunOptions opt;
     opt.first_t_s = info.first_t_s;
     uint64_t fused = 0;

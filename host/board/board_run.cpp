@@ -157,7 +157,7 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     log("recording into " + opt.record_path);
   }
   firmware::ProbeLoop loop(board->clock(), ports[0], ports[1], settings);
-  id.status = loop.load_calibration(&storage);
+  id.status = loop.load_calibration(recording.is_open() ? recording.wrap_storage(&storage) : &storage);
   id.detail = describe_calibration(id.status, loop.calibration());
   if (id.path.empty()) id.detail = "identity calibration in use";
   log(id.line());

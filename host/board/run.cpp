@@ -311,6 +311,34 @@ hal::SerialPort* TraceRecording::wrap_serial(hal::SerialPort* inner) {
   return serial_.get();
 }
 
+hal::NvStorage* TraceRecording::wrap_storage(hal::NvStorage* inner) {
+  if (inner == nullptr) return nullptr;
+  storage_ = std::make_unique<hal::trace::RecordingNvStorage>(*inner, recorder_);
+  return storage_.get();
+}
+
+hal::Status GivenCalibrationStorage::read(size_t offset, uint8_t* data, size_t len) {
+  std::vector<uint8_t> recorded(len);
+  const uint64_t consumed = bus_.records_consumed();
+  const hal::Status st = bus_.storage().read(offset, recorded.data(), len);
+  // A read the trace does not hold (divergence, past the end) reads nothing,
+  // and the replay stops there with its report. The recorded read's own
+  // status is the live storage's, not the given one's: not passed on.
+  if (bus_.records_consumed() == consumed) return st;
+  return given_.read(offset, data, len);
+}
+
+CalibrationCompare compare_calibration(hal::NvStorage& storage, const hal::trace::StorageReadRecord& recorded) {
+  CalibrationCompare c;
+  c.recorded_crc32 = fusion::calib::crc32(std::span<const uint8_t>(recorded.data.data(), recorded.data.size()));
+  std::vector<uint8_t> given(recorded.len);
+  const bool ok = storage.size() >= static_cast<size_t>(recorded.offset) + recorded.len &&
+                  storage.read(recorded.offset, given.data(), given.size()) == hal::Status::kOk;
+  if (!ok) given.clear();
+  c.given_crc32 = fusion::calib::crc32(std::span<const uint8_t>(given.data(), given.size()));
+  return c;
+}
+
 bool TraceRecording::close(std::string& err) {
   hal::trace::TraceError terr;
   if (!recorder_.close(terr)) {
@@ -365,7 +393,10 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
     }
     storage.write(0, calibration_blob->data(), calibration_blob->size());
   }
-  const fusion::calib::BlobStatus cal = loop.load_calibration(&storage);
+  // The blob is not on the SPI bus: a recorded run keeps the loop's read of
+  // it, so its replay loads the same calibration untold.
+  hal::NvStorage* loop_storage = recording.is_open() ? recording.wrap_storage(&storage) : &storage;
+  const fusion::calib::BlobStatus cal = loop.load_calibration(loop_storage);
   RunOptions opt;
   opt.loop = settings;
   opt.first_t_s = info.first_t_s;

@@ -146,6 +146,78 @@ TEST(ProbeFwCli, CalibSimNamesTheDefault) {
   EXPECT_NE(slurp(none), slurp(by_default));
 }
 
+// The calibration a live run loaded travels in its trace (the storage
+// read, format version 3): a replay told nothing gives the live run's --out
+// byte for byte, with no calibration and with the simulated probe's; a
+// replay given another --calib says so in one line, runs with it, and
+// still consumes the recorded read (so it finishes); a trace without the
+// storage read replays on --calib's default, the simulated probe's blob.
+TEST(ProbeFwCli, ATraceCarriesItsCalibration) {
+  const std::string dir = ::testing::TempDir();
+  const std::string in = dir + "tc.csv";
+  std::string text = std::string(probe::kSampleHeader) + "\n";
+  for (int i = 0; i < 300; ++i) {
+    std::string row = good_row(i / 204.8);
+    text += row.replace(row.find(",0.3,"), 5, "," + std::to_string(0.03 * (i % 9)) + ",") + "\n";
+  }
+  write_file(in, text);
+  struct Live {
+    std::string calib, out, trc;
+  };
+  const Live none{"none", dir + "tc_none.csv", dir + "tc_none.trc"}, sim{"sim", dir + "tc_sim.csv", dir + "tc_sim.trc"};
+  for (const Live& l : {none, sim}) {
+    Result r = run("--hal sim --samples " + in + " --calib " + l.calib + " --out " + l.out + " --record " + l.trc);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string rep = dir + "tc_replay_" + l.calib + ".csv";
+    r = run("--hal sim --trace " + l.trc + " --out " + rep);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(rep), slurp(l.out)) << l.calib;
+    // The same calibration given again: no warning, the same rows.
+    r = run("--hal sim --trace " + l.trc + " --calib " + l.calib + " --out " + rep);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(rep), slurp(l.out)) << l.calib;
+  }
+  ASSERT_NE(slurp(none.out), slurp(sim.out));
+
+  // Another calibration on the replay: one warning line, and the rows are
+  // what the live run gives with that calibration (the SPI traffic does not
+  // depend on it).
+  const std::string other = dir + "tc_other.csv";
+  Result r = run("--hal sim --trace " + sim.trc + " --calib none --out " + other);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_NE(r.err.find("warning: --calib none (CRC-32 "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("is not the recorded run's calibration"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(other), slurp(none.out));
+  r = run("--hal sim --trace " + none.trc + " --calib sim --out " + other);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_EQ(slurp(other), slurp(sim.out));
+
+  // Without the storage read (as a version 1 or 2 trace is) the replay
+  // runs on --calib, default the simulated probe's blob.
+  hal::trace::Trace t;
+  hal::trace::TraceError terr;
+  ASSERT_EQ(hal::trace::load_trace_file(none.trc, t, terr), hal::trace::LoadResult::kOk) << terr.message;
+  const size_t before = t.records.size();
+  std::erase_if(t.records, [](const hal::trace::TraceRecord& rec) {
+    return std::holds_alternative<hal::trace::StorageReadRecord>(rec);
+  });
+  ASSERT_EQ(t.records.size(), before - 1);
+  const std::vector<uint8_t> bytes = hal::trace::encode_trace(t);
+  const std::string bare = dir + "tc_bare.trc";
+  write_file(bare, std::string(bytes.begin(), bytes.end()));
+  r = run("--hal sim --trace " + bare + " --out " + other);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(other), slurp(sim.out));
+  r = run("--hal sim --trace " + bare + " --calib none --out " + other);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(other), slurp(none.out));
+}
+
 TEST(ProbeFwCli, LinuxBoardWithoutDevicesNamesTheMissingOne) {
   // This machine has no spidev: the example config must fail on its first
   // device with one line naming the config key and the path.

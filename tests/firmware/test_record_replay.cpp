@@ -11,6 +11,7 @@
 #include "firmware/surface_link.hpp"
 #include "fw_host/link.hpp"
 #include "fw_host/run.hpp"
+#include "hal/sim/lines.hpp"
 #include "hal/trace/recorder.hpp"
 #include "test_common/link_rig.hpp"
 #include "hal/trace/replay.hpp"
@@ -180,6 +181,7 @@ TEST(RecordReplay, SurfaceCommandsAndDepthReplayWithTheRun) {
     fw_host::trace_ports(bus, info, ports);
     fw_host::TraceDepthInput depth(bus);
     firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, depth));
+    loop.load_calibration(&bus.storage());  // run_sim recorded the loop's storage read
     firmware::SurfaceLink link(&bus.serial_port(0));
     firmware::AppliedLinkSettings applied;
     fw_host::RunOptions opt;
@@ -275,6 +277,69 @@ TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
   EXPECT_GT(live.size(), rows.size());  // the boot ticks are reported too
   EXPECT_EQ(rep, live);
   EXPECT_FLOAT_EQ(rloop.orientation_settings().d_m, 0.75f);
+}
+
+// The calibration is in the probe's storage, not on the SPI bus: run_sim
+// records the loop's storage read (format version 3). Its replay loads the
+// recorded blob from the trace and follows the run; a replay given another
+// calibration still consumes the read, so it finishes, on the given one.
+TEST(RecordReplay, TheStorageReadCarriesTheCalibration) {
+  const auto rows = test_util::random_rows(600, 33, 300.0, 3.0, 600.0);
+  std::vector<uint8_t> blob;
+  std::string err;
+  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  const std::string path = ::testing::TempDir() + "rr_calib.trc";
+  std::vector<std::string> live;
+  fw_host::RunReport report;
+  ASSERT_TRUE(fw_host::run_sim(rows, path, "test", [&](const firmware::Tick& t) { live.push_back(fw_host::estimate_cells(t)); },
+                               report, err, {}, &blob))
+      << err;
+  ASSERT_EQ(report.calibration.rfind("ok (", 0), 0u) << report.calibration;
+
+  const auto replay_with = [&](hal::sim::SimNvStorage<4096>* given, std::vector<std::string>& cells,
+                               fusion::calib::BlobStatus& status) {
+    hal::trace::ReplayBus bus;
+    hal::trace::TraceError terr;
+    EXPECT_TRUE(bus.open(path, terr)) << terr.message;
+    EXPECT_EQ(bus.storage_read_records(), 1u);
+    EXPECT_TRUE(bus.first_storage_read().has_value());
+    const fw_host::TraceRunInfo info = fw_host::parse_trace_description(bus.header().description);
+    firmware::ImuPorts ports[firmware::kUnits];
+    fw_host::trace_ports(bus, info, ports);
+    fw_host::TraceDepthInput depth(bus);
+    firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], fw_host::trace_loop_settings(info, bus, depth));
+    if (given == nullptr) {
+      status = loop.load_calibration(&bus.storage());
+    } else {
+      EXPECT_FALSE(fw_host::compare_calibration(*given, *bus.first_storage_read()).same());
+      fw_host::GivenCalibrationStorage storage(bus, *given);
+      status = loop.load_calibration(&storage);
+    }
+    fw_host::RunOptions opt;
+    opt.first_t_s = info.first_t_s;
+    fw_host::run_loop(loop, bus.clock(), opt, [&](const firmware::Tick& t) { cells.push_back(fw_host::estimate_cells(t)); });
+    EXPECT_FALSE(bus.diverged()) << (bus.diverged() ? bus.divergence()->message() : "");
+    EXPECT_TRUE(bus.finished());
+  };
+  std::vector<std::string> rep;
+  fusion::calib::BlobStatus status{};
+  replay_with(nullptr, rep, status);
+  EXPECT_EQ(status, fusion::calib::BlobStatus::kOk);
+  EXPECT_EQ(rep, live);
+
+  hal::sim::SimNvStorage<4096> erased;
+  std::vector<std::string> uncalibrated;
+  replay_with(&erased, uncalibrated, status);
+  EXPECT_EQ(status, fusion::calib::BlobStatus::kMissing);
+  EXPECT_EQ(uncalibrated.size(), live.size());
+  EXPECT_NE(uncalibrated, live);
+  // The blob itself compares equal to what the trace holds.
+  hal::trace::ReplayBus bus;
+  hal::trace::TraceError terr;
+  ASSERT_TRUE(bus.open(path, terr)) << terr.message;
+  hal::sim::SimNvStorage<4096> same;
+  same.write(0, blob.data(), blob.size());
+  EXPECT_TRUE(fw_host::compare_calibration(same, *bus.first_storage_read()).same());
 }
 
 TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {

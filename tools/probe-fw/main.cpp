@@ -192,7 +192,11 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
   return 0;
 }
 
-int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib,
+/// `calib`: --calib's blob (a path or "none"); `calib_given`: it was on the
+/// command line. A trace holding the recorded run's storage read (format
+/// version 3) replays with the recorded calibration unless one is given; an
+/// older trace with --calib's (default: the simulated probe's).
+int replay(const std::string& trace_path, const std::string& out_path, const std::string& calib, bool calib_given,
            const LinkArgs& link_args, bool realtime, bool salvage, const std::string& mounting_name,
            const SettingsArgs& settings_args) {
   hal::trace::ReplayOptions ro;
@@ -224,14 +228,33 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
                  fusion::name(info.mounting), fusion::name(settings.mounting));
   }
   firmware::ProbeLoop loop(bus.clock(), ports[0], ports[1], settings);
-  // The calibration lives in the probe's storage, not on the SPI bus: the
-  // replay loads the same blob the live run had (--calib).
-  std::vector<uint8_t> blob;
-  std::string cal_err;
-  if (calib != "none" && !fw_host::read_blob_file(calib, blob, cal_err)) return fail(cal_err);
-  hal::sim::SimNvStorage<4096> storage;
-  if (calib != "none") storage.write(0, blob.data(), std::min(blob.size(), storage.size()));
-  loop.load_calibration(&storage);
+  // The calibration lives in the probe's storage, not on the SPI bus. A
+  // trace that holds the loop's storage read gives the replay the recorded
+  // blob; a given --calib replaces it (said when it differs) while the
+  // recorded read is still consumed, so the replay stays in step.
+  const auto& recorded = bus.first_storage_read();
+  if (recorded && !calib_given) {
+    loop.load_calibration(&bus.storage());
+  } else {
+    std::vector<uint8_t> blob;
+    std::string cal_err;
+    if (calib != "none" && !fw_host::read_blob_file(calib, blob, cal_err)) return fail(cal_err);
+    hal::sim::SimNvStorage<4096> storage;
+    if (calib != "none") storage.write(0, blob.data(), std::min(blob.size(), storage.size()));
+    if (recorded) {
+      const fw_host::CalibrationCompare cmp = fw_host::compare_calibration(storage, *recorded);
+      if (!cmp.same()) {
+        std::fprintf(stderr,
+                     "probe-fw: warning: --calib %s (CRC-32 %08X) is not the recorded run's calibration (CRC-32 "
+                     "%08X): the replay runs with --calib's\n",
+                     calib.c_str(), static_cast<unsigned>(cmp.given_crc32), static_cast<unsigned>(cmp.recorded_crc32));
+      }
+      fw_host::GivenCalibrationStorage given(bus, storage);
+      loop.load_calibration(&given);
+    } else {
+      loop.load_calibration(&storage);
+    }
+  }
   OutWriter out;
   probe::CsvError err;
   if (!out.open(out_path, err)) return fail(err.message);
@@ -312,10 +335,12 @@ int main(int argc, char** argv) {
                  "record the run into a trace file (SPI, data-ready and reset lines, depth, the link's input); "
                  "--samples or --hal linux")
       ->excludes(trace_opt);
-  std::string calib = fw_host::sim_probe_calibration_path();
+  std::string calib;
   auto* calib_opt = app.add_option("--calib", calib,
                  "FILE|sim|none: the calibration blob in the probe's storage ('sim': the simulated "
-                 "probe's, 'none': erased storage); default: sim; --hal linux: the config's [calibration] file");
+                 "probe's, 'none': erased storage). Default: sim for --samples; for --trace the recorded "
+                 "run's (a trace without it: sim); --hal linux: the config's [calibration] file. Given on a "
+                 "--trace, it replaces the recorded one (a warning when they differ)");
   LinkArgs link_args;
   add_link_options(app, link_args);
   fw_host::ToolLinkArgs tool_args;  // --modbus-address, --can (fw_host/tool_links.hpp)
@@ -380,8 +405,11 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!trace_path.empty()) {
-    return replay(trace_path, out_path, calib == "sim" ? fw_host::sim_probe_calibration_path() : calib, link_args,
-                  realtime, salvage, mounting_name, settings_args);
+    // A trace without the recorded storage read replays on the simulated
+    // probe's blob unless told: the built-in scenarios it came from ran on it.
+    const std::string replay_calib = !calib_given || calib == "sim" ? fw_host::sim_probe_calibration_path() : calib;
+    return replay(trace_path, out_path, replay_calib, calib_given, link_args, realtime, salvage, mounting_name,
+                  settings_args);
   }
 
   firmware::LoopSettings loop_settings;  // rig unless told (--mounting, loop.mounting)
@@ -397,6 +425,7 @@ int main(int argc, char** argv) {
   fw_host::CsvSampleSource md_lookup(rows, 0);
   std::vector<uint8_t> blob;
   std::string run_err;
+  if (!calib_given) calib = "sim";
   if (calib == "sim") calib = fw_host::sim_probe_calibration_path();
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, run_err)) return fail(run_err);
   std::unique_ptr<fw_host::HostLink> link;

@@ -166,9 +166,10 @@ class TraceDepthInput final : public firmware::DepthInput {
   double last_md_m_ = 0.0;
   bool last_valid_ = false;
 };
-/// Records a live run into one trace (format version 2): both units' SPI
-/// devices, data-ready and reset lines, the loop's depth input and the
-/// surface link's port, each through its recording decorator. run_sim and
+/// Records a live run into one trace (format version 3): both units' SPI
+/// devices, data-ready and reset lines, the loop's depth input, the surface
+/// link's port and the storage the loop loads its calibration from, each
+/// through its recording decorator. run_sim and
 /// probe-fw --hal linux --record both wire their run through this.
 class TraceRecording {
  public:
@@ -187,6 +188,8 @@ class TraceRecording {
   firmware::DepthInput* wrap_depth(firmware::DepthInput* inner);
   /// The surface link's port, recording its reads (port 0).
   hal::SerialPort* wrap_serial(hal::SerialPort* inner);
+  /// The probe's storage, recording its reads (the calibration blob).
+  hal::NvStorage* wrap_storage(hal::NvStorage* inner);
   hal::trace::TraceRecorder& recorder() { return recorder_; }
   /// Writes the footer. False with `err` when records were lost (a full disk).
   bool close(std::string& err);
@@ -199,7 +202,38 @@ class TraceRecording {
   std::unique_ptr<hal::trace::RecordingOutputLine> reset_[firmware::kUnits];
   std::unique_ptr<Depth> depth_;
   std::unique_ptr<hal::trace::RecordingSerialPort> serial_;
+  std::unique_ptr<hal::trace::RecordingNvStorage> storage_;
 };
+
+/// A replay's storage when it is told which calibration to use (probe-fw
+/// --trace --calib) and the trace holds the recorded run's storage read
+/// (format version 3): each read is first matched against the trace's next
+/// storage read, whose bytes are dropped, so the replay stays in step with
+/// the recording; the loop gets `given`'s bytes and status.
+class GivenCalibrationStorage final : public hal::NvStorage {
+ public:
+  GivenCalibrationStorage(hal::trace::ReplayBus& bus, hal::NvStorage& given) : bus_(bus), given_(given) {}
+  size_t size() const override { return given_.size(); }
+  hal::Status read(size_t offset, uint8_t* data, size_t len) override;
+  hal::Status write(size_t offset, const uint8_t* data, size_t len) override {
+    return given_.write(offset, data, len);
+  }
+
+ private:
+  hal::trace::ReplayBus& bus_;
+  hal::NvStorage& given_;
+};
+
+/// CRC-32 (fusion::calib::crc32) of the bytes `storage` holds where the
+/// trace's first storage read read (`recorded`), and of the bytes that read
+/// returned: equal CRCs say a given calibration is the recorded one. A read
+/// of `storage` that fails counts as no bytes, as a failed recorded read does.
+struct CalibrationCompare {
+  uint32_t given_crc32 = 0;
+  uint32_t recorded_crc32 = 0;
+  bool same() const { return given_crc32 == recorded_crc32; }
+};
+CalibrationCompare compare_calibration(hal::NvStorage& storage, const hal::trace::StorageReadRecord& recorded);
 
 /// `depth` is used (LoopSettings::depth) only when the trace holds depth
 /// records: a version 1 trace, or one recorded without depth queries,
