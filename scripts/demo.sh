@@ -17,12 +17,13 @@ mkdir -p "$out"
 echo "== simulating case1 (seed 1001) =="
 "$bin/probe-sim" --scenario case1 --seed 1001 --samples "$out/case1_samples.csv" --truth "$out/case1_truth.csv"
 echo "== firmware on the simulated board =="
-"$bin/probe-fw" --hal sim --samples "$out/case1_samples.csv" --out "$out/case1_fw.csv" --record "$out/case1.trc"
+"$bin/probe-fw" --hal sim --samples "$out/case1_samples.csv" --calib sim --out "$out/case1_fw.csv" --record "$out/case1.trc"
 echo "== replaying the recorded SPI trace =="
 "$bin/probe-fw" --hal sim --trace "$out/case1.trc" --out "$out/case1_replay.csv" >"$out/case1_replay.txt"
 head -1 "$out/case1_replay.txt"
-# The trace holds the SPI traffic and the depth readings (format version 2),
-# so the replay's --out must equal the live run's byte for byte: sensors,
+# The trace holds the SPI traffic, the depth readings and the calibration
+# read from storage (format version 3), so the replay (no --calib: the
+# recorded one) must write an --out equal to the live run's byte for byte: sensors,
 # every estimate, md_m and the DAD-KF positions.
 if cmp -s "$out/case1_fw.csv" "$out/case1_replay.csv"; then
   echo "replay output identical to the live run (every column of every tick, DAD-KF positions included)"

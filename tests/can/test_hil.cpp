@@ -62,7 +62,7 @@ TEST(CanHil, DumpSeesTelemetryAndCommandsAreAcked) {
                          temp_path("dump.err")));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let it join the group
   const std::string fw_out = temp_path("fw.out"), fw_err = temp_path("fw.err");
-  ASSERT_TRUE(fw.start({PROBE_FW_BIN, "--hal", "sim", "--samples", samples, "--can", bus, "--realtime"}, fw_out, fw_err));
+  ASSERT_TRUE(fw.start({PROBE_FW_BIN, "--hal", "sim", "--samples", samples, "--calib", "sim", "--can", bus, "--realtime"}, fw_out, fw_err));
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // boot + some telemetry at decimation 8
 
   // ping, sequence 7: ack with value 1.0f (protocol version) = 00 00 80 3F.

@@ -128,8 +128,9 @@ TEST(ProbeFwCli, GoodRunWritesEveryRow) {
   EXPECT_NEAR(std::sqrt(rb), 1.0, 0.02);
 }
 
-TEST(ProbeFwCli, CalibSimNamesTheDefault) {
-  // --calib sim is the simulated probe's blob, the default; none differs.
+// A sample file runs uncalibrated unless told: the default is none, and
+// --calib sim (the simulated probe's blob) gives another result.
+TEST(ProbeFwCli, SamplesRunWithoutCalibrationUnlessTold) {
   const std::string dir = ::testing::TempDir();
   const std::string in = dir + "calib_in.csv";
   std::string text = std::string(probe::kSampleHeader) + "\n";
@@ -139,11 +140,13 @@ TEST(ProbeFwCli, CalibSimNamesTheDefault) {
   }
   write_file(in, text);
   const std::string by_default = dir + "calib_default.csv", sim = dir + "calib_sim.csv", none = dir + "calib_none.csv";
-  ASSERT_EQ(run("--hal sim --samples " + in + " --out " + by_default).code, 0);
+  const Result r = run("--hal sim --samples " + in + " --out " + by_default);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("calibration: missing: identity calibration in use"), std::string::npos) << r.out;
   ASSERT_EQ(run("--hal sim --samples " + in + " --calib sim --out " + sim).code, 0);
   ASSERT_EQ(run("--hal sim --samples " + in + " --calib none --out " + none).code, 0);
-  EXPECT_EQ(slurp(sim), slurp(by_default));
-  EXPECT_NE(slurp(none), slurp(by_default));
+  EXPECT_EQ(slurp(none), slurp(by_default));
+  EXPECT_NE(slurp(sim), slurp(by_default));
 }
 
 // The calibration a live run loaded travels in its trace (the storage

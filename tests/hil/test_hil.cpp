@@ -275,7 +275,7 @@ TEST(Hil, RealtimeCase1ThroughSocat) {
                dir / "surface.out", dir / "surface.err");
   ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
       << "probe-surface did not open its end of the line";
-  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
+  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--calib", "sim", "--rs485", (dir / "A").string(),
            "--realtime", "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
   const auto fw_rc = fw.wait(std::chrono::seconds(100));
@@ -339,7 +339,7 @@ TEST(Hil, FastRunThroughSocat) {
                dir / "surface.out", dir / "surface.err");
   ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
       << "probe-surface did not open its end of the line";
-  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
+  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--calib", "sim", "--rs485", (dir / "A").string(),
            "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
   ASSERT_EQ(fw.wait(std::chrono::seconds(60)), std::optional<int>(0)) << fw.err();
@@ -426,7 +426,7 @@ TEST(Hil, FaultyLine) {
   Proc surface(sargs, dir / "surface.out", dir / "surface.err");
   ASSERT_TRUE(eventually([&] { return has_open(surface.pid(), dir / "B"); }, std::chrono::seconds(10)))
       << "probe-surface did not open its end of the line";
-  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--rs485", (dir / "A").string(),
+  Proc fw({kBin + "/probe-fw", "--hal", "sim", "--samples", samples.string(), "--calib", "sim", "--rs485", (dir / "A").string(),
            "--realtime", "--out", (dir / "O.csv").string()},
           dir / "fw.out", dir / "fw.err");
   ASSERT_EQ(fw.wait(std::chrono::seconds(60)), std::optional<int>(0)) << fw.err();

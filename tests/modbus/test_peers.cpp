@@ -63,7 +63,7 @@ bool make_reference(Reference& ref, std::string& why) {
     return false;
   }
   const std::string out = temp_path("O.csv");
-  const auto fw = run_tool(PROBE_FW_BIN, "--hal sim --samples " + ref.samples + " --out " + out);
+  const auto fw = run_tool(PROBE_FW_BIN, "--hal sim --samples " + ref.samples + " --calib sim --out " + out);
   if (fw.code != 0) {
     why = "probe-fw --out failed: " + fw.err;
     return false;
@@ -120,7 +120,7 @@ class ModbusPeers : public ::testing::Test {
   void start_probe(int address) {
     fw_out_ = temp_path("fw.out");
     fw_err_ = temp_path("fw.err");
-    ASSERT_TRUE(fw_.start({PROBE_FW_BIN, "--hal", "sim", "--samples", ref_.samples, "--rs485", ptys_.a(),
+    ASSERT_TRUE(fw_.start({PROBE_FW_BIN, "--hal", "sim", "--samples", ref_.samples, "--calib", "sim", "--rs485", ptys_.a(),
                            "--rs485-mode", "modbus", "--modbus-address", std::to_string(address)},
                           fw_out_, fw_err_));
   }

@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
   std::string calib;
   auto* calib_opt = app.add_option("--calib", calib,
                  "FILE|sim|none: the calibration blob in the probe's storage ('sim': the simulated "
-                 "probe's, 'none': erased storage). Default: sim for --samples; for --trace the recorded "
+                 "probe's, 'none': erased storage). Default: none for --samples; for --trace the recorded "
                  "run's (a trace without it: sim); --hal linux: the config's [calibration] file. Given on a "
                  "--trace, it replaces the recorded one (a warning when they differ)");
   LinkArgs link_args;
@@ -425,7 +425,9 @@ int main(int argc, char** argv) {
   fw_host::CsvSampleSource md_lookup(rows, 0);
   std::vector<uint8_t> blob;
   std::string run_err;
-  if (!calib_given) calib = "sim";
+  // A sample file is not the simulated probe's own data: no calibration
+  // unless told (--calib sim where it is).
+  if (!calib_given) calib = "none";
   if (calib == "sim") calib = fw_host::sim_probe_calibration_path();
   if (calib != "none" && !fw_host::read_blob_file(calib, blob, run_err)) return fail(run_err);
   std::unique_ptr<fw_host::HostLink> link;
