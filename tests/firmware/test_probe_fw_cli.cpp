@@ -175,6 +175,7 @@ TEST(ProbeFwCli, ATraceCarriesItsCalibration) {
     r = run("--hal sim --trace " + l.trc + " --out " + rep);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find(l.calib == "sim" ? "calibration: ok (" : "calibration: missing"), std::string::npos) << r.out;
     EXPECT_EQ(slurp(rep), slurp(l.out)) << l.calib;
     // The same calibration given again: no warning, the same rows.
     r = run("--hal sim --trace " + l.trc + " --calib " + l.calib + " --out " + rep);
@@ -190,6 +191,7 @@ TEST(ProbeFwCli, ATraceCarriesItsCalibration) {
   const std::string other = dir + "tc_other.csv";
   Result r = run("--hal sim --trace " + sim.trc + " --calib none --out " + other);
   ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("calibration: missing: identity calibration in use"), std::string::npos) << r.out;
   EXPECT_EQ(lines(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("warning: --calib none (CRC-32 "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("is not the recorded run's calibration"), std::string::npos) << r.err;

@@ -233,8 +233,9 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   // blob; a given --calib replaces it (said when it differs) while the
   // recorded read is still consumed, so the replay stays in step.
   const auto& recorded = bus.first_storage_read();
+  fusion::calib::BlobStatus cal_status{};
   if (recorded && !calib_given) {
-    loop.load_calibration(&bus.storage());
+    cal_status = loop.load_calibration(&bus.storage());
   } else {
     std::vector<uint8_t> blob;
     std::string cal_err;
@@ -250,9 +251,9 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
                      calib.c_str(), static_cast<unsigned>(cmp.given_crc32), static_cast<unsigned>(cmp.recorded_crc32));
       }
       fw_host::GivenCalibrationStorage given(bus, storage);
-      loop.load_calibration(&given);
+      cal_status = loop.load_calibration(&given);
     } else {
-      loop.load_calibration(&storage);
+      cal_status = loop.load_calibration(&storage);
     }
   }
   OutWriter out;
@@ -288,7 +289,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     };
   }
   bool dropped_partial = false;
-  const fw_host::RunReport report = fw_host::run_loop(loop, bus.clock(), opt, [&](const firmware::Tick& tick) {
+  fw_host::RunReport report = fw_host::run_loop(loop, bus.clock(), opt, [&](const firmware::Tick& tick) {
     if (bus.cut_inside_a_tick()) {
       dropped_partial = true;
       return;
@@ -296,6 +297,8 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     out.write(tick, nullptr, nullptr, &trace_depth);
   });
   if (dropped_partial) std::fprintf(stderr, "probe-fw: the trace was cut inside its last tick: that tick is dropped\n");
+  // The report names the calibration the replay ran with, as the live run's does.
+  report.calibration = fw_host::describe_calibration(cal_status, loop.calibration());
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
   // A replay that failed leaves no --out: its rows stop at the divergence
