@@ -95,6 +95,13 @@ cortexm_add_qemu_test(NAME probe-m4-mps2 IMAGE probe-m4-mps2.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_expected_output.txt
   EXIT_CODE 0 TIMEOUT 120 ICOUNT 3 SERIAL_FILE
   SEMIHOST_ARGS probe-m4-mps2 --steps 20)
+# The same with the simulated probe's blob in the calibration sector
+# (mps2_main.cpp kCalibrationSectorAddr), put there by qemu's loader.
+cortexm_add_qemu_test(NAME probe-m4-mps2.calibration IMAGE probe-m4-mps2.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_calibrated_output.txt
+  EXIT_CODE 0 TIMEOUT 120 ICOUNT 3 SERIAL_FILE
+  LOAD_FILE ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin LOAD_ADDR 0x00100000
+  SEMIHOST_ARGS probe-m4-mps2 --steps 20)
 if(PROBE_STACK_USAGE)
   add_test(NAME probe-m4-mps2.stack-static
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/stack-usage.sh ${CMAKE_BINARY_DIR}

@@ -18,6 +18,7 @@
 #include "cortexm/cmsdk_gpio.hpp"
 #include "cortexm/cmsdk_uart.hpp"
 #include "cortexm/format.hpp"
+#include "cortexm/memory_storage.hpp"
 #include "cortexm/pl022_spi.hpp"
 #include "cortexm/semihost.hpp"
 #include "cortexm/stack.hpp"
@@ -36,6 +37,11 @@ constexpr uint8_t kRstPin[2] = {2, 3};
 constexpr uint8_t kDrdyPin[2] = {4, 5};
 /// Ten loop periods without a pet is a hung loop (as mission.cpp).
 constexpr uint32_t kWatchdogUs = 48'828;
+// The calibration sector: 4 KiB of the board's non-volatile memory, above the
+// image (SSRAM1 on qemu, which the linker script treats as flash). A port
+// names its own flash sector here (an STM32F4's sector 11 at 0x080E0000).
+constexpr uintptr_t kCalibrationSectorAddr = 0x0010'0000;
+constexpr size_t kCalibrationSectorBytes = 4096;
 
 // Static storage: no heap, and the stack stays small.
 cortexm::SysTickClock g_clock;
@@ -114,10 +120,19 @@ int main() {
   firmware::LoopSettings settings;
   settings.work_clock = &g_clock;
   static firmware::ProbeLoop loop(g_clock, a, b, settings);
-  // No calibration storage on this board yet: identity, flagged.
-  loop.load_calibration(nullptr);
+  // The calibration from its sector; missing or corrupt: identity, flagged
+  // in every frame, and the probe runs on.
+  static cortexm::MemoryNvStorage storage(kCalibrationSectorAddr, kCalibrationSectorBytes);
+  const fusion::calib::BlobStatus cal = loop.load_calibration(&storage);
 
   Text<160> t;
+  t.str("mps2: calibration ").str(fusion::calib::to_string(cal));
+  if (cal == fusion::calib::BlobStatus::kOk) {
+    const uint8_t units = loop.calibration().set.calibrated_units;
+    t.str(", units").str((units & 1u) != 0 ? " A" : "").str((units & 2u) != 0 ? " B" : "");
+  }
+  line(t);
+  t.clear();
   const int up = loop.bring_up();
   drain_events(loop);
   line(t.str("mps2: units up ").dec(up));

@@ -11,6 +11,7 @@ probe_path_library(hal_cortexm
   cmsdk_uart.cpp
   cmsdk_gpio.cpp
   pl022_spi.cpp
+  memory_storage.cpp
   watchdog.cpp
   stack.cpp)
 target_include_directories(hal_cortexm PUBLIC include)

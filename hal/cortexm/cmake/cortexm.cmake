@@ -10,7 +10,8 @@
 #
 #   cortexm_add_qemu_test(NAME <test> IMAGE <target> EXPECT <file>
 #                         [EXIT_CODE <n>] [TIMEOUT <s>] [ICOUNT <shift>|OFF]
-#                         [SERIAL_EXPECT <hexfile> | SERIAL_FILE] [SEMIHOST_ARGS <arg...>])
+#                         [SERIAL_EXPECT <hexfile> | SERIAL_FILE] [SEMIHOST_ARGS <arg...>]
+#                         [LOAD_FILE <file> LOAD_ADDR <addr>])
 #     Runs the image in qemu-system-arm -M mps2-an386 with semihosting and
 #     checks its exit status and that the lines of <file> appear in order in
 #     its output (run_qemu.cmake). ICOUNT defaults to 0: see README.md.
@@ -69,7 +70,8 @@ function(cortexm_missing_qemu_test name)
 endfunction()
 
 function(cortexm_add_qemu_test)
-  cmake_parse_arguments(PARSE_ARGV 0 arg "SERIAL_FILE" "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT;SERIAL_EXPECT"
+  cmake_parse_arguments(PARSE_ARGV 0 arg "SERIAL_FILE"
+                        "NAME;IMAGE;EXPECT;EXIT_CODE;TIMEOUT;ICOUNT;SERIAL_EXPECT;LOAD_FILE;LOAD_ADDR"
                         "SEMIHOST_ARGS")
   if(NOT DEFINED arg_EXIT_CODE)
     set(arg_EXIT_CODE 0)
@@ -97,6 +99,9 @@ function(cortexm_add_qemu_test)
     list(TRANSFORM arg_SEMIHOST_ARGS PREPEND "arg=")
     list(JOIN arg_SEMIHOST_ARGS "," semihost_args)
     list(APPEND extra -DSEMIHOST_ARGS=${semihost_args})
+  endif()
+  if(arg_LOAD_FILE)
+    list(APPEND extra -DLOAD_FILE=${arg_LOAD_FILE} -DLOAD_ADDR=${arg_LOAD_ADDR})
   endif()
   add_test(NAME ${arg_NAME}
     COMMAND ${CMAKE_COMMAND}

@@ -13,6 +13,7 @@
 # stdout; the monitor is turned off), which must then hold exactly the bytes
 # listed in <hexfile> (hex pairs, any whitespace, '#' to end of line a
 # comment). -DSEMIHOST_ARGS=arg=a,arg=b: the semihosting command line.
+# -DLOAD_FILE=<file> -DLOAD_ADDR=<addr>: the file's bytes in memory at addr.
 cmake_minimum_required(VERSION 3.25)
 foreach(v QEMU TIMEOUT_CMD IMAGE EXPECT EXIT_CODE TIMEOUT)
   if(NOT DEFINED ${v})
@@ -38,6 +39,14 @@ if(NOT ICOUNT STREQUAL "OFF" AND NOT ICOUNT STREQUAL "")
   # Deterministic time: 2^ICOUNT ns of virtual time per instruction, no
   # coupling to the host clock (align=off), idle time skipped (sleep=off).
   list(APPEND cmd -icount shift=${ICOUNT},align=off,sleep=off)
+endif()
+if(LOAD_FILE)
+  # qemu's generic loader puts the file's bytes at LOAD_ADDR before the image
+  # starts (a blob already in the board's non-volatile memory).
+  if(NOT EXISTS ${LOAD_FILE} OR NOT LOAD_ADDR)
+    message(FATAL_ERROR "run_qemu: LOAD_FILE ${LOAD_FILE} missing, or no LOAD_ADDR")
+  endif()
+  list(APPEND cmd -device loader,file=${LOAD_FILE},addr=${LOAD_ADDR},force-raw=on)
 endif()
 list(APPEND cmd -kernel ${IMAGE})
 list(JOIN cmd " " cmd_text)
