@@ -10,7 +10,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -19,6 +18,7 @@
 #include "probe/calib_file.hpp"
 #include "probe/cli_number.hpp"
 #include "probe/csv.hpp"
+#include "probe/output_file.hpp"
 #include "probe_calib/calib.hpp"
 
 namespace {
@@ -278,10 +278,16 @@ int run(int argc, char** argv) {
   if (const fc::BlobStatus st = fc::serialize(set, blob); st != fc::BlobStatus::kOk) {
     return fail(std::string("cannot write the blob: ") + fc::to_string(st));
   }
-  std::ofstream out(out_path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(blob.data()), static_cast<std::streamsize>(blob.size()));
-  out.close();
-  if (!out) return fail(out_path + ": cannot write");
+  // Written beside the target and renamed onto it: a blob installed where a
+  // probe reads it is replaced whole or not at all (a crash keeps the old one).
+  probe::OutputFile out;
+  std::string werr;
+  if (!out.open(out_path, werr)) return fail(out_path + ": " + werr);
+  if (std::fwrite(blob.data(), 1, blob.size(), out.get()) != blob.size()) {
+    out.discard();
+    return fail(out_path + ": cannot write");
+  }
+  if (!out.commit(werr)) return fail(out_path + ": " + werr);
   if (json) {
     std::printf("{\"method\":%s,\"samples\":%s,\"out\":%s,\"field_mgauss\":%s,\"units\":{%s}}\n",
                 jstr(method_name(opt.method)).c_str(), jstr(samples).c_str(), jstr(out_path).c_str(),

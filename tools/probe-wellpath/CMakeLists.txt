@@ -8,4 +8,4 @@ target_link_libraries(probe_wellpath_csv PUBLIC fusion)
 
 add_executable(probe-wellpath main.cpp)
 probe_target(probe-wellpath)
-target_link_libraries(probe-wellpath PRIVATE probe_wellpath_csv fusion CLI11::CLI11)
+target_link_libraries(probe-wellpath PRIVATE probe_wellpath_csv fusion probe_io CLI11::CLI11)

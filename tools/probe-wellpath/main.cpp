@@ -5,8 +5,6 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "fusion/wellpath.hpp"
+#include "probe/output_file.hpp"
 #include "probe_wellpath/survey_csv.hpp"
 
 namespace {
@@ -105,14 +104,21 @@ int run(int argc, char** argv) {
     }
     return kExitOk;
   }
-  std::FILE* f = std::fopen(out_path.c_str(), "wb");
-  if (!f) {
-    fail_line("cannot create " + out_path + ": " + std::strerror(errno));
+  // Beside the target, renamed onto it when whole: a failed write leaves
+  // the previous file, never a truncated one.
+  probe::OutputFile out;
+  std::string werr;
+  if (!out.open(out_path, werr)) {
+    fail_line("cannot create " + out_path + ": " + werr);
     return kExitBadFile;
   }
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) {
+  if (std::fwrite(text.data(), 1, text.size(), out.get()) != text.size()) {
+    out.discard();
     fail_line("cannot write " + out_path);
+    return kExitBadFile;
+  }
+  if (!out.commit(werr)) {
+    fail_line("cannot write " + out_path + ": " + werr);
     return kExitBadFile;
   }
   return kExitOk;
