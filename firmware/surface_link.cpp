@@ -1,6 +1,9 @@
 #include "firmware/surface_link.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <span>
 
 
 namespace firmware {
@@ -440,6 +443,50 @@ void SurfaceLink::handle(const comms::FrameView& f, int64_t t_ns) {
   if (queued) ++counters_.replies_queued;
 }
 
+static_assert(comms::kCalibrationBlobBytes == fusion::calib::kBlobSize, "the link's blob is the loop's");
+static_assert(comms::kCalibrationChunks <= 8, "staged_pieces_ has a bit per piece");
+
+bool SurfaceLink::apply_calibration(const comms::Command& c, comms::Ack& ack, comms::Nack& nack) {
+  if (settings_.calibration_store == nullptr) {
+    nack = comms::make_nack(c, NackReason::kWrongState, comms::kCommitStore);
+    return false;
+  }
+  if (c.id == MessageId::kCalibrationData) {
+    const comms::CalibrationData& d = c.calibration_data;  // offset checked by parse_command
+    const size_t n = std::min<size_t>(comms::kCalibrationChunkBytes, comms::kCalibrationBlobBytes - d.offset);
+    std::memcpy(staged_blob_ + d.offset, d.bytes, n);
+    staged_pieces_ = static_cast<uint8_t>(staged_pieces_ | (1u << (d.offset / comms::kCalibrationChunkBytes)));
+    ack = comms::make_ack(c, 0, static_cast<float>(d.offset));
+    return true;
+  }
+  constexpr uint8_t kAllPieces = static_cast<uint8_t>((1u << comms::kCalibrationChunks) - 1u);
+  const std::span<const uint8_t> blob(staged_blob_, comms::kCalibrationBlobBytes);
+  uint8_t detail = 0;
+  NackReason why = NackReason::kNone;
+  fusion::calib::CalibrationSet parsed;
+  if (staged_pieces_ != kAllPieces) {
+    why = NackReason::kWrongState;
+    detail = comms::kCommitMissingPiece;
+  } else if (fusion::calib::crc32(blob) != c.calibration_commit.crc32) {
+    why = NackReason::kBadValue;
+    detail = comms::kCommitCrc;
+  } else if (fusion::calib::parse(blob, parsed) != fusion::calib::BlobStatus::kOk) {
+    why = NackReason::kBadValue;
+    detail = comms::kCommitBlob;
+  } else if (!settings_.calibration_store->store(staged_blob_, comms::kCalibrationBlobBytes)) {
+    why = NackReason::kWrongState;
+    detail = comms::kCommitStore;
+  }
+  staged_pieces_ = 0;  // a commit, taken or not, starts the next blob afresh
+  if (why != NackReason::kNone) {
+    nack = comms::make_nack(c, why, detail);
+    return false;
+  }
+  ++calibration_loads_;
+  ack = comms::make_ack(c, 0, static_cast<float>(calibration_loads_));
+  return true;
+}
+
 bool SurfaceLink::apply(const comms::Command& c, int64_t t_ns, comms::Ack& ack, comms::Nack& nack) {
   switch (c.id) {
     case MessageId::kSetMeasuredDepth:
@@ -489,6 +536,9 @@ bool SurfaceLink::apply(const comms::Command& c, int64_t t_ns, comms::Ack& ack, 
     case MessageId::kPing:
       ack = comms::make_ack(c);  // key 14, value: protocol version
       return true;
+    case MessageId::kCalibrationData:
+    case MessageId::kCalibrationCommit:
+      return apply_calibration(c, ack, nack);
     case MessageId::kWriteConfig:
       // The line rate is the port's (probe.toml / --baud): changing it from
       // the link would cut the link that carries the command.

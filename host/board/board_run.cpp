@@ -14,6 +14,7 @@
 #include "hal/linux/board.hpp"
 #include "hal/sim/clock.hpp"
 #include "hal/sim/lines.hpp"
+#include "probe/output_file.hpp"
 
 namespace fw_host {
 
@@ -59,6 +60,39 @@ bool read_storage_file(const std::string& path, std::vector<uint8_t>& bytes, std
   date = utc_text(st.st_mtime);
   return true;
 }
+
+/// calibration-commit's store on the board: the blob file, replaced by a
+/// rename (a power cut mid-write keeps the old file), then the probe's
+/// storage page the loop reloads from.
+class BoardCalibrationStore final : public firmware::CalibrationStore {
+ public:
+  BoardCalibrationStore(std::string path, hal::sim::SimNvStorage<kStorageBytes>& storage, std::FILE* log)
+      : path_(std::move(path)), storage_(storage), log_(log) {}
+  bool store(const uint8_t* blob, size_t len) override {
+    if (path_.empty()) return say("no calibration file configured ([calibration] file or --calib FILE)");
+    probe::OutputFile out;
+    std::string err;
+    if (!out.open(path_, err)) return say(path_ + ": " + err);
+    if (std::fwrite(blob, 1, len, out.get()) != len) {
+      out.discard();
+      return say(path_ + ": cannot write");
+    }
+    if (!out.commit(err)) return say(path_ + ": " + err);
+    std::vector<uint8_t> page(kStorageBytes, 0xFF);  // erased past the blob
+    std::memcpy(page.data(), blob, std::min(len, page.size()));
+    storage_.write(0, page.data(), page.size());
+    return true;
+  }
+
+ private:
+  bool say(const std::string& why) {
+    if (log_ != nullptr) std::fprintf(log_, "probe-fw: calibration-commit refused: %s\n", why.c_str());
+    return false;
+  }
+  std::string path_;
+  hal::sim::SimNvStorage<kStorageBytes>& storage_;
+  std::FILE* log_;
+};
 
 }  // namespace
 
@@ -133,6 +167,7 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     blob.clear();
   }
   hal::sim::SimNvStorage<kStorageBytes> storage;
+  BoardCalibrationStore calibration_store(id.path, storage, opt.log);
   if (!blob.empty()) {
     storage.write(0, blob.data(), blob.size());
     const size_t n = std::min(blob.size(), fusion::calib::kBlobSize);
@@ -159,10 +194,21 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     log("recording into " + opt.record_path);
   }
   firmware::ProbeLoop loop(board->clock(), ports[0], ports[1], settings);
-  id.status = loop.load_calibration(recording.is_open() ? recording.wrap_storage(&storage) : &storage);
-  id.detail = describe_calibration(id.status, loop.calibration());
-  if (id.path.empty()) id.detail = "identity calibration in use";
-  log(id.line());
+  hal::NvStorage* loop_storage = recording.is_open() ? recording.wrap_storage(&storage) : &storage;
+  // The calibration in storage, as the loop reads it at start and after
+  // each calibration-commit the link took.
+  auto load = [&](bool at_start) {
+    id.status = loop.load_calibration(loop_storage);
+    id.detail = describe_calibration(id.status, loop.calibration());
+    if (id.path.empty()) id.detail = "identity calibration in use";
+    uint8_t page[fusion::calib::kBlobSize];
+    if (!at_start && storage.read(0, page, sizeof page) == hal::Status::kOk) {
+      id.crc32 = fusion::calib::crc32(std::span<const uint8_t>(page, sizeof page));
+      id.file_date = "";
+    }
+    log((at_start ? "" : "loaded over the link: ") + id.line());
+  };
+  load(true);
 
   RunOptions ro;
   ro.first_t_s = -1e300;
@@ -176,6 +222,7 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     firmware::LinkSettings ls;
     ls.build_version = opt.build_version.c_str();
     ls.azimuth_is_true = settings.orientation.declination_deg != 0.0f;
+    ls.calibration_store = &calibration_store;
     link = std::make_unique<firmware::SurfaceLink>(serial, ls);
     using comms::ConfigKey;
     const std::pair<ConfigKey, float> seeds[] = {
@@ -194,10 +241,14 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
         return res;
       }
     }
-    ro.hooks.tick = [&, applied = firmware::AppliedLinkSettings{}](const firmware::Tick& tick,
-                                                                    firmware::ProbeLoop& l) mutable {
+    ro.hooks.tick = [&, applied = firmware::AppliedLinkSettings{}, loads = uint32_t{0}](
+                        const firmware::Tick& tick, firmware::ProbeLoop& l) mutable {
       link->on_tick(tick, firmware::link_inputs(l));
       firmware::apply_link_settings(*link, l, applied);
+      if (link->calibration_loads() != loads) {
+        loads = link->calibration_loads();
+        load(false);
+      }
     };
     ro.hooks.event = [&](const firmware::LoopEvent& e, const firmware::ProbeLoop&, int64_t t_ns, const char* text) {
       link->on_loop_event(e, t_ns, text);

@@ -138,6 +138,10 @@ LoopHooks HostLink::hooks() {
     last_t_ns_ = tick.t_ns;
     link_->on_tick(tick, firmware::link_inputs(loop));
     firmware::apply_link_settings(*link_, loop, applied_);
+    if (reload_storage_ != nullptr && link_->calibration_loads() != calibration_loads_seen_) {
+      calibration_loads_seen_ = link_->calibration_loads();
+      loop.load_calibration(reload_storage_);
+    }
   };
   k.boot_tick = [this](int64_t t_ns) {
     last_t_ns_ = t_ns;

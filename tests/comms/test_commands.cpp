@@ -280,11 +280,26 @@ TEST(Commands, WrongLengthIsNacked) {
 }
 
 TEST(Commands, UnknownIdsAreNacked) {
-  for (int id : {0x00, 0x01, 0x05, 0x06, 0x3F, 0x4E, 0x7F, 0xFF}) {
+  for (int id : {0x00, 0x01, 0x05, 0x06, 0x3F, 0x50, 0x7F, 0xFF}) {
     const auto r = parse_command(static_cast<uint8_t>(id), 77, nullptr, 0);
     expect_nack(r, NackReason::kUnknownCommand);
     EXPECT_EQ(r.nack.command_id, id);
   }
+}
+
+TEST(Commands, CalibrationPiecesLieOnThePieceGridInsideTheBlob) {
+  uint8_t payload[2 + kCalibrationChunkBytes] = {};
+  auto at = [&](uint16_t offset) {
+    payload[0] = static_cast<uint8_t>(offset & 0xFF);
+    payload[1] = static_cast<uint8_t>(offset >> 8);
+    return parse_command(static_cast<uint8_t>(MessageId::kCalibrationData), 77, payload, sizeof payload);
+  };
+  EXPECT_TRUE(at(0).ok());
+  EXPECT_TRUE(at(6 * kCalibrationChunkBytes).ok());  // the last piece, 20 bytes of it in the blob
+  expect_nack(at(7 * kCalibrationChunkBytes), NackReason::kOutOfRange, 0);
+  expect_nack(at(1), NackReason::kOutOfRange, 0);
+  expect_nack(parse_command(static_cast<uint8_t>(MessageId::kCalibrationData), 77, payload, 10), NackReason::kBadLength);
+  expect_nack(parse_command(static_cast<uint8_t>(MessageId::kCalibrationCommit), 77, payload, 3), NackReason::kBadLength);
 }
 
 TEST(Commands, EveryCommandRoundTripsThroughAFrame) {
@@ -309,7 +324,11 @@ TEST(Commands, EveryCommandRoundTripsThroughAFrame) {
   add(MessageId::kResetCounters);
   add(MessageId::kPing);
   add(MessageId::kSetMounting).set_mounting.mounting = Mounting::kRig;
-  ASSERT_EQ(cmds.size(), 14u);
+  Command& piece = add(MessageId::kCalibrationData);
+  piece.calibration_data.offset = 6 * kCalibrationChunkBytes;
+  for (uint16_t i = 0; i < kCalibrationChunkBytes; ++i) piece.calibration_data.bytes[i] = static_cast<uint8_t>(i * 7);
+  add(MessageId::kCalibrationCommit).calibration_commit.crc32 = 0xCBF43926u;
+  ASSERT_EQ(cmds.size(), 16u);
 
   FrameSender tx(65534);  // crosses the sequence wrap
   Bytes stream;

@@ -262,7 +262,9 @@ TEST(Messages, IdsAndNames) {
   EXPECT_FALSE(is_up_message(0x40));
   EXPECT_TRUE(is_command(0x4C));
   EXPECT_TRUE(is_command(0x4D));  // set-mounting
-  EXPECT_FALSE(is_command(0x4E));
+  EXPECT_TRUE(is_command(0x4E));  // calibration-data
+  EXPECT_TRUE(is_command(0x4F));  // calibration-commit
+  EXPECT_FALSE(is_command(0x50));
 }
 
 TEST(Messages, StatusAndEventOffsetsAsDocumented) {

@@ -562,7 +562,7 @@ TEST(SurfaceLink, BadCommandsAreNackedAndChangeNothing) {
       {"write mounting 2",
        with_id(MessageId::kWriteConfig, cat({static_cast<uint8_t>(K::kMounting)}, f32_bytes(2.0f))),
        NackReason::kOutOfRange},
-      {"unknown command", {0x4F}, NackReason::kUnknownCommand},
+      {"unknown command", {0x50}, NackReason::kUnknownCommand},
       {"down-link id out of the set", {0x7E, 1, 2}, NackReason::kUnknownCommand},
   };
   const comms::ConfigStore before = r.link.config();

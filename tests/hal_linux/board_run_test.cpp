@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -17,9 +19,11 @@
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "firmware/surface_link.hpp"
+#include "fusion/calibration.hpp"
 #include "fw_host/board_run.hpp"
 #include "fw_host/sim_board.hpp"
 #include "hal/linux/config.hpp"
+#include "probe/csv.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 #include "sim_kernel.hpp"
@@ -275,6 +279,158 @@ TEST(BoardRun, TheGeomagneticReferenceIsTheLinksAndItsSurveyQc) {
   EXPECT_NE(off.telemetry.back().flags & comms::health::kTrueAzimuth, 0u);
   EXPECT_EQ(good.telemetry.back().flags & comms::health::kTrueAzimuth, 0u);
   EXPECT_LT(azimuth_rms(off, d, 12.5), 1.0);
+}
+
+}  // namespace
+
+namespace {
+
+/// The surface's side of a calibration load: every piece of `blob`, then the
+/// commit with `crc` (the blob's CRC-32 unless given).
+std::vector<uint8_t> calibration_load(comms::FrameSender& tx, const std::vector<uint8_t>& blob, uint32_t crc,
+                                      size_t skip_piece = SIZE_MAX) {
+  std::vector<uint8_t> out;
+  uint8_t frame[comms::kMaxWireFrame];
+  for (size_t off = 0, i = 0; off < blob.size(); off += comms::kCalibrationChunkBytes, ++i) {
+    if (i == skip_piece) continue;
+    comms::Command c;
+    c.id = comms::MessageId::kCalibrationData;
+    c.calibration_data.offset = static_cast<uint16_t>(off);
+    std::memcpy(c.calibration_data.bytes, blob.data() + off,
+                std::min<size_t>(comms::kCalibrationChunkBytes, blob.size() - off));
+    const comms::EncodeResult e = comms::encode_command(tx, c, frame, sizeof frame);
+    EXPECT_TRUE(e.ok());
+    out.insert(out.end(), frame, frame + e.size);
+  }
+  comms::Command c;
+  c.id = comms::MessageId::kCalibrationCommit;
+  c.calibration_commit.crc32 = crc;
+  const comms::EncodeResult e = comms::encode_command(tx, c, frame, sizeof frame);
+  out.insert(out.end(), frame, frame + e.size);
+  return out;
+}
+
+std::vector<uint8_t> slurp_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+std::vector<comms::Nack> nacks_of(const std::vector<uint8_t>& serial_out) {
+  std::vector<comms::Nack> n;
+  comms::FrameReceiver rx;
+  rx.feed(serial_out.data(), serial_out.size(), [&](const comms::FrameView& f) {
+    comms::Nack k;
+    if (comms::parse_message(f, k)) n.push_back(k);
+  });
+  return n;
+}
+
+TEST(BoardRun, ACalibrationSentOverTheLinkIsStoredWholeAndUsed) {
+  const Data& d = level_turn();
+  const std::vector<uint8_t> blob = sim_blob();
+  ASSERT_EQ(blob.size(), fusion::calib::kBlobSize);
+  const std::string path = test_common::temp_path("linked.bin");
+  std::remove(path.c_str());
+  const std::string toml = config_text("", "[calibration]\nfile = \"" + path + "\"\n");
+  comms::FrameSender tx(700);
+  const auto load = calibration_load(tx, blob, fusion::calib::crc32(blob));
+  const BoardRunView r = run_board(toml, d.rows, "", load);
+  ASSERT_TRUE(r.result.ok) << r.result.error;
+  EXPECT_NE(r.log.find("running uncalibrated"), std::string::npos) << r.log;
+  EXPECT_NE(r.log.find("loaded over the link: calibration: " + path), std::string::npos) << r.log;
+  EXPECT_NE(r.log.find("ok (ellipsoid"), std::string::npos) << r.log;
+  EXPECT_EQ(r.acks.size(), static_cast<size_t>(comms::kCalibrationChunks) + 1);
+  EXPECT_EQ(slurp_bytes(path), blob);  // the file holds the blob, whole
+  ASSERT_FALSE(r.telemetry.empty());
+  EXPECT_NE(r.telemetry.front().flags & comms::health::kCalibrationMissing, 0u);
+  EXPECT_EQ(r.telemetry.back().flags & comms::health::kCalibrationMissing, 0u);
+  const double rms = azimuth_rms(r, d);
+  std::printf("calibration loaded over the link: azimuth RMS %.3f deg after 10 s\n", rms);
+  EXPECT_LT(rms, 1.0);
+}
+
+TEST(BoardRun, ACalibrationLoadThatFailsItsChecksKeepsTheOldBlob) {
+  const Data& d = level_turn();
+  std::vector<uint8_t> old_blob = sim_blob();
+  const std::string path = write_file("kept.bin", old_blob);
+  const std::string toml = config_text("", "[calibration]\nfile = \"" + path + "\"\n");
+  std::vector<uint8_t> other = old_blob;
+  other[20] ^= 0x01;  // a different blob (its own CRC now wrong: it must not parse)
+  comms::FrameSender tx(900);
+  std::vector<uint8_t> cmds = calibration_load(tx, other, fusion::calib::crc32(other) ^ 1u);  // wrong CRC
+  const auto bad_blob = calibration_load(tx, other, fusion::calib::crc32(other));             // does not parse
+  const auto missing = calibration_load(tx, old_blob, fusion::calib::crc32(old_blob), 3);     // piece 3 left out
+  cmds.insert(cmds.end(), bad_blob.begin(), bad_blob.end());
+  cmds.insert(cmds.end(), missing.begin(), missing.end());
+  fw_host::SimBoard board(d.rows);
+  simk::Kernel kernel(board);
+  volatile int stop = 0;
+  kernel.stop_flag = &stop;
+  kernel.serial_in.assign(cmds.begin(), cmds.end());
+  std::string err;
+  const auto cfg = hal::linux_io::parse_board_config(toml, test_common::temp_path("probe.toml"), err);
+  ASSERT_TRUE(cfg) << err;
+  fw_host::BoardRunOptions opt;
+  opt.stop_flag = &stop;
+  opt.sys = &kernel;
+  opt.gpio = &kernel;
+  opt.clock = &board.clock();
+  opt.log = nullptr;
+  const fw_host::BoardRunResult res = fw_host::run_board(*cfg, fw_host::board_loop_settings(*cfg), opt);
+  ASSERT_TRUE(res.ok) << res.error;
+  const std::vector<comms::Nack> n = nacks_of(kernel.serial_out);
+  ASSERT_EQ(n.size(), 3u);
+  EXPECT_EQ(n[0].reason, comms::NackReason::kBadValue);
+  EXPECT_EQ(n[0].detail, comms::kCommitCrc);
+  EXPECT_EQ(n[1].reason, comms::NackReason::kBadValue);
+  EXPECT_EQ(n[1].detail, comms::kCommitBlob);
+  EXPECT_EQ(n[2].reason, comms::NackReason::kWrongState);
+  EXPECT_EQ(n[2].detail, comms::kCommitMissingPiece);
+  EXPECT_EQ(slurp_bytes(path), old_blob);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(BoardRun, ABoardTraceWithACalibrationLoadReplaysEqual) {
+  const Data& d = level_turn();
+  const std::vector<uint8_t> blob = sim_blob();
+  const std::string path = test_common::temp_path("replayed.bin");
+  std::remove(path.c_str());
+  const std::string trace = test_common::temp_path("board.trc"), live = test_common::temp_path("live.csv"),
+                    replay = test_common::temp_path("replay.csv");
+  std::string err;
+  const auto cfg = hal::linux_io::parse_board_config(
+      config_text("", "[calibration]\nfile = \"" + path + "\"\n"), test_common::temp_path("probe.toml"), err);
+  ASSERT_TRUE(cfg) << err;
+  fw_host::SimBoard board(d.rows);
+  simk::Kernel kernel(board);
+  volatile int stop = 0;
+  kernel.stop_flag = &stop;
+  comms::FrameSender tx(1200);
+  const auto load = calibration_load(tx, blob, fusion::calib::crc32(blob));
+  kernel.serial_in.assign(load.begin(), load.end());
+  probe::SampleCsvWriter writer;
+  probe::CsvError cerr;
+  ASSERT_TRUE(writer.open(live, fw_host::estimate_header(), cerr)) << cerr.message;
+  fw_host::BoardRunOptions opt;
+  opt.record_path = trace;
+  opt.stop_flag = &stop;
+  opt.sys = &kernel;
+  opt.gpio = &kernel;
+  opt.clock = &board.clock();
+  opt.log = nullptr;
+  opt.on_tick = [&](const firmware::Tick& t) { writer.write(fw_host::to_row(t), fw_host::estimate_cells(t)); };
+  const fw_host::BoardRunResult res = fw_host::run_board(*cfg, fw_host::board_loop_settings(*cfg), opt);
+  ASSERT_TRUE(res.ok) << res.error;
+  ASSERT_TRUE(writer.close(cerr)) << cerr.message;
+  // The replay takes the start's read (nothing stored yet) and the reload's
+  // (the loaded blob) from the trace, so no --calib.
+  const test_common::ToolResult r = test_common::run_tool(PROBE_FW_BIN, "--hal sim --trace " + trace + " --out " + replay);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(test_common::count_lines(test_common::slurp(live)), d.rows.size() - 300);
+  EXPECT_EQ(test_common::slurp(replay), test_common::slurp(live));
 }
 
 }  // namespace

@@ -63,21 +63,42 @@ void add_link_options(CLI::App& app, LinkArgs& a) {
 
 /// The link's settings on every backend: this build's version, and whether
 /// the azimuth it reports is true (a declination is set) or magnetic.
-firmware::LinkSettings link_settings(bool azimuth_is_true) {
+firmware::LinkSettings link_settings(bool azimuth_is_true, firmware::CalibrationStore* store = nullptr) {
   firmware::LinkSettings ls;
   ls.build_version = PROBE_VERSION;
   ls.azimuth_is_true = azimuth_is_true;
+  ls.calibration_store = store;
   return ls;
 }
 
+/// A replay's calibration store: where the live run stored a blob and
+/// reloaded it, the trace holds that reload's storage read (one after the
+/// start's), which the replay's loop takes (HostLink::reload_calibration_from).
+/// It takes a commit only when such a read is left, as the live store did;
+/// nothing is written.
+class ReplayedCalibrationStore final : public firmware::CalibrationStore {
+ public:
+  explicit ReplayedCalibrationStore(const hal::trace::ReplayBus& bus) : bus_(bus) {}
+  bool store(const uint8_t*, size_t) override {
+    if (taken_ + 1 >= bus_.storage_read_records()) return false;
+    ++taken_;
+    return true;
+  }
+
+ private:
+  const hal::trace::ReplayBus& bus_;
+  uint64_t taken_ = 0;
+};
+
 /// Opens the link when --rs485 was given: null link and 0 without it; a
 /// non-zero exit code (the line printed) when it cannot be opened.
-int open_link(const LinkArgs& a, std::unique_ptr<fw_host::HostLink>& link, bool azimuth_is_true) {
+int open_link(const LinkArgs& a, std::unique_ptr<fw_host::HostLink>& link, bool azimuth_is_true,
+              firmware::CalibrationStore* store = nullptr) {
   if (a.path.empty()) return 0;
   fw_host::LinkOptions opt;
   opt.path = a.path;
   opt.baud = a.baud;
-  opt.link = link_settings(azimuth_is_true);
+  opt.link = link_settings(azimuth_is_true, store);
   std::string err;
   link = fw_host::HostLink::open(opt, err);
   if (!link) return fail(err);
@@ -263,7 +284,8 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   // A board trace recorded with a declination reported true azimuth, as its
   // replay does.
   const bool azimuth_is_true = std::isfinite(info.declination_deg) && info.declination_deg != 0.0f;
-  if (const int rc = open_link(link_args, link, azimuth_is_true); rc != 0) return rc;
+  ReplayedCalibrationStore calibration_store(bus);
+  if (const int rc = open_link(link_args, link, azimuth_is_true, &calibration_store); rc != 0) return rc;
   // A trace that holds the surface link's input (format version 2) answers
   // the link's reads: the replay applies the recorded commands on their
   // ticks; --rs485, if given, only receives the replayed stream.
@@ -271,8 +293,9 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
     if (link) {
       link->read_from(bus);
     } else {
-      link = fw_host::HostLink::replay_only(bus, link_settings(azimuth_is_true));
+      link = fw_host::HostLink::replay_only(bus, link_settings(azimuth_is_true, &calibration_store));
     }
+    link->reload_calibration_from(&bus.storage());
     std::fprintf(stderr, "probe-fw: %s\n", link->description().c_str());
   }
   fw_host::RunOptions opt;

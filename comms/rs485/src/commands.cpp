@@ -104,6 +104,21 @@ NackReason validate_config_value(uint8_t key, float value) {
   return NackReason::kNone;
 }
 
+namespace {
+/// calibration-data (a piece at a multiple of the piece size inside the
+/// blob) and calibration-commit.
+NackReason parse_calibration_load(const uint8_t* payload, size_t len, Command& c, uint8_t& detail) {
+  if (c.id == MessageId::kCalibrationCommit) return read_payload(payload, len, c.calibration_commit, detail);
+  const NackReason why = read_payload(payload, len, c.calibration_data, detail);
+  if (why != NackReason::kNone) return why;
+  if (c.calibration_data.offset % kCalibrationChunkBytes != 0 || c.calibration_data.offset >= kCalibrationBlobBytes) {
+    detail = 0;
+    return NackReason::kOutOfRange;
+  }
+  return NackReason::kNone;
+}
+}  // namespace
+
 ParseResult parse_command(uint8_t message_id, uint16_t seq, const uint8_t* payload, size_t len) {
   ParseResult r;
   r.nack.command_seq = seq;
@@ -163,6 +178,10 @@ ParseResult parse_command(uint8_t message_id, uint16_t seq, const uint8_t* paylo
         detail = 1;
       }
       break;
+    case MessageId::kCalibrationData:
+    case MessageId::kCalibrationCommit:
+      why = parse_calibration_load(payload, len, c, detail);
+      break;
     case MessageId::kSetMounting:
       // An unknown mounting is refused by the enum's wire range: kBadValue at 0.
       why = read_payload(payload, len, c.set_mounting, detail);
@@ -211,6 +230,12 @@ CommandPayload serialise_command(const Command& c) {
       p.size = serialise(c.start_calibration, p.bytes, sizeof p.bytes, &e);
       break;
     case MessageId::kSetMounting: p.size = serialise(c.set_mounting, p.bytes, sizeof p.bytes, &e); break;
+    case MessageId::kCalibrationData:
+      p.size = serialise(c.calibration_data, p.bytes, sizeof p.bytes, &e);
+      break;
+    case MessageId::kCalibrationCommit:
+      p.size = serialise(c.calibration_commit, p.bytes, sizeof p.bytes, &e);
+      break;
     case MessageId::kReadConfig: p.size = serialise(c.read_config, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kWriteConfig: p.size = serialise(c.write_config, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kStartStreaming:
@@ -230,6 +255,7 @@ CommandPayload serialise_command(const Command& c) {
 
 // Payload buffer of CommandPayload holds the largest command.
 static_assert(wire_size<SetGeomagneticReference>() <= sizeof(CommandPayload{}.bytes));
+static_assert(wire_size<CalibrationData>() <= sizeof(CommandPayload{}.bytes));
 
 EncodeResult encode_command(FrameSender& sender, const Command& c, uint8_t* out, size_t cap) {
   const CommandPayload p = serialise_command(c);

@@ -25,6 +25,8 @@ const char* to_string(MessageId id) {
     case MessageId::kResetCounters: return "reset-counters";
     case MessageId::kPing: return "ping";
     case MessageId::kSetMounting: return "set-mounting";
+    case MessageId::kCalibrationData: return "calibration-data";
+    case MessageId::kCalibrationCommit: return "calibration-commit";
   }
   return "?";
 }

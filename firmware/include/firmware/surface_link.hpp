@@ -83,6 +83,18 @@ comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in);
 /// unless the path refused the station), QC of this tick's measurements.
 comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in);
 
+/// Where calibration-commit installs a new calibration blob: the probe's
+/// non-volatile storage, written so that a power cut mid-write keeps the old
+/// blob (a file renamed into place, a second flash slot). False: nothing
+/// changed.
+class CalibrationStore {
+ protected:
+  ~CalibrationStore() = default;
+
+ public:
+  virtual bool store(const uint8_t* blob, size_t len) = 0;
+};
+
 struct LinkSettings {
   /// build_version in status (≤ 15 characters, truncated).
   const char* build_version = "0.1.0";
@@ -97,6 +109,8 @@ struct LinkSettings {
   /// Minimum time between two tx-overflow events (they would otherwise add
   /// to the overflow they report).
   uint32_t overflow_event_period_ms = 1000;
+  /// calibration-commit's store; null: the commands are refused (kWrongState).
+  CalibrationStore* calibration_store = nullptr;
 };
 
 /// What the link did, for reports and tests. Never decremented.
@@ -166,6 +180,9 @@ class SurfaceLink {
   uint32_t mounting_requests() const { return mounting_requests_; }
   fusion::Mounting requested_mounting() const { return requested_mounting_; }
   bool calibrating() const { return calibrating_; }
+  /// Counts each calibration-commit the store took: the loop reloads its
+  /// calibration from storage when it moves.
+  uint32_t calibration_loads() const { return calibration_loads_; }
   comms::CalibrationKind calibration_kind() const { return calibration_kind_; }
 
   // ---- Link state, for reports and tests ---------------------------------
@@ -212,6 +229,11 @@ class SurfaceLink {
   int64_t calibration_end_ns_ = 0;
   uint16_t calibration_duration_s_ = 0;
   bool survey_pending_ = false;
+  // calibration-data pieces since the last commit, and their bytes.
+  uint8_t staged_blob_[comms::kCalibrationBlobBytes] = {};
+  uint8_t staged_pieces_ = 0;  ///< bit i: piece i arrived
+  uint32_t calibration_loads_ = 0;
+  bool apply_calibration(const comms::Command& c, comms::Ack& ack, comms::Nack& nack);
   /// The QC references and flags of a survey frame, from the link's config.
   SurveyInputs survey_inputs(uint16_t station, bool requested) const;
   uint16_t station_ = 0;

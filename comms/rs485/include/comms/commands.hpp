@@ -76,6 +76,32 @@ struct SetMounting {
   Mounting mounting = Mounting::kTool;
   bool operator==(const SetMounting&) const = default;
 };
+/// A new calibration blob travels in pieces (it is longer than one frame):
+/// calibration-data puts kCalibrationChunkBytes at `offset` (a multiple of
+/// the piece size below kCalibrationBlobBytes; the last piece's bytes past
+/// the blob are ignored), calibration-commit installs them when every piece
+/// arrived and their CRC-32 is `crc32`, the blob parses and the store took it.
+inline constexpr uint16_t kCalibrationChunkBytes = 48;
+inline constexpr uint16_t kCalibrationBlobBytes = 308;  ///< fusion::calib::kBlobSize
+inline constexpr uint8_t kCalibrationChunks =
+    static_cast<uint8_t>((kCalibrationBlobBytes + kCalibrationChunkBytes - 1) / kCalibrationChunkBytes);
+struct CalibrationData {
+  uint16_t offset = 0;
+  uint8_t bytes[kCalibrationChunkBytes] = {};
+  bool operator==(const CalibrationData&) const = default;
+};
+struct CalibrationCommit {
+  uint32_t crc32 = 0;
+  bool operator==(const CalibrationCommit&) const = default;
+};
+/// calibration-commit's nack detail (reason kWrongState or kBadValue).
+enum CalibrationCommitDetail : uint8_t {
+  kCommitMissingPiece = 1,  ///< kWrongState: a piece was not sent since the last commit
+  kCommitCrc = 2,           ///< kBadValue: the pieces' CRC-32 is not crc32
+  kCommitBlob = 3,          ///< kBadValue: the blob does not parse (magic, version, CRC, limits)
+  kCommitStore = 4,         ///< kWrongState: no store, or the store failed (the old blob stays)
+};
+
 /// Configuration keys (read-config / write-config). Every value travels as a
 /// float; integer keys must hold an integral value.
 enum class ConfigKey : uint8_t {
@@ -152,6 +178,15 @@ template <class Io, LayoutOf<SetMounting> M>
 constexpr void layout(Io& io, M& m) {
   io.e8(m.mounting);
 }
+template <class Io, LayoutOf<CalibrationData> M>
+constexpr void layout(Io& io, M& m) {
+  io.u16(m.offset);
+  for (auto& b : m.bytes) io.u8(b);
+}
+template <class Io, LayoutOf<CalibrationCommit> M>
+constexpr void layout(Io& io, M& m) {
+  io.u32(m.crc32);
+}
 template <class Io, LayoutOf<ReadConfig> M>
 constexpr void layout(Io& io, M& m) {
   io.u8(m.key);
@@ -170,6 +205,8 @@ static_assert(wire_size<StartCalibration>() == 3);
 static_assert(wire_size<SetMounting>() == 1);
 static_assert(wire_size<ReadConfig>() == 1);
 static_assert(wire_size<WriteConfig>() == 5);
+static_assert(wire_size<CalibrationData>() == 2 + kCalibrationChunkBytes);
+static_assert(wire_size<CalibrationCommit>() == 4);
 
 /// A validated command. Only the member matching `id` is meaningful; the
 /// commands without payload (start/stop streaming, take survey, stop
@@ -185,6 +222,8 @@ struct Command {
   ReadConfig read_config{};
   WriteConfig write_config{};
   SetMounting set_mounting{};
+  CalibrationData calibration_data{};
+  CalibrationCommit calibration_commit{};
   bool operator==(const Command&) const = default;
 };
 
@@ -204,7 +243,7 @@ inline ParseResult parse_command(const FrameView& f) {
 /// (0 is a valid size for payload-less commands); `ok` false when the command
 /// cannot be serialised (NaN field, buffer too small).
 struct CommandPayload {
-  uint8_t bytes[16] = {};
+  uint8_t bytes[64] = {};
   size_t size = 0;
   bool ok = false;
 };

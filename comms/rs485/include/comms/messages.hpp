@@ -35,10 +35,12 @@ enum class MessageId : uint8_t {
   kResetCounters = 0x4B,
   kPing = 0x4C,
   kSetMounting = 0x4D,
+  kCalibrationData = 0x4E,    ///< one piece of a calibration blob (commands.hpp)
+  kCalibrationCommit = 0x4F,  ///< install the pieces sent, checked by their CRC-32
 };
 const char* to_string(MessageId id);  ///< "telemetry", "set-md", ... ("?" unknown)
 constexpr bool is_up_message(uint8_t id) { return id >= 0x01 && id <= 0x06; }
-constexpr bool is_command(uint8_t id) { return id >= 0x40 && id <= 0x4D; }
+constexpr bool is_command(uint8_t id) { return id >= 0x40 && id <= 0x4F; }
 
 inline constexpr int kImuCount = 2;       ///< 0 = IMU A, 1 = IMU B
 inline constexpr int kAzimuthSources = 7; ///< see AzimuthSource

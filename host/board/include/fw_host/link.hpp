@@ -64,6 +64,11 @@ class HostLink {
   /// (port 0) instead of the port, which receives the replayed stream only.
   void read_from(hal::trace::ReplayBus& bus);
 
+  /// After each calibration-commit the link takes, the loop reloads its
+  /// calibration from `storage` (a replay: the recorded read of the live
+  /// run's reload; null: no reload). The link's LinkSettings name the store.
+  void reload_calibration_from(hal::NvStorage* storage) { reload_storage_ = storage; }
+
   /// Hooks for RunOptions/run_sim: every reported tick and loop event go to
   /// the link.
   LoopHooks hooks();
@@ -104,6 +109,8 @@ class HostLink {
   std::string description_;
   int64_t last_t_ns_ = 0;
   firmware::AppliedLinkSettings applied_;  // what the surface set, handed to the loop
+  hal::NvStorage* reload_storage_ = nullptr;
+  uint32_t calibration_loads_seen_ = 0;
 };
 
 }  // namespace fw_host
