@@ -1,6 +1,8 @@
 #include "fw_host/board_run.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
@@ -73,11 +75,15 @@ class BoardCalibrationStore final : public firmware::CalibrationStore {
     probe::OutputFile out;
     std::string err;
     if (!out.open(path_, err)) return say(path_ + ": " + err);
-    if (std::fwrite(blob, 1, len, out.get()) != len) {
+    // On the disk before the rename, and the rename on the disk after it:
+    // a power cut at any point leaves the old file or the new one, whole.
+    if (std::fwrite(blob, 1, len, out.get()) != len || std::fflush(out.get()) != 0 ||
+        ::fsync(::fileno(out.get())) != 0) {
       out.discard();
       return say(path_ + ": cannot write");
     }
     if (!out.commit(err)) return say(path_ + ": " + err);
+    sync_folder();
     std::vector<uint8_t> page(kStorageBytes, 0xFF);  // erased past the blob
     std::memcpy(page.data(), blob, std::min(len, page.size()));
     storage_.write(0, page.data(), page.size());
@@ -85,6 +91,14 @@ class BoardCalibrationStore final : public firmware::CalibrationStore {
   }
 
  private:
+  void sync_folder() const {
+    const size_t slash = path_.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path_.substr(0, slash));
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) return;
+    static_cast<void>(::fsync(fd));  // best effort: the rename itself has happened
+    ::close(fd);
+  }
   bool say(const std::string& why) {
     if (log_ != nullptr) std::fprintf(log_, "probe-fw: calibration-commit refused: %s\n", why.c_str());
     return false;
