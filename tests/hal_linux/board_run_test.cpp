@@ -84,12 +84,14 @@ struct BoardRunView {
   std::vector<comms::Telemetry> telemetry;
   std::vector<comms::Survey> surveys;
   std::vector<comms::Ack> acks;
+  std::vector<comms::Nack> nacks;
 };
 
 /// Runs the board on `rows` with the configuration `toml`; `calib` is
-/// probe-fw's --calib, `commands` what the surface sends from the start.
+/// probe-fw's --calib, `commands` what the surface sends from the start,
+/// `record` probe-fw's --record (empty: none).
 BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleRow>& rows, const std::string& calib = "",
-              const std::vector<uint8_t>& commands = {}) {
+                       const std::vector<uint8_t>& commands = {}, const std::string& record = "") {
   BoardRunView r;
   std::string err;
   const auto cfg = hal::linux_io::parse_board_config(toml, test_common::temp_path("probe.toml"), err);
@@ -103,6 +105,7 @@ BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleR
   std::FILE* log = std::tmpfile();
   fw_host::BoardRunOptions opt;
   opt.calib = calib;
+  opt.record_path = record;
   opt.stop_flag = &stop;
   opt.sys = &kernel;
   opt.gpio = &kernel;
@@ -119,9 +122,11 @@ BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleR
     comms::Telemetry t;
     comms::Survey s;
     comms::Ack a;
+    comms::Nack n;
     if (comms::parse_message(f, t)) r.telemetry.push_back(t);
     if (comms::parse_message(f, s)) r.surveys.push_back(s);
     if (comms::parse_message(f, a)) r.acks.push_back(a);
+    if (comms::parse_message(f, n)) r.nacks.push_back(n);
   });
   return r;
 }
@@ -281,9 +286,6 @@ TEST(BoardRun, TheGeomagneticReferenceIsTheLinksAndItsSurveyQc) {
   EXPECT_LT(azimuth_rms(off, d, 12.5), 1.0);
 }
 
-}  // namespace
-
-namespace {
 
 /// The surface's side of a calibration load: every piece of `blob`, then the
 /// commit with `crc` (the blob's CRC-32 unless given).
@@ -313,16 +315,6 @@ std::vector<uint8_t> calibration_load(comms::FrameSender& tx, const std::vector<
 std::vector<uint8_t> slurp_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
-std::vector<comms::Nack> nacks_of(const std::vector<uint8_t>& serial_out) {
-  std::vector<comms::Nack> n;
-  comms::FrameReceiver rx;
-  rx.feed(serial_out.data(), serial_out.size(), [&](const comms::FrameView& f) {
-    comms::Nack k;
-    if (comms::parse_message(f, k)) n.push_back(k);
-  });
-  return n;
 }
 
 TEST(BoardRun, ACalibrationSentOverTheLinkIsStoredWholeAndUsed) {
@@ -362,23 +354,9 @@ TEST(BoardRun, ACalibrationLoadThatFailsItsChecksKeepsTheOldBlob) {
   const auto missing = calibration_load(tx, old_blob, fusion::calib::crc32(old_blob), 3);     // piece 3 left out
   cmds.insert(cmds.end(), bad_blob.begin(), bad_blob.end());
   cmds.insert(cmds.end(), missing.begin(), missing.end());
-  fw_host::SimBoard board(d.rows);
-  simk::Kernel kernel(board);
-  volatile int stop = 0;
-  kernel.stop_flag = &stop;
-  kernel.serial_in.assign(cmds.begin(), cmds.end());
-  std::string err;
-  const auto cfg = hal::linux_io::parse_board_config(toml, test_common::temp_path("probe.toml"), err);
-  ASSERT_TRUE(cfg) << err;
-  fw_host::BoardRunOptions opt;
-  opt.stop_flag = &stop;
-  opt.sys = &kernel;
-  opt.gpio = &kernel;
-  opt.clock = &board.clock();
-  opt.log = nullptr;
-  const fw_host::BoardRunResult res = fw_host::run_board(*cfg, fw_host::board_loop_settings(*cfg), opt);
-  ASSERT_TRUE(res.ok) << res.error;
-  const std::vector<comms::Nack> n = nacks_of(kernel.serial_out);
+  const BoardRunView r = run_board(toml, d.rows, "", cmds);
+  ASSERT_TRUE(r.result.ok) << r.result.error;
+  const std::vector<comms::Nack>& n = r.nacks;
   ASSERT_EQ(n.size(), 3u);
   EXPECT_EQ(n[0].reason, comms::NackReason::kBadValue);
   EXPECT_EQ(n[0].detail, comms::kCommitCrc);
@@ -389,9 +367,6 @@ TEST(BoardRun, ACalibrationLoadThatFailsItsChecksKeepsTheOldBlob) {
   EXPECT_EQ(slurp_bytes(path), old_blob);
 }
 
-}  // namespace
-
-namespace {
 
 TEST(BoardRun, ABoardTraceWithACalibrationLoadReplaysEqual) {
   const Data& d = level_turn();
@@ -400,35 +375,19 @@ TEST(BoardRun, ABoardTraceWithACalibrationLoadReplaysEqual) {
   std::remove(path.c_str());
   const std::string trace = test_common::temp_path("board.trc"), live = test_common::temp_path("live.csv"),
                     replay = test_common::temp_path("replay.csv");
-  std::string err;
-  const auto cfg = hal::linux_io::parse_board_config(
-      config_text("", "[calibration]\nfile = \"" + path + "\"\n"), test_common::temp_path("probe.toml"), err);
-  ASSERT_TRUE(cfg) << err;
-  fw_host::SimBoard board(d.rows);
-  simk::Kernel kernel(board);
-  volatile int stop = 0;
-  kernel.stop_flag = &stop;
   comms::FrameSender tx(1200);
   const auto load = calibration_load(tx, blob, fusion::calib::crc32(blob));
-  kernel.serial_in.assign(load.begin(), load.end());
+  const BoardRunView r = run_board(config_text("", "[calibration]\nfile = \"" + path + "\"\n"), d.rows, "", load, trace);
+  ASSERT_TRUE(r.result.ok) << r.result.error;
   probe::SampleCsvWriter writer;
   probe::CsvError cerr;
   ASSERT_TRUE(writer.open(live, fw_host::estimate_header(), cerr)) << cerr.message;
-  fw_host::BoardRunOptions opt;
-  opt.record_path = trace;
-  opt.stop_flag = &stop;
-  opt.sys = &kernel;
-  opt.gpio = &kernel;
-  opt.clock = &board.clock();
-  opt.log = nullptr;
-  opt.on_tick = [&](const firmware::Tick& t) { writer.write(fw_host::to_row(t), fw_host::estimate_cells(t)); };
-  const fw_host::BoardRunResult res = fw_host::run_board(*cfg, fw_host::board_loop_settings(*cfg), opt);
-  ASSERT_TRUE(res.ok) << res.error;
+  for (const firmware::Tick& t : r.ticks) writer.write(fw_host::to_row(t), fw_host::estimate_cells(t));
   ASSERT_TRUE(writer.close(cerr)) << cerr.message;
   // The replay takes the start's read (nothing stored yet) and the reload's
   // (the loaded blob) from the trace, so no --calib.
-  const test_common::ToolResult r = test_common::run_tool(PROBE_FW_BIN, "--hal sim --trace " + trace + " --out " + replay);
-  ASSERT_EQ(r.code, 0) << r.err;
+  const test_common::ToolResult rr = test_common::run_tool(PROBE_FW_BIN, "--hal sim --trace " + trace + " --out " + replay);
+  ASSERT_EQ(rr.code, 0) << rr.err;
   EXPECT_GT(test_common::count_lines(test_common::slurp(live)), d.rows.size() - 300);
   EXPECT_EQ(test_common::slurp(replay), test_common::slurp(live));
 }
