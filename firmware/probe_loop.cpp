@@ -79,6 +79,25 @@ fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
   return calibration_.status;
 }
 
+int ProbeLoop::rate_donee(const fusion::ImuInput (&in)[kUnits]) const {
+  // The hit levels are the last tick's (a hit's first tick is its own:
+  // its false turn builds up over the hit, not in its first 5 ms).
+  float level[kUnits], peak[kUnits];
+  for (int u = 0; u < kUnits; ++u) {
+    level[u] = ahrs_[u].hit_level_g();
+    peak[u] = mathf::max_abs(fusion::Vec3f{in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]});
+  }
+  const fusion::Ahrs::Settings& s = ahrs_[0].settings();
+  const float clip = 0.98f * s.gyro_range_dps;
+  for (int u = 0; u < kUnits; ++u) {
+    const int o = 1 - u;
+    if (peak[o] >= clip) continue;  // the other's rate is no better
+    if (peak[u] >= clip) return u;
+    if (level[u] > s.hit_g && level[u] > 2.0f * level[o]) return u;
+  }
+  return -1;
+}
+
 void ProbeLoop::fuse(Tick& out) {
   // Stage costs on the work clock (none: every stamp 0, so every cost 0).
   hal::Clock* wc = settings_.work_clock;
@@ -114,10 +133,23 @@ void ProbeLoop::fuse(Tick& out) {
   } else {
     mag_check_.reset();
   }
+  // One rigid body has one rate. A hit rings the units unequally (the bit
+  // is nearer one), and one gyro may clip where the other does not: a unit
+  // in a hit twice as hard as the other's, or whose gyro clips while the
+  // other's does not, integrates the other's rate this tick (less the
+  // other's bias estimate, plus its own), so its gyro's false turn
+  // (rectification, g-sensitivity, clipping) stays out.
+  const int borrow = settings_.ahrs_share_rate && in[0].valid && in[1].valid ? rate_donee(in) : -1;
   for (int u = 0; u < kUnits; ++u) {
     if (!in[u].valid) continue;
     fusion::AhrsInput ai;
     ai.gyro_dps = fusion::Vec3f{in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]};
+    if (u == borrow) {
+      const int o = 1 - u;
+      ai.gyro_dps = fusion::Vec3f{in[o].gyro_dps[0], in[o].gyro_dps[1], in[o].gyro_dps[2]} -
+                    ahrs_[o].output().bias_dps + ahrs_[u].output().bias_dps;
+      ai.rate_shared = true;
+    }
     ai.accel_g = fusion::Vec3f{in[u].accel_g[0], in[u].accel_g[1], in[u].accel_g[2]};
     ai.mag_mgauss = fusion::Vec3f{in[u].mag_mgauss[0], in[u].mag_mgauss[1], in[u].mag_mgauss[2]};
     ai.valid = true;

@@ -62,6 +62,8 @@ Vec3f Ahrs::Highpass2::step(const Vec3f& x) {
   return y;
 }
 
+float Ahrs::hit_level_g() const { return std::fmax(out_.hit_g, hit_hold_ > 0 ? hit_peak_g_ : 0.0f); }
+
 Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
   if (n < warm) {  // the mean of the first tau_s, then the filter in its steady state there
     sum = sum + x;
@@ -83,7 +85,8 @@ Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
 
 void Ahrs::update(const AhrsInput& in) {
   out_.flags &= ~(kAhrsMagRejected | kAhrsRest | kAhrsGyroSaturated | kAhrsAccelSaturated | kAhrsBadInput |
-                  kAhrsNewField | kAhrsHit);
+                  kAhrsNewField | kAhrsHit | kAhrsRateShared);
+  if (in.rate_shared) out_.flags |= kAhrsRateShared;
   if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
     out_.flags |= kAhrsBadInput;
     return;
@@ -305,8 +308,9 @@ void Ahrs::detect_hit(const Vec3f& accel_g) {
     if (hit_hold_ == 0) ++out_.hits;
     hit_hold_ = static_cast<uint32_t>(s_.hit_hold_s / s_.dt_s) + 1u;
     tilt_hold_ = hit_hold_ + kTiltDelay;
-  } else if (hit_hold_ > 0) {
-    --hit_hold_;
+    hit_peak_g_ = std::fmax(hit_peak_g_, std::fmin(a, 10.0f * s_.accel_range_g));
+  } else if (hit_hold_ > 0 && --hit_hold_ == 0) {
+    hit_peak_g_ = 0.0f;
   }
   if (hit_hold_ > 0) out_.flags |= kAhrsHit;
 }

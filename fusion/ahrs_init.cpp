@@ -92,6 +92,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   acc_lp_.init(s_.acc_tau_s, s_.dt_s);
   hit_hp_.init(s_.hit_hp_hz, s_.dt_s);
   hit_hold_ = tilt_hold_ = 0;
+  hit_peak_g_ = 0.0f;
   hist_i_ = hist_n_ = 0;
   bias_ = Vec3f{};
   const float b0 = deg_to_rad(s_.bias_sigma_init_dps);

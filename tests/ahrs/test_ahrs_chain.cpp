@@ -35,6 +35,8 @@ struct Figures {
   /// unit), and telemetry frames flagged kShock.
   std::vector<double> hit_times_s;
   size_t shock_frames = 0;
+  size_t rate_shared_ticks[2] = {0, 0};  ///< ticks a unit integrated the other's rate (kAhrsRateShared)
+  std::vector<double> rate_shared_s;  ///< the times of those ticks, either unit
 };
 
 double cdiff(double a, double b) {
@@ -47,9 +49,10 @@ double cdiff(double a, double b) {
 // `calibration`: the simulated probe's blob for probe-sim's units (their
 // hard and soft iron), null (identity) for the BROAD files, as probe-eval does.
 Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe::TruthRow>& truth,
-              const std::vector<uint8_t>* calibration) {
+              const std::vector<uint8_t>* calibration, bool share_rate = true) {
   firmware::LoopSettings loop;
   loop.mounting = fusion::Mounting::kTool;
+  loop.ahrs_share_rate = share_rate;
   fw_host::RunReport report;
   std::string err;
   double sa = 0, st = 0, si = 0, su[2] = {0, 0};
@@ -65,6 +68,12 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
                           (tick.valid[1] ? tick.unit_attitude_flags[1] : 0u)) & fusion::kAhrsHit;
         if (hit && !in_hit) f.hit_times_s.push_back(t);
         in_hit = hit;
+        for (int u = 0; u < 2; ++u) {
+          if (tick.valid[u] && (tick.unit_attitude_flags[u] & fusion::kAhrsRateShared)) {
+            ++f.rate_shared_ticks[u];
+            f.rate_shared_s.push_back(t);
+          }
+        }
         if (firmware::telemetry_from_tick(tick, 0, 0).flags & comms::health::kShock) ++f.shock_frames;
         while (ti + 1 < truth.size() && truth[ti].t_s < t - 1e-4) ++ti;
         const probe::TruthRow& tr = truth[ti];
@@ -130,7 +139,7 @@ void expect_hits_at(const Figures& f, const std::vector<double>& scheduled, cons
   EXPECT_EQ(f.shock_frames > 0, !scheduled.empty()) << run;
 }
 
-Figures scenario(const std::string& name, uint64_t seed) {
+Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true) {
   const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
   probe::sim::Simulator sim(sc, seed);
   std::vector<probe::SampleRow> rows(sim.tick_count());
@@ -139,7 +148,7 @@ Figures scenario(const std::string& name, uint64_t seed) {
   std::vector<uint8_t> blob;
   std::string err;
   EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
-  return score(rows, truth, &blob);
+  return score(rows, truth, &blob, share_rate);
 }
 
 // The golden file: {"margin_frac": m, "margin_deg": d, "runs": {name: {...}}}.
@@ -226,6 +235,31 @@ TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
     // A drilling run's toolface goal: 1 deg RMS.
     EXPECT_LT(f.toolface, 1.0) << seed;
   }
+}
+
+// The bit is 0.6 m below B and 1.2 m below A: its hits ring B about eight
+// times as hard, and B's gyro takes the larger false turn. Integrating A's
+// rate through B's hits (loop.share_rate) keeps B's attitude with A's: on
+// held-out seed 7006 B's azimuth RMS falls by more than 20 % (measured
+// 0.439 -> 0.293 deg), the tool's by more than 15 % (0.326 -> 0.258), and
+// only B borrows, only within 0.3 s after a scheduled hit.
+TEST(ToolChainHeldOut, TheHarderHitUnitIntegratesTheOthersRate) {
+  const Figures off = scenario("drilling", 7006, false);
+  const Figures on = scenario("drilling", 7006, true);
+  EXPECT_EQ(off.rate_shared_ticks[0] + off.rate_shared_ticks[1], 0u);
+  EXPECT_EQ(on.rate_shared_ticks[0], 0u);
+  EXPECT_GT(on.rate_shared_ticks[1], 25u);
+  const std::vector<double> hits = scheduled_hits("drilling");
+  for (double t : on.rate_shared_s) {
+    EXPECT_TRUE(std::any_of(hits.begin(), hits.end(), [t](double h) { return t >= h && t <= h + 0.3; }))
+        << "B took A's rate at " << t << " s, no hit then";
+  }
+  EXPECT_LT(on.unit_azimuth[1], 0.8 * off.unit_azimuth[1]);
+  EXPECT_LT(on.azimuth, 0.85 * off.azimuth);
+  EXPECT_NEAR(on.unit_azimuth[0], off.unit_azimuth[0], 1e-9);  // A never borrows: its own run is unchanged
+  std::printf("share off: tool %.3f A %.3f B %.3f; on: tool %.3f A %.3f B %.3f (B borrowed %zu ticks)\n", off.azimuth,
+              off.unit_azimuth[0], off.unit_azimuth[1], on.azimuth, on.unit_azimuth[0], on.unit_azimuth[1],
+              on.rate_shared_ticks[1]);
 }
 
 TEST(ToolChainHeldOut, SweepSeeds7001To7005) {

@@ -108,6 +108,9 @@ const Field<LoopSettings> kLoop[] = {
                             "calibration before any fusion"),
     axes_field<1>("axes_b", "IMU B's mounting, as axes_a"),
     {"run_dadkf", &LoopSettings::run_dadkf, {}, "run the DAD-KF positions (thesis §5.1.2) on the reported angles"},
+    {"share_rate", &LoopSettings::ahrs_share_rate, {},
+     "one body, one rate: a unit in a hit twice as hard as the other's, or whose gyro clips while the other's does "
+     "not, integrates the other's bias-corrected rate that tick"},
     {"drdy_timeout_us", &LoopSettings::drdy_timeout_us, closed(1000, 1'000'000, "us"),
      "data-ready watchdog: a tick without an edge for this long is a timeout"},
     {"bringup_timeout_us", &LoopSettings::bringup_timeout_us, closed(10'000, 60'000'000, "us"),

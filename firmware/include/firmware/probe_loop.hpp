@@ -78,6 +78,10 @@ struct LoopSettings {
   /// Each unit's full-attitude filter (fusion/ahrs.hpp; dt, declination and
   /// latitude are taken from `orientation`).
   fusion::Ahrs::Settings ahrs{};
+  /// One rigid body has one rate: a unit in a hit twice as hard as the
+  /// other's, or whose gyro clips while the other's does not, integrates
+  /// the other's bias-corrected rate that tick (kAhrsRateShared).
+  bool ahrs_share_rate = true;
   /// Ticks before this time do not feed the fusion (default: every tick).
   /// The simulated board sets it to the first sample row: before it the
   /// simulated chips repeat that row while the probe boots, which is not
@@ -229,6 +233,8 @@ class ProbeLoop {
  private:
   int choose_primary();
   void fuse(Tick& out);
+  /// The unit that takes the other's rate this tick (LoopSettings::ahrs_share_rate), or -1.
+  int rate_donee(const fusion::ImuInput (&in)[kUnits]) const;
   void position(Tick& out, const fusion::ImuInput in[kUnits]);
   int64_t work_now() const { return settings_.work_clock != nullptr ? settings_.work_clock->now_ns() : clock_.now_ns(); }
 

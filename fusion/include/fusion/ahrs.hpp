@@ -38,6 +38,7 @@ inline constexpr uint32_t kAhrsAccelSaturated = 1u << 5;  ///< info: an accelero
 inline constexpr uint32_t kAhrsBadInput = 1u << 6;        ///< non-finite input: tick skipped
 inline constexpr uint32_t kAhrsNewField = 1u << 7;        ///< info: a new steady field was taken as the reference
 inline constexpr uint32_t kAhrsHit = 1u << 8;             ///< info: a hit this tick or within hit_hold_s
+inline constexpr uint32_t kAhrsRateShared = 1u << 9;      ///< info: this tick's rate is the other unit's (AhrsInput::rate_shared)
 
 struct AhrsInput {
   Vec3f gyro_dps;
@@ -45,6 +46,7 @@ struct AhrsInput {
   Vec3f mag_mgauss;
   bool valid = false;
   bool mag_valid = true;  ///< false: no magnetometer this tick (6-axis update)
+  bool rate_shared = false;  ///< gyro_dps is the other unit's (its own is hit or clipped): flagged kAhrsRateShared
 };
 
 struct AhrsOutput {
@@ -156,6 +158,10 @@ class Ahrs {
   void update(const AhrsInput& in);
   const AhrsOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }
+  /// How hard the last tick rang the unit (its specific force above
+  /// hit_hp_hz, |.| in g), or the current hit window's peak if larger: what
+  /// the loop compares across units before their next updates.
+  float hit_level_g() const;
 
  private:
   struct Highpass2 {  // second-order Butterworth high-pass, per axis; starts on its first sample
@@ -190,6 +196,7 @@ class Ahrs {
   Lowpass2 acc_lp_;
   Highpass2 hit_hp_;
   uint32_t hit_hold_ = 0;   // ticks left in the hit window
+  float hit_peak_g_ = 0.0f;  // the current hit window's largest content
   uint32_t tilt_hold_ = 0;  // ticks the tilt's (delayed) input stays held
   static constexpr uint32_t kTiltDelay = 2;
   Vec3f f_hist_[kTiltDelay];  // the last kTiltDelay tilt inputs (strapdown frame)
