@@ -303,11 +303,13 @@ bool TraceWriter::open_memory(std::vector<uint8_t>& out, const TraceHeader& head
   return open_sink(std::make_unique<MemorySink>(out), header, err);
 }
 
-bool TraceWriter::open_sink(std::unique_ptr<ByteSink> sink, const TraceHeader& header, TraceError& err) {
+bool TraceWriter::open_sink(std::unique_ptr<ByteSink> sink, const TraceHeader& header, TraceError& err,
+                            const std::string& name) {
   if (sink_) {
     TraceError ignored;
     close(ignored);
   }
+  if (!name.empty()) name_ = name;
   if (name_.empty()) name_ = "<trace>";
   sink_ = std::move(sink);
   buffer_.clear();

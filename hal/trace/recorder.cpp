@@ -20,10 +20,10 @@ bool TraceRecorder::open(const std::string& path, TraceHeader header, TraceError
   return writer_.open_file(path, header, err);
 }
 
-bool TraceRecorder::open(std::unique_ptr<ByteSink> sink, TraceHeader header, TraceError& err) {
+bool TraceRecorder::open(std::unique_ptr<ByteSink> sink, TraceHeader header, TraceError& err, const std::string& name) {
   fill_header(header, clock_);
   std::lock_guard<std::mutex> lock(mu_);
-  return writer_.open_sink(std::move(sink), header, err);
+  return writer_.open_sink(std::move(sink), header, err, name);
 }
 
 bool TraceRecorder::is_open() const {

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cinttypes>
 #include <cstdlib>
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <thread>
@@ -11,6 +13,7 @@
 
 #include "fw_host/sim_board.hpp"
 #include "probe/calib_file.hpp"
+#include "probe/output_file.hpp"
 #include "hal/sim/lines.hpp"
 #include "hal/trace/recorder.hpp"
 
@@ -276,6 +279,39 @@ class TraceRecording::Depth final : public firmware::DepthInput {
   hal::trace::TraceRecorder& rec_;
 };
 
+namespace {
+
+// The trace goes to a temporary beside its name (probe::OutputFile) and is
+// renamed onto it when the recording closes, so the previous trace under
+// that name stays whole until the new one is complete. A run killed outright
+// leaves NAME.tmp-XXXXXX, a cut trace that probe-trace salvages.
+class OutputFileSink final : public hal::trace::ByteSink {
+ public:
+  bool open(const std::string& path, std::string& why) {
+    if (!out_.open(path, why)) return false;
+    // The writer's own blocks decide when bytes reach the disk; stdio
+    // buffering on top would report a full disk late, against the wrong records.
+    std::setvbuf(out_.get(), nullptr, _IONBF, 0);
+    return true;
+  }
+  bool write(const uint8_t* data, size_t len, std::string& why) override {
+    if (out_ && std::fwrite(data, 1, len, out_.get()) == len) return true;
+    why = std::strerror(errno);
+    return false;
+  }
+  bool flush(std::string& why) override {
+    if (out_ && std::fflush(out_.get()) == 0) return true;
+    why = std::strerror(errno);
+    return false;
+  }
+  bool close(std::string& why) override { return out_.commit(why); }
+
+ private:
+  probe::OutputFile out_;
+};
+
+}  // namespace
+
 TraceRecording::TraceRecording(hal::Clock& clock) : recorder_(clock) {}
 TraceRecording::~TraceRecording() = default;
 
@@ -284,8 +320,14 @@ bool TraceRecording::open(const std::string& path, const std::string& descriptio
   hal::trace::TraceHeader header;
   header.producer = "probe-fw 0.1.0";
   header.description = description + trace_description_keys(info);
+  auto sink = std::make_unique<OutputFileSink>();
+  std::string why;
+  if (!sink->open(path, why)) {
+    err = path + ": cannot create trace: " + why;
+    return false;
+  }
   hal::trace::TraceError terr;
-  if (!recorder_.open(path, header, terr)) {
+  if (!recorder_.open(std::move(sink), header, terr, path)) {
     err = terr.message;
     return false;
   }

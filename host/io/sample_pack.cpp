@@ -1,5 +1,7 @@
 #include "probe/sample_pack.hpp"
 
+#include "probe/output_file.hpp"
+
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -100,11 +102,15 @@ bool write_sample_pack(const std::vector<SampleRow>& rows, const std::string& pa
     }
   }
   const PackHeader h = pack_header_for(rows);
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (f == nullptr) {
-    err.message = path + ": cannot create: " + std::strerror(errno);
+  // Written beside the target and renamed onto it: a failed write leaves
+  // the previous pack under that name as it was.
+  OutputFile out;
+  std::string why;
+  if (!out.open(path, why)) {
+    err.message = path + ": cannot create: " + why;
     return false;
   }
+  std::FILE* f = out.get();
   uint8_t head[hal::sim::kPackHeaderBytes];
   hal::sim::encode_pack_header(h, head);
   bool ok = std::fwrite(head, 1, sizeof head, f) == sizeof head;
@@ -113,11 +119,12 @@ bool write_sample_pack(const std::vector<SampleRow>& rows, const std::string& pa
     const size_t n = hal::sim::encode_pack_row(to_pack_row(rows[i]), static_cast<uint32_t>(i), h.units, buf, sizeof buf);
     ok = n == h.row_bytes && std::fwrite(buf, 1, n, f) == n;
   }
-  ok = std::fflush(f) == 0 && ok && std::ferror(f) == 0;
-  ok = std::fclose(f) == 0 && ok;
   if (!ok) {
-    std::remove(path.c_str());
-    err.message = path + ": write error (disk full?)";
+    err.message = path + ": write error: " + std::strerror(errno);
+    return false;  // out removes the temporary
+  }
+  if (!out.commit(why)) {
+    err.message = path + ": " + why;
     return false;
   }
   return true;

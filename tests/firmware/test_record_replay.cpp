@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "comms/commands.hpp"
@@ -282,6 +285,50 @@ TEST(RecordReplay, ABoardRunKeepsItsConfigurationInTheTrace) {
   EXPECT_EQ(rep, live);
   EXPECT_EQ(rloop.orientation_settings().geometry.rho_a_m, 0.25f);
   EXPECT_EQ(rloop.orientation_settings().geometry.rho_b_m, 1.0f);
+}
+
+// --record over yesterday's trace: the new recording goes to NAME.tmp-XXXXXX
+// beside it, and the old file stays whole until the new one closes, when
+// the rename replaces it in one step (a run killed on the way leaves both).
+TEST(RecordReplay, ANewRecordingLeavesTheOldTraceWholeUntilItCloses) {
+  const auto rows = test_common::rest_rows(2.0, 30.0, 411);
+  const std::string dir = ::testing::TempDir() + "rr_keep/";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "run.trc";
+  const std::string old_bytes = "yesterday's trace\n";
+  { std::ofstream(path, std::ios::binary) << old_bytes; }
+  auto read_all = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  auto temporaries = [&dir]() {
+    size_t n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      n += e.path().filename().string().rfind("run.trc.tmp-", 0) == 0 ? 1 : 0;
+    }
+    return n;
+  };
+  fw_host::SimBoard board(rows);
+  firmware::ImuPorts ports[firmware::kUnits] = {board.ports(0), board.ports(1)};
+  fw_host::TraceRecording recording(board.clock());
+  std::string err;
+  ASSERT_TRUE(recording.open(path, "test", fw_host::TraceRunInfo{}, err)) << err;
+  recording.wrap(ports);
+  firmware::ProbeLoop loop(board.clock(), ports[0], ports[1], firmware::LoopSettings{});
+  fw_host::RunOptions opt;
+  opt.stop_after_t_s = rows.back().t_s;
+  size_t ticks = 0;
+  fw_host::run_loop(loop, board.clock(), opt, [&](const firmware::Tick&) { ++ticks; });
+  EXPECT_GT(ticks, 300u);
+  EXPECT_EQ(read_all(path), old_bytes);  // still yesterday's, the run recorded beside it
+  EXPECT_EQ(temporaries(), 1u);
+  ASSERT_TRUE(recording.close(err)) << err;
+  EXPECT_EQ(temporaries(), 0u);
+  hal::trace::ReplayBus bus;
+  hal::trace::TraceError terr;
+  ASSERT_TRUE(bus.open(path, terr)) << terr.message;  // today's, whole
+  EXPECT_NE(read_all(path), old_bytes);
 }
 
 // The calibration is in the probe's storage, not on the SPI bus: run_sim

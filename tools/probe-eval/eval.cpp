@@ -1,5 +1,7 @@
 #include "probe_eval/eval.hpp"
 
+#include "probe/output_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -443,11 +445,15 @@ std::string to_table(const EvalResult& r) {
 
 bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& ticks,
                      const std::vector<probe::TruthRow>& truth, std::string& err) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (f == nullptr) {
-    err = path + ": cannot create";
+  // Written beside its name and renamed onto it: a failed write never
+  // leaves a cut file, nor truncates the last run's.
+  probe::OutputFile out;
+  std::string why;
+  if (!out.open(path, why)) {
+    err = path + ": cannot create: " + why;
     return false;
   }
+  std::FILE* f = out.get();
   std::vector<std::string> header = {"t_s", "truth_azimuth_deg", "truth_inclination_deg"};
   for (const char* k : kAzimuthKeys) {
     header.push_back(std::string(k) + "_azimuth_deg");
@@ -529,9 +535,22 @@ bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& 
     }
     std::fprintf(f, ",%d\n", e.scored ? 1 : 0);
   }
-  const bool bad = std::ferror(f) != 0;
-  if (std::fclose(f) != 0 || bad) {
-    err = path + ": write error";
+  if (!out.commit(why)) {
+    err = path + ": " + why;
+    return false;
+  }
+  return true;
+}
+
+bool write_text_file(const std::string& path, const std::string& text, std::string& err) {
+  probe::OutputFile out;
+  std::string why;
+  if (!out.open(path, why)) {
+    err = path + ": cannot create: " + why;
+    return false;
+  }
+  if (std::fputs(text.c_str(), out.get()) < 0 || !out.commit(why)) {
+    err = path + ": " + (why.empty() ? std::string("write error") : why);
     return false;
   }
   return true;

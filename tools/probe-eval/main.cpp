@@ -250,10 +250,7 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out_dir, ec);
     if (ec) return fail(out_dir + ": cannot create: " + ec.message());
     if (!probe_eval::write_ticks_csv(out_dir + "/ticks.csv", per_tick, truth, err)) return fail(err);
-    std::FILE* ev = std::fopen((out_dir + "/events.csv").c_str(), "wb");
-    if (ev == nullptr || std::fputs(events_csv.c_str(), ev) < 0 || std::fclose(ev) != 0) {
-      return fail(out_dir + "/events.csv: cannot write");
-    }
+    if (!probe_eval::write_text_file(out_dir + "/events.csv", events_csv, err)) return fail(err);
   }
   if (json) {
     std::printf("%s\n", probe_eval::to_json(result).c_str());

@@ -178,7 +178,10 @@ std::string to_table(const EvalResult& r);
 /// (kAzimuthKeys, acc_a, acc_b) E_azimuth_deg, E_inclination_deg,
 /// E_toolface_deg (empty where E has none; each column once), the truth's
 /// toolface and valid, and whether the tick was scored.
+/// Written to a temporary beside `path` and renamed onto it (probe::OutputFile).
 bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& ticks,
                      const std::vector<probe::TruthRow>& truth, std::string& err);
+/// `text` as the whole of `path`, through a temporary renamed onto it.
+bool write_text_file(const std::string& path, const std::string& text, std::string& err);
 
 }  // namespace probe_eval

@@ -173,8 +173,9 @@ class TraceWriter {
   bool open_file(const std::string& path, const TraceHeader& header, TraceError& err);
   /// Write into `out` (tests, in-memory traces). `out` must outlive the writer.
   bool open_memory(std::vector<uint8_t>& out, const TraceHeader& header, TraceError& err);
-  /// Write to any sink (takes ownership).
-  bool open_sink(std::unique_ptr<ByteSink> sink, const TraceHeader& header, TraceError& err);
+  /// Write to any sink (takes ownership); `name` is what errors call it.
+  bool open_sink(std::unique_ptr<ByteSink> sink, const TraceHeader& header, TraceError& err,
+                 const std::string& name = {});
 
   bool is_open() const { return sink_ != nullptr; }
   void write(const TraceRecord& r);

@@ -30,8 +30,10 @@ class TraceRecorder {
   /// Start a trace at `path`. `header.start_ns` is filled from the clock and
   /// `created_unix_s` from the wall clock when left at 0.
   bool open(const std::string& path, TraceHeader header, TraceError& err);
-  /// Same, to any sink (tests inject failing sinks, memory sinks).
-  bool open(std::unique_ptr<ByteSink> sink, TraceHeader header, TraceError& err);
+  /// Same, to any sink (tests inject failing sinks, memory sinks; the host
+  /// writes through a temporary that is renamed when the trace closes);
+  /// `name` is what errors call it.
+  bool open(std::unique_ptr<ByteSink> sink, TraceHeader header, TraceError& err, const std::string& name = {});
   bool is_open() const;
   /// Finish the file (footer). False if any record was lost; `err` says how
   /// many. Recording after close counts records as dropped.
