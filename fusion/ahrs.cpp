@@ -98,7 +98,7 @@ void Ahrs::update(const AhrsInput& in) {
   if (gyro_sat || accel_sat) ++out_.saturated_ticks;
 
   detect_hit(in.accel_g);
-  detect_rest(in.gyro_dps, in.accel_g);
+  detect_rest(in.gyro_dps, in.accel_g, in.mag_valid ? &in.mag_mgauss : nullptr);
   const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
   const Vec3f g = in.gyro_dps - bias_;
   rate_x_dps_ = g.x;
@@ -295,8 +295,8 @@ void Ahrs::correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps) {
   out_.heading_innovation_rms_deg = std::sqrt(innov_var_deg2_);
   var_heading_ = (1.0f - k) * (1.0f - k) * var_heading_ + k * k * r_tick;
   if ((out_.flags & kAhrsRest) == 0) {
-    const Quatf q = quat_mul(about_down(heading_rad_), q6);
-    const Vec3f c_body = (k * err / deg_to_rad(s_.dt_s)) * quat_ned_to_sensor(q, Vec3f{0.0f, 0.0f, 1.0f});
+    // Down in sensor axes: a turn about Down (the heading) does not move it.
+    const Vec3f c_body = (k * err / deg_to_rad(s_.dt_s)) * quat_down_in_sensor(q6);
     bias_measure(bias_ - c_body, s_.bias_sigma_mag_dps);
   }
 }
@@ -315,20 +315,50 @@ void Ahrs::detect_hit(const Vec3f& accel_g) {
   if (hit_hold_ > 0) out_.flags |= kAhrsHit;
 }
 
-void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g) {
+void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f* mag_mgauss) {
   if (!rest_lp_started_) {
     rest_w_lp_ = gyro_dps;
     rest_f_lp_ = accel_g;
+    rest_m_lp_ = mag_mgauss != nullptr ? *mag_mgauss : Vec3f{};
     rest_lp_started_ = true;
   }
   const float k = s_.dt_s / s_.rest_tau_s;
   rest_w_lp_ = rest_w_lp_ + k * (gyro_dps - rest_w_lp_);
   rest_f_lp_ = rest_f_lp_ + k * (accel_g - rest_f_lp_);
-  const bool quiet = norm(gyro_dps - rest_w_lp_) < s_.rest_gyro_dps &&
-                     norm(accel_g - rest_f_lp_) < s_.rest_accel_g &&
-                     norm(rest_w_lp_ - bias_) < std::fmax(s_.rest_rate_dps, 3.0f * rad_to_deg(std::sqrt(bias_var_)));
-  rest_ticks_ = quiet ? rest_ticks_ + 1 : 0;
-  if (static_cast<float>(rest_ticks_) * s_.dt_s >= s_.rest_min_s) {
+  if (mag_mgauss != nullptr) rest_m_lp_ = rest_m_lp_ + k * (*mag_mgauss - rest_m_lp_);
+  // Squared norms: the tests run on every tick of both units.
+  const Vec3f dw = gyro_dps - rest_w_lp_, df = accel_g - rest_f_lp_, off = rest_w_lp_ - bias_;
+  const float gyro2 = s_.rest_gyro_dps * s_.rest_gyro_dps;
+  const bool steady = dot(dw, dw) < gyro2 && dot(df, df) < s_.rest_accel_g * s_.rest_accel_g;
+  const float near2 = std::fmax(s_.rest_rate_dps * s_.rest_rate_dps, 9.0f * rad_to_deg(rad_to_deg(bias_var_)));
+  const float off2 = dot(off, off);
+  const bool near_bias = off2 < near2;
+  rest_ticks_ = steady && near_bias ? rest_ticks_ + 1 : 0;
+  // Steady but off the bias by more than twice the rest test: a slow, even
+  // turn, or a bias gone wrong (a hit's shift, a long disturbed motion; a
+  // rest that never came again would leave it wrong for good). The
+  // specific force and the field tell them apart: if neither has turned by
+  // a fifth of what rest_rate_dps would turn them over three rest windows,
+  // the tool is still and the bias is wrong. The rest is taken, its
+  // variance set to the distance. Ahrs.ABiasStepAtRestIsLearntAtRest.
+  const bool anchored = mag_mgauss != nullptr && steady && dot(rest_w_lp_, rest_w_lp_) < gyro2;
+  if (!anchored || steady_ticks_ == 0) {
+    rest_f0_ = rest_f_lp_;
+    rest_m0_ = rest_m_lp_;
+  }
+  steady_ticks_ = anchored ? steady_ticks_ + 1 : 0;
+  bool stale_bias = false;
+  const float window_s = 3.0f * s_.rest_min_s;
+  if (off2 > 4.0f * near2 && static_cast<float>(steady_ticks_) * s_.dt_s >= window_s) {
+    const float still_rad = deg_to_rad(0.2f * s_.rest_rate_dps * window_s);
+    Vec3f f0, f1, m0, m1;
+    stale_bias = unit_vector(rest_f0_, f0) && unit_vector(rest_f_lp_, f1) && unit_vector(rest_m0_, m0) &&
+                 unit_vector(rest_m_lp_, m1) && norm(cross(f0, f1)) < still_rad && norm(cross(m0, m1)) < still_rad;
+  }
+  if (stale_bias) {
+    bias_var_ = std::fmax(bias_var_, deg_to_rad(deg_to_rad(off2)));
+  }
+  if (stale_bias || static_cast<float>(rest_ticks_) * s_.dt_s >= s_.rest_min_s) {
     out_.flags |= kAhrsRest;
     const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
     bias_measure(rest_w_lp_ - quat_ned_to_sensor(q, earth_rate_ned_dps_), s_.bias_sigma_rest_dps);

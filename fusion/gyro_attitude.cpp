@@ -59,6 +59,9 @@ Vec3f quat_y_ned(const Quatf& q) {
 Vec3f quat_z_ned(const Quatf& q) {
   return {2.0f * (q.x * q.z + q.w * q.y), 2.0f * (q.y * q.z - q.w * q.x), 1.0f - 2.0f * (q.x * q.x + q.y * q.y)};
 }
+Vec3f quat_down_in_sensor(const Quatf& q) {
+  return {2.0f * (q.x * q.z - q.w * q.y), 2.0f * (q.y * q.z + q.w * q.x), 1.0f - 2.0f * (q.x * q.x + q.y * q.y)};
+}
 Vec3f quat_ned_to_sensor(const Quatf& q, const Vec3f& v) {
   return {dot(quat_x_ned(q), v), dot(quat_y_ned(q), v), dot(quat_z_ned(q), v)};
 }

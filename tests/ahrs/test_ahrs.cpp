@@ -78,6 +78,7 @@ struct Motion {
   double seconds = 60;
   double gyro_noise_dps = 0.2, accel_noise_g = 0.002, mag_noise_mgauss = 2.4;
   double bias_dps[3] = {0.0, 0.0, 0.0};
+  double bias_step_at_s = -1, bias_step_dps[3] = {0.0, 0.0, 0.0};  // a bias step (a hit's shift) at that time
   double gyro_scale_x = 0.0;  // the x gyro reads (1 + this) times the rate
   double field_ned_mgauss[3] = {161.15, 0.0, 537.61};  // Calgary: Bh 16115 nT, down 53761 nT
   double field_scale_after_s = -1, field_scale = 1;    // the field scaled from that time on
@@ -137,9 +138,12 @@ Scores run(const Motion& r, Ahrs::Settings s = {}) {
     if (r.mag_extra) r.mag_extra(t, mx);
     AhrsInput in;
     auto clip = [&r](double v) { return std::max(-r.gyro_clip_dps, std::min(r.gyro_clip_dps, v)); };
-    in.gyro_dps = Vec3f{float(clip((1.0 + r.gyro_scale_x) * w[0] + r.bias_dps[0] + r.gyro_noise_dps * n01(rng))),
-                        float(clip(w[1] + r.bias_dps[1] + r.gyro_noise_dps * n01(rng))),
-                        float(clip(w[2] + r.bias_dps[2] + r.gyro_noise_dps * n01(rng)))};
+    double b[3] = {r.bias_dps[0], r.bias_dps[1], r.bias_dps[2]};
+    if (r.bias_step_at_s >= 0 && t >= r.bias_step_at_s)
+      for (int i = 0; i < 3; ++i) b[i] += r.bias_step_dps[i];
+    in.gyro_dps = Vec3f{float(clip((1.0 + r.gyro_scale_x) * w[0] + b[0] + r.gyro_noise_dps * n01(rng))),
+                        float(clip(w[1] + b[1] + r.gyro_noise_dps * n01(rng))),
+                        float(clip(w[2] + b[2] + r.gyro_noise_dps * n01(rng)))};
     in.accel_g = Vec3f{float(f_s[0] + fx[0] + r.accel_noise_g * n01(rng)),
                        float(f_s[1] + fx[1] + r.accel_noise_g * n01(rng)),
                        float(f_s[2] + fx[2] + r.accel_noise_g * n01(rng))};
@@ -363,6 +367,27 @@ TEST(Ahrs, GyroBiasAtRest) {
   EXPECT_NEAR(s.last.bias_dps.y, -0.2, 0.02);
   EXPECT_NEAR(s.last.bias_dps.z, 0.5, 0.02);
   EXPECT_GT(s.rest_ticks, 10u * 204u);
+}
+
+// At rest, the bias steps by 1 deg/s on y and z (a hit's shift at a survey
+// station), twice what the rest test allows off the learnt bias: three rest
+// windows later the rest is taken again and its rate becomes the bias.
+// Scored from 5 s after the step.
+TEST(Ahrs, ABiasStepAtRestIsLearntAtRest) {
+  Motion r;
+  r.path = [](double) { return Angles{80, 10, 30}; };
+  r.seconds = 60;
+  r.bias_step_at_s = 20;
+  r.bias_step_dps[1] = 1.0;
+  r.bias_step_dps[2] = -1.0;
+  r.score_from_s = 25;
+  const Scores s = run(r);
+  EXPECT_NEAR(s.last.bias_dps.y, 1.0, 0.05);
+  EXPECT_NEAR(s.last.bias_dps.z, -1.0, 0.05);
+  std::printf("bias step at rest: inclination %.3f azimuth %.3f toolface %.3f deg RMS, bias %.3f %.3f\n", s.inc_rms,
+              s.az_rms, s.tf_rms, double(s.last.bias_dps.y), double(s.last.bias_dps.z));
+  EXPECT_LT(s.inc_rms, 0.2);
+  EXPECT_LT(s.az_rms, 0.5);
 }
 
 // Slow turning in azimuth with a magnet near the sensor for 10 s: 320

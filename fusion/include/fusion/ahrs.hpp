@@ -182,7 +182,7 @@ class Ahrs {
   bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
-  void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g);
+  void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f* mag_mgauss);
   void detect_hit(const Vec3f& accel_g);
   void bias_measure(const Vec3f& z_dps, float sigma_dps);
   void publish();
@@ -209,9 +209,10 @@ class Ahrs {
   float var_tilt_ = 0.0f, var_heading_ = 0.0f;  // rad^2
   Vec3f tilt_corr_rad_;       // this tick's tilt correction, NED
   // Rest detector.
-  Vec3f rest_w_lp_, rest_f_lp_;
+  Vec3f rest_w_lp_, rest_f_lp_, rest_m_lp_;
+  Vec3f rest_f0_, rest_m0_;  // the low-passes when the current steady stretch began
   bool rest_lp_started_ = false;
-  uint32_t rest_ticks_ = 0;
+  uint32_t rest_ticks_ = 0, steady_ticks_ = 0;
   // Magnetic reference and candidate.
   float ref_norm_ = 0.0f, ref_dip_ = 0.0f;
   bool have_ref_ = false;

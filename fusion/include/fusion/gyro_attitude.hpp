@@ -40,6 +40,8 @@ Vec3f quat_y_ned(const Quatf& q);
 Vec3f quat_z_ned(const Quatf& q);
 /// NED vector into sensor axes (q* v q).
 Vec3f quat_ned_to_sensor(const Quatf& q, const Vec3f& v_ned);
+/// quat_ned_to_sensor(q, Down), from the rotation's third row alone.
+Vec3f quat_down_in_sensor(const Quatf& q);
 /// Normalise; a zero or non-finite q becomes identity and returns false.
 bool quat_normalise(Quatf& q);
 
