@@ -50,4 +50,7 @@ if(PROBE_HOST)
   if(BUILD_TESTING)
     add_subdirectory(tests)
   endif()
+else()
+  # The cross build's own tests: hal_cortexm's self-tests, images run in qemu.
+  add_subdirectory(tests/hal/cortexm)
 endif()

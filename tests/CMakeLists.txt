@@ -1,4 +1,4 @@
-# Host tests (GoogleTest), one folder per module under test.
+# Host tests (GoogleTest), one folder per module under test (tests/README.md).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -24,9 +24,15 @@ function(probe_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${env}")
 endfunction()
 
-file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(dir ${test_dirs})
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+# Every folder below holding a CMakeLists.txt is a suite's, at the path of the
+# module it tests (tests/README.md); a suite's folder holds no other. The one
+# exception is tests/hal/cortexm: its images are the cross build's (the
+# top-level CMakeLists.txt adds it there).
+file(GLOB_RECURSE suite_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+list(SORT suite_lists)
+foreach(list ${suite_lists})
+  get_filename_component(dir ${list} DIRECTORY)
+  if(dir AND NOT dir STREQUAL "hal/cortexm")
     add_subdirectory(${dir})
   endif()
 endforeach()

@@ -27,6 +27,6 @@ target_link_libraries(hal_cortexm_startup PUBLIC hal_cortexm)
 
 include(cmake/cortexm.cmake)
 
-# Self-tests of this backend: a fault must end the run with the fault's exit
-# code (not hang), and the formatter must print known values exactly.
-add_subdirectory(tests)
+# Self-tests of this backend (a fault ends the run with the fault's exit code,
+# the formatter prints known values exactly, ...): tests/hal/cortexm, added by
+# the top-level CMakeLists.txt.

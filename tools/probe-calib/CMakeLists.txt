@@ -1,6 +1,6 @@
 # probe-calib: per-unit calibration (magnetometer 2D / min-max / ellipsoid,
 # accelerometer and gyro from rests and turns) into fusion/calibration's blob.
-# probe_calib_core is the computation, shared with tests/calibration.
+# probe_calib_core is the computation, shared with tests/tools/probe-calib.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_library(probe_calib_core STATIC src/calib.cpp)

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Regenerates sim_probe_calib.bin and sim_probe_calib.txt, the calibration of
 # the simulated probe (units A and B with their default unit_seed), from the
-# `tumble` run with seed 2019. tests/calibration checks that this reproduces
+# `tumble` run with seed 2019. tests/tools/probe-calib checks that this reproduces
 # the committed bytes.   Usage: regenerate_sim_calib.sh [BIN_DIR]
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)

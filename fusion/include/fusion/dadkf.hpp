@@ -14,7 +14,7 @@
 // that tick to the measurement (kDadShock).
 //
 // update() runs the exact per-axis form (three 6-state filters,
-// dad::AxisKf); tests/position/dadkf_reference.hpp holds the 18-state forms
+// dad::AxisKf); tests/fusion/position/dadkf_reference.hpp holds the 18-state forms
 // (dense and block) the tests compare it with. No heap. A non-finite or
 // absurd state resets the filter to the measurement (kDadReset). Equations,
 // the discretisation of eq 5.1.18, Q and R, numerics: fusion/README.md

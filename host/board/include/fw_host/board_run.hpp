@@ -4,7 +4,7 @@
 // its mounting, geometry, geomagnetic reference and telemetry rate applied,
 // the surface link on its serial port, the loop until the stop flag. The
 // system-call, GPIO and clock seams can be injected, so tests run this whole
-// path on a simulated board (tests/hal_linux/sim_kernel.hpp).
+// path on a simulated board (tests/host/board/sim_kernel.hpp).
 #include <cstdio>
 #include <functional>
 #include <string>

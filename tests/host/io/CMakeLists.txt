@@ -1,3 +1,8 @@
+# The sample and truth CSV readers and writers (host/io, DESIGN.md §5):
+# the tool-file form, unknown positions, bad cells, gzip-compressed files.
+find_package(ZLIB REQUIRED)
+probe_test(test_csv SOURCES test_csv.cpp LIBS probe_io test_common ZLIB::ZLIB)
+
 # The sample pack (hal/sim/sample_pack.hpp, host/io's packer) against the
 # CSV path it must reproduce (fw_host::CsvSampleSource), and probe-samples.
 probe_test(test_sample_pack

@@ -1,5 +1,5 @@
 // The geometry is configuration: case1 on an arm that is not the rig's
-// (tests/eval/data/case1_long_arm.toml: IMU A at 0.25 m, IMU B at 1.45 m,
+// (tests/tools/probe-eval/data/case1_long_arm.toml: IMU A at 0.25 m, IMU B at 1.45 m,
 // D = 1.2 m), through the whole chain as probe-eval runs it, on held-out
 // seeds 7101-7103 (used for no tuning or training). With the scenario's
 // geometry the SLF keeps case1's accuracy (case1 itself on the same seed is
@@ -26,7 +26,7 @@ size_t key(const char* name) {
   return 0;
 }
 
-const std::string kLongArm = PROBE_REPO_DIR "/tests/eval/data/case1_long_arm.toml";
+const std::string kLongArm = PROBE_REPO_DIR "/tests/tools/probe-eval/data/case1_long_arm.toml";
 
 // What the geometry drives, per run.
 struct GeometryRun {

@@ -2,4 +2,4 @@
 # and its use by the OrientationCore: exactness on constructed rotations,
 # accuracy on non-training case1 seeds, never NaN.
 probe_test(test_acc_correction SOURCES test_acc_correction.cpp LIBS fusion probe_sim_core)
-target_include_directories(test_acc_correction PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../fusion_orientation)
+target_include_directories(test_acc_correction PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../orientation)

@@ -16,6 +16,6 @@ probe_test(test_eval_scoring SOURCES test_eval_scoring.cpp LIBS probe_eval_core 
 probe_test(test_eval_golden SOURCES test_eval_golden.cpp LIBS probe_eval_core probe_sim_core nlohmann_json::nlohmann_json)
 target_compile_definitions(test_eval_golden PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")
 
-# case1 on another arm (tests/eval/data/case1_long_arm.toml): the geometry setting, held-out seeds 7101-7103.
+# case1 on another arm (tests/tools/probe-eval/data/case1_long_arm.toml): the geometry setting, held-out seeds 7101-7103.
 probe_test(test_eval_geometry SOURCES test_eval_geometry.cpp LIBS probe_eval_core probe_sim_core)
 target_compile_definitions(test_eval_geometry PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")

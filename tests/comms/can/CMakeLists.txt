@@ -1,6 +1,6 @@
 # CAN tool bus: comms/can's message set, hal/sim's multicast bus, probe-can's
 # formats (test_can); probe-fw on the simulated bus with probe-can as the
-# second process (test_can_hil).
+# second process (test_can_hil). probe-can's argument checks: tests/tools/probe-can.
 probe_test(test_can
   SOURCES test_tool_bus.cpp test_sim_bus.cpp test_format.cpp
   LIBS comms_can hal_sim_can probe_can_format test_common)
@@ -14,8 +14,3 @@ target_compile_definitions(test_can_hil PRIVATE
 add_dependencies(test_can_hil probe-fw probe-sim probe-can)
 probe_test_tmpdir(env test_can_hil)
 gtest_discover_tests(test_can_hil DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS hil ENVIRONMENT "${env}")
-
-# probe-can's argument checks (no bus needed).
-probe_test(test_probe_can_cli SOURCES test_cli.cpp LIBS test_common)
-target_compile_definitions(test_probe_can_cli PRIVATE PROBE_CAN_BIN="$<TARGET_FILE:probe-can>")
-add_dependencies(test_probe_can_cli probe-can)
