@@ -5,7 +5,7 @@ pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
 
 probe_test(test_anfis
   SOURCES test_inference.cpp test_trainer.cpp test_cli.cpp test_fuzzylite.cpp
-  LIBS anfis anfis_models anfis_train PkgConfig::FUZZYLITE)
+  LIBS anfis anfis_models anfis_train PkgConfig::FUZZYLITE test_common)
 target_compile_definitions(test_anfis PRIVATE
   PROBE_TRAIN_BIN="$<TARGET_FILE:probe-train>"
   PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")

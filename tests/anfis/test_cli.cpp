@@ -3,46 +3,23 @@
 // give one line on stderr and a non-zero exit.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 
+#include "test_common/run_tool.hpp"
+#include "test_common/temp_dir.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string err;
-};
+using CliRun = test_common::ToolResult;
+using test_common::slurp;
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("probe_train_cli_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-CliRun run(const std::string& args) {
-  const fs::path err = fs::temp_directory_path() / ("probe_train_cli_" + std::to_string(::getpid()) + ".err");
-  const std::string cmd = std::string(PROBE_TRAIN_BIN) + " " + args + " >/dev/null 2>" + err.string();
-  const int raw = std::system(cmd.c_str());
-  CliRun r;
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.err = slurp(err);
-  return r;
-}
+CliRun run(const std::string& args) { return test_common::run_tool(PROBE_TRAIN_BIN, args); }
 
 int lines(const std::string& s) {
   int n = 0;
@@ -54,9 +31,9 @@ const std::string kFit =
     "fit --data synthetic:errmodel3:seed=4:n=360 --inputs x1,x2,x3 --target y --rules 3 --epochs 8 --name m3";
 
 TEST(ProbeTrainCli, FitWritesHeaderAndFis) {
-  const fs::path dir = scratch("fit");
+  const fs::path dir = test_common::fresh_dir("fit");
   const CliRun r = run(kFit + " --out-dir " + dir.string());
-  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   // One progress line per epoch on stderr, with both errors.
   EXPECT_NE(r.err.find("m3 epoch 1 train_rmse "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(" val_rmse "), std::string::npos);
@@ -67,9 +44,9 @@ TEST(ProbeTrainCli, FitWritesHeaderAndFis) {
   EXPECT_NE(f.find("MF1='in1mf1':'gbellmf',["), std::string::npos);
   EXPECT_NE(f.find("[Rules]\n1 1 1, 1 (1) : 1\n2 2 2, 2 (1) : 1\n"), std::string::npos);
   // Same command again: byte-identical files (the --quiet run prints nothing).
-  const fs::path dir2 = scratch("fit2");
+  const fs::path dir2 = test_common::fresh_dir("fit2");
   const CliRun q = run(kFit + " --quiet --out-dir " + dir2.string());
-  ASSERT_EQ(q.status, 0);
+  ASSERT_EQ(q.code, 0);
   EXPECT_EQ(q.err, "");
   EXPECT_EQ(slurp(dir2 / "m3.hpp"), h);
   EXPECT_EQ(slurp(dir2 / "m3.fis"), f);
@@ -79,7 +56,7 @@ TEST(ProbeTrainCli, FitWritesHeaderAndFis) {
 
 TEST(ProbeTrainCli, VerifyPassesOnTheCommittedModels) {
   const CliRun r = run(std::string("--verify --repo ") + PROBE_REPO_DIR);
-  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("regenerate byte for byte"), std::string::npos) << r.err;
 }
 
@@ -88,8 +65,8 @@ TEST(ProbeTrainCli, VerifyFailsWhenACommittedFileIsAltered) {
   // retrain, where the whole set takes minutes; ctest anfis_verify checks the
   // whole set once): their committed files, a manifest of their lines.
   const fs::path committed = fs::path(PROBE_REPO_DIR) / "anfis/generated";
-  const fs::path copy = scratch("models");
-  const fs::path manifest = scratch("manifest") / "manifest.txt";
+  const fs::path copy = test_common::fresh_dir("models");
+  const fs::path manifest = test_common::fresh_dir("manifest") / "manifest.txt";
   {
     std::ifstream in(fs::path(PROBE_REPO_DIR) / "anfis/models/manifest.txt");
     std::ofstream out(manifest);
@@ -120,26 +97,26 @@ TEST(ProbeTrainCli, VerifyFailsWhenACommittedFileIsAltered) {
   const std::string base = std::string("--verify --quiet --repo ") + PROBE_REPO_DIR + " --manifest " +
                            manifest.string() + " --models-dir " + copy.string();
   CliRun r = run(base);
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find(victim.filename().string() + " differs"), std::string::npos) << r.err;
   // A missing file fails too, and so does a stale one nobody generates.
   fs::remove(victim);
   r = run(base);
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("is missing"), std::string::npos) << r.err;
   fs::copy_file(committed / victim.filename(), victim);
   std::ofstream(copy / "old_model.fis") << "[System]\n";
   r = run(base);
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("old_model.fis is not produced by any line"), std::string::npos) << r.err;
   fs::remove(copy / "old_model.fis");
   r = run(base);
-  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   fs::remove_all(copy);
 }
 
 TEST(ProbeTrainCli, BadArgumentsAndDataGiveOneLine) {
-  const fs::path dir = scratch("bad");
+  const fs::path dir = test_common::fresh_dir("bad");
   struct Case {
     std::string args;
     int status;
@@ -165,13 +142,13 @@ TEST(ProbeTrainCli, BadArgumentsAndDataGiveOneLine) {
   };
   for (const Case& c : cases) {
     const CliRun r = run(c.args);
-    EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.err;
+    EXPECT_EQ(r.code, c.status) << c.args << "\n" << r.err;
     EXPECT_EQ(lines(r.err), 1) << c.args << "\n" << r.err;
     EXPECT_EQ(r.err.rfind("probe-train: ", 0), 0u) << r.err;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << "\n" << r.err;
   }
-  EXPECT_EQ(run("--help").status, 0);
-  EXPECT_EQ(run("fit --help").status, 0);
+  EXPECT_EQ(run("--help").code, 0);
+  EXPECT_EQ(run("fit --help").code, 0);
   fs::remove_all(dir);
 }
 

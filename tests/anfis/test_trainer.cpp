@@ -14,6 +14,7 @@
 #include "probe_train/export.hpp"
 #include "probe_train/fis.hpp"
 #include "probe_train/train.hpp"
+#include "test_common/temp_dir.hpp"
 
 namespace pt = probe_train;
 namespace fs = std::filesystem;
@@ -242,7 +243,7 @@ TEST(ProbeTrainExport, FloatLiterals) {
 // --- data the trainer refuses ------------------------------------------------
 
 std::string write_tmp(const std::string& name, const std::string& text) {
-  const fs::path p = fs::temp_directory_path() / ("probe_train_test_" + name);
+  const fs::path p = test_common::test_dir() / name;
   std::ofstream(p) << text;
   return p.string();
 }

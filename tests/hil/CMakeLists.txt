@@ -7,7 +7,7 @@ target_link_libraries(hil-fault-relay PRIVATE util)
 
 add_executable(test_hil test_hil.cpp)
 probe_target(test_hil)
-target_link_libraries(test_hil PRIVATE comms_rs485 GTest::gtest GTest::gtest_main)
+target_link_libraries(test_hil PRIVATE comms_rs485 test_common GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_hil PRIVATE
   PROBE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   HIL_RELAY_BIN="$<TARGET_FILE:hil-fault-relay>")

@@ -37,6 +37,8 @@
 #include <vector>
 
 #include "comms/frame.hpp"
+#include "test_common/process.hpp"
+#include "test_common/temp_dir.hpp"
 
 namespace {
 
@@ -53,7 +55,7 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-bool have_socat() { return std::system("command -v socat >/dev/null 2>&1") == 0; }
+bool have_socat() { return test_common::have_program("socat"); }
 
 /// A child process with stdout/stderr in files, waited for with a deadline.
 class Proc {
@@ -134,13 +136,6 @@ bool eventually(Pred pred, std::chrono::milliseconds timeout) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return pred();
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("hil_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
 }
 
 /// Named unsigned numbers of a summary line: "frames ok 12, bad 0 (...)".
@@ -264,7 +259,7 @@ fs::path start_socat(const fs::path& dir, std::unique_ptr<Proc>& socat) {
 
 TEST(Hil, RealtimeCase1ThroughSocat) {
   if (!have_socat()) GTEST_SKIP() << "socat not installed (scripts/setup.sh installs it): pty-pair HIL skipped";
-  const fs::path dir = temp_dir("realtime");
+  const fs::path dir = test_common::fresh_dir("realtime");
   const fs::path samples = case1_samples(dir, 0);
   std::unique_ptr<Proc> socat;
   start_socat(dir, socat);
@@ -330,7 +325,7 @@ TEST(Hil, RealtimeCase1ThroughSocat) {
 
 TEST(Hil, FastRunThroughSocat) {
   if (!have_socat()) GTEST_SKIP() << "socat not installed (scripts/setup.sh installs it): pty-pair HIL skipped";
-  const fs::path dir = temp_dir("fast");
+  const fs::path dir = test_common::fresh_dir("fast");
   const fs::path samples = case1_samples(dir, 0);
   std::unique_ptr<Proc> socat;
   start_socat(dir, socat);
@@ -405,7 +400,7 @@ std::set<size_t> touched(const std::vector<Candidate>& c, const std::vector<uint
 }
 
 TEST(Hil, FaultyLine) {
-  const fs::path dir = temp_dir("faulty");
+  const fs::path dir = test_common::fresh_dir("faulty");
   const fs::path samples = case1_samples(dir, 20.0);  // 20 s of case1, paced
   Proc relay({kRelay, "--probe", (dir / "A").string(), "--surface", (dir / "B").string(), "--seed", "42",
               "--corrupt-pct", "1", "--drop-pct", "0.2", "--drop-first-down", "1", "--log",

@@ -54,7 +54,7 @@ TEST(CanHil, DumpSeesTelemetryAndCommandsAreAcked) {
   const std::string full = temp_path("S_full.csv"), samples = temp_path("S.csv");
   ASSERT_EQ(run_tool(PROBE_SIM_BIN, "--scenario case1 --seed 9001 --samples " + full + " --truth " +
                                         temp_path("T.csv")).code, 0);
-  ASSERT_EQ(std::system(("head -n 1229 " + full + " > " + samples).c_str()), 0);  // 6 s
+  ASSERT_EQ(test_common::run_shell("head -n 1229 " + full + " > " + samples).code, 0);  // 6 s
 
   Process dump, fw;
   const std::string dump_out = temp_path("dump.txt");

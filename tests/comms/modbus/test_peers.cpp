@@ -58,7 +58,7 @@ bool make_reference(Reference& ref, std::string& why) {
     why = "probe-sim failed: " + sim.err;
     return false;
   }
-  if (std::system(("head -n " + std::to_string(kRows + 1) + " " + full + " > " + ref.samples).c_str()) != 0) {
+  if (test_common::run_shell("head -n " + std::to_string(kRows + 1) + " " + full + " > " + ref.samples).code != 0) {
     why = "cannot cut the samples";
     return false;
   }

@@ -4,7 +4,7 @@
 set(PROBE_WELLS_DIR "${CMAKE_SOURCE_DIR}/tests/data/wells")
 probe_test(test_wellpath
   SOURCES test_steps.cpp test_asc.cpp test_qc.cpp test_reference_wells.cpp test_cli.cpp
-  LIBS fusion probe_wellpath_csv)
+  LIBS fusion probe_wellpath_csv test_common)
 target_compile_definitions(test_wellpath PRIVATE
   PROBE_WELLS_DIR="${PROBE_WELLS_DIR}"
   PROBE_WELLPATH_BIN="$<TARGET_FILE:probe-wellpath>")

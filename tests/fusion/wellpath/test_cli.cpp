@@ -25,7 +25,7 @@ RunResult run_on(const wptest::TempDir& t, const std::string& text, const std::v
 
 /// One clear line on stderr, the given exit code, no output file.
 void expect_error(const wptest::TempDir& t, const RunResult& r, int code, const std::string& words) {
-  EXPECT_EQ(r.exit_code, code) << r.err;
+  EXPECT_EQ(r.code, code) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_EQ(r.err.rfind("probe-wellpath: ", 0), 0u) << r.err;
   EXPECT_NE(r.err.find(words), std::string::npos) << "want '" << words << "' in: " << r.err;
@@ -36,7 +36,7 @@ void expect_error(const wptest::TempDir& t, const RunResult& r, int code, const 
 
 TEST(WellpathCli, HelpAndUsage) {
   const RunResult help = run_tool({"--help"});
-  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_EQ(help.code, 0);
   for (const char* w : {"--method", "--in", "--out", "--units", "tie-on"})
     EXPECT_NE(help.out.find(w), std::string::npos) << w;
   wptest::TempDir t;
@@ -84,18 +84,18 @@ TEST(WellpathCli, FileErrorsAreOneLineAndNonZero) {
   expect_error(t, run_on(t, "# survey\n" + H + "0,0,0\n30,1,10\n60,200,10\n"), 1, "in.csv:5:");
   // The hole turns back on itself: MCM undefined (named line), others fine.
   expect_error(t, run_on(t, H + "0,0,0\n10,180,0\n"), 1, "in.csv:3: the survey turns back");
-  EXPECT_EQ(run_on(t, H + "0,0,0\n10,180,0\n", {}, "tangential").exit_code, 0);
+  EXPECT_EQ(run_on(t, H + "0,0,0\n10,180,0\n", {}, "tangential").code, 0);
   // An output that cannot be created.
   const fs::path in = t.write("ok.csv", H + "0,0,0\n");
   const RunResult r = run_tool({"--method", "mcm", "--in", in.string(), "--out", (t.file("no") / "dir.csv").string()});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("cannot create"), std::string::npos) << r.err;
 }
 
 TEST(WellpathCli, DefaultTieOnIsVerticalFromMdZero) {
   // No north/east/tvd columns: the first station is at N = E = 0, TVD = MD.
   wptest::TempDir t;
-  ASSERT_EQ(run_on(t, "md_m,inc_deg,azi_deg\n900,0,0\n930,3,130\n").exit_code, 0);
+  ASSERT_EQ(run_on(t, "md_m,inc_deg,azi_deg\n900,0,0\n930,3,130\n").code, 0);
   const wptest::Csv c = wptest::read_csv(t.file("out.csv"));
   ASSERT_EQ(c.rows.size(), 2u);
   EXPECT_EQ(c.rows[0][3], 0.0);
@@ -116,7 +116,7 @@ TEST(WellpathCli, TieOnColumnsOrderCommentsAndCrlf) {
       "130.0,tie,500.5,900.0,-10,0.0,20\r\n\r\n"
       "130,x,,930,,3.00,\r\n";
   const RunResult r = run_on(t, text);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   const std::string out = wptest::slurp(t.file("out.csv"));
   EXPECT_EQ(out.rfind("md_m,inc_deg,azi_deg,north_m,east_m,tvd_m,dls_deg_30m\n900.0,0.0,130.0,-10.000000000,"
                       "20.000000000,500.500000000,0.000000\n930,3.00,130,",
@@ -134,7 +134,7 @@ TEST(WellpathCli, StdoutAndFeetAndEveryMethod) {
   const fs::path in = t.write("s.csv", "md_ft,inc_deg,azi_deg\n0,0,0\n100,10,5\n200,20,10\n300,30,15\n");
   for (const char* m : {"mcm", "tangential", "radius", "asc"}) {
     const RunResult r = run_tool({"--method", m, "--units", "ft", "--in", in.string(), "--out", "-"});
-    ASSERT_EQ(r.exit_code, 0) << m << ": " << r.err;
+    ASSERT_EQ(r.code, 0) << m << ": " << r.err;
     const wptest::Csv c = wptest::parse_csv(r.out);
     ASSERT_EQ(c.header.back(), "dls_deg_100ft");
     ASSERT_EQ(c.rows.size(), 4u);

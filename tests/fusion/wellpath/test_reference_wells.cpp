@@ -73,7 +73,7 @@ TEST(WellpathReference, McmReproducesEveryClearanceSetWellWithin5mm) {
     const fs::path out = tmp.file(well.filename().string());
     const wptest::RunResult r =
         wptest::run_tool({"--method", "mcm", "--in", well.string(), "--out", out.string()});
-    ASSERT_EQ(r.exit_code, 0) << well << ": " << r.err;
+    ASSERT_EQ(r.code, 0) << well << ": " << r.err;
     EXPECT_TRUE(r.err.empty()) << r.err;
     const wptest::Csv ref = wptest::read_csv(well);
     const wptest::Csv got = wptest::read_csv(out);
@@ -139,7 +139,7 @@ TEST(WellpathReference, AscReproducesTheAbughabanSample) {
   const fs::path out = tmp.file("asc.csv");
   const wptest::RunResult r =
       wptest::run_tool({"--method", "asc", "--units", "ft", "--in", sample.string(), "--out", out.string()});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   const wptest::Csv ref = wptest::read_csv(sample);
   const wptest::Csv got = wptest::read_csv(out);
   ASSERT_EQ(got.header, (std::vector<std::string>{"md_ft", "inc_deg", "azi_deg", "north_ft", "east_ft", "tvd_ft",
@@ -166,7 +166,7 @@ TEST(WellpathReference, AscReproducesTheAbughabanSample) {
   // (wellpath.md §3: 493.33 ft): the spline is doing something different.
   const fs::path mcm = tmp.file("mcm.csv");
   ASSERT_EQ(wptest::run_tool({"--method", "mcm", "--units", "ft", "--in", sample.string(), "--out", mcm.string()})
-                .exit_code,
+                .code,
             0);
   const wptest::Csv m = wptest::read_csv(mcm);
   EXPECT_NEAR(m.rows.back()[3], 493.33, 0.01);

@@ -12,6 +12,7 @@
 #include "hal/gpio.hpp"
 #include "hal/spi.hpp"
 #include "hal/trace/format.hpp"
+#include "test_common/temp_dir.hpp"
 
 namespace trace_test {
 
@@ -121,8 +122,5 @@ class FillingSink final : public hal::trace::ByteSink {
   size_t capacity_;
 };
 
-inline std::string temp_path(const std::string& leaf) {
-  return "/tmp/probe_trace_test_" + std::to_string(::getpid()) + "_" + leaf;
-}
 
 }  // namespace trace_test

@@ -10,44 +10,17 @@
 #include "fakes.hpp"
 #include "hal/trace/format.hpp"
 #include "hal/trace/text.hpp"
+#include "test_common/run_tool.hpp"
 
 using namespace hal::trace;
 using hal::Status;
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Result = test_common::ToolResult;
+using test_common::count_lines;
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-Result run_tool(const std::string& args) {
-  const std::string out = trace_test::temp_path("tool.out");
-  const std::string err = trace_test::temp_path("tool.err");
-  const std::string cmd = std::string("'") + PROBE_TRACE_BIN + "' " + args + " >'" + out + "' 2>'" + err + "'";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-  r.out = slurp(out);
-  r.err = slurp(err);
-  std::remove(out.c_str());
-  std::remove(err.c_str());
-  return r;
-}
-
-size_t count_lines(const std::string& s) {
-  size_t n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+Result run_tool(const std::string& args) { return test_common::run_tool(PROBE_TRACE_BIN, args); }
 
 SpiRecord spi(int64_t t, uint8_t cs, std::vector<uint16_t> mosi, std::vector<uint16_t> miso) {
   SpiRecord s;
@@ -77,7 +50,7 @@ Trace dump_trace() {
 }
 
 std::string write_file(const std::string& leaf, const std::vector<uint8_t>& bytes) {
-  const std::string path = trace_test::temp_path(leaf);
+  const std::string path = test_common::temp_path(leaf);
   std::ofstream f(path, std::ios::binary);
   f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   return path;
@@ -88,7 +61,7 @@ std::string write_file(const std::string& leaf, const std::vector<uint8_t>& byte
 TEST(ProbeTraceDump, PrintsExactlyOneLinePerChipSelectAssertion) {
   const std::string path = write_file("dump.trc", encode_trace(dump_trace()));
   const Result r = run_tool("dump '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   EXPECT_EQ(r.out,
             "-2 0 5600 FFFF\n"
@@ -101,7 +74,7 @@ TEST(ProbeTraceDump, PrintsExactlyOneLinePerChipSelectAssertion) {
 TEST(ProbeTraceDump, EventsAddHashLinesInRecordOrder) {
   const std::string path = write_file("events.trc", encode_trace(dump_trace()));
   const Result r = run_tool("dump --events '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out,
             "# -1800 output line 0 active\n"
             "-2 0 5600 FFFF\n"
@@ -125,14 +98,14 @@ TEST(ProbeTraceDump, DepthAndLinkReadsAreEventsAndCounted) {
   t.records.insert(t.records.begin() + 8, SerialReadRecord{4'700, 0, Status::kIoError, 64, 0, {}});
   const std::string path = write_file("v2.trc", encode_trace(t));
   Result r = run_tool("dump '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out,
             "-2 0 5600 FFFF\n"
             "-1 1 0000 4040\n"
             "0 0 3E00,0000,0000 FFFF,0010,1234\n"
             "1234 1 ABCD 00EF\n");
   r = run_tool("dump --events '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("# -1 data-ready line 0 ok edge_us 3 timeout_us 10000 done_us 4\n"
                        "# 3 depth md_m 1234.5000\n"
                        "# 4 serial-read port 0 ok bytes 3\n"
@@ -141,7 +114,7 @@ TEST(ProbeTraceDump, DepthAndLinkReadsAreEventsAndCounted) {
             std::string::npos)
       << r.out;
   r = run_tool("info '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("records       12 (spi 4, data-ready 2, output 1, depth 2, serial-read 3)\n"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("depth         2 queries, 1 with a reading\n"), std::string::npos) << r.out;
@@ -159,11 +132,11 @@ TEST(ProbeTraceDump, StorageReadIsAnEventAndCounted) {
   char crc[16];
   std::snprintf(crc, sizeof crc, "%08X", crc32_update(0, blob, 3));
   Result r = run_tool("dump --events '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find(std::string("# -1900 storage-read offset 0 len 3 ok crc32 ") + crc + "\n"), std::string::npos)
       << r.out;
   r = run_tool("info '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("records       8 (spi 4, data-ready 2, output 1, storage-read 1)\n"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find(std::string("storage       read of 3 bytes at offset 0: ok, crc32 ") + crc + "\n"),
@@ -188,7 +161,7 @@ TEST(ProbeTraceDump, SameLinesAsTheLibraryFormatter) {
 TEST(ProbeTraceInfo, SummarisesHeaderCountsAndDuration) {
   const std::string path = write_file("info.trc", encode_trace(dump_trace()));
   const Result r = run_tool("info '" + path + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("format        version 3\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("description   probe-sim --scenario case1 --seed 1 --trace x.trc\n"), std::string::npos);
   EXPECT_NE(r.out.find("created       2023-11-14T22:13:20Z\n"), std::string::npos) << r.out;
@@ -208,7 +181,7 @@ TEST(ProbeTraceCli, BadFilesGiveOneLineAndNonZeroExit) {
   const auto good = encode_trace(dump_trace());
   {
     const Result r = run_tool("dump /nonexistent/x.trc");
-    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.code, 0);
     EXPECT_EQ(r.out, "");
     EXPECT_EQ(count_lines(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find("/nonexistent/x.trc: cannot open"), std::string::npos) << r.err;
@@ -219,7 +192,7 @@ TEST(ProbeTraceCli, BadFilesGiveOneLineAndNonZeroExit) {
     const std::string path = write_file("crc.trc", bad);
     for (const char* cmd : {"dump ", "dump --events ", "info "}) {
       const Result r = run_tool(cmd + ("'" + path + "'"));
-      EXPECT_EQ(r.exit_code, 1) << cmd;
+      EXPECT_EQ(r.code, 1) << cmd;
       EXPECT_EQ(r.out, "") << cmd << ": nothing printed from a corrupt file";
       EXPECT_EQ(count_lines(r.err), 1u) << r.err;
       EXPECT_NE(r.err.find("CRC mismatch"), std::string::npos) << r.err;
@@ -231,12 +204,12 @@ TEST(ProbeTraceCli, BadFilesGiveOneLineAndNonZeroExit) {
     const std::vector<uint8_t> cut(good.begin(), good.end() - 30);
     const std::string path = write_file("cut.trc", cut);
     Result r = run_tool("dump '" + path + "'");
-    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.code, 1);
     EXPECT_EQ(r.out, "");
     EXPECT_EQ(count_lines(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
     r = run_tool("dump --salvage '" + path + "'");
-    EXPECT_EQ(r.exit_code, 0);
+    EXPECT_EQ(r.code, 0);
     EXPECT_EQ(r.out, "-2 0 5600 FFFF\n-1 1 0000 4040\n0 0 3E00,0000,0000 FFFF,0010,1234\n");
     EXPECT_EQ(count_lines(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find("salvaged"), std::string::npos) << r.err;
@@ -245,14 +218,14 @@ TEST(ProbeTraceCli, BadFilesGiveOneLineAndNonZeroExit) {
   {
     const std::string path = write_file("text.trc", {'h', 'e', 'l', 'l', 'o', '\n'});
     const Result r = run_tool("dump '" + path + "'");
-    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.code, 1);
     EXPECT_EQ(count_lines(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find("not a probe SPI trace"), std::string::npos) << r.err;
     std::remove(path.c_str());
   }
   {
-    const Result r = run_tool("dump /tmp");
-    EXPECT_NE(r.exit_code, 0);
+    const Result r = run_tool("dump '" + test_common::test_dir().string() + "'");
+    EXPECT_NE(r.code, 0);
     EXPECT_EQ(count_lines(r.err), 1u) << r.err;
   }
 }
@@ -260,15 +233,15 @@ TEST(ProbeTraceCli, BadFilesGiveOneLineAndNonZeroExit) {
 TEST(ProbeTraceCli, BadArgumentsGiveOneLineAndHelpWorks) {
   for (const char* args : {"", "dump", "frobnicate x.trc", "dump --bogus x.trc", "info a.trc b.trc"}) {
     const Result r = run_tool(args);
-    EXPECT_EQ(r.exit_code, 2) << "'" << args << "': " << r.err;
+    EXPECT_EQ(r.code, 2) << "'" << args << "': " << r.err;
     EXPECT_EQ(count_lines(r.err), 1u) << "'" << args << "': " << r.err;
     EXPECT_EQ(r.err.rfind("probe-trace: ", 0), 0u) << r.err;
   }
   const Result h = run_tool("--help");
-  EXPECT_EQ(h.exit_code, 0);
+  EXPECT_EQ(h.code, 0);
   EXPECT_NE(h.out.find("dump"), std::string::npos);
   EXPECT_NE(h.out.find("info"), std::string::npos);
   const Result hd = run_tool("dump --help");
-  EXPECT_EQ(hd.exit_code, 0);
+  EXPECT_EQ(hd.code, 0);
   EXPECT_NE(hd.out.find("--events"), std::string::npos);
 }

@@ -126,7 +126,7 @@ TEST(TraceFormat, RoundTripsEveryRecordKindInMemory) {
 
 TEST(TraceFormat, RoundTripsThroughAFile) {
   const Trace t = sample_trace();
-  const std::string path = trace_test::temp_path("roundtrip.trc");
+  const std::string path = test_common::temp_path("roundtrip.trc");
   {
     TraceWriter w;
     TraceError err;

@@ -405,7 +405,7 @@ TEST(Replay, MessageFormatAndRecordedErrorStatus) {
 }
 
 TEST(Replay, RefusesCorruptOrMissingFilesAndReplaysFromAFile) {
-  const std::string path = trace_test::temp_path("replay.trc");
+  const std::string path = test_common::temp_path("replay.trc");
   {
     FakeClock clock(-7'000);
     FakeSpi spi(clock, 0);

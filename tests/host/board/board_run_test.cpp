@@ -102,7 +102,8 @@ BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleR
   volatile int stop = 0;
   kernel.stop_flag = &stop;
   kernel.serial_in.assign(commands.begin(), commands.end());
-  std::FILE* log = std::tmpfile();
+  static int runs = 0;  // one log file a run, in the test's folder
+  std::FILE* log = std::fopen(test_common::temp_path("board_run" + std::to_string(runs++) + ".log").c_str(), "w+");
   fw_host::BoardRunOptions opt;
   opt.calib = calib;
   opt.record_path = record;

@@ -3,7 +3,7 @@
 # probe calibration are checked by running the binaries.
 probe_test(test_calibration
   SOURCES test_blob.cpp test_methods.cpp test_sim_units.cpp test_cli.cpp
-  LIBS fusion probe_calib_core probe_sim_core probe_io)
+  LIBS fusion probe_calib_core probe_sim_core probe_io test_common)
 target_compile_definitions(test_calibration PRIVATE
   PROBE_CALIB_BIN="$<TARGET_FILE:probe-calib>"
   PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>"

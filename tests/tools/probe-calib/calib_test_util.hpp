@@ -10,6 +10,7 @@
 #include "probe_calib/calib.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
+#include "test_common/run_tool.hpp"
 
 namespace calib_test {
 
@@ -78,32 +79,8 @@ inline M3 true_soft_iron(const probe::sim::Scenario& resolved, int u) {
   return to_m3(m.soft_iron) * sensitivity(m);
 }
 
-struct Cmd {
-  int code = -1;
-  std::string out, err;
-};
-
-/// Runs a shell command line, capturing stdout and stderr.
-inline Cmd run_cmd(const std::string& cmdline) {
-  // The process id keeps two test processes (ctest -j) off each other's file:
-  // each counts from 0.
-  static int n = 0;
-  const std::string errf =
-      testing::TempDir() + "calib_cmd_err_" + std::to_string(getpid()) + "_" + std::to_string(n++) + ".txt";
-  Cmd c;
-  FILE* p = popen((cmdline + " 2>" + errf).c_str(), "r");
-  if (!p) return c;
-  char buf[4096];
-  size_t k;
-  while ((k = fread(buf, 1, sizeof buf, p)) > 0) c.out.append(buf, k);
-  const int st = pclose(p);
-  c.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  if (FILE* f = fopen(errf.c_str(), "r")) {
-    while ((k = fread(buf, 1, sizeof buf, f)) > 0) c.err.append(buf, k);
-    fclose(f);
-  }
-  std::remove(errf.c_str());
-  return c;
-}
+/// A command line's run (test_common::run_shell): exit code, stdout, stderr.
+using Cmd = test_common::ToolResult;
+using test_common::run_shell;
 
 }  // namespace calib_test

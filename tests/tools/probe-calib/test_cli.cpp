@@ -39,7 +39,7 @@ std::string sim_csv(const std::string& scenario, int seed) {
   const std::string s = tmp(scenario + "_" + std::to_string(seed) + ".csv");
   if (!std::ifstream(s)) {
     const std::string part = s + ".part" + std::to_string(getpid());
-    const Cmd c = run_cmd(kSim + " --scenario " + scenario + " --seed " + std::to_string(seed) + " --samples " + part +
+    const Cmd c = run_shell(kSim + " --scenario " + scenario + " --seed " + std::to_string(seed) + " --samples " + part +
                           " --truth " + part + ".truth.csv");
     EXPECT_EQ(c.code, 0) << c.err;
     std::rename(part.c_str(), s.c_str());
@@ -68,7 +68,7 @@ std::string head_csv(const std::string& src, size_t rows, const std::string& nam
 TEST(CalibrationCli, EllipsoidJsonAndShow) {
   const std::string csv = sim_csv("tumble", 11);
   const std::string out = tmp("e.bin");
-  const Cmd c = run_cmd(kCalib + " --method ellipsoid --samples " + csv + " --out " + out + " --json");
+  const Cmd c = run_shell(kCalib + " --method ellipsoid --samples " + csv + " --out " + out + " --json");
   ASSERT_EQ(c.code, 0) << c.err;
   EXPECT_EQ(c.out.rfind("{\"method\":\"ellipsoid\"", 0), 0u) << c.out;
   EXPECT_NE(c.out.find("\"residual_rms_mgauss\""), std::string::npos);
@@ -81,44 +81,44 @@ TEST(CalibrationCli, EllipsoidJsonAndShow) {
   EXPECT_EQ(fusion::calib::parse(blob, set), fusion::calib::BlobStatus::kOk);
   EXPECT_EQ(set.calibrated_units, 3);
   EXPECT_EQ(set.method, fusion::calib::MagMethod::kEllipsoid);
-  const Cmd s = run_cmd(kCalib + " show " + out);
+  const Cmd s = run_shell(kCalib + " show " + out);
   ASSERT_EQ(s.code, 0) << s.err;
   EXPECT_NE(s.out.find("magnetometer method ellipsoid"), std::string::npos) << s.out;
   EXPECT_NE(s.out.find("unit b: calibrated"), std::string::npos);
-  const Cmd sj = run_cmd(kCalib + " show " + out + " --json");
+  const Cmd sj = run_shell(kCalib + " show " + out + " --json");
   ASSERT_EQ(sj.code, 0) << sj.err;
   EXPECT_NE(sj.out.find("\"hard_iron_mgauss\""), std::string::npos);
   // Human-readable run: residuals printed.
-  const Cmd t = run_cmd(kCalib + " --method minmax --samples " + csv + " --unit a --out " + tmp("m.bin"));
+  const Cmd t = run_shell(kCalib + " --method minmax --samples " + csv + " --unit a --out " + tmp("m.bin"));
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("residual |B| - 561.25: RMS"), std::string::npos) << t.out;
   EXPECT_EQ(t.out.find("unit b"), std::string::npos);
-  const Cmd sm = run_cmd(kCalib + " show " + tmp("m.bin"));
+  const Cmd sm = run_shell(kCalib + " show " + tmp("m.bin"));
   EXPECT_NE(sm.out.find("unit b: identity (not calibrated)"), std::string::npos) << sm.out;
   // 2D on the level turn.
-  const Cmd d = run_cmd(kCalib + " --method 2d --samples " + sim_csv("level_turn", 12) + " --out " + tmp("2d.bin") + " --json");
+  const Cmd d = run_shell(kCalib + " --method 2d --samples " + sim_csv("level_turn", 12) + " --out " + tmp("2d.bin") + " --json");
   ASSERT_EQ(d.code, 0) << d.err;
   EXPECT_NE(d.out.find("\"horizontal_residual_rms_mgauss\""), std::string::npos);
 }
 
 TEST(CalibrationCli, ErrorsAreOneClearLine) {
   const std::string csv = sim_csv("tumble", 11);
-  expect_one_line_error(run_cmd(kCalib), 2, "--method is required");
-  expect_one_line_error(run_cmd(kCalib + " --method fancy --samples x --out y"), 2, "--method");
-  expect_one_line_error(run_cmd(kCalib + " --method ellipsoid --out y.bin"), 2, "--samples is required");
-  expect_one_line_error(run_cmd(kCalib + " --method ellipsoid --samples " + csv), 2, "--out is required");
-  expect_one_line_error(run_cmd(kCalib + " --method ellipsoid --samples " + csv + " --out y --unit c"), 2, "--unit");
-  expect_one_line_error(run_cmd(kCalib + " --method ellipsoid --samples /no/such.csv --out " + tmp("x.bin")), 1,
+  expect_one_line_error(run_shell(kCalib), 2, "--method is required");
+  expect_one_line_error(run_shell(kCalib + " --method fancy --samples x --out y"), 2, "--method");
+  expect_one_line_error(run_shell(kCalib + " --method ellipsoid --out y.bin"), 2, "--samples is required");
+  expect_one_line_error(run_shell(kCalib + " --method ellipsoid --samples " + csv), 2, "--out is required");
+  expect_one_line_error(run_shell(kCalib + " --method ellipsoid --samples " + csv + " --out y --unit c"), 2, "--unit");
+  expect_one_line_error(run_shell(kCalib + " --method ellipsoid --samples /no/such.csv --out " + tmp("x.bin")), 1,
                         "/no/such.csv");
   // Too few points.
   expect_one_line_error(
-      run_cmd(kCalib + " --method ellipsoid --samples " + head_csv(csv, 100, "few.csv") + " --out " + tmp("x.bin")), 1,
+      run_shell(kCalib + " --method ellipsoid --samples " + head_csv(csv, 100, "few.csv") + " --out " + tmp("x.bin")), 1,
       "too few samples");
   // Poor coverage: the two-axis rig (case1) never points the field along ±y_s.
   expect_one_line_error(
-      run_cmd(kCalib + " --method ellipsoid --samples " + sim_csv("case1", 3) + " --out " + tmp("x.bin")), 1,
+      run_shell(kCalib + " --method ellipsoid --samples " + sim_csv("case1", 3) + " --out " + tmp("x.bin")), 1,
       "poor coverage of field directions");
-  expect_one_line_error(run_cmd(kCalib + " --method 2d --samples " + sim_csv("case1", 3) + " --out " + tmp("x.bin")),
+  expect_one_line_error(run_shell(kCalib + " --method 2d --samples " + sim_csv("case1", 3) + " --out " + tmp("x.bin")),
                         1, "full 360 deg");
   // NaN in the file.
   {
@@ -130,37 +130,37 @@ TEST(CalibrationCli, ErrorsAreOneClearLine) {
       out << line << "\n";
     }
   }
-  expect_one_line_error(run_cmd(kCalib + " --method ellipsoid --samples " + tmp("nan.csv") + " --out " + tmp("x.bin")),
+  expect_one_line_error(run_shell(kCalib + " --method ellipsoid --samples " + tmp("nan.csv") + " --out " + tmp("x.bin")),
                         1, "nan.csv:");
   // A missing unit.
   {
     const std::string s = tmp("single.toml");
     std::ofstream(s) << "[scenario]\nkind = \"rig\"\nduration_s = 10.0\n[imu.b]\npresent = false\n";
-    EXPECT_EQ(run_cmd(kSim + " --scenario " + s + " --seed 1 --samples " + tmp("single.csv") + " --truth " +
+    EXPECT_EQ(run_shell(kSim + " --scenario " + s + " --seed 1 --samples " + tmp("single.csv") + " --truth " +
                       tmp("single_t.csv"))
                   .code,
               0);
   }
   expect_one_line_error(
-      run_cmd(kCalib + " --method ellipsoid --samples " + tmp("single.csv") + " --out " + tmp("x.bin")), 1,
+      run_shell(kCalib + " --method ellipsoid --samples " + tmp("single.csv") + " --out " + tmp("x.bin")), 1,
       "unit b is absent");
   // show: missing, corrupt, not a blob.
   {
     std::ofstream(tmp("erased.bin"), std::ios::binary) << std::string(512, '\xFF');
     std::ofstream(tmp("junk.bin"), std::ios::binary) << "hello, not a calibration";
   }
-  expect_one_line_error(run_cmd(kCalib + " show " + tmp("erased.bin")), 1, "calibration_missing");
-  expect_one_line_error(run_cmd(kCalib + " show " + tmp("junk.bin")), 1, "calibration_corrupt");
-  expect_one_line_error(run_cmd(kCalib + " show /no/such.bin"), 1, "cannot open");
+  expect_one_line_error(run_shell(kCalib + " show " + tmp("erased.bin")), 1, "calibration_missing");
+  expect_one_line_error(run_shell(kCalib + " show " + tmp("junk.bin")), 1, "calibration_corrupt");
+  expect_one_line_error(run_shell(kCalib + " show /no/such.bin"), 1, "cannot open");
   // A directory, and a good blob with a byte after it: named, never a library message.
-  expect_one_line_error(run_cmd(kCalib + " show " + testing::TempDir()), 1, "is a directory, not a calibration blob");
+  expect_one_line_error(run_shell(kCalib + " show " + testing::TempDir()), 1, "is a directory, not a calibration blob");
   {
     std::ofstream(tmp("long.bin"), std::ios::binary)
         << read_text(std::string(PROBE_CALIB_DIR) + "/sim_probe_calib.bin") << '\0';
   }
-  expect_one_line_error(run_cmd(kCalib + " show " + tmp("long.bin")), 1, "long.bin: not a usable calibration blob: bytes after");
-  expect_one_line_error(run_cmd(kCalib + " show"), 2, "blob");
-  EXPECT_EQ(run_cmd(kCalib + " --help").code, 0);
+  expect_one_line_error(run_shell(kCalib + " show " + tmp("long.bin")), 1, "long.bin: not a usable calibration blob: bytes after");
+  expect_one_line_error(run_shell(kCalib + " show"), 2, "blob");
+  EXPECT_EQ(run_shell(kCalib + " --help").code, 0);
 }
 
 TEST(CalibrationCli, CommittedSimulatedProbeCalibrationRegenerates) {
@@ -172,12 +172,12 @@ TEST(CalibrationCli, CommittedSimulatedProbeCalibrationRegenerates) {
   ASSERT_EQ(dump.rfind("# generated", 0), 0u);
   EXPECT_NE(dump.find("probe-sim --scenario tumble --seed 2019"), std::string::npos);
   const std::string csv = sim_csv("tumble", 2019);
-  const Cmd c = run_cmd(kCalib + " --method ellipsoid --samples " + csv + " --out " + tmp("regen.bin"));
+  const Cmd c = run_shell(kCalib + " --method ellipsoid --samples " + csv + " --out " + tmp("regen.bin"));
   ASSERT_EQ(c.code, 0) << c.err;
   EXPECT_EQ(read_bytes(tmp("regen.bin")), committed)
       << "regenerate with tools/probe-calib/regenerate_sim_calib.sh and review the diff";
   // The dump is `probe-calib show` of the blob after its first line.
-  const Cmd s = run_cmd(kCalib + " show " + dir + "/sim_probe_calib.bin");
+  const Cmd s = run_shell(kCalib + " show " + dir + "/sim_probe_calib.bin");
   ASSERT_EQ(s.code, 0) << s.err;
   EXPECT_EQ(dump.substr(dump.find('\n') + 1), s.out);
 }

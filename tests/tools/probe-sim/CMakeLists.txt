@@ -6,7 +6,7 @@ probe_test(test_probe_sim
     test_disturbances.cpp
     test_scenarios.cpp
     test_tool.cpp
-  LIBS probe_sim_core)
+  LIBS probe_sim_core test_common)
 
 # The round trip: every built-in scenario through the simulated chip and
 # the driver stays within one LSB.

@@ -10,6 +10,7 @@
 #include <map>
 
 #include "sim_test_util.hpp"
+#include "test_common/temp_dir.hpp"
 
 using namespace probe;
 using namespace probe::sim;
@@ -373,8 +374,7 @@ TEST(ProbeSimTool, RateSegmentsIntegrateTheirRate) {
 
 TEST(ProbeSimToolScenarios, LoadRunAndWriteAToolTruth) {
   const std::vector<std::string> names = list_scenarios();
-  const auto dir = std::filesystem::temp_directory_path() / ("probe_sim_tool_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const auto dir = test_common::fresh_dir("tool_truth");
   for (const char* name : kToolScenarios) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
     const Scenario sc = builtin(name);

@@ -1,7 +1,7 @@
 # probe-surface, run as a binary on a recorded byte stream (file) and on a pty.
 probe_test(test_probe_surface
   SOURCES test_probe_surface.cpp
-  LIBS comms_rs485 util)
+  LIBS comms_rs485 util test_common)
 target_compile_definitions(test_probe_surface PRIVATE
   PROBE_SURFACE_BIN="$<TARGET_FILE:probe-surface>")
 add_dependencies(test_probe_surface probe-surface)

@@ -26,6 +26,8 @@
 #include "comms/commands.hpp"
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
+#include "test_common/run_tool.hpp"
+#include "test_common/temp_dir.hpp"
 
 namespace {
 
@@ -147,13 +149,6 @@ Stream build_stream() {
   return s;
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("probe_surface_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 void write_file(const fs::path& p, const Bytes& b) {
   std::ofstream f(p, std::ios::binary);
   f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
@@ -190,10 +185,7 @@ std::vector<std::string> split(const std::string& line) {
 
 /// Run the binary with `args`; stdout/stderr land in dir/stdout, dir/stderr.
 int run(const fs::path& dir, const std::string& args) {
-  const std::string cmd = std::string("'") + kBin + "' " + args + " >'" + (dir / "stdout").string() +
-                          "' 2>'" + (dir / "stderr").string() + "' </dev/null";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return test_common::run_tool(kBin, args + " </dev/null", {(dir / "stdout").string(), (dir / "stderr").string()}).code;
 }
 
 float f(const std::string& s) { return std::strtof(s.c_str(), nullptr); }
@@ -225,7 +217,7 @@ void check_telemetry_csv(const std::string& csv, const Stream& s) {
 }
 
 TEST(ProbeSurface, FileStreamDecodesEveryIntactFrame) {
-  const auto dir = temp_dir("file");
+  const auto dir = test_common::fresh_dir("file");
   const Stream s = build_stream();
   write_file(dir / "stream.bin", s.bytes);
   ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --csv '" + (dir / "tel.csv").string() +
@@ -258,7 +250,7 @@ TEST(ProbeSurface, FileStreamDecodesEveryIntactFrame) {
 }
 
 TEST(ProbeSurface, Wits0RecordsForKnownSurveys) {
-  const auto dir = temp_dir("wits");
+  const auto dir = test_common::fresh_dir("wits");
   const Stream s = build_stream();
   write_file(dir / "stream.bin", s.bytes);
   ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --wits0 '" + (dir / "out.wits").string() + "'"), 0);
@@ -285,7 +277,7 @@ TEST(ProbeSurface, Wits0RecordsForKnownSurveys) {
 }
 
 TEST(ProbeSurface, SurveyCsv) {
-  const auto dir = temp_dir("surveys");
+  const auto dir = test_common::fresh_dir("surveys");
   const Stream s = build_stream();
   write_file(dir / "stream.bin", s.bytes);
   ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "' --surveys '" + (dir / "s.csv").string() + "'"), 0);
@@ -324,7 +316,7 @@ TEST(ProbeSurface, SurveyCsv) {
 // computed at the surface from the previous station for a probe that sends
 // the older 50-byte survey (extension 1 absent).
 TEST(ProbeSurface, SurveyCsvPrefersTheProbesDlsAndReadsTheOlderSurvey) {
-  const auto dir = temp_dir("surveys_dls");
+  const auto dir = test_common::fresh_dir("surveys_dls");
   Bytes bytes;
   comms::FrameSender tx;
   comms::Survey a = survey_a();
@@ -360,7 +352,7 @@ TEST(ProbeSurface, SurveyCsvPrefersTheProbesDlsAndReadsTheOlderSurvey) {
 }
 
 TEST(ProbeSurface, Pty) {
-  const auto dir = temp_dir("pty");
+  const auto dir = test_common::fresh_dir("pty");
   const Stream s = build_stream();
   int master = -1, slave = -1;
   char name[256] = {};
@@ -405,7 +397,7 @@ TEST(ProbeSurface, Pty) {
 }
 
 TEST(ProbeSurface, Errors) {
-  const auto dir = temp_dir("errors");
+  const auto dir = test_common::fresh_dir("errors");
   EXPECT_EQ(run(dir, "--in '" + (dir / "missing.bin").string() + "'"), 1);
   EXPECT_EQ(read_file(dir / "stderr"),
             "probe-surface: cannot open " + (dir / "missing.bin").string() + ": No such file or directory\n");
@@ -468,7 +460,7 @@ TEST(ProbeSurface, Errors) {
 // earlier run exactly as they were, and no temporary file beside them; a run
 // that succeeds replaces them.
 TEST(ProbeSurface, AFailedRunKeepsTheEarlierOutputs) {
-  const auto dir = temp_dir("keep_outputs");
+  const auto dir = test_common::fresh_dir("keep_outputs");
   const std::string outs = " --csv '" + (dir / "tel.csv").string() + "' --surveys '" +
                            (dir / "surveys.csv").string() + "' --wits0 '" + (dir / "out.wits").string() + "'";
   for (const char* name : {"tel.csv", "surveys.csv", "out.wits"}) {
@@ -590,7 +582,7 @@ FakeProbeRun with_fake_probe(const fs::path& dir, const std::vector<std::string>
 }
 
 TEST(ProbeSurfaceSend, AckedCommandPrintsTheAckAndExitsZero) {
-  const auto dir = temp_dir("send_ack");
+  const auto dir = test_common::fresh_dir("send_ack");
   const auto r = with_fake_probe(dir, {"--send", "set-d 0.75", "--send", "ping"}, {Answer::kAck, Answer::kAck});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ASSERT_EQ(r.commands.size(), 2u);
@@ -608,7 +600,7 @@ TEST(ProbeSurfaceSend, AckedCommandPrintsTheAckAndExitsZero) {
 }
 
 TEST(ProbeSurfaceSend, SetMountingSendsTheOneBytePayload) {
-  const auto dir = temp_dir("send_mounting");
+  const auto dir = test_common::fresh_dir("send_mounting");
   const auto r = with_fake_probe(dir, {"--send", "set-mounting tool", "--send", "set-mounting rig"},
                                  {Answer::kAck, Answer::kAck});
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -626,7 +618,7 @@ TEST(ProbeSurfaceSend, SetMountingSendsTheOneBytePayload) {
 }
 
 TEST(ProbeSurfaceSend, RetriesOnTimeoutWithANewSequenceAndIgnoresStrayAcks) {
-  const auto dir = temp_dir("send_retry");
+  const auto dir = test_common::fresh_dir("send_retry");
   // 1st attempt: no answer; 2nd: an ack for another sequence (stray); 3rd: ack.
   const auto r = with_fake_probe(dir, {"--send", "survey", "--timeout", "0.2"},
                                  {Answer::kIgnore, Answer::kAckWrongSeq, Answer::kAck});
@@ -640,7 +632,7 @@ TEST(ProbeSurfaceSend, RetriesOnTimeoutWithANewSequenceAndIgnoresStrayAcks) {
 }
 
 TEST(ProbeSurfaceSend, NackIsOneLineAndExitThree) {
-  const auto dir = temp_dir("send_nack");
+  const auto dir = test_common::fresh_dir("send_nack");
   const auto r = with_fake_probe(dir, {"--send", "start-cal mag 60", "--send", "ping"}, {Answer::kNack});
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_EQ(r.commands.size(), 1u);  // no retry on a nack, and nothing after it
@@ -651,7 +643,7 @@ TEST(ProbeSurfaceSend, NackIsOneLineAndExitThree) {
 }
 
 TEST(ProbeSurfaceSend, NoReplyGivesUpAfterTheRetriesExitFour) {
-  const auto dir = temp_dir("send_silent");
+  const auto dir = test_common::fresh_dir("send_silent");
   const auto r = with_fake_probe(dir, {"--send", "ping", "--timeout", "0.1", "--retries", "2"}, {});
   EXPECT_EQ(r.exit_code, 4);
   EXPECT_EQ(r.commands.size(), 3u);  // 1 + 2 retries

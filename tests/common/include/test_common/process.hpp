@@ -16,13 +16,12 @@
 #include <thread>
 #include <vector>
 
+#include "test_common/run_tool.hpp"
+
 namespace test_common {
 
 /// Is `name` an executable on PATH?
-inline bool have_program(const std::string& name) {
-  const std::string cmd = "command -v " + name + " >/dev/null 2>&1";
-  return std::system(cmd.c_str()) == 0;
-}
+inline bool have_program(const std::string& name) { return run_shell("command -v " + shell_quote(name)).code == 0; }
 
 class Process {
  public:
