@@ -3,7 +3,8 @@
 # up (DESIGN.md §2). Checks every C/C++ file git knows or would add, lists
 # each include that reaches a floor it may not, and exits 1 if there is any;
 # 0 when there is none, 77 (ctest: skipped) outside a git work tree. ctest
-# runs it as house.layers.
+# runs it as house.layers. It also keeps the tests where tests/README.md says
+# they live (the last check below).
 #
 # The floors, top to bottom, and what each may include besides the standard
 # library and its own floor:
@@ -157,9 +158,52 @@ for f in "${files[@]}"; do
     }' "$f")
 done
 
+# Where the tests live (tests/README.md): under tests/ only, each at the path
+# of what it tests, tests/<module>/ or tests/<module>/<part>/, or in one of
+# the folders every suite shares. Listed: a folder named tests or test below
+# a source folder; a top folder of tests/ that is neither a source module (a
+# top folder holding C/C++ files) nor a shared one; a folder
+# tests/<module>/<part>/ whose part is neither a folder of the module nor the
+# name of one of its source files (fusion/slf.cpp: tests/fusion/slf/).
+shared=' common data golden fuzz soak hil '
+declare -A module=() part_of=() test_top=() test_part=() nested=()
+for f in "${all_files[@]}"; do
+  [[ -f $f ]] || continue
+  IFS=/ read -ra p <<<"$f"
+  n=${#p[@]}
+  if [[ ${p[0]} == tests ]]; then
+    ((n >= 3)) && test_top[${p[1]}]=1
+    ((n >= 4)) && test_part[${p[1]}/${p[2]}]=1
+    continue
+  fi
+  for ((i = 1; i < n - 1; ++i)); do
+    part_of[${p[0]}/${p[i]}]=1
+    if [[ ${p[i]} == tests || ${p[i]} == test ]]; then
+      nested[$(IFS=/; echo "${p[*]:0:i+1}")]=1
+    fi
+  done
+  if [[ $f =~ \.(c|cc|cpp|cxx|h|hh|hpp|hxx|inc|ipp|tpp)$ ]]; then
+    module[${p[0]}]=1
+    leaf=${p[n - 1]}
+    part_of[${p[0]}/${leaf%.*}]=1
+  fi
+done
+for d in "${!nested[@]}"; do
+  hits+=("$d/: tests inside a source folder (their place: tests/${d%/*}/)")
+done
+for t in "${!test_top[@]}"; do
+  [[ $shared == *" $t "* || -n ${module[$t]:-} ]] && continue
+  hits+=("tests/$t/: neither a source module nor a folder the suites share ($shared)")
+done
+for t in "${!test_part[@]}"; do
+  m=${t%%/*}
+  [[ $shared == *" $m "* || -z ${module[$m]:-} || -n ${part_of[$t]:-} ]] && continue
+  hits+=("tests/$t/: $m has no folder or source file ${t#*/}")
+done
+
 if ((${#hits[@]} > 0)); then
   printf '%s\n' "${hits[@]}"
-  echo "check-layers: ${#hits[@]} include(s) against the floors (scripts/check-layers.sh header)"
+  echo "check-layers: ${#hits[@]} include(s) against the floors or tests out of place (scripts/check-layers.sh header)"
   exit 1
 fi
 echo "check-layers: ok (${#files[@]} files)"
