@@ -2,18 +2,22 @@
 
 namespace comms {
 
+void CobsEncoder::close_block() {
+  out_[code_pos_] = code_;
+  code_pos_ = write_;
+  code_ = 1;
+  if (write_ >= cap_) {
+    ok_ = false;
+    return;
+  }
+  ++write_;
+}
+
 void CobsEncoder::put(uint8_t byte) {
   if (!ok_) return;
   if (byte == 0) {
     // The zero is implied by the block end: close the block, open the next.
-    out_[code_pos_] = code_;
-    code_pos_ = write_;
-    code_ = 1;
-    if (write_ >= cap_) {
-      ok_ = false;
-      return;
-    }
-    ++write_;
+    close_block();
     return;
   }
   if (write_ >= cap_) {
@@ -24,14 +28,7 @@ void CobsEncoder::put(uint8_t byte) {
   ++code_;
   if (code_ == 0xFF) {
     // 254 data bytes: a full block with no implied zero.
-    out_[code_pos_] = code_;
-    code_pos_ = write_;
-    code_ = 1;
-    if (write_ >= cap_) {
-      ok_ = false;
-      return;
-    }
-    ++write_;
+    close_block();
   }
 }
 

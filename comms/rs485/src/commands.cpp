@@ -64,6 +64,21 @@ NackReason read_payload(const uint8_t* p, size_t len, M& m, uint8_t& detail) {
 
 bool in(float v, float lo, float hi) { return v >= lo && v <= hi; }
 
+/// The commands that carry no payload.
+bool takes_no_payload(MessageId id) {
+  switch (id) {
+    case MessageId::kStartStreaming:
+    case MessageId::kStopStreaming:
+    case MessageId::kTakeSurvey:
+    case MessageId::kStopCalibration:
+    case MessageId::kResetCounters:
+    case MessageId::kPing:
+      return true;
+    default:
+      return false;
+  }
+}
+
 }  // namespace
 
 const char* to_string(Mounting m) {
@@ -200,16 +215,13 @@ ParseResult parse_command(uint8_t message_id, uint16_t seq, const uint8_t* paylo
       // wrong length (then nothing was read).
       if (why != NackReason::kBadLength) detail = len > 0 ? payload[0] : 0;
       break;
-    case MessageId::kStartStreaming:
-    case MessageId::kStopStreaming:
-    case MessageId::kTakeSurvey:
-    case MessageId::kStopCalibration:
-    case MessageId::kResetCounters:
-    case MessageId::kPing:
-      if (len != 0) why = NackReason::kBadLength;
-      break;
     default:
-      why = NackReason::kUnknownCommand;
+      // The commands without a payload; any other is not a command.
+      if (!takes_no_payload(c.id)) {
+        why = NackReason::kUnknownCommand;
+      } else if (len != 0) {
+        why = NackReason::kBadLength;
+      }
       break;
   }
   if (why != NackReason::kNone) return refuse(why, detail);
@@ -238,16 +250,10 @@ CommandPayload serialise_command(const Command& c) {
       break;
     case MessageId::kReadConfig: p.size = serialise(c.read_config, p.bytes, sizeof p.bytes, &e); break;
     case MessageId::kWriteConfig: p.size = serialise(c.write_config, p.bytes, sizeof p.bytes, &e); break;
-    case MessageId::kStartStreaming:
-    case MessageId::kStopStreaming:
-    case MessageId::kTakeSurvey:
-    case MessageId::kStopCalibration:
-    case MessageId::kResetCounters:
-    case MessageId::kPing:
+    default:
+      if (!takes_no_payload(c.id)) return p;  // not a command
       p.size = 0;
       break;
-    default:
-      return p;  // not a command
   }
   p.ok = e == WireError::kNone;
   return p;

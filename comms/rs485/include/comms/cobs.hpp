@@ -37,6 +37,10 @@ class CobsEncoder {
   CobsResult finish();
 
  private:
+  /// Writes the current block's code byte and opens the next block after it
+  /// (its code byte's place taken); out of room: not ok.
+  void close_block();
+
   uint8_t* out_;
   size_t cap_;
   size_t code_pos_ = 0;  ///< where the current block's code byte goes
