@@ -16,6 +16,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "hal/linux/toml_text.hpp"
+
 namespace probe::settings {
 
 namespace {
@@ -395,30 +397,12 @@ const Field<SurveyTaker::Settings> kSurvey[] = {
 
 // ---- Messages ----------------------------------------------------------------
 
-const char* type_name(toml::node_type t) {
-  switch (t) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    case toml::node_type::none: break;
-  }
-  return "nothing";
-}
-
-std::string fmt_num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using hal::linux_io::toml_number_text;
+using hal::linux_io::toml_type_name;
 
 std::string range_text(const Range& r) {
-  std::string t = std::string(r.lo_open ? "(" : "[") + fmt_num(r.lo) + ", " + fmt_num(r.hi) + (r.hi_open ? ")" : "]");
+  std::string t = std::string(r.lo_open ? "(" : "[") + toml_number_text(r.lo) + ", " + toml_number_text(r.hi) +
+                  (r.hi_open ? ")" : "]");
   if (r.unit[0] != '\0') t += std::string(" ") + r.unit;
   return t;
 }
@@ -494,7 +478,7 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
   switch (e.kind) {
     case Kind::kBool:
       if (!n.is_boolean()) {
-        msg = name + ": expected a boolean, got " + type_name(n.type());
+        msg = name + ": expected a boolean, got " + toml_type_name(n.type());
         return false;
       }
       out.b = n.as_boolean()->get();
@@ -506,11 +490,11 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
       } else if (n.is_integer()) {
         v = static_cast<double>(n.as_integer()->get());
       } else {
-        msg = name + ": expected a number, got " + type_name(n.type());
+        msg = name + ": expected a number, got " + toml_type_name(n.type());
         return false;
       }
       if (!in_range(v, e.range)) {
-        msg = name + ": " + fmt_num(v) + " is out of range " + range_text(e.range);
+        msg = name + ": " + toml_number_text(v) + " is out of range " + range_text(e.range);
         return false;
       }
       out.number = v;
@@ -518,7 +502,7 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
     }
     case Kind::kUint: {
       if (!n.is_integer()) {
-        msg = name + ": expected an integer, got " + type_name(n.type());
+        msg = name + ": expected an integer, got " + toml_type_name(n.type());
         return false;
       }
       const int64_t v = n.as_integer()->get();
@@ -532,7 +516,7 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
     case Kind::kString:
     case Kind::kEnum: {
       if (!n.is_string()) {
-        msg = name + ": expected a string, got " + type_name(n.type());
+        msg = name + ": expected a string, got " + toml_type_name(n.type());
         return false;
       }
       out.text = n.as_string()->get();
@@ -612,7 +596,7 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
         return false;
       }
       if (!tv.is_table()) {
-        err = source + ": " + prefix + table + ": expected a table, got " + type_name(tv.type());
+        err = source + ": " + prefix + table + ": expected a table, got " + toml_type_name(tv.type());
         return false;
       }
       for (const auto& [k, v] : *tv.as_table()) {

@@ -11,32 +11,11 @@
 #include <toml++/toml.h>
 
 #include "hal/linux/sys.hpp"
+#include "hal/linux/toml_text.hpp"
 
 namespace hal::linux_io {
 
 namespace {
-
-const char* type_name(toml::node_type t) {
-  switch (t) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    case toml::node_type::none: break;
-  }
-  return "nothing";
-}
-
-std::string fmt_num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 /// First error wins: every check after it is a no-op, so the user sees the
 /// one line that names the first bad key.
@@ -72,7 +51,7 @@ class Section {
     return ctx_.fail("missing key " + key(k) + (why != nullptr ? std::string(" (") + why + ")" : ""));
   }
   bool wrong_type(std::string_view k, const char* want, const toml::node& n) {
-    return ctx_.fail(key(k) + ": expected " + want + ", got " + type_name(n.type()));
+    return ctx_.fail(key(k) + ": expected " + want + ", got " + toml_type_name(n.type()));
   }
 
   bool str(std::string_view k, std::string& out, bool required) {
@@ -110,8 +89,8 @@ class Section {
     // Written so that NaN fails too (TOML allows nan and inf).
     const bool lo_ok = lo_open ? v > lo : v >= lo;
     if (!(lo_ok && v <= hi))
-      return ctx_.fail(key(k) + ": " + fmt_num(v) + " is out of range " + (lo_open ? "(" : "[") + fmt_num(lo) +
-                       ", " + fmt_num(hi) + "]" + unit);
+      return ctx_.fail(key(k) + ": " + toml_number_text(v) + " is out of range " + (lo_open ? "(" : "[") + toml_number_text(lo) +
+                       ", " + toml_number_text(hi) + "]" + unit);
     out = static_cast<float>(v);
     return true;
   }
@@ -315,23 +294,23 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   if (have_a && have_b) {
     const float diff_m = cfg.rho_b_m - cfg.rho_a_m;
     if (!(diff_m > 0.0f && diff_m <= 10.0f)) {
-      return ctx.fail("geometry.rho_b_m: " + fmt_num(cfg.rho_b_m) + " - rho_a_m " + fmt_num(cfg.rho_a_m) +
+      return ctx.fail("geometry.rho_b_m: " + toml_number_text(cfg.rho_b_m) + " - rho_a_m " + toml_number_text(cfg.rho_a_m) +
                       " is a D out of range (0, 10] m");
     }
     if (have_d && std::fabs(diff_m - cfg.d_m) > 1.0e-6f * std::fmax(1.0f, cfg.d_m)) {
-      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " is not rho_b_m - rho_a_m = " + fmt_num(diff_m) + " m");
+      return ctx.fail("geometry.d_m: " + toml_number_text(cfg.d_m) + " is not rho_b_m - rho_a_m = " + toml_number_text(diff_m) + " m");
     }
     cfg.d_m = diff_m;
   } else if (have_b) {
     cfg.rho_a_m = cfg.rho_b_m - cfg.d_m;
     if (!(cfg.rho_a_m >= 0.0f)) {
-      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " puts IMU A before the centre of rotation (rho_b_m " +
-                      fmt_num(cfg.rho_b_m) + " m)");
+      return ctx.fail("geometry.d_m: " + toml_number_text(cfg.d_m) + " puts IMU A before the centre of rotation (rho_b_m " +
+                      toml_number_text(cfg.rho_b_m) + " m)");
     }
   } else {
     cfg.rho_b_m = cfg.rho_a_m + cfg.d_m;
     if (!(cfg.rho_b_m <= 100.0f)) {
-      return ctx.fail("geometry.d_m: " + fmt_num(cfg.d_m) + " puts IMU B beyond 100 m");
+      return ctx.fail("geometry.d_m: " + toml_number_text(cfg.d_m) + " puts IMU B beyond 100 m");
     }
   }
 
