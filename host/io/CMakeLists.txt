@@ -1,7 +1,7 @@
 # probe_io: sample/truth CSV files and other host-side file formats.
 # Any CSV may be gzip-compressed (DESIGN.md §5): zlib reads it.
 find_package(ZLIB REQUIRED)
-add_library(probe_io STATIC csv.cpp output_file.cpp number_text.cpp)
+add_library(probe_io STATIC csv.cpp line_source.cpp output_file.cpp number_text.cpp)
 probe_target(probe_io)
 target_include_directories(probe_io PUBLIC include)
 target_link_libraries(probe_io PRIVATE ZLIB::ZLIB)

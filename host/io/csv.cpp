@@ -1,5 +1,6 @@
 #include "probe/csv.hpp"
 
+#include "probe/line_source.hpp"
 #include "probe/number_text.hpp"
 
 #include <cerrno>
@@ -7,8 +8,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <string_view>
-
-#include <zlib.h>
 
 namespace probe {
 
@@ -61,152 +60,6 @@ bool parse_number(std::string_view cell, double& out) {
 std::string where(const std::string& path, size_t line_no) {
   return path + ":" + std::to_string(line_no) + ": ";
 }
-
-// The lines of a CSV file, plain or gzip-compressed. Compression is told by
-// the magic bytes 1f 8b, not by the name (a ".csv.gz" that is plain text
-// reads as text). Decompression is zlib's inflate on the bytes as read, so a
-// pipe works too; every gzip member is read, and the gzip trailer's CRC-32
-// and length are checked. Lines may be of any length.
-class LineSource {
- public:
-  LineSource() = default;
-  LineSource(const LineSource&) = delete;
-  LineSource& operator=(const LineSource&) = delete;
-  ~LineSource() {
-    if (z_init_) inflateEnd(&z_);
-    if (f_) std::fclose(f_);
-  }
-
-  bool open(const std::string& path, CsvError& err) {
-    f_ = std::fopen(path.c_str(), "rb");
-    if (!f_) {
-      err.message = path + ": cannot open: " + std::strerror(errno);
-      return false;
-    }
-    in_.resize(64 * 1024);
-    out_.resize(256 * 1024);
-    // Peek at the first two bytes (kept: no seek, so pipes work).
-    unsigned char magic[2] = {0, 0};
-    const size_t n = std::fread(magic, 1, 2, f_);
-    if (n < 2 && std::ferror(f_)) {
-      err.message = path + ": read error: " + std::strerror(errno);
-      return false;
-    }
-    gzip_ = n == 2 && magic[0] == 0x1f && magic[1] == 0x8b;
-    if (gzip_) {
-      z_ = z_stream{};
-      if (inflateInit2(&z_, 15 + 16) != Z_OK) {  // 15 + 16: a gzip wrapper, the largest window
-        err.message = path + ": cannot start the gzip decoder";
-        return false;
-      }
-      z_init_ = true;
-      std::memcpy(in_.data(), magic, 2);
-      z_.next_in = reinterpret_cast<Bytef*>(in_.data());
-      z_.avail_in = 2;
-    } else {
-      std::memcpy(out_.data(), magic, n);
-      out_len_ = n;
-    }
-    return true;
-  }
-
-  bool gzip() const { return gzip_; }
-
-  /// One line without its '\n'; false at the end of the file or on an error
-  /// (then error() says what, and a partial line is dropped). A line longer
-  /// than kMaxLineBytes is an error: no row of these files comes near it,
-  /// and a file without newlines is read no further than that.
-  bool read_line(std::string& line) {
-    line.clear();
-    bool any = false;
-    while (true) {
-      if (out_pos_ == out_len_ && !fill()) return any && error_.empty();
-      const char* start = out_.data() + out_pos_;
-      const size_t avail = out_len_ - out_pos_;
-      const void* nl = std::memchr(start, '\n', avail);
-      const size_t take = nl ? static_cast<size_t>(static_cast<const char*>(nl) - start) : avail;
-      if (line.size() + take > kMaxLineBytes) {
-        error_ = "a line longer than " + std::to_string(kMaxLineBytes) + " bytes (not a CSV file of this kind)";
-        line.clear();
-        return false;
-      }
-      line.append(start, take);
-      any = true;
-      out_pos_ += take;
-      if (nl) {
-        ++out_pos_;
-        return true;
-      }
-    }
-  }
-
-  static constexpr size_t kMaxLineBytes = 65536;
-  /// Why the last read_line returned false, or "" at a clean end.
-  const std::string& error() const { return error_; }
-
- private:
-  // Refill out_; false at the end or on an error.
-  bool fill() {
-    out_pos_ = out_len_ = 0;
-    if (!error_.empty()) return false;
-    if (!gzip_) {
-      out_len_ = std::fread(out_.data(), 1, out_.size(), f_);
-      if (out_len_ == 0 && std::ferror(f_)) error_ = std::string("read error: ") + std::strerror(errno);
-      return out_len_ > 0;
-    }
-    while (true) {
-      if (z_.avail_in == 0 && !in_eof_) {
-        const size_t n = std::fread(in_.data(), 1, in_.size(), f_);
-        if (n == 0) {
-          if (std::ferror(f_)) {
-            error_ = std::string("read error: ") + std::strerror(errno);
-            return false;
-          }
-          in_eof_ = true;
-        }
-        z_.next_in = reinterpret_cast<Bytef*>(in_.data());
-        z_.avail_in = static_cast<uInt>(n);
-      }
-      if (stream_end_) {
-        // After a member: another one, or the end (bytes that do not start
-        // a gzip member are ignored, as gzip -d does with trailing zeros).
-        if (z_.avail_in == 0) return false;
-        if (z_.next_in[0] != 0x1f) return false;
-        if (inflateReset(&z_) != Z_OK) {
-          error_ = "cannot restart the gzip decoder";
-          return false;
-        }
-        stream_end_ = false;
-      }
-      if (z_.avail_in == 0 && in_eof_) {
-        error_ = "gzip data truncated (the file ends inside the compressed stream)";
-        return false;
-      }
-      z_.next_out = reinterpret_cast<Bytef*>(out_.data());
-      z_.avail_out = static_cast<uInt>(out_.size());
-      const int rc = inflate(&z_, Z_NO_FLUSH);
-      out_len_ = out_.size() - z_.avail_out;
-      if (rc == Z_STREAM_END) {
-        stream_end_ = true;
-      } else if (rc != Z_OK && rc != Z_BUF_ERROR) {
-        error_ = std::string("corrupt gzip data (") + (z_.msg ? z_.msg : "zlib error " + std::to_string(rc)) + ")";
-        out_len_ = 0;
-        return false;
-      }
-      if (out_len_ > 0) return true;
-    }
-  }
-
-  std::FILE* f_ = nullptr;
-  bool gzip_ = false;
-  z_stream z_{};
-  bool z_init_ = false;
-  bool in_eof_ = false;
-  bool stream_end_ = false;
-  std::vector<char> in_, out_;
-  size_t out_pos_ = 0, out_len_ = 0;
-  std::string error_;
-};
 
 // Reads the header line into `line` and checks that it starts with
 // `expected`; `got` is the header without a BOM and trailing blanks.
@@ -296,7 +149,7 @@ template <typename OnHeader, typename ParseRow>
 bool read_rows(const std::string& path, const char* header, size_t min_columns, CsvError& err,
                OnHeader&& on_header, ParseRow&& parse_row) {
   LineSource src;
-  if (!src.open(path, err)) return false;
+  if (!src.open(path, err.message)) return false;
   std::string line;
   std::string_view got;
   if (!check_header(path, src, header, min_columns, true, line, got, err)) return false;
