@@ -5,6 +5,7 @@
 #include "fake_sys.hpp"
 #include "hal/linux/board.hpp"
 #include "hal/linux/config.hpp"
+#include "probe/board_config_file.hpp"
 
 using hal::linux_io::BoardConfig;
 using hal::linux_io::parse_board_config;
@@ -52,7 +53,7 @@ std::string error_of(const std::string& text) {
 
 TEST(BoardConfig, TheExampleFileLoads) {
   std::string err;
-  auto cfg = hal::linux_io::load_board_config(HAL_LINUX_EXAMPLE_TOML, err);
+  auto cfg = probe::load_board_config(HAL_LINUX_EXAMPLE_TOML, err);
   ASSERT_TRUE(cfg) << err;
   EXPECT_EQ(cfg->unit[0].spi, "/dev/spidev0.0");
   EXPECT_EQ(cfg->unit[1].spi, "/dev/spidev0.1");
@@ -217,7 +218,7 @@ TEST(BoardConfig, UnknownKeysAndSyntaxErrorsAreOneLine) {
   EXPECT_EQ(e.rfind("t.toml:", 0), 0u);
   EXPECT_NE(e.find("parse error"), std::string::npos) << e;
   std::string err;
-  EXPECT_FALSE(hal::linux_io::load_board_config("/nonexistent/probe.toml", err));
+  EXPECT_FALSE(probe::load_board_config("/nonexistent/probe.toml", err));
   EXPECT_EQ(err, "/nonexistent/probe.toml: No such file or directory");
 }
 

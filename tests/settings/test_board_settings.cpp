@@ -6,6 +6,7 @@
 #include <string>
 
 #include "hal/linux/config.hpp"
+#include "probe/board_config_file.hpp"
 #include "probe/settings_toml.hpp"
 #include "test_common/run_tool.hpp"
 
@@ -30,7 +31,7 @@ bool load_and_apply(const std::string& text, firmware::LoopSettings& s, std::str
 
 TEST(BoardSettings, TheExampleConfigsSettingsApply) {
   std::string err;
-  const auto cfg = hal::linux_io::load_board_config(PROBE_EXAMPLE_CONFIG, err);
+  const auto cfg = probe::load_board_config(PROBE_EXAMPLE_CONFIG, err);
   ASSERT_TRUE(cfg) << err;
   EXPECT_FALSE(cfg->settings_toml.empty());
   firmware::LoopSettings s;

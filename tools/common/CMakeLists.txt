@@ -4,7 +4,7 @@ find_package(tomlplusplus REQUIRED)
 add_library(probe_settings STATIC settings_toml.cpp)
 probe_target(probe_settings)
 target_include_directories(probe_settings PUBLIC include)
-target_link_libraries(probe_settings PUBLIC firmware PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(probe_settings PUBLIC firmware probe_io PRIVATE tomlplusplus::tomlplusplus)
 
 # probe_cli: the tools' numeric option checks (probe/cli_number.hpp,
 # header-only, on host/io's probe/number_text.hpp).

@@ -26,6 +26,7 @@
 #include "hal/trace/replay.hpp"
 #include "probe/cli_number.hpp"
 #include "probe/settings_toml.hpp"
+#include "probe/board_config_file.hpp"
 
 namespace {
 
@@ -179,7 +180,7 @@ extern "C" void on_signal(int) { g_stop = 1; }
 int run_linux(const std::string& config_path, const std::string& out_path, bool realtime,
               const std::string& record_path, const std::string& calib) {
   std::string err;
-  const auto cfg = hal::linux_io::load_board_config(config_path, err);
+  const auto cfg = probe::load_board_config(config_path, err);
   if (!cfg) return fail(err);
   firmware::LoopSettings settings = fw_host::board_loop_settings(*cfg);
   // [settings]: the settings-file tables (probe/settings_toml.hpp), checked

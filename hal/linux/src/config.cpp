@@ -5,7 +5,6 @@
 
 #include <cerrno>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -429,17 +428,6 @@ std::optional<BoardConfig> parse_board_config(std::string_view text, const std::
     return std::nullopt;
   }
   return cfg;
-}
-
-std::optional<BoardConfig> load_board_config(const std::string& path, std::string& err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    err = path + ": " + errno_text(errno != 0 ? errno : ENOENT);
-    return std::nullopt;
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_board_config(ss.str(), path, err);
 }
 
 }  // namespace hal::linux_io

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "probe/line_source.hpp"
 #include "probe_sim/rng.hpp"
 
 #ifndef PROBE_SIM_SOURCE_SCENARIO_DIR
@@ -729,11 +730,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
 }
 
 Scenario load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  std::string text, err;
+  if (!probe::read_text_file(path, kScenarioFileLimits, text, err)) throw ScenarioError(err);
+  return parse_scenario(text, path);
 }
 
 namespace {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "firmware/probe_loop.hpp"
+#include "probe/line_source.hpp"
 
 namespace probe::settings {
 
@@ -105,6 +106,9 @@ struct Entry {
   std::string name() const { return table + "." + key; }
 };
 
+/// A settings file is a few kilobytes: 1 MiB in all, 64 KiB a line.
+inline constexpr TextFileLimits kSettingsFileLimits{1u << 20, 65536, "a settings file"};
+
 /// The tables of one program, bound to the structs they set.
 class Schema {
  public:
@@ -146,7 +150,8 @@ class Schema {
   /// board's [settings] table). False with `err` (one line): nothing set.
   bool apply_toml(std::string_view text, const std::string& source, std::string& err,
                   const std::string& prefix = "");
-  /// Read and apply a settings file ("s.toml: No such file or directory").
+  /// Read and apply a settings file ("s.toml: No such file or directory"),
+  /// read line by line within kSettingsFileLimits (probe/line_source.hpp).
   bool apply_file(const std::string& path, std::string& err);
   /// Apply one `table.key=value` (--set): the value in TOML syntax, or a
   /// bare word for strings and enums (`--set loop.mounting=tool`).

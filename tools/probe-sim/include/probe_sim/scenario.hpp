@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "probe/line_source.hpp"
 #include "probe_sim/imu_model.hpp"
 #include "probe_sim/kinematics.hpp"
 #include "probe_sim/magnet.hpp"
@@ -132,8 +133,12 @@ struct Scenario {
   std::array<UnitSpec, 2> units{default_unit_spec(0), default_unit_spec(1)};
 };
 
-/// Read a scenario file. Throws ScenarioError.
+/// Read a scenario file. Throws ScenarioError. The file is read line by
+/// line (probe/line_source.hpp) and refused past kScenarioFileLimits: one
+/// line naming the file and the line, quoting none of it.
 Scenario load_scenario_file(const std::string& path);
+/// A scenario is a few kilobytes of TOML: 1 MiB in all, 64 KiB a line.
+inline constexpr probe::TextFileLimits kScenarioFileLimits{1u << 20, 65536, "a scenario file"};
 /// Parse TOML text (`origin` names it in errors). Throws ScenarioError.
 Scenario parse_scenario(const std::string& text, const std::string& origin);
 /// The complete parameter set as a scenario file that reproduces the run

@@ -83,8 +83,8 @@ struct BoardConfig {
 };
 
 /// Parse TOML text; `source` names it in messages. nullopt with `err` set.
+/// The file is read by host/io's probe::load_board_config
+/// (probe/board_config_file.hpp: bounded, line by line).
 std::optional<BoardConfig> parse_board_config(std::string_view text, const std::string& source, std::string& err);
-/// Read and parse a file ("probe.toml: No such file or directory").
-std::optional<BoardConfig> load_board_config(const std::string& path, std::string& err);
 
 }  // namespace hal::linux_io
