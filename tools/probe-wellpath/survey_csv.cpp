@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
+
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 
 namespace probe_wellpath {
 
@@ -56,22 +58,25 @@ const char* suffix(Units u) { return u == Units::kFeet ? "ft" : "m"; }
 
 wp::Position default_tie_on(const wp::StationD& first) { return {0.0, 0.0, first.md_m}; }
 
-bool read_survey(const std::string& path, const std::string& text, Units units, Survey& out,
-                 std::string& err) {
+namespace {
+
+// The walk both readers share: `next(raw)` hands out the file's lines one at
+// a time (false at the end), and each is checked as it comes.
+template <typename NextLine>
+bool read_lines(const std::string& path, Units units, Survey& out, std::string& err, NextLine&& next) {
   out = Survey{};
   const double to_m = units == Units::kFeet ? kFootM : 1.0;
   const std::string u = suffix(units);
   const std::string md_col = "md_" + u;
   const std::string tie_cols[3] = {"north_" + u, "east_" + u, "tvd_" + u};
 
-  std::istringstream in(text);
   std::string raw;
   int line_no = 0;
   std::vector<std::string> header;
   int header_line = 0;
   int idx_md = -1, idx_inc = -1, idx_azi = -1, idx_tie[3] = {-1, -1, -1};
 
-  while (std::getline(in, raw)) {
+  while (next(raw)) {
     ++line_no;
     if (line_no == 1 && raw.size() >= 3 && raw.compare(0, 3, "\xEF\xBB\xBF") == 0) raw.erase(0, 3);
     const std::string line = trim(raw);
@@ -85,7 +90,7 @@ bool read_survey(const std::string& path, const std::string& text, Units units, 
         const std::string& h = header[i];
         for (std::size_t j = 0; j < i; ++j) {
           if (header[j] == h && !h.empty()) {
-            err = where(path, line_no) + "column " + h + " appears twice in the header";
+            err = where(path, line_no) + "column " + probe::quote_text(h) + " appears twice in the header";
             return false;
           }
         }
@@ -131,7 +136,7 @@ bool read_survey(const std::string& path, const std::string& text, Units units, 
       if (parse_number(cells[static_cast<std::size_t>(idx)], v)) return true;
       const std::string& c = cells[static_cast<std::size_t>(idx)];
       err = where(path, line_no) + (c.empty() ? "empty " + header[static_cast<std::size_t>(idx)]
-                                              : "bad number '" + c + "' in column " +
+                                              : "bad number '" + probe::quote_text(c) + "' in column " +
                                                     header[static_cast<std::size_t>(idx)]);
       return false;
     };
@@ -181,7 +186,7 @@ bool read_survey(const std::string& path, const std::string& text, Units units, 
         const std::string& c = cells[static_cast<std::size_t>(idx_tie[t])];
         if (!parse_number(c, v[t])) {
           err = where(path, line_no) + "the first row is the tie-on: " + tie_cols[t] +
-                (c.empty() ? " is empty" : " '" + c + "' is not a number");
+                (c.empty() ? " is empty" : " '" + probe::quote_text(c) + "' is not a number");
           return false;
         }
         if (!(std::fabs(v[t] * to_m) <= 10.0 * wp::kMaxDepth_m)) {
@@ -208,19 +213,41 @@ bool read_survey(const std::string& path, const std::string& text, Units units, 
   return true;
 }
 
+}  // namespace
+
+bool read_survey(const std::string& path, const std::string& text, Units units, Survey& out,
+                 std::string& err) {
+  size_t at = 0;
+  return read_lines(path, units, out, err, [&](std::string& raw) {
+    if (at >= text.size()) return false;
+    const size_t nl = text.find('\n', at);
+    const size_t end = nl == std::string::npos ? text.size() : nl;
+    raw.assign(text, at, end - at);
+    at = end + 1;
+    return true;
+  });
+}
+
 bool read_survey_file(const std::string& path, Units units, Survey& out, std::string& err) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
-    err = "cannot open " + path + ": " + std::strerror(errno);
+  probe::LineSource src(kSurveyLineLimits);
+  std::string why;
+  if (!src.open(path, why)) {
+    err = "cannot open " + path + ": " + std::strerror(src.open_errno() != 0 ? src.open_errno() : EIO);
     return false;
   }
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) {
-    err = "cannot read " + path;
+  bool cut = false;
+  const bool ok = read_lines(path, units, out, err, [&](std::string& raw) {
+    if (src.read_line(raw)) return true;
+    cut = !src.error().empty();
+    return false;
+  });
+  if (cut) {
+    // The rows before the refused line read fine: the refusal is the news.
+    out = Survey{};
+    err = where(path, static_cast<int>(src.line_number() + 1)) + src.error();
     return false;
   }
-  return read_survey(path, ss.str(), units, out, err);
+  return ok;
 }
 
 std::string format_path(const Survey& s, Units units, const std::vector<wp::PathPoint<double>>& path) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "fusion/wellpath.hpp"
+#include "probe/line_source.hpp"
 
 namespace probe_wellpath {
 
@@ -29,7 +30,11 @@ struct Survey {
 /// first row's position (the tie-on). Checks numbers, ranges and depth order.
 bool read_survey(const std::string& path, const std::string& text, Units units, Survey& out,
                  std::string& err);
+/// The file is read line by line (probe/line_source.hpp, plain text): a line
+/// longer than kSurveyLineLimits is refused, "FILE:LINE: a line longer than
+/// 65536 bytes (not a survey CSV)", after reading no further than it.
 bool read_survey_file(const std::string& path, Units units, Survey& out, std::string& err);
+inline constexpr probe::LineLimits kSurveyLineLimits{65536, 0, false, "a survey CSV"};
 
 /// Position of the first station when the file has no tie-on: north = east
 /// = 0 and TVD = its MD (hole taken as vertical from MD 0).
