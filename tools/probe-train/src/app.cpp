@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "probe/cli_number.hpp"
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 #include <system_error>
 
 #include <unistd.h>
@@ -236,7 +238,7 @@ int verify_or_regenerate(const ModelsArgs& m, bool regenerate, bool quiet) {
 FitSpec parse_fit_line(const std::string& line) {
   std::vector<std::string> t = tokens(line);
   if (!t.empty() && t.front() == "probe-train") t.erase(t.begin());
-  if (t.empty() || t.front() != "fit") throw Error("manifest line does not start with 'fit': " + line);
+  if (t.empty() || t.front() != "fit") throw Error("manifest line does not start with 'fit': " + probe::quote_text(line));
   t.erase(t.begin());
   CLI::App a{"fit"};
   FitArgs f;
@@ -245,19 +247,21 @@ FitSpec parse_fit_line(const std::string& line) {
   try {
     a.parse(rev);
   } catch (const CLI::ParseError& e) {
-    throw Error(std::string("manifest line '") + line + "': " + e.what());
+    throw Error("manifest line '" + probe::quote_text(line) + "': " + e.what());
   }
   finish(a, f);
   return f.spec;
 }
 
 std::vector<FitSpec> read_manifest(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open manifest '" + path + "'");
+  // Line by line (probe/line_source.hpp): a manifest line is a command line.
+  probe::LineSource in(probe::LineLimits{4096, 0, false, "a training manifest"});
+  std::string why;
+  if (!in.open(path, why)) throw Error("cannot open manifest '" + path + "'");
   std::vector<FitSpec> specs;
   std::string line;
   int n = 0;
-  while (std::getline(in, line)) {
+  while (in.read_line(line)) {
     ++n;
     const std::size_t b = line.find_first_not_of(" \t\r");
     if (b == std::string::npos || line[b] == '#') continue;
@@ -267,6 +271,7 @@ std::vector<FitSpec> read_manifest(const std::string& path) {
       throw Error(path + ":" + std::to_string(n) + ": " + e.what());
     }
   }
+  if (!in.error().empty()) throw Error(path + ":" + std::to_string(n + 1) + ": " + in.error());
   return specs;
 }
 

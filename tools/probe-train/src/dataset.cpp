@@ -10,6 +10,8 @@
 #include <map>
 #include <sstream>
 
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 #include "probe_train/detmath.hpp"
 #include "probe_train/fis.hpp"
 
@@ -117,23 +119,38 @@ double sinc(double u) { return std::fabs(u) < 1e-12 ? 1.0 : det::sin(u) / u; }
 
 }  // namespace
 
+namespace {
+// A data row is a few hundred bytes; 64 KiB a line, any number of lines.
+constexpr probe::LineLimits kDataLineLimits{65536, 0, false, "a training data CSV"};
+}  // namespace
+
 bool is_synthetic(const std::string& source) { return source.rfind("synthetic:", 0) == 0; }
 
 Dataset load_csv(const std::string& path, const std::vector<std::string>& inputs, const std::string& target,
                  const std::string& display_path) {
   check_names(inputs, target);
   const std::string shown = display_path.empty() ? path : display_path;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open data file '" + shown + "'");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  const std::string bytes = buf.str();
-
-  std::istringstream lines(bytes);
+  // Line by line (probe/line_source.hpp): a line past the limit is refused
+  // after reading no further. The fingerprint is over the file's bytes.
+  probe::LineSource src(kDataLineLimits);
+  std::string why;
+  if (!src.open(path, why)) throw Error("cannot open data file '" + shown + "'");
+  std::uint64_t fingerprint = 0xcbf29ce484222325ULL;
   std::string line;
+  const auto next = [&]() {
+    if (!src.read_line(line)) {
+      if (!src.error().empty()) {
+        throw Error("data file '" + shown + "' line " + std::to_string(src.line_number() + 1) + ": " + src.error());
+      }
+      return false;
+    }
+    fingerprint = fnv1a64(line.data(), line.size(), fingerprint);
+    if (src.ended_with_newline()) fingerprint = fnv1a64("\n", 1, fingerprint);
+    return true;
+  };
   std::vector<std::string> header;
   std::size_t line_no = 0;
-  while (std::getline(lines, line)) {
+  while (next()) {
     ++line_no;
     if (!trim(line).empty()) {
       header = split_commas(line);
@@ -149,12 +166,12 @@ Dataset load_csv(const std::string& path, const std::vector<std::string>& inputs
     if (it == header.end()) {
       std::string have;
       for (const auto& h : header) have += (have.empty() ? "" : ",") + h;
-      throw Error("data file '" + shown + "' has no column '" + w + "' (header: " + have + ")");
+      throw Error("data file '" + shown + "' has no column '" + w + "' (header: " + probe::quote_text(have) + ")");
     }
     pos.push_back(static_cast<std::size_t>(it - header.begin()));
   }
   std::vector<std::vector<double>> values(wanted.size());
-  while (std::getline(lines, line)) {
+  while (next()) {
     ++line_no;
     if (trim(line).empty()) continue;
     const std::vector<std::string> f = split_commas(line);
@@ -171,11 +188,11 @@ Dataset load_csv(const std::string& path, const std::vector<std::string>& inputs
       auto [ptr, ec] = std::from_chars(b, e, v);
       if (s.empty() || ec != std::errc() || ptr != e) {
         throw Error("data file '" + shown + "' line " + std::to_string(line_no) + ", column '" + wanted[k] +
-                    "': '" + s + "' is not a number");
+                    "': '" + probe::quote_text(s) + "' is not a number");
       }
       if (!std::isfinite(v)) {
         throw Error("data file '" + shown + "' line " + std::to_string(line_no) + ", column '" + wanted[k] +
-                    "': " + s + " is not finite");
+                    "': " + probe::quote_text(s) + " is not finite");
       }
       values[k].push_back(v);
     }
@@ -184,7 +201,7 @@ Dataset load_csv(const std::string& path, const std::vector<std::string>& inputs
   for (std::size_t k = 0; k < wanted.size(); ++k) cols[wanted[k]] = std::move(values[k]);
   Dataset d = pick(cols, inputs, target, "data file '" + shown + "'");
   d.source = shown;
-  d.fingerprint = hex64(fnv1a64(bytes.data(), bytes.size()));
+  d.fingerprint = hex64(fingerprint);
   return d;
 }
 
