@@ -4,6 +4,9 @@
 // `err`, never an exception out of the reader.
 #include "probe/settings_toml.hpp"
 
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -445,27 +448,9 @@ std::string float_text(float v) {
   return t;
 }
 
-/// `s` for a one-line message: control characters as \n, \t, \xNN.
-std::string printable(std::string_view s) {
-  std::string out;
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (u < 0x20 || u == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02X", u);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+/// `s` for a one-line message: at most 80 characters of it, control
+/// characters as \n, \t, \xNN (probe/number_text.hpp).
+std::string printable(std::string_view s) { return probe::quote_text(s); }
 
 std::string quoted(const std::string& s) {
   if (s.find_first_of("\"\\\x7f") == std::string::npos &&
@@ -612,7 +597,7 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
         return false;
       }
       if (!tv.is_table()) {
-        err = source + ": " + prefix + table + ": expected a table, got " + type_name(tv.type());
+        err = source + ": " + prefix + printable(table) + ": expected a table, got " + type_name(tv.type());
         return false;
       }
       for (const auto& [k, v] : *tv.as_table()) {
@@ -645,14 +630,9 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
 }
 
 bool Schema::apply_file(const std::string& path, std::string& err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    err = path + ": " + std::strerror(errno != 0 ? errno : ENOENT);
-    return false;
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return apply_toml(ss.str(), path, err);
+  std::string text;
+  if (!probe::read_text_file(path, kSettingsFileLimits, text, err)) return false;
+  return apply_toml(text, path, err);
 }
 
 bool Schema::apply_assignment(std::string_view assignment, std::string& err) {

@@ -152,7 +152,7 @@ CommandText parse_command_text(const std::string& text) {
   std::string forms;
   auto bad = [&](const std::string& why) {
     r.ok = false;
-    r.error = "'" + text + "': " + why;
+    r.error = "'" + probe::quote_text(text) + "': " + why;
     return r;
   };
 
@@ -201,31 +201,31 @@ CommandText parse_command_text(const std::string& text) {
   } else if (name == "reset-counters" || name == "reset") {
     c.id = MessageId::kResetCounters;
   } else {
-    return bad("unknown command '" + w[0] + "' (" + command_text_usage() + ")");
+    return bad("unknown command '" + probe::quote_text(w[0]) + "' (" + command_text_usage() + ")");
   }
   if (w.size() - 1 != want) {
-    return bad(want == 0 ? w[0] + " takes no arguments"
+    return bad(want == 0 ? probe::quote_text(w[0]) + " takes no arguments"
                          : "expected " + forms + " (" + std::to_string(want) + " argument" +
                                (want > 1 ? "s" : "") + ", got " + std::to_string(w.size() - 1) + ")");
   }
 
   switch (c.id) {
     case MessageId::kSetMeasuredDepth:
-      if (!f32_arg(w[1], c.set_md.md_m)) return bad("'" + w[1] + "' is not a number (metres)");
+      if (!f32_arg(w[1], c.set_md.md_m)) return bad("'" + probe::quote_text(w[1]) + "' is not a number (metres)");
       break;
     case MessageId::kSetD:
-      if (!f32_arg(w[1], c.set_d.d_m)) return bad("'" + w[1] + "' is not a number (metres)");
+      if (!f32_arg(w[1], c.set_d.d_m)) return bad("'" + probe::quote_text(w[1]) + "' is not a number (metres)");
       break;
     case MessageId::kSetGeomagneticReference:
       if (!btotal_arg(w[1], c.set_reference.btotal_mgauss))
-        return bad("'" + w[1] + "' is not a field strength (nT, or mG with the suffix)");
-      if (!f32_arg(w[2], c.set_reference.dip_deg)) return bad("'" + w[2] + "' is not a number (dip, deg)");
+        return bad("'" + probe::quote_text(w[1]) + "' is not a field strength (nT, or mG with the suffix)");
+      if (!f32_arg(w[2], c.set_reference.dip_deg)) return bad("'" + probe::quote_text(w[2]) + "' is not a number (dip, deg)");
       if (!f32_arg(w[3], c.set_reference.declination_deg))
-        return bad("'" + w[3] + "' is not a number (declination, deg)");
+        return bad("'" + probe::quote_text(w[3]) + "' is not a number (declination, deg)");
       break;
     case MessageId::kSetDecimation: {
       long n = 0;
-      if (!integer(w[1], 0, 65535, n)) return bad("'" + w[1] + "' is not a whole number of ticks");
+      if (!integer(w[1], 0, 65535, n)) return bad("'" + probe::quote_text(w[1]) + "' is not a whole number of ticks");
       c.set_decimation.decimation = static_cast<uint16_t>(n);
       break;
     }
@@ -239,9 +239,9 @@ CommandText parse_command_text(const std::string& text) {
       } else if (k == "gyro" || k == "gyro-bias" || k == "3") {
         c.start_calibration.kind = comms::CalibrationKind::kGyroBias;
       } else {
-        return bad("'" + w[1] + "' is not a calibration kind (mag, acc, gyro)");
+        return bad("'" + probe::quote_text(w[1]) + "' is not a calibration kind (mag, acc, gyro)");
       }
-      if (!integer(w[2], 0, 65535, n)) return bad("'" + w[2] + "' is not a whole number of seconds");
+      if (!integer(w[2], 0, 65535, n)) return bad("'" + probe::quote_text(w[2]) + "' is not a whole number of seconds");
       c.start_calibration.duration_s = static_cast<uint16_t>(n);
       break;
     }
@@ -252,16 +252,16 @@ CommandText parse_command_text(const std::string& text) {
       } else if (m == "tool") {
         c.set_mounting.mounting = comms::Mounting::kTool;
       } else {
-        return bad("'" + w[1] + "' is not a mounting (rig, tool)");
+        return bad("'" + probe::quote_text(w[1]) + "' is not a mounting (rig, tool)");
       }
       break;
     }
     case MessageId::kReadConfig:
-      if (!key_arg(w[1], c.read_config.key)) return bad("unknown key '" + w[1] + "' (" + key_names() + ")");
+      if (!key_arg(w[1], c.read_config.key)) return bad("unknown key '" + probe::quote_text(w[1]) + "' (" + key_names() + ")");
       break;
     case MessageId::kWriteConfig:
-      if (!key_arg(w[1], c.write_config.key)) return bad("unknown key '" + w[1] + "' (" + key_names() + ")");
-      if (!f32_arg(w[2], c.write_config.value)) return bad("'" + w[2] + "' is not a number");
+      if (!key_arg(w[1], c.write_config.key)) return bad("unknown key '" + probe::quote_text(w[1]) + "' (" + key_names() + ")");
+      if (!f32_arg(w[2], c.write_config.value)) return bad("'" + probe::quote_text(w[2]) + "' is not a number");
       break;
     default:
       break;

@@ -17,7 +17,9 @@ bool parse_decimal(std::string_view text, double& v);
 /// A limit as a reader writes it: "0.01", "60", "20000", "1e+06" (%g).
 std::string limit_text(double v);
 
-/// `text` for an error message: at most `max` characters, then "...".
+/// `text` for an error message: its first `max` characters, then "..." if
+/// there are more; control characters written as \n, \r, \t or \xHH, so
+/// the message stays one line.
 std::string quote_text(std::string_view text, size_t max = 80);
 
 }  // namespace probe
