@@ -16,3 +16,9 @@ probe_test(test_probe_sim_chip SOURCES test_chip_round_trip.cpp LIBS probe_sim_c
 probe_test(test_probe_sim_cli SOURCES test_probe_sim_cli.cpp LIBS test_common)
 target_compile_definitions(test_probe_sim_cli PRIVATE PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>")
 add_dependencies(test_probe_sim_cli probe-sim)
+
+# The scenario loader and probe-sim on files that are not scenarios: a file
+# without newlines, a line or a file over the limits (F6).
+probe_test(test_probe_sim_bounded SOURCES test_bounded_input.cpp LIBS probe_sim_core test_common)
+target_compile_definitions(test_probe_sim_bounded PRIVATE PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>")
+add_dependencies(test_probe_sim_bounded probe-sim)

@@ -9,3 +9,7 @@ target_compile_definitions(test_wellpath PRIVATE
   PROBE_WELLS_DIR="${PROBE_WELLS_DIR}"
   PROBE_WELLPATH_BIN="$<TARGET_FILE:probe-wellpath>")
 add_dependencies(test_wellpath probe-wellpath)
+
+# The survey reader on files that are not surveys: a file without newlines,
+# a line over the limit, an overlong cell (F6).
+probe_test(test_wellpath_bounded SOURCES test_bounded_input.cpp LIBS probe_wellpath_csv)
