@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -191,6 +192,104 @@ bool read_text_file(const std::string& path, const TextFileLimits& limits, std::
     return false;
   }
   return true;
+}
+
+std::string toml_text_problem(std::string_view text) {
+  size_t line = 1;
+  const auto at = [&](const char* what, unsigned char b) {
+    char buf[80];
+    std::snprintf(buf, sizeof buf, "line %zu: byte 0x%02X %s", line, b, what);
+    return std::string(buf);
+  };
+  for (size_t i = 0; i < text.size();) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    if (b < 0x80) {
+      if (b == '\n') ++line;
+      if ((b < 0x20 && b != '\t' && b != '\n' && b != '\r') || b == 0x7f) return at("is a control character", b);
+      ++i;
+      continue;
+    }
+    // Lead byte: the sequence's length and the smallest code point it may
+    // stand for (anything shorter is an overlong form).
+    size_t n;
+    uint32_t cp, min;
+    if ((b & 0xE0) == 0xC0) {
+      n = 2, cp = b & 0x1Fu, min = 0x80;
+    } else if ((b & 0xF0) == 0xE0) {
+      n = 3, cp = b & 0x0Fu, min = 0x800;
+    } else if ((b & 0xF8) == 0xF0) {
+      n = 4, cp = b & 0x07u, min = 0x10000;
+    } else {
+      return at("is not UTF-8", b);
+    }
+    if (i + n > text.size()) return at("starts a UTF-8 sequence the text ends inside", b);
+    for (size_t k = 1; k < n; ++k) {
+      const auto c = static_cast<unsigned char>(text[i + k]);
+      if ((c & 0xC0) != 0x80) return at("is not UTF-8", c);
+      cp = cp << 6 | (c & 0x3Fu);
+    }
+    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return at("starts no valid UTF-8 character", b);
+    i += n;
+  }
+  // Outside strings and comments TOML is ASCII: a non-ASCII character there
+  // is an error anyway, and toml++ 3.3 reaches undefined behaviour on some
+  // of them (its whitespace test on U+00A7, for one) before it says so.
+  line = 1;
+  enum class In { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral } in = In::kCode;
+  const auto starts = [&](size_t i, const char* three) { return text.compare(i, 3, three) == 0; };
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    switch (in) {
+      case In::kCode:
+        if (c == '#') {
+          in = In::kComment;
+        } else if (starts(i, "\"\"\"")) {
+          in = In::kMultiBasic, i += 2;
+        } else if (starts(i, "'''")) {
+          in = In::kMultiLiteral, i += 2;
+        } else if (c == '"') {
+          in = In::kBasic;
+        } else if (c == '\'') {
+          in = In::kLiteral;
+        } else if (static_cast<unsigned char>(c) >= 0x80) {
+          return at("is a non-ASCII character outside a string or comment", static_cast<unsigned char>(c));
+        }
+        break;
+      case In::kComment:
+        if (c == '\n') in = In::kCode;
+        break;
+      case In::kBasic:
+        if (c == '\\') {
+          if (i + 1 < text.size() && text[i + 1] == '\n') ++line;
+          ++i;
+        } else if (c == '"' || c == '\n') {
+          in = In::kCode;
+        }
+        break;
+      case In::kLiteral:
+        if (c == '\'' || c == '\n') in = In::kCode;
+        break;
+      case In::kMultiBasic:
+        if (c == '\\') {
+          if (i + 1 < text.size() && text[i + 1] == '\n') ++line;
+          ++i;
+        } else if (starts(i, "\"\"\"")) {
+          i += 2;
+          while (i + 1 < text.size() && text[i + 1] == '"') ++i;  // up to two quotes of content
+          in = In::kCode;
+        }
+        break;
+      case In::kMultiLiteral:
+        if (starts(i, "'''")) {
+          i += 2;
+          while (i + 1 < text.size() && text[i + 1] == '\'') ++i;
+          in = In::kCode;
+        }
+        break;
+    }
+  }
+  return "";
 }
 
 }  // namespace probe

@@ -584,6 +584,10 @@ std::string Schema::value_text(const Entry& e) {
 }
 
 bool Schema::apply_toml(std::string_view text, const std::string& source, std::string& err, const std::string& prefix) {
+  if (const std::string why = probe::toml_text_problem(text); !why.empty()) {
+    err = source + ": " + why + " (not TOML)";
+    return false;
+  }
   std::vector<Pending> pending;
   try {
     const toml::table root = toml::parse(text, source);

@@ -499,6 +499,9 @@ void check_disjoint(const Tab& t, const char* what, std::vector<AxisSegment>& se
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& origin) {
+  if (const std::string why = probe::toml_text_problem(text); !why.empty()) {
+    throw ScenarioError(origin + ": " + why + " (not TOML)");
+  }
   toml::table root;
   try {
     root = toml::parse(text, origin);

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <string_view>
 
 namespace probe {
 
@@ -76,5 +77,14 @@ struct TextFileLimits {
   const char* what = "a text file of this kind";
 };
 bool read_text_file(const std::string& path, const TextFileLimits& limits, std::string& text, std::string& err);
+
+/// Why `text` cannot be TOML before any parser sees it, or "" when it can:
+/// TOML is UTF-8 (no overlong forms, surrogates or code points past
+/// U+10FFFF) without control characters other than tab, CR and LF, and
+/// ASCII outside its strings and comments. The answer is one phrase with the
+/// line: "line 3: byte 0xE7 is not UTF-8". (toml++ 3.3 reaches undefined
+/// behaviour on some invalid UTF-8 and on some non-ASCII characters between
+/// tokens, found by tests/fuzz: every TOML reader checks this first.)
+std::string toml_text_problem(std::string_view text);
 
 }  // namespace probe

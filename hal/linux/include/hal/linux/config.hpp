@@ -84,7 +84,8 @@ struct BoardConfig {
 
 /// Parse TOML text; `source` names it in messages. nullopt with `err` set.
 /// The file is read by host/io's probe::load_board_config
-/// (probe/board_config_file.hpp: bounded, line by line).
+/// (probe/board_config_file.hpp: bounded, line by line, and checked to be
+/// UTF-8 without control characters before it comes here).
 std::optional<BoardConfig> parse_board_config(std::string_view text, const std::string& source, std::string& err);
 
 }  // namespace hal::linux_io
