@@ -17,9 +17,11 @@
 //  2. after an accepted file or assignment every number is finite and
 //     within its entry's range, every enum one of its names; the list()
 //     text applied to fresh settings is accepted and reproduces itself;
-//  3. recipe: a finite number within the range is accepted, through either
-//     path alike, and the entry holds it (as a float, or the whole number);
-//     one outside is refused.
+//  3. recipe: a finite number within the range, also once rounded to the
+//     float it is kept as, and not below the smallest normal float unless
+//     zero, is accepted, through the file and --set alike; any other is
+//     refused by both.
+#include <cfloat>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -153,11 +155,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (by_file.ok) check(by_file.list == by_set.list);
   if (numeric) {
     // A float entry holds the nearest float: judge its range on that.
-    // (Where rounding to float crosses an end of the range either verdict
-    // is right; "-0" is left out too.)
-    const double held = e.kind == Kind::kFloat ? static_cast<double>(static_cast<float>(number)) : number;
-    if (in_range(held, e.range) == in_range(number, e.range) && value.rfind("-0", 0) != 0) {
-      check(by_file.ok == in_range(number, e.range));
+    // A float entry is judged as it is kept (the nearest float) and as it
+    // was written: both must lie in the range. ("-0" is left out.)
+    const bool fits = std::fabs(number) <= static_cast<double>(FLT_MAX);
+    const double held =
+        e.kind != Kind::kFloat ? number : fits ? static_cast<double>(static_cast<float>(number)) : HUGE_VAL;
+    // A non-zero value below the smallest normal float is refused, as
+    // probe/number_text.hpp refuses it.
+    const bool tiny = number != 0.0 && std::fabs(number) < static_cast<double>(FLT_MIN);
+    if (value.rfind("-0", 0) != 0) {
+      check(by_file.ok == (in_range(number, e.range) && in_range(held, e.range) && !tiny));
     }
   }
   return 0;

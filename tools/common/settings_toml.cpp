@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cfloat>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -494,8 +495,16 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
         msg = name + ": expected a number, got " + type_name(n.type());
         return false;
       }
-      if (!in_range(v, e.range)) {
-        msg = name + ": " + fmt_num(v) + " is out of range " + range_text(e.range);
+      // As --set (probe/number_text.hpp): a non-zero value below the smallest
+      // normal float is no physical quantity.
+      if (v != 0.0 && std::fabs(v) < static_cast<double>(FLT_MIN)) {
+        msg = name + ": " + fmt_num(v) + " is below the smallest float (" + fmt_num(static_cast<double>(FLT_MIN)) + ")";
+        return false;
+      }
+      // Judged as it is kept, a float too: 1e300 is no float at all.
+      if (!in_range(v, e.range) || !in_range(static_cast<double>(static_cast<float>(v)), e.range)) {
+        msg = name + ": " + fmt_num(v) + " is out of range " + range_text(e.range) +
+              (in_range(v, e.range) ? " as a float" : "");
         return false;
       }
       out.number = v;
@@ -623,7 +632,7 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     err = source + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-          ": parse error: " + std::string(e.description());
+          ": parse error: " + probe::quote_text(e.description(), 200);
     return false;
   } catch (const std::exception& e) {
     err = source + ": " + e.what();
