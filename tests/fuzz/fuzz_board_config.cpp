@@ -1,8 +1,8 @@
 // libFuzzer target: the board's probe.toml parser (hal/linux/src/config.cpp),
 // what probe-fw --hal linux --config reads before it opens any device.
 // Seeded with hal/linux/probe.example.toml (run.sh).
-// Input: byte 0 is the mode (only 0: the rest is the file's text; text that
-// probe::toml_text_problem refuses never reaches the parser, as in the tool).
+// Input: byte 0 is the mode (only 0: the rest is the file's text, written
+// to a file and read as probe-fw reads it, probe::load_board_config).
 // Checks, and traps when one breaks:
 //  1. a refusal is one line naming the file, quoting at most ~80 characters
 //     of it, and no exception escapes;
@@ -10,7 +10,11 @@
 //     SPI clock within (0, 2 MHz], has finite geometry with d_m = rho_b_m -
 //     rho_a_m, a decimation in 1..1024, and its [settings] text is TOML (a
 //     table of tables); parsing the same text twice gives the same result.
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -18,7 +22,7 @@
 #include <toml++/toml.h>
 
 #include "hal/linux/config.hpp"
-#include "probe/line_source.hpp"
+#include "probe/board_config_file.hpp"
 
 namespace {
 
@@ -35,23 +39,33 @@ void check_refusal(const std::string& err, const std::string& source, const std:
   }
 }
 
+const std::string& path() {
+  // In run.sh's work folder (FUZZ_WORK), one file per process.
+  const char* dir = std::getenv("FUZZ_WORK");
+  static const std::string p = std::string(dir ? dir : ".") + "/fuzz_board_config_" + std::to_string(getpid()) + ".toml";
+  return p;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0 || data[0] != 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
-  const std::string source = "probe.toml";
-  // What probe::load_board_config hands the parser: text that can be TOML.
-  if (!probe::toml_text_problem(text).empty()) return 0;
+  {
+    std::FILE* f = std::fopen(path().c_str(), "wb");
+    check(f != nullptr);
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
   std::string err;
   std::optional<hal::linux_io::BoardConfig> cfg;
   try {
-    cfg = hal::linux_io::parse_board_config(text, source, err);
+    cfg = probe::load_board_config(path(), err);
   } catch (...) {
     check(false);
   }
   if (!cfg) {
-    check_refusal(err, source, text);
+    check_refusal(err, path(), text);
     return 0;
   }
   for (const auto& u : cfg->unit) check(!u.fitted || !u.spi.empty());
@@ -59,7 +73,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   check(std::isfinite(cfg->rho_a_m) && std::isfinite(cfg->rho_b_m) && cfg->d_m == cfg->rho_b_m - cfg->rho_a_m);
   check(cfg->output_decimation >= 1 && cfg->output_decimation <= 1024);
   std::string err2;
-  const auto again = hal::linux_io::parse_board_config(text, source, err2);
+  const auto again = hal::linux_io::parse_board_config(text, path(), err2);
   check(again.has_value() && again->settings_toml == cfg->settings_toml && again->unit[0].spi == cfg->unit[0].spi &&
         again->unit[1].spi == cfg->unit[1].spi && again->calibration_file == cfg->calibration_file);
   if (!cfg->settings_toml.empty()) {

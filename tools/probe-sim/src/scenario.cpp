@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 #include "probe_sim/rng.hpp"
 
 #ifndef PROBE_SIM_SOURCE_SCENARIO_DIR
@@ -508,7 +509,7 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     throw ScenarioError(origin + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                        ": TOML syntax error: " + std::string(e.description()));
+                        ": TOML syntax error: " + probe::quote_text(e.description(), 200));
   }
   Tab top(root, "", origin);
   Scenario sc;

@@ -6,6 +6,7 @@
 
 #include "hal/linux/config.hpp"
 #include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 
 namespace probe {
 
@@ -23,7 +24,10 @@ inline std::optional<hal::linux_io::BoardConfig> load_board_config(const std::st
     err = path + ": " + why + " (not TOML)";
     return std::nullopt;
   }
-  return hal::linux_io::parse_board_config(text, path, err);
+  auto cfg = hal::linux_io::parse_board_config(text, path, err);
+  // The parser's messages may carry toml++'s view of the text: one line.
+  if (!cfg) err = quote_text(err, 400);
+  return cfg;
 }
 
 }  // namespace probe
