@@ -10,3 +10,8 @@ add_dependencies(test_probe_surface probe-surface)
 probe_test(test_probe_surface_cmd
   SOURCES test_command_text.cpp
   LIBS probe_surface_cmd comms_rs485)
+
+# --in on a regular file with no frame in its first MiB (F6).
+probe_test(test_probe_surface_bounded SOURCES test_bounded_input.cpp)
+target_compile_definitions(test_probe_surface_bounded PRIVATE PROBE_SURFACE_BIN="$<TARGET_FILE:probe-surface>")
+add_dependencies(test_probe_surface_bounded probe-surface)

@@ -40,6 +40,8 @@ namespace {
 
 constexpr int kExitOk = 0;
 constexpr int kExitBadFile = 1;
+/// A regular --in file with no good frame in this many bytes is refused.
+constexpr uint64_t kMaxBytesWithoutFrame = 1u << 20;
 constexpr int kExitUsage = 2;
 constexpr int kExitNacked = 3;
 constexpr int kExitNoReply = 4;
@@ -474,6 +476,13 @@ class Session {
       const ssize_t n = ::read(in_.fd, buf, sizeof buf);
       if (n > 0) {
         dec_.push(buf, static_cast<size_t>(n));
+        // A recording carries a frame every few milliseconds: a file with
+        // none in its first MiB is not one, and is read no further.
+        if (in_.regular && dec_.rx().frames_ok == 0 && dec_.rx().bytes > kMaxBytesWithoutFrame) {
+          fail_line(in_.path + ": no frame in the first " + std::to_string(kMaxBytesWithoutFrame) +
+                    " bytes (not a recorded probe byte stream)");
+          return End::kError;
+        }
         continue;
       }
       // End of file, a FIFO's writer gone, or a tty hang-up (VMIN 0 reads
