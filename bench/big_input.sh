@@ -58,7 +58,7 @@ mkdir -p "$O"
 # name | command (BIG is the 1 GiB file)
 cases=(
   "probe-sim --scenario|probe-sim --scenario BIG --samples $O/s.csv --truth $O/t.csv"
-  "probe-eval --scenario|probe-eval --scenario BIG"
+  "probe-eval --scenario|probe-eval --scenario BIG --seed 1"
   "probe-eval --samples|probe-eval --samples BIG --truth $T"
   "probe-eval --truth|probe-eval --samples $S --truth BIG"
   "probe-eval --settings|probe-eval --samples $S --truth $T --settings BIG"
@@ -68,7 +68,7 @@ cases=(
   "probe-fw --calib|probe-fw --hal sim --samples $S --calib BIG --out $O/o.csv"
   "probe-fw --settings|probe-fw --hal sim --samples $S --settings BIG --out $O/o.csv"
   "probe-fw --config|probe-fw --hal linux --config BIG"
-  "probe-calib --samples|probe-calib --samples BIG --out $O/c.bin"
+  "probe-calib --samples|probe-calib --method ellipsoid --samples BIG --out $O/c.bin"
   "probe-calib show|probe-calib show BIG"
   "probe-trace info|probe-trace info BIG"
   "probe-trace dump|probe-trace dump BIG"

@@ -58,7 +58,8 @@ TEST(BoundedScenario, ProbeSimRefusesInOneLine) {
   const std::string path = test_common::temp_path("flat_cli.toml");
   std::ofstream(path) << std::string(100'000, 'x');
   const auto r = test_common::run_tool(PROBE_SIM_BIN, "--scenario " + path + " --samples " +
-                                                          test_common::temp_path("s.csv"));
+                                                          test_common::temp_path("s.csv") + " --truth " +
+                                                          test_common::temp_path("t.csv"));
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(test_common::count_lines(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find(path + ":1: a line longer than 65536 bytes"), std::string::npos) << r.err;

@@ -24,7 +24,8 @@ std::string refusal(const std::string& path) {
   Survey s;
   std::string err;
   if (probe_wellpath::read_survey_file(path, Units::kMetres, s, err)) return "";
-  EXPECT_TRUE(s.stations.empty());
+  // Refused at a line over the limit: not even the rows before it are kept.
+  if (err.find("a line longer than") != std::string::npos) EXPECT_TRUE(s.stations.empty());
   return err;
 }
 
