@@ -133,7 +133,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const double printed = std::strtod(buf, nullptr);
     const bool tiny = printed != 0.0 && std::fabs(printed) < static_cast<double>(FLT_MIN);
     const bool ok = probe::parse_decimal(buf, back);
-    check(ok == !tiny && std::isfinite(printed));
+    check(ok == (!tiny && std::isfinite(printed)));  // "%.3e" of DBL_MAX rounds past it
     if (ok) check(back == printed);
   }
   return 0;

@@ -6,6 +6,8 @@
 // decimal number in [0.01, 60]").
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
+#include <cstdlib>
 #include <string>
 
 #include "probe/number_text.hpp"
@@ -34,8 +36,11 @@ inline CLI::Validator integer_in(long long lo, long long hi) {
         bool ok = i < s.size() && s.size() <= 20;
         for (; ok && i < s.size(); ++i) ok = s[i] >= '0' && s[i] <= '9';
         if (!ok) return "'" + quote_text(s) + "' is not a whole number in " + range;
+        // strtoll saturates: 20 digits past the limits of long long would
+        // read as LLONG_MAX, inside a range that reaches it.
+        errno = 0;
         const long long v = std::strtoll(s.c_str(), nullptr, 10);
-        if (v < lo || v > hi) return s + " is out of range " + range;
+        if (errno == ERANGE || v < lo || v > hi) return s + " is out of range " + range;
         return {};
       },
       "INT in " + range);
