@@ -4,8 +4,12 @@
 // `err`, never an exception out of the reader.
 #include "probe/settings_toml.hpp"
 
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
+
 #include <algorithm>
 #include <cerrno>
+#include <cfloat>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -432,27 +436,9 @@ std::string float_text(float v) {
   return t;
 }
 
-/// `s` for a one-line message: control characters as \n, \t, \xNN.
-std::string printable(std::string_view s) {
-  std::string out;
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (u < 0x20 || u == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02X", u);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+/// `s` for a one-line message: at most 80 characters of it, control
+/// characters as \n, \t, \xNN (probe/number_text.hpp).
+std::string printable(std::string_view s) { return probe::quote_text(s); }
 
 std::string quoted(const std::string& s) {
   if (s.find_first_of("\"\\\x7f") == std::string::npos &&
@@ -496,8 +482,17 @@ bool check_node(const Entry& e, const toml::node& n, const std::string& name, Pe
         msg = name + ": expected a number, got " + toml_type_name(n.type());
         return false;
       }
-      if (!in_range(v, e.range)) {
-        msg = name + ": " + toml_number_text(v) + " is out of range " + range_text(e.range);
+      // As --set (probe/number_text.hpp): a non-zero value below the smallest
+      // normal float is no physical quantity.
+      if (v != 0.0 && std::fabs(v) < static_cast<double>(FLT_MIN)) {
+        msg = name + ": " + toml_number_text(v) + " is below the smallest float (" +
+              toml_number_text(static_cast<double>(FLT_MIN)) + ")";
+        return false;
+      }
+      // Judged as it is kept, a float too: 1e300 is no float at all.
+      if (!in_range(v, e.range) || !in_range(static_cast<double>(static_cast<float>(v)), e.range)) {
+        msg = name + ": " + toml_number_text(v) + " is out of range " + range_text(e.range) +
+              (in_range(v, e.range) ? " as a float" : "");
         return false;
       }
       out.number = v;
@@ -586,6 +581,10 @@ std::string Schema::value_text(const Entry& e) {
 }
 
 bool Schema::apply_toml(std::string_view text, const std::string& source, std::string& err, const std::string& prefix) {
+  if (const std::string why = probe::toml_text_problem(text); !why.empty()) {
+    err = source + ": " + why + " (not TOML)";
+    return false;
+  }
   std::vector<Pending> pending;
   try {
     const toml::table root = toml::parse(text, source);
@@ -599,7 +598,7 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
         return false;
       }
       if (!tv.is_table()) {
-        err = source + ": " + prefix + table + ": expected a table, got " + toml_type_name(tv.type());
+        err = source + ": " + prefix + printable(table) + ": expected a table, got " + toml_type_name(tv.type());
         return false;
       }
       for (const auto& [k, v] : *tv.as_table()) {
@@ -621,7 +620,7 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     err = source + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-          ": parse error: " + std::string(e.description());
+          ": parse error: " + probe::quote_text(e.description(), 200);
     return false;
   } catch (const std::exception& e) {
     err = source + ": " + e.what();
@@ -632,14 +631,9 @@ bool Schema::apply_toml(std::string_view text, const std::string& source, std::s
 }
 
 bool Schema::apply_file(const std::string& path, std::string& err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    err = path + ": " + std::strerror(errno != 0 ? errno : ENOENT);
-    return false;
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return apply_toml(ss.str(), path, err);
+  std::string text;
+  if (!probe::read_text_file(path, kSettingsFileLimits, text, err)) return false;
+  return apply_toml(text, path, err);
 }
 
 bool Schema::apply_assignment(std::string_view assignment, std::string& err) {

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "probe/line_source.hpp"
+#include "probe/number_text.hpp"
 #include "probe_sim/rng.hpp"
 
 #ifndef PROBE_SIM_SOURCE_SCENARIO_DIR
@@ -498,13 +500,16 @@ void check_disjoint(const Tab& t, const char* what, std::vector<AxisSegment>& se
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& origin) {
+  if (const std::string why = probe::toml_text_problem(text); !why.empty()) {
+    throw ScenarioError(origin + ": " + why + " (not TOML)");
+  }
   toml::table root;
   try {
     root = toml::parse(text, origin);
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     throw ScenarioError(origin + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                        ": TOML syntax error: " + std::string(e.description()));
+                        ": TOML syntax error: " + probe::quote_text(e.description(), 200));
   }
   Tab top(root, "", origin);
   Scenario sc;
@@ -729,11 +734,9 @@ Scenario parse_scenario(const std::string& text, const std::string& origin) {
 }
 
 Scenario load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open the scenario file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  std::string text, err;
+  if (!probe::read_text_file(path, kScenarioFileLimits, text, err)) throw ScenarioError(err);
+  return parse_scenario(text, path);
 }
 
 namespace {
