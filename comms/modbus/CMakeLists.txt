@@ -6,3 +6,5 @@ probe_path_library(comms_modbus
   src/slave.cpp
   src/probe_registers.cpp)
 target_include_directories(comms_modbus PUBLIC include)
+# comms/crc16.hpp: the bitwise CRC-16 routine both links use.
+target_link_libraries(comms_modbus PUBLIC comms_rs485)

@@ -6,28 +6,22 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "comms/crc16.hpp"
+
 namespace modbus {
 
 inline constexpr uint16_t kCrcInit = 0xFFFF;
 inline constexpr uint16_t kCrcPolyReflected = 0xA001;
 
-/// One byte into a running CRC (LSB first, bitwise). Bitwise rather than the
-/// spec's 512-byte table: at most 256 bytes per frame, a few thousand cycles
-/// on the M4, and no table in flash.
+/// One byte into a running CRC (LSB first, bitwise: comms::crc16_bitwise_update
+/// says why bitwise rather than the spec's 512-byte table).
 constexpr uint16_t crc_update(uint16_t crc, uint8_t byte) {
-  crc = static_cast<uint16_t>(crc ^ byte);
-  for (int bit = 0; bit < 8; ++bit) {
-    const bool lsb = (crc & 1u) != 0;
-    crc = static_cast<uint16_t>(crc >> 1);
-    if (lsb) crc = static_cast<uint16_t>(crc ^ kCrcPolyReflected);
-  }
-  return crc;
+  return comms::crc16_bitwise_update<kCrcPolyReflected, true>(crc, byte);
 }
 
 template <class Byte>
 constexpr uint16_t crc(const Byte* data, size_t n, uint16_t c = kCrcInit) {
-  for (size_t i = 0; i < n; ++i) c = crc_update(c, static_cast<uint8_t>(data[i]));
-  return c;
+  return comms::crc16_bitwise<kCrcPolyReflected, true>(data, n, c);
 }
 
 static_assert(crc("123456789", 9) == 0x4B37, "CRC-16/MODBUS check value");
