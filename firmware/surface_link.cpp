@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <span>
 
 
@@ -43,21 +44,33 @@ int reporting_unit(const Tick& tick) {
   return -1;
 }
 
+/// Which driver counter each reported counter carries: the two structs share
+/// names but not layout (the driver keeps counters the link does not send).
+struct CounterSource {
+  uint32_t comms::ImuCounters::* to;
+  uint32_t adis16448::Counters::* from;
+};
+constexpr CounterSource kCountersFromDriver[] = {
+    {&comms::ImuCounters::samples_ok, &adis16448::Counters::samples_ok},
+    {&comms::ImuCounters::crc_errors, &adis16448::Counters::crc_errors},
+    {&comms::ImuCounters::bus_errors, &adis16448::Counters::bus_errors},
+    {&comms::ImuCounters::spi_failures, &adis16448::Counters::spi_failures},
+    {&comms::ImuCounters::diag_errors, &adis16448::Counters::diag_errors},
+    {&comms::ImuCounters::drdy_timeouts, &adis16448::Counters::drdy_timeouts},
+    {&comms::ImuCounters::repeated_samples, &adis16448::Counters::repeated_samples},
+    {&comms::ImuCounters::stuck_events, &adis16448::Counters::stuck_events},
+    {&comms::ImuCounters::config_mismatches, &adis16448::Counters::config_mismatches},
+    {&comms::ImuCounters::bringup_failures, &adis16448::Counters::bringup_failures},
+    {&comms::ImuCounters::reinits, &adis16448::Counters::reinits},
+    {&comms::ImuCounters::unit_failures, &adis16448::Counters::unit_failures},
+    {&comms::ImuCounters::recoveries, &adis16448::Counters::recoveries},
+};
+static_assert(std::size(kCountersFromDriver) == std::size(comms::kImuCounterFields),
+              "every reported counter has its driver counter");
+
 comms::ImuCounters minus(const comms::ImuCounters& now, const comms::ImuCounters& base) {
   comms::ImuCounters d = now;
-  d.samples_ok -= base.samples_ok;
-  d.crc_errors -= base.crc_errors;
-  d.bus_errors -= base.bus_errors;
-  d.spi_failures -= base.spi_failures;
-  d.diag_errors -= base.diag_errors;
-  d.drdy_timeouts -= base.drdy_timeouts;
-  d.repeated_samples -= base.repeated_samples;
-  d.stuck_events -= base.stuck_events;
-  d.config_mismatches -= base.config_mismatches;
-  d.bringup_failures -= base.bringup_failures;
-  d.reinits -= base.reinits;
-  d.unit_failures -= base.unit_failures;
-  d.recoveries -= base.recoveries;
+  for (auto counter : comms::kImuCounterFields) d.*counter -= base.*counter;
   return d;
 }
 
@@ -129,19 +142,7 @@ LinkInputs link_inputs(const ProbeLoop& loop) {
     // adis16448::State and comms::ImuState list the states in the same order.
     in.imu[u].state = static_cast<comms::ImuState>(state <= max_state ? state : max_state);
     const adis16448::Counters& c = d.counters();
-    in.imu[u].samples_ok = c.samples_ok;
-    in.imu[u].crc_errors = c.crc_errors;
-    in.imu[u].bus_errors = c.bus_errors;
-    in.imu[u].spi_failures = c.spi_failures;
-    in.imu[u].diag_errors = c.diag_errors;
-    in.imu[u].drdy_timeouts = c.drdy_timeouts;
-    in.imu[u].repeated_samples = c.repeated_samples;
-    in.imu[u].stuck_events = c.stuck_events;
-    in.imu[u].config_mismatches = c.config_mismatches;
-    in.imu[u].bringup_failures = c.bringup_failures;
-    in.imu[u].reinits = c.reinits;
-    in.imu[u].unit_failures = c.unit_failures;
-    in.imu[u].recoveries = c.recoveries;
+    for (const auto& [to, from] : kCountersFromDriver) in.imu[u].*to = c.*from;
   }
   return in;
 }

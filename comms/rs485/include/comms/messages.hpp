@@ -182,22 +182,19 @@ struct ImuCounters {
   uint32_t recoveries = 0;
   bool operator==(const ImuCounters&) const = default;
 };
+/// The counters of ImuCounters in wire order: one list for the layout and for
+/// whoever treats every counter alike (the firmware's since-reset deltas).
+inline constexpr uint32_t ImuCounters::* kImuCounterFields[] = {
+    &ImuCounters::samples_ok,       &ImuCounters::crc_errors,        &ImuCounters::bus_errors,
+    &ImuCounters::spi_failures,     &ImuCounters::diag_errors,       &ImuCounters::drdy_timeouts,
+    &ImuCounters::repeated_samples, &ImuCounters::stuck_events,      &ImuCounters::config_mismatches,
+    &ImuCounters::bringup_failures, &ImuCounters::reinits,           &ImuCounters::unit_failures,
+    &ImuCounters::recoveries,
+};
 template <class Io, LayoutOf<ImuCounters> M>
 constexpr void layout(Io& io, M& m) {
   io.e8(m.state);
-  io.u32(m.samples_ok);
-  io.u32(m.crc_errors);
-  io.u32(m.bus_errors);
-  io.u32(m.spi_failures);
-  io.u32(m.diag_errors);
-  io.u32(m.drdy_timeouts);
-  io.u32(m.repeated_samples);
-  io.u32(m.stuck_events);
-  io.u32(m.config_mismatches);
-  io.u32(m.bringup_failures);
-  io.u32(m.reinits);
-  io.u32(m.unit_failures);
-  io.u32(m.recoveries);
+  for (auto counter : kImuCounterFields) io.u32(m.*counter);
 }
 
 inline constexpr size_t kBuildVersionLength = 16;  ///< NUL-padded, ≤ 15 characters
