@@ -185,43 +185,53 @@ bool DadKf::axes_finite() const {
   const Settings def;
   s_ = settings;
   bool adjusted = false;
-  auto fix = [&adjusted](float& v, float d, float lo, float hi) {
-    if (!finite(v) || v < lo || v > hi) {
-      v = d;
+  // The float settings and their ranges: one check for all of them, so a new
+  // setting is one row here.
+  struct FloatRange {
+    float Settings::* field;
+    float lo;
+    float hi;
+  };
+  static constexpr FloatRange kFloatRanges[] = {
+      {&Settings::dt_s, 1.0e-5f, 1.0f},
+      {&Settings::accel_sigma_mps2, 1.0e-5f, 1.0e3f},
+      {&Settings::angle_sigma_deg, 1.0e-4f, 90.0f},
+      {&Settings::rigid_sigma_m, 1.0e-7f, 1.0f},
+      {&Settings::q_gain, 0.0f, 1.0e6f},
+      {&Settings::ref_noise_m, 0.0f, 1.0f},
+      {&Settings::r_gain, 0.0f, 1.0e6f},
+      {&Settings::shock_threshold_m, 0.0f, 1.0e3f},
+      {&Settings::max_accel_g, 0.1f, 1.0e3f},
+      {&Settings::min_arc_rad, 0.0f, 1.0f},
+      {&Settings::md_min_info_rad2, 0.0f, 1.0e6f},
+      {&Settings::md_gate_fraction, 0.0f, 100.0f},
+      {&Settings::acc_gate_fraction, 0.0f, 100.0f},
+      {&Settings::acc_rate_consistency, 0.0f, 100.0f},
+      {&Settings::acc_dual_min_info, 0.0f, 1.0e9f},
+      {&Settings::acc_shock_g, 0.0f, 100.0f},
+      {&Settings::acc_shock_holdoff_s, 0.0f, 1.0e4f},
+      {&Settings::md_memory_rad2, 0.0f, 1.0e6f},
+      {&Settings::acc_memory, 0.0f, 1.0e6f},
+      {&Settings::acc_min_info, 0.0f, 1.0e6f},
+      {&Settings::acc_min_rate_dps, 0.0f, 1.0e4f},
+      {&Settings::rho_max_m, 1.0e-3f, 1.0e5f},
+  };
+  for (const FloatRange& r : kFloatRanges) {
+    float& v = s_.*r.field;
+    if (!finite(v) || v < r.lo || v > r.hi) {
+      v = def.*r.field;
       adjusted = true;
     }
-  };
+  }
   if (!geometry_valid(s_.geometry)) {
     s_.geometry = def.geometry;
     adjusted = true;
   }
-  fix(s_.dt_s, def.dt_s, 1.0e-5f, 1.0f);
-  fix(s_.accel_sigma_mps2, def.accel_sigma_mps2, 1.0e-5f, 1.0e3f);
-  fix(s_.angle_sigma_deg, def.angle_sigma_deg, 1.0e-4f, 90.0f);
-  fix(s_.rigid_sigma_m, def.rigid_sigma_m, 1.0e-7f, 1.0f);
-  fix(s_.q_gain, def.q_gain, 0.0f, 1.0e6f);
-  fix(s_.ref_noise_m, def.ref_noise_m, 0.0f, 1.0f);
-  fix(s_.r_gain, def.r_gain, 0.0f, 1.0e6f);
-  fix(s_.shock_threshold_m, def.shock_threshold_m, 0.0f, 1.0e3f);
-  fix(s_.max_accel_g, def.max_accel_g, 0.1f, 1.0e3f);
-  fix(s_.min_arc_rad, def.min_arc_rad, 0.0f, 1.0f);
-  fix(s_.md_min_info_rad2, def.md_min_info_rad2, 0.0f, 1.0e6f);
-  fix(s_.md_gate_fraction, def.md_gate_fraction, 0.0f, 100.0f);
-  fix(s_.acc_gate_fraction, def.acc_gate_fraction, 0.0f, 100.0f);
-  fix(s_.acc_rate_consistency, def.acc_rate_consistency, 0.0f, 100.0f);
-  fix(s_.acc_dual_min_info, def.acc_dual_min_info, 0.0f, 1.0e9f);
-  fix(s_.acc_shock_g, def.acc_shock_g, 0.0f, 100.0f);
-  fix(s_.acc_shock_holdoff_s, def.acc_shock_holdoff_s, 0.0f, 1.0e4f);
   quiet_s_ = 1.0e9f;
   if (s_.md_window_ticks < 1 || s_.md_window_ticks > 100000) {
     s_.md_window_ticks = def.md_window_ticks;
     adjusted = true;
   }
-  fix(s_.md_memory_rad2, def.md_memory_rad2, 0.0f, 1.0e6f);
-  fix(s_.acc_memory, def.acc_memory, 0.0f, 1.0e6f);
-  fix(s_.acc_min_info, def.acc_min_info, 0.0f, 1.0e6f);
-  fix(s_.acc_min_rate_dps, def.acc_min_rate_dps, 0.0f, 1.0e4f);
-  fix(s_.rho_max_m, def.rho_max_m, 1.0e-3f, 1.0e5f);
   if (s_.mode != Mode::kMeasuredDepth && s_.mode != Mode::kAccelerometers) {
     s_.mode = def.mode;
     adjusted = true;
