@@ -70,6 +70,9 @@ static_assert(std::size(kCountersFromDriver) == std::size(comms::kImuCounterFiel
 
 comms::ImuCounters minus(const comms::ImuCounters& now, const comms::ImuCounters& base) {
   comms::ImuCounters d = now;
+  // Unrolled, as the copy in link_inputs: the tick that sends a Status has
+  // the same instruction budget as any other.
+#pragma GCC unroll 16
   for (auto counter : comms::kImuCounterFields) d.*counter -= base.*counter;
   return d;
 }
@@ -142,6 +145,9 @@ LinkInputs link_inputs(const ProbeLoop& loop) {
     // adis16448::State and comms::ImuState list the states in the same order.
     in.imu[u].state = static_cast<comms::ImuState>(state <= max_state ? state : max_state);
     const adis16448::Counters& c = d.counters();
+    // Unrolled: the copy runs every tick, and unrolled it costs what
+    // thirteen assignments do.
+#pragma GCC unroll 16
     for (const auto& [to, from] : kCountersFromDriver) in.imu[u].*to = c.*from;
   }
   return in;
