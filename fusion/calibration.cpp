@@ -1,8 +1,9 @@
 // Per-unit calibration: apply, sanity limits, blob (thesis §3.3; header).
 #include "fusion/calibration.hpp"
 
-#include <bit>
 #include <cmath>
+
+#include "mathf/little_endian.hpp"
 
 namespace fusion::calib {
 
@@ -73,20 +74,7 @@ const char* check_offset(const Vec3& v, float limit, const char* not_finite, con
 }
 
 // ---- little-endian bytes ---------------------------------------------------
-void put_u16(uint8_t* p, uint16_t v) {
-  p[0] = static_cast<uint8_t>(v & 0xFFu);
-  p[1] = static_cast<uint8_t>(v >> 8);
-}
-void put_u32(uint8_t* p, uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>((v >> (8 * i)) & 0xFFu);
-}
-void put_f32(uint8_t* p, float f) { put_u32(p, std::bit_cast<uint32_t>(f)); }
-uint16_t get_u16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | (p[1] << 8)); }
-uint32_t get_u32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) | (static_cast<uint32_t>(p[2]) << 16) |
-         (static_cast<uint32_t>(p[3]) << 24);
-}
-float get_f32(const uint8_t* p) { return std::bit_cast<float>(get_u32(p)); }
+using namespace mathf::le;  // the formats' little-endian fields
 
 /// The 36 floats of one unit in blob order, through one visitor for both ways.
 template <class U, class F>

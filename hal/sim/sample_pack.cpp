@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "mathf/little_endian.hpp"
+
 namespace hal::sim {
 
 namespace {
@@ -27,50 +29,7 @@ constexpr uint32_t kNibble[16] = {
     nibble_entry(8),  nibble_entry(9),  nibble_entry(10), nibble_entry(11),
     nibble_entry(12), nibble_entry(13), nibble_entry(14), nibble_entry(15)};
 
-// Little-endian field access, independent of the host's byte order.
-void put_u16(uint8_t* p, uint16_t v) {
-  p[0] = static_cast<uint8_t>(v);
-  p[1] = static_cast<uint8_t>(v >> 8);
-}
-void put_u32(uint8_t* p, uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
-}
-void put_u64(uint8_t* p, uint64_t v) {
-  for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
-}
-void put_f32(uint8_t* p, float v) {
-  uint32_t u = 0;
-  std::memcpy(&u, &v, sizeof u);
-  put_u32(p, u);
-}
-void put_f64(uint8_t* p, double v) {
-  uint64_t u = 0;
-  std::memcpy(&u, &v, sizeof u);
-  put_u64(p, u);
-}
-uint16_t get_u16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | (p[1] << 8)); }
-uint32_t get_u32(const uint8_t* p) {
-  uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-uint64_t get_u64(const uint8_t* p) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-float get_f32(const uint8_t* p) {
-  const uint32_t u = get_u32(p);
-  float v = 0.0f;
-  std::memcpy(&v, &u, sizeof v);
-  return v;
-}
-double get_f64(const uint8_t* p) {
-  const uint64_t u = get_u64(p);
-  double v = 0.0;
-  std::memcpy(&v, &u, sizeof v);
-  return v;
-}
+using namespace mathf::le;  // the formats' little-endian fields
 
 uint32_t row_crc(const uint8_t* row, size_t body_bytes, uint32_t index) {
   uint8_t idx[4];

@@ -8,4 +8,4 @@ add_library(hal_trace STATIC
   replay.cpp)
 probe_target(hal_trace)
 target_include_directories(hal_trace PUBLIC include)
-target_link_libraries(hal_trace PUBLIC hal)
+target_link_libraries(hal_trace PUBLIC hal PRIVATE mathf)

@@ -1,6 +1,7 @@
 #include <array>
 
 #include "hal/trace/format.hpp"
+#include "mathf/little_endian.hpp"
 
 namespace hal::trace {
 namespace {
@@ -32,18 +33,15 @@ constexpr Tables make_tables() {
 
 constexpr Tables kTables = make_tables();
 
-uint32_t load_le32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 | static_cast<uint32_t>(p[2]) << 16 |
-         static_cast<uint32_t>(p[3]) << 24;
-}
+using namespace mathf::le;  // the formats' little-endian fields
 
 }  // namespace
 
 uint32_t crc32_update(uint32_t crc, const uint8_t* data, size_t len) {
   uint32_t c = ~crc;
   while (len >= 8) {
-    const uint32_t lo = load_le32(data) ^ c;
-    const uint32_t hi = load_le32(data + 4);
+    const uint32_t lo = get_u32(data) ^ c;
+    const uint32_t hi = get_u32(data + 4);
     c = kTables[7][lo & 0xFFu] ^ kTables[6][(lo >> 8) & 0xFFu] ^ kTables[5][(lo >> 16) & 0xFFu] ^
         kTables[4][lo >> 24] ^ kTables[3][hi & 0xFFu] ^ kTables[2][(hi >> 8) & 0xFFu] ^
         kTables[1][(hi >> 16) & 0xFFu] ^ kTables[0][hi >> 24];

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <utility>
 
+#include "mathf/little_endian.hpp"
+
 namespace hal::trace {
 namespace {
 
@@ -35,31 +37,19 @@ constexpr size_t kWriteBlockBytes = 64 * 1024;
 // ----- explicit little-endian encoding: the file layout never depends on the
 // host's struct layout or byte order.
 void put_u8(std::vector<uint8_t>& b, uint8_t v) { b.push_back(v); }
-void put_u16(std::vector<uint8_t>& b, uint16_t v) {
-  b.push_back(static_cast<uint8_t>(v & 0xFFu));
-  b.push_back(static_cast<uint8_t>(v >> 8));
+// Appends the field's little-endian bytes (mathf::le's layout).
+template <class T, void (*Put)(uint8_t*, T)>
+void append(std::vector<uint8_t>& b, T v) {
+  uint8_t bytes[sizeof(T)];
+  Put(bytes, v);
+  b.insert(b.end(), bytes, bytes + sizeof(T));
 }
-void put_u32(std::vector<uint8_t>& b, uint32_t v) {
-  for (int i = 0; i < 4; ++i) b.push_back(static_cast<uint8_t>((v >> (8 * i)) & 0xFFu));
-}
-void put_u64(std::vector<uint8_t>& b, uint64_t v) {
-  for (int i = 0; i < 8; ++i) b.push_back(static_cast<uint8_t>((v >> (8 * i)) & 0xFFu));
-}
+void put_u16(std::vector<uint8_t>& b, uint16_t v) { append<uint16_t, mathf::le::put_u16>(b, v); }
+void put_u32(std::vector<uint8_t>& b, uint32_t v) { append<uint32_t, mathf::le::put_u32>(b, v); }
+void put_u64(std::vector<uint8_t>& b, uint64_t v) { append<uint64_t, mathf::le::put_u64>(b, v); }
 void put_i64(std::vector<uint8_t>& b, int64_t v) { put_u64(b, static_cast<uint64_t>(v)); }
 
-uint16_t get_u16(const uint8_t* p) {
-  return static_cast<uint16_t>(p[0] | (p[1] << 8));
-}
-uint32_t get_u32(const uint8_t* p) {
-  uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-uint64_t get_u64(const uint8_t* p) {
-  uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
+using namespace mathf::le;  // the formats' little-endian fields
 int64_t get_i64(const uint8_t* p) { return static_cast<int64_t>(get_u64(p)); }
 
 bool valid_status(uint8_t s) { return s <= static_cast<uint8_t>(Status::kDiverged); }
