@@ -488,6 +488,10 @@ bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& 
     add_extra(std::string(k) + "_toolface_deg", Angle::kNone, 0);
   }
   for (const char* name : {"truth_toolface_deg", "truth_valid", "scored"}) header.push_back(name);
+  // Last, the fused output's reported 1 sigma of each angle (empty where it
+  // reports none), the figure the "uncertainty" coverage scores.
+  for (const char* name : {"slkf_azimuth_sigma_deg", "slkf_inclination_sigma_deg", "slkf_toolface_sigma_deg"})
+    header.push_back(name);
   for (size_t i = 0; i < header.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", header[i].c_str());
   std::fprintf(f, "\n");
   for (const TickEstimates& e : ticks) {
@@ -533,7 +537,16 @@ bool write_ticks_csv(const std::string& path, const std::vector<TickEstimates>& 
     } else {
       std::fprintf(f, ",,1");  // a rig file: no toolface, every row a reference
     }
-    std::fprintf(f, ",%d\n", e.scored ? 1 : 0);
+    std::fprintf(f, ",%d", e.scored ? 1 : 0);
+    for (size_t a = 0; a < e.fused_sigma_deg.size(); ++a) {
+      const float sigma = e.fused_sigma_deg[a];
+      if (e.fused_sigma_valid[a] && std::isfinite(sigma) && sigma > 0.0f) {
+        std::fprintf(f, ",%.5f", static_cast<double>(sigma));
+      } else {
+        std::fprintf(f, ",");
+      }
+    }
+    std::fprintf(f, "\n");
   }
   if (!out.commit(why)) {
     err = path + ": " + why;

@@ -5,6 +5,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -239,10 +240,37 @@ TEST_F(EvalCli, ToolFileScoresTheMaskedTicksAndHasToolKeys) {
     std::string c;
     while (std::getline(ss, c, ',')) header.push_back(c);
   }
-  ASSERT_EQ(header.back(), "scored");
-  size_t scored = 0;
-  while (std::getline(f, line)) scored += line.substr(line.rfind(',') + 1) == "1" ? 1u : 0u;
+  auto col = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t scored_col = col("scored"), err_col = col("slkf_azimuth_err_deg");
+  const size_t sigma_col = col("slkf_azimuth_sigma_deg");
+  EXPECT_EQ(sigma_col, scored_col + 1);  // appended after the mask: earlier columns keep their places
+  EXPECT_EQ(col("slkf_toolface_sigma_deg"), header.size() - 1);
+  // The 1 sigma column gives the JSON's azimuth coverage.
+  size_t scored = 0, in1 = 0, with_sigma = 0;
+  while (std::getline(f, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    ASSERT_EQ(cells.size(), header.size()) << line;
+    if (cells[scored_col] != "1") continue;
+    ++scored;
+    if (cells[sigma_col].empty() || cells[err_col].empty()) continue;
+    ++with_sigma;
+    const double sigma = std::stod(cells[sigma_col]);
+    EXPECT_GT(sigma, 0.0);
+    EXPECT_LT(sigma, 180.0);
+    in1 += std::fabs(std::stod(cells[err_col])) <= sigma ? 1u : 0u;
+  }
   EXPECT_EQ(scored, expect);
+  ASSERT_GT(with_sigma, expect / 2);
+  EXPECT_NEAR(static_cast<double>(in1) / static_cast<double>(with_sigma),
+              j["uncertainty"]["azimuth"]["within_1sigma"].get<double>(), 0.01);
 }
 
 // Empty position cells (here IMU B's, in a rig file) are unknown: B is not
