@@ -68,11 +68,13 @@ void ProbeLoop::start_mounting(const fusion::OrientationCore::Settings& orientat
 }
 
 fusion::calib::BlobStatus ProbeLoop::load_calibration(hal::NvStorage* storage) {
-  uint8_t bytes[fusion::calib::kBlobSize];
+  // The longest blob version, or the whole storage when it is shorter (a
+  // storage sized for version 1): parse() reads the blob's own length.
+  uint8_t bytes[fusion::calib::kMaxBlobSize];
   size_t n = 0;
-  if (storage != nullptr && storage->size() >= fusion::calib::kBlobSize &&
-      storage->read(0, bytes, fusion::calib::kBlobSize) == hal::Status::kOk) {
-    n = fusion::calib::kBlobSize;
+  if (storage != nullptr) {
+    const size_t want = storage->size() < sizeof bytes ? storage->size() : sizeof bytes;
+    if (storage->read(0, bytes, want) == hal::Status::kOk) n = want;
   }
   calibration_ = fusion::calib::load(std::span<const uint8_t>(bytes, n));
   fold_unit_axes();

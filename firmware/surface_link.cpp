@@ -138,6 +138,7 @@ ReportedToolface reported_toolface(const Tick& tick) {
 LinkInputs link_inputs(const ProbeLoop& loop) {
   LinkInputs in;
   in.timing = loop.timing();
+  in.calibration = &loop.calibration();
   for (int u = 0; u < kUnits; ++u) {
     const adis16448::Adis16448& d = loop.unit(u);
     const auto state = static_cast<uint8_t>(d.state());
@@ -450,7 +451,11 @@ void SurfaceLink::handle(const comms::FrameView& f, int64_t t_ns) {
   if (queued) ++counters_.replies_queued;
 }
 
-static_assert(comms::kCalibrationBlobBytes == fusion::calib::kBlobSize, "the link's blob is the loop's");
+static_assert(comms::kCalibrationBlobBytes == fusion::calib::kMaxBlobSize, "the link's blob is the loop's");
+static_assert(comms::kCalibrationChunks ==
+                  (fusion::calib::kBlobSizeV1 + comms::kCalibrationChunkBytes - 1) / comms::kCalibrationChunkBytes,
+              "a version 1 blob takes every piece too");
+static_assert(comms::kNoFitQuality == fusion::calib::kNoFit, "status carries the blob's not-fitted value");
 static_assert(comms::kCalibrationChunks <= 8, "staged_pieces_ has a bit per piece");
 
 bool SurfaceLink::apply_calibration(const comms::Command& c, comms::Ack& ack, comms::Nack& nack) {
@@ -467,7 +472,10 @@ bool SurfaceLink::apply_calibration(const comms::Command& c, comms::Ack& ack, co
     return true;
   }
   constexpr uint8_t kAllPieces = static_cast<uint8_t>((1u << comms::kCalibrationChunks) - 1u);
-  const std::span<const uint8_t> blob(staged_blob_, comms::kCalibrationBlobBytes);
+  // The blob's own length (version 1: 308 bytes, 2: 324); bytes past it in
+  // the last piece are not the blob's.
+  const size_t len = fusion::calib::blob_length(std::span<const uint8_t>(staged_blob_, comms::kCalibrationBlobBytes));
+  const std::span<const uint8_t> blob(staged_blob_, len != 0 ? len : comms::kCalibrationBlobBytes);
   uint8_t detail = 0;
   NackReason why = NackReason::kNone;
   fusion::calib::CalibrationSet parsed;
@@ -477,10 +485,10 @@ bool SurfaceLink::apply_calibration(const comms::Command& c, comms::Ack& ack, co
   } else if (fusion::calib::crc32(blob) != c.calibration_commit.crc32) {
     why = NackReason::kBadValue;
     detail = comms::kCommitCrc;
-  } else if (fusion::calib::parse(blob, parsed) != fusion::calib::BlobStatus::kOk) {
+  } else if (len == 0 || fusion::calib::parse(blob, parsed) != fusion::calib::BlobStatus::kOk) {
     why = NackReason::kBadValue;
     detail = comms::kCommitBlob;
-  } else if (!settings_.calibration_store->store(staged_blob_, comms::kCalibrationBlobBytes)) {
+  } else if (!settings_.calibration_store->store(staged_blob_, len)) {
     why = NackReason::kWrongState;
     detail = comms::kCommitStore;
   }
@@ -622,6 +630,19 @@ comms::Status SurfaceLink::make_status(int64_t t_ns, const LinkInputs& in) const
   st.commands_nacked = counters_.commands_nacked - nacked_base_;
   for (int u = 0; u < kUnits; ++u) st.temp_c[u] = temp_c_[u];
   comms::set_text(st.build_version, settings_.build_version);
+  if (const fusion::calib::LoadedCalibration* cal = in.calibration; cal != nullptr) {
+    using fusion::calib::BlobStatus;
+    st.calibration_state = cal->status == BlobStatus::kOk        ? comms::CalibrationState::kOk
+                           : cal->status == BlobStatus::kMissing ? comms::CalibrationState::kMissing
+                                                                 : comms::CalibrationState::kCorrupt;
+    st.calibration_reason = static_cast<uint8_t>(cal->status);
+    st.calibration_version = static_cast<uint8_t>(cal->version);
+    st.calibration_crc32 = cal->crc32;
+    for (int u = 0; u < kUnits; ++u) {
+      const fusion::calib::FitQuality& f = cal->set.fit[static_cast<size_t>(u)];
+      st.calibration_fit[u] = {f.mag_residual_rms_mgauss, f.accel_residual_rms_g};
+    }
+  }
   return st;
 }
 

@@ -179,8 +179,18 @@ const char* check_parameters(const UnitCalibration& cal) {
                       "mag: soft iron not positive definite", "mag: soft iron scale outside 0.5..2");
 }
 
+namespace {
+bool fit_ok(float v, float limit) { return v == kNoFit || (std::isfinite(v) && v >= 0.0f && v <= limit); }
+}  // namespace
+
 const char* check_parameters(const CalibrationSet& set) {
   if ((set.calibrated_units & ~0x3u) != 0) return "unit mask has bits other than A and B";
+  for (const FitQuality& f : set.fit) {
+    if (!fit_ok(f.mag_residual_rms_mgauss, kMaxMagResidual_mgauss) ||
+        !fit_ok(f.accel_residual_rms_g, kMaxAccelResidual_g)) {
+      return "fit quality not -1 (not fitted) nor within 0..2000 mgauss / 0..2 g";
+    }
+  }
   if (static_cast<uint8_t>(set.method) > static_cast<uint8_t>(MagMethod::kEllipsoid)) return "unknown method";
   if (!std::isfinite(set.reference_field_mgauss) || set.reference_field_mgauss < kMinReferenceField_mgauss ||
       set.reference_field_mgauss > kMaxReferenceField_mgauss) {
@@ -213,12 +223,12 @@ uint8_t status_flags(BlobStatus s) {
   return kCalibrationCorrupt;
 }
 
-uint32_t crc32(std::span<const uint8_t> data) {
+uint32_t crc32(std::span<const uint8_t> data, uint32_t previous) {
   // Nibble table (16 words of flash) for the reflected polynomial 0xEDB88320.
   static constexpr uint32_t kTable[16] = {
       0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
       0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
-  uint32_t crc = 0xFFFFFFFFu;
+  uint32_t crc = previous ^ 0xFFFFFFFFu;
   for (uint8_t b : data) {
     crc ^= b;
     crc = (crc >> 4) ^ kTable[crc & 0x0Fu];
@@ -245,24 +255,51 @@ BlobStatus serialize(const CalibrationSet& set, std::span<uint8_t> out) {
       off += 4;
     });
   }
+  for (const FitQuality& f : set.fit) {
+    put_f32(p + off, f.mag_residual_rms_mgauss);
+    put_f32(p + off + 4, f.accel_residual_rms_g);
+    off += 8;
+  }
   put_u32(p + kCrcOffset, crc32(std::span<const uint8_t>(p, kCrcOffset)));
   return BlobStatus::kOk;
+}
+
+namespace {
+/// The length version `v` has, 0 for a version this firmware does not read.
+size_t length_of_version(uint16_t v) {
+  if (v == kBlobVersion) return kBlobSize;
+  if (v == kBlobVersion1) return kBlobSizeV1;
+  return 0;
+}
+}  // namespace
+
+size_t blob_length(std::span<const uint8_t> bytes) {
+  if (bytes.size() < 8) return 0;
+  const uint8_t* p = bytes.data();
+  for (size_t i = 0; i < 4; ++i) {
+    if (p[i] != kBlobMagic[i]) return 0;
+  }
+  const size_t len = length_of_version(get_u16(p + 4));
+  return len != 0 && get_u16(p + 6) == len ? len : 0;
 }
 
 BlobStatus parse(std::span<const uint8_t> bytes, CalibrationSet& out) {
   out = CalibrationSet::identity();
   const size_t n = bytes.size();
-  const std::span<const uint8_t> head = bytes.first(n < kBlobSize ? n : kBlobSize);
+  const std::span<const uint8_t> head = bytes.first(n < kMaxBlobSize ? n : kMaxBlobSize);
   if (n == 0 || all_bytes(head, 0xFFu) || all_bytes(head, 0x00u)) return BlobStatus::kMissing;
   const uint8_t* p = bytes.data();
   for (size_t i = 0; i < 4 && i < n; ++i) {
     if (p[i] != kBlobMagic[i]) return BlobStatus::kBadMagic;
   }
   if (n < 8) return BlobStatus::kTruncated;
-  if (get_u16(p + 4) != kBlobVersion) return BlobStatus::kWrongVersion;
-  if (get_u16(p + 6) != kBlobSize) return BlobStatus::kBadLength;
-  if (n < kBlobSize) return BlobStatus::kTruncated;
-  if (crc32(bytes.first(kCrcOffset)) != get_u32(p + kCrcOffset)) return BlobStatus::kBadCrc;
+  const uint16_t version = get_u16(p + 4);
+  const size_t len = length_of_version(version);
+  if (len == 0) return BlobStatus::kWrongVersion;
+  if (get_u16(p + 6) != len) return BlobStatus::kBadLength;
+  if (n < len) return BlobStatus::kTruncated;
+  const size_t crc_at = len - 4;
+  if (crc32(bytes.first(crc_at)) != get_u32(p + crc_at)) return BlobStatus::kBadCrc;
   CalibrationSet s;
   s.calibrated_units = p[8];
   s.method = static_cast<MagMethod>(p[9]);
@@ -275,6 +312,13 @@ BlobStatus parse(std::span<const uint8_t> bytes, CalibrationSet& out) {
       off += 4;
     });
   }
+  if (version == kBlobVersion) {
+    for (FitQuality& f : s.fit) {
+      f.mag_residual_rms_mgauss = get_f32(p + off);
+      f.accel_residual_rms_g = get_f32(p + off + 4);
+      off += 8;
+    }
+  }
   if (check_parameters(s) != nullptr) return BlobStatus::kBadParameters;
   out = s;
   return BlobStatus::kOk;
@@ -284,6 +328,12 @@ LoadedCalibration load(std::span<const uint8_t> bytes) {
   LoadedCalibration r;
   r.status = parse(bytes, r.set);
   r.flags = status_flags(r.status);
+  if (r.status != BlobStatus::kMissing) {
+    const size_t len = blob_length(bytes);
+    const size_t n = len != 0 && len <= bytes.size() ? len : (bytes.size() < kMaxBlobSize ? bytes.size() : kMaxBlobSize);
+    r.crc32 = crc32(bytes.first(n));
+    if (len != 0) r.version = get_u16(bytes.data() + 4);
+  }
   return r;
 }
 

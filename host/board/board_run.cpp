@@ -131,7 +131,7 @@ std::string CalibrationIdentity::line() const {
   std::string l = "calibration: " + path;
   if (crc32 != 0) l += " crc32 " + hex32(crc32);
   if (!file_date.empty()) l += " written " + file_date;
-  return l + " " + detail;
+  return l + " " + detail + (fit.empty() ? "" : "; " + fit);
 }
 
 BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::LoopSettings& settings_in,
@@ -184,7 +184,10 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
   BoardCalibrationStore calibration_store(id.path, storage, opt.log);
   if (!blob.empty()) {
     storage.write(0, blob.data(), blob.size());
-    const size_t n = std::min(blob.size(), fusion::calib::kBlobSize);
+    // The blob's bytes (the length its header gives; a file that is not a
+    // blob: what fits the longest one), as the loop's status reports it.
+    const size_t len = fusion::calib::blob_length(blob);
+    const size_t n = std::min(blob.size(), len != 0 ? len : fusion::calib::kMaxBlobSize);
     id.crc32 = fusion::calib::crc32(std::span<const uint8_t>(blob.data(), n));
   }
 
@@ -214,10 +217,10 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
   auto load = [&](bool at_start) {
     id.status = loop.load_calibration(loop_storage);
     id.detail = describe_calibration(id.status, loop.calibration());
+    id.fit = describe_fit(loop.calibration());
     if (id.path.empty()) id.detail = "identity calibration in use";
-    uint8_t page[fusion::calib::kBlobSize];
-    if (!at_start && storage.read(0, page, sizeof page) == hal::Status::kOk) {
-      id.crc32 = fusion::calib::crc32(std::span<const uint8_t>(page, sizeof page));
+    if (!at_start) {  // the blob the link stored, as the loop read it
+      id.crc32 = loop.calibration().crc32;
       id.file_date = "";
     }
     log((at_start ? "" : "loaded over the link: ") + id.line());
@@ -272,6 +275,7 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     if (opt.on_tick) opt.on_tick(tick);
   });
   res.report.calibration = id.detail;
+  res.report.calibration_fit = id.fit;
   if (link) res.link = link->counters();
   if (recording.is_open() && !recording.close(err)) {
     res.error = err;

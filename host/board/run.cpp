@@ -142,6 +142,25 @@ std::string describe_calibration(fusion::calib::BlobStatus status, const fusion:
   return std::string("ok (") + (m < 4 ? kMethods[m] : "?") + ", units " + (units.empty() ? "none" : units) + ")";
 }
 
+std::string describe_fit(const fusion::calib::LoadedCalibration& c) {
+  namespace fc = fusion::calib;
+  if (c.status != fc::BlobStatus::kOk) return "";
+  if (c.version == fc::kBlobVersion1) return "fit quality not recorded (blob v1)";
+  std::string s = "fit";
+  char b[48];
+  auto part = [&b](float v, const char* what, const char* fmt) {
+    if (v == fc::kNoFit) return std::string(" ") + what + " not fitted";
+    std::snprintf(b, sizeof b, fmt, static_cast<double>(v));
+    return std::string(" ") + what + " " + b;
+  };
+  for (size_t u = 0; u < 2; ++u) {
+    s += u == 0 ? " A" : ", B";
+    s += part(c.set.fit[u].mag_residual_rms_mgauss, "mag", "%.3f mgauss");
+    s += part(c.set.fit[u].accel_residual_rms_g, "accel", "%.5f g");
+  }
+  return s;
+}
+
 bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::string& err) {
   fusion::calib::CalibrationSet set;
   return probe::read_calibration_file(path, bytes, set, err);
@@ -459,6 +478,7 @@ bool run_sim(const std::vector<probe::SampleRow>& rows, const std::string& trace
   opt.stop_flag = extras.stop_flag;
   report = run_loop(loop, board.clock(), opt, on_tick);
   report.calibration = describe_calibration(cal, loop.calibration());
+  report.calibration_fit = describe_fit(loop.calibration());
   for (int u = 0; u < firmware::kUnits; ++u) {
     if (board.chip(u) != nullptr) report.unit[u].violations = board.chip(u)->violations().total();
   }
@@ -559,7 +579,10 @@ void print_report(std::FILE* f, const RunReport& r) {
       std::fprintf(f, "     last error: %s\n", r.unit[u].last_error.c_str());
     }
   }
-  if (!r.calibration.empty()) std::fprintf(f, "calibration: %s\n", r.calibration.c_str());
+  if (!r.calibration.empty()) {
+    std::fprintf(f, "calibration: %s%s%s\n", r.calibration.c_str(), r.calibration_fit.empty() ? "" : "; ",
+                 r.calibration_fit.c_str());
+  }
   for (const auto& e : r.events) std::fprintf(f, "event: %s\n", e.c_str());
 }
 

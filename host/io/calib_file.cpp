@@ -24,8 +24,8 @@ bool read_calibration_file(const std::string& path, std::vector<uint8_t>& bytes,
     err = path + ": is a directory, not a calibration blob";
     return false;
   }
-  // One byte more than a blob tells a longer file from a blob.
-  bytes.resize(fc::kBlobSize + 1);
+  // One byte more than the longest blob tells a longer file from a blob.
+  bytes.resize(fc::kMaxBlobSize + 1);
   const size_t n = std::fread(bytes.data(), 1, bytes.size(), f);
   const bool read_bad = std::ferror(f) != 0;
   const int read_errno = errno;
@@ -41,8 +41,8 @@ bool read_calibration_file(const std::string& path, std::vector<uint8_t>& bytes,
           ((fc::status_flags(s) & fc::kCalibrationMissing) != 0 ? " (calibration_missing)" : " (calibration_corrupt)");
     return false;
   }
-  if (n > fc::kBlobSize) {
-    err = path + ": not a usable calibration blob: bytes after the " + std::to_string(fc::kBlobSize) +
+  if (const size_t len = fc::blob_length(bytes); n > len) {
+    err = path + ": not a usable calibration blob: bytes after the " + std::to_string(len) +
           "-byte blob (calibration_corrupt)";
     return false;
   }

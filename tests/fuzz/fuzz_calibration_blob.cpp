@@ -10,7 +10,8 @@
 //  1. no crash under ASan/UBSan; parse() and load() agree on the status;
 //  2. on anything but kOk the set is the identity;
 //  3. a blob that parses passes check_parameters(), serializes back to the
-//     same 308 bytes, and calibrates any finite sample to finite values.
+//     same 324 bytes (a version 1 blob: to a version 2 blob of the same
+//     set), and calibrates any finite sample to finite values.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -47,7 +48,12 @@ void exercise(std::span<const uint8_t> bytes) {
   check(check_parameters(set) == nullptr);
   uint8_t again[kBlobSize];
   check(serialize(set, again) == BlobStatus::kOk);
-  check(std::memcmp(again, bytes.data(), kBlobSize) == 0);
+  if (loaded.version == kBlobVersion) {
+    check(std::memcmp(again, bytes.data(), kBlobSize) == 0);
+  } else {
+    CalibrationSet back;
+    check(loaded.version == kBlobVersion1 && parse(again, back) == BlobStatus::kOk && same(back, set));
+  }
   const ImuVectors raw{{12.5f, -900.0f, 0.1f}, {0.98f, -17.0f, 3.0f}, {400.0f, -1800.0f, 20.0f}};
   for (const UnitCalibration& u : set.unit) {
     ImuVectors out;
@@ -75,7 +81,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   set.method = MagMethod::kEllipsoid;
   float* fields[] = {&set.unit[0].gyro.bias_dps[0], &set.unit[0].accel.bias_g[1], &set.unit[0].mag.hard_iron_mgauss[2],
                      &set.unit[1].gyro.scale_misalignment[0][1], &set.unit[1].accel.scale_misalignment[2][2],
-                     &set.unit[1].mag.soft_iron[1][0], &set.reference_field_mgauss};
+                     &set.unit[1].mag.soft_iron[1][0], &set.reference_field_mgauss,
+                     &set.fit[0].mag_residual_rms_mgauss, &set.fit[1].accel_residual_rms_g};
   for (size_t i = 0; i < sizeof fields / sizeof fields[0] && (i + 1) * 4 <= n; ++i) {
     float v;
     std::memcpy(&v, in + 4 * i, 4);

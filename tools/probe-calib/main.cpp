@@ -87,35 +87,51 @@ const char* method_text(fc::MagMethod m) {
   return "?";
 }
 
-/// `probe-calib show`: the blob as text (or JSON).
+/// One unit's fit quality as text: "mag 2.250 mgauss, accel 0.00021 g".
+std::string fit_text(const fc::FitQuality& f) {
+  char b[96];
+  auto part = [](float v, const char* fmt) {
+    if (v == fc::kNoFit) return std::string("not fitted");
+    char x[32];
+    std::snprintf(x, sizeof x, fmt, static_cast<double>(v));
+    return std::string(x);
+  };
+  std::snprintf(b, sizeof b, "mag %s, accel %s", part(f.mag_residual_rms_mgauss, "%.3f mgauss").c_str(),
+                part(f.accel_residual_rms_g, "%.5f g").c_str());
+  return b;
+}
+
+/// `probe-calib show`: the blob as text (or JSON). Its CRC-32 is of the
+/// whole blob: what the probe reports in status and in its identity line.
 int show(const std::string& path, bool json) {
   std::vector<uint8_t> bytes;
   fc::CalibrationSet set;
   std::string err;
   if (!probe::read_calibration_file(path, bytes, set, err)) return fail(err);
-  const uint32_t crc = static_cast<uint32_t>(bytes[fc::kCrcOffset]) | (static_cast<uint32_t>(bytes[fc::kCrcOffset + 1]) << 8) |
-                       (static_cast<uint32_t>(bytes[fc::kCrcOffset + 2]) << 16) |
-                       (static_cast<uint32_t>(bytes[fc::kCrcOffset + 3]) << 24);
+  const fc::LoadedCalibration loaded = fc::load(bytes);
+  const uint32_t crc = loaded.crc32;
+  const unsigned version = loaded.version;
   if (json) {
     std::printf("{\"version\":%u,\"length\":%zu,\"crc32\":\"%08X\",\"method\":\"%s\",\"reference_field_mgauss\":%s,\"units\":{",
-                static_cast<unsigned>(fc::kBlobVersion), fc::kBlobSize, crc, method_text(set.method),
-                num(set.reference_field_mgauss).c_str());
+                version, bytes.size(), crc, method_text(set.method), num(set.reference_field_mgauss).c_str());
     for (size_t u = 0; u < 2; ++u) {
       const fc::UnitCalibration& c = set.unit[u];
+      const fc::FitQuality& f = set.fit[u];
+      auto fit = [](float v) { return v == fc::kNoFit ? std::string("null") : num(v); };
       std::printf("%s\"%c\":{\"calibrated\":%s,\"gyro\":{\"bias_dps\":%s,\"scale_misalignment\":%s},"
-                  "\"accel\":{\"bias_g\":%s,\"scale_misalignment\":%s},"
-                  "\"mag\":{\"hard_iron_mgauss\":%s,\"soft_iron\":%s}}",
+                  "\"accel\":{\"bias_g\":%s,\"scale_misalignment\":%s,\"residual_rms_g\":%s},"
+                  "\"mag\":{\"hard_iron_mgauss\":%s,\"soft_iron\":%s,\"residual_rms_mgauss\":%s}}",
                   u ? "," : "", u ? 'b' : 'a', (set.calibrated_units >> u) & 1u ? "true" : "false",
                   jvec(v3(c.gyro.bias_dps)).c_str(), jmat(m3(c.gyro.scale_misalignment)).c_str(),
                   jvec(v3(c.accel.bias_g)).c_str(), jmat(m3(c.accel.scale_misalignment)).c_str(),
-                  jvec(v3(c.mag.hard_iron_mgauss)).c_str(), jmat(m3(c.mag.soft_iron)).c_str());
+                  fit(f.accel_residual_rms_g).c_str(), jvec(v3(c.mag.hard_iron_mgauss)).c_str(),
+                  jmat(m3(c.mag.soft_iron)).c_str(), fit(f.mag_residual_rms_mgauss).c_str());
     }
     std::printf("}}\n");
     return kExitOk;
   }
   std::printf("calibration blob v%u, %zu bytes, CRC-32 %08X, magnetometer method %s, reference field %.4f mgauss\n",
-              static_cast<unsigned>(fc::kBlobVersion), fc::kBlobSize, crc, method_text(set.method),
-              static_cast<double>(set.reference_field_mgauss));
+              version, bytes.size(), crc, method_text(set.method), static_cast<double>(set.reference_field_mgauss));
   for (size_t u = 0; u < 2; ++u) {
     const fc::UnitCalibration& c = set.unit[u];
     std::printf("unit %c: %s\n", u ? 'b' : 'a', (set.calibrated_units >> u) & 1u ? "calibrated" : "identity (not calibrated)");
@@ -125,6 +141,8 @@ int show(const std::string& path, bool json) {
     std::printf("  accel scale_misalignment %s\n", tmat(m3(c.accel.scale_misalignment)).c_str());
     std::printf("  mag   hard_iron_mgauss  %s\n", tvec(v3(c.mag.hard_iron_mgauss), 4).c_str());
     std::printf("  mag   soft_iron (W)     %s\n", tmat(m3(c.mag.soft_iron)).c_str());
+    std::printf("  fit residual RMS        %s\n",
+                version == fc::kBlobVersion1 ? "not recorded (blob version 1)" : fit_text(set.fit[u]).c_str());
   }
   return kExitOk;
 }
@@ -267,6 +285,9 @@ int run(int argc, char** argv) {
       return fail(samples + ": unit " + std::string(1, name) + ": " + *e);
     }
     set.unit[static_cast<size_t>(u)] = r.cal;
+    // The fit quality travels with the blob: the probe reports it in status.
+    set.fit[static_cast<size_t>(u)] = {static_cast<float>(r.mag.residual_rms_mgauss),
+                                       r.accel.calibrated ? static_cast<float>(r.accel.rest_rms_g) : fc::kNoFit};
     set.calibrated_units = static_cast<uint8_t>(set.calibrated_units | (1u << u));
     if (json) {
       json_units += (json_units.empty() ? "" : ",") + std::string("\"") + name + "\":" + unit_json(r, opt.method);

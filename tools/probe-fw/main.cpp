@@ -323,6 +323,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (dropped_partial) std::fprintf(stderr, "probe-fw: the trace was cut inside its last tick: that tick is dropped\n");
   // The report names the calibration the replay ran with, as the live run's does.
   report.calibration = fw_host::describe_calibration(cal_status, loop.calibration());
+  report.calibration_fit = fw_host::describe_fit(loop.calibration());
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
   // A replay that failed leaves no --out: its rows stop at the divergence

@@ -32,11 +32,46 @@
 #include "comms/commands.hpp"
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
+#include "fusion/calibration.hpp"
 #include "fusion/wellpath.hpp"
 #include "probe/cli_number.hpp"
 #include "probe/output_file.hpp"
 
 namespace {
+
+/// Status's calibration identity (extension 1) as one line:
+/// "calibration: ok, blob v2 crc32 0x1A2B3C4D, fit A mag 2.250 mgauss accel 0.00021 g, B ...".
+std::string calibration_text(const comms::Status& st) {
+  using comms::CalibrationState;
+  std::string s = std::string("calibration: ") + comms::to_string(st.calibration_state);
+  if (st.calibration_state == CalibrationState::kNotReported) return s + " (a probe built before the field)";
+  if (st.calibration_state == CalibrationState::kCorrupt) {
+    s += std::string(" (") + fusion::calib::to_string(static_cast<fusion::calib::BlobStatus>(st.calibration_reason)) + ")";
+  }
+  char b[64];
+  if (st.calibration_state != CalibrationState::kMissing) {
+    if (st.calibration_version != 0) {
+      std::snprintf(b, sizeof b, ", blob v%u", static_cast<unsigned>(st.calibration_version));
+      s += b;
+    }
+    std::snprintf(b, sizeof b, "%s crc32 0x%08X", st.calibration_version != 0 ? "" : ",",
+                  static_cast<unsigned>(st.calibration_crc32));
+    s += b;
+  }
+  if (st.calibration_state != CalibrationState::kOk) return s + ": identity calibration in use";
+  auto part = [&b](float v, const char* what, const char* fmt) {
+    if (v == comms::kNoFitQuality) return std::string(" ") + what + " not fitted";
+    std::snprintf(b, sizeof b, fmt, static_cast<double>(v));
+    return std::string(" ") + what + " " + b;
+  };
+  for (int u = 0; u < comms::kImuCount; ++u) {
+    const comms::CalibrationFit& f = st.calibration_fit[u];
+    s += u == 0 ? ", fit A" : ", B";
+    s += part(f.mag_residual_rms_mgauss, "mag", "%.3f mgauss");
+    s += part(f.accel_residual_rms_g, "accel", "%.5f g");
+  }
+  return s;
+}
 
 constexpr int kExitOk = 0;
 constexpr int kExitBadFile = 1;
@@ -199,6 +234,7 @@ class Decoder {
                     st.imu[1].crc_errors, d(st.temp_c[0]), d(st.temp_c[1]), st.rx_bad_frames,
                     st.tx_frames_dropped);
       s += buf;
+      s += calibration_text(st) + "\n";
     }
     if (have_event_) {
       std::snprintf(buf, sizeof buf, "event: %s unit %s code %u \"%s\" at %.3f s\n",

@@ -69,4 +69,14 @@ const char* to_string(NackReason r) {
   return "?";
 }
 
+const char* to_string(CalibrationState s) {
+  switch (s) {
+    case CalibrationState::kNotReported: return "not reported";
+    case CalibrationState::kOk: return "ok";
+    case CalibrationState::kMissing: return "missing";
+    case CalibrationState::kCorrupt: return "corrupt";
+  }
+  return "?";
+}
+
 }  // namespace comms

@@ -30,6 +30,9 @@ namespace firmware {
 struct LinkInputs {
   LoopTiming timing{};
   comms::ImuCounters imu[kUnits]{};
+  /// The calibration the loop runs with (its identity goes in status); null:
+  /// not reported. A pointer, so the copy each tick stays one word.
+  const fusion::calib::LoadedCalibration* calibration = nullptr;
 };
 LinkInputs link_inputs(const ProbeLoop& loop);
 

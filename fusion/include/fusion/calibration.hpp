@@ -3,8 +3,9 @@
 //
 // Probe path: float, fixed size, no heap, no exceptions, never NaN/Inf.
 // `probe-calib` (tools/probe-calib, host) computes the parameters; the
-// firmware reads kBlobSize bytes from hal::NvStorage, calls parse() and
-// reports its status and flags; apply() runs on every sample.
+// firmware reads up to kMaxBlobSize bytes from hal::NvStorage, calls load()
+// and reports its status, flags and identity (CRC-32, fit quality); apply()
+// runs on every sample.
 //
 // Error models (sensor axes, DESIGN.md §4 units):
 //   gyro   raw = M_g ω + b_g                      (deg/s)
@@ -94,12 +95,26 @@ enum class MagMethod : uint8_t {
   kEllipsoid,      ///< least-squares ellipsoid fit
 };
 
+/// A fit quality that was not measured: the unit or triad was not fitted,
+/// or the blob is version 1, which has no fit quality.
+constexpr float kNoFit = -1.0f;
+constexpr float kMaxMagResidual_mgauss = 2000.0f;  ///< fit quality limits (check_parameters)
+constexpr float kMaxAccelResidual_g = 2.0f;
+
+/// How well one unit's fit matched the data it was fitted to (probe-calib).
+struct FitQuality {
+  float mag_residual_rms_mgauss = kNoFit;  ///< RMS of |B_cal| - B_ref over the samples fitted
+  float accel_residual_rms_g = kNoFit;     ///< RMS of |f_cal| - 1 g over the rest means
+  bool operator==(const FitQuality&) const = default;
+};
+
 /// Both units' calibration, as stored.
 struct CalibrationSet {
   std::array<UnitCalibration, 2> unit{};  ///< 0 = IMU A, 1 = IMU B
   uint8_t calibrated_units = 0;           ///< bit 0: A, bit 1: B (others are identity)
   MagMethod method = MagMethod::kNone;
   float reference_field_mgauss = 561.25f; ///< |B| the soft iron was scaled to (DESIGN §4)
+  std::array<FitQuality, 2> fit{};        ///< per unit; kNoFit from a version 1 blob
   static constexpr CalibrationSet identity() { return CalibrationSet{}; }
 };
 
@@ -117,11 +132,13 @@ constexpr float kMaxReferenceField_mgauss = 2000.0f;
 /// the limits above; each matrix with singular values in [0.5, 2] and a
 /// positive-definite symmetric part (no axis flip, no turn beyond 90°).
 const char* check_parameters(const UnitCalibration& cal);
-/// The same for a whole set (units, mask, method, reference field).
+/// The same for a whole set (units, mask, method, reference field, fit
+/// quality: kNoFit or finite in [0, kMaxMagResidual_mgauss] / [0, kMaxAccelResidual_g]).
 const char* check_parameters(const CalibrationSet& set);
 
 // ---- blob ------------------------------------------------------------------
-// Little-endian, explicit byte layout (fusion/README.md "Calibration"):
+// Little-endian, explicit byte layout (fusion/README.md "Calibration"),
+// version 2 (what serialize() writes):
 //   0   4  magic "PCAL"
 //   4   2  version (kBlobVersion)
 //   6   2  length of the whole blob (kBlobSize)
@@ -132,16 +149,31 @@ const char* check_parameters(const CalibrationSet& set);
 //  16 144  unit A: gyro bias[3], gyro C[9] (row-major), accel bias[3],
 //          accel C[9], mag hard iron[3], mag W[9]: 36 floats
 // 160 144  unit B, same
-// 304   4  CRC-32 (IEEE 802.3, reflected 0xEDB88320, init and final xor
-//          0xFFFFFFFF) of bytes [0, 304)
-constexpr uint16_t kBlobVersion = 1;
+// 304  16  fit quality: unit A mag residual RMS (mgauss), accel residual RMS
+//          (g), then unit B's; kNoFit (-1) where not fitted
+// 320   4  CRC-32 (IEEE 802.3, reflected 0xEDB88320, init and final xor
+//          0xFFFFFFFF) of bytes [0, 320)
+// Version 1 (still read) is the same without the fit quality: 308 bytes,
+// its CRC-32 at 304 over [0, 304); it loads with kNoFit for every unit.
+constexpr uint16_t kBlobVersion = 2;
+constexpr uint16_t kBlobVersion1 = 1;
 constexpr size_t kFloatsPerUnit = 36;
 constexpr size_t kHeaderSize = 16;
 constexpr size_t kUnitSize = kFloatsPerUnit * 4;
-constexpr size_t kCrcOffset = kHeaderSize + 2 * kUnitSize;
+constexpr size_t kFitOffset = kHeaderSize + 2 * kUnitSize;
+constexpr size_t kFitSize = 2 * 2 * 4;
+constexpr size_t kCrcOffset = kFitOffset + kFitSize;
 constexpr size_t kBlobSize = kCrcOffset + 4;
-static_assert(kUnitSize == 144 && kCrcOffset == 304 && kBlobSize == 308, "blob layout changed: bump kBlobVersion");
+constexpr size_t kCrcOffsetV1 = kFitOffset;
+constexpr size_t kBlobSizeV1 = kCrcOffsetV1 + 4;
+constexpr size_t kMaxBlobSize = kBlobSize;  ///< the longest version: what a reader reads
+static_assert(kUnitSize == 144 && kCrcOffset == 320 && kBlobSize == 324 && kBlobSizeV1 == 308,
+              "blob layout changed: bump kBlobVersion");
 constexpr std::array<uint8_t, 4> kBlobMagic{'P', 'C', 'A', 'L'};
+
+/// The length of the blob `bytes` begins with, from its header: kBlobSizeV1
+/// or kBlobSize when the magic, version and length field agree, else 0.
+size_t blob_length(std::span<const uint8_t> bytes);
 
 enum class BlobStatus : uint8_t {
   kOk = 0,
@@ -149,7 +181,7 @@ enum class BlobStatus : uint8_t {
   kTruncated,      ///< fewer bytes than the header or its length field says
   kBadMagic,       ///< not a calibration blob
   kWrongVersion,   ///< a format this firmware does not read
-  kBadLength,      ///< length field is not kBlobSize for this version
+  kBadLength,      ///< length field is not the length of its version
   kBadCrc,         ///< bytes changed since written
   kBadParameters,  ///< CRC fine but values non-finite or absurd (check_parameters)
   kBufferTooSmall, ///< serialize(): output shorter than kBlobSize
@@ -165,7 +197,7 @@ const char* to_string(BlobStatus s);
 /// kOk → 0, kMissing → kCalibrationMissing, any rejection → kCalibrationCorrupt.
 uint8_t status_flags(BlobStatus s);
 
-/// Writes kBlobSize bytes. kBadParameters (nothing written) if the set fails
+/// Writes kBlobSize bytes (version 2). kBadParameters (nothing written) if the set fails
 /// check_parameters(); kBufferTooSmall if out is short.
 BlobStatus serialize(const CalibrationSet& set, std::span<uint8_t> out);
 
@@ -178,10 +210,17 @@ struct LoadedCalibration {
   CalibrationSet set;
   BlobStatus status = BlobStatus::kMissing;
   uint8_t flags = kCalibrationMissing;
+  /// The blob's identity: CRC-32 of its bytes (the length its header gives,
+  /// or every byte read when that is not known; 0 when missing), the value
+  /// calibration-commit carries and probe-calib show prints.
+  uint32_t crc32 = 0;
+  uint16_t version = 0;  ///< the blob's version (0 when missing or unreadable)
 };
 LoadedCalibration load(std::span<const uint8_t> bytes);
 
 /// CRC-32 (IEEE 802.3) of `data`; crc32("123456789") = 0xCBF43926.
-uint32_t crc32(std::span<const uint8_t> data);
+/// `previous`: the CRC-32 of the bytes before `data`, to go on over data
+/// read in pieces (crc32(b, crc32(a)) = crc32(a then b)).
+uint32_t crc32(std::span<const uint8_t> data, uint32_t previous = 0);
 
 }  // namespace fusion::calib

@@ -59,9 +59,9 @@ TEST(Bandwidth, DefaultRateFits115200Below80Percent) {
               static_cast<double>(plan.loop_hz / static_cast<float>(plan.telemetry_decimation)),
               static_cast<double>(100.0f * load), static_cast<double>(line_bytes_per_s(plan)));
   EXPECT_LT(load, kMaxLineLoad);
-  // By hand from the frame sizes: 25.6*85 + 187 + 63 + 4*45 + 10*17 = 2776 B/s.
-  EXPECT_NEAR(line_bytes_per_s(plan), 2776.0f, 0.5f);
-  EXPECT_NEAR(load, 27760.0f / 115200.0f, 1e-4f);
+  // By hand from the frame sizes: 25.6*85 + 210 + 63 + 4*45 + 10*17 = 2799 B/s.
+  EXPECT_NEAR(line_bytes_per_s(plan), 2799.0f, 0.5f);
+  EXPECT_NEAR(load, 27990.0f / 115200.0f, 1e-4f);
 }
 
 TEST(Bandwidth, FasterTelemetryLimits) {
@@ -72,7 +72,7 @@ TEST(Bandwidth, FasterTelemetryLimits) {
   EXPECT_GT(line_load(115200, plan), kMaxLineLoad);
   EXPECT_EQ(min_decimation_for(115200, TrafficPlan{}), 3);
   EXPECT_EQ(min_decimation_for(921600, TrafficPlan{}), 1);
-  // At 9600 baud the sporadic budgets alone (600 B/s = 62.5 %) leave room for
+  // At 9600 baud the sporadic budgets alone (623 B/s = 64.9 %) leave room for
   // telemetry only at a low rate.
   const uint16_t slow = min_decimation_for(9600, TrafficPlan{});
   EXPECT_GT(slow, 8);

@@ -84,6 +84,12 @@ Status sample_status() {
   s.temp_c[0] = 85.5f;
   s.temp_c[1] = -10.25f;
   set_text(s.build_version, "0.1.0-abcdef");
+  s.calibration_state = CalibrationState::kCorrupt;
+  s.calibration_reason = 6;
+  s.calibration_version = 2;
+  s.calibration_crc32 = 0x1A2B3C4Du;
+  s.calibration_fit[0] = {2.25f, 0.0004f};
+  s.calibration_fit[1] = {2.5f, kNoFitQuality};
   return s;
 }
 
@@ -270,7 +276,7 @@ TEST(Messages, IdsAndNames) {
 TEST(Messages, StatusAndEventOffsetsAsDocumented) {
   Status s = sample_status();
   uint8_t b[256];
-  ASSERT_EQ(serialise(s, b, sizeof b), 178u);
+  ASSERT_EQ(serialise(s, b, sizeof b), 201u);
   EXPECT_EQ(b[8], static_cast<uint8_t>(ImuState::kRunning));   // imu[0].state
   EXPECT_EQ(b[9], 0xE8);                                       // imu[0].samples_ok = 1000
   EXPECT_EQ(b[61], static_cast<uint8_t>(ImuState::kFailed));   // imu[1].state
@@ -279,6 +285,27 @@ TEST(Messages, StatusAndEventOffsetsAsDocumented) {
   EXPECT_EQ(b[150], 2);                                        // commands_nacked
   EXPECT_EQ(std::memcmp(b + 162, "0.1.0-abcdef", 12), 0);      // build_version
   EXPECT_EQ(b[177], 0);
+  // Extension 1: the calibration identity at 178.
+  EXPECT_EQ(b[178], static_cast<uint8_t>(CalibrationState::kCorrupt));
+  EXPECT_EQ(b[179], 6);                                        // calibration_reason
+  EXPECT_EQ(b[180], 2);                                        // calibration_version
+  EXPECT_EQ(b[181] | (b[182] << 8) | (b[183] << 16) | (static_cast<uint32_t>(b[184]) << 24), 0x1A2B3C4Du);
+  float fit;
+  std::memcpy(&fit, b + 185, 4);
+  EXPECT_EQ(fit, 2.25f);                                       // calibration_fit[0].mag_residual_rms_mgauss
+  std::memcpy(&fit, b + 197, 4);
+  EXPECT_EQ(fit, kNoFitQuality);                               // calibration_fit[1].accel_residual_rms_g
+  // The 178-byte status of a probe built before extension 1 parses, the
+  // identity not reported.
+  Status older;
+  ASSERT_EQ(parse(b, 178, older), WireError::kNone);
+  EXPECT_EQ(older.calibration_state, CalibrationState::kNotReported);
+  EXPECT_EQ(older.calibration_crc32, 0u);
+  EXPECT_EQ(std::strcmp(older.build_version, "0.1.0-abcdef"), 0);
+  Status back;
+  ASSERT_EQ(parse(b, 201, back), WireError::kNone);
+  EXPECT_EQ(back, s);
+  EXPECT_NE(parse(b, 190, back), WireError::kNone);  // ends inside the extension
   Event e = sample_event();
   ASSERT_EQ(serialise(e, b, sizeof b), 36u);
   EXPECT_EQ(b[8], static_cast<uint8_t>(EventKind::kUnitFailed));

@@ -85,6 +85,7 @@ struct BoardRunView {
   std::vector<comms::Survey> surveys;
   std::vector<comms::Ack> acks;
   std::vector<comms::Nack> nacks;
+  std::vector<comms::Status> statuses;
 };
 
 /// Runs the board on `rows` with the configuration `toml`; `calib` is
@@ -124,6 +125,8 @@ BoardRunView run_board(const std::string& toml, const std::vector<probe::SampleR
     comms::Survey s;
     comms::Ack a;
     comms::Nack n;
+    comms::Status st;
+    if (comms::parse_message(f, st)) r.statuses.push_back(st);
     if (comms::parse_message(f, t)) r.telemetry.push_back(t);
     if (comms::parse_message(f, s)) r.surveys.push_back(s);
     if (comms::parse_message(f, a)) r.acks.push_back(a);
@@ -212,6 +215,73 @@ TEST(BoardRun, ACorruptBlobIsOneLineAndAFlagAndTheProbeRunsOn) {
   const BoardRunView m = run_board(config_text("", "[calibration]\nfile = \"nowhere.bin\"\n"), d.rows);
   ASSERT_TRUE(m.result.ok) << m.result.error;
   EXPECT_NE(m.log.find("nowhere.bin: No such file or directory: running uncalibrated"), std::string::npos) << m.log;
+}
+
+std::string hex32(uint32_t v) {
+  char b[16];
+  std::snprintf(b, sizeof b, "0x%08X", v);
+  return b;
+}
+
+TEST(BoardRun, StatusCarriesTheCalibrationsIdentity) {
+  const Data& d = level_turn();
+  namespace fc = fusion::calib;
+  // A good blob: its CRC-32 (the whole blob's, as the identity line names
+  // it) and its fit quality in every status.
+  const std::vector<uint8_t> blob = sim_blob();
+  const fc::LoadedCalibration want = fc::load(blob);
+  ASSERT_EQ(want.status, fc::BlobStatus::kOk);
+  const std::string good_path = write_file("identity.bin", blob);
+  const BoardRunView good = run_board(config_text("", "[calibration]\nfile = \"" + good_path + "\"\n"), d.rows);
+  ASSERT_TRUE(good.result.ok) << good.result.error;
+  ASSERT_GE(good.statuses.size(), 30u);  // one a second
+  for (const comms::Status& st : good.statuses) {
+    ASSERT_EQ(st.calibration_state, comms::CalibrationState::kOk);
+    EXPECT_EQ(st.calibration_reason, 0);
+    EXPECT_EQ(st.calibration_version, fc::kBlobVersion);
+    ASSERT_EQ(st.calibration_crc32, fc::crc32(blob));
+    for (size_t u = 0; u < 2; ++u) {
+      EXPECT_EQ(st.calibration_fit[u].mag_residual_rms_mgauss, want.set.fit[u].mag_residual_rms_mgauss);
+      EXPECT_EQ(st.calibration_fit[u].accel_residual_rms_g, want.set.fit[u].accel_residual_rms_g);
+      EXPECT_GT(st.calibration_fit[u].mag_residual_rms_mgauss, 1.0f);  // the fit's noise, 2.2 mgauss
+      EXPECT_LT(st.calibration_fit[u].mag_residual_rms_mgauss, 4.0f);
+    }
+  }
+  EXPECT_NE(good.log.find("crc32 " + hex32(fc::crc32(blob))), std::string::npos) << good.log;
+  EXPECT_NE(good.log.find("; fit A mag "), std::string::npos) << good.log;
+  for (const comms::Telemetry& t : good.telemetry) ASSERT_EQ(t.flags & comms::health::kCalibrationMissing, 0u);
+
+  // A corrupt blob: status says corrupt and why, with the CRC-32 of what is
+  // there; the health flag is set in every telemetry frame.
+  std::vector<uint8_t> bad = blob;
+  bad[100] ^= 0x40;
+  const std::string bad_path = write_file("identity_bad.bin", bad);
+  const BoardRunView corrupt = run_board(config_text("", "[calibration]\nfile = \"" + bad_path + "\"\n"), d.rows);
+  ASSERT_TRUE(corrupt.result.ok) << corrupt.result.error;
+  ASSERT_FALSE(corrupt.statuses.empty());
+  for (const comms::Status& st : corrupt.statuses) {
+    ASSERT_EQ(st.calibration_state, comms::CalibrationState::kCorrupt);
+    EXPECT_EQ(st.calibration_reason, static_cast<uint8_t>(fc::BlobStatus::kBadCrc));
+    EXPECT_EQ(st.calibration_crc32, fc::crc32(bad));
+    EXPECT_EQ(st.calibration_fit[0].mag_residual_rms_mgauss, comms::kNoFitQuality);
+  }
+  ASSERT_FALSE(corrupt.telemetry.empty());
+  for (const comms::Telemetry& t : corrupt.telemetry) ASSERT_NE(t.flags & comms::health::kCalibrationMissing, 0u);
+
+  // No blob at all: missing, CRC 0. A version 1 blob: ok, no fit quality.
+  const BoardRunView none = run_board(config_text(), d.rows);
+  ASSERT_FALSE(none.statuses.empty());
+  EXPECT_EQ(none.statuses.back().calibration_state, comms::CalibrationState::kMissing);
+  EXPECT_EQ(none.statuses.back().calibration_crc32, 0u);
+  std::ifstream v1_in(PROBE_CALIB_V1_BLOB, std::ios::binary);
+  const std::vector<uint8_t> v1(std::istreambuf_iterator<char>(v1_in), {});
+  const BoardRunView old = run_board(config_text("", "[calibration]\nfile = \"" + write_file("v1.bin", v1) + "\"\n"), d.rows);
+  ASSERT_FALSE(old.statuses.empty());
+  EXPECT_EQ(old.statuses.back().calibration_state, comms::CalibrationState::kOk);
+  EXPECT_EQ(old.statuses.back().calibration_version, fc::kBlobVersion1);
+  EXPECT_EQ(old.statuses.back().calibration_crc32, fc::crc32(v1));
+  EXPECT_EQ(old.statuses.back().calibration_fit[1].accel_residual_rms_g, comms::kNoFitQuality);
+  EXPECT_NE(old.log.find("fit quality not recorded (blob v1)"), std::string::npos) << old.log;
 }
 
 TEST(BoardRun, TheMountingMapTurnsEachUnitIntoTheToolFrame) {
@@ -334,6 +404,11 @@ TEST(BoardRun, ACalibrationSentOverTheLinkIsStoredWholeAndUsed) {
   EXPECT_NE(r.log.find("ok (ellipsoid"), std::string::npos) << r.log;
   EXPECT_EQ(r.acks.size(), static_cast<size_t>(comms::kCalibrationChunks) + 1);
   EXPECT_EQ(slurp_bytes(path), blob);  // the file holds the blob, whole
+  // Status says missing before the load and then the new blob's CRC-32.
+  ASSERT_GE(r.statuses.size(), 2u);
+  EXPECT_EQ(r.statuses.front().calibration_state, comms::CalibrationState::kMissing);
+  EXPECT_EQ(r.statuses.back().calibration_state, comms::CalibrationState::kOk);
+  EXPECT_EQ(r.statuses.back().calibration_crc32, fusion::calib::crc32(blob));
   ASSERT_FALSE(r.telemetry.empty());
   EXPECT_NE(r.telemetry.front().flags & comms::health::kCalibrationMissing, 0u);
   EXPECT_EQ(r.telemetry.back().flags & comms::health::kCalibrationMissing, 0u);

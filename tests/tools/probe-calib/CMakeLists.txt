@@ -7,5 +7,6 @@ probe_test(test_calibration
 target_compile_definitions(test_calibration PRIVATE
   PROBE_CALIB_BIN="$<TARGET_FILE:probe-calib>"
   PROBE_SIM_BIN="$<TARGET_FILE:probe-sim>"
-  PROBE_CALIB_DIR="${CMAKE_SOURCE_DIR}/tools/probe-calib")
+  PROBE_CALIB_DIR="${CMAKE_SOURCE_DIR}/tools/probe-calib"
+  PROBE_CALIB_V1_BLOB="${CMAKE_SOURCE_DIR}/tests/data/calibration/sim_probe_calib_v1.bin")
 add_dependencies(test_calibration probe-calib probe-sim)

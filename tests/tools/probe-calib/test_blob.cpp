@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "fusion/calibration.hpp"
@@ -135,8 +138,8 @@ TEST(CalibrationBlob, EveryTruncationIsDetected) {
 
 TEST(CalibrationBlob, WrongVersionLengthMagic) {
   std::vector<uint8_t> b = blob_of(sample_set());
-  b[4] = 2;
-  fix_crc(b);  // a valid blob of another version
+  b[4] = 3;
+  fix_crc(b);  // a valid blob of a version this firmware does not know
   EXPECT_EQ(fc::load(b).status, fc::BlobStatus::kWrongVersion);
   EXPECT_EQ(fc::load(b).flags, fc::kCalibrationCorrupt);
   b = blob_of(sample_set());
@@ -233,5 +236,91 @@ TEST(CalibrationApply, InvertsTheModelAndNeverGivesNaN) {
     EXPECT_EQ(out.gyro_dps[i], 0.0f);
     EXPECT_EQ(out.mag_mgauss[i], 0.0f);
     EXPECT_TRUE(std::isfinite(out.accel_g[i]));
+  }
+}
+
+namespace {
+std::vector<uint8_t> file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+}  // namespace
+
+TEST(CalibrationBlob, FitQualityRoundTripsInVersion2) {
+  fc::CalibrationSet s = sample_set();
+  s.fit[0] = {2.25f, 0.00021f};
+  s.fit[1] = {2.23f, fc::kNoFit};  // unit B's accelerometer not fitted
+  const std::vector<uint8_t> b = blob_of(s);
+  ASSERT_EQ(b.size(), 324u);
+  EXPECT_EQ(fc::blob_length(b), 324u);
+  const fc::LoadedCalibration l = fc::load(b);
+  ASSERT_EQ(l.status, fc::BlobStatus::kOk);
+  EXPECT_EQ(l.version, 2);
+  EXPECT_EQ(l.set.fit[0], s.fit[0]);
+  EXPECT_EQ(l.set.fit[1], s.fit[1]);
+  EXPECT_EQ(l.crc32, fc::crc32(b));  // the identity: CRC-32 of the whole blob
+  // A fit quality that is neither -1 nor a residual is refused like any
+  // absurd parameter, on both sides.
+  for (float bad : {-0.5f, 5000.0f, std::numeric_limits<float>::quiet_NaN()}) {
+    fc::CalibrationSet w = sample_set();
+    w.fit[1].mag_residual_rms_mgauss = bad;
+    std::vector<uint8_t> out(fc::kBlobSize);
+    EXPECT_EQ(fc::serialize(w, out), fc::BlobStatus::kBadParameters) << bad;
+    std::vector<uint8_t> forged = blob_of(sample_set());
+    uint32_t bits;
+    std::memcpy(&bits, &bad, 4);
+    for (size_t i = 0; i < 4; ++i) forged[fc::kFitOffset + 8 + i] = static_cast<uint8_t>(bits >> (8 * i));
+    fix_crc(forged);
+    EXPECT_EQ(fc::load(forged).status, fc::BlobStatus::kBadParameters) << bad;
+  }
+}
+
+TEST(CalibrationBlob, Version1IsStillReadWithoutFitQuality) {
+  // The simulated probe's calibration in the version 1 layout, without fit
+  // quality (tests/data/calibration/sim_probe_calib_v1.bin).
+  const std::vector<uint8_t> v1 = file_bytes(PROBE_CALIB_V1_BLOB);
+  ASSERT_EQ(v1.size(), fc::kBlobSizeV1);
+  EXPECT_EQ(fc::blob_length(v1), fc::kBlobSizeV1);
+  const fc::LoadedCalibration l = fc::load(v1);
+  ASSERT_EQ(l.status, fc::BlobStatus::kOk);
+  EXPECT_EQ(l.version, fc::kBlobVersion1);
+  EXPECT_EQ(l.crc32, fc::crc32(v1));
+  EXPECT_EQ(l.set.calibrated_units, 0x3);
+  for (const fc::FitQuality& f : l.set.fit) {
+    EXPECT_EQ(f.mag_residual_rms_mgauss, fc::kNoFit);
+    EXPECT_EQ(f.accel_residual_rms_g, fc::kNoFit);
+  }
+  // The same parameters as the version 2 blob regenerated from the same run.
+  const fc::LoadedCalibration v2 = fc::load(file_bytes(std::string(PROBE_CALIB_DIR) + "/sim_probe_calib.bin"));
+  ASSERT_EQ(v2.status, fc::BlobStatus::kOk);
+  EXPECT_EQ(v2.version, fc::kBlobVersion);
+  EXPECT_TRUE(same(l.set, v2.set));
+  EXPECT_GT(v2.set.fit[0].mag_residual_rms_mgauss, 0.0f);
+  // Version 1 keeps its own checks: every bit flip and truncation is caught,
+  // and a version 1 header with version 2's length (or the reverse) is a bad length.
+  for (size_t i = 0; i < v1.size(); ++i) {
+    std::vector<uint8_t> b = v1;
+    b[i] = static_cast<uint8_t>(b[i] ^ 0x10u);
+    ASSERT_EQ(fc::load(b).flags, fc::kCalibrationCorrupt) << "byte " << i;
+  }
+  for (size_t len = 1; len < v1.size(); ++len) {
+    ASSERT_EQ(fc::load(std::span<const uint8_t>(v1.data(), len)).flags, fc::kCalibrationCorrupt) << len;
+  }
+  std::vector<uint8_t> b = v1;
+  b[6] = static_cast<uint8_t>(fc::kBlobSize & 0xFF);
+  EXPECT_EQ(fc::load(b).status, fc::BlobStatus::kBadLength);
+  EXPECT_EQ(fc::blob_length(b), 0u);
+  // In a storage page (erased after it) it reads the same: its own length.
+  std::vector<uint8_t> page(4096, 0xFF);
+  std::copy(v1.begin(), v1.end(), page.begin());
+  EXPECT_EQ(fc::load(page).status, fc::BlobStatus::kOk);
+  EXPECT_EQ(fc::load(page).crc32, fc::crc32(v1));
+}
+
+TEST(CalibrationBlob, Crc32GoesOnOverPieces) {
+  const std::vector<uint8_t> b = blob_of(sample_set());
+  const std::span<const uint8_t> all(b);
+  for (size_t cut : {size_t{0}, size_t{1}, size_t{12}, size_t{200}, b.size()}) {
+    EXPECT_EQ(fc::crc32(all.subspan(cut), fc::crc32(all.first(cut))), fc::crc32(all)) << cut;
   }
 }

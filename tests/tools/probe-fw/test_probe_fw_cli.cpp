@@ -499,17 +499,17 @@ TEST(ProbeFwCli, AnUnusableCalibrationFileIsRefused) {
   for (int i = 0; i < 50; ++i) text += good_row(i / 204.8) + "\n";
   write_file(in, text);
   const std::string good = slurp(PROBE_SIM_CALIB);
-  ASSERT_EQ(good.size(), 308u);
+  ASSERT_EQ(good.size(), 324u);
   std::string flipped = good;
   flipped[100] = static_cast<char>(flipped[100] ^ 0x01);
   write_file(dir + "flipped.bin", flipped);
   write_file(dir + "long.bin", good + "x");
-  write_file(dir + "erased.bin", std::string(308, '\xFF'));
+  write_file(dir + "erased.bin", std::string(324, '\xFF'));
   struct Case {
     std::string path, needle;
   };
   for (const Case& c : {Case{dir + "flipped.bin", "flipped.bin: not a usable calibration blob: CRC"},
-                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 308-byte blob"},
+                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 324-byte blob"},
                         Case{dir + "erased.bin", "erased.bin: not a usable calibration blob"},
                         Case{dir, "is a directory, not a calibration blob"},
                         Case{dir + "missing.bin", "missing.bin: cannot open"}}) {

@@ -351,6 +351,57 @@ TEST(ProbeSurface, SurveyCsvPrefersTheProbesDlsAndReadsTheOlderSurvey) {
   fs::remove_all(dir);
 }
 
+TEST(ProbeSurface, StatusShowsTheCalibrationIdentity) {
+  // Status extension 1: state, blob version, CRC-32 and fit quality; a
+  // corrupt blob with its reason; a 178-byte status from an older probe.
+  struct Case {
+    comms::Status st;
+    bool old_form;
+    std::string line;
+  };
+  comms::Status ok;
+  ok.calibration_state = comms::CalibrationState::kOk;
+  ok.calibration_version = 2;
+  ok.calibration_crc32 = 0x1A2B3C4Du;
+  ok.calibration_fit[0] = {2.25f, 0.00021f};
+  ok.calibration_fit[1] = {2.23f, comms::kNoFitQuality};
+  comms::Status corrupt;
+  corrupt.calibration_state = comms::CalibrationState::kCorrupt;
+  corrupt.calibration_reason = 6;  // fusion::calib::BlobStatus::kBadCrc
+  corrupt.calibration_version = 2;
+  corrupt.calibration_crc32 = 0xDEADBEEFu;
+  comms::Status missing;
+  missing.calibration_state = comms::CalibrationState::kMissing;
+  for (const Case& c : std::vector<Case>{
+           {ok, false,
+            "calibration: ok, blob v2 crc32 0x1A2B3C4D, fit A mag 2.250 mgauss accel 0.00021 g, B mag 2.230 mgauss "
+            "accel not fitted\n"},
+           {corrupt, false, "calibration: corrupt (CRC mismatch), blob v2 crc32 0xDEADBEEF: identity calibration in use\n"},
+           {missing, false, "calibration: missing: identity calibration in use\n"},
+           {ok, true, "calibration: not reported (a probe built before the field)\n"},
+       }) {
+    const auto dir = test_common::fresh_dir("status_calibration");
+    comms::Status st = c.st;
+    comms::set_text(st.build_version, "0.1.0-test");
+    Bytes bytes;
+    comms::FrameSender tx;
+    uint8_t payload[comms::kMaxPayload];
+    const size_t n = comms::serialise(st, payload, sizeof payload);
+    ASSERT_EQ(n, 201u);
+    uint8_t frame[comms::kMaxWireFrame];
+    const auto r = comms::encode_frame(static_cast<uint8_t>(comms::MessageId::kStatus), tx.next_seq(), payload,
+                                       c.old_form ? comms::base_wire_size<comms::Status>() : n, frame, sizeof frame);
+    ASSERT_TRUE(r.ok());
+    bytes.insert(bytes.end(), frame, frame + r.size);
+    write_file(dir / "stream.bin", bytes);
+    ASSERT_EQ(run(dir, "--in '" + (dir / "stream.bin").string() + "'"), 0) << read_file(dir / "stderr");
+    const std::string out = read_file(dir / "stdout");
+    EXPECT_NE(out.find("messages: telemetry 0, survey 0, status 1,"), std::string::npos) << out;
+    EXPECT_NE(out.find(c.line), std::string::npos) << out;
+    fs::remove_all(dir);
+  }
+}
+
 TEST(ProbeSurface, Pty) {
   const auto dir = test_common::fresh_dir("pty");
   const Stream s = build_stream();

@@ -24,7 +24,7 @@ constexpr size_t message_wire_size() {
 }
 
 static_assert(message_wire_size<Telemetry>() == 85);
-static_assert(message_wire_size<Status>() == 187);
+static_assert(message_wire_size<Status>() == 210);
 static_assert(message_wire_size<Survey>() == 63);
 static_assert(message_wire_size<Event>() == 45);
 static_assert(message_wire_size<Ack>() == 17);

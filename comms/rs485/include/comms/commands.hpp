@@ -80,9 +80,11 @@ struct SetMounting {
 /// calibration-data puts kCalibrationChunkBytes at `offset` (a multiple of
 /// the piece size below kCalibrationBlobBytes; the last piece's bytes past
 /// the blob are ignored), calibration-commit installs them when every piece
-/// arrived and their CRC-32 is `crc32`, the blob parses and the store took it.
+/// arrived and the CRC-32 of the blob's bytes (the length its header gives)
+/// is `crc32`, the blob parses and the store took it. Both blob versions
+/// (308 and 324 bytes) take the same seven pieces.
 inline constexpr uint16_t kCalibrationChunkBytes = 48;
-inline constexpr uint16_t kCalibrationBlobBytes = 308;  ///< fusion::calib::kBlobSize
+inline constexpr uint16_t kCalibrationBlobBytes = 324;  ///< fusion::calib::kMaxBlobSize
 inline constexpr uint8_t kCalibrationChunks =
     static_cast<uint8_t>((kCalibrationBlobBytes + kCalibrationChunkBytes - 1) / kCalibrationChunkBytes);
 struct CalibrationData {

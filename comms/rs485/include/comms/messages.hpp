@@ -199,6 +199,26 @@ constexpr void layout(Io& io, M& m) {
 
 inline constexpr size_t kBuildVersionLength = 16;  ///< NUL-padded, ≤ 15 characters
 
+/// The calibration the loop runs with (Status extension 1).
+enum class CalibrationState : uint8_t {
+  kNotReported = 0,  ///< a probe built before extension 1, or no loop behind the link
+  kOk = 1,           ///< the blob loaded
+  kMissing = 2,      ///< no blob (erased storage): identity in use
+  kCorrupt = 3,      ///< a blob that failed its checks: identity in use
+};
+constexpr CalibrationState min_wire_value(CalibrationState) { return CalibrationState::kNotReported; }
+constexpr CalibrationState max_wire_value(CalibrationState) { return CalibrationState::kCorrupt; }
+const char* to_string(CalibrationState s);  ///< "not reported", "ok", "missing", "corrupt"
+/// A fit quality that was not measured (Status::calibration_fit, fusion::calib::kNoFit).
+inline constexpr float kNoFitQuality = -1.0f;
+
+/// One unit's calibration fit quality as the blob carries it (probe-calib).
+struct CalibrationFit {
+  float mag_residual_rms_mgauss = kNoFitQuality;  ///< RMS of |B_cal| − B_ref of the fit
+  float accel_residual_rms_g = kNoFitQuality;     ///< RMS of |f_cal| − 1 g at the fit's rests
+  bool operator==(const CalibrationFit&) const = default;
+};
+
 /// Health report, by default once a second.
 struct Status {
   static constexpr MessageId kId = MessageId::kStatus;
@@ -218,6 +238,13 @@ struct Status {
   uint32_t commands_nacked = 0;
   float temp_c[kImuCount] = {};
   char build_version[kBuildVersionLength] = {};
+  // Extension 1 (not sent by probes built before it: the 178-byte form
+  // parses with calibration_state kNotReported): the calibration's identity.
+  CalibrationState calibration_state = CalibrationState::kNotReported;
+  uint8_t calibration_reason = 0;   ///< why not ok: fusion::calib::BlobStatus's code (0 ok, 1 missing, 2 truncated … 7 parameters)
+  uint8_t calibration_version = 0;  ///< the blob's version, 0 unknown
+  uint32_t calibration_crc32 = 0;   ///< CRC-32 of the blob's bytes (calibration-commit's), 0 missing
+  CalibrationFit calibration_fit[kImuCount] = {};  ///< per unit; kNoFitQuality where not fitted (a version 1 blob)
   bool operator==(const Status&) const = default;
 };
 template <class Io, LayoutOf<Status> M>
@@ -236,6 +263,15 @@ constexpr void layout(Io& io, M& m) {
   io.u32(m.commands_nacked);
   for (auto& t : m.temp_c) io.f32(t);
   io.text(m.build_version);
+  if (!io.extension()) return;
+  io.e8(m.calibration_state);
+  io.u8(m.calibration_reason);
+  io.u8(m.calibration_version);
+  io.u32(m.calibration_crc32);
+  for (auto& f : m.calibration_fit) {
+    io.f32(f.mag_residual_rms_mgauss);
+    io.f32(f.accel_residual_rms_g);
+  }
 }
 
 enum class EventKind : uint8_t {
@@ -337,8 +373,8 @@ constexpr void layout(Io& io, M& m) {
 // Payload sizes: pinned here and in README.md.
 static_assert(wire_size<Telemetry>() == 76);
 static_assert(wire_size<Survey>() == 54 && base_wire_size<Survey>() == 50);
-static_assert(wire_size<Status>() == 8 + 2 * 53 + 10 * 4 + 8 + 16);
-static_assert(wire_size<Status>() == 178);
+static_assert(base_wire_size<Status>() == 8 + 2 * 53 + 10 * 4 + 8 + 16);
+static_assert(base_wire_size<Status>() == 178 && wire_size<Status>() == 178 + 3 + 4 + 16);
 static_assert(wire_size<Event>() == 36);
 static_assert(wire_size<Ack>() == 8);
 static_assert(wire_size<Nack>() == 5);

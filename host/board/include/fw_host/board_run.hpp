@@ -30,7 +30,8 @@ struct CalibrationIdentity {
   std::string file_date;  ///< the file's modification time, UTC ("2026-12-20 10:31:07 UTC")
   fusion::calib::BlobStatus status = fusion::calib::BlobStatus::kMissing;
   std::string detail;     ///< describe_calibration(): "ok (ellipsoid, units A+B)", "corrupt (...)"
-  /// "calibration: calib.bin crc32 0x1A2B3C4D 2026-12-20 10:31:07 UTC ok (ellipsoid, units A+B)"
+  std::string fit;        ///< describe_fit(): "fit A mag 2.250 mgauss accel 0.00021 g, B ..." (empty: no blob)
+  /// "calibration: calib.bin crc32 0x1A2B3C4D written 2026-12-20 10:31:07 UTC ok (ellipsoid, units A+B); fit A ..."
   std::string line() const;
 };
 

@@ -74,6 +74,7 @@ struct RunReport {
   UnitReport unit[firmware::kUnits];
   std::vector<std::string> events;  ///< "t=1.234 s IMU B failed: PROD_ID ..." in order
   std::string calibration;          ///< "ok (ellipsoid, A+B)", "missing: identity in use", ...
+  std::string calibration_fit;      ///< describe_fit() (empty: no blob loaded)
   hal::Status end = hal::Status::kOk;  ///< why the run ended
   /// firmware::SettingsAdjusted bits: filters that replaced out-of-range
   /// settings by their defaults (print_report names them).
@@ -112,6 +113,11 @@ const char* sim_probe_calibration_path();
 /// "ok (ellipsoid, units A+B)", "missing: identity calibration in use",
 /// "corrupt (bad CRC): identity calibration in use".
 std::string describe_calibration(fusion::calib::BlobStatus status, const fusion::calib::LoadedCalibration& c);
+/// A loaded blob's fit quality, as status carries it: "fit A mag 2.250
+/// mgauss accel 0.00021 g, B mag 2.230 mgauss accel 0.00037 g" ("not
+/// fitted" per triad without one), "fit quality not recorded (blob v1)";
+/// empty when no blob loaded.
+std::string describe_fit(const fusion::calib::LoadedCalibration& c);
 
 /// What a replay needs to know about the recorded run besides the SPI
 /// traffic, kept in the trace header's description as "key=value" words.

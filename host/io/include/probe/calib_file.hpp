@@ -11,7 +11,8 @@
 
 namespace probe {
 
-/// Reads `path` as exactly one blob (fusion/calibration.hpp, 308 bytes) that
+/// Reads `path` as exactly one blob (fusion/calibration.hpp: 324 bytes, 308
+/// for version 1) that
 /// parses. False with `err` one line naming the file and why: cannot open,
 /// a directory, erased (calibration_missing), a bad magic, version, length,
 /// CRC or parameters (calibration_corrupt), or bytes after the blob. Reads at
