@@ -96,7 +96,8 @@ cortexm_add_qemu_test(NAME probe-m4-mps2 IMAGE probe-m4-mps2.elf
   EXIT_CODE 0 TIMEOUT 120 ICOUNT 3 SERIAL_FILE
   SEMIHOST_ARGS probe-m4-mps2 --steps 20)
 # The same with the simulated probe's blob in the calibration sector
-# (mps2_main.cpp kCalibrationSectorAddr), put there by qemu's loader.
+# (mps2_main.cpp kCalibrationRegionAddr: a plain blob at slot 0), put there by
+# qemu's loader.
 cortexm_add_qemu_test(NAME probe-m4-mps2.calibration IMAGE probe-m4-mps2.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_calibrated_output.txt
   EXIT_CODE 0 TIMEOUT 120 ICOUNT 3 SERIAL_FILE

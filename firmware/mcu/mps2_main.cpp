@@ -24,6 +24,7 @@
 #include "cortexm/stack.hpp"
 #include "cortexm/systick_clock.hpp"
 #include "cortexm/watchdog.hpp"
+#include "firmware/calibration_store.hpp"
 #include "firmware/probe_loop.hpp"
 #include "firmware/surface_link.hpp"
 
@@ -37,11 +38,14 @@ constexpr uint8_t kRstPin[2] = {2, 3};
 constexpr uint8_t kDrdyPin[2] = {4, 5};
 /// Ten loop periods without a pet is a hung loop (as mission.cpp).
 constexpr uint32_t kWatchdogUs = 48'828;
-// The calibration sector: 4 KiB of the board's non-volatile memory, above the
-// image (SSRAM1 on qemu, which the linker script treats as flash). A port
-// names its own flash sector here (an STM32F4's sector 11 at 0x080E0000).
-constexpr uintptr_t kCalibrationSectorAddr = 0x0010'0000;
-constexpr size_t kCalibrationSectorBytes = 4096;
+// The calibration region: two 4 KiB sectors of the board's non-volatile
+// memory above the image, one per slot (firmware::CalibrationSlots), so a
+// calibration loaded over the link replaces the old one whole or not at all.
+// SSRAM1 on qemu, which the linker script treats as flash and plain stores
+// write. A port names its own two flash sectors here and programs them
+// through its flash controller.
+constexpr uintptr_t kCalibrationRegionAddr = 0x0010'0000;
+constexpr size_t kCalibrationRegionBytes = 2 * 4096;
 
 // Static storage: no heap, and the stack stays small.
 cortexm::SysTickClock g_clock;
@@ -56,7 +60,15 @@ cortexm::Pl022Bus g_spi(cortexm::Pl022Bus::kSpiShield0Base, g_clock);
 cortexm::Pl022Device g_imu_a(g_spi, g_cs_a, 0);
 cortexm::Pl022Device g_imu_b(g_spi, g_cs_b, 1);
 cortexm::CmsdkUart g_uart(cortexm::CmsdkUart::kUart0Base, 115'200);
-firmware::SurfaceLink g_link(&g_uart, firmware::LinkSettings{});
+cortexm::MemoryNvStorage g_calibration_region(kCalibrationRegionAddr, kCalibrationRegionBytes,
+                                              cortexm::MemoryNvStorage::Access::kStores);
+firmware::CalibrationSlots g_calibration(g_calibration_region);
+firmware::LinkSettings link_settings() {
+  firmware::LinkSettings s;
+  s.calibration_store = &g_calibration;  // calibration-commit writes the other slot
+  return s;
+}
+firmware::SurfaceLink g_link(&g_uart, link_settings());
 
 void line(const cortexm::Formatter& t) { semihost::write_line(t.c_str()); }
 
@@ -95,12 +107,17 @@ RunCounts run(firmware::ProbeLoop& loop, cortexm::Watchdog* wd, uint32_t max_ste
   RunCounts c;
   firmware::AppliedLinkSettings applied;
   firmware::Tick tick;
+  uint32_t loads = 0;
   for (uint32_t n = 0; max_steps == 0 || n < max_steps; ++n) {
     if (wd != nullptr) wd->pet();
     if (loop.step(tick) != hal::Status::kOk) break;
     drain_events(loop);
     g_link.on_tick(tick, firmware::link_inputs(loop));
     firmware::apply_link_settings(g_link, loop, applied);
+    if (g_link.calibration_loads() != loads) {  // a blob the link stored: in use from the next tick
+      loads = g_link.calibration_loads();
+      loop.load_calibration(&g_calibration);
+    }
     ++c.steps;
     c.valid_a += tick.valid[0] ? 1u : 0u;
     c.valid_b += tick.valid[1] ? 1u : 0u;
@@ -120,16 +137,18 @@ int main() {
   firmware::LoopSettings settings;
   settings.work_clock = &g_clock;
   static firmware::ProbeLoop loop(g_clock, a, b, settings);
-  // The calibration from its sector; missing or corrupt: identity, flagged
+  // The calibration from its slot; missing or corrupt: identity, flagged
   // in every frame, and the probe runs on.
-  static cortexm::MemoryNvStorage storage(kCalibrationSectorAddr, kCalibrationSectorBytes);
-  const fusion::calib::BlobStatus cal = loop.load_calibration(&storage);
+  const fusion::calib::BlobStatus cal = loop.load_calibration(&g_calibration);
 
   Text<160> t;
   t.str("mps2: calibration ").str(fusion::calib::to_string(cal));
   if (cal == fusion::calib::BlobStatus::kOk) {
     const uint8_t units = loop.calibration().set.calibrated_units;
     t.str(", units").str((units & 1u) != 0 ? " A" : "").str((units & 2u) != 0 ? " B" : "");
+    t.str(", crc32 0x").hex(loop.calibration().crc32, 8);
+    const firmware::CalibrationSlots::InUse slot = g_calibration.in_use();
+    t.str(slot.plain ? ", plain blob in slot " : ", slot ").dec(slot.slot);
   }
   line(t);
   t.clear();

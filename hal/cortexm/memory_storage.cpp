@@ -11,6 +11,12 @@ hal::Status MemoryNvStorage::read(size_t offset, uint8_t* data, size_t len) {
   return hal::Status::kOk;
 }
 
-hal::Status MemoryNvStorage::write(size_t, const uint8_t*, size_t) { return hal::Status::kNotSupported; }
+hal::Status MemoryNvStorage::write(size_t offset, const uint8_t* data, size_t len) {
+  if (access_ != Access::kStores) return hal::Status::kNotSupported;
+  if (data == nullptr || offset > size_ || len > size_ - offset) return hal::Status::kInvalidArgument;
+  volatile uint8_t* dst = reinterpret_cast<volatile uint8_t*>(base_ + offset);
+  for (size_t i = 0; i < len; ++i) dst[i] = data[i];
+  return hal::Status::kOk;
+}
 
 }  // namespace cortexm

@@ -19,6 +19,7 @@
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "comms/tx_queue.hpp"
+#include "firmware/calibration_store.hpp"
 #include "firmware/probe_loop.hpp"
 #include "hal/serial.hpp"
 
@@ -85,18 +86,6 @@ comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in);
 /// angles, the well path position after it (survey_flags::kPositionValid
 /// unless the path refused the station), QC of this tick's measurements.
 comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in);
-
-/// Where calibration-commit installs a new calibration blob: the probe's
-/// non-volatile storage, written so that a power cut mid-write keeps the old
-/// blob (a file renamed into place, a second flash slot). False: nothing
-/// changed.
-class CalibrationStore {
- protected:
-  ~CalibrationStore() = default;
-
- public:
-  virtual bool store(const uint8_t* blob, size_t len) = 0;
-};
 
 struct LinkSettings {
   /// build_version in status (≤ 15 characters, truncated).
