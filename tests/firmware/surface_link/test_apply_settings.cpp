@@ -1,4 +1,5 @@
-// set-d and set-reference reach the running loop (firmware::apply_link_settings):
+// set-d, set-reference, the radii and set-mounting reach the running loop
+// (firmware::apply_link_settings):
 // the real ProbeLoop on a simulated board, the SurfaceLink on a fake port,
 // commands encoded as the surface sends them.
 #include <gtest/gtest.h>
@@ -268,3 +269,125 @@ TEST(SurfaceLinkMounting, SwitchesTheRunningLoopToTheToolAndBack) {
 }
 
 }  // namespace
+
+namespace {
+float norm3(const float (&v)[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+}  // namespace
+
+// write-config of rho_a_m (16) and rho_b_m (17) from the surface, encoded as
+// probe-surface encodes them, on a running loop: each acked with the value
+// in effect, the loop's geometry and the DAD-KF's radii follow, its
+// positions move to the new arm; a value outside its key's range is nacked
+// and changes nothing; a pair in range that leaves IMU B less than 0.01 m
+// beyond IMU A is acked by the link but refused by the loop, which keeps its
+// geometry.
+TEST(ApplyLinkSettings, TheRadiiFromTheSurfaceMoveTheLoopsArm) {
+  const auto rows = test_common::rest_rows(14.0, 30.0);
+  fw_host::SimBoard board(rows);
+  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), firmware::LoopSettings{});
+  CapturingPort port;
+  firmware::SurfaceLink link(&port);
+  firmware::AppliedLinkSettings applied;
+  comms::FrameSender surface;
+  comms::FrameReceiver receiver;
+  size_t consumed = 0;
+  auto write_config = [&](comms::ConfigKey key, float value) {
+    comms::Command c;
+    c.id = comms::MessageId::kWriteConfig;
+    c.write_config = {static_cast<uint8_t>(key), value};
+    uint8_t out[comms::kMaxWireFrame];
+    const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
+    ASSERT_TRUE(r.ok());
+    port.rx.insert(port.rx.end(), out, out + r.size);
+  };
+  std::vector<comms::Ack> acks;
+  std::vector<comms::Nack> nacks;
+  struct Seen {
+    float rho_a_m = 0.0f, rho_b_m = 0.0f, polar_b_m = 0.0f, pos_b_m = 0.0f;
+  };
+  Seen before, after_a, after_b, at_end;
+  int step = 0, took = 0, refused_ticks = 0;
+  fw_host::RunOptions opt;
+  opt.first_t_s = rows.front().t_s;
+  opt.stop_after_t_s = rows.back().t_s + 2.0;
+  opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
+    link.on_tick(tick, firmware::link_inputs(l));
+    took += firmware::apply_link_settings(link, l, applied) ? 1 : 0;
+    receiver.feed(port.tx.data() + consumed, port.tx.size() - consumed, [&](const comms::FrameView& f) {
+      comms::Ack a;
+      comms::Nack n;
+      if (comms::parse_message(f, a)) acks.push_back(a);
+      if (comms::parse_message(f, n)) nacks.push_back(n);
+    });
+    consumed = port.tx.size();
+    const double t = static_cast<double>(tick.t_ns) * 1e-9;
+    const Seen now{tick.dadkf.rho_a_m, tick.dadkf.rho_b_m, norm3(tick.dadkf.polar_b_ned_m), norm3(tick.dadkf.pos_b_ned_m)};
+    if (step == 0 && t > 4.0 && tick.dadkf.valid) {
+      before = now;
+      write_config(comms::ConfigKey::kRhoAM, 0.25f);
+      step = 1;
+    } else if (step == 1 && t > 5.0) {
+      after_a = now;
+      write_config(comms::ConfigKey::kRhoBM, 1.45f);
+      step = 2;
+    } else if (step == 2 && t > 6.0) {
+      after_b = now;
+      write_config(comms::ConfigKey::kRhoBM, 150.0f);   // beyond (0, 100] m
+      write_config(comms::ConfigKey::kRhoAM, -0.1f);    // below [0, 100] m
+      step = 3;
+    } else if (step == 3 && t > 7.0) {
+      write_config(comms::ConfigKey::kRhoAM, 1.445f);  // in range, but 5 mm from IMU B
+      step = 4;
+    } else if (step == 4 && t > 7.5) {
+      const fusion::Geometry g = l.orientation_settings().geometry;
+      if (g.rho_a_m == 0.25f && g.rho_b_m == 1.45f) ++refused_ticks;
+      if (t > rows.back().t_s - 0.5) {
+        at_end = now;
+        step = 5;
+      }
+    }
+  };
+  fw_host::run_loop(loop, board.clock(), opt, [](const firmware::Tick&) {});
+  ASSERT_EQ(step, 5);
+
+  // The acks carry each key and the value now in effect, in order.
+  ASSERT_EQ(acks.size(), 3u);
+  EXPECT_EQ(acks[0].key, 16);
+  EXPECT_FLOAT_EQ(acks[0].value, 0.25f);
+  EXPECT_EQ(acks[1].key, 17);
+  EXPECT_FLOAT_EQ(acks[1].value, 1.45f);
+  EXPECT_EQ(acks[2].key, 16);
+  EXPECT_FLOAT_EQ(acks[2].value, 1.445f);
+  // Out of its key's range: nacked, naming the key.
+  ASSERT_EQ(nacks.size(), 2u);
+  for (const comms::Nack& n : nacks) {
+    EXPECT_EQ(n.command_id, static_cast<uint8_t>(comms::MessageId::kWriteConfig));
+    EXPECT_EQ(n.reason, comms::NackReason::kOutOfRange);
+  }
+  EXPECT_EQ(nacks[0].detail, 17);
+  EXPECT_EQ(nacks[1].detail, 16);
+
+  // The DAD-KF's radii (the geometry prior at rest, no depth) follow each
+  // key alone: rho_a moves IMU A, IMU B stays; then rho_b moves IMU B.
+  EXPECT_FLOAT_EQ(before.rho_a_m, 0.4f);
+  EXPECT_FLOAT_EQ(before.rho_b_m, 1.0f);
+  EXPECT_FLOAT_EQ(after_a.rho_a_m, 0.25f);
+  EXPECT_FLOAT_EQ(after_a.rho_b_m, 1.0f);
+  EXPECT_FLOAT_EQ(after_b.rho_a_m, 0.25f);
+  EXPECT_FLOAT_EQ(after_b.rho_b_m, 1.45f);
+  // A measurable effect: IMU B's polar measurement is rho_B along the arm,
+  // and the DAD-KF, restarted on the new arm, puts IMU B there.
+  EXPECT_NEAR(before.polar_b_m, 1.0f, 1e-4f);
+  EXPECT_NEAR(after_b.polar_b_m, 1.45f, 1e-4f);
+  EXPECT_NEAR(before.pos_b_m, 1.0f, 0.02f);
+  EXPECT_NEAR(at_end.pos_b_m, 1.45f, 0.02f);
+
+  // Two hand-overs taken (rho_a, rho_b); the 5 mm pair refused by the loop,
+  // which kept its arm to the end (the nacked values never reached it).
+  EXPECT_EQ(took, 2);
+  EXPECT_GT(refused_ticks, 200);
+  EXPECT_FLOAT_EQ(at_end.rho_a_m, 0.25f);
+  EXPECT_FLOAT_EQ(at_end.rho_b_m, 1.45f);
+  EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.rho_a_m, 0.25f);
+  EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.rho_b_m, 1.45f);
+}
