@@ -1,5 +1,5 @@
 # firmware: the 204.8 Hz loop (probe path); mcu/ is the Cortex-M4 image.
-probe_path_library(firmware calibration_store.cpp probe_loop.cpp surface_link.cpp)
+probe_path_library(firmware calibration_store.cpp link_calibration.cpp probe_loop.cpp surface_link.cpp)
 target_include_directories(firmware PUBLIC include)
 target_link_libraries(firmware PUBLIC hal adis16448 fusion comms_rs485)
 

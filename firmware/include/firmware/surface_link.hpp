@@ -36,6 +36,9 @@ struct LinkInputs {
   const fusion::calib::LoadedCalibration* calibration = nullptr;
 };
 LinkInputs link_inputs(const ProbeLoop& loop);
+/// Status's calibration identity (extension 1) from the calibration the loop
+/// runs with: state, reason, version, CRC-32, each unit's fit quality.
+void set_calibration_identity(comms::Status& st, const fusion::calib::LoadedCalibration& cal);
 
 /// Where telemetry's values come from: azimuth/inclination from
 /// reported_attitude(), the SLF azimuth and its seven source weights from
