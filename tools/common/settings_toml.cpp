@@ -761,11 +761,22 @@ void add_loop_settings(Schema& schema, LoopSettings& s) {
              s.survey, kSurvey);
 }
 
+bool check_geometry(const LoopSettings& s, std::string& err) {
+  const fusion::Geometry& g = s.orientation.geometry;
+  if (fusion::geometry_valid(g)) return true;
+  char line[160];
+  std::snprintf(line, sizeof line, "geometry.rho_b_m: %g is not at least %g m beyond geometry.rho_a_m %g",
+                static_cast<double>(g.rho_b_m), static_cast<double>(fusion::kGeometryMinDM),
+                static_cast<double>(g.rho_a_m));
+  err = line;
+  return false;
+}
+
 bool apply_loop_settings(LoopSettings& s, const std::string& file, const std::vector<std::string>& assignments,
                          std::string& err) {
   Schema schema;
   add_loop_settings(schema, s);
-  return schema.apply(file, assignments, err);
+  return schema.apply(file, assignments, err) && check_geometry(s, err);
 }
 
 }  // namespace probe::settings

@@ -166,15 +166,7 @@ int main(int argc, char** argv) {
   std::string err;
   if (!schema.apply(settings_file, assignments, err)) return fail(err);
   if (mounting_opt->count() > 0) loop.mounting = mounting;
-  // Each radius passed its range; the pair must leave IMU B beyond IMU A
-  // (the filters would otherwise put the rig's geometry back).
-  if (const fusion::Geometry g = loop.orientation.geometry; !fusion::geometry_valid(g)) {
-    char line[160];
-    std::snprintf(line, sizeof line, "geometry.rho_b_m: %g is not at least %g m beyond geometry.rho_a_m %g",
-                  static_cast<double>(g.rho_b_m), static_cast<double>(fusion::kGeometryMinDM),
-                  static_cast<double>(g.rho_a_m));
-    return fail(line);
-  }
+  if (!probe::settings::check_geometry(loop, err)) return fail(err);
 
   std::vector<probe::SampleRow> samples;
   std::vector<probe::TruthRow> truth;

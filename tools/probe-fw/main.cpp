@@ -190,6 +190,7 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     probe::settings::add_loop_settings(schema, settings);
     const fusion::Mounting board_mounting = settings.mounting;
     if (!schema.apply_toml(cfg->settings_toml, config_path, err, "settings.")) return fail(err);
+    if (!probe::settings::check_geometry(settings, err)) return fail(config_path + ": settings." + err);
     if (settings.mounting != board_mounting) {
       return fail(config_path + ": settings.loop.mounting: \"" + fusion::name(settings.mounting) +
                   "\" is not [mounting] fusion (\"" + fusion::name(board_mounting) + "\"), which sets the board's");

@@ -309,6 +309,32 @@ TEST(ProbeFwCli, SettingsErrorsGiveOneLine) {
   EXPECT_NE(r.err.find("spi.a: /dev/spidev"), std::string::npos) << r.err;
 }
 
+TEST(ProbeFwCli, AnInconsistentGeometryPairIsRefused) {
+  // Each radius passes its own range; the pair must leave IMU B at least
+  // 0.01 m beyond IMU A (probe-eval's check, probe::settings::check_geometry).
+  const std::string in = settings_samples("geometry_pair.csv");
+  struct Case {
+    std::string set, err;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--set geometry.rho_a_m=0.9 --set geometry.rho_b_m=0.905",
+            "probe-fw: geometry.rho_b_m: 0.905 is not at least 0.01 m beyond geometry.rho_a_m 0.9\n"},
+           {"--set geometry.rho_a_m=1.5", "probe-fw: geometry.rho_b_m: 1 is not at least 0.01 m beyond geometry.rho_a_m 1.5\n"},
+           {"--set geometry.rho_b_m=0.4", "probe-fw: geometry.rho_b_m: 0.4 is not at least 0.01 m beyond geometry.rho_a_m 0.4\n"},
+       }) {
+    const Result r = run("--samples " + in + " " + c.set);
+    EXPECT_EQ(r.code, 2) << c.set;
+    EXPECT_EQ(r.err, c.err) << c.set;
+    EXPECT_EQ(r.out, "") << c.set;  // refused before the run
+  }
+  // 0.01 m apart is the closest pair taken; so is a long arm.
+  for (const std::string set : {"--set geometry.rho_a_m=0.9 --set geometry.rho_b_m=0.91",
+                                "--set geometry.rho_a_m=0.25 --set geometry.rho_b_m=1.45"}) {
+    const Result r = run("--samples " + in + " " + set);
+    EXPECT_EQ(r.code, 0) << set << "\n" << r.err;
+  }
+}
+
 TEST(ProbeFwCli, ListSettingsPrintsTheLoopTables) {
   const Result r = run("--list-settings");
   ASSERT_EQ(r.code, 0) << r.err;

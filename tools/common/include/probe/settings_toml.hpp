@@ -183,8 +183,15 @@ class Schema {
 /// [dadkf], [survey]), bound to `s`.
 void add_loop_settings(Schema& schema, firmware::LoopSettings& s);
 
+/// The geometry's pair check, after every radius passed its own range: IMU B
+/// at least fusion::kGeometryMinDM beyond IMU A (fusion::geometry_valid; the
+/// filters would otherwise put the rig's geometry back). False with `err`
+/// one line naming both keys.
+bool check_geometry(const firmware::LoopSettings& s, std::string& err);
+
 /// Shorthand for probe-fw and the board: the LoopSettings tables applied to
-/// `s` from `file` (empty: none) and then `assignments`.
+/// `s` from `file` (empty: none) and then `assignments`, then
+/// check_geometry().
 bool apply_loop_settings(firmware::LoopSettings& s, const std::string& file,
                          const std::vector<std::string>& assignments, std::string& err);
 
