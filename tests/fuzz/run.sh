@@ -62,7 +62,7 @@ declare -A sources=(
   [fuzz_number_text]="$here/fuzz_number_text.cpp ${text_src[*]}"
   [fuzz_command_text]="$here/fuzz_command_text.cpp $root/tools/probe-surface/command_text.cpp ${comms_src[*]} ${text_src[*]}"
   [fuzz_survey_csv]="$here/fuzz_survey_csv.cpp $root/tools/probe-wellpath/survey_csv.cpp ${text_src[*]}"
-  [fuzz_settings_toml]="$here/fuzz_settings_toml.cpp $root/tools/common/settings_toml.cpp $root/fusion/slf_models.cpp ${text_src[*]}"
+  [fuzz_settings_toml]="$here/fuzz_settings_toml.cpp $root/tools/common/settings_toml.cpp $root/fusion/slf_models.cpp $root/fusion/geometry.cpp ${text_src[*]}"
   [fuzz_board_config]="$here/fuzz_board_config.cpp $root/hal/linux/src/config.cpp $root/hal/linux/src/serial.cpp $root/hal/linux/src/sys.cpp $root/hal/status.cpp ${text_src[*]}"
   [fuzz_scenario_toml]="$here/fuzz_scenario_toml.cpp ${sim_src[*]} ${text_src[*]}"
 )
