@@ -190,6 +190,7 @@ int run_linux(const std::string& config_path, const std::string& out_path, bool 
     probe::settings::add_loop_settings(schema, settings);
     const fusion::Mounting board_mounting = settings.mounting;
     if (!schema.apply_toml(cfg->settings_toml, config_path, err, "settings.")) return fail(err);
+    if (!probe::settings::check_geometry(settings, err)) return fail(config_path + ": settings." + err);
     if (settings.mounting != board_mounting) {
       return fail(config_path + ": settings.loop.mounting: \"" + fusion::name(settings.mounting) +
                   "\" is not [mounting] fusion (\"" + fusion::name(board_mounting) + "\"), which sets the board's");
@@ -323,6 +324,7 @@ int replay(const std::string& trace_path, const std::string& out_path, const std
   if (dropped_partial) std::fprintf(stderr, "probe-fw: the trace was cut inside its last tick: that tick is dropped\n");
   // The report names the calibration the replay ran with, as the live run's does.
   report.calibration = fw_host::describe_calibration(cal_status, loop.calibration());
+  report.calibration_fit = fw_host::describe_fit(loop.calibration());
   fw_host::print_report(stdout, report);
   if (const int rc = close_link(link); rc != 0) return rc;
   // A replay that failed leaves no --out: its rows stop at the divergence

@@ -19,6 +19,7 @@
 #include "comms/frame.hpp"
 #include "comms/messages.hpp"
 #include "comms/tx_queue.hpp"
+#include "firmware/calibration_store.hpp"
 #include "firmware/probe_loop.hpp"
 #include "hal/serial.hpp"
 
@@ -30,8 +31,14 @@ namespace firmware {
 struct LinkInputs {
   LoopTiming timing{};
   comms::ImuCounters imu[kUnits]{};
+  /// The calibration the loop runs with (its identity goes in status); null:
+  /// not reported. A pointer, so the copy each tick stays one word.
+  const fusion::calib::LoadedCalibration* calibration = nullptr;
 };
 LinkInputs link_inputs(const ProbeLoop& loop);
+/// Status's calibration identity (extension 1) from the calibration the loop
+/// runs with: state, reason, version, CRC-32, each unit's fit quality.
+void set_calibration_identity(comms::Status& st, const fusion::calib::LoadedCalibration& cal);
 
 /// Where telemetry's values come from: azimuth/inclination from
 /// reported_attitude(), the SLF azimuth and its seven source weights from
@@ -82,18 +89,6 @@ comms::Survey survey_from_tick(const Tick& tick, const SurveyInputs& in);
 /// angles, the well path position after it (survey_flags::kPositionValid
 /// unless the path refused the station), QC of this tick's measurements.
 comms::Survey survey_from_station(const Tick& tick, const SurveyInputs& in);
-
-/// Where calibration-commit installs a new calibration blob: the probe's
-/// non-volatile storage, written so that a power cut mid-write keeps the old
-/// blob (a file renamed into place, a second flash slot). False: nothing
-/// changed.
-class CalibrationStore {
- protected:
-  ~CalibrationStore() = default;
-
- public:
-  virtual bool store(const uint8_t* blob, size_t len) = 0;
-};
 
 struct LinkSettings {
   /// build_version in status (≤ 15 characters, truncated).

@@ -309,6 +309,32 @@ TEST(ProbeFwCli, SettingsErrorsGiveOneLine) {
   EXPECT_NE(r.err.find("spi.a: /dev/spidev"), std::string::npos) << r.err;
 }
 
+TEST(ProbeFwCli, AnInconsistentGeometryPairIsRefused) {
+  // Each radius passes its own range; the pair must leave IMU B at least
+  // 0.01 m beyond IMU A (probe-eval's check, probe::settings::check_geometry).
+  const std::string in = settings_samples("geometry_pair.csv");
+  struct Case {
+    std::string set, err;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--set geometry.rho_a_m=0.9 --set geometry.rho_b_m=0.905",
+            "probe-fw: geometry.rho_b_m: 0.905 is not at least 0.01 m beyond geometry.rho_a_m 0.9\n"},
+           {"--set geometry.rho_a_m=1.5", "probe-fw: geometry.rho_b_m: 1 is not at least 0.01 m beyond geometry.rho_a_m 1.5\n"},
+           {"--set geometry.rho_b_m=0.4", "probe-fw: geometry.rho_b_m: 0.4 is not at least 0.01 m beyond geometry.rho_a_m 0.4\n"},
+       }) {
+    const Result r = run("--samples " + in + " " + c.set);
+    EXPECT_EQ(r.code, 2) << c.set;
+    EXPECT_EQ(r.err, c.err) << c.set;
+    EXPECT_EQ(r.out, "") << c.set;  // refused before the run
+  }
+  // 0.01 m apart is the closest pair taken; so is a long arm.
+  for (const std::string set : {"--set geometry.rho_a_m=0.9 --set geometry.rho_b_m=0.91",
+                                "--set geometry.rho_a_m=0.25 --set geometry.rho_b_m=1.45"}) {
+    const Result r = run("--samples " + in + " " + set);
+    EXPECT_EQ(r.code, 0) << set << "\n" << r.err;
+  }
+}
+
 TEST(ProbeFwCli, ListSettingsPrintsTheLoopTables) {
   const Result r = run("--list-settings");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -499,17 +525,17 @@ TEST(ProbeFwCli, AnUnusableCalibrationFileIsRefused) {
   for (int i = 0; i < 50; ++i) text += good_row(i / 204.8) + "\n";
   write_file(in, text);
   const std::string good = slurp(PROBE_SIM_CALIB);
-  ASSERT_EQ(good.size(), 308u);
+  ASSERT_EQ(good.size(), 324u);
   std::string flipped = good;
   flipped[100] = static_cast<char>(flipped[100] ^ 0x01);
   write_file(dir + "flipped.bin", flipped);
   write_file(dir + "long.bin", good + "x");
-  write_file(dir + "erased.bin", std::string(308, '\xFF'));
+  write_file(dir + "erased.bin", std::string(324, '\xFF'));
   struct Case {
     std::string path, needle;
   };
   for (const Case& c : {Case{dir + "flipped.bin", "flipped.bin: not a usable calibration blob: CRC"},
-                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 308-byte blob"},
+                        Case{dir + "long.bin", "long.bin: not a usable calibration blob: bytes after the 324-byte blob"},
                         Case{dir + "erased.bin", "erased.bin: not a usable calibration blob"},
                         Case{dir, "is a directory, not a calibration blob"},
                         Case{dir + "missing.bin", "missing.bin: cannot open"}}) {
