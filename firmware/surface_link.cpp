@@ -102,21 +102,28 @@ namespace {
 // An angle is valid only while a unit feeds it: with neither unit's sample
 // this tick the filters coast on nothing (the SL-KF ends tens of degrees off).
 bool fed(const Tick& tick) { return tick.fused && (tick.valid[0] || tick.valid[1]); }
+
+/// A variance's square root; 0 (none) for a variance that is not a finite
+/// positive number.
+float sqrt_or_zero(float var) { return var > 0.0f && var < 1e30f ? std::sqrt(var) : 0.0f; }
 }  // namespace
 
 ReportedAttitude reported_attitude(const Tick& tick) {
   if (tick.mounting == fusion::Mounting::kTool) {
     const fusion::ToolAngles& a = tick.tool_attitude;
-    return {a.azimuth_deg, a.inclination_deg, fed(tick) && a.azimuth_valid && a.inclination_valid};
+    return {a.azimuth_deg, a.inclination_deg, fed(tick) && a.azimuth_valid && a.inclination_valid,
+            a.sigma_azimuth_deg, a.sigma_inclination_deg};
   }
   // The SL-KF (thesis §4.2) is the probe's answer; before it has started
   // (no valid SLF angle yet) IMU A's baseline KF stands in.
   const fusion::SlkfOutput& k = tick.slkf;
   if (fed(tick) && k.azimuth.valid && k.inclination.valid) {
-    return {k.azimuth.angle_deg, k.inclination.angle_deg, true};
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, true, sqrt_or_zero(k.azimuth.var_angle_deg2),
+            sqrt_or_zero(k.inclination.var_angle_deg2)};
   }
   const fusion::KfOutput& kf = tick.orientation.kf_a;
-  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && fed(tick)};
+  return {kf.azimuth_deg, kf.inclination_deg, kf.valid && fed(tick), sqrt_or_zero(kf.var_azimuth_deg2),
+          sqrt_or_zero(kf.var_inclination_deg2)};
 }
 
 ReportedToolface reported_toolface(const Tick& tick) {
@@ -124,7 +131,7 @@ ReportedToolface reported_toolface(const Tick& tick) {
   if (tick.mounting == fusion::Mounting::kTool) {
     const fusion::ToolAngles& a = tick.tool_attitude;
     r = {a.toolface_deg, a.magnetic_toolface_deg, fed(tick) && a.toolface_valid,
-         fed(tick) && a.magnetic_toolface_valid};
+         fed(tick) && a.magnetic_toolface_valid, a.sigma_toolface_deg};
     return r;
   }
   const int u = reporting_unit(tick);
@@ -201,6 +208,12 @@ comms::Telemetry telemetry_from_tick(const Tick& tick, uint32_t tick_index, uint
     const size_t i = static_cast<size_t>(m);
     if (tick.orientation.azimuth[i].valid && slf.azimuth_error_deg[i] > 3.0f) flags |= h::kMagDisturbed;
   }
+  // Each 1 sigma with its angle: 0 where the angle is not valid, at most
+  // 180 deg (a larger one says only "unknown", as 180 does).
+  auto sigma = [&flags](bool valid, float v) { return valid ? std::fmin(guard(v, flags), 180.0f) : 0.0f; };
+  t.sigma_azimuth_deg = sigma(att.valid, att.sigma_azimuth_deg);
+  t.sigma_inclination_deg = sigma(att.valid, att.sigma_inclination_deg);
+  t.sigma_toolface_deg = sigma(tf.gravity_valid, tf.sigma_gravity_deg);
   t.flags = flags;
   return t;
 }

@@ -123,7 +123,8 @@ class Decoder {
       std::fputs(
           "seq,t_us,tick,azimuth_deg,inclination_deg,gravity_toolface_deg,magnetic_toolface_deg,"
           "rate_x_dps,rate_y_dps,rate_z_dps,w_mag_a,w_mag_b,w_gyro_a,w_gyro_b,w_acc_tangential,"
-          "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health\n",
+          "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health,azimuth_sigma_deg,inclination_sigma_deg,"
+          "gravity_toolface_sigma_deg\n",
           csv.get());
     }
     if (surveys) {
@@ -279,7 +280,17 @@ class Decoder {
                             t.weight[2],       t.weight[3],       t.weight[4],
                             t.weight[5],       t.weight[6],       t.slf_azimuth_deg};
     for (float v : fields) std::fprintf(o, ",%.9g", d(v));  // %.9g: the float round-trips
-    std::fprintf(o, ",%u,%s\n", t.flags, health_text(t.flags).c_str());
+    std::fprintf(o, ",%u,%s", t.flags, health_text(t.flags).c_str());
+    // 1 sigma: empty where the probe sends none (0: the angle not valid, or
+    // a probe whose telemetry has no sigma).
+    for (float v : {t.sigma_azimuth_deg, t.sigma_inclination_deg, t.sigma_toolface_deg}) {
+      if (v > 0.0f) {
+        std::fprintf(o, ",%.9g", d(v));
+      } else {
+        std::fputs(",", o);
+      }
+    }
+    std::fputs("\n", o);
   }
 
   void on_survey(uint16_t seq, const comms::Survey& v) {

@@ -47,10 +47,14 @@ LinkInputs link_inputs(const ProbeLoop& loop);
 /// Rig mounting: the SL-KF's rig θz (+declination) and θy. Tool mounting:
 /// the tool attitude's tool-axis azimuth (+declination) and inclination from
 /// Up, valid only where both are (not near vertical).
+/// Each angle comes with the 1 sigma its filter reports (the tool attitude's
+/// sigma_*_deg, the SL-KF's or baseline KF's sqrt(var)), 0 where it has none.
 struct ReportedAttitude {
   float azimuth_deg = 0.0f;      ///< [0, 360)
   float inclination_deg = 0.0f;
   bool valid = false;
+  float sigma_azimuth_deg = 0.0f;
+  float sigma_inclination_deg = 0.0f;
 };
 ReportedAttitude reported_attitude(const Tick& tick);
 
@@ -60,6 +64,7 @@ ReportedAttitude reported_attitude(const Tick& tick);
 struct ReportedToolface {
   float gravity_deg = 0.0f, magnetic_deg = 0.0f;
   bool gravity_valid = false, magnetic_valid = false;
+  float sigma_gravity_deg = 0.0f;  ///< the tool attitude's 1 sigma; 0 on the rig (none)
 };
 ReportedToolface reported_toolface(const Tick& tick);
 

@@ -59,9 +59,9 @@ TEST(Bandwidth, DefaultRateFits115200Below80Percent) {
               static_cast<double>(plan.loop_hz / static_cast<float>(plan.telemetry_decimation)),
               static_cast<double>(100.0f * load), static_cast<double>(line_bytes_per_s(plan)));
   EXPECT_LT(load, kMaxLineLoad);
-  // By hand from the frame sizes: 25.6*85 + 187 + 63 + 4*45 + 10*17 = 2776 B/s.
-  EXPECT_NEAR(line_bytes_per_s(plan), 2776.0f, 0.5f);
-  EXPECT_NEAR(load, 27760.0f / 115200.0f, 1e-4f);
+  // By hand from the frame sizes: 25.6*97 + 187 + 63 + 4*45 + 10*17 = 3083.2 B/s.
+  EXPECT_NEAR(line_bytes_per_s(plan), 3083.2f, 0.5f);
+  EXPECT_NEAR(load, 30832.0f / 115200.0f, 1e-4f);
 }
 
 TEST(Bandwidth, FasterTelemetryLimits) {

@@ -27,6 +27,9 @@ Telemetry sample_telemetry() {
   for (int i = 0; i < kAzimuthSources; ++i) t.weight[i] = 0.1f * static_cast<float>(i);
   t.slf_azimuth_deg = 0.5f;
   t.flags = health::kImuAValid | health::kSingleImu | health::kMagDisturbed;
+  t.sigma_azimuth_deg = 0.625f;
+  t.sigma_inclination_deg = 0.125f;
+  t.sigma_toolface_deg = 1.5f;
   return t;
 }
 
@@ -137,7 +140,6 @@ TEST(Messages, DefaultsRoundTrip) {
 // a payload ending inside the field does not.
 TEST(Messages, SurveyExtensionReadsTheOlderFormAndRefusesAPartialField) {
   static_assert(base_wire_size<Survey>() == 50 && wire_size<Survey>() == 54);
-  static_assert(base_wire_size<Telemetry>() == wire_size<Telemetry>(), "not extended");
   uint8_t b[64];
   const Survey s = sample_survey();
   ASSERT_EQ(serialise(s, b, sizeof b), 54u);
@@ -169,7 +171,7 @@ TEST(Messages, SurveyExtensionReadsTheOlderFormAndRefusesAPartialField) {
 TEST(Messages, TelemetryIsLittleEndianAtDocumentedOffsets) {
   const Telemetry t = sample_telemetry();
   uint8_t b[128];
-  ASSERT_EQ(serialise(t, b, sizeof b), 76u);
+  ASSERT_EQ(serialise(t, b, sizeof b), 88u);
   EXPECT_EQ(b[0], 0x08);  // t_us LSB first
   EXPECT_EQ(b[7], 0x01);
   EXPECT_EQ(b[8] | (b[9] << 8) | (b[10] << 16) | (b[11] << 24), 123456);
@@ -182,6 +184,37 @@ TEST(Messages, TelemetryIsLittleEndianAtDocumentedOffsets) {
   uint32_t flags = 0;
   for (int i = 0; i < 4; ++i) flags |= static_cast<uint32_t>(b[72 + i]) << (8 * i);
   EXPECT_EQ(flags, t.flags);
+  // Extension 1: the three sigmas at 76, 80, 84.
+  float sigma[3];
+  std::memcpy(sigma, b + 76, sizeof sigma);  // little-endian host
+  EXPECT_EQ(sigma[0], 0.625f);
+  EXPECT_EQ(sigma[1], 0.125f);
+  EXPECT_EQ(sigma[2], 1.5f);
+}
+
+// Extension 1 of telemetry (the three sigmas from offset 76): a 76-byte
+// payload from a probe built before it parses with the sigmas 0 (none); a
+// payload ending inside them does not.
+TEST(Messages, TelemetryExtensionReadsTheOlderFormAndRefusesAPartialField) {
+  static_assert(base_wire_size<Telemetry>() == 76 && wire_size<Telemetry>() == 88);
+  uint8_t b[128];
+  const Telemetry t = sample_telemetry();
+  ASSERT_EQ(serialise(t, b, sizeof b), 88u);
+  Telemetry old_form;
+  EXPECT_EQ(parse(b, 76, old_form), WireError::kNone);
+  EXPECT_EQ(old_form.sigma_azimuth_deg, 0.0f);
+  EXPECT_EQ(old_form.sigma_inclination_deg, 0.0f);
+  EXPECT_EQ(old_form.sigma_toolface_deg, 0.0f);
+  EXPECT_EQ(old_form.flags, t.flags);
+  EXPECT_EQ(old_form.slf_azimuth_deg, t.slf_azimuth_deg);
+  for (size_t len : {size_t{75}, size_t{77}, size_t{80}, size_t{84}, size_t{87}, size_t{89}}) {
+    Telemetry out = sample_telemetry();
+    EXPECT_EQ(parse(b, len, out), WireError::kShort) << len;
+    EXPECT_EQ(out, sample_telemetry()) << "unchanged, " << len;
+  }
+  Telemetry bad = t;
+  bad.sigma_toolface_deg = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(serialise(bad, b, sizeof b), 0u);
 }
 
 TEST(Messages, NonFiniteIsNeverSent) {

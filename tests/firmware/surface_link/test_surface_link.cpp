@@ -243,7 +243,7 @@ TEST(SurfaceLink, DefaultStreamFitsTheLineBudget) {
   const comms::TrafficPlan plan;
   EXPECT_LE(bytes_per_s, static_cast<double>(comms::line_bytes_per_s(plan)));
   EXPECT_LT(load, static_cast<double>(comms::kMaxLineLoad));
-  EXPECT_GT(load, 0.15);  // 25.6 telemetry frames of 85 B a second: ~19 %
+  EXPECT_GT(load, 0.17);  // 25.6 telemetry frames of at most 97 B a second: ~21 %
   std::printf("default stream: %.0f B/s, %.1f %% of 115200 baud\n", bytes_per_s, 100.0 * load);
   EXPECT_EQ(r.link.tx_counters().frames_dropped, 0u);
 }
@@ -762,6 +762,48 @@ TEST(SurfaceLink, TelemetryCarriesTheSlfWeightsAndFallsBackToKfABeforeTheSlkf) {
   tel = firmware::telemetry_from_tick(t, 5, 0);
   EXPECT_EQ(tel.azimuth_deg, t.orientation.kf_a.azimuth_deg);
   EXPECT_EQ(tel.inclination_deg, t.orientation.kf_a.inclination_deg);
+}
+
+TEST(SurfaceLink, TelemetryCarriesEachAngleSigmaFromTheFilterThatReportsIt) {
+  // Rig: the SL-KF's sqrt(var); before it starts, KF A's; no toolface sigma.
+  firmware::Tick t = make_tick(2);
+  t.slkf.azimuth.var_angle_deg2 = 0.25f;
+  t.slkf.inclination.var_angle_deg2 = 0.0625f;
+  t.orientation.kf_a.var_azimuth_deg2 = 4.0f;
+  t.orientation.kf_a.var_inclination_deg2 = 1.0f;
+  comms::Telemetry tel = firmware::telemetry_from_tick(t, 2, 0);
+  EXPECT_FLOAT_EQ(tel.sigma_azimuth_deg, 0.5f);
+  EXPECT_FLOAT_EQ(tel.sigma_inclination_deg, 0.25f);
+  EXPECT_EQ(tel.sigma_toolface_deg, 0.0f);
+  t.slkf.azimuth.valid = false;
+  tel = firmware::telemetry_from_tick(t, 2, 0);
+  EXPECT_FLOAT_EQ(tel.sigma_azimuth_deg, 2.0f);
+  EXPECT_FLOAT_EQ(tel.sigma_inclination_deg, 1.0f);
+  // Tool: the tool attitude's, toolface included; capped at 180 deg.
+  t = make_tick(2);
+  t.mounting = fusion::Mounting::kTool;
+  fusion::ToolAngles& a = t.tool_attitude;
+  a.azimuth_valid = a.inclination_valid = a.toolface_valid = true;
+  a.sigma_azimuth_deg = 0.75f;
+  a.sigma_inclination_deg = 0.125f;
+  a.sigma_toolface_deg = 400.0f;
+  tel = firmware::telemetry_from_tick(t, 2, 0);
+  EXPECT_EQ(tel.sigma_azimuth_deg, 0.75f);
+  EXPECT_EQ(tel.sigma_inclination_deg, 0.125f);
+  EXPECT_EQ(tel.sigma_toolface_deg, 180.0f);
+  // No angle, no sigma: with neither unit feeding the fusion all are 0.
+  t.valid[0] = t.valid[1] = false;
+  tel = firmware::telemetry_from_tick(t, 2, 0);
+  EXPECT_EQ(tel.sigma_azimuth_deg, 0.0f);
+  EXPECT_EQ(tel.sigma_inclination_deg, 0.0f);
+  EXPECT_EQ(tel.sigma_toolface_deg, 0.0f);
+  // A non-finite sigma is guarded like any value.
+  t = make_tick(2);
+  t.slkf.azimuth.var_angle_deg2 = std::numeric_limits<float>::quiet_NaN();
+  tel = firmware::telemetry_from_tick(t, 2, 0);
+  EXPECT_EQ(tel.sigma_azimuth_deg, 0.0f);
+  uint8_t buf[comms::kMaxPayload];
+  EXPECT_EQ(comms::serialise(tel, buf, sizeof buf), comms::wire_size<comms::Telemetry>());
 }
 
 TEST(SurfaceLink, TelemetryFromTickGuardsNonFiniteValues) {

@@ -59,6 +59,12 @@ comms::Telemetry telemetry(int i, uint32_t flags) {
     t.weight[k] = 1.0f / 7.0f + 0.01f * static_cast<float>(k - 3);
   t.slf_azimuth_deg = 12.3f + static_cast<float>(i);
   t.flags = flags;
+  // Every other frame carries sigmas (the toolface's 0: none); the rest
+  // none, as a probe without telemetry extension 1 sends.
+  if (i % 2 == 0) {
+    t.sigma_azimuth_deg = 0.3125f + 0.01f * static_cast<float>(i);
+    t.sigma_inclination_deg = 0.0625f;
+  }
   return t;
 }
 
@@ -196,11 +202,12 @@ void check_telemetry_csv(const std::string& csv, const Stream& s) {
   EXPECT_EQ(rows[0],
             "seq,t_us,tick,azimuth_deg,inclination_deg,gravity_toolface_deg,magnetic_toolface_deg,"
             "rate_x_dps,rate_y_dps,rate_z_dps,w_mag_a,w_mag_b,w_gyro_a,w_gyro_b,w_acc_tangential,"
-            "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health");
+            "w_acc_ratio_a,w_acc_ratio_b,slf_azimuth_deg,flags,health,azimuth_sigma_deg,inclination_sigma_deg,"
+            "gravity_toolface_sigma_deg");
   for (size_t r = 0; r < s.telemetry.size(); ++r) {
     const auto& [seq, t] = s.telemetry[r];
     const auto c = split(rows[r + 1]);
-    ASSERT_EQ(c.size(), 20u) << rows[r + 1];
+    ASSERT_EQ(c.size(), 23u) << rows[r + 1];
     EXPECT_EQ(std::stoul(c[0]), seq);
     EXPECT_EQ(std::stoull(c[1]), t.t_us);
     EXPECT_EQ(std::stoul(c[2]), t.tick);
@@ -213,6 +220,15 @@ void check_telemetry_csv(const std::string& csv, const Stream& s) {
       EXPECT_EQ(f(c[10 + static_cast<size_t>(k)]), t.weight[k]);
     EXPECT_EQ(f(c[17]), t.slf_azimuth_deg);
     EXPECT_EQ(std::stoul(c[18]), t.flags);
+    // A sigma the probe sent reads back exactly; none (0) is an empty cell.
+    const float sigma[3] = {t.sigma_azimuth_deg, t.sigma_inclination_deg, t.sigma_toolface_deg};
+    for (size_t k = 0; k < 3; ++k) {
+      if (sigma[k] > 0.0f) {
+        EXPECT_EQ(f(c[20 + k]), sigma[k]) << rows[r + 1];
+      } else {
+        EXPECT_TRUE(c[20 + k].empty()) << rows[r + 1];
+      }
+    }
   }
 }
 
@@ -230,9 +246,9 @@ TEST(ProbeSurface, FileStreamDecodesEveryIntactFrame) {
 
   // Health flags by name; the frames after the corrupted one decode.
   const auto rows = lines(read_file(dir / "tel.csv"));
-  EXPECT_EQ(split(rows[1]).back(), "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid");
-  EXPECT_EQ(split(rows[4]).back(), "imu_a_valid|single_imu");
-  EXPECT_EQ(split(rows[5]).back(), "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid|shock");
+  EXPECT_EQ(split(rows[1])[19], "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid");
+  EXPECT_EQ(split(rows[4])[19], "imu_a_valid|single_imu");
+  EXPECT_EQ(split(rows[5])[19], "imu_a_valid|imu_b_valid|azimuth_valid|inclination_valid|shock");
 
   // Summary (stdout is not a terminal): the garbage (COBS) and the corrupted
   // frame are counted, the corrupted frame's sequence number is one gap.

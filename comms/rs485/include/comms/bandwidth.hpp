@@ -23,7 +23,7 @@ constexpr size_t message_wire_size() {
   return frame_wire_size(wire_size<M>());
 }
 
-static_assert(message_wire_size<Telemetry>() == 85);
+static_assert(message_wire_size<Telemetry>() == 97);
 static_assert(message_wire_size<Status>() == 187);
 static_assert(message_wire_size<Survey>() == 63);
 static_assert(message_wire_size<Event>() == 45);

@@ -83,6 +83,12 @@ struct Telemetry {
   float weight[kAzimuthSources] = {}; ///< SLF weight of each AzimuthSource, sum 1
   float slf_azimuth_deg = 0.0f;       ///< SLF output before the SL-KF
   uint32_t flags = 0;                 ///< health:: bits
+  // Extension 1: the reported 1 sigma of azimuth, inclination and gravity
+  // toolface, deg, (0, 180]; 0 where the angle is not valid or has none (and
+  // in the older 76-byte form).
+  float sigma_azimuth_deg = 0.0f;
+  float sigma_inclination_deg = 0.0f;
+  float sigma_toolface_deg = 0.0f;
   bool operator==(const Telemetry&) const = default;
 };
 template <class Io, LayoutOf<Telemetry> M>
@@ -97,6 +103,10 @@ constexpr void layout(Io& io, M& m) {
   for (auto& w : m.weight) io.f32(w);
   io.f32(m.slf_azimuth_deg);
   io.u32(m.flags);
+  if (!io.extension()) return;
+  io.f32(m.sigma_azimuth_deg);
+  io.f32(m.sigma_inclination_deg);
+  io.f32(m.sigma_toolface_deg);
 }
 
 /// Survey QC verdict for one of Gtotal, Btotal, dip.
@@ -335,7 +345,7 @@ constexpr void layout(Io& io, M& m) {
 }
 
 // Payload sizes: pinned here and in README.md.
-static_assert(wire_size<Telemetry>() == 76);
+static_assert(base_wire_size<Telemetry>() == 76 && wire_size<Telemetry>() == 88);
 static_assert(wire_size<Survey>() == 54 && base_wire_size<Survey>() == 50);
 static_assert(wire_size<Status>() == 8 + 2 * 53 + 10 * 4 + 8 + 16);
 static_assert(wire_size<Status>() == 178);
