@@ -38,7 +38,9 @@ class Section {
   Section(Ctx& ctx, const toml::table* t, std::string path) : ctx_(ctx), t_(t), path_(std::move(path)) {}
 
   bool present() const { return t_ != nullptr; }
-  std::string key(std::string_view k) const { return path_.empty() ? std::string(k) : path_ + "." + std::string(k); }
+  std::string key(std::string_view k) const {
+    return path_.empty() ? toml_quote_text(k) : path_ + "." + toml_quote_text(k);
+  }
 
   const toml::node* node(std::string_view k) {
     known_.insert(std::string(k));
@@ -400,7 +402,7 @@ std::optional<BoardConfig> parse_board_config(std::string_view text, const std::
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     err = source + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-          ": parse error: " + std::string(e.description());
+          ": parse error: " + toml_quote_text(e.description(), 120);
     return std::nullopt;
   } catch (const std::exception& e) {
     err = source + ": " + e.what();

@@ -217,6 +217,12 @@ TEST(BoardConfig, UnknownKeysAndSyntaxErrorsAreOneLine) {
   const std::string e = error_of(with("d_m = 0.6", "d_m = = 0.6"));
   EXPECT_EQ(e.rfind("t.toml:", 0), 0u);
   EXPECT_NE(e.find("parse error"), std::string::npos) << e;
+  // An unknown key is the file's text: a long or unprintable one is named
+  // by its first 80 characters, escaped.
+  const std::string long_key(300, 'f');
+  const std::string el = error_of(with("[serial]\n", "[serial]\n" + long_key + " = 1\n"));
+  EXPECT_EQ(el, "t.toml: unknown key serial." + long_key.substr(0, 80) + "...");
+  EXPECT_EQ(error_of(with("[serial]\n", "[serial]\n\"a\\u0001b\" = 1\n")), "t.toml: unknown key serial.a\\x01b");
   std::string err;
   EXPECT_FALSE(probe::load_board_config("/nonexistent/probe.toml", err));
   EXPECT_EQ(err, "/nonexistent/probe.toml: No such file or directory");

@@ -6,6 +6,7 @@
 // back ("0.25", "1e+06"). Header-only, on toml++ (target hal_linux_toml).
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <toml++/toml.h>
 
 namespace hal::linux_io {
@@ -32,6 +33,27 @@ inline std::string toml_number_text(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
+}
+
+/// The file's text as an error line quotes it (a key, toml++'s description
+/// of a parse error, which quotes the file): printable ASCII as written, any
+/// other byte as \xNN, at most `max` characters followed by "..." (a quoted
+/// key or table name can be any length).
+inline std::string toml_quote_text(std::string_view k, size_t max = 80) {
+  std::string out;
+  for (char c : k) {
+    if (out.size() >= max) return out + "...";
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) {
+      out += c;
+    } else {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    }
+  }
+  return out;
 }
 
 }  // namespace hal::linux_io
