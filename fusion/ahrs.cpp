@@ -83,12 +83,24 @@ Vec3f Ahrs::Lowpass2::step(const Vec3f& x) {
   return v2;
 }
 
+namespace {
+// How far from 1 g the specific force may be for the TRIAD attitude of a
+// clipped-gyro tick: the tool's own acceleration and a hit's ring both show
+// there, and a tilt error of ~asin(tol) follows from what passes.
+constexpr float kTriadGravityTolG = 0.05f;
+constexpr uint32_t kTriadSettleTicks = 20u;
+// This tick's TRIAD stands where its tool axis is within ~2 deg of the one
+// turned on from two ticks ago (cos 2 deg).
+constexpr float kTriadAxisAgreeCos = 0.99939083f;
+}  // namespace
+
 void Ahrs::update(const AhrsInput& in) {
   out_.flags &= ~(kAhrsMagRejected | kAhrsRest | kAhrsGyroSaturated | kAhrsAccelSaturated | kAhrsBadInput |
-                  kAhrsNewField | kAhrsHit | kAhrsRateShared);
+                  kAhrsNewField | kAhrsHit | kAhrsRateShared | kAhrsCoasting);
   if (in.rate_shared) out_.flags |= kAhrsRateShared;
   if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
     out_.flags |= kAhrsBadInput;
+    past_n_ = 0;
     return;
   }
   const bool gyro_sat = max_abs(in.gyro_dps) >= 0.98f * s_.gyro_range_dps;
@@ -109,12 +121,62 @@ void Ahrs::update(const AhrsInput& in) {
   // magnetometer's of each tick (TRIAD), and the low-pass starts afresh
   // from there; strapdown on clipped rates ends tens of degrees off.
   if (gyro_sat) sat_hold_ = static_cast<uint32_t>(s_.saturation_hold_s / s_.dt_s) + 1u;
-  if (sat_hold_ > 0) {
+  // Gravity fit for the TRIAD: no hit, no clipped accelerometer and (while
+  // the gyro clips or just did, where the TRIAD is used) the specific force
+  // within kTriadGravityTolG of 1 g, for kTriadSettleTicks in a row (the
+  // ring of a hit outlasts its detection). The history of the last two
+  // ticks is kept only there too.
+  const bool clip_window = sat_hold_ > 0;
+  bool off_g = accel_sat || (out_.flags & kAhrsHit) != 0;
+  if (clip_window) {
+    const float f2 = dot(in.accel_g, in.accel_g);
+    constexpr float lo = 1.0f - kTriadGravityTolG, hi = 1.0f + kTriadGravityTolG;
+    off_g = off_g || f2 < lo * lo || f2 > hi * hi;
+  }
+  triad_ok_ticks_ = off_g ? 0u : (triad_ok_ticks_ < kTriadSettleTicks ? triad_ok_ticks_ + 1u : triad_ok_ticks_);
+  if (clip_window) {
+    const Past one_ago = past_[0], two_ago = past_[1];
+    const bool have_past = past_n_ >= 2;
+    past_[1] = past_[0];
+    past_[0] = Past{w, in.accel_g, in.mag_mgauss, in.mag_valid};
+    if (past_n_ < 2) ++past_n_;
     --sat_hold_;
-    if (!accel_sat && in.mag_valid && have_heading_ && restart_from_triad(in.accel_g, in.mag_mgauss)) {
+    const bool no_gravity = triad_ok_ticks_ < kTriadSettleTicks;
+    // This tick's TRIAD where its tool axis agrees with the TRIAD of two
+    // ticks ago turned on by the two rates since (they miss only turn about
+    // x_s, so they keep the axis): a hit's onset, which can pass the
+    // gravity test before the hit is detected, shows as a disagreement, and
+    // the turned attitude stands for that tick.
+    if (!no_gravity && have_past && two_ago.mag_valid && have_heading_ &&
+        restart_from_triad(two_ago.accel_g, two_ago.mag_mgauss)) {
+      prev_w_ = deg_to_rad(1.0f) * two_ago.w_dps;
+      have_prev_w_ = true;
+      predict(one_ago.w_dps);
+      predict(w);
+      const Quatf turned = q_gyro_;
+      const float var_turned = var_tilt_;
+      if (in.mag_valid && restart_from_triad(in.accel_g, in.mag_mgauss) &&
+          dot(quat_x_ned(q_gyro_), quat_x_ned(turned)) < kTriadAxisAgreeCos) {
+        q_gyro_ = turned;
+        var_tilt_ = var_heading_ = var_turned;
+      }
+      prev_w_ = deg_to_rad(1.0f) * w;
       publish();
       return;
     }
+    // Clipping through a hit: the specific force is the hit's, so neither
+    // a TRIAD nor a tilt or heading correction (the field heading needs
+    // Down in sensor axes) can be had. The clipped rates still turn the
+    // tool axis right where only x_s clips (the turn they miss is about
+    // it); the toolface they give is not.
+    if (gyro_sat && no_gravity && started_) {
+      predict(w);
+      publish();
+      coast_validity(in.gyro_dps);
+      return;
+    }
+  } else {
+    past_n_ = 0;
   }
   q_sample_ = q_gyro_;
   if (started_) predict(w);
@@ -123,6 +185,17 @@ void Ahrs::update(const AhrsInput& in) {
   correct_tilt(in.accel_g);
   if (in.mag_valid) correct_heading(in.mag_mgauss, w);
   publish();
+}
+
+void Ahrs::coast_validity(const Vec3f& gyro_dps) {
+  out_.flags |= kAhrsCoasting;
+  out_.angles.toolface_valid = false;
+  out_.angles.magnetic_toolface_valid = false;
+  const float clip = 0.98f * s_.gyro_range_dps;
+  if (std::fabs(gyro_dps.y) >= clip || std::fabs(gyro_dps.z) >= clip) {
+    out_.angles.inclination_valid = false;
+    out_.angles.azimuth_valid = false;
+  }
 }
 
 bool Ahrs::restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
@@ -481,7 +554,14 @@ ToolFusionOutput fuse_units(const AhrsOutput* a, const AhrsOutput* b, float decl
   const float ia = a->heading_innovation_rms_deg, ib = b->heading_innovation_rms_deg;
   const float va = a->angles.sigma_azimuth_deg * a->angles.sigma_azimuth_deg + ia * ia + 1e-6f;
   const float vb = b->angles.sigma_azimuth_deg * b->angles.sigma_azimuth_deg + ib * ib + 1e-6f;
-  const float wa = (a->flags & kAhrsNoHeading) ? 0.0f : (ub && (b->flags & kAhrsNoHeading) ? 1.0f : vb / (va + vb));
+  // A unit without a heading, or coasting through a hit on clipped rates,
+  // gives way to one that is not.
+  const bool a_coast = (a->flags & kAhrsCoasting) != 0, b_coast = (b->flags & kAhrsCoasting) != 0;
+  const float wa = (a->flags & kAhrsNoHeading)   ? 0.0f
+                   : (b->flags & kAhrsNoHeading) ? 1.0f
+                   : a_coast && !b_coast         ? 0.0f
+                   : b_coast && !a_coast         ? 1.0f
+                                                 : vb / (va + vb);
   Quatf qb = b->q;
   if (a->q.w * qb.w + a->q.x * qb.x + a->q.y * qb.y + a->q.z * qb.z < 0.0f) qb = Quatf{-qb.w, -qb.x, -qb.y, -qb.z};
   Quatf q{wa * a->q.w + (1.0f - wa) * qb.w, wa * a->q.x + (1.0f - wa) * qb.x, wa * a->q.y + (1.0f - wa) * qb.y,
@@ -491,6 +571,11 @@ ToolFusionOutput fuse_units(const AhrsOutput* a, const AhrsOutput* b, float decl
   r.weight_a = wa;
   r.angles = tool_angles(q, declination_deg, vertical_limit_deg);
   r.angles.azimuth_valid = r.angles.azimuth_valid && (a->angles.azimuth_valid || b->angles.azimuth_valid);
+  r.angles.inclination_valid =
+      r.angles.inclination_valid && (a->angles.inclination_valid || b->angles.inclination_valid);
+  r.angles.toolface_valid = r.angles.toolface_valid && (a->angles.toolface_valid || b->angles.toolface_valid);
+  r.angles.magnetic_toolface_valid = r.angles.magnetic_toolface_valid &&
+                                     (a->angles.magnetic_toolface_valid || b->angles.magnetic_toolface_valid);
   const float vi = 1.0f / (1.0f / (a->angles.sigma_inclination_deg * a->angles.sigma_inclination_deg + 1e-6f) +
                            1.0f / (b->angles.sigma_inclination_deg * b->angles.sigma_inclination_deg + 1e-6f));
   const float vh = 1.0f / (1.0f / va + 1.0f / vb);

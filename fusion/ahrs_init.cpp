@@ -109,6 +109,8 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   mag_n_ = 0;
   innov_var_deg2_ = 0.0f;
   sat_hold_ = 0;
+  triad_ok_ticks_ = 0;
+  past_n_ = 0;
   have_prev_w_ = false;
   set_declination(s_.declination_deg);
   return st;

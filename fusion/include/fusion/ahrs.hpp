@@ -39,6 +39,10 @@ inline constexpr uint32_t kAhrsBadInput = 1u << 6;        ///< non-finite input:
 inline constexpr uint32_t kAhrsNewField = 1u << 7;        ///< info: a new steady field was taken as the reference
 inline constexpr uint32_t kAhrsHit = 1u << 8;             ///< info: a hit this tick or within hit_hold_s
 inline constexpr uint32_t kAhrsRateShared = 1u << 9;      ///< info: this tick's rate is the other unit's (AhrsInput::rate_shared)
+/// A clipped gyro while a hit or a clipped accelerometer leaves no gravity
+/// for the TRIAD: the attitude coasts on the clipped rates, its toolface
+/// (and, with a clipped y or z axis, its inclination and azimuth) not valid.
+inline constexpr uint32_t kAhrsCoasting = 1u << 10;
 
 struct AhrsInput {
   Vec3f gyro_dps;
@@ -180,6 +184,7 @@ class Ahrs {
   };
   void predict(const Vec3f& w_dps);
   bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
+  void coast_validity(const Vec3f& gyro_dps);
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
   void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f* mag_mgauss);
@@ -219,9 +224,19 @@ class Ahrs {
   uint32_t mag_ok_ticks_ = 0, reject_ticks_ = 0;
   uint32_t mag_n_ = 0;  // heading corrections taken (the running-mean start)
   float innov_var_deg2_ = 0.0f;
-  uint32_t sat_hold_ = 0;
+  uint32_t sat_hold_ = 0;  // ticks left on the TRIAD attitude after a clipped gyro
+  uint32_t triad_ok_ticks_ = 0;  // ticks in a row with gravity fit for the TRIAD
+  // The last two ticks' rates (bias-corrected, dps), specific force and field:
+  // a clipped-gyro TRIAD takes the sample of two ticks ago, so a hit's onset
+  // is seen by the gravity test before its sample is used.
+  struct Past {
+    Vec3f w_dps, accel_g, mag_mgauss;
+    bool mag_valid = false;
+  };
+  Past past_[2];  // [0]: one tick ago, [1]: two
+  uint32_t past_n_ = 0;
   Vec3f prev_w_;  // the previous tick's rate, rad/s (trapezoidal integration)
-  bool have_prev_w_ = false;  // ticks left on the TRIAD attitude after a clipped gyro
+  bool have_prev_w_ = false;
   float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;
   bool have_cand_ = false;
   Vec3f earth_rate_ned_dps_;

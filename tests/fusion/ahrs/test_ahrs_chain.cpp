@@ -37,6 +37,7 @@ struct Figures {
   size_t shock_frames = 0;
   size_t rate_shared_ticks[2] = {0, 0};  ///< ticks a unit integrated the other's rate (kAhrsRateShared)
   std::vector<double> rate_shared_s;  ///< the times of those ticks, either unit
+  std::vector<double> toolface_withheld_s;  ///< scored ticks whose toolface was not valid
 };
 
 double cdiff(double a, double b) {
@@ -56,7 +57,7 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
   fw_host::RunReport report;
   std::string err;
   double sa = 0, st = 0, si = 0, su[2] = {0, 0};
-  size_t n = 0;
+  size_t n = 0, nt = 0;
   const double t0 = rows.front().t_s;
   size_t ti = 0;
   Figures f;
@@ -80,15 +81,23 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
         if (std::fabs(tr.t_s - t) > 1e-4 || !tr.valid || t - t0 < 3.0) return;
         if (tr.inclination_deg < 10.0 || tr.inclination_deg > 170.0) return;
         const fusion::ToolAngles& a = tick.tool_attitude;
-        ASSERT_TRUE(a.azimuth_valid && a.toolface_valid && a.inclination_valid) << t;
-        const double ea = cdiff(a.azimuth_deg, tr.azimuth_deg), et = cdiff(a.toolface_deg, tr.toolface_deg);
+        ASSERT_TRUE(a.azimuth_valid && a.inclination_valid) << t;
+        // The toolface is withheld only while a clipped gyro coasts through
+        // a hit (fusion::kAhrsCoasting); it is scored where it is given.
+        if (!a.toolface_valid) {
+          f.toolface_withheld_s.push_back(t);
+        } else {
+          const double et = cdiff(a.toolface_deg, tr.toolface_deg);
+          st += et * et;
+          ++nt;
+        }
+        const double ea = cdiff(a.azimuth_deg, tr.azimuth_deg);
         const double ei = static_cast<double>(a.inclination_deg) - tr.inclination_deg;
         sa += ea * ea;
         for (int u = 0; u < 2; ++u) {
           const double eu = cdiff(tick.unit_attitude[u].azimuth_deg, tr.azimuth_deg);
           su[u] += eu * eu;
         }
-        st += et * et;
         si += ei * ei;
         ++n;
       },
@@ -98,7 +107,7 @@ Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe
   if (n > 0) {
     const double nd = static_cast<double>(n);
     f.azimuth = std::sqrt(sa / nd);
-    f.toolface = std::sqrt(st / nd);
+    f.toolface = nt > 0 ? std::sqrt(st / static_cast<double>(nt)) : 0.0;
     f.inclination = std::sqrt(si / nd);
     for (int u = 0; u < 2; ++u) f.unit_azimuth[u] = std::sqrt(su[u] / nd);
   }
@@ -285,7 +294,27 @@ TEST(ToolChainHeldOut, FreehandAndSaturation) {
   const Figures free = scenario("freehand", 7001);
   Golden::instance().check("freehand_7001", free);
   expect_hits_at(free, scheduled_hits("freehand"), "freehand_7001");
-  Golden::instance().check("saturation_7001", scenario("saturation", 7001));
+  EXPECT_TRUE(free.toolface_withheld_s.empty());
+  // Spun past the gyro's range with a hit at 16 s: the attitude coasts on
+  // the clipped rates through the hit and its ring (no TRIAD on that
+  // specific force), the toolface withheld for at most 0.5 s there, the
+  // tool axis kept (azimuth 3.16 deg RMS, max 50 deg, with a TRIAD on
+  // every clipped tick).
+  const Figures sat = scenario("saturation", 7001);
+  Golden::instance().check("saturation_7001", sat);
+  ASSERT_FALSE(sat.toolface_withheld_s.empty());
+  EXPECT_GE(sat.toolface_withheld_s.front(), 16.0);
+  EXPECT_LE(sat.toolface_withheld_s.back(), 16.5);
+  EXPECT_LE(sat.toolface_withheld_s.size(), 103u);  // 0.5 s
+  // Held out (seeds no tuning saw; measured 0.63, 0.68, 0.84 deg azimuth,
+  // 0.62-0.66 toolface; a TRIAD on every clipped tick gave 2.8 and 3.5 deg
+  // azimuth on 7011 and 7012).
+  for (uint64_t seed : {7011u, 7012u, 7013u}) {
+    const Figures h = scenario("saturation", seed);
+    EXPECT_LT(h.azimuth, 1.1) << seed;
+    EXPECT_LT(h.toolface, 0.9) << seed;
+    EXPECT_LT(h.inclination, 0.6) << seed;
+  }
 }
 
 }  // namespace
