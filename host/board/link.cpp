@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cinttypes>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -176,7 +177,7 @@ std::string HostLink::summary() const {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "link: queued %u frames (telemetry %u, status %u, event %u, survey %u, reply %u), "
-                "tx dropped %u frames (%u B), sent %u B, left %zu B; rx %u B, frames ok %u, bad %u "
+                "tx dropped %u frames (%u B), sent %u B, left %zu B; rx %" PRIu64 " B, frames ok %u, bad %u "
                 "(cobs %u, crc %u, length %u, version %u, overflow %u), seq gaps %u; commands acked %u, "
                 "nacked %u",
                 tx.frames_queued, c.telemetry_queued, c.status_queued, c.events_queued, c.surveys_queued,

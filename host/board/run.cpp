@@ -31,7 +31,8 @@ const char* event_name(adis16448::Event e) {
   return "";
 }
 
-void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r, const LoopHooks& hooks) {
+void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r, const RunOptions& opt) {
+  const LoopHooks& hooks = opt.hooks;
   for (firmware::LoopEvent e = loop.take_event(); e.event != adis16448::Event::kNone;
        e = loop.take_event()) {
     char buf[256];
@@ -39,6 +40,10 @@ void drain_events(firmware::ProbeLoop& loop, hal::Clock& clock, RunReport& r, co
     if (hooks.event) {
       const bool good = e.event == adis16448::Event::kUp || e.event == adis16448::Event::kRecovered;
       hooks.event(e, loop, clock.now_ns(), good ? "" : d.last_error());
+    }
+    if (r.events.size() >= opt.max_report_events) {
+      ++r.events_not_kept;
+      continue;
     }
     std::snprintf(buf, sizeof buf, "t=%.3f s IMU %c %s%s%s", static_cast<double>(clock.now_ns()) * 1e-9,
                   e.unit == 0 ? 'A' : 'B', event_name(e.event),
@@ -77,7 +82,7 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
   RunReport r;
   r.settings_adjusted = loop.settings_adjusted();
   r.units_up_at_start = loop.bring_up();
-  drain_events(loop, clock, r, opt.hooks);
+  drain_events(loop, clock, r, opt);
   // Half a tick of tolerance so the sample at exactly first_t_s is kept.
   const double first = opt.first_t_s - 0.5 / 204.8;
   firmware::Tick tick;
@@ -106,7 +111,7 @@ RunReport run_loop(firmware::ProbeLoop& loop, hal::Clock& clock, const RunOption
         std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(tick.t_ns - sim0_ns));
       }
     }
-    drain_events(loop, clock, r, opt.hooks);
+    drain_events(loop, clock, r, opt);
     if (s != hal::Status::kOk) {
       r.end = s;
       break;
@@ -561,6 +566,7 @@ void print_report(std::FILE* f, const RunReport& r) {
   }
   if (!r.calibration.empty()) std::fprintf(f, "calibration: %s\n", r.calibration.c_str());
   for (const auto& e : r.events) std::fprintf(f, "event: %s\n", e.c_str());
+  if (r.events_not_kept > 0) std::fprintf(f, "event: %" PRIu64 " more not kept\n", r.events_not_kept);
 }
 
 }  // namespace fw_host

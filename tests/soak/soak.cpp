@@ -24,11 +24,10 @@
 //    dropped, link counters add up, one loop survey station per request;
 //  - memory: RSS (all, and the anonymous part) after the warm-up and at the
 //    end differ by less than SoakOptions::rss_bound_bytes.
+
 #include "soak.hpp"
 
 #include <gtest/gtest.h>
-#include <fcntl.h>
-#include <unistd.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -42,410 +41,49 @@
 #include <string>
 #include <vector>
 
-#include "comms/commands.hpp"
-#include "comms/frame.hpp"
-#include "comms/messages.hpp"
-#include "firmware/probe_loop.hpp"
 #include "firmware/surface_link.hpp"
-#include "fw_host/run.hpp"
-#include "fw_host/sim_board.hpp"
-#include "hal/sim/adis16448_sim.hpp"
-#include "hal/sim/clock.hpp"
-#include "hal/sim/lines.hpp"
-#include "looping_source.hpp"
-#include "probe_sim/scenario.hpp"
-#include "probe_sim/simulator.hpp"
+#include "kit.hpp"
 
 namespace soak {
 namespace {
 
 using firmware::kUnits;
 
-// ---- What went wrong, with where (only the first few are kept) -----------
-
-class Problems {
+/// A healthy run's frames: valid bits on every telemetry frame after the
+/// first, no health flag of a fault, a clean status, and no event but the
+/// boot and both units coming up.
+class HealthyFrames final : public FrameRules {
  public:
-  void add(uint64_t tick, const std::string& what) {
-    ++count_;
-    if (first_.size() < 12) first_.push_back("tick " + std::to_string(tick) + ": " + what);
+  std::string telemetry(const comms::Telemetry& m, uint64_t nth) override {
+    namespace h = comms::health;
+    const uint32_t want = h::kImuAValid | h::kImuBValid | h::kAzimuthValid | h::kInclinationValid;
+    const uint32_t never = h::kSingleImu | h::kNonFiniteGuarded | h::kOverrun | h::kCrcErrors |
+                           h::kCalibrationMissing | h::kCalibrating;
+    // The first telemetry frame comes from the first reported tick,
+    // before the SL-KF has an angle: only later frames must be valid.
+    if (nth > 1 && (m.flags & want) != want) return "telemetry flags lack valid bits: 0x" + hex(m.flags);
+    if ((m.flags & never) != 0) return "telemetry flags 0x" + hex(m.flags);
+    return {};
   }
-  uint64_t count() const { return count_; }
-  std::string text() const {
-    std::string s;
-    for (const auto& f : first_) s += "\n  " + f;
-    return s;
-  }
-
- private:
-  uint64_t count_ = 0;
-  std::vector<std::string> first_;
-};
-
-// ---- Finiteness of everything a tick reports ------------------------------
-
-class Finite {
- public:
-  void operator()(float v, const char* what) {
-    if (bad_ == nullptr && !std::isfinite(v)) bad_ = what;
-  }
-  void operator()(double v, const char* what) {
-    if (bad_ == nullptr && !std::isfinite(v)) bad_ = what;
-  }
-  void operator()(const float* v, size_t n, const char* what) {
-    for (size_t i = 0; i < n; ++i) (*this)(v[i], what);
-  }
-  template <size_t N>
-  void operator()(const std::array<float, N>& v, const char* what) {
-    (*this)(v.data(), N, what);
-  }
-  const char* bad() const { return bad_; }
-
- private:
-  const char* bad_ = nullptr;
-};
-
-void check_axis(Finite& f, const fusion::SlkfAxisOutput& a) {
-  f(a.angle_deg, "slkf angle");
-  f(a.bias_dps, "slkf bias");
-  f(a.q_angle_deg2, "slkf q");
-  f(a.r_deg2, "slkf r");
-  f(a.var_angle_deg2, "slkf var_angle");
-  f(a.var_bias_dps2, "slkf var_bias");
-  f(a.innovation_deg, "slkf innovation");
-  f(a.q_features, "slkf q_features");
-  f(a.r_features, "slkf r_features");
-}
-
-void check_rate(Finite& f, const fusion::SlfAxisRate& r) {
-  f(r.rate_dps, "slf rate");
-  f(r.modelled_error_dps, "slf rate error");
-  f(r.weight, "slf rate weight");
-  f(r.error_dps, "slf rate source error");
-  f(r.rate_source_dps, "slf rate source");
-}
-
-/// The first non-finite field of the tick's outputs (valid or not), or null.
-const char* non_finite_in(const firmware::Tick& t) {
-  Finite f;
-  for (int u = 0; u < kUnits; ++u) {
-    const adis16448::Sample& s = t.sample[u];
-    f(s.gyro_dps, 3, "sample gyro");
-    f(s.accel_g, 3, "sample accel");
-    f(s.mag_mgauss, 3, "sample mag");
-    f(s.temp_c, "sample temp");
-  }
-  const fusion::OrientationOutput& o = t.orientation;
-  for (const auto& a : o.azimuth) f(a.azimuth_deg, "source azimuth");
-  for (const auto& i : o.inclination) {
-    f(i.inclination_deg, "source inclination");
-    f(i.mwd_inclination_deg, "source mwd inclination");
-  }
-  for (const fusion::KfOutput* k : {&o.kf_a, &o.kf_b}) {
-    f(k->azimuth_deg, "kf azimuth");
-    f(k->inclination_deg, "kf inclination");
-    f(k->var_azimuth_deg2, "kf var azimuth");
-    f(k->var_inclination_deg2, "kf var inclination");
-    f(k->q_azimuth_deg2, "kf q");
-    f(k->q_inclination_deg2, "kf q");
-    f(k->r_azimuth_deg2, "kf r");
-    f(k->r_inclination_deg2, "kf r");
-  }
-  f(o.dual_acc.perp_rate_dps, "dual_acc rate");
-  f(o.dual_acc.centripetal_radps2, "dual_acc centripetal");
-  f(o.dual_acc.tangential_y_radps2, "dual_acc tangential y");
-  f(o.dual_acc.tangential_z_radps2, "dual_acc tangential z");
-  f(o.dual_acc.centre_inclination_deg, "dual_acc centre inclination");
-  for (const auto& u : o.unit) {
-    f(u.tool_azimuth_deg, "unit tool azimuth");
-    f(u.gravity_toolface_deg, "unit gravity toolface");
-    f(u.magnetic_toolface_deg, "unit magnetic toolface");
-    f(u.gyro_inclination_deg, "unit gyro inclination");
-    f(u.gyro_tool_azimuth_deg, "unit gyro tool azimuth");
-    f(u.field_mgauss, "unit field");
-    f(u.gravity_g, "unit gravity");
-    f(u.dip_deg, "unit dip");
-    f(u.gyro_bias_dps, 3, "unit gyro bias");
-  }
-  const fusion::SlfOutput& s = t.slf;
-  f(s.azimuth_deg, "slf azimuth");
-  f(s.inclination_deg, "slf inclination");
-  f(s.azimuth_modelled_error_deg, "slf azimuth error");
-  f(s.inclination_modelled_error_deg, "slf inclination error");
-  f(s.azimuth_weight, "slf azimuth weight");
-  f(s.azimuth_error_deg, "slf azimuth source error");
-  f(s.inclination_weight, "slf inclination weight");
-  f(s.inclination_error_deg, "slf inclination source error");
-  check_rate(f, s.azimuth_rate);
-  check_rate(f, s.inclination_rate);
-  f(s.shock_g, "slf shock");
-  check_axis(f, t.slkf.azimuth);
-  check_axis(f, t.slkf.inclination);
-  const fusion::DadKfOutput& d = t.dadkf;
-  f(d.pos_a_ned_m, 3, "dadkf pos_a");
-  f(d.vel_a_ned_mps, 3, "dadkf vel_a");
-  f(d.pos_b_ned_m, 3, "dadkf pos_b");
-  f(d.vel_b_ned_mps, 3, "dadkf vel_b");
-  f(d.dpos_ned_m, 3, "dadkf dpos");
-  f(d.dvel_ned_mps, 3, "dadkf dvel");
-  f(d.polar_a_ned_m, 3, "dadkf polar_a");
-  f(d.polar_b_ned_m, 3, "dadkf polar_b");
-  f(d.rho_a_m, "dadkf rho_a");
-  f(d.rho_b_m, "dadkf rho_b");
-  f(d.e_proc_m, 3, "dadkf e_proc");
-  f(d.e_meas_m, 3, "dadkf e_meas");
-  f(d.p_diag, fusion::dad::kStates, "dadkf p_diag");
-  f(d.q_accel_var_a, "dadkf q_a");
-  f(d.q_accel_var_b, "dadkf q_b");
-  f(d.r_diag, fusion::dad::kMeas, "dadkf r_diag");
-  if (t.survey_made) {
-    const fusion::SurveyResult& r = t.survey;
-    f(r.station.md_m, "survey md");
-    f(r.station.inc_deg, "survey inc");
-    f(r.station.azi_deg, "survey azi");
-    f(r.position.north_m, "survey north");
-    f(r.position.east_m, "survey east");
-    f(r.position.tvd_m, "survey tvd");
-    f(r.dls_deg_30m, "survey dls");
-    f(r.inc_std_deg, "survey inc std");
-    f(r.azi_std_deg, "survey azi std");
-  }
-  return f.bad();
-}
-
-// ---- The surface's end: a port that takes everything and decodes it --------
-
-struct FrameCounts {
-  uint64_t telemetry = 0, survey = 0, status = 0, event = 0, ack = 0, nack = 0, other = 0;
-  uint64_t stations = 0;  // survey frames of set-md stations (position valid), counted in survey too
-  uint64_t total() const { return telemetry + survey + status + event + ack + nack + other; }
-};
-
-class CountingPort final : public hal::SerialPort {
- public:
-  CountingPort(Problems& problems, const uint64_t& tick) : problems_(problems), tick_(tick) {}
-
-  hal::Status write(const uint8_t* data, size_t len, size_t& written) override {
-    written = len;
-    bytes_written_ += len;
-    rx_.feed(data, len, [this](const comms::FrameView& f) { on_frame(f); });
-    return hal::Status::kOk;
-  }
-  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
-    got = 0;
-    while (got < cap && down_head_ < down_size_) data[got++] = down_[down_head_++];
-    return hal::Status::kOk;
-  }
-  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
-
-  /// The surface sends set-md and take-survey (read by the link's next tick).
-  void send_survey_request(float md_m) {
-    if (down_head_ == down_size_) down_head_ = down_size_ = 0;
-    comms::Command c;
-    c.id = comms::MessageId::kSetMeasuredDepth;
-    c.set_md.md_m = md_m;
-    push_command(c);
-    c = comms::Command{};
-    c.id = comms::MessageId::kTakeSurvey;
-    push_command(c);
-  }
-
-  const FrameCounts& frames() const { return frames_; }
-  const comms::RxCounters& rx_counters() const { return rx_.counters(); }
-  uint64_t bytes_written() const { return bytes_written_; }
-  uint64_t commands_sent() const { return commands_sent_; }
-  uint32_t telemetry_decimation = comms::kDefaultTelemetryDecimation;
-
- private:
-  void push_command(const comms::Command& c) {
-    const comms::EncodeResult r =
-        comms::encode_command(surface_, c, down_ + down_size_, sizeof down_ - down_size_);
-    if (!r.ok()) {
-      problems_.add(tick_, "surface could not encode a command");
-      return;
+  std::string status(const comms::Status& m) override {
+    for (const comms::ImuCounters& c : m.imu) {
+      if (c.state != comms::ImuState::kRunning || c.crc_errors || c.bus_errors || c.spi_failures ||
+          c.diag_errors || c.drdy_timeouts || c.stuck_events || c.reinits || c.unit_failures) {
+        return "status: an IMU not running or with error counts";
+      }
     }
-    down_size_ += r.size;
-    ++commands_sent_;
-  }
-
-  void bad(const char* what) { problems_.add(tick_, what); }
-
-  void on_frame(const comms::FrameView& f) {
-    switch (static_cast<comms::MessageId>(f.message_id)) {
-      case comms::MessageId::kTelemetry: {
-        ++frames_.telemetry;
-        comms::Telemetry m;
-        if (!comms::parse_message(f, m)) return bad("telemetry frame does not parse");
-        Finite fin;
-        for (float v : {m.azimuth_deg, m.inclination_deg, m.gravity_toolface_deg, m.magnetic_toolface_deg,
-                        m.slf_azimuth_deg})
-          fin(v, "telemetry angle");
-        fin(m.rate_dps, 3, "telemetry rate");
-        fin(m.weight, comms::kAzimuthSources, "telemetry weight");
-        const bool in_step = !have_telemetry_ || (m.tick - last_telemetry_tick_ == telemetry_decimation &&
-                                                  m.t_us > last_t_us_);
-        const uint32_t previous = last_telemetry_tick_;
-        have_telemetry_ = true;
-        last_telemetry_tick_ = m.tick;
-        last_t_us_ = m.t_us;
-        if (!in_step) {
-          return bad(("telemetry tick " + std::to_string(m.tick) + " after " + std::to_string(previous)).c_str());
-        }
-        if (fin.bad() != nullptr) return bad(fin.bad());
-        namespace h = comms::health;
-        const uint32_t want = h::kImuAValid | h::kImuBValid | h::kAzimuthValid | h::kInclinationValid;
-        const uint32_t never = h::kSingleImu | h::kNonFiniteGuarded | h::kOverrun | h::kCrcErrors |
-                               h::kCalibrationMissing | h::kCalibrating;
-        // The first telemetry frame comes from the first reported tick,
-        // before the SL-KF has an angle: only later frames must be valid.
-        if (frames_.telemetry > 1 && (m.flags & want) != want) {
-          return bad(("telemetry flags lack valid bits: 0x" + hex(m.flags)).c_str());
-        }
-        if ((m.flags & never) != 0) return bad(("telemetry flags 0x" + hex(m.flags)).c_str());
-        return;
-      }
-      case comms::MessageId::kStatus: {
-        ++frames_.status;
-        comms::Status m;
-        if (!comms::parse_message(f, m)) return bad("status frame does not parse");
-        Finite fin;
-        fin(m.temp_c, comms::kImuCount, "status temp");
-        if (fin.bad() != nullptr) return bad(fin.bad());
-        for (const comms::ImuCounters& c : m.imu) {
-          if (c.state != comms::ImuState::kRunning || c.crc_errors || c.bus_errors || c.spi_failures ||
-              c.diag_errors || c.drdy_timeouts || c.stuck_events || c.reinits || c.unit_failures) {
-            return bad("status: an IMU not running or with error counts");
-          }
-        }
-        if (m.overruns || m.missed_edges || m.rx_bad_frames || m.rx_seq_gaps || m.tx_frames_dropped ||
-            m.commands_nacked) {
-          return bad("status: loop or link error counts");
-        }
-        return;
-      }
-      case comms::MessageId::kSurvey: {
-        ++frames_.survey;
-        comms::Survey m;
-        if (!comms::parse_message(f, m)) return bad("survey frame does not parse");
-        Finite fin;
-        for (float v : {m.md_m, m.inclination_deg, m.azimuth_deg, m.north_m, m.east_m, m.tvd_m, m.gtotal_g,
-                        m.btotal_mgauss, m.dip_deg})
-          fin(v, "survey value");
-        if (fin.bad() != nullptr) return bad(fin.bad());
-        if (m.station != frames_.survey) return bad("survey station out of order");
-        // take-survey's frame says requested; a set-md station says where it is.
-        const bool requested = (m.flags & comms::survey_flags::kRequested) != 0;
-        const bool placed = (m.flags & comms::survey_flags::kPositionValid) != 0;
-        if (requested == placed) return bad("survey neither a request nor a placed station");
-        // The probe's DLS comes with every placed station after the first.
-        const bool dls = (m.flags & comms::survey_flags::kDlsValid) != 0;
-        if (dls && (!placed || !std::isfinite(m.dls_deg_30m) || m.dls_deg_30m < 0.0f))
-          return bad("survey DLS flagged without a station, or not a dogleg severity");
-        if (placed && dls != (frames_.stations > 0)) return bad("survey DLS flag: first station has none, later ones have one");
-        if (placed) ++frames_.stations;
-        return;
-      }
-      case comms::MessageId::kEvent: {
-        ++frames_.event;
-        comms::Event m;
-        if (!comms::parse_message(f, m)) return bad("event frame does not parse");
-        // A healthy run reports the boot and both units coming up, nothing else.
-        if (m.kind == comms::EventKind::kBoot || m.kind == comms::EventKind::kUnitUp) return;
-        return bad((std::string("unexpected event ") + comms::to_string(m.kind) + " \"" +
-                    std::string(m.text, strnlen(m.text, sizeof m.text)) + "\"")
-                       .c_str());
-      }
-      case comms::MessageId::kAck: {
-        ++frames_.ack;
-        comms::Ack m;
-        if (!comms::parse_message(f, m) || !std::isfinite(m.value)) return bad("ack frame bad");
-        return;
-      }
-      case comms::MessageId::kNack:
-        ++frames_.nack;
-        return bad("nack");
-      default:
-        ++frames_.other;
-        return bad("frame with an unknown message id");
+    if (m.overruns || m.missed_edges || m.rx_bad_frames || m.rx_seq_gaps || m.tx_frames_dropped ||
+        m.commands_nacked) {
+      return "status: loop or link error counts";
     }
+    return {};
   }
-
-  static std::string hex(uint32_t v) {
-    char b[16];
-    std::snprintf(b, sizeof b, "%x", v);
-    return b;
+  std::string event(const comms::Event& m) override {
+    if (m.kind == comms::EventKind::kBoot || m.kind == comms::EventKind::kUnitUp) return {};
+    return std::string("unexpected event ") + comms::to_string(m.kind) + " \"" +
+           std::string(m.text, strnlen(m.text, sizeof m.text)) + "\"";
   }
-
-  Problems& problems_;
-  const uint64_t& tick_;
-  comms::FrameReceiver rx_{};
-  FrameCounts frames_{};
-  uint64_t bytes_written_ = 0;
-  bool have_telemetry_ = false;
-  uint32_t last_telemetry_tick_ = 0;
-  uint64_t last_t_us_ = 0;
-  comms::FrameSender surface_{};
-  uint8_t down_[2 * comms::kMaxWireFrame] = {};
-  size_t down_size_ = 0, down_head_ = 0;
-  uint64_t commands_sent_ = 0;
 };
-
-// ---- The simulated board, fed from the looped pass ------------------------
-
-/// fw_host::SimBoard's assembly (clock, bus, chips, data-ready and reset
-/// lines) with the looping source in place of the CSV source.
-class SoakBoard {
- public:
-  SoakBoard(const std::vector<probe::SampleRow>& pass, uint64_t total_rows) : bus_(clock_) {
-    for (int u = 0; u < kUnits; ++u) {
-      sources_[u] = std::make_unique<LoopingSampleSource>(pass, u, total_rows);
-      hal::sim::Adis16448SimSettings s;
-      s.power_on_ns = fw_host::kPowerOnNs;
-      s.serial_num = static_cast<uint16_t>(0x0A00 + u);
-      chips_[u] = std::make_unique<hal::sim::Adis16448Sim>(*sources_[u], s);
-      bus_.attach(static_cast<uint8_t>(u), chips_[u].get());
-      drdy_[u] = std::make_unique<hal::sim::SimDataReady>(clock_, *chips_[u]);
-      reset_[u] = std::make_unique<hal::sim::SimResetLine>(clock_, *chips_[u]);
-    }
-    depth_ = std::make_unique<LoopingDepthInput>(*sources_[0]);
-  }
-  hal::sim::SimClock& clock() { return clock_; }
-  firmware::ImuPorts ports(int u) { return {&bus_.device(static_cast<uint8_t>(u)), drdy_[u].get(), reset_[u].get()}; }
-  const hal::sim::Adis16448Sim& chip(int u) const { return *chips_[u]; }
-  const LoopingSampleSource& source() const { return *sources_[0]; }
-  LoopingDepthInput& depth() { return *depth_; }
-
- private:
-  hal::sim::SimClock clock_{fw_host::kPowerOnNs};
-  hal::sim::SimSpiBus bus_;
-  std::unique_ptr<LoopingSampleSource> sources_[kUnits];
-  std::unique_ptr<hal::sim::Adis16448Sim> chips_[kUnits];
-  std::unique_ptr<hal::sim::SimDataReady> drdy_[kUnits];
-  std::unique_ptr<hal::sim::SimResetLine> reset_[kUnits];
-  std::unique_ptr<LoopingDepthInput> depth_;
-};
-
-/// Resident set size from /proc/self/statm, bytes, without allocating:
-/// all of it, and the anonymous part (heap, stack: resident − shared), which
-/// leaves out code and data pages of the binary mapped on first use.
-struct Rss {
-  uint64_t total = 0, anon = 0;
-};
-Rss rss_now() {
-  Rss r;
-  const int fd = ::open("/proc/self/statm", O_RDONLY);
-  if (fd < 0) return r;
-  char buf[128];
-  const ssize_t n = ::read(fd, buf, sizeof buf - 1);
-  ::close(fd);
-  if (n <= 0) return r;
-  buf[n] = '\0';
-  unsigned long long size = 0, resident = 0, shared = 0;
-  if (std::sscanf(buf, "%llu %llu %llu", &size, &resident, &shared) != 3) return r;
-  const auto page = static_cast<uint64_t>(::sysconf(_SC_PAGESIZE));
-  r.total = resident * page;
-  r.anon = (resident - shared) * page;
-  return r;
-}
 
 }  // namespace
 
@@ -453,39 +91,23 @@ void run_soak(const SoakOptions& opt) {
   using clock = std::chrono::steady_clock;
   const auto setup0 = clock::now();
 
-  // One pass of case1 (59 s: rotations, the magnet on IMU B twice, three
-  // hammer hits), seed 9011 (not trained on).
-  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
-  probe::sim::Simulator sim(sc, 9011);
-  std::vector<probe::SampleRow> pass(sim.tick_count());
-  {
-    probe::TruthRow truth;
-    for (auto& row : pass) sim.step(row, truth);
-  }
-  std::vector<uint8_t> blob;
-  std::string err;
-  ASSERT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
-
-  SoakBoard board(pass, opt.ticks);
+  SoakBoard board(case1_pass().rows, opt.ticks);
   const LoopingSampleSource& src = board.source();
   ASSERT_TRUE(src.uniform()) << "case1 rows not evenly spaced";
   ASSERT_NEAR(src.dt_s(), 1.0 / 204.8, 1e-9);
   ASSERT_GT(board.depth().span_m(), 0.0) << "md must grow over a pass";
   const int64_t n = src.rows_per_pass();
 
-  firmware::LoopSettings settings;
-  settings.fusion_start_ns = static_cast<int64_t>(std::llround((src.t0_s() - 0.5 * src.dt_s()) * 1e9));
+  firmware::LoopSettings settings = board.loop_settings();
   settings.depth = &board.depth();
-  firmware::ImuPorts ports[kUnits] = {board.ports(0), board.ports(1)};
-  auto loop = std::make_unique<firmware::ProbeLoop>(board.clock(), ports[0], ports[1], settings);
-  hal::sim::SimNvStorage<4096> storage;
-  ASSERT_LE(blob.size(), storage.size());
-  storage.write(0, blob.data(), blob.size());
-  ASSERT_EQ(loop->load_calibration(&storage), fusion::calib::BlobStatus::kOk);
+  auto loop = std::make_unique<firmware::ProbeLoop>(board.clock(), board.ports(0), board.ports(1), settings);
+  std::string err;
+  ASSERT_TRUE(board.load_calibration(*loop, err)) << err;
 
   Problems problems;
   uint64_t k = 0;  // reported tick index
-  CountingPort port(problems, k);
+  HealthyFrames rules;
+  CountingPort port(problems, k, rules);
   auto link = std::make_unique<firmware::SurfaceLink>(&port);
   firmware::AppliedLinkSettings applied{};
 
@@ -516,12 +138,8 @@ void run_soak(const SoakOptions& opt) {
   // Warm-up: three passes (every path taken at least once: the seam, the
   // first stations of the well path), or a quarter of a short run.
   const uint64_t warm_ticks = std::min<uint64_t>(3 * static_cast<uint64_t>(n), opt.ticks / 4);
-  // Read once before the run: the first read maps libc's scanf pages,
-  // which would otherwise count as growth.
-  Rss rss_warm = rss_now(), rss_end;
   // RSS once a pass after the warm-up: where it last rose, if it did.
-  uint64_t rss_max = 0;
-  int64_t rss_last_growth_tick = -1;
+  RssWatch rss(warm_ticks, static_cast<uint64_t>(n));
 
   auto check_p = [&](const firmware::ProbeLoop& l) {
     const fusion::DadKf::StateMat& P = l.dadkf().P();
@@ -557,10 +175,7 @@ void run_soak(const SoakOptions& opt) {
     }
   };
 
-  fw_host::RunOptions ro;
-  ro.loop = settings;
-  ro.first_t_s = src.t0_s();
-  ro.stop_after_t_s = src.t0_s() + static_cast<double>(opt.ticks) * src.dt_s() + 2.0;
+  fw_host::RunOptions ro = board.run_options(settings);
   ro.hooks.event = [&](const firmware::LoopEvent& e, const firmware::ProbeLoop&, int64_t t_ns, const char* text) {
     link->on_loop_event(e, t_ns, text);
   };
@@ -627,18 +242,7 @@ void run_soak(const SoakOptions& opt) {
       if (t.survey.flags != 0) ++survey_flagged;
       if (t.survey.path_status != fusion::wellpath::Status::kOk) ++path_rejected;
     }
-    if (k + 1 == warm_ticks) {
-      rss_warm = rss_now();
-      rss_max = rss_warm.total;
-    }
-    if (k + 1 > warm_ticks && (k + 1) % static_cast<uint64_t>(n) == 0) {
-      const uint64_t rss = rss_now().total;
-      if (rss > rss_max) {
-        rss_max = rss;
-        rss_last_growth_tick = static_cast<int64_t>(k);
-      }
-    }
-    if (k + 1 == opt.ticks) rss_end = rss_now();
+    rss.on_tick(k, opt.ticks);
     ++k;
   };
 
@@ -730,12 +334,7 @@ void run_soak(const SoakOptions& opt) {
   EXPECT_EQ(up.seq_backwards, 0u);
 
   // ---- Memory ---------------------------------------------------------------
-  ASSERT_GT(rss_warm.total, 0u);
-  ASSERT_GT(rss_end.total, 0u);
-  const int64_t rss_growth = static_cast<int64_t>(rss_end.total) - static_cast<int64_t>(rss_warm.total);
-  const int64_t anon_growth = static_cast<int64_t>(rss_end.anon) - static_cast<int64_t>(rss_warm.anon);
-  EXPECT_LT(rss_growth, static_cast<int64_t>(opt.rss_bound_bytes));
-  EXPECT_LT(anon_growth, static_cast<int64_t>(opt.rss_bound_bytes));
+  expect_rss_flat(rss, opt.rss_bound_bytes);
 
   std::printf(
       "%s: ticks %" PRIu64 " (%.0f s simulated, %" PRId64 "-row pass looped %.1f times), wall %.2f s (setup %.2f s), "
@@ -751,10 +350,11 @@ void run_soak(const SoakOptions& opt) {
       sim_s / wall_s, p_checks, max_asym, min_eig, min_eig_tick, max_eig, max_eig_tick,
       max_eig_state, min_ldlt_pivot, min_rel_eig, max_resets,
       static_cast<double>(min_var_angle), static_cast<double>(min_var_bias), surveys_made, surveys_requested,
-      loop->survey().path().last_station().md_m, static_cast<double>(rss_end.total) / 1048576.0, warm_ticks, rss_growth / 1024,
-      anon_growth / 1024, rss_last_growth_tick, fc.total(), fc.telemetry, fc.status, fc.survey, fc.event, fc.ack, port.bytes_written(),
+      loop->survey().path().last_station().md_m, static_cast<double>(rss.end().total) / 1048576.0, warm_ticks, rss.growth() / 1024,
+      rss.anon_growth() / 1024, rss.last_growth_tick(), fc.total(), fc.telemetry, fc.status, fc.survey, fc.event, fc.ack, port.bytes_written(),
       tx.frames_dropped,
       r.timing.overruns, static_cast<double>(r.timing.max_work_ns) * 1e-6, problems.count());
 }
 
 }  // namespace soak
+

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cinttypes>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -155,7 +156,7 @@ class Decoder {
     char buf[512];
     std::string s;
     std::snprintf(buf, sizeof buf,
-                  "link: %u bytes, frames ok %u, bad %u (cobs %u, crc %u, length %u, version %u, "
+                  "link: %" PRIu64 " bytes, frames ok %u, bad %u (cobs %u, crc %u, length %u, version %u, "
                   "overflow %u), seq gaps %u (missed %u, backwards %u)\n",
                   c.bytes, c.frames_ok, c.bad_frames(), c.cobs_errors, c.crc_errors,
                   c.length_errors, c.version_errors, c.overflow_errors, c.seq_gaps,

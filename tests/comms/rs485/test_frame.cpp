@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "comms/crc16.hpp"
@@ -283,6 +284,23 @@ TEST(Frame, SenderSequenceWrapsAndSkipsFailedEncodes) {
   EXPECT_EQ(tx.next_seq(), 0);
   EXPECT_FALSE(tx.encode(1, p, 1, out, 3).ok());
   EXPECT_EQ(tx.next_seq(), 0) << "a failed encode uses no sequence number";
+}
+
+TEST(Frame, TheByteCountDoesNotWrapPast4GiB) {
+  // A surface on a link for days passes 2^32 bytes: the count goes on, and a
+  // baseline taken before 4 GiB still gives the bytes since it.
+  static_assert(std::numeric_limits<decltype(RxCounters::bytes)>::max() >= (uint64_t{1} << 63));
+  RxCounters base, now;
+  base.bytes = (uint64_t{1} << 32) - 10;
+  now.bytes = (uint64_t{1} << 32) + 5;
+  EXPECT_EQ(now.since(base).bytes, 15u);
+  now.bytes = (uint64_t{3} << 32) + 7;
+  EXPECT_EQ(now.since(base).bytes, (uint64_t{2} << 32) + 17);
+  FrameReceiver rx;
+  feed_all(rx, frame_bytes(1, 0, {1}));
+  const uint64_t one_frame = rx.counters().bytes;
+  EXPECT_GT(one_frame, 0u);
+  EXPECT_EQ(rx.counters().since(RxCounters{}).bytes, one_frame);
 }
 
 TEST(Frame, CountersNeverDecreaseAndBaselineWorks) {

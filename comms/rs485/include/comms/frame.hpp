@@ -92,7 +92,9 @@ const char* to_string(RxError e);
 /// Link-quality counters of one receiving stream. Never decremented: to
 /// "reset" them, keep a baseline and report `since(baseline)`.
 struct RxCounters {
-  uint32_t bytes = 0;            ///< every byte pushed
+  /// Every byte pushed. 64 bits: a surface reading a link for weeks passes
+  /// 4 GiB (at 115200 baud, in about 4.3 days); not sent on the wire.
+  uint64_t bytes = 0;
   uint32_t frames_ok = 0;
   uint32_t cobs_errors = 0;
   uint32_t crc_errors = 0;

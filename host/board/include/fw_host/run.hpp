@@ -2,6 +2,7 @@
 // Running the firmware loop on the host: one function used by probe-fw,
 // probe-eval and the tests, so every path runs the same loop code.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <memory>
@@ -43,6 +44,10 @@ struct RunOptions {
   /// HIL runs against a live peer); otherwise as fast as the host can.
   bool realtime = false;
   LoopHooks hooks{};
+  /// The report keeps the first this many events' texts and counts the rest
+  /// (RunReport::events_not_kept): a long run with a flapping unit keeps
+  /// its memory flat. The hooks see every event.
+  size_t max_report_events = SIZE_MAX;
 };
 
 /// What run_sim passes on to run_loop besides the rows.
@@ -73,6 +78,7 @@ struct RunReport {
   firmware::LoopTiming timing{};
   UnitReport unit[firmware::kUnits];
   std::vector<std::string> events;  ///< "t=1.234 s IMU B failed: PROD_ID ..." in order
+  uint64_t events_not_kept = 0;     ///< past RunOptions::max_report_events
   std::string calibration;          ///< "ok (ellipsoid, A+B)", "missing: identity in use", ...
   hal::Status end = hal::Status::kOk;  ///< why the run ended
   /// firmware::SettingsAdjusted bits: filters that replaced out-of-range
