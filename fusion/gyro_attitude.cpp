@@ -249,6 +249,35 @@ void GyroIntegrator::mark_gap() {
   if (started_) ++gap_ticks_;
 }
 
+bool GyroIntegrator::level(const Vec3f& down_sensor) {
+  if (!started_ || !finite(down_sensor)) return false;
+  const float n2 = dot(down_sensor, down_sensor);
+  if (!(std::fabs(n2 - 1.0f) < 1.0e-3f)) return false;
+  // The measured down in NED (body-to-NED: the sensor axes' NED images),
+  // and the turn in NED that takes it to (0, 0, 1).
+  const Vec3f d = down_sensor.x * quat_x_ned(q_) + down_sensor.y * quat_y_ned(q_) + down_sensor.z * quat_z_ned(q_);
+  const Vec3f axis = cross(d, Vec3f{0.0f, 0.0f, 1.0f});
+  const float s = std::sqrt(dot(axis, axis));
+  if (!(s > 1.0e-7f)) return true;  // level already
+  const float angle = std::atan2(s, d.z);
+  Quatf n = quat_mul(quat_from_rotation_vector((angle / s) * axis), q_);
+  if (!quat_normalise(n)) return false;
+  q_ = n;
+  return true;
+}
+
+bool GyroIntegrator::reanchor(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
+  if (!started_) return false;
+  const AttitudeFix fix = attitude_fix(accel_g, mag_mgauss, 0.0f, s_.limits);
+  if (!fix.heading_frame_valid()) return false;
+  q_ = quat_from_ned_axes(fix.north, fix.east, fix.down);
+  have_prev_ = false;
+  // The turn since the last shock is lost with the old attitude.
+  int_x_ = int_y_ = int_z_ = Vec3f{};
+  shock_pending_ = false;
+  return true;
+}
+
 RigAngles GyroIntegrator::angles() const {
   RigAngles a = rig_angles_from_axes(quat_x_ned(q_), quat_y_ned(q_), s_.limits);
   a.azimuth_deg = wrap360_deg(a.azimuth_deg + s_.declination_deg);

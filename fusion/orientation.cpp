@@ -184,6 +184,7 @@ void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint
   if (st.gyro.started()) {
     st.gyro.mark_gap();
     st.gap = true;
+    st.reanchor = true;
     hold(o.gyro, in_flags | kSrcGap);
   } else {
     hold(o.gyro, in_flags | kSrcInitialising);
@@ -328,11 +329,16 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
       gyro.valid = false;
     }
   } else {
+    // Back from a gap: the attitude from this sample (GyroIntegrator::reanchor)
+    // once its specific force passes the gravity gate (not in a hit); a
+    // sample that gives none leaves it for the next.
+    if (st.reanchor && std::fabs(norm(f) - 1.0f) <= s_.accel_gate_g && st.gyro.reanchor(f, m)) st.reanchor = false;
     st.gyro.step(w);
     // In-run bias at rests (raw field: the carried one follows the gyro).
     Vec3f rest_rate;
     if (s_.gyro_rest_bias && st.rest.update(w, f, m_raw, rest_rate)) {
       if (st.gyro.update_bias(rest_rate, s_.rest_bias_max_change_dps, s_.rest_bias_undo)) {
+        if (st.have_down) st.gyro.level(st.down);
         ++st.rest_updates;
       } else {
         ++st.rest_refused;

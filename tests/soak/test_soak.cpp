@@ -26,18 +26,17 @@ TEST(Soak, EveryFault30Minutes) {
   soak::run_fault_soak(opt);
 }
 
-// The valid-angle bound under faults. Disabled: it fails. A unit's gyro
-// integral (fusion's gyro azimuth source, OrientationCore::step_gyro_source)
-// carries on from its held attitude after a gap in the unit's samples and
-// is never levelled again, so after an outage during motion it is tens of
-// degrees off (measured: IMU A's gyro inclination 47 deg, IMU B's 94 deg
-// off at the third pass), and the SLF's gyro rate sources (differences of
-// that integral) and gyro inclination sources are projected through the
-// wrong attitude; the SL-KF follows them while flagged valid (worst 179 deg
-// azimuth, 147,498 ticks over 5 deg in 30 min). Without faults the same
-// integral drifts by the hits' false turns, ~1 deg of inclination a pass
-// on IMU A, and from the tenth pass the SL-KF lags each motion onset by
-// over 5 deg (9.8 deg at 25 min). Run it with --gtest_also_run_disabled_tests.
+// The valid-angle bound under faults. Disabled: it fails (worst 10.3 deg,
+// 12,075 of 365,350 valid ticks over 5 deg in 30 min). What is left:
+//  - a unit paced by the data-ready watchdog (its line lost, the other unit
+//    down) is read every ~9.8 ms, every other sample, while the fusion
+//    integrates each tick as 1/204.8 s: its gyro integral turns at half the
+//    rate and the SL-KF lags a turn by over 5 deg within a second;
+//  - without faults, the gyro integrals' heading drifts by the hits' false
+//    turns (levelling at rests keeps only their tilt), and from about the
+//    tenth pass the SL-KF's azimuth lags each motion onset by over 5 deg
+//    (9.8 deg at 25 min).
+// Run it with --gtest_also_run_disabled_tests.
 TEST(Soak, DISABLED_EveryFault30MinutesValidAnglesWithin5Deg) {
   soak::FaultSoakOptions opt;
   opt.seconds = 30 * 60;

@@ -37,8 +37,8 @@ TEST(Soak, EveryFault24Hours) {
   opt.seconds = 24 * 3600;
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
-  // The valid-angle bound fails on a known fusion bug (test_soak.cpp's
-  // DISABLED_EveryFault30MinutesValidAnglesWithin5Deg): scored and printed.
+  // The valid-angle bound fails on what test_soak.cpp's
+  // DISABLED_EveryFault30MinutesValidAnglesWithin5Deg names: scored and printed.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
 }

@@ -71,6 +71,18 @@ class GyroIntegrator {
   /// A tick without data: the next step() restarts the trapezoid (one Euler
   /// step) and gap_ticks() counts what was lost.
   void mark_gap();
+  /// After a gap: the attitude from this sample's specific force and field
+  /// (the body may have turned while no rate came in, and an integral held
+  /// through the gap would carry that turn as its error for good); the bias
+  /// is kept. False (attitude kept) before start() or when they give no
+  /// attitude.
+  bool reanchor(const Vec3f& accel_g, const Vec3f& mag_mgauss);
+  /// At a rest: turn the attitude about a horizontal axis so its down is
+  /// `down_sensor` (unit down in sensor axes, the accelerometer's at rest).
+  /// The turns a hit fakes into the integral stay out of its tilt; the
+  /// heading is kept. False (attitude kept) before start() or for a down
+  /// that is not a finite unit vector.
+  bool level(const Vec3f& down_sensor);
   /// A shock hit the body now: a MEMS gyro's bias shifts at a hit, so the
   /// integral of the attitude (for update_bias's correction) restarts here.
   void mark_shock();

@@ -288,6 +288,7 @@ class OrientationCore {
     Vec3f sum_f, sum_m, sum_w;
     uint32_t init_count = 0;
     bool gap = false;
+    bool reanchor = false;  // a gap since the gyro last had a sample: re-anchor it at the next one
     float init_azimuth_deg = 0.0f, init_inclination_deg = 0.0f;
     bool mag_ever_valid = false;
     Vec3f down;               // gravity tracker: unit down in sensor axes

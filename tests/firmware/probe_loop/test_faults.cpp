@@ -47,6 +47,8 @@ struct TickView {
   firmware::ReportedAttitude att;
   uint32_t telemetry_flags = 0;
   double azimuth_error_deg = 0;  ///< reported azimuth minus truth
+  double inclination_error_deg = 0;
+  double gyro_inclination_error_deg[2] = {0, 0};  ///< each unit's gyro integral minus truth
   bool b_stuck = false;
 };
 
@@ -94,6 +96,11 @@ FaultRun run(const std::vector<probe::SampleRow>& rows, const Hook& hook) {
     v.telemetry_flags = firmware::telemetry_from_tick(tick, index++, 0).flags;
     while (ti + 1 < c.truth.size() && c.truth[ti].t_s < v.t_s - 1e-4) ++ti;
     v.azimuth_error_deg = cdiff(v.att.azimuth_deg, c.truth[ti].azimuth_deg);
+    v.inclination_error_deg = static_cast<double>(v.att.inclination_deg) - c.truth[ti].inclination_deg;
+    for (int u = 0; u < 2; ++u) {
+      v.gyro_inclination_error_deg[u] =
+          static_cast<double>(tick.orientation.unit[u].gyro_inclination_deg) - c.truth[ti].inclination_deg;
+    }
     v.b_stuck = tick.result[1] == adis16448::ReadResult::kFrozen;
     r.ticks.push_back(v);
     hook(board, v.t_s);
@@ -239,6 +246,55 @@ TEST(Faults, ALostDataReadyLineOnOneUnit) {
   EXPECT_GT(unit_valid_ticks(r, 0, 21.0, 29.0), 1600u);
   EXPECT_GT(share_valid(r, 20.0, 59.0), 0.99);
   EXPECT_LT(azimuth_rms(r, 20.0, 59.0), 1.0);
+}
+
+double worst_valid_error(const FaultRun& r, double from_s, double to_s) {
+  double w = 0;
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < from_s || v.t_s > to_s || !v.att.valid) continue;
+    w = std::fmax(w, std::fmax(std::fabs(v.azimuth_error_deg), std::fabs(v.inclination_error_deg)));
+  }
+  return w;
+}
+
+TEST(Faults, AUnitBackFromAnOutageInMotionRejoinsAtItsTrueAttitude) {
+  // B stops answering from 12 to 20 s, while the rig turns from vertical to
+  // 90/90: its gyro integral holds its attitude through the gap, so without
+  // re-anchoring it comes back ~90 deg off in inclination and its gyro
+  // sources pull the SLF and the SL-KF off while flagged valid.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(1)->faults().dead = t >= 12.0 && t < 20.0;
+  });
+  ASSERT_GE(r.report.unit[1].counters.recoveries, 1u);
+  double b_back_at = -1, worst_b_gyro = 0;
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < 20.0 || !v.valid[1]) continue;
+    if (b_back_at < 0) b_back_at = v.t_s;
+    worst_b_gyro = std::fmax(worst_b_gyro, std::fabs(v.gyro_inclination_error_deg[1]));
+  }
+  ASSERT_GT(b_back_at, 0.0) << "B never came back";
+  const double worst = worst_valid_error(r, 0.0, 59.0);
+  std::printf("[faults] B dead 12-20 s in motion, back at %.2f s: B's gyro inclination worst %.2f deg off after; "
+              "worst valid angle %.2f deg\n", b_back_at, worst_b_gyro, worst);
+  EXPECT_LT(worst_b_gyro, 2.0);  // held through the gap: 88 deg
+  EXPECT_LT(worst, 5.0);         // held through the gap: 19 deg
+}
+
+TEST(Faults, TheGyroIntegralIsLevelledAtEveryRest) {
+  // case1's hammer hits fake turns into the gyro integrals (a MEMS gyro
+  // steps its angle at a hit); each rest the accelerometer gives the tilt
+  // back, so a probe that runs for hours does not carry the hits' tilt in its
+  // gyro sources. The pass ends at rest (48 s on): there the integral's
+  // inclination is the truth's.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard&, double) {});
+  double worst[2] = {0, 0};
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < 56.0) continue;
+    for (int u = 0; u < 2; ++u) worst[u] = std::fmax(worst[u], std::fabs(v.gyro_inclination_error_deg[u]));
+  }
+  std::printf("[faults] gyro inclination at the last rest: A %.3f deg, B %.3f deg off\n", worst[0], worst[1]);
+  EXPECT_LT(worst[0], 0.1);  // measured without levelling: A 0.133, B 0.299 deg
+  EXPECT_LT(worst[1], 0.1);
 }
 
 TEST(Faults, SettingsOutOfRangeAreReportedNotSilentlyReplaced) {
