@@ -13,18 +13,21 @@ namespace modbus {
 inline constexpr uint16_t kCrcInit = 0xFFFF;
 inline constexpr uint16_t kCrcPolyReflected = 0xA001;
 
-/// One byte into a running CRC (LSB first, bitwise: comms::crc16_bitwise_update
-/// says why bitwise rather than the spec's 512-byte table).
+/// One byte into a running CRC (LSB first, by nibbles: comms/crc16.hpp's
+/// 16-entry table rather than the spec's 512-byte one).
 constexpr uint16_t crc_update(uint16_t crc, uint8_t byte) {
-  return comms::crc16_bitwise_update<kCrcPolyReflected, true>(crc, byte);
+  return comms::crc16_nibble_update<kCrcPolyReflected, true>(crc, byte);
 }
 
 template <class Byte>
 constexpr uint16_t crc(const Byte* data, size_t n, uint16_t c = kCrcInit) {
-  return comms::crc16_bitwise<kCrcPolyReflected, true>(data, n, c);
+  return comms::crc16_nibbles<kCrcPolyReflected, true>(data, n, c);
 }
 
 static_assert(crc("123456789", 9) == 0x4B37, "CRC-16/MODBUS check value");
+static_assert(comms::crc16_nibbles_agree<kCrcPolyReflected, true>(0xFFFF) &&
+                  comms::crc16_nibbles_agree<kCrcPolyReflected, true>(0x0000),
+              "nibbles equal bits");
 // Spec example (§6.2.2 uses 02 07 → CRC 0x1241, sent as 41 12).
 static_assert(crc("\x02\x07", 2) == 0x1241, "Modbus serial line spec Appendix B example");
 
