@@ -103,7 +103,8 @@ void Ahrs::update(const AhrsInput& in) {
     past_n_ = 0;
     return;
   }
-  const bool gyro_sat = max_abs(in.gyro_dps) >= 0.98f * s_.gyro_range_dps;
+  const float gyro_clip_dps = 0.98f * s_.gyro_range_dps;
+  const bool gyro_sat = max_abs(in.gyro_dps) >= gyro_clip_dps;
   const bool accel_sat = max_abs(in.accel_g) >= 0.98f * s_.accel_range_g;
   if (gyro_sat) out_.flags |= kAhrsGyroSaturated;
   if (accel_sat) out_.flags |= kAhrsAccelSaturated;
@@ -160,7 +161,6 @@ void Ahrs::update(const AhrsInput& in) {
         q_gyro_ = turned;
         var_tilt_ = var_heading_ = var_turned;
       }
-      prev_w_ = deg_to_rad(1.0f) * w;
       publish();
       return;
     }
@@ -172,7 +172,7 @@ void Ahrs::update(const AhrsInput& in) {
     if (gyro_sat && no_gravity && started_) {
       predict(w);
       publish();
-      coast_validity(in.gyro_dps);
+      coast_validity(std::fmax(std::fabs(in.gyro_dps.y), std::fabs(in.gyro_dps.z)) >= gyro_clip_dps);
       return;
     }
   } else {
@@ -187,12 +187,11 @@ void Ahrs::update(const AhrsInput& in) {
   publish();
 }
 
-void Ahrs::coast_validity(const Vec3f& gyro_dps) {
+void Ahrs::coast_validity(bool yz_clipped) {
   out_.flags |= kAhrsCoasting;
   out_.angles.toolface_valid = false;
   out_.angles.magnetic_toolface_valid = false;
-  const float clip = 0.98f * s_.gyro_range_dps;
-  if (std::fabs(gyro_dps.y) >= clip || std::fabs(gyro_dps.z) >= clip) {
+  if (yz_clipped) {
     out_.angles.inclination_valid = false;
     out_.angles.azimuth_valid = false;
   }

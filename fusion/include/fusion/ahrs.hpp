@@ -184,7 +184,8 @@ class Ahrs {
   };
   void predict(const Vec3f& w_dps);
   bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
-  void coast_validity(const Vec3f& gyro_dps);
+  /// A coasting tick's validity: no toolface; with y or z clipped, nothing.
+  void coast_validity(bool yz_clipped);
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
   void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f* mag_mgauss);

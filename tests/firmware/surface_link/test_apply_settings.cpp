@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <deque>
 #include <vector>
 
 #include "comms/commands.hpp"
@@ -90,27 +89,6 @@ TEST(ApplyLinkSettings, DeclinationAndSeparationFromTheSurfaceReachTheLoop) {
   EXPECT_NEAR(fusion::circular_diff_deg(az_after, az_before), 12.5f, 0.3f);
 }
 
-/// A QueuedSerialPort that also keeps what the probe sent.
-class CapturingPort final : public hal::SerialPort {
- public:
-  std::deque<uint8_t> rx;
-  std::vector<uint8_t> tx;
-  hal::Status write(const uint8_t* data, size_t len, size_t& written) override {
-    tx.insert(tx.end(), data, data + len);
-    written = len;
-    return hal::Status::kOk;
-  }
-  hal::Status read(uint8_t* data, size_t cap, size_t& got, uint32_t) override {
-    got = 0;
-    while (got < cap && !rx.empty()) {
-      data[got++] = rx.front();
-      rx.pop_front();
-    }
-    return hal::Status::kOk;
-  }
-  hal::Status set_direction(hal::SerialDirection) override { return hal::Status::kOk; }
-};
-
 // set-mounting on a running loop: the rig at rest, switched to the tool and
 // back by the surface. The ticks after the switch run the tool's full
 // attitude and telemetry carries it; back on the rig, the SLF and the SL-KF
@@ -135,7 +113,8 @@ TEST(SurfaceLinkMounting, SwitchesTheRunningLoopToTheToolAndBack) {
   firmware::LoopSettings ls;  // the rig (LoopSettings' default)
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), ls);
   ASSERT_EQ(loop.mounting(), fusion::Mounting::kRig);
-  CapturingPort port;
+  test_common::QueuedSerialPort port;
+  port.keep_tx = true;
   firmware::SurfaceLink link(&port);
   firmware::AppliedLinkSettings applied;
   comms::FrameSender surface;
@@ -285,7 +264,8 @@ TEST(ApplyLinkSettings, TheRadiiFromTheSurfaceMoveTheLoopsArm) {
   const auto rows = test_common::rest_rows(14.0, 30.0);
   fw_host::SimBoard board(rows);
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), firmware::LoopSettings{});
-  CapturingPort port;
+  test_common::QueuedSerialPort port;
+  port.keep_tx = true;
   firmware::SurfaceLink link(&port);
   firmware::AppliedLinkSettings applied;
   comms::FrameSender surface;

@@ -11,25 +11,8 @@
 
 namespace comms {
 
-/// One byte into a running CRC-16 with polynomial `Poly`. `Reflected`: bits
-/// go LSB first (`Poly` is then the reflected polynomial), else MSB first.
-/// Bitwise: ~10 cycles/bit on the M4 is cheap at our frame rates, and it
-/// needs no 512-byte table in flash.
-template <uint16_t Poly, bool Reflected>
-constexpr uint16_t crc16_bitwise_update(uint16_t crc, uint8_t byte) {
-  // The bit that leaves the register on each shift.
-  constexpr uint16_t kOutBit = Reflected ? 0x0001u : 0x8000u;
-  crc = static_cast<uint16_t>(crc ^ (Reflected ? byte : static_cast<uint16_t>(byte << 8)));
-  for (int bit = 0; bit < 8; ++bit) {
-    const bool out = (crc & kOutBit) != 0;
-    crc = static_cast<uint16_t>(Reflected ? crc >> 1 : crc << 1);
-    if (out) crc = static_cast<uint16_t>(crc ^ Poly);
-  }
-  return crc;
-}
-
-/// The register after four shifts from `r` (the bitwise definition, four
-/// bits of it): a table entry.
+/// The register after four shifts from `r`, each moving out one bit and
+/// folding in `Poly` where that bit was set.
 template <uint16_t Poly, bool Reflected>
 constexpr uint16_t crc16_shift4(uint16_t r) {
   constexpr uint16_t kOutBit = Reflected ? 0x0001u : 0x8000u;
@@ -39,6 +22,15 @@ constexpr uint16_t crc16_shift4(uint16_t r) {
     if (out) r = static_cast<uint16_t>(r ^ Poly);
   }
   return r;
+}
+
+/// One byte into a running CRC-16 with polynomial `Poly`, bit by bit (the
+/// definition, eight shifts). `Reflected`: bits go LSB first (`Poly` is then
+/// the reflected polynomial), else MSB first.
+template <uint16_t Poly, bool Reflected>
+constexpr uint16_t crc16_bitwise_update(uint16_t crc, uint8_t byte) {
+  crc = static_cast<uint16_t>(crc ^ (Reflected ? byte : static_cast<uint16_t>(byte << 8)));
+  return crc16_shift4<Poly, Reflected>(crc16_shift4<Poly, Reflected>(crc));
 }
 
 /// What four shifts add for each value of the nibble that leaves the

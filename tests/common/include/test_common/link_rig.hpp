@@ -1,7 +1,7 @@
 #pragma once
 // What the surface-link tests on the simulated board share: a serial port
 // whose receive side is a byte queue the test fills with encoded commands
-// (writes are taken whole), and rows of a probe at rest at a known heading.
+// (writes are taken whole, and kept where asked), and rows of a probe at rest at a known heading.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,8 +15,11 @@ namespace test_common {
 
 class QueuedSerialPort final : public hal::SerialPort {
  public:
-  std::deque<uint8_t> rx;  ///< what the surface sent, read in order
-  hal::Status write(const uint8_t*, size_t len, size_t& written) override {
+  std::deque<uint8_t> rx;    ///< what the surface sent, read in order
+  bool keep_tx = false;      ///< keep what the probe writes in `tx`
+  std::vector<uint8_t> tx;   ///< what the probe sent, with keep_tx
+  hal::Status write(const uint8_t* data, size_t len, size_t& written) override {
+    if (keep_tx) tx.insert(tx.end(), data, data + len);
     written = len;
     return hal::Status::kOk;
   }
