@@ -412,16 +412,23 @@ void Ahrs::detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f*
   // specific force and the field tell them apart: if neither has turned by
   // a fifth of what rest_rate_dps would turn them over three rest windows,
   // the tool is still and the bias is wrong. The rest is taken, its
-  // variance set to the distance. Ahrs.ABiasStepAtRestIsLearntAtRest.
+  // variance set to the distance. The rate must also have stood off the
+  // bias for a whole rest window: at the onset of a turn that starts
+  // slowly (a drill string taking up its rotation) it has left the bias
+  // only for the low-passes' lag, and they have not turned yet.
+  // Ahrs.ABiasStepAtRestIsLearntAtRest, Ahrs.ASlowlyStartingSpinTeachesTheBiasNothing.
   const bool anchored = mag_mgauss != nullptr && steady && dot(rest_w_lp_, rest_w_lp_) < gyro2;
   if (!anchored || steady_ticks_ == 0) {
     rest_f0_ = rest_f_lp_;
     rest_m0_ = rest_m_lp_;
   }
   steady_ticks_ = anchored ? steady_ticks_ + 1 : 0;
+  const bool off_bias = anchored && off2 > 4.0f * near2;
+  off_bias_ticks_ = off_bias ? off_bias_ticks_ + 1 : 0;
   bool stale_bias = false;
   const float window_s = 3.0f * s_.rest_min_s;
-  if (off2 > 4.0f * near2 && static_cast<float>(steady_ticks_) * s_.dt_s >= window_s) {
+  if (off_bias && static_cast<float>(steady_ticks_) * s_.dt_s >= window_s &&
+      static_cast<float>(off_bias_ticks_) * s_.dt_s >= s_.rest_min_s) {
     const float still_rad = deg_to_rad(0.2f * s_.rest_rate_dps * window_s);
     Vec3f f0, f1, m0, m1;
     stale_bias = unit_vector(rest_f0_, f0) && unit_vector(rest_f_lp_, f1) && unit_vector(rest_m0_, m0) &&

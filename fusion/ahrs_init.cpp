@@ -103,7 +103,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   var_tilt_ = var_heading_ = 0.0f;
   tilt_corr_rad_ = Vec3f{};
   rest_lp_started_ = false;
-  rest_ticks_ = steady_ticks_ = 0;
+  rest_ticks_ = steady_ticks_ = off_bias_ticks_ = 0;
   have_ref_ = have_cand_ = false;
   mag_ok_ticks_ = reject_ticks_ = 0;
   mag_n_ = 0;

@@ -218,7 +218,7 @@ class Ahrs {
   Vec3f rest_w_lp_, rest_f_lp_, rest_m_lp_;
   Vec3f rest_f0_, rest_m0_;  // the low-passes when the current steady stretch began
   bool rest_lp_started_ = false;
-  uint32_t rest_ticks_ = 0, steady_ticks_ = 0;
+  uint32_t rest_ticks_ = 0, steady_ticks_ = 0, off_bias_ticks_ = 0;
   // Magnetic reference and candidate.
   float ref_norm_ = 0.0f, ref_dip_ = 0.0f;
   bool have_ref_ = false;

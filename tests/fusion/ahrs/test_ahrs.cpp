@@ -390,6 +390,41 @@ TEST(Ahrs, ABiasStepAtRestIsLearntAtRest) {
   EXPECT_LT(s.az_rms, 0.5);
 }
 
+// A drill string taking up its rotation: 15 s at rest, then the bit
+// sticks: the string creeps at 1.8 deg/s about x_s for 0.6 s (under the
+// rest test's 2 deg/s while the rest low-passes lag the turn), then breaks
+// free at 150 deg/s^2 up to 400 deg/s. The creep is a turn, not a wrong
+// bias: learnt as the x bias (which holds while spinning), it turned the
+// roll 0.85 deg/s wrong and the toolface 2.7 deg off on probe-sim's drilling.
+TEST(Ahrs, ASlowlyStartingSpinTeachesTheBiasNothing) {
+  Motion r;
+  r.path = [](double t) {
+    constexpr double creep_dps = 1.8, creep_s = 0.6, accel_dps2 = 150.0, peak_dps = 400.0;
+    const double tau = t - 15.0;
+    double tf = 30.0;
+    if (tau > 0) tf += creep_dps * std::min(tau, creep_s);
+    const double u = tau - creep_s;  // time since the string broke free
+    const double ramp_s = (peak_dps - creep_dps) / accel_dps2;
+    if (u > 0) {
+      const double v = std::min(u, ramp_s);
+      tf += creep_dps * v + 0.5 * accel_dps2 * v * v;
+      if (u > ramp_s) tf += peak_dps * (u - ramp_s);
+    }
+    return Angles{128, 270, tf};
+  };
+  r.seconds = 40;
+  r.score_from_s = 15;
+  // Noiseless, as probe-sim --noiseless: with the default noise the rest
+  // low-passes' spread hides the creep from the stale-bias test.
+  r.gyro_noise_dps = r.accel_noise_g = r.mag_noise_mgauss = 0.0;
+  const Scores s = run(r);
+  std::printf("slowly starting spin: bias x %.4f deg/s, toolface %.3f inclination %.3f azimuth %.3f deg RMS\n",
+              double(s.last.bias_dps.x), s.tf_rms, s.inc_rms, s.az_rms);
+  EXPECT_LT(std::fabs(s.last.bias_dps.x), 0.05);
+  EXPECT_LT(s.tf_rms, 0.3);
+  EXPECT_LT(s.az_rms, 0.3);
+}
+
 // Slow turning in azimuth with a magnet near the sensor for 10 s: 320
 // mgauss added in sensor axes, beyond the norm test (10 % of 561 mgauss) at
 // every attitude of the run.

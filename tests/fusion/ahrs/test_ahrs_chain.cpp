@@ -148,16 +148,18 @@ void expect_hits_at(const Figures& f, const std::vector<double>& scheduled, cons
   EXPECT_EQ(f.shock_frames > 0, !scheduled.empty()) << run;
 }
 
-Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true) {
+Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true,
+                 const probe::sim::SimOptions& options = {}) {
   const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
-  probe::sim::Simulator sim(sc, seed);
+  probe::sim::Simulator sim(sc, seed, options);
   std::vector<probe::SampleRow> rows(sim.tick_count());
   std::vector<probe::TruthRow> truth(sim.tick_count());
   for (size_t k = 0; k < rows.size(); ++k) sim.step(rows[k], truth[k]);
   std::vector<uint8_t> blob;
   std::string err;
   EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
-  return score(rows, truth, &blob, share_rate);
+  // The simulated probe's calibration fits its units' iron; ideal sensors have none.
+  return score(rows, truth, options.sensor_errors ? &blob : nullptr, share_rate);
 }
 
 // The golden file: {"margin_frac": m, "margin_deg": d, "runs": {name: {...}}}.
@@ -243,6 +245,24 @@ TEST(ToolChainHeldOut, DrillingSeeds7001To7005) {
     expect_hits_at(f, scheduled_hits("drilling"), "drilling_" + std::to_string(seed));
     // A drilling run's toolface goal: 1 deg RMS.
     EXPECT_LT(f.toolface, 1.0) << seed;
+  }
+}
+
+// The pure physics of drilling (probe-sim --noiseless: ideal sensors, no
+// hits): what is left is the filter's own error, on held-out seeds
+// 7001-7005 and on 8001, whose stick-slip start creeps under the rest test's
+// rate for half a second: taken for a wrong bias, that creep left its
+// toolface 1.7 deg and its azimuth 1.3 deg RMS off. Measured 0.01-0.03 deg.
+TEST(ToolChainHeldOut, DrillingPhysicsAloneIsNearlyExact) {
+  for (uint64_t seed : {7001u, 7002u, 7003u, 7004u, 7005u, 8001u}) {
+    const Figures f = scenario("drilling", seed, true, probe::sim::SimOptions::noiseless());
+    if (std::getenv("PROBE_PRINT") != nullptr)
+      std::printf("drilling noiseless %llu: azimuth %.3f toolface %.3f inclination %.3f\n",
+                  static_cast<unsigned long long>(seed), f.azimuth, f.toolface, f.inclination);
+    EXPECT_GT(f.scored, 1000u) << seed;
+    EXPECT_LT(f.azimuth, 0.1) << seed;
+    EXPECT_LT(f.toolface, 0.1) << seed;
+    EXPECT_LT(f.inclination, 0.05) << seed;
   }
 }
 
