@@ -21,8 +21,9 @@ ProbeLoop::ProbeLoop(hal::Clock& clock, const ImuPorts& a, const ImuPorts& b,
   ahrs.declination_deg = core_.settings().declination_deg;
   ahrs.latitude_deg = core_.settings().latitude_deg;
   ahrs.earth_rate = core_.settings().earth_rate_compensation;
-  for (auto& f : ahrs_) {
-    if (f.init(ahrs) != fusion::Ahrs::Status::kOk) settings_adjusted_ |= kAdjustedAhrs;
+  for (int u = 0; u < kUnits; ++u) {
+    ahrs.lever_arm_m = fusion::axis_offset_m(core_.settings().geometry, u);
+    if (ahrs_[u].init(ahrs) != fusion::Ahrs::Status::kOk) settings_adjusted_ |= kAdjustedAhrs;
   }
   fusion::MagConsistency::Settings mc;
   mc.dt_s = ahrs.dt_s;
@@ -304,7 +305,10 @@ bool ProbeLoop::set_runtime(const fusion::Geometry& geometry, float declination_
   }
   slf_.shift_azimuth(declination_deg - before);
   slkf_.shift_azimuth(declination_deg - before);
-  for (auto& f : ahrs_) f.set_declination(declination_deg);
+  for (int u = 0; u < kUnits; ++u) {
+    ahrs_[u].set_declination(declination_deg);
+    ahrs_[u].set_lever_arm(fusion::axis_offset_m(geometry, u));  // geometry_valid: within its limits
+  }
   return true;
 }
 

@@ -620,6 +620,10 @@ LinkSettingsInEffect SurfaceLink::settings() const {
   s.d_m = config_.get(ConfigKey::kDM);
   s.rho_a_m = config_.get(ConfigKey::kRhoAM);
   s.rho_b_m = config_.get(ConfigKey::kRhoBM);
+  s.offsets_m[0] = config_.get(ConfigKey::kOffsetAYM);
+  s.offsets_m[1] = config_.get(ConfigKey::kOffsetAZM);
+  s.offsets_m[2] = config_.get(ConfigKey::kOffsetBYM);
+  s.offsets_m[3] = config_.get(ConfigKey::kOffsetBZM);
   s.btotal_mgauss = config_.get(ConfigKey::kBTotalMgauss);
   s.dip_deg = config_.get(ConfigKey::kDipDeg);
   s.declination_deg = config_.get(ConfigKey::kDeclinationDeg);
@@ -629,20 +633,30 @@ LinkSettingsInEffect SurfaceLink::settings() const {
 }
 
 HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg,
-                           float rho_a_m, float rho_b_m) {
+                           float rho_a_m, float rho_b_m, const float* offsets_m) {
   const bool new_a = rho_a_m != applied.rho_a_m, new_b = rho_b_m != applied.rho_b_m, new_d = d_m != applied.d_m;
   const bool new_dec = declination_deg != applied.declination_deg, primed = applied.primed;
+  bool new_offset[4] = {false, false, false, false}, any_offset = false;
+  for (int i = 0; i < 4 && offsets_m != nullptr; ++i) {
+    new_offset[i] = offsets_m[i] != applied.offsets_m[i];
+    any_offset = any_offset || new_offset[i];
+    applied.offsets_m[i] = offsets_m[i];
+  }
   applied.primed = true;
   applied.d_m = d_m;
   applied.rho_a_m = rho_a_m;
   applied.rho_b_m = rho_b_m;
   applied.declination_deg = declination_deg;
-  if (!primed || !(new_a || new_b || new_d || new_dec)) return HandOver::kUnchanged;
+  if (!primed || !(new_a || new_b || new_d || new_dec || any_offset)) return HandOver::kUnchanged;
   const fusion::OrientationCore::Settings& now = loop.orientation_settings();
   fusion::Geometry g = now.geometry;
   if (new_a) g.rho_a_m = rho_a_m;
   if (new_b) g.rho_b_m = rho_b_m;
   if (new_d) g = fusion::with_d(g, d_m);
+  float* const offset[4] = {&g.offset_a_y_m, &g.offset_a_z_m, &g.offset_b_y_m, &g.offset_b_z_m};
+  for (int i = 0; i < 4; ++i) {
+    if (new_offset[i]) *offset[i] = offsets_m[i];
+  }
   // The link validated each value before acking; the loop checks the whole.
   return loop.set_runtime(g, new_dec ? declination_deg : now.declination_deg) ? HandOver::kApplied
                                                                               : HandOver::kRefused;
@@ -664,7 +678,8 @@ bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSe
     applied.md_m = s.md_m;
     taken = loop.set_measured_depth(static_cast<double>(s.md_m), true) || taken;
   }
-  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg, s.rho_a_m, s.rho_b_m) == HandOver::kApplied ||
+  return hand_over_runtime(loop, applied, s.d_m, s.declination_deg, s.rho_a_m, s.rho_b_m, s.offsets_m) ==
+             HandOver::kApplied ||
          taken;
 }
 

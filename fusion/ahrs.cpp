@@ -101,17 +101,24 @@ void Ahrs::update(const AhrsInput& in) {
   if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
     out_.flags |= kAhrsBadInput;
     past_n_ = 0;
+    have_lever_w_ = false;
     return;
   }
   const float gyro_clip_dps = 0.98f * s_.gyro_range_dps;
   const bool gyro_sat = max_abs(in.gyro_dps) >= gyro_clip_dps;
   const bool accel_sat = max_abs(in.accel_g) >= 0.98f * s_.accel_range_g;
+  // The specific force at the tool axis: off it, a spin at 1000 deg/s puts
+  // 0.93 g of centripetal acceleration on an IMU 3 cm out. A clipped gyro
+  // gives too small a rate, and the TRIAD's gravity test sees the rest.
+  const Vec3f accel_g = s_.lever_arm_m.x == 0.0f && s_.lever_arm_m.y == 0.0f && s_.lever_arm_m.z == 0.0f
+                            ? in.accel_g
+                            : in.accel_g - lever_accel_g(in.gyro_dps - bias_);
   if (gyro_sat) out_.flags |= kAhrsGyroSaturated;
   if (accel_sat) out_.flags |= kAhrsAccelSaturated;
   if (gyro_sat || accel_sat) ++out_.saturated_ticks;
 
-  detect_hit(in.accel_g);
-  detect_rest(in.gyro_dps, in.accel_g, in.mag_valid ? &in.mag_mgauss : nullptr);
+  detect_hit(accel_g);
+  detect_rest(in.gyro_dps, accel_g, in.mag_valid ? &in.mag_mgauss : nullptr);
   const Quatf q = quat_mul(about_down(heading_rad_), quat_mul(q_tilt_, q_gyro_));
   const Vec3f g = in.gyro_dps - bias_;
   rate_x_dps_ = g.x;
@@ -130,7 +137,7 @@ void Ahrs::update(const AhrsInput& in) {
   const bool clip_window = sat_hold_ > 0;
   bool off_g = accel_sat || (out_.flags & kAhrsHit) != 0;
   if (clip_window) {
-    const float f2 = dot(in.accel_g, in.accel_g);
+    const float f2 = dot(accel_g, accel_g);
     constexpr float lo = 1.0f - kTriadGravityTolG, hi = 1.0f + kTriadGravityTolG;
     off_g = off_g || f2 < lo * lo || f2 > hi * hi;
   }
@@ -139,7 +146,7 @@ void Ahrs::update(const AhrsInput& in) {
     const Past one_ago = past_[0], two_ago = past_[1];
     const bool have_past = past_n_ >= 2;
     past_[1] = past_[0];
-    past_[0] = Past{w, in.accel_g, in.mag_mgauss, in.mag_valid};
+    past_[0] = Past{w, accel_g, in.mag_mgauss, in.mag_valid};
     if (past_n_ < 2) ++past_n_;
     --sat_hold_;
     const bool no_gravity = triad_ok_ticks_ < kTriadSettleTicks;
@@ -156,7 +163,7 @@ void Ahrs::update(const AhrsInput& in) {
       predict(w);
       const Quatf turned = q_gyro_;
       const float var_turned = var_tilt_;
-      if (in.mag_valid && restart_from_triad(in.accel_g, in.mag_mgauss) &&
+      if (in.mag_valid && restart_from_triad(accel_g, in.mag_mgauss) &&
           dot(quat_x_ned(q_gyro_), quat_x_ned(turned)) < kTriadAxisAgreeCos) {
         q_gyro_ = turned;
         var_tilt_ = var_heading_ = var_turned;
@@ -182,9 +189,24 @@ void Ahrs::update(const AhrsInput& in) {
   if (started_) predict(w);
   started_ = true;
   out_.flags &= ~kAhrsNotStarted;
-  correct_tilt(in.accel_g);
+  correct_tilt(accel_g);
   if (in.mag_valid) correct_heading(in.mag_mgauss, w);
   publish();
+}
+
+Vec3f Ahrs::lever_accel_g(const Vec3f& w_dps) {
+  // Rigid body: f(r) = f(0) + alpha x r + w x (w x r). A rate sample is its
+  // tick's mean, half a tick before the accelerometer's instant: the rate
+  // at the instant is the sample plus half a tick of alpha, the difference
+  // of the last two samples (whose own time is a tick before; carried
+  // forward, it rings on the sweeps' reversals).
+  const Vec3f w = deg_to_rad(1.0f) * w_dps;
+  const Vec3f alpha = have_lever_w_ ? (1.0f / s_.dt_s) * (w - lever_w_) : Vec3f{};
+  lever_w_ = w;
+  have_lever_w_ = true;
+  const Vec3f wt = w + (0.5f * s_.dt_s) * alpha;
+  const Vec3f& r = s_.lever_arm_m;
+  return (1.0f / kG_mps2_f) * (cross(alpha, r) + cross(wt, cross(wt, r)));
 }
 
 void Ahrs::coast_validity(bool yz_clipped) {

@@ -6,6 +6,7 @@
 
 #include "fusion/ahrs.hpp"
 #include "fusion/angles.hpp"
+#include "fusion/geometry.hpp"
 #include "mathf/trig.hpp"
 
 namespace fusion {
@@ -85,6 +86,10 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   fix(s_.mag_min_ok_s, d.mag_min_ok_s, finite(s_.mag_min_ok_s) && s_.mag_min_ok_s >= 0.0f);
   fix(s_.vertical_limit_deg, d.vertical_limit_deg,
       finite(s_.vertical_limit_deg) && s_.vertical_limit_deg >= 0.0f && s_.vertical_limit_deg < 90.0f);
+  if (!set_lever_arm(s_.lever_arm_m)) {
+    s_.lever_arm_m = Vec3f{};
+    st = Status::kSettingsAdjusted;
+  }
   out_ = AhrsOutput{};
   q_gyro_ = q_tilt_ = Quatf{};
   heading_rad_ = 0.0f;
@@ -111,7 +116,7 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   sat_hold_ = 0;
   triad_ok_ticks_ = 0;
   past_n_ = 0;
-  have_prev_w_ = false;
+  have_prev_w_ = have_lever_w_ = false;
   set_declination(s_.declination_deg);
   return st;
 }
@@ -127,6 +132,12 @@ void Ahrs::set_declination(float declination_deg) {
   const float lat = deg_to_rad(s_.latitude_deg), dec = deg_to_rad(declination_deg);
   const float h = kEarthRate_dps_f * cos_rad(lat);
   earth_rate_ned_dps_ = Vec3f{h * cos_rad(dec), -h * sin_rad(dec), -kEarthRate_dps_f * sin_rad(lat)};
+}
+
+bool Ahrs::set_lever_arm(const Vec3f& r_m) {
+  if (!finite(r_m) || max_abs(r_m) > kGeometryMaxOffsetM) return false;
+  s_.lever_arm_m = r_m;
+  return true;
 }
 
 void MagConsistency::init(const Settings& s) {

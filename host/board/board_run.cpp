@@ -121,7 +121,8 @@ firmware::LoopSettings board_loop_settings(const hal::linux_io::BoardConfig& cfg
       s.unit_axes[u].sign[k] = cfg.unit[u].mounting[k].sign;
     }
   }
-  s.orientation.geometry = fusion::Geometry{cfg.rho_a_m, cfg.rho_b_m};
+  s.orientation.geometry = fusion::Geometry{cfg.rho_a_m, cfg.rho_b_m, cfg.offset_a_y_m, cfg.offset_a_z_m,
+                                            cfg.offset_b_y_m, cfg.offset_b_z_m};
   s.orientation.declination_deg = cfg.geomagnetic.declination_deg;
   return s;
 }
@@ -200,6 +201,9 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
     info.d_m = settings.orientation.geometry.d_m();
     info.rho_a_m = settings.orientation.geometry.rho_a_m;
     info.rho_b_m = settings.orientation.geometry.rho_b_m;
+    const fusion::Geometry& g = settings.orientation.geometry;
+    const float offsets[4] = {g.offset_a_y_m, g.offset_a_z_m, g.offset_b_y_m, g.offset_b_z_m};
+    std::copy(offsets, offsets + 4, info.offsets_m);
     info.declination_deg = settings.orientation.declination_deg;
     info.mounting = settings.mounting;
     if (!recording.open(opt.record_path, "probe-fw --hal linux config=" + cfg.source, info, err)) {
@@ -246,6 +250,10 @@ BoardRunResult run_board(const hal::linux_io::BoardConfig& cfg, const firmware::
         {ConfigKey::kDM, settings.orientation.geometry.d_m()},
         {ConfigKey::kRhoAM, settings.orientation.geometry.rho_a_m},
         {ConfigKey::kRhoBM, settings.orientation.geometry.rho_b_m},
+        {ConfigKey::kOffsetAYM, settings.orientation.geometry.offset_a_y_m},
+        {ConfigKey::kOffsetAZM, settings.orientation.geometry.offset_a_z_m},
+        {ConfigKey::kOffsetBYM, settings.orientation.geometry.offset_b_y_m},
+        {ConfigKey::kOffsetBZM, settings.orientation.geometry.offset_b_z_m},
         {ConfigKey::kBTotalMgauss, cfg.geomagnetic.btotal_mgauss},
         {ConfigKey::kDipDeg, cfg.geomagnetic.dip_deg},
         {ConfigKey::kDeclinationDeg, settings.orientation.declination_deg},

@@ -174,7 +174,7 @@ bool read_blob_file(const std::string& path, std::vector<uint8_t>& bytes, std::s
 const char* sim_probe_calibration_path() { return PROBE_SIM_CALIBRATION_BLOB; }
 
 std::string trace_description_keys(const TraceRunInfo& info) {
-  char keys[160];
+  char keys[256];
   int n = std::snprintf(keys, sizeof keys, " first_t_s=%.9g drdy=%d%d", info.first_t_s, info.drdy_line[0] ? 1 : 0,
                         info.drdy_line[1] ? 1 : 0);
   if (n > 0 && std::isfinite(info.d_m)) {
@@ -183,6 +183,12 @@ std::string trace_description_keys(const TraceRunInfo& info) {
   if (n > 0 && std::isfinite(info.rho_a_m) && std::isfinite(info.rho_b_m)) {
     n += std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " rho_a_m=%.9g rho_b_m=%.9g",
                        static_cast<double>(info.rho_a_m), static_cast<double>(info.rho_b_m));
+  }
+  const float* o = info.offsets_m;
+  if (n > 0 && (o[0] != 0.0f || o[1] != 0.0f || o[2] != 0.0f || o[3] != 0.0f)) {
+    n += std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " offsets_m=%.9g,%.9g,%.9g,%.9g",
+                       static_cast<double>(o[0]), static_cast<double>(o[1]), static_cast<double>(o[2]),
+                       static_cast<double>(o[3]));
   }
   if (n > 0 && std::isfinite(info.declination_deg)) {
     std::snprintf(keys + n, sizeof keys - static_cast<size_t>(n), " declination_deg=%.9g",
@@ -221,6 +227,20 @@ TraceRunInfo parse_trace_description(const std::string& description) {
   if (value(" rho_a_m=", v) && std::isfinite(v) && v >= 0.0) info.rho_a_m = static_cast<float>(v);
   if (value(" rho_b_m=", v) && std::isfinite(v) && v > 0.0) info.rho_b_m = static_cast<float>(v);
   if (value(" declination_deg=", v) && std::isfinite(v)) info.declination_deg = static_cast<float>(v);
+  const size_t off = d.rfind(" offsets_m=");
+  if (off != std::string::npos) {  // four numbers within the geometry's limit, else none
+    float got[4];
+    const char* p = d.c_str() + off + std::strlen(" offsets_m=");
+    bool ok = true;
+    for (int i = 0; i < 4 && ok; ++i) {
+      char* end = nullptr;
+      const double x = std::strtod(p, &end);
+      ok = end != p && std::isfinite(x) && std::fabs(x) <= static_cast<double>(fusion::kGeometryMaxOffsetM) && (i == 3 || *end == ',');
+      got[i] = static_cast<float>(x);
+      p = end + (i == 3 ? 0 : 1);
+    }
+    if (ok) std::copy(got, got + 4, info.offsets_m);
+  }
   const size_t u = d.rfind(" unrecorded=");
   if (u != std::string::npos) {
     const size_t from = u + 12, to = d.find(' ', from);
@@ -271,10 +291,15 @@ firmware::LoopSettings trace_loop_settings(const TraceRunInfo& info, hal::trace:
   if (bus.depth_records() != 0) settings.depth = &depth;
   fusion::Geometry& g = settings.orientation.geometry;
   if (std::isfinite(info.rho_a_m) && std::isfinite(info.rho_b_m)) {
-    g = fusion::Geometry{info.rho_a_m, info.rho_b_m};
+    g.rho_a_m = info.rho_a_m;
+    g.rho_b_m = info.rho_b_m;
   } else if (std::isfinite(info.d_m)) {
     g = fusion::with_d(g, info.d_m);
   }
+  g.offset_a_y_m = info.offsets_m[0];
+  g.offset_a_z_m = info.offsets_m[1];
+  g.offset_b_y_m = info.offsets_m[2];
+  g.offset_b_z_m = info.offsets_m[3];
   if (std::isfinite(info.declination_deg)) settings.orientation.declination_deg = info.declination_deg;
   settings.mounting = info.mounting;
   return settings;

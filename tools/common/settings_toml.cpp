@@ -130,6 +130,11 @@ const Field<fusion::Geometry> kGeometry[] = {
      "centre of rotation to IMU A (thesis §4.1.3; the rig: 0.4); IMU B must be at least 0.01 m beyond it"},
     {"rho_b_m", &fusion::Geometry::rho_b_m, above(0, 100, "m"),
      "centre of rotation to IMU B (the rig: 1.0); D = rho_b_m - rho_a_m"},
+    {"offset_a_y_m", &fusion::Geometry::offset_a_y_m, closed(-0.5, 0.5, "m"),
+     "IMU A's offset from the tool axis along y_s: the full attitude takes off its lever-arm acceleration"},
+    {"offset_a_z_m", &fusion::Geometry::offset_a_z_m, closed(-0.5, 0.5, "m"), "... along z_s"},
+    {"offset_b_y_m", &fusion::Geometry::offset_b_y_m, closed(-0.5, 0.5, "m"), "IMU B's, along y_s"},
+    {"offset_b_z_m", &fusion::Geometry::offset_b_z_m, closed(-0.5, 0.5, "m"), "... along z_s"},
 };
 
 const Field<Orientation> kOrientation[] = {
@@ -737,7 +742,8 @@ void add_loop_settings(Schema& schema, LoopSettings& s) {
   schema.add("loop", "firmware::LoopSettings (firmware/probe_loop.hpp): the 204.8 Hz loop", s, kLoop);
   schema.add("geometry",
              "fusion::Geometry (fusion/geometry.hpp): both IMUs' radii from the centre of rotation, for the "
-             "dual-accelerometer sources, the acceleration correction and the DAD-KF (a scenario's own in probe-eval)",
+             "dual-accelerometer sources, the acceleration correction and the DAD-KF, and their offsets from the "
+             "tool axis, for the full attitude (a scenario's own in probe-eval)",
              s.orientation.geometry, kGeometry);
   schema.add("orientation",
              "fusion::OrientationCore::Settings (fusion/orientation.hpp): the azimuth and inclination sources, the "
@@ -765,6 +771,14 @@ bool check_geometry(const LoopSettings& s, std::string& err) {
   const fusion::Geometry& g = s.orientation.geometry;
   if (fusion::geometry_valid(g)) return true;
   char line[160];
+  for (float o : {g.offset_a_y_m, g.offset_a_z_m, g.offset_b_y_m, g.offset_b_z_m}) {
+    if (!(o >= -fusion::kGeometryMaxOffsetM && o <= fusion::kGeometryMaxOffsetM)) {
+      std::snprintf(line, sizeof line, "geometry: an offset from the tool axis (%g m) is beyond +-%g m",
+                    static_cast<double>(o), static_cast<double>(fusion::kGeometryMaxOffsetM));
+      err = line;
+      return false;
+    }
+  }
   std::snprintf(line, sizeof line, "geometry.rho_b_m: %g is not at least %g m beyond geometry.rho_a_m %g",
                 static_cast<double>(g.rho_b_m), static_cast<double>(fusion::kGeometryMinDM),
                 static_cast<double>(g.rho_a_m));

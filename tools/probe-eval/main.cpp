@@ -37,14 +37,21 @@ fusion::Mounting scenario_mounting(const probe::sim::Scenario& sc) {
 
 // A rig scenario's geometry (its [rig] imu_a_m, imu_b_m); a cart's D is its
 // separation_m with IMU A at the default radius; a free tool's levers are not
-// an arm through a centre of rotation: the defaults.
+// an arm through a centre of rotation (the default radii), but their y and
+// z are each IMU's offset from the tool axis.
 fusion::Geometry scenario_geometry(const probe::sim::Scenario& sc) {
-  const fusion::Geometry def{};
+  fusion::Geometry g{};
   if (sc.kind == probe::sim::ScenarioKind::kRig) {
-    return fusion::Geometry{static_cast<float>(sc.rig.rho_a_m), static_cast<float>(sc.rig.rho_b_m)};
+    g.rho_a_m = static_cast<float>(sc.rig.rho_a_m);
+    g.rho_b_m = static_cast<float>(sc.rig.rho_b_m);
+    return g;
   }
-  if (sc.kind == probe::sim::ScenarioKind::kField) return fusion::with_d(def, static_cast<float>(sc.field.separation_m));
-  return def;
+  if (sc.kind == probe::sim::ScenarioKind::kField) return fusion::with_d(g, static_cast<float>(sc.field.separation_m));
+  g.offset_a_y_m = static_cast<float>(sc.tool.lever_a_m[1]);
+  g.offset_a_z_m = static_cast<float>(sc.tool.lever_a_m[2]);
+  g.offset_b_y_m = static_cast<float>(sc.tool.lever_b_m[1]);
+  g.offset_b_z_m = static_cast<float>(sc.tool.lever_b_m[2]);
+  return g;
 }
 
 /// The [training] table: probe-eval's training-data export.

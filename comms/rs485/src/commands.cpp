@@ -28,6 +28,11 @@ constexpr ConfigKeySpec kSpecs[kConfigKeyCount] = {
     // alone; the loop refuses a combination with D outside [0.01, 100] m.
     {ConfigKey::kRhoAM, "rho_a_m", 0.0f, kRhoMaxM, false, false, false, 0.4f},
     {ConfigKey::kRhoBM, "rho_b_m", 0.0f, kRhoMaxM, true, false, false, 1.0f},
+    // Each IMU's offset from the tool axis (fusion::Geometry::offset_*).
+    {ConfigKey::kOffsetAYM, "offset_a_y_m", -kAxisOffsetMaxM, kAxisOffsetMaxM, false, false, false, 0.0f},
+    {ConfigKey::kOffsetAZM, "offset_a_z_m", -kAxisOffsetMaxM, kAxisOffsetMaxM, false, false, false, 0.0f},
+    {ConfigKey::kOffsetBYM, "offset_b_y_m", -kAxisOffsetMaxM, kAxisOffsetMaxM, false, false, false, 0.0f},
+    {ConfigKey::kOffsetBZM, "offset_b_z_m", -kAxisOffsetMaxM, kAxisOffsetMaxM, false, false, false, 0.0f},
 };
 
 constexpr bool keys_in_order() {

@@ -224,6 +224,8 @@ class ProbeLoop {
   const fusion::DadKf& dadkf() const { return dadkf_; }
   const fusion::SurveyTaker& survey() const { return survey_; }
   const fusion::OrientationCore::Settings& orientation_settings() const { return core_.settings(); }
+  /// Unit u's full-attitude filter settings in use (its lever arm: the geometry's offsets).
+  const fusion::Ahrs::Settings& ahrs_settings(int u) const { return ahrs_[u].settings(); }
   /// SettingsAdjusted bits of every filter whose init() replaced settings
   /// out of range by its defaults (since construction; 0: none).
   uint16_t settings_adjusted() const { return settings_adjusted_; }

@@ -134,6 +134,8 @@ struct LinkSettingsInEffect {
   float d_m = 0.6f;              ///< IMU separation (set-d, key d_m)
   float rho_a_m = 0.4f;          ///< key rho_a_m
   float rho_b_m = 1.0f;          ///< key rho_b_m
+  /// Keys offset_a_y_m, offset_a_z_m, offset_b_y_m, offset_b_z_m.
+  float offsets_m[4] = {0.0f, 0.0f, 0.0f, 0.0f};
   float btotal_mgauss = 561.25f; ///< geomagnetic reference
   float dip_deg = 73.31f;
   float declination_deg = 0.0f;
@@ -271,6 +273,7 @@ struct AppliedLinkSettings {
   uint32_t generation = 0;
   float d_m = 0.0f;           ///< the link's values when last looked at
   float rho_a_m = 0.0f, rho_b_m = 0.0f;
+  float offsets_m[4] = {0.0f, 0.0f, 0.0f, 0.0f};
   float declination_deg = 0.0f;
   bool md_valid = false;      ///< the last set-md handed to the loop
   float md_m = 0.0f;
@@ -295,9 +298,11 @@ bool apply_link_settings(const SurfaceLink& link, ProbeLoop& loop, AppliedLinkSe
 /// ones that changed since the last call to the loop; the first call only
 /// records. A new rho_A or rho_B moves that IMU alone; a new D (set-d) puts
 /// IMU B at rho_A + D (after a new rho_A of the same call, and over a new
-/// rho_B). A link without rho keys (Modbus) passes the defaults -1.
+/// rho_B). A link without rho keys (Modbus) passes the defaults -1; one
+/// without the offsets from the tool axis passes none (null), else the four
+/// of LinkSettingsInEffect::offsets_m, each handed over alone when it changed.
 enum class HandOver : uint8_t { kUnchanged, kApplied, kRefused };
 HandOver hand_over_runtime(ProbeLoop& loop, AppliedLinkSettings& applied, float d_m, float declination_deg,
-                           float rho_a_m = -1.0f, float rho_b_m = -1.0f);
+                           float rho_a_m = -1.0f, float rho_b_m = -1.0f, const float* offsets_m = nullptr);
 
 }  // namespace firmware

@@ -153,12 +153,20 @@ class Ahrs {
     float arw_deg_per_sqrt_s = 0.01f;
     float mag_heading_sigma_deg = 1.0f;
     float vertical_limit_deg = 5.0f;  ///< azimuth and gravity toolface undefined this close to vertical
+    /// This IMU's position from the tool axis, sensor axes, m
+    /// (fusion::axis_offset_m; within +-0.5 m per axis): the specific force
+    /// there is the axis's plus alpha x r + w x (w x r), which update()
+    /// takes off before any use (tilt, hit, rest, the TRIAD's gravity test).
+    Vec3f lever_arm_m;
   };
 
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
   /// Resets everything; invalid settings are replaced by defaults (kSettingsAdjusted).
   Status init(const Settings& s);
   void set_declination(float declination_deg);
+  /// A new Settings::lever_arm_m (the geometry changed at run time); false,
+  /// and nothing changes, where it is not finite or beyond +-0.5 m.
+  bool set_lever_arm(const Vec3f& r_m);
   void update(const AhrsInput& in);
   const AhrsOutput& output() const { return out_; }
   const Settings& settings() const { return s_; }
@@ -182,6 +190,8 @@ class Ahrs {
     void init(float tau_s, float dt_s);
     Vec3f step(const Vec3f& x);
   };
+  /// The lever arm's acceleration (g) at this tick's rate (bias-corrected).
+  Vec3f lever_accel_g(const Vec3f& w_dps);
   void predict(const Vec3f& w_dps);
   bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
   /// A coasting tick's validity: no toolface; with y or z clipped, nothing.
@@ -236,6 +246,8 @@ class Ahrs {
   };
   Past past_[2];  // [0]: one tick ago, [1]: two
   uint32_t past_n_ = 0;
+  Vec3f lever_w_;  // the previous tick's rate, rad/s, for the lever arm's alpha
+  bool have_lever_w_ = false;
   Vec3f prev_w_;  // the previous tick's rate, rad/s (trapezoidal integration)
   bool have_prev_w_ = false;
   float cand_norm_ = 0.0f, cand_dip_ = 0.0f, cand_s_ = 0.0f, cand_turn_deg_ = 0.0f;

@@ -289,7 +289,11 @@ bool parse_root(const toml::table& root, Ctx& ctx, BoardConfig& cfg) {
   const bool have_a = geo.has("rho_a_m"), have_b = geo.has("rho_b_m"), have_d = geo.has("d_m");
   if (!geo.number("rho_a_m", 0.0, 100.0, false, cfg.rho_a_m, false, " m") ||
       !geo.number("rho_b_m", 0.0, 100.0, true, cfg.rho_b_m, false, " m") ||
-      !geo.number("d_m", 0.0, 10.0, true, cfg.d_m, !(have_a && have_b), " m") || !geo.finish()) {
+      !geo.number("d_m", 0.0, 10.0, true, cfg.d_m, !(have_a && have_b), " m") ||
+      !geo.number("offset_a_y_m", -0.5, 0.5, false, cfg.offset_a_y_m, false, " m") ||
+      !geo.number("offset_a_z_m", -0.5, 0.5, false, cfg.offset_a_z_m, false, " m") ||
+      !geo.number("offset_b_y_m", -0.5, 0.5, false, cfg.offset_b_y_m, false, " m") ||
+      !geo.number("offset_b_z_m", -0.5, 0.5, false, cfg.offset_b_z_m, false, " m") || !geo.finish()) {
     return false;
   }
   if (have_a && have_b) {

@@ -413,6 +413,21 @@ TEST(RecordReplay, DescriptionKeysRoundTripAndUnsetOnesStayUnset) {
   back = fw_host::parse_trace_description("x" + keys);
   EXPECT_EQ(back.d_m, 0.6f);
   EXPECT_EQ(back.declination_deg, 0.0f);
+  // The offsets from the tool axis, written only where one is not 0; four
+  // numbers within +-0.5 m or none.
+  EXPECT_EQ(back.offsets_m[0], 0.0f);
+  info.offsets_m[0] = 0.03f;
+  info.offsets_m[3] = -0.02f;
+  keys = fw_host::trace_description_keys(info);
+  EXPECT_NE(keys.find(" offsets_m=0.0299999993,0,0,-0.0199999996"), std::string::npos) << keys;
+  back = fw_host::parse_trace_description("x" + keys);
+  EXPECT_EQ(back.offsets_m[0], 0.03f);
+  EXPECT_EQ(back.offsets_m[1], 0.0f);
+  EXPECT_EQ(back.offsets_m[3], -0.02f);
+  back = fw_host::parse_trace_description("x first_t_s=0 offsets_m=0.03,0.9,0,0");
+  EXPECT_EQ(back.offsets_m[0], 0.0f);
+  back = fw_host::parse_trace_description("x first_t_s=0 offsets_m=0.03,0");
+  EXPECT_EQ(back.offsets_m[0], 0.0f);
   EXPECT_EQ(back.unrecorded_links, "");
   info.unrecorded_links = "modbus+can";
   back = fw_host::parse_trace_description("x unrecorded=nonsense" + fw_host::trace_description_keys(info));

@@ -371,3 +371,78 @@ TEST(ApplyLinkSettings, TheRadiiFromTheSurfaceMoveTheLoopsArm) {
   EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.rho_a_m, 0.25f);
   EXPECT_FLOAT_EQ(loop.orientation_settings().geometry.rho_b_m, 1.45f);
 }
+
+// The offsets from the tool axis travel as config keys 18-21: each one the
+// surface writes reaches its unit's full attitude (the lever arm it takes
+// off) from the next tick, the others stay; one beyond +-0.5 m is nacked.
+TEST(ApplyLinkSettings, TheOffsetsFromTheToolAxisReachEachUnitsAttitude) {
+  const auto rows = test_common::rest_rows(8.0, 30.0);
+  fw_host::SimBoard board(rows);
+  firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), firmware::LoopSettings{});
+  test_common::QueuedSerialPort port;
+  port.keep_tx = true;
+  firmware::SurfaceLink link(&port);
+  firmware::AppliedLinkSettings applied;
+  comms::FrameSender surface;
+  comms::FrameReceiver receiver;
+  size_t consumed = 0;
+  auto write_config = [&](comms::ConfigKey key, float value) {
+    comms::Command c;
+    c.id = comms::MessageId::kWriteConfig;
+    c.write_config = {static_cast<uint8_t>(key), value};
+    uint8_t out[comms::kMaxWireFrame];
+    const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
+    ASSERT_TRUE(r.ok());
+    port.rx.insert(port.rx.end(), out, out + r.size);
+  };
+  std::vector<comms::Ack> acks;
+  std::vector<comms::Nack> nacks;
+  fusion::Vec3f lever_before[2], lever_after[2];
+  int step = 0;
+  fw_host::RunOptions opt;
+  opt.first_t_s = rows.front().t_s;
+  opt.stop_after_t_s = rows.back().t_s + 2.0;
+  opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
+    link.on_tick(tick, firmware::link_inputs(l));
+    firmware::apply_link_settings(link, l, applied);
+    receiver.feed(port.tx.data() + consumed, port.tx.size() - consumed, [&](const comms::FrameView& f) {
+      comms::Ack a;
+      comms::Nack n;
+      if (comms::parse_message(f, a)) acks.push_back(a);
+      if (comms::parse_message(f, n)) nacks.push_back(n);
+    });
+    consumed = port.tx.size();
+    const double t = static_cast<double>(tick.t_ns) * 1e-9;
+    if (step == 0 && t > 2.0) {
+      for (int u = 0; u < 2; ++u) lever_before[u] = l.ahrs_settings(u).lever_arm_m;
+      write_config(comms::ConfigKey::kOffsetAYM, 0.03f);
+      write_config(comms::ConfigKey::kOffsetBZM, -0.02f);
+      write_config(comms::ConfigKey::kOffsetAZM, 0.6f);  // beyond +-0.5 m
+      step = 1;
+    } else if (step == 1 && t > 3.0) {
+      for (int u = 0; u < 2; ++u) lever_after[u] = l.ahrs_settings(u).lever_arm_m;
+      step = 2;
+    }
+  };
+  fw_host::run_loop(loop, board.clock(), opt, [](const firmware::Tick&) {});
+  ASSERT_EQ(step, 2);
+  ASSERT_EQ(acks.size(), 2u);
+  EXPECT_EQ(acks[0].key, 18);
+  EXPECT_FLOAT_EQ(acks[0].value, 0.03f);
+  EXPECT_EQ(acks[1].key, 21);
+  ASSERT_EQ(nacks.size(), 1u);
+  EXPECT_EQ(nacks[0].reason, comms::NackReason::kOutOfRange);
+  EXPECT_EQ(nacks[0].detail, 19);
+  for (int u = 0; u < 2; ++u) {
+    EXPECT_EQ(lever_before[u].y, 0.0f);
+    EXPECT_EQ(lever_before[u].z, 0.0f);
+  }
+  EXPECT_FLOAT_EQ(lever_after[0].y, 0.03f);
+  EXPECT_FLOAT_EQ(lever_after[0].z, 0.0f);
+  EXPECT_FLOAT_EQ(lever_after[1].y, 0.0f);
+  EXPECT_FLOAT_EQ(lever_after[1].z, -0.02f);
+  const fusion::Geometry g = loop.orientation_settings().geometry;
+  EXPECT_FLOAT_EQ(g.offset_a_y_m, 0.03f);
+  EXPECT_FLOAT_EQ(g.offset_b_z_m, -0.02f);
+  EXPECT_FLOAT_EQ(g.rho_a_m, 0.4f);  // the arm stays
+}

@@ -500,6 +500,43 @@ TEST(Ahrs, BadInputIsSkippedAndOutputsStayFinite) {
   EXPECT_EQ(f.output().saturated_ticks, 1u);
 }
 
+// An IMU 3 cm off the tool axis along y_s while the tool spins at
+// 900 deg/s about it: 0.75 g of centripetal acceleration towards the axis,
+// turning with the tool. With Settings::lever_arm_m the filter takes it off;
+// without, the tilt low-pass sees what the spin does not average out.
+TEST(Ahrs, TheLeverArmsCentripetalAccelerationIsTakenOff) {
+  constexpr double kRateDps = 900.0, kOffsetM = 0.03;
+  Motion r;
+  r.path = [](double t) { return Angles{60, 120, 30 + (t > 10 ? kRateDps * (t - 10) : 0.0)}; };
+  r.accel_extra = [](double t, double f[3]) {
+    const double w = t > 10 ? kRateDps * kPi / 180 : 0.0;
+    f[1] += -w * w * kOffsetM / 9.80665;  // w x (w x r), r = (0, offset, 0)
+  };
+  r.seconds = 40;
+  r.score_from_s = 15;
+  Ahrs::Settings lever;
+  lever.lever_arm_m = Vec3f{0.0f, float(kOffsetM), 0.0f};
+  const Scores with = run(r, lever), without = run(r);
+  std::printf("3 cm off the axis at 900 deg/s: inclination %.3f / %.3f, toolface %.3f / %.3f deg RMS (lever arm / none)\n",
+              with.inc_rms, without.inc_rms, with.tf_rms, without.tf_rms);
+  EXPECT_LT(with.inc_rms, 0.1);
+  EXPECT_LT(with.tf_rms, 0.3);
+  EXPECT_LT(with.inc_rms, 0.75 * without.inc_rms);  // measured 0.025 against 0.043 deg
+  EXPECT_LT(with.tf_rms, 0.75 * without.tf_rms);    // 0.042 against 0.064 deg
+}
+
+TEST(Ahrs, ALeverArmBeyondAToolsRadiusIsRefused) {
+  Ahrs f;
+  Ahrs::Settings s;
+  s.lever_arm_m = Vec3f{0.0f, 0.6f, 0.0f};
+  EXPECT_EQ(f.init(s), Ahrs::Status::kSettingsAdjusted);
+  EXPECT_EQ(f.settings().lever_arm_m.y, 0.0f);
+  EXPECT_TRUE(f.set_lever_arm(Vec3f{0.0f, 0.02f, -0.5f}));
+  EXPECT_FALSE(f.set_lever_arm(Vec3f{0.0f, std::nanf(""), 0.0f}));
+  EXPECT_FALSE(f.set_lever_arm(Vec3f{0.0f, 0.0f, -0.51f}));
+  EXPECT_EQ(f.settings().lever_arm_m.z, -0.5f);
+}
+
 TEST(Ahrs, InvalidSettingsAreReplaced) {
   Ahrs f;
   Ahrs::Settings s;

@@ -50,9 +50,11 @@ double cdiff(double a, double b) {
 // `calibration`: the simulated probe's blob for probe-sim's units (their
 // hard and soft iron), null (identity) for the BROAD files, as probe-eval does.
 Figures score(const std::vector<probe::SampleRow>& rows, const std::vector<probe::TruthRow>& truth,
-              const std::vector<uint8_t>* calibration, bool share_rate = true) {
+              const std::vector<uint8_t>* calibration, bool share_rate = true,
+              const fusion::Geometry& geometry = {}) {
   firmware::LoopSettings loop;
   loop.mounting = fusion::Mounting::kTool;
+  loop.orientation.geometry = geometry;
   loop.ahrs_share_rate = share_rate;
   fw_host::RunReport report;
   std::string err;
@@ -264,6 +266,70 @@ TEST(ToolChainHeldOut, DrillingPhysicsAloneIsNearlyExact) {
     EXPECT_LT(f.toolface, 0.1) << seed;
     EXPECT_LT(f.inclination, 0.05) << seed;
   }
+}
+
+// The scenario with IMU A `offset_m` off the tool axis along y_s and IMU B
+// along z_s; `modelled`: the loop's geometry says so (geometry.offset_*).
+Figures scenario_off_axis(const std::string& name, uint64_t seed, double offset_m, bool modelled) {
+  auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
+  sc.tool.lever_a_m.y = offset_m;
+  sc.tool.lever_b_m.z = offset_m;
+  probe::sim::Simulator sim(sc, seed);
+  std::vector<probe::SampleRow> rows(sim.tick_count());
+  std::vector<probe::TruthRow> truth(sim.tick_count());
+  for (size_t k = 0; k < rows.size(); ++k) sim.step(rows[k], truth[k]);
+  std::vector<uint8_t> blob;
+  std::string err;
+  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  fusion::Geometry g;
+  if (modelled) {
+    g.offset_a_y_m = static_cast<float>(offset_m);
+    g.offset_b_z_m = static_cast<float>(offset_m);
+  }
+  return score(rows, truth, &blob, true, g);
+}
+
+// A tool whose IMUs sit 3 cm off its axis (A along y_s, B along z_s), with
+// the geometry saying so (geometry.offset_*): the lever arm's acceleration
+// (0.93 g centripetal at 1000 deg/s) is taken off before the tilt, the hit
+// and rest tests and the TRIAD. Held-out seeds: on drilling, freehand and
+// sweeps the figures stay within 10 % + 0.02 deg of the same seed on the
+// axis (unmodelled, drilling 7001's inclination is 0.158 against 0.134 deg);
+// the saturation run's 1320 deg/s spin, where a clipped gyro's rate leaves
+// 0.7 g of centripetal unexplained so the attitude coasts instead of taking
+// TRIADs, is 18.3 deg azimuth and 30 deg toolface RMS unmodelled, 2.9 and
+// 0.39 deg modelled (0.65, 0.59 on the axis).
+TEST(ToolChainHeldOut, ImusOffTheToolAxis) {
+  constexpr double kOffsetM = 0.03;
+  auto near_axis = [](const Figures& m, const Figures& axis, const std::string& run) {
+    EXPECT_NEAR(m.azimuth, axis.azimuth, 0.1 * axis.azimuth + 0.02) << run;
+    EXPECT_NEAR(m.toolface, axis.toolface, 0.1 * axis.toolface + 0.02) << run;
+    EXPECT_NEAR(m.inclination, axis.inclination, 0.1 * axis.inclination + 0.02) << run;
+  };
+  for (const char* name : {"drilling", "freehand", "sweep"}) {
+    for (uint64_t seed : {7001u, 7002u, 7003u}) {
+      const std::string run = std::string(name) + "_" + std::to_string(seed);
+      const Figures axis = scenario(name, seed);
+      const Figures m = scenario_off_axis(name, seed, kOffsetM, true);
+      if (std::getenv("PROBE_PRINT") != nullptr)
+        std::printf("%-16s 3 cm off the axis: azimuth %.3f toolface %.3f inclination %.3f (on it %.3f %.3f %.3f)\n",
+                    run.c_str(), m.azimuth, m.toolface, m.inclination, axis.azimuth, axis.toolface, axis.inclination);
+      near_axis(m, axis, run);
+    }
+  }
+  const Figures u = scenario_off_axis("drilling", 7001, kOffsetM, false);
+  const Figures m = scenario_off_axis("drilling", 7001, kOffsetM, true);
+  EXPECT_LT(m.inclination, 0.9 * u.inclination);
+  const Figures su = scenario_off_axis("saturation", 7001, kOffsetM, false);
+  const Figures sm = scenario_off_axis("saturation", 7001, kOffsetM, true);
+  if (std::getenv("PROBE_PRINT") != nullptr)
+    std::printf("3 cm off the axis, unmodelled / modelled: drilling_7001 inclination %.3f / %.3f; saturation_7001 "
+                "azimuth %.3f / %.3f toolface %.3f / %.3f inclination %.3f / %.3f\n",
+                u.inclination, m.inclination, su.azimuth, sm.azimuth, su.toolface, sm.toolface, su.inclination,
+                sm.inclination);
+  EXPECT_LT(sm.azimuth, 0.25 * su.azimuth);
+  EXPECT_LT(sm.toolface, 1.0);
+  EXPECT_LT(sm.inclination, 0.5);
 }
 
 // The bit is 0.6 m below B and 1.2 m below A: its hits ring B about eight

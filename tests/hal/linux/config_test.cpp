@@ -181,6 +181,23 @@ TEST(BoardConfig, GeometryTakesTheRadiiAndChecksD) {
             "t.toml: geometry.d_m: 0.6 puts IMU A before the centre of rotation (rho_b_m 0.5 m)");
 }
 
+// The IMUs' offsets from the tool axis: 0 unless given, each within +-0.5 m.
+TEST(BoardConfig, GeometryTakesTheOffsetsFromTheToolAxis) {
+  std::string err;
+  auto cfg = parse_board_config(with("d_m = 0.6", "d_m = 0.6"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;
+  EXPECT_EQ(cfg->offset_a_y_m, 0.0f);
+  EXPECT_EQ(cfg->offset_b_z_m, 0.0f);
+  cfg = parse_board_config(with("d_m = 0.6", "d_m = 0.6\noffset_a_y_m = 0.03\noffset_b_z_m = -0.02"), "t.toml", err);
+  ASSERT_TRUE(cfg) << err;
+  EXPECT_EQ(cfg->offset_a_y_m, 0.03f);
+  EXPECT_EQ(cfg->offset_a_z_m, 0.0f);
+  EXPECT_EQ(cfg->offset_b_y_m, 0.0f);
+  EXPECT_EQ(cfg->offset_b_z_m, -0.02f);
+  EXPECT_EQ(error_of(with("d_m = 0.6", "d_m = 0.6\noffset_b_y_m = 0.6")),
+            "t.toml: geometry.offset_b_y_m: 0.6 is out of range [-0.5, 0.5] m");
+}
+
 TEST(BoardConfig, FusionMountingDefaultsToTheTool) {
   std::string err;
   auto plain = parse_board_config(with("convention = \"borehole\"", "convention = \"borehole\""), "t.toml", err);

@@ -75,7 +75,8 @@ TEST(Settings, EveryKeyFamilyIsThere) {
                         "orientation.acc_correction_dual_acc", "orientation.field_tc_s",
                         "orientation.field_jump_mgauss", "slkf.q_release_s", "orientation.gyro_rest_bias",
                         "orientation.rest_bias_undo", "slf.peer_floor", "loop.mounting", "ahrs.mag_tau_s",
-                        "geometry.rho_a_m", "geometry.rho_b_m"}) {
+                        "geometry.rho_a_m", "geometry.rho_b_m", "geometry.offset_a_y_m", "geometry.offset_a_z_m",
+                        "geometry.offset_b_y_m", "geometry.offset_b_z_m"}) {
     const std::string name(k);
     const size_t dot = name.find('.');
     EXPECT_NE(schema.find(name.substr(0, dot), name.substr(dot + 1)), nullptr) << k;

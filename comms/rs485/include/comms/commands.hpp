@@ -23,6 +23,7 @@ inline constexpr float kMdMinM = 0.0f;
 inline constexpr float kMdMaxM = 20000.0f;
 inline constexpr float kDMaxM = 10.0f;          ///< D in (0, 10] m
 inline constexpr float kRhoMaxM = 100.0f;       ///< rho_A in [0, 100] m, rho_B in (0, 100] m
+inline constexpr float kAxisOffsetMaxM = 0.5f;  ///< an IMU's offset from the tool axis, [-0.5, 0.5] m per axis
 inline constexpr float kBTotalMinMgauss = 200.0f;  ///< Earth's field is ~220–670 mgauss
 inline constexpr float kBTotalMaxMgauss = 700.0f;
 inline constexpr float kDipMaxDeg = 90.0f;      ///< dip in [−90, 90]
@@ -124,8 +125,12 @@ enum class ConfigKey : uint8_t {
   kMounting = 15,           ///< 0 rig, 1 tool (integer): the mounting the loop runs (set-mounting)
   kRhoAM = 16,              ///< centre of rotation to IMU A, [0, 100] m (IMU B stays)
   kRhoBM = 17,              ///< centre of rotation to IMU B, (0, 100] m (IMU A stays)
+  kOffsetAYM = 18,          ///< IMU A's offset from the tool axis along y_s, [-0.5, 0.5] m
+  kOffsetAZM = 19,          ///< ... along z_s
+  kOffsetBYM = 20,          ///< IMU B's, along y_s
+  kOffsetBZM = 21,          ///< ... along z_s
 };
-inline constexpr uint8_t kConfigKeyCount = 17;
+inline constexpr uint8_t kConfigKeyCount = 21;
 const char* to_string(ConfigKey k);
 
 struct ConfigKeySpec {

@@ -135,6 +135,9 @@ struct TraceRunInfo {
   /// the run had them: NaN leaves the loop's defaults, as run_sim runs.
   float d_m = NAN;
   float rho_a_m = NAN, rho_b_m = NAN;  ///< without them IMU B replays at rho_A + d_m
+  /// The IMUs' offsets from the tool axis (A y, A z, B y, B z; fusion::Geometry),
+  /// kept only where one is not 0.
+  float offsets_m[4] = {0.0f, 0.0f, 0.0f, 0.0f};
   float declination_deg = NAN;
   /// Links the run took commands over that the trace does not hold
   /// ("modbus", "can", "modbus+can"; empty: none): the replay warns.
@@ -144,7 +147,7 @@ struct TraceRunInfo {
   fusion::Mounting mounting = fusion::Mounting::kRig;
 };
 /// The keys appended to a trace's description: " first_t_s=0 drdy=11" and,
-/// when set, " d_m=0.6 rho_a_m=0.4 rho_b_m=1 declination_deg=-4.5 unrecorded=can", and
+/// when set, " d_m=0.6 rho_a_m=0.4 rho_b_m=1 offsets_m=0.03,0,0,0.03 declination_deg=-4.5 unrecorded=can", and
 /// " mounting=tool" on the tool mounting.
 std::string trace_description_keys(const TraceRunInfo& info);
 /// Reads the keys back, from the last " first_t_s=" on (what the recorder

@@ -66,6 +66,10 @@ struct BoardConfig {
   float rho_a_m = 0.4f;
   float rho_b_m = 1.0f;
   float d_m = 0.0f;
+  /// [geometry] offset_*: each IMU's offset from the tool axis, [-0.5, 0.5] m
+  /// (fusion::Geometry), 0 unless given.
+  float offset_a_y_m = 0.0f, offset_a_z_m = 0.0f;
+  float offset_b_y_m = 0.0f, offset_b_z_m = 0.0f;
   MountingConvention convention = MountingConvention::kBorehole;
   FusionMounting fusion = FusionMounting::kTool;  ///< [mounting] fusion, default tool
   GeomagneticConfig geomagnetic;
