@@ -13,7 +13,7 @@ include(cmake/probe.cmake)
 
 if(CMAKE_CROSSCOMPILING)
   set(PROBE_HOST OFF)
-  # Tests in the cross build run images under qemu (hal/cortexm, firmware/mcu).
+  # Tests in the cross build run images under qemu (tests/hal/cortexm, tests/firmware/mcu).
   enable_testing()
   # Static stack data beside every object: <obj>.su (frame per function) and
   # <obj>.ci (call graph + frames, VCG), read by scripts/stack-usage.sh.
@@ -51,6 +51,8 @@ if(PROBE_HOST)
     add_subdirectory(tests)
   endif()
 else()
-  # The cross build's own tests: hal_cortexm's self-tests, images run in qemu.
+  # The cross build's own tests, images run in qemu: hal_cortexm's
+  # self-tests and the firmware images' (tests/README.md).
   add_subdirectory(tests/hal/cortexm)
+  add_subdirectory(tests/firmware/mcu)
 endif()

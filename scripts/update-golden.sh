@@ -13,7 +13,7 @@ PROBE_UPDATE_GOLDEN=1 build/host/bin/test_eval_golden
 if [[ -f build/cortex-m4/CMakeCache.txt ]] && command -v qemu-system-arm >/dev/null; then
   cmake --build build/cortex-m4 --target probe-m4.elf
   cmake --build build/host --target probe-sim probe-samples
-  firmware/mcu/budget_golden.sh arm-none-eabi-size build/cortex-m4/bin/probe-m4.elf build/host/bin \
+  tests/firmware/mcu/budget_golden.sh arm-none-eabi-size build/cortex-m4/bin/probe-m4.elf build/host/bin \
     tools/probe-calib/sim_probe_calib.bin bench/golden/m4.json build/cortex-m4/budget-update --update
 fi
 

@@ -25,14 +25,14 @@ function(probe_test name)
 endfunction()
 
 # Every folder below holding a CMakeLists.txt is a suite's, at the path of the
-# module it tests (tests/README.md); a suite's folder holds no other. The one
-# exception is tests/hal/cortexm: its images are the cross build's (the
-# top-level CMakeLists.txt adds it there).
+# module it tests (tests/README.md); a suite's folder holds no other. The
+# exceptions are tests/hal/cortexm and tests/firmware/mcu: their images are
+# the cross build's (the top-level CMakeLists.txt adds them there).
 file(GLOB_RECURSE suite_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
 list(SORT suite_lists)
 foreach(list ${suite_lists})
   get_filename_component(dir ${list} DIRECTORY)
-  if(dir AND NOT dir STREQUAL "hal/cortexm")
+  if(dir AND NOT dir STREQUAL "hal/cortexm" AND NOT dir STREQUAL "firmware/mcu")
     add_subdirectory(${dir})
   endif()
 endforeach()
