@@ -143,20 +143,20 @@ uint64_t periods() {
 
 namespace cortexm {
 
-void SysTickClock::start() { detail::systick::start(scs::kSystMax + 1, 0); }
+uint64_t SysTickTime::counts() { return detail::systick::counts(); }
 
-uint64_t SysTickClock::counts() { return detail::systick::counts(); }
-
-int64_t SysTickClock::now_ns() {
+int64_t SysTickTime::now_ns() {
   // 2^63 ns is 292 years: the product cannot overflow in the probe's life.
   return static_cast<int64_t>(counts()) * kNsPerCount;
 }
 
-void SysTickClock::delay_us(uint32_t us) {
+void SysTickTime::delay_us(uint32_t us) {
   const int64_t until = now_ns() + static_cast<int64_t>(us) * 1000;
   while (now_ns() < until) {
   }
 }
+
+void SysTickClock::start() { detail::systick::start(scs::kSystMax + 1, 0); }
 
 }  // namespace cortexm
 

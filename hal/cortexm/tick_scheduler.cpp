@@ -15,16 +15,6 @@ void TickScheduler::start() {
   last_tick_ = 0;
 }
 
-uint64_t TickScheduler::counts() { return systick::counts(); }
-
-int64_t TickScheduler::now_ns() { return static_cast<int64_t>(counts()) * kNsPerCount; }
-
-void TickScheduler::delay_us(uint32_t us) {
-  const int64_t until = now_ns() + static_cast<int64_t>(us) * 1000;
-  while (now_ns() < until) {
-  }
-}
-
 uint64_t TickScheduler::ticks() { return systick::periods(); }
 
 uint64_t TickScheduler::tick_counts(uint64_t n) { return (n * kCountsPer16Ticks) >> 4; }

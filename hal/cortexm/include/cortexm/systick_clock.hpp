@@ -15,19 +15,30 @@
 
 namespace cortexm {
 
-class SysTickClock final : public hal::Clock {
+/// The time both SysTick users tell (SysTickClock, TickScheduler): counts of
+/// the one SysTick since start(), 40 ns each. They differ only in the period
+/// schedule their start() sets.
+class SysTickTime : public hal::Clock {
  public:
   static constexpr uint32_t kCoreClockHz = 25'000'000;  ///< mps2 SYSCLK
   static constexpr int64_t kNsPerCount = 1'000'000'000 / kCoreClockHz;
   static_assert(1'000'000'000 % kCoreClockHz == 0, "counts convert to ns exactly");
 
+  int64_t now_ns() final;
+  /// Busy-waits on the clock (the periods keep running meanwhile).
+  void delay_us(uint32_t us) final;
+  /// Raw elapsed SysTick counts since start() (for benchmarks: no ns rounding).
+  uint64_t counts();
+
+ protected:
+  ~SysTickTime() = default;
+};
+
+class SysTickClock final : public SysTickTime {
+ public:
   /// (Re)start SysTick at full period with its exception enabled; time
   /// restarts at 0. Only one SysTickClock may be started (there is one SysTick).
   void start();
-  int64_t now_ns() override;
-  void delay_us(uint32_t us) override;
-  /// Raw elapsed SysTick counts since start() (for benchmarks: no ns rounding).
-  uint64_t counts();
 };
 
 }  // namespace cortexm

@@ -17,14 +17,12 @@
 // More: hal/cortexm/README.md "Header notes", tick_scheduler.hpp.
 #include <cstdint>
 
-#include "hal/clock.hpp"
+#include "cortexm/systick_clock.hpp"
 
 namespace cortexm {
 
-class TickScheduler final : public hal::Clock {
+class TickScheduler final : public SysTickTime {
  public:
-  static constexpr uint32_t kCoreClockHz = 25'000'000;  ///< mps2 SYSCLK
-  static constexpr int64_t kNsPerCount = 1'000'000'000 / kCoreClockHz;
   /// 16 ticks are exactly this many counts (78.125 ms).
   static constexpr uint32_t kCountsPer16Ticks = 1'953'125;
   // 16 ticks at 2048/10 Hz: 16 * 10 / 2048 s of 25 MHz counts, exactly.
@@ -34,11 +32,6 @@ class TickScheduler final : public hal::Clock {
 
   /// (Re)start SysTick at 204.8 Hz; time and ticks restart at 0.
   void start();
-  int64_t now_ns() override;
-  /// Busy-waits on the clock (the tick keeps running meanwhile).
-  void delay_us(uint32_t us) override;
-  /// Elapsed SysTick counts since start() (40 ns each).
-  uint64_t counts();
   /// Ticks (completed periods) since start().
   uint64_t ticks();
   /// Counts at which tick `n` happened (floor(n * 1953125 / 16)).
