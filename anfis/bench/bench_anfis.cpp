@@ -29,11 +29,9 @@ constexpr anfis::Table<N, N * R, R> clustered() {
                  10.0f * static_cast<float>(i) / static_cast<float>(R)};
     }
   }
+  t.antecedent = anfis::one_mf_per_rule<N, R>();
   for (std::size_t i = 0; i < R; ++i) {
-    for (std::size_t j = 0; j < N; ++j) {
-      t.antecedent[i][j] = static_cast<std::uint8_t>(j * R + i);
-      t.consequent[i][j] = 0.1f * static_cast<float>(i + j);
-    }
+    for (std::size_t j = 0; j < N; ++j) t.consequent[i][j] = 0.1f * static_cast<float>(i + j);
     t.consequent[i][N] = 1.0f;
   }
   t.fallback = 1.0f;

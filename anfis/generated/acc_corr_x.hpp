@@ -29,11 +29,7 @@ inline constexpr anfis::Table<3, 9, 3> acc_corr_x_table{
         {2, 1.88883543f, 2.0f, 0.125033364f},  // in3mf2 (perp_rate_dps)
         {2, 5.14503431f, 2.0f, 0.440883934f},  // in3mf3 (perp_rate_dps)
     }},
-    .antecedent = {{
-        {{0, 3, 6}},  // rule 1
-        {{1, 4, 7}},  // rule 2
-        {{2, 5, 8}},  // rule 3
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 3>(),  // rule i: MF i of every input
     .consequent = {{
         // p_err1_g, p_err2_g, p_perp_rate_dps, r: f = sum p x + r
         {{0.0256058909f, -0.0411245376f, 7.34877449e-06f, 0.000119253658f}},  // rule 1

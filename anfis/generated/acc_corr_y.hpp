@@ -29,11 +29,7 @@ inline constexpr anfis::Table<3, 9, 3> acc_corr_y_table{
         {2, 2.3974843f, 2.0f, 0.567403078f},  // in3mf2 (perp_rate_dps)
         {2, 2.43067455f, 2.0f, 0.0609409176f},  // in3mf3 (perp_rate_dps)
     }},
-    .antecedent = {{
-        {{0, 3, 6}},  // rule 1
-        {{1, 4, 7}},  // rule 2
-        {{2, 5, 8}},  // rule 3
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 3>(),  // rule i: MF i of every input
     .consequent = {{
         // p_err1_g, p_err2_g, p_perp_rate_dps, r: f = sum p x + r
         {{1.03931999f, 0.00183949061f, -9.05638262e-06f, -0.000124180908f}},  // rule 1

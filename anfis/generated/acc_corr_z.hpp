@@ -29,11 +29,7 @@ inline constexpr anfis::Table<3, 9, 3> acc_corr_z_table{
         {2, 2.68859148f, 2.0f, 0.28834933f},  // in3mf2 (perp_rate_dps)
         {2, 2.80128479f, 2.0f, 0.091781579f},  // in3mf3 (perp_rate_dps)
     }},
-    .antecedent = {{
-        {{0, 3, 6}},  // rule 1
-        {{1, 4, 7}},  // rule 2
-        {{2, 5, 8}},  // rule 3
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 3>(),  // rule i: MF i of every input
     .consequent = {{
         // p_err1_g, p_err2_g, p_perp_rate_dps, r: f = sum p x + r
         {{1.09307587f, 0.00188596407f, 1.04336796e-05f, -0.0018657319f}},  // rule 1

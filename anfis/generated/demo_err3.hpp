@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> demo_err3_table{
         {2, 4.76939487f, 1.99332428f, 4.91076756f},  // in3mf4 (x3)
         {2, 3.44991612f, 1.99647307f, 9.65349674f},  // in3mf5 (x3)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_x1, p_x2, p_x3, r: f = sum p x + r
         {{0.00339456135f, -0.183309838f, -0.381243736f, 4.76677752f}},  // rule 1

@@ -28,10 +28,7 @@ inline constexpr anfis::Table<4, 8, 2> slf_acc_azimuth_table{
         {3, 0.0292785391f, 2.0f, 0.987407565f},  // in4mf1 (d_gyro_b_deg)
         {3, 0.0256335363f, 2.0f, 0.95979625f},  // in4mf2 (d_gyro_b_deg)
     }},
-    .antecedent = {{
-        {{0, 2, 4, 6}},  // rule 1
-        {{1, 3, 5, 7}},  // rule 2
-    }},
+    .antecedent = anfis::one_mf_per_rule<4, 2>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_mag_a_deg, p_d_mag_b_deg, p_d_gyro_a_deg, p_d_gyro_b_deg, r: f = sum p x + r
         {{-0.0156667717f, 0.00269227009f, -0.243503422f, 1.24119687f, 0.015073345f}},  // rule 1

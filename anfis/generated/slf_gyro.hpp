@@ -55,13 +55,7 @@ inline constexpr anfis::Table<7, 35, 5> slf_gyro_table{
         {6, 0.313565582f, 2.0f, 0.54181242f},  // in7mf4 (shock_dose_gs)
         {6, 0.23607716f, 2.0f, 0.620135367f},  // in7mf5 (shock_dose_gs)
     }},
-    .antecedent = {{
-        {{0, 5, 10, 15, 20, 25, 30}},  // rule 1
-        {{1, 6, 11, 16, 21, 26, 31}},  // rule 2
-        {{2, 7, 12, 17, 22, 27, 32}},  // rule 3
-        {{3, 8, 13, 18, 23, 28, 33}},  // rule 4
-        {{4, 9, 14, 19, 24, 29, 34}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<7, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_own_mag_deg, p_d_other_mag_deg, p_d_other_gyro_deg, p_shock_g, p_own_mag_anomaly_mgauss, p_other_mag_anomaly_mgauss, p_shock_dose_gs, r: f = sum p x + r
         {{0.559327602f, 0.680319726f, -0.208997205f, -0.0367107205f, -0.72771728f, 0.826750815f, -0.069241412f, 0.0585516281f}},  // rule 1

@@ -40,13 +40,7 @@ inline constexpr anfis::Table<4, 20, 5> slf_incl_acc_table{
         {3, 0.0989441276f, 2.0f, 0.053220693f},  // in4mf4 (gravity_anomaly_g)
         {3, 0.0805566534f, 2.0f, 0.0695340931f},  // in4mf5 (gravity_anomaly_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10, 15}},  // rule 1
-        {{1, 6, 11, 16}},  // rule 2
-        {{2, 7, 12, 17}},  // rule 3
-        {{3, 8, 13, 18}},  // rule 4
-        {{4, 9, 14, 19}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<4, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_other_acc_deg, p_d_own_gyro_deg, p_d_other_gyro_deg, p_gravity_anomaly_g, r: f = sum p x + r
         {{0.275927156f, 0.129541457f, 0.0436930656f, 0.00285176537f, 0.121219009f}},  // rule 1

@@ -40,13 +40,7 @@ inline constexpr anfis::Table<4, 20, 5> slf_incl_gyro_table{
         {3, 0.108731605f, 2.0f, 0.125493541f},  // in4mf4 (shock_g)
         {3, 0.149098217f, 2.0f, 0.127270147f},  // in4mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10, 15}},  // rule 1
-        {{1, 6, 11, 16}},  // rule 2
-        {{2, 7, 12, 17}},  // rule 3
-        {{3, 8, 13, 18}},  // rule 4
-        {{4, 9, 14, 19}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<4, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_own_acc_deg, p_d_other_acc_deg, p_d_other_gyro_deg, p_shock_g, r: f = sum p x + r
         {{-0.426716089f, -0.120436333f, 0.139409438f, 0.275545239f, 0.0971255675f}},  // rule 1

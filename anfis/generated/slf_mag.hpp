@@ -50,13 +50,7 @@ inline constexpr anfis::Table<6, 30, 5> slf_mag_table{
         {5, 0.121188477f, 2.0f, 0.118691511f},  // in6mf4 (shock_g)
         {5, 0.0669337437f, 2.0f, 0.106104657f},  // in6mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10, 15, 20, 25}},  // rule 1
-        {{1, 6, 11, 16, 21, 26}},  // rule 2
-        {{2, 7, 12, 17, 22, 27}},  // rule 3
-        {{3, 8, 13, 18, 23, 28}},  // rule 4
-        {{4, 9, 14, 19, 24, 29}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<6, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_other_mag_deg, p_d_own_gyro_deg, p_d_other_gyro_deg, p_field_anomaly_mgauss, p_dip_anomaly_deg, p_shock_g, r: f = sum p x + r
         {{0.161159411f, 0.0315398462f, 0.0779140815f, 0.448994517f, 0.459663093f, 0.0117820268f, 0.00495543191f}},  // rule 1

@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slf_rate_az_angle_table{
         {2, 0.00922439992f, 2.0f, 0.989513099f},  // in3mf4 (shock_g)
         {2, 0.0342167728f, 2.0f, 0.105827525f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_gyro_a_dps, p_d_gyro_b_dps, p_shock_g, r: f = sum p x + r
         {{3.8663826f, 4.68796349f, 0.236911565f, -0.0446545146f}},  // rule 1

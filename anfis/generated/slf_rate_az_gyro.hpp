@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slf_rate_az_gyro_table{
         {2, 0.011581054f, 2.0f, 0.991528928f},  // in3mf4 (shock_g)
         {2, 0.0168426074f, 2.0f, 0.10156066f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_other_gyro_dps, p_d_angle_rate_dps, p_shock_g, r: f = sum p x + r
         {{3.55448484f, 1.58588827f, -1.54575932f, 0.16560024f}},  // rule 1

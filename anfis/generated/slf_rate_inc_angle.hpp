@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slf_rate_inc_angle_table{
         {2, 0.0848357007f, 2.0f, 0.153236747f},  // in3mf4 (shock_g)
         {2, 0.0597111732f, 2.0f, 0.962805748f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_gyro_a_dps, p_d_gyro_b_dps, p_shock_g, r: f = sum p x + r
         {{-3.06453371f, -1.38037193f, 0.75491184f, 0.111561455f}},  // rule 1

@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slf_rate_inc_gyro_table{
         {2, 0.00922439992f, 2.0f, 0.107313767f},  // in3mf4 (shock_g)
         {2, 0.135367557f, 2.0f, 0.231844991f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_other_gyro_dps, p_d_angle_rate_dps, p_shock_g, r: f = sum p x + r
         {{1.34586787f, 0.18874298f, -0.100605741f, 0.0707462505f}},  // rule 1

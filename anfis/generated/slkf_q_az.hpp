@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slkf_q_az_table{
         {2, 0.0344297439f, 2.0f, 0.196700007f},  // in3mf4 (shock_g)
         {2, 0.0344297439f, 2.0f, 0.986199975f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_rate_disagreement_dps, p_fused_rate_error_dps, p_shock_g, r: f = sum p x + r
         {{1.53720224f, 2.97492695f, -0.0292557385f, 0.0689130276f}},  // rule 1

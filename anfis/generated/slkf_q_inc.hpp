@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slkf_q_inc_table{
         {2, 0.0470857769f, 2.0f, 0.117493577f},  // in3mf4 (shock_g)
         {2, 0.041205246f, 2.0f, 0.989387155f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_rate_disagreement_dps, p_fused_rate_error_dps, p_shock_g, r: f = sum p x + r
         {{-0.196545899f, 6.6165781f, 0.275468409f, -0.0933156461f}},  // rule 1

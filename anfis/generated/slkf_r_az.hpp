@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slkf_r_az_table{
         {2, 0.0764726773f, 2.0f, 0.211789265f},  // in3mf4 (shock_g)
         {2, 0.0511612222f, 2.0f, 0.98185581f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_innovation_deg, p_fused_angle_error_deg, p_shock_g, r: f = sum p x + r
         {{1.36977589f, 3.31558037f, -0.820326865f, -0.00809976365f}},  // rule 1

@@ -35,13 +35,7 @@ inline constexpr anfis::Table<3, 15, 5> slkf_r_inc_table{
         {2, 0.0818574056f, 2.0f, 0.20220314f},  // in3mf4 (shock_g)
         {2, 0.049923934f, 2.0f, 0.0987689272f},  // in3mf5 (shock_g)
     }},
-    .antecedent = {{
-        {{0, 5, 10}},  // rule 1
-        {{1, 6, 11}},  // rule 2
-        {{2, 7, 12}},  // rule 3
-        {{3, 8, 13}},  // rule 4
-        {{4, 9, 14}},  // rule 5
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 5>(),  // rule i: MF i of every input
     .consequent = {{
         // p_innovation_deg, p_fused_angle_error_deg, p_shock_g, r: f = sum p x + r
         {{3.49296165f, -4.46227598f, 0.00536226016f, 0.212981567f}},  // rule 1

@@ -32,12 +32,7 @@ inline constexpr anfis::Table<3, 12, 4> wellpath_global_table{
         {2, 1.93362355f, 2.0f, 0.269930512f},  // in3mf3 (azi_diff_deg)
         {2, 1.46427727f, 2.0f, 0.168751165f},  // in3mf4 (azi_diff_deg)
     }},
-    .antecedent = {{
-        {{0, 4, 8}},  // rule 1
-        {{1, 5, 9}},  // rule 2
-        {{2, 6, 10}},  // rule 3
-        {{3, 7, 11}},  // rule 4
-    }},
+    .antecedent = anfis::one_mf_per_rule<3, 4>(),  // rule i: MF i of every input
     .consequent = {{
         // p_d_ddtgfs_mgauss, p_d_ddgfhi_mgauss, p_azi_diff_deg, r: f = sum p x + r
         {{0.205807552f, 0.455917925f, 0.880658507f, 0.202365682f}},  // rule 1

@@ -26,11 +26,7 @@ inline constexpr anfis::Table<2, 6, 3> wellpath_local_a_table{
         {1, 0.48661831f, 2.0f, 89.7132034f},  // in2mf2 (inc_deg)
         {1, 0.48661831f, 2.0f, 89.9513016f},  // in2mf3 (inc_deg)
     }},
-    .antecedent = {{
-        {{0, 3}},  // rule 1
-        {{1, 4}},  // rule 2
-        {{2, 5}},  // rule 3
-    }},
+    .antecedent = anfis::one_mf_per_rule<2, 3>(),  // rule i: MF i of every input
     .consequent = {{
         // p_azi_deg, p_inc_deg, r: f = sum p x + r
         {{-0.00300776493f, 0.0064175399f, -0.507613778f}},  // rule 1

@@ -26,11 +26,7 @@ inline constexpr anfis::Table<2, 6, 3> wellpath_local_b_table{
         {1, 0.486151576f, 2.0f, 89.6856995f},  // in2mf2 (inc_deg)
         {1, 0.486151576f, 2.0f, 89.8864975f},  // in2mf3 (inc_deg)
     }},
-    .antecedent = {{
-        {{0, 3}},  // rule 1
-        {{1, 4}},  // rule 2
-        {{2, 5}},  // rule 3
-    }},
+    .antecedent = anfis::one_mf_per_rule<2, 3>(),  // rule i: MF i of every input
     .consequent = {{
         // p_azi_deg, p_inc_deg, r: f = sum p x + r
         {{-0.00311516947f, -0.00937834755f, 0.830237687f}},  // rule 1

@@ -50,6 +50,19 @@ void expect_rel(float got, double want, double tol = kTol) {
   EXPECT_NEAR(static_cast<double>(got), want, tol * std::max(1.0, std::fabs(want))) << "want " << want;
 }
 
+// A clustered model's grid, as probe-train writes it (one call): rule i takes
+// MF i of every input, and a wrong index would send a rule to another
+// input's MF.
+TEST(AnfisInference, OneMfPerRuleIsTheClusteredGrid) {
+  static_assert(anfis::one_mf_per_rule<2, 2>() == kTableA.antecedent);
+  static_assert(anfis::one_mf_per_rule<1, 2>() == kTableB.antecedent);
+  constexpr auto grid = anfis::one_mf_per_rule<4, 5>();
+  for (std::size_t i = 0; i < 5; ++i) {
+    for (std::size_t j = 0; j < 4; ++j) EXPECT_EQ(grid[i][j], j * 5 + i) << "rule " << i << " input " << j;
+  }
+  EXPECT_EQ(grid[4], (std::array<std::uint8_t, 4>{{4, 9, 14, 19}}));
+}
+
 TEST(AnfisInference, TwoRulesAtBothCentres) {
   // x = (1, 2): rule 1: u1 = 1 -> mu = 1/2, u2 = 2/2 = 1 -> 1/2, w1 = 1/4.
   // rule 2: u1 = 0, u2 = 0 -> w2 = 1. wbar = (0.25, 1)/1.25 = (0.2, 0.8).

@@ -51,6 +51,19 @@ struct Table {
   float fallback;
 };
 
+/// The antecedents of a clustered model: rule i takes the i-th MF of every
+/// input, input j's R MFs standing at mf[j*R .. j*R + R-1] (the .fis order).
+/// probe-train writes this call instead of the list when a table has it.
+template <std::size_t N, std::size_t R>
+constexpr std::array<std::array<std::uint8_t, N>, R> one_mf_per_rule() {
+  static_assert(N * R <= 255, "MF indices fit in uint8_t");
+  std::array<std::array<std::uint8_t, N>, R> a{};
+  for (std::size_t i = 0; i < R; ++i) {
+    for (std::size_t j = 0; j < N; ++j) a[i][j] = static_cast<std::uint8_t>(j * R + i);
+  }
+  return a;
+}
+
 /// Bits of Output::flags.
 enum Flag : std::uint8_t {
   kClamped = 1u << 0,   ///< at least one input was outside the trained range and clamped

@@ -185,13 +185,26 @@ std::string header_text(const FitSpec& spec, const FitOutcome& out) {
       << "},  // in" << b.input + 1 << "mf" << f.local_index(k) << " (" << f.input_names[static_cast<std::size_t>(b.input)]
       << ")\n";
   }
-  o << "    }},\n    .antecedent = {{\n";
+  // A clustered model's grid is one call (anfis::one_mf_per_rule), any
+  // other is listed rule by rule.
+  bool one_mf_per_rule = m == n * r;
   for (int i = 0; i < r; ++i) {
-    o << "        {{";
-    for (int j = 0; j < n; ++j) o << (j ? ", " : "") << f.antecedent[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-    o << "}},  // rule " << i + 1 << "\n";
+    for (int j = 0; j < n; ++j) {
+      one_mf_per_rule = one_mf_per_rule && f.antecedent[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] == j * r + i;
+    }
   }
-  o << "    }},\n    .consequent = {{\n        // ";
+  if (one_mf_per_rule) {
+    o << "    }},\n    .antecedent = anfis::one_mf_per_rule<" << n << ", " << r << ">(),  // rule i: MF i of every input\n";
+  } else {
+    o << "    }},\n    .antecedent = {{\n";
+    for (int i = 0; i < r; ++i) {
+      o << "        {{";
+      for (int j = 0; j < n; ++j) o << (j ? ", " : "") << f.antecedent[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      o << "}},  // rule " << i + 1 << "\n";
+    }
+    o << "    }},\n";
+  }
+  o << "    .consequent = {{\n        // ";
   for (int j = 0; j < n; ++j) o << "p_" << f.input_names[static_cast<std::size_t>(j)] << ", ";
   o << "r: f = sum p x + r\n";
   for (int i = 0; i < r; ++i) {
