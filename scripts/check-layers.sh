@@ -161,7 +161,8 @@ done
 # Where the tests live (tests/README.md): under tests/ only, each at the path
 # of what it tests, tests/<module>/ or tests/<module>/<part>/, or in one of
 # the folders every suite shares. Listed: a folder named tests or test below
-# a source folder; a top folder of tests/ that is neither a source module (a
+# a source folder; a test's file in a source folder (test_*, *_test.*, an
+# expected output: *expected*), outside tests/, bench/ and scripts/; a top folder of tests/ that is neither a source module (a
 # top folder holding C/C++ files) nor a shared one; a folder
 # tests/<module>/<part>/ whose part is neither a folder of the module nor the
 # name of one of its source files (fusion/slf.cpp: tests/fusion/slf/).
@@ -175,6 +176,10 @@ for f in "${all_files[@]}"; do
     ((n >= 3)) && test_top[${p[1]}]=1
     ((n >= 4)) && test_part[${p[1]}/${p[2]}]=1
     continue
+  fi
+  leaf=${p[n - 1]}
+  if [[ ${p[0]} != bench && ${p[0]} != scripts && $leaf =~ ^test_|_test\.|expected ]]; then
+    hits+=("$f: a test's file inside a source folder (its place: tests/${f%/*}/)")
   fi
   for ((i = 1; i < n - 1; ++i)); do
     part_of[${p[0]}/${p[i]}]=1
