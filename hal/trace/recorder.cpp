@@ -114,7 +114,7 @@ Status RecordingSpiDevice::transfer(const hal::SpiTransfer& t) {
 Status RecordingDataReady::wait_edge(uint32_t timeout_us, int64_t& edge_ns) {
   DataReadyRecord d;
   d.t_ns = rec_.clock().now_ns();
-  d.line = line_;
+  d.line = index_;
   d.timeout_us = timeout_us;
   d.status = inner_.wait_edge(timeout_us, edge_ns);
   d.done_ns = rec_.clock().now_ns();
@@ -127,7 +127,7 @@ Status RecordingDataReady::wait_edge(uint32_t timeout_us, int64_t& edge_ns) {
 Status RecordingOutputLine::set(bool active) {
   OutputRecord o;
   o.t_ns = rec_.clock().now_ns();
-  o.line = line_;
+  o.line = index_;
   o.active = active;
   o.status = inner_.set(active);
   rec_.record(TraceRecord{o});
@@ -143,7 +143,7 @@ Status RecordingSerialPort::read(uint8_t* data, size_t cap, size_t& got, uint32_
   try {
     SerialReadRecord r;
     r.t_ns = t_ns;
-    r.port = port_;
+    r.port = index_;
     r.status = st;
     r.cap = static_cast<uint32_t>(cap);
     r.timeout_us = timeout_us;

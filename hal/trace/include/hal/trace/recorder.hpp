@@ -59,9 +59,24 @@ class TraceRecorder {
   std::atomic<uint64_t> lost_unbuilt_{0};  ///< records that failed before reaching the writer
 };
 
-class RecordingSpiDevice final : public hal::SpiDevice {
+/// What every decorator holds: the object it wraps, the recorder, and the
+/// index replay will ask for (a line's or a port's; 0 where there is one).
+template <class Interface>
+class Recording : public Interface {
  public:
-  RecordingSpiDevice(hal::SpiDevice& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  Recording(Interface& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  Recording(Interface& inner, uint8_t index, TraceRecorder& rec) : inner_(inner), rec_(rec), index_(index) {}
+
+ protected:
+  ~Recording() = default;
+  Interface& inner_;
+  TraceRecorder& rec_;
+  uint8_t index_ = 0;
+};
+
+class RecordingSpiDevice final : public Recording<hal::SpiDevice> {
+ public:
+  using Recording::Recording;
   /// Forwards `t` (word by word without hold_cs). A malformed transfer (no
   /// words, null buffers) is refused with kInvalidArgument before it reaches
   /// the bus: a record cannot describe it, and replay refuses it the same way.
@@ -69,76 +84,50 @@ class RecordingSpiDevice final : public hal::SpiDevice {
   /// with its status and the later words are not sent.
   Status transfer(const hal::SpiTransfer& t) override;
   uint8_t chip_select() const override { return inner_.chip_select(); }
-
- private:
-  hal::SpiDevice& inner_;
-  TraceRecorder& rec_;
 };
 
-class RecordingDataReady final : public hal::DataReadyInput {
+/// Index: the line (0 = IMU A's DIO1, 1 = IMU B's).
+class RecordingDataReady final : public Recording<hal::DataReadyInput> {
  public:
-  /// `line`: the index replay will ask for (0 = IMU A's DIO1, 1 = IMU B's).
-  RecordingDataReady(hal::DataReadyInput& inner, uint8_t line, TraceRecorder& rec)
-      : inner_(inner), rec_(rec), line_(line) {}
+  using Recording::Recording;
   Status wait_edge(uint32_t timeout_us, int64_t& edge_ns) override;
-
- private:
-  hal::DataReadyInput& inner_;
-  TraceRecorder& rec_;
-  uint8_t line_;
 };
 
-class RecordingOutputLine final : public hal::OutputLine {
+/// Index: the line (0 = IMU A's RST, 1 = IMU B's).
+class RecordingOutputLine final : public Recording<hal::OutputLine> {
  public:
-  /// `line`: the index replay will ask for (0 = IMU A's RST, 1 = IMU B's).
-  RecordingOutputLine(hal::OutputLine& inner, uint8_t line, TraceRecorder& rec)
-      : inner_(inner), rec_(rec), line_(line) {}
+  using Recording::Recording;
   Status set(bool active) override;
-
- private:
-  hal::OutputLine& inner_;
-  TraceRecorder& rec_;
-  uint8_t line_;
 };
 
 /// The surface link's serial port: every read is recorded (time, buffer
 /// size, timeout, status and the bytes it returned, also an empty one, so a
 /// replay meets the reads in the same order as the SPI traffic). Writes and
 /// direction changes are forwarded only: they are the firmware's output.
-class RecordingSerialPort final : public hal::SerialPort {
+/// Index: the port (0 = the RS485/TTL surface link).
+class RecordingSerialPort final : public Recording<hal::SerialPort> {
  public:
-  /// `port`: the index replay will ask for (0 = the RS485/TTL surface link).
-  RecordingSerialPort(hal::SerialPort& inner, uint8_t port, TraceRecorder& rec)
-      : inner_(inner), rec_(rec), port_(port) {}
+  using Recording::Recording;
   Status write(const uint8_t* data, size_t len, size_t& written) override { return inner_.write(data, len, written); }
   /// A read asking for more than kMaxSerialReadBytes is cut to that (a record
   /// cannot hold more, and the link asks for 64).
   Status read(uint8_t* data, size_t cap, size_t& got, uint32_t timeout_us) override;
   Status set_direction(hal::SerialDirection dir) override { return inner_.set_direction(dir); }
-
- private:
-  hal::SerialPort& inner_;
-  TraceRecorder& rec_;
-  uint8_t port_;
 };
 
 /// The probe's non-volatile storage: every read is recorded (the storage's
 /// size, offset, length, status and the bytes returned), so a replay loads
 /// the calibration the live run loaded. Writes are forwarded only: they are
 /// the firmware's output, which the replay produces again.
-class RecordingNvStorage final : public hal::NvStorage {
+class RecordingNvStorage final : public Recording<hal::NvStorage> {
  public:
-  RecordingNvStorage(hal::NvStorage& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  using Recording::Recording;
   size_t size() const override { return inner_.size(); }
   /// A read a record cannot describe (offset past 4 GiB, more than
   /// kMaxStorageReadBytes, null buffer) is refused with kInvalidArgument
   /// before it reaches the storage; replay refuses it the same way.
   Status read(size_t offset, uint8_t* data, size_t len) override;
   Status write(size_t offset, const uint8_t* data, size_t len) override { return inner_.write(offset, data, len); }
-
- private:
-  hal::NvStorage& inner_;
-  TraceRecorder& rec_;
 };
 
 }  // namespace hal::trace
