@@ -29,6 +29,14 @@ void put_u32(std::array<uint16_t, input::kCount>& r, uint16_t at, uint32_t v) {
   r[at + 1] = static_cast<uint16_t>(v & 0xFFFFu);
 }
 
+// True when `x` goes out as the register's "not valid" code: not valid, or
+// not finite (a valid value that is not finite also sets `non_finite`).
+bool not_encodable(float x, bool valid, bool& non_finite) {
+  if (std::isfinite(x)) return !valid;
+  non_finite = non_finite || valid;
+  return true;
+}
+
 }  // namespace
 
 uint32_t baud_from_code(uint16_t code) { return code < 8 ? kBauds[code] : 0; }
@@ -42,11 +50,7 @@ uint16_t baud_code(uint32_t baud) {
 const HoldingSpec* holding_spec(uint16_t addr) { return addr < holding::kCount ? &kHolding[addr] : nullptr; }
 
 uint16_t encode_angle_cdeg(float deg, bool valid, bool& non_finite) {
-  if (!std::isfinite(deg)) {
-    non_finite = non_finite || valid;
-    return kInvalidU16;
-  }
-  if (!valid) return kInvalidU16;
+  if (not_encodable(deg, valid, non_finite)) return kInvalidU16;
   float w = std::fmod(deg, 360.0f);
   if (w < 0.0f) w += 360.0f;
   // Round to 0.01 deg; 359.996 rounds to 36000, which is 0 on the circle.
@@ -57,11 +61,7 @@ uint16_t encode_angle_cdeg(float deg, bool valid, bool& non_finite) {
 
 uint16_t encode_unsigned(float value, float scale, bool valid, bool& non_finite) {
   const float x = value * scale;
-  if (!std::isfinite(x)) {
-    non_finite = non_finite || valid;
-    return kInvalidU16;
-  }
-  if (!valid) return kInvalidU16;
+  if (not_encodable(x, valid, non_finite)) return kInvalidU16;
   if (x <= 0.0f) return 0;
   if (x >= 65534.0f) return 65534;  // 0xFFFF stays "not valid"
   return static_cast<uint16_t>(std::lround(x));
@@ -69,11 +69,7 @@ uint16_t encode_unsigned(float value, float scale, bool valid, bool& non_finite)
 
 int16_t encode_signed(float value, float scale, bool valid, bool& non_finite) {
   const float x = value * scale;
-  if (!std::isfinite(x)) {
-    non_finite = non_finite || valid;
-    return kInvalidI16;
-  }
-  if (!valid) return kInvalidI16;
+  if (not_encodable(x, valid, non_finite)) return kInvalidI16;
   if (x <= -32767.0f) return -32767;  // −32768 stays "not valid"
   if (x >= 32767.0f) return 32767;
   return static_cast<int16_t>(std::lround(x));
