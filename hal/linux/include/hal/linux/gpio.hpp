@@ -1,27 +1,12 @@
 #pragma once
 // Data-ready input and reset output over the GPIO seam (gpio_chip.hpp,
-// libgpiod v1 underneath: linux-hal.md §2).
-//
-// wait_edge() follows hal::DataReadyInput's contract: it returns the NEXT
-// rising edge after the call. Edges the kernel queued before the call (the
-// loop came late) are drained first and discarded, counted as stale; the
-// returned timestamp is the kernel's, not the time we woke up. Why "next" and
-// not "latest queued": the sim backend behaves so, and a stale edge handed to
-// the firmware would make it burst-read a sample period it has already lost
-// the timing of; the firmware sees the loss in the counters and in the edge
-// interval instead.
-//
-// Timestamps: the kernel stamps v1 events with CLOCK_MONOTONIC since Linux
-// 5.7 (CLOCK_REALTIME before, commit f8850206, §2), the LinuxClock timebase.
-// ASSUMPTION: the board runs ≥ 5.7. A timestamp that is clearly not on that
-// clock (after now, or more than 1 s before it) is replaced by the read time
-// and counted, so an older kernel degrades to wake-up-time stamps instead of
-// wrecking the loop timing.
-//
-// Missed edges: the v1 kernel queue holds 16 events and drops the NEWEST on
-// overflow (§2), so a loss shows only as a gap: consecutive edge timestamps
-// more than 1.5 nominal periods apart count the periods in between as missed
-// (the firmware's own watchdog is its data-ready timeout).
+// libgpiod v1 underneath: linux-hal.md §2). wait_edge() returns the NEXT
+// rising edge after the call (edges queued before it are drained and counted
+// as stale) with the kernel's timestamp, which is replaced by the read time
+// and counted when it is clearly not on CLOCK_MONOTONIC (a kernel before
+// 5.7). Consecutive edges more than 1.5 periods apart count the periods in
+// between as missed (the v1 queue drops the newest event on overflow). The
+// details and their reasons: hal/linux/README.md "Decisions", Data-ready.
 #include <cstdint>
 #include <memory>
 #include <string>

@@ -1,31 +1,14 @@
 #pragma once
-// hal::SerialPort over termios raw mode, with the RS485 direction control
-// chosen at open (linux-hal.md §3).
-//
-// Raw mode: O_RDWR|O_NOCTTY|O_CLOEXEC|O_NONBLOCK, cfmakeraw, then clear what
-// cfmakeraw leaves alone (CRTSCTS, CSTOPB, IXOFF: §3 "Raw mode", verified on
-// this machine) and set CLOCAL|CREAD so RTS is never flow control; 8N1;
-// VMIN = VTIME = 0 and poll() for timeouts. The settings are read back after
-// tcsetattr, which reports success if it applied ANY of them.
-//
-// Direction control (§3 "Fallback"), in this order under kAuto:
-//   1. kernel RS485: TIOCGRS485, set ENABLED|RTS_ON_SEND (RTS_AFTER_SEND for
-//      an active-low DE), TIOCSRS485, read back (serial_core sanitizes);
-//   2. RTS toggling from user space: TIOCMBIS/TIOCMBIC on TIOCM_RTS around
-//      write + tcdrain (turnaround late by scheduling latency), usable when
-//      TIOCMGET works;
-//   3. none: an auto-direction transceiver, or a pty (ptys answer ENOTTY to
-//      TIOCGRS485 and TIOCMGET, §3 "Checked here").
-// A DE line on a GPIO (kGpio) is used only when configured. Asking for one
-// mode explicitly fails the open if the port cannot do it.
-//
-// Writes never block: the fd is O_NONBLOCK and write() reports what the
-// kernel took (0 when its buffer is full). In the RTS and GPIO modes the
-// first write asserts DE; set_direction(kReceive) waits for the queued bytes
-// to leave the shift register (tcdrain: at most the bytes still queued, e.g.
-// 64 B ≈ 5.6 ms at 115200) before dropping DE, because dropping it earlier
-// truncates the frame on the wire. In the kernel and none modes
-// set_direction() does nothing: the kernel (or the transceiver) turns around.
+// hal::SerialPort over termios raw mode (8N1, VMIN = VTIME = 0, poll() for
+// timeouts, the settings read back after tcsetattr), with the RS485
+// direction control chosen at open (linux-hal.md §3). kAuto takes kernel
+// RS485 (TIOCSRS485), else RTS toggled from user space around write +
+// tcdrain, else none (an auto-direction transceiver, or a pty); a DE line on
+// a GPIO is used only when configured, and a mode asked for explicitly fails
+// the open if the port cannot do it. Writes never block (what the kernel
+// took, 0 when its buffer is full); set_direction(kReceive) drains the
+// queued bytes before it drops DE. The details and their reasons:
+// hal/linux/README.md "Decisions", Serial.
 #include <cstdint>
 #include <memory>
 #include <string>

@@ -1,35 +1,14 @@
 #pragma once
 // hal::SpiDevice over Linux spidev (linux-hal.md §1, adis16448.md §4).
-//
-// Setup: SPI_MODE_3, 8 bits per word, max speed; each is read back and a
-// difference fails the open with one line. A 16-bit frame travels as two
-// bytes assembled MSB-first by hand (tx[0] = w >> 8, tx[1] = w & 0xFF), as
-// the kernel ADIS core, ADI's driver and mav_imu do: 16-bit words would be
-// native-endian in the buffer and many controllers refuse them (§1 "Byte
-// order").
-//
-// One hal transfer = one SPI_IOC_MESSAGE ioctl (one atomic spi_sync):
-// - frames (hold_cs false): one spi_ioc_transfer per word, len 2,
-//   cs_change = 1 and delay_usecs = stall on every transfer but the last.
-//   The last has cs_change = 0: there it would mean "leave CS asserted after
-//   the message" (the last-transfer cs_change trap, §1), and delay_usecs = 0
-//   because that delay runs before CS rises and buys no CS-high time; the
-//   stall after the last frame is kept by the clock instead (below).
-// - burst (hold_cs true): one transfer of 2N bytes, cs_change = 0.
-// - speed_hz on every transfer = min(SpiTransfer::clock_hz, max speed):
-//   the driver asks ≤ 2 MHz for registers and ≤ 1 MHz for bursts.
-// - every struct is memset first (mav_imu set speed_hz before its memset and
-//   ran its bursts at the default speed, §1).
-// The stall after the message: the next transfer does not start before
-// `stall_us` after the previous ioctl returned (CS is high by then), timed
-// with the hal::Clock. Inside a message the gap between frames is
-// delay_usecs plus the SPI core's default 10 µs CS-high (spidev never sets
-// cs_change_delay, §1).
-//
-// Messages above the spidev buffer (`bufsiz`, 4096 B by default; read from
-// /sys/module/spidev/parameters/bufsiz) are split into several ioctls at
-// frame boundaries, with the stall kept between them. A burst cannot be split
-// without dropping CS, so a burst above bufsiz is kInvalidArgument.
+// Open sets SPI_MODE_3, 8 bits per word and the max speed and reads each
+// back (a difference fails the open with one line). A 16-bit frame goes out
+// as two bytes MSB-first; one hal transfer is one SPI_IOC_MESSAGE ioctl
+// (frames: one spi_ioc_transfer per word, cs_change and the stall on all but
+// the last; a burst: one transfer of 2N bytes); the next transfer starts no
+// sooner than `stall_us` after the ioctl returned (timed on the hal::Clock);
+// messages above spidev's bufsiz are split at frame boundaries, and a burst
+// above it is kInvalidArgument. The details and their reasons:
+// hal/linux/README.md "Decisions", SPI.
 #include <linux/spi/spidev.h>
 
 #include <cstdint>

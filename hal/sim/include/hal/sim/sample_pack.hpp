@@ -3,30 +3,8 @@
 // Cortex-M4 image can stream (it cannot parse CSV: newlib's strtod allocates),
 // and the SampleSource that feeds it to the simulated chips with exactly the
 // rule fw_host::CsvSampleSource applies to the CSV, so that the M4 image and
-// `probe-fw --hal sim --samples S.csv` see bit-identical physics.
-//
-// Format (little-endian; hal/sim/README.md "Sample pack"):
-//   header, 36 bytes:
-//     0  "PSMP"            magic
-//     4  u16 version        kPackVersion (1)
-//     6  u16 header_bytes   36
-//     8  u16 row_bytes      pack_row_bytes(units)
-//     10 u8  units          bit 0 unit A, bit 1 unit B: present in some row
-//     11 u8  flags          bit 0: some row has md_m
-//     12 u32 rows           > 0
-//     16 f64 t_first_s      t_s of the first row
-//     24 f64 t_last_s       t_s of the last row
-//     32 u32 crc            CRC-32 of bytes 0..31
-//   then `rows` rows of row_bytes each:
-//     0  f64 t_s
-//     8  f64 md_m           0 when absent
-//     16 u8  flags          bit 0 md_m present, bit 1 unit A present, bit 2 unit B present
-//     17 per unit of the header's `units` (A first), 10 x f32:
-//        gx gy gz [dps], ax ay az [g], mx my mz [mgauss], temp [degC]
-//        (static_cast<float> of the CSV's doubles, as CsvSampleSource casts
-//        them; zeros when the unit is absent in the row)
-//     .. u32 crc            CRC-32 of the row index (u32) then the row's bytes before it
-//   and nothing after the last row.
+// `probe-fw --hal sim --samples S.csv` see bit-identical physics. The byte
+// layout and the reader's checks: hal/sim/README.md "Sample pack".
 //
 // Probe path: no heap, no exceptions; float maths except the double time
 // comparisons that must match CsvSampleSource bit for bit.
