@@ -62,21 +62,22 @@ class TraceRecorder {
 /// What every decorator holds: the object it wraps, the recorder, and the
 /// index replay will ask for (a line's or a port's; 0 where there is one).
 template <class Interface>
-class Recording : public Interface {
+class RecordingDecorator : public Interface {
  public:
-  Recording(Interface& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
-  Recording(Interface& inner, uint8_t index, TraceRecorder& rec) : inner_(inner), rec_(rec), index_(index) {}
+  RecordingDecorator(Interface& inner, TraceRecorder& rec) : inner_(inner), rec_(rec) {}
+  RecordingDecorator(Interface& inner, uint8_t index, TraceRecorder& rec)
+      : inner_(inner), rec_(rec), index_(index) {}
 
  protected:
-  ~Recording() = default;
+  ~RecordingDecorator() = default;
   Interface& inner_;
   TraceRecorder& rec_;
   uint8_t index_ = 0;
 };
 
-class RecordingSpiDevice final : public Recording<hal::SpiDevice> {
+class RecordingSpiDevice final : public RecordingDecorator<hal::SpiDevice> {
  public:
-  using Recording::Recording;
+  using RecordingDecorator::RecordingDecorator;
   /// Forwards `t` (word by word without hold_cs). A malformed transfer (no
   /// words, null buffers) is refused with kInvalidArgument before it reaches
   /// the bus: a record cannot describe it, and replay refuses it the same way.
@@ -87,16 +88,16 @@ class RecordingSpiDevice final : public Recording<hal::SpiDevice> {
 };
 
 /// Index: the line (0 = IMU A's DIO1, 1 = IMU B's).
-class RecordingDataReady final : public Recording<hal::DataReadyInput> {
+class RecordingDataReady final : public RecordingDecorator<hal::DataReadyInput> {
  public:
-  using Recording::Recording;
+  using RecordingDecorator::RecordingDecorator;
   Status wait_edge(uint32_t timeout_us, int64_t& edge_ns) override;
 };
 
 /// Index: the line (0 = IMU A's RST, 1 = IMU B's).
-class RecordingOutputLine final : public Recording<hal::OutputLine> {
+class RecordingOutputLine final : public RecordingDecorator<hal::OutputLine> {
  public:
-  using Recording::Recording;
+  using RecordingDecorator::RecordingDecorator;
   Status set(bool active) override;
 };
 
@@ -105,9 +106,9 @@ class RecordingOutputLine final : public Recording<hal::OutputLine> {
 /// replay meets the reads in the same order as the SPI traffic). Writes and
 /// direction changes are forwarded only: they are the firmware's output.
 /// Index: the port (0 = the RS485/TTL surface link).
-class RecordingSerialPort final : public Recording<hal::SerialPort> {
+class RecordingSerialPort final : public RecordingDecorator<hal::SerialPort> {
  public:
-  using Recording::Recording;
+  using RecordingDecorator::RecordingDecorator;
   Status write(const uint8_t* data, size_t len, size_t& written) override { return inner_.write(data, len, written); }
   /// A read asking for more than kMaxSerialReadBytes is cut to that (a record
   /// cannot hold more, and the link asks for 64).
@@ -119,9 +120,9 @@ class RecordingSerialPort final : public Recording<hal::SerialPort> {
 /// size, offset, length, status and the bytes returned), so a replay loads
 /// the calibration the live run loaded. Writes are forwarded only: they are
 /// the firmware's output, which the replay produces again.
-class RecordingNvStorage final : public Recording<hal::NvStorage> {
+class RecordingNvStorage final : public RecordingDecorator<hal::NvStorage> {
  public:
-  using Recording::Recording;
+  using RecordingDecorator::RecordingDecorator;
   size_t size() const override { return inner_.size(); }
   /// A read a record cannot describe (offset past 4 GiB, more than
   /// kMaxStorageReadBytes, null buffer) is refused with kInvalidArgument
