@@ -266,6 +266,20 @@ bool GyroIntegrator::level(const Vec3f& down_sensor) {
   return true;
 }
 
+bool GyroIntegrator::turn_heading(float delta_deg) {
+  if (!started_ || !finite(delta_deg)) return false;
+  Quatf n = quat_mul(quat_from_rotation_vector(Vec3f{0.0f, 0.0f, kRadPerDeg_f * delta_deg}), q_);
+  if (!quat_normalise(n)) return false;
+  q_ = n;
+  // The shock integrals (update_bias's undo) are of the body-to-NED
+  // rotation, which turned with the attitude.
+  float s = 0.0f, c = 1.0f;
+  sincos_rad(kRadPerDeg_f * delta_deg, s, c);
+  Vec3f* const cols[3] = {&int_x_, &int_y_, &int_z_};
+  for (Vec3f* w : cols) *w = Vec3f{c * w->x - s * w->y, s * w->x + c * w->y, w->z};
+  return true;
+}
+
 bool GyroIntegrator::reanchor(const Vec3f& accel_g, const Vec3f& mag_mgauss) {
   if (!started_) return false;
   const AttitudeFix fix = attitude_fix(accel_g, mag_mgauss, 0.0f, s_.limits);

@@ -185,6 +185,7 @@ void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint
     st.gyro.mark_gap();
     st.gap = true;
     st.reanchor = true;
+    if (st.gap_run < UINT32_MAX) ++st.gap_run;
     hold(o.gyro, in_flags | kSrcGap);
   } else {
     hold(o.gyro, in_flags | kSrcInitialising);
@@ -332,7 +333,14 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
     // Back from a gap: the attitude from this sample (GyroIntegrator::reanchor)
     // once its specific force passes the gravity gate (not in a hit); a
     // sample that gives none leaves it for the next.
+    // A short gap is bridged instead (Settings::gyro_bridge_gap_ticks): this
+    // sample's rate for each tick missed.
+    if (st.reanchor && st.gap_run <= s_.gyro_bridge_gap_ticks) {
+      for (uint32_t k = 0; k < st.gap_run; ++k) st.gyro.step(w);
+      st.reanchor = false;
+    }
     if (st.reanchor && std::fabs(norm(f) - 1.0f) <= s_.accel_gate_g && st.gyro.reanchor(f, m)) st.reanchor = false;
+    if (!st.reanchor) st.gap_run = 0;
     st.gyro.step(w);
     // In-run bias at rests (raw field: the carried one follows the gyro).
     Vec3f rest_rate;
@@ -340,6 +348,7 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
       if (st.gyro.update_bias(rest_rate, s_.rest_bias_max_change_dps, s_.rest_bias_undo)) {
         if (st.have_down) st.gyro.level(st.down);
         ++st.rest_updates;
+        st.rested = true;
       } else {
         ++st.rest_refused;
       }
@@ -347,6 +356,7 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
   }
   uo.gyro_rest_updates = st.rest_updates;
   uo.gyro_rest_refused = st.rest_refused;
+  uo.gyro_rest_headings = st.rest_headings;
   if (st.gyro.started()) {
     const RigAngles a = st.gyro.angles();
     set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
@@ -605,7 +615,34 @@ void OrientationCore::update(const ImuInput& a, const ImuInput& b) {
   const bool corr_ok = s_.acc_correction && co.trusted;
   update_unit(kUnitA, a, ok_a, fa_in, fa, corr_ok ? &co.dyn_a_g : nullptr);
   update_unit(kUnitB, b, ok_b, fb_in, fb, corr_ok ? &co.dyn_b_g : nullptr);
+  anchor_rest_headings();
   update_dual(ok_a, ok_b, a, b, fa, fb);
+}
+
+void OrientationCore::anchor_rest_headings() {
+  if (!unit_[kUnitA].rested && !unit_[kUnitB].rested) return;
+  const AzimuthOutput& ma = out_[AzimuthSource::mag_a];
+  const AzimuthOutput& mb = out_[AzimuthSource::mag_b];
+  const bool agree = s_.rest_heading_mag_agree_deg > 0.0f && ma.valid && mb.valid &&
+                     std::fabs(circular_diff_deg(ma.azimuth_deg, mb.azimuth_deg)) <= s_.rest_heading_mag_agree_deg;
+  for (std::size_t u = 0; u < kUnitCount; ++u) {
+    UnitState& st = unit_[u];
+    if (!st.rested) continue;
+    st.rested = false;
+    const UnitOutputs o = outputs_of(u);
+    // Not near vertical (the gyro source's own validity): there a heading
+    // is not defined.
+    if (!agree || !o.gyro.valid) continue;
+    // Within the band the magnetometer cannot tell the gyro anything (it is
+    // itself good to about that); beyond it, back to the band's edge.
+    const float off = circular_diff_deg(o.mag.azimuth_deg, o.gyro.azimuth_deg);
+    const float band = s_.rest_heading_band_deg;
+    const float delta = off > band ? off - band : (off < -band ? off + band : 0.0f);
+    if (delta == 0.0f || !st.gyro.turn_heading(delta)) continue;
+    o.gyro.azimuth_deg = wrap360_deg(o.gyro.azimuth_deg + delta);
+    o.unit.gyro_tool_azimuth_deg = wrap360_deg(o.unit.gyro_tool_azimuth_deg + delta);
+    o.unit.gyro_rest_headings = ++st.rest_headings;
+  }
 }
 
 }  // namespace fusion

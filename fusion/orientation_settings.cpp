@@ -44,6 +44,11 @@ namespace {
   fix(s.accel_settle_s, def.accel_settle_s, finite(s.accel_settle_s) && s.accel_settle_s >= 0.0f && s.accel_settle_s <= 60.0f);
   fix(s.rest_bias_max_change_dps, def.rest_bias_max_change_dps, positive_finite(s.rest_bias_max_change_dps, 100.0f));
   fix(s.rest_bias_shock_g, def.rest_bias_shock_g, positive_finite(s.rest_bias_shock_g, 1000.0f));
+  fix(s.gyro_bridge_gap_ticks, def.gyro_bridge_gap_ticks, s.gyro_bridge_gap_ticks <= 1000u);
+  fix(s.rest_heading_mag_agree_deg, def.rest_heading_mag_agree_deg,
+      finite(s.rest_heading_mag_agree_deg) && s.rest_heading_mag_agree_deg >= 0.0f && s.rest_heading_mag_agree_deg <= 180.0f);
+  fix(s.rest_heading_band_deg, def.rest_heading_band_deg,
+      finite(s.rest_heading_band_deg) && s.rest_heading_band_deg >= 0.0f && s.rest_heading_band_deg <= 180.0f);
   fix(s.rest_bias.block_s, def.rest_bias.block_s, positive_finite(s.rest_bias.block_s, 600.0f) && s.rest_bias.block_s >= 0.05f);
   fix(s.rest_bias.max_turn_deg, def.rest_bias.max_turn_deg, positive_finite(s.rest_bias.max_turn_deg, 10.0f));
   fix(s.rest_bias.max_dynamic_g, def.rest_bias.max_dynamic_g, positive_finite(s.rest_bias.max_dynamic_g, 10.0f));

@@ -162,6 +162,14 @@ const Field<Orientation> kOrientation[] = {
      "a rest whose bias differs from the current one by more than this on any axis is refused"},
     {"rest_bias_shock_g", &Orientation::rest_bias_shock_g, above(0, 1000, "g"),
      "| |f| - 1 g | above this on either unit is a hit on the body (the next rest undoes its bias shift)"},
+    {"gyro_bridge_gap_ticks", &Orientation::gyro_bridge_gap_ticks, closed(0, 1000, "ticks"),
+     "a gap in a unit's samples up to this long is bridged with the next sample's rate; a longer one re-anchors "
+     "the gyro integral on that sample"},
+    {"rest_heading_mag_agree_deg", &Orientation::rest_heading_mag_agree_deg, closed(0, 180, "deg"),
+     "at a rest each gyro source's heading is held to its magnetometer's where both units' magnetometer azimuths "
+     "agree within this (0: never)"},
+    {"rest_heading_band_deg", &Orientation::rest_heading_band_deg, closed(0, 180, "deg"),
+     "... to within this of it: a gyro heading further off is turned back to this distance"},
     {"earth_rate_compensation", &Orientation::earth_rate_compensation, {},
      "remove the Earth's rotation from the gyro rates (latitude from the loop's orientation settings)"},
     {"no_roll_constraint", &Orientation::no_roll_constraint, {},

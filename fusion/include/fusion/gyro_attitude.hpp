@@ -83,6 +83,11 @@ class GyroIntegrator {
   /// heading is kept. False (attitude kept) before start() or for a down
   /// that is not a finite unit vector.
   bool level(const Vec3f& down_sensor);
+  /// Turn the attitude about Down by `delta_deg` (clockwise from above, so
+  /// every heading grows by it; the tilt is kept): a rest's heading from a
+  /// magnetometer both units confirm (OrientationCore's rest headings).
+  /// False (attitude kept) before start() or for a non-finite turn.
+  bool turn_heading(float delta_deg);
   /// A shock hit the body now: a MEMS gyro's bias shifts at a hit, so the
   /// integral of the attitude (for update_bias's correction) restarts here.
   void mark_shock();

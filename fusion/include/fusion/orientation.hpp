@@ -135,6 +135,7 @@ struct UnitOutput {
   float gyro_bias_dps[3] = {0.0f, 0.0f, 0.0f};  ///< turn-on bias, then the latest rest's (RestBias)
   uint32_t gyro_rest_updates = 0;       ///< in-run bias updates taken (Settings::gyro_rest_bias)
   uint32_t gyro_rest_refused = 0;       ///< rests whose bias moved by more than rest_bias_max_change_dps
+  uint32_t gyro_rest_headings = 0;      ///< rests that turned the heading to the magnetometers' (rest_heading_mag_agree_deg)
 };
 
 struct OrientationOutput {
@@ -179,6 +180,30 @@ class OrientationCore {
     /// reach 27-46 g at IMU A; walking the rig by hand stays below 0.5 g.
     float rest_bias_shock_g = 2.0f;
     bool rest_bias_undo = true;
+    /// At such a rest (gyro_rest_bias) each gyro source's heading is also held
+    /// to its own magnetometer azimuth, where both units' magnetometer
+    /// azimuths are valid and agree within this (deg; 0: never). Levelling
+    /// gives the tilt back, but a hit's false turn about the vertical stays in
+    /// the integral's heading for good: case1's hits drift gyro_a by 0.33 deg
+    /// a pass, 10 deg in 30 minutes, and where a magnet then takes the
+    /// magnetometers' weight the SLF follows the drifted gyros. A magnet near
+    /// one unit moves its azimuth by tens of degrees (case1: 42), the two
+    /// undisturbed azimuths part by a few tenths: two that agree confirm each
+    /// other.
+    float rest_heading_mag_agree_deg = 2.0f;
+    /// ... held to within this of it (deg): a gyro heading closer to the
+    /// magnetometer's is kept (the magnetometer azimuth is itself good to
+    /// about a degree: case1's mag_a, 1.6 deg worst), one further is turned
+    /// back to this distance (GyroIntegrator::turn_heading).
+    float rest_heading_band_deg = 1.0f;
+    /// A gap of at most this many ticks in a unit's samples (a CRC error, a
+    /// missed read) is bridged: the gyro integral takes the first sample's
+    /// rate for each tick it missed, instead of re-anchoring on that one
+    /// sample's specific force and field (GyroIntegrator::reanchor), which in
+    /// motion is tilted by the rig's own acceleration (case1 at 18 deg/s: 3
+    /// deg of tilt, 10 deg of azimuth at Calgary's dip). 16 ticks is 78 ms: a
+    /// rate held that long errs by its change over it; longer gaps re-anchor.
+    uint32_t gyro_bridge_gap_ticks = 16;
     uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
     uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
     float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
@@ -289,6 +314,7 @@ class OrientationCore {
     uint32_t init_count = 0;
     bool gap = false;
     bool reanchor = false;  // a gap since the gyro last had a sample: re-anchor it at the next one
+    uint32_t gap_run = 0;   // ticks missed in the gap reanchor stands for
     float init_azimuth_deg = 0.0f, init_inclination_deg = 0.0f;
     bool mag_ever_valid = false;
     Vec3f down;               // gravity tracker: unit down in sensor axes
@@ -296,6 +322,8 @@ class OrientationCore {
     uint32_t down_age = 0;    // ticks propagated by the gyro since the last good accelerometer
     uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
     uint32_t rest_updates = 0, rest_refused = 0;  // RestBias offers taken / refused
+    uint32_t rest_headings = 0;  // rests that set the gyro heading (anchor_rest_headings)
+    bool rested = false;         // a rest's bias was taken this tick: its heading is anchor_rest_headings' to set
     Vec3f field;              // carried magnetic field, sensor axes, mgauss (field_tc_s)
     bool have_field = false;
     uint32_t field_n = 0;     // readings since the carried field (re)started
@@ -338,6 +366,9 @@ class OrientationCore {
                                const Vec3f& w);
   static inline void report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags);
   void update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b);
+  /// After both units: a unit that rested this tick takes its gyro heading
+  /// from its magnetometer where both magnetometers agree.
+  void anchor_rest_headings();
   void update_dual(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b, const AttitudeFix& fa,
                    const AttitudeFix& fb);
   // The steps of update_dual, in order (inline, as above).

@@ -392,3 +392,106 @@ TEST(Core, BridgeTurnTurnsTheGyroAttitudeAndTheCarriedField) {
     }
   }
 }
+
+namespace {
+// Noiseless case1 at rest (upright, x_s up, until ~11.7 s) with a false turn
+// of 3 deg about x_s put into A's gyro integral at 5.4 s (as a hit's would):
+// A's gyro azimuth minus A's magnetometer azimuth at 11.2 s, after the first
+// rest the RestBias sees (~10.9 s). `b_field_turn_deg` turns B's field about
+// x_s (a magnet near B).
+float rest_heading_offset(const OrientationCore::Settings& s, float b_field_turn_deg, uint32_t* headings) {
+  probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 1,
+                            probe::sim::SimOptions::noiseless());
+  OrientationCore core;
+  core.init(s);
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  const float c = std::cos(b_field_turn_deg * kRadPerDeg_f), sn = std::sin(b_field_turn_deg * kRadPerDeg_f);
+  for (uint32_t k = 1; k <= 2300 && !sim.done(); ++k) {
+    sim.step(row, truth);
+    ImuInput a = orient_test::to_input(row.a);
+    ImuInput b = orient_test::to_input(row.b);
+    const float my = b.mag_mgauss[1], mz = b.mag_mgauss[2];
+    b.mag_mgauss[1] = c * my - sn * mz;
+    b.mag_mgauss[2] = sn * my + c * mz;
+    if (k == 1100) a.turn_deg[0] = 3.0f;
+    core.update(a, b);
+  }
+  const OrientationOutput& o = core.output();
+  EXPECT_TRUE(o[AzimuthSource::gyro_a].valid && o[AzimuthSource::mag_a].valid);
+  *headings = o.unit[kUnitA].gyro_rest_headings;
+  return std::remainder(o[AzimuthSource::gyro_a].azimuth_deg - o[AzimuthSource::mag_a].azimuth_deg, 360.0f);
+}
+}  // namespace
+
+TEST(Core, ARestHoldsTheGyroHeadingToMagnetometersThatAgree) {
+  // Levelling at a rest gives the tilt back; the heading a hit turned the
+  // integral by stays unless the rest also holds it to the unit's own
+  // magnetometer, while the other unit's confirms that one.
+  uint32_t headings = 0;
+  OrientationCore::Settings s;
+  // Back to the band's edge (rest_heading_band_deg, 1 deg).
+  const float held = rest_heading_offset(s, 0.0f, &headings);
+  EXPECT_NEAR(std::fabs(held), 1.0f, 0.05f);
+  EXPECT_GE(headings, 1u);
+  s.rest_heading_band_deg = 0.0f;
+  const float onto = rest_heading_offset(s, 0.0f, &headings);
+  EXPECT_LT(std::fabs(onto), 0.05f);
+  // A magnet near B (its azimuth 10 deg off A's): no magnetometer is
+  // confirmed, the heading is kept.
+  const float disturbed = rest_heading_offset(s, 10.0f, &headings);
+  EXPECT_NEAR(std::fabs(disturbed), 3.0f, 0.05f);
+  EXPECT_EQ(headings, 0u);
+  // Off: the hit's turn stays in the heading.
+  s.rest_heading_mag_agree_deg = 0.0f;
+  const float kept = rest_heading_offset(s, 0.0f, &headings);
+  EXPECT_NEAR(std::fabs(kept), 3.0f, 0.05f);
+  EXPECT_EQ(headings, 0u);
+}
+
+namespace {
+// case1 (seed 7, with noise) with A missing for `gap` ticks from 16 s, as the
+// rig turns from vertical to 90/90: the largest |A's gyro azimuth minus the
+// run without the gap| over the 2 s after it.
+float gap_azimuth_offset(uint32_t bridge_ticks, uint32_t gap) {
+  const auto scenario = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+  probe::sim::Simulator with_gap(scenario, 7), clean(scenario, 7);
+  OrientationCore::Settings s;
+  s.gyro_bridge_gap_ticks = bridge_ticks;
+  OrientationCore a, b;
+  a.init(s);
+  b.init(s);
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  float worst = 0.0f;
+  const uint32_t from = 16 * 2048 / 10;
+  for (uint32_t k = 1; k <= from + 500 && !with_gap.done(); ++k) {
+    with_gap.step(row, truth);
+    const bool drop = k > from && k <= from + gap;
+    a.update(drop ? ImuInput{} : orient_test::to_input(row.a), orient_test::to_input(row.b));
+    clean.step(row, truth);
+    b.update(orient_test::to_input(row.a), orient_test::to_input(row.b));
+    if (k > from + gap && k <= from + gap + 410) {
+      const float d = std::remainder(a.output()[AzimuthSource::gyro_a].azimuth_deg -
+                                         b.output()[AzimuthSource::gyro_a].azimuth_deg, 360.0f);
+      worst = std::fmax(worst, std::fabs(d));
+    }
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(Core, AShortGapIsBridgedWithTheNextRate) {
+  // A tick or a few lost in motion: the integral bridges them with the next
+  // sample's rate; re-anchored instead on that sample's specific force and
+  // field, which the rig's own acceleration tilts, it jumps.
+  const float bridged = gap_azimuth_offset(16, 1);
+  const float bridged8 = gap_azimuth_offset(16, 8);
+  const float reanchored = gap_azimuth_offset(0, 1);
+  std::printf("[core] A's gyro azimuth after a gap in motion: 1 tick bridged %.3f deg, 8 ticks %.3f, "
+              "1 tick re-anchored %.3f\n", static_cast<double>(bridged), static_cast<double>(bridged8),
+              static_cast<double>(reanchored));
+  EXPECT_LT(bridged, 0.05f);
+  EXPECT_LT(bridged8, 0.2f);
+  EXPECT_GT(reanchored, 4.0f * bridged8);
+}
