@@ -100,6 +100,35 @@ int ProbeLoop::rate_donee(const fusion::ImuInput (&in)[kUnits]) const {
   return -1;
 }
 
+int ProbeLoop::fusion_steps(int64_t t_ns) {
+  // The fusion's clock runs in half nanoseconds, where one period (1/204.8 s)
+  // is a whole number, so the rounding of each tick's count carries over to
+  // the next instead of adding up: a unit read every 2.05 periods (its
+  // watchdog and the read) gets 2, 2, ..., 3 steps, and over a second exactly
+  // the periods that passed.
+  constexpr int64_t kPeriodHalfNs = 9'765'625;
+  const int64_t t = 2 * t_ns;
+  if (have_fusion_clock_) {
+    const int64_t lag = t - fusion_clock_hns_ + kPeriodHalfNs / 2;
+    // One period, the edge-paced tick: no 64-bit division (a library call on the M4).
+    if (lag >= kPeriodHalfNs && lag < 2 * kPeriodHalfNs) {
+      fusion_clock_hns_ += kPeriodHalfNs;
+      return 1;
+    }
+    const int64_t n = lag / kPeriodHalfNs;
+    if (n >= 1 && n <= kMaxFusionSteps) {
+      fusion_clock_hns_ += n * kPeriodHalfNs;
+      return static_cast<int>(n);
+    }
+  }
+  // The first fused tick, less than half a period after the last (a
+  // change of the pacing unit), or a stall longer than kMaxFusionSteps
+  // periods: one step, and the fusion's clock starts again at this sample.
+  fusion_clock_hns_ = t;
+  have_fusion_clock_ = true;
+  return 1;
+}
+
 void ProbeLoop::fuse(Tick& out) {
   // Stage costs on the work clock (none: every stamp 0, so every cost 0).
   hal::Clock* wc = settings_.work_clock;
@@ -124,6 +153,56 @@ void ProbeLoop::fuse(Tick& out) {
     in[u].temp_c = s.temp_c;
     in[u].valid = bad == 0;
   }
+  // Every filter integrates a step as one period. A tick that stands for
+  // more (the watchdog paces the loop every ~2 periods when the pacing
+  // unit's data-ready line is lost, or an edge was missed) runs them once
+  // per period: the sample read stands for the ones the chip made unread
+  // (each a mean over its own period; the best guess of the missed one is
+  // its neighbour), so the gyro integrals turn through the time that
+  // passed, not half of it.
+  const int steps = fusion_steps(out.t_ns);
+  out.fusion_steps = static_cast<uint8_t>(steps);
+  // The shock gate writes its bridged rates into the inputs: a further step
+  // starts again from the calibrated sample.
+  if (steps > 1) {
+    for (int u = 0; u < kUnits; ++u) held_in_[u] = in[u];
+  }
+  // The calibration's cost runs to the end of the first step's attitudes.
+  int64_t s0 = t0, calibration_ns = 0, orientation_ns = 0, slf_ns = 0, slkf_ns = 0;
+  for (int step = 0; step < steps; ++step) {
+    if (step > 0) {
+      for (int u = 0; u < kUnits; ++u) in[u] = held_in_[u];
+    }
+    fuse_attitude(in);
+    const int64_t s1 = stamp();
+    core_.update(in[0], in[1]);
+    const int64_t s2 = stamp();
+    if (!tool_mounting()) slf_.update(core_.output());
+    const int64_t s3 = stamp();
+    if (tool_mounting()) {
+      report_tool_attitude();
+    } else {
+      slkf_.update(slf_.output());
+      reported_slf_ = slf_.output();
+      reported_slkf_ = slkf_.output();
+    }
+    const int64_t s4 = stamp();
+    calibration_ns += s1 - s0;
+    orientation_ns += s2 - s1;
+    slf_ns += s3 - s2;
+    slkf_ns += s4 - s3;
+    s0 = s4;
+  }
+  out.shock_gate = shock_.output();
+  out.fused = true;
+  out.costs.calibration_ns = calibration_ns;
+  out.costs.orientation_ns = orientation_ns;
+  out.costs.slf_ns = slf_ns;
+  out.costs.slkf_ns = slkf_ns;
+  position(out, in);
+}
+
+void ProbeLoop::fuse_attitude(fusion::ImuInput (&in)[kUnits]) {
   // The full attitudes take the calibrated rates before the shock gate; a
   // magnetometer that disagrees with the other unit's, and is the further
   // from its Earth field, gives its filter no field this tick.
@@ -161,26 +240,6 @@ void ProbeLoop::fuse(Tick& out) {
   tool_ = fusion::fuse_units(in[0].valid ? &ahrs_[0].output() : nullptr, in[1].valid ? &ahrs_[1].output() : nullptr,
                              core_.settings().declination_deg, ahrs_[0].settings().vertical_limit_deg);
   shock_.update(in[0], in[1]);
-  out.shock_gate = shock_.output();
-  const int64_t t1 = stamp();
-  core_.update(in[0], in[1]);
-  const int64_t t2 = stamp();
-  if (!tool_mounting()) slf_.update(core_.output());
-  const int64_t t3 = stamp();
-  if (tool_mounting()) {
-    report_tool_attitude();
-  } else {
-    slkf_.update(slf_.output());
-    reported_slf_ = slf_.output();
-    reported_slkf_ = slkf_.output();
-  }
-  const int64_t t4 = stamp();
-  out.fused = true;
-  out.costs.calibration_ns = t1 - t0;
-  out.costs.orientation_ns = t2 - t1;
-  out.costs.slf_ns = t3 - t2;
-  out.costs.slkf_ns = t4 - t3;
-  position(out, in);
 }
 
 void ProbeLoop::report_tool_attitude() {
@@ -380,13 +439,20 @@ hal::Status ProbeLoop::step(Tick& out) {
   } else {
     // No unit running: pace on any data-ready line that still ticks (a unit
     // being retried), else on the clock, so recovery attempts go on and the
-    // end of a simulated source is still seen.
+    // end of a simulated source is still seen. A chip its bring-up has reset
+    // samples at its default rate (the ADIS16448's SMPL_PRD 0x0001: 819.2
+    // Hz) until it is configured: an edge less than 0.9 periods after the
+    // last tick is passed over, so the loop ticks at its own rate, not four
+    // times it (every tick a fusion step, telemetry and link work).
     bool any_line = false;
     for (int i = 0; i < kUnits && !any_line; ++i) {
       if (ports_[i].data_ready == nullptr) continue;
       any_line = true;
-      wait_status = ports_[i].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
-      if (wait_status == hal::Status::kEndOfStream || wait_status == hal::Status::kDiverged) return wait_status;
+      for (int edges = 0; edges < kMaxPacingEdges; ++edges) {
+        wait_status = ports_[i].data_ready->wait_edge(settings_.drdy_timeout_us, edge_ns);
+        if (wait_status == hal::Status::kEndOfStream || wait_status == hal::Status::kDiverged) return wait_status;
+        if (wait_status != hal::Status::kOk || !have_tick_ || (edge_ns - last_tick_ns_) * 10 >= kPeriodNs * 9) break;
+      }
     }
     if (!any_line) clock_.delay_us(settings_.drdy_timeout_us);
   }
@@ -408,6 +474,8 @@ hal::Status ProbeLoop::step(Tick& out) {
     have_edge_ = true;
   }
   out.t_ns = edge_ns;
+  last_tick_ns_ = edge_ns;
+  have_tick_ = true;
 
   const int64_t work_start = work_now();
   int running = 0;

@@ -25,6 +25,12 @@ namespace firmware {
 
 inline constexpr int kUnits = 2;  ///< 0 = IMU A (CS0), 1 = IMU B (CS1)
 inline constexpr int64_t kPeriodNs = 4'882'813;  ///< 1/204.8 Hz, rounded (4.8828125 ms)
+/// Most fusion steps one tick runs (Tick::fusion_steps): a tick standing for
+/// more periods than this is a stall the fusion takes as one step.
+inline constexpr int kMaxFusionSteps = 4;
+/// Most data-ready edges one tick waits for while no unit runs (edges of a
+/// chip at its reset rate, four a period, are passed over: ProbeLoop::step).
+inline constexpr int kMaxPacingEdges = 8;
 
 /// The hardware of one IMU. `reset` may be null (software reset is used).
 struct ImuPorts {
@@ -138,6 +144,9 @@ struct Tick {
   bool single_imu = false;        ///< only one unit running (degraded mode)
   bool drdy_timeout = false;      ///< watchdog fired this tick
   bool fused = false;             ///< the fusion ran this tick (see LoopSettings::fusion_start_ns)
+  /// Sample periods this tick's sample stands for, each one fusion step
+  /// (1 on an edge-paced tick, 2-3 on a watchdog-paced one; 0: not fused).
+  uint8_t fusion_steps = 0;
   /// Every azimuth/inclination source and the baseline KFs after this tick.
   fusion::OrientationOutput orientation{};
   fusion::ShockGateOutput shock_gate{};  ///< what the shock gate did to this tick's gyro rates
@@ -233,6 +242,10 @@ class ProbeLoop {
  private:
   int choose_primary();
   void fuse(Tick& out);
+  /// One step of both units' full attitudes, the tool fusion and the shock gate (which bridges `in`).
+  void fuse_attitude(fusion::ImuInput (&in)[kUnits]);
+  /// The fusion steps the sample at `t_ns` stands for (see fuse()).
+  int fusion_steps(int64_t t_ns);
   /// The unit that takes the other's rate this tick (LoopSettings::ahrs_share_rate), or -1.
   int rate_donee(const fusion::ImuInput (&in)[kUnits]) const;
   void position(Tick& out, const fusion::ImuInput in[kUnits]);
@@ -274,6 +287,11 @@ class ProbeLoop {
   void fold_unit_axes();
   int64_t last_edge_ns_ = 0;
   bool have_edge_ = false;
+  int64_t last_tick_ns_ = 0;  ///< the last tick's time (pacing with no unit running)
+  bool have_tick_ = false;
+  int64_t fusion_clock_hns_ = 0;  ///< the fusion's time in half ns: the periods its steps stood for
+  bool have_fusion_clock_ = false;
+  fusion::ImuInput held_in_[kUnits]{};  ///< a tick's calibrated sample, for its further fusion steps
   int next_event_unit_ = 0;
   bool drdy_suspect_[kUnits] = {false, false};
   bool was_running_[kUnits] = {false, false};

@@ -6,6 +6,7 @@
 // back only when its samples move, a failed unit comes back on its retry.
 #include <gtest/gtest.h>
 
+#include <cinttypes>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -49,6 +50,9 @@ struct TickView {
   double azimuth_error_deg = 0;  ///< reported azimuth minus truth
   double inclination_error_deg = 0;
   double gyro_inclination_error_deg[2] = {0, 0};  ///< each unit's gyro integral minus truth
+  double gyro_azimuth_error_deg[2] = {0, 0};      ///< each unit's gyro azimuth source minus truth
+  bool drdy_timeout = false;
+  int fusion_steps = 0;
   bool b_stuck = false;
 };
 
@@ -101,6 +105,12 @@ FaultRun run(const std::vector<probe::SampleRow>& rows, const Hook& hook) {
       v.gyro_inclination_error_deg[u] =
           static_cast<double>(tick.orientation.unit[u].gyro_inclination_deg) - c.truth[ti].inclination_deg;
     }
+    for (int u = 0; u < 2; ++u) {
+      const fusion::AzimuthSource g = u == 0 ? fusion::AzimuthSource::gyro_a : fusion::AzimuthSource::gyro_b;
+      v.gyro_azimuth_error_deg[u] = cdiff(tick.orientation[g].azimuth_deg, c.truth[ti].azimuth_deg);
+    }
+    v.drdy_timeout = tick.drdy_timeout;
+    v.fusion_steps = tick.fusion_steps;
     v.b_stuck = tick.result[1] == adis16448::ReadResult::kFrozen;
     r.ticks.push_back(v);
     hook(board, v.t_s);
@@ -255,6 +265,67 @@ double worst_valid_error(const FaultRun& r, double from_s, double to_s) {
     w = std::fmax(w, std::fmax(std::fabs(v.azimuth_error_deg), std::fabs(v.inclination_error_deg)));
   }
   return w;
+}
+
+TEST(Faults, AWatchdogPacedUnitIntegratesTheTimeThatPassed) {
+  // B is dead from 10 to 40 s and A's data-ready line lost from 11 to 30 s,
+  // while the rig turns from vertical to 90/90: nothing paces the loop but
+  // A's watchdog, ~2.05 periods, so each read of A stands for two or three
+  // of its samples. Run as one step each, A's gyro integral turns at half
+  // the rate and the SL-KF, which then has nothing else, lags the turn.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(1)->faults().dead = t >= 10.0 && t < 40.0;
+    board.chip(0)->faults().no_data_ready = t >= 11.0 && t < 30.0;
+  });
+  uint64_t watchdog_ticks = 0, steps = 0;
+  double worst_gyro_a = 0, first_s = -1, last_s = 0;
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < 11.5 || v.t_s > 29.5) continue;
+    watchdog_ticks += v.drdy_timeout;
+    steps += static_cast<uint64_t>(v.fusion_steps);
+    if (first_s < 0) first_s = v.t_s;
+    last_s = v.t_s;
+    EXPECT_TRUE(v.fusion_steps == 2 || v.fusion_steps == 3) << "t=" << v.t_s << " steps " << v.fusion_steps;
+    if (v.valid[0]) worst_gyro_a = std::fmax(worst_gyro_a, std::fabs(v.gyro_azimuth_error_deg[0]));
+  }
+  const double periods = (last_s - first_s) * 204.8;
+  const double worst = worst_valid_error(r, 11.0, 40.0);
+  std::printf("[faults] A paced by its watchdog 11-30 s, B dead: %" PRIu64 " watchdog ticks, %" PRIu64
+              " fusion steps for %.1f periods; A's gyro azimuth worst %.2f deg off, worst valid angle %.2f deg\n",
+              watchdog_ticks, steps, periods, worst_gyro_a, worst);
+  EXPECT_GT(watchdog_ticks, 1700u);
+  // One step per period that passed (one step a tick: 1794 for 3686).
+  EXPECT_NEAR(static_cast<double>(steps), periods, 3.0);
+  EXPECT_LT(worst_gyro_a, 3.0);  // one step a tick: 51.7 deg
+  EXPECT_LT(worst, 5.0);         // one step a tick: 51.7 deg
+}
+
+TEST(Faults, WithNoUnitRunningTheLoopTicksAtItsOwnRate) {
+  // B is dead from 20 to 30 s; A drops out at 20 s and then answers with a
+  // wrong PROD_ID at every re-init until 30 s. No unit runs, and the loop
+  // paces on A's line, which a chip reset by its bring-up drives at its
+  // default 819.2 Hz (SMPL_PRD 0x0001): ticks four times the loop's rate,
+  // each a fusion step, telemetry and link work.
+  const FaultRun r = run(case1().rows, [](fw_host::SimBoard& board, double t) {
+    board.chip(1)->faults().dead = t >= 20.0 && t < 30.0;
+    board.chip(0)->faults().dead = t >= 20.0 && t < 20.5;
+    board.chip(0)->faults().prod_id = t >= 20.5 && t < 30.0 ? 0x1234 : adis16448::kProdId;
+  });
+  size_t ticks = 0, short_ticks = 0;
+  double last_s = -1;
+  for (const TickView& v : r.ticks) {
+    if (v.t_s < 21.0 || v.t_s > 29.0) continue;
+    EXPECT_FALSE(v.valid[0] || v.valid[1]) << "t=" << v.t_s;
+    ++ticks;
+    if (last_s >= 0 && v.t_s - last_s < 0.9 / 204.8) ++short_ticks;
+    last_s = v.t_s;
+  }
+  std::printf("[faults] no unit running 21-29 s: %zu ticks (%.1f Hz), %zu under 0.9 periods apart; PROD_ID "
+              "mismatches on A %u\n", ticks, static_cast<double>(ticks) / 8.0, short_ticks,
+              r.report.unit[0].counters.prod_id_mismatches);
+  EXPECT_GE(r.report.unit[0].counters.prod_id_mismatches, 1u);
+  EXPECT_EQ(short_ticks, 0u);
+  EXPECT_LE(static_cast<double>(ticks), 8.0 * 204.8 + 1.0);
 }
 
 TEST(Faults, AUnitBackFromAnOutageInMotionRejoinsAtItsTrueAttitude) {
