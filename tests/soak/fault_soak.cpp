@@ -55,39 +55,6 @@ constexpr double kFirstFaultS = 60.0;
 /// failed unit's longest retry wait (failed_retry_max_us, 80 s) and more.
 constexpr double kCleanTailS = 300.0;
 
-/// The fused angles against the truth of the looped pass.
-class AngleScore {
- public:
-  AngleScore(const LoopingSampleSource& src, const Pass& pass) : src_(src), pass_(pass) {}
-
-  /// Scores an angle the probe flags valid at `t_ns`; returns the larger of
-  /// the azimuth and inclination errors (0 where the mask leaves it out).
-  double valid_angle(int64_t t_ns, double azimuth_deg, double inclination_deg) {
-    const int64_t g = src_.index_at(t_ns);
-    if (g < 0) return 0.0;
-    const probe::TruthRow& truth = pass_.truth[static_cast<size_t>(g % src_.rows_per_pass())];
-    if (!probe_eval::scored_tick(truth, pass_.rows.front().t_s)) return 0.0;
-    ++scored_;
-    const double az = std::fabs(probe_eval::circ_diff_deg(azimuth_deg, truth.azimuth_deg));
-    const double inc = std::fabs(inclination_deg - truth.inclination_deg);
-    worst_azimuth_deg_ = std::max(worst_azimuth_deg_, az);
-    worst_inclination_deg_ = std::max(worst_inclination_deg_, inc);
-    const double e = std::max(az, inc);
-    if (e > kValidErrorBoundDeg) ++over_;
-    return e;
-  }
-  uint64_t scored() const { return scored_; }
-  uint64_t over() const { return over_; }
-  double worst_azimuth_deg() const { return worst_azimuth_deg_; }
-  double worst_inclination_deg() const { return worst_inclination_deg_; }
-
- private:
-  const LoopingSampleSource& src_;
-  const Pass& pass_;
-  uint64_t scored_ = 0, over_ = 0;
-  double worst_azimuth_deg_ = 0.0, worst_inclination_deg_ = 0.0;
-};
-
 /// The frames of a run with faults: valid bits only with a valid unit, valid
 /// angles near the truth, events of units and of the IMU count only; the
 /// status frames' counters kept (the largest of each, per unit).
@@ -104,7 +71,8 @@ class FaultFrames final : public FrameRules {
     if (angle_valid && !unit_valid) return "telemetry flags an angle valid with no valid unit: 0x" + hex(m.flags);
     if ((m.flags & h::kAzimuthValid) == 0 || (m.flags & h::kInclinationValid) == 0) return {};
     ++valid_frames_;
-    const double e = score_.valid_angle(static_cast<int64_t>(m.t_us) * 1000, m.azimuth_deg, m.inclination_deg);
+    const double e = score_.valid_angle(static_cast<int64_t>(m.t_us) * 1000, m.azimuth_deg, m.inclination_deg,
+                                        m.sigma_azimuth_deg, m.sigma_inclination_deg);
     worst_deg_ = std::max(worst_deg_, e);
     if (e > kValidErrorBoundDeg && check_) {
       char b[160];
@@ -213,7 +181,12 @@ void run_fault_soak(const FaultSoakOptions& opt) {
   };
 
   RssWatch rss(3 * static_cast<uint64_t>(n), static_cast<uint64_t>(n));
-  int64_t last_t_ns = 0, max_gap_ns = 0;
+  int64_t last_t_ns = 0, max_gap_ns = 0, min_gap_ns = INT64_MAX;
+  // Ticks closer than 0.9 periods to the last, by whether no unit was running
+  // (the loop then paces on a retried unit's line, whatever rate its chip
+  // runs at) or one was (a change of the pacing unit: the two chips' phases
+  // differ).
+  uint64_t short_ticks_no_unit = 0, short_ticks_unit = 0;
   uint64_t watchdog_ticks = 0, no_unit_ticks = 0, single_ticks = 0, valid_ticks = 0;
   uint64_t result_count[8] = {};
   double worst_deg = 0.0;
@@ -225,6 +198,8 @@ void run_fault_soak(const FaultSoakOptions& opt) {
     if (k > 0) {
       const int64_t gap = t.t_ns - last_t_ns;
       max_gap_ns = std::max(max_gap_ns, gap);
+      min_gap_ns = std::min(min_gap_ns, gap);
+      if (gap * 10 < firmware::kPeriodNs * 9) ++(t.primary < 0 ? short_ticks_no_unit : short_ticks_unit);
       if (gap <= 0 || gap > kMaxTickGapNs) problems.add(k, "tick interval " + std::to_string(gap) + " ns");
     }
     last_t_ns = t.t_ns;
@@ -241,7 +216,8 @@ void run_fault_soak(const FaultSoakOptions& opt) {
     }
     if (att.valid) {
       ++valid_ticks;
-      const double e = tick_score.valid_angle(t.t_ns, att.azimuth_deg, att.inclination_deg);
+      const double e = tick_score.valid_angle(t.t_ns, att.azimuth_deg, att.inclination_deg, att.sigma_azimuth_deg,
+                                              att.sigma_inclination_deg);
       if (e > worst_deg) {
         worst_deg = e;
         char b[256];
@@ -322,10 +298,11 @@ void run_fault_soak(const FaultSoakOptions& opt) {
   const double sim_s = last_s - src.t0_s();
   std::printf(
       "%s: ticks %" PRIu64 " (%.0f s simulated, %.1f%% of 204.8 Hz; watchdog %" PRIu64 ", single-IMU %" PRIu64
-      ", no valid unit %" PRIu64 "; max gap %.2f ms), wall %.2f s (setup %.2f s), x%.0f real time | valid angles: %" PRIu64
-      " ticks, worst error %.2f deg at %s (azimuth %.2f, inclination %.2f), over %.0f deg %" PRIu64
-      "; telemetry: %" PRIu64 " valid frames, worst %.2f deg, over %" PRIu64 ", %" PRIu64
-      " frames with no valid unit | reads ok %" PRIu64 " diag %" PRIu64 " crc %" PRIu64 " bus %" PRIu64
+      ", no valid unit %" PRIu64 "; max gap %.2f ms, min %.2f ms; under 0.9 periods apart: %" PRIu64
+      " with no unit running, %" PRIu64 " with one), wall %.2f s (setup %.2f s), x%.0f real time | valid angles: %" PRIu64
+      " ticks, worst error %.2f deg at %s, over %.0f deg %" PRIu64 " (azimuth: %s; inclination: %s)"
+      "; telemetry: %" PRIu64 " valid frames, worst %.2f deg, over %" PRIu64 ", over 5 sigma %" PRIu64 "/%" PRIu64
+      " (azimuth/inclination), %" PRIu64 " frames with no valid unit | reads ok %" PRIu64 " diag %" PRIu64 " crc %" PRIu64 " bus %" PRIu64
       " spi %" PRIu64 " not running %" PRIu64 " frozen %" PRIu64
       " | counters A+B: crc %" PRIu64 ", bus %" PRIu64 ", diag %" PRIu64 ", spi %" PRIu64 ", drdy timeouts %" PRIu64
       ", stuck %" PRIu64 ", config mismatches %" PRIu64 ", PROD_ID %" PRIu64 ", self-test %" PRIu64 ", re-inits %" PRIu64
@@ -334,9 +311,11 @@ void run_fault_soak(const FaultSoakOptions& opt) {
       " KiB (anonymous %+" PRId64 " KiB, last rise at tick %" PRId64 ", -1 none) | frames %" PRIu64
       ", dropped %u | problems %" PRIu64 "\n",
       opt.label, r.ticks, sim_s, 100.0 * static_cast<double>(r.ticks) / (sim_s * 204.8), watchdog_ticks, single_ticks,
-      no_unit_ticks, static_cast<double>(max_gap_ns) * 1e-6, wall_s, setup_s, sim_s / wall_s, valid_ticks, worst_deg,
-      worst_where.c_str(), tick_score.worst_azimuth_deg(), tick_score.worst_inclination_deg(), kValidErrorBoundDeg,
-      tick_score.over(), rules.valid_frames(), rules.worst_deg(), frame_score.over(), rules.no_unit_frames(),
+      no_unit_ticks, static_cast<double>(max_gap_ns) * 1e-6, static_cast<double>(min_gap_ns) * 1e-6,
+      short_ticks_no_unit, short_ticks_unit, wall_s, setup_s, sim_s / wall_s, valid_ticks, worst_deg,
+      worst_where.c_str(), kValidErrorBoundDeg, tick_score.over(), tick_score.azimuth().text().c_str(),
+      tick_score.inclination().text().c_str(), rules.valid_frames(), rules.worst_deg(), frame_score.over(),
+      frame_score.azimuth().over_5_sigma, frame_score.inclination().over_5_sigma, rules.no_unit_frames(),
       result_count[static_cast<size_t>(adis16448::ReadResult::kOk)],
       result_count[static_cast<size_t>(adis16448::ReadResult::kDiagError)],
       result_count[static_cast<size_t>(adis16448::ReadResult::kCrcError)],

@@ -14,7 +14,7 @@ struct FaultSoakOptions {
   uint64_t rss_bound_bytes = 1u << 20;  ///< as the healthy soak's
   /// Fail on an angle flagged valid more than kValidErrorBoundDeg off the
   /// truth (off: those are counted and the worst printed, every other check
-  /// stays).
+  /// stays). Five stated sigmas (kit.hpp's kValidErrorBoundDeg says why) are scored and printed either way.
   bool check_valid_angles = true;
 };
 
@@ -22,10 +22,6 @@ struct FaultSoakOptions {
 /// then the same on every run and machine).
 inline constexpr uint32_t kFaultScheduleSeed = 20261224u;
 
-/// A fused angle flagged valid may be this far from the truth, degrees:
-/// five times a 1-sigma of 1 deg (the telemetry carries no uncertainty of
-/// its own to scale by).
-inline constexpr double kValidErrorBoundDeg = 5.0;
 
 void run_fault_soak(const FaultSoakOptions& opt);
 

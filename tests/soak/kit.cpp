@@ -5,10 +5,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 
+#include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 
@@ -360,6 +363,36 @@ void expect_rss_flat(const RssWatch& rss, uint64_t bound_bytes) {
   ASSERT_GT(rss.end().total, 0u);
   EXPECT_LT(rss.growth(), static_cast<int64_t>(bound_bytes));
   EXPECT_LT(rss.anon_growth(), static_cast<int64_t>(bound_bytes));
+}
+
+void AngleErrors::add(double e_deg, double sigma_deg) {
+  worst_deg = std::max(worst_deg, e_deg);
+  over_bound += e_deg > kValidErrorBoundDeg;
+  if (sigma_deg > 0.0) worst_sigmas = std::max(worst_sigmas, e_deg / sigma_deg);
+  over_5_sigma += !(e_deg <= 5.0 * sigma_deg);
+}
+
+std::string AngleErrors::text() const {
+  char b[160];
+  std::snprintf(b, sizeof b, "worst %.2f deg, over %.0f deg %" PRIu64 ", over 5 sigma %" PRIu64 " (worst %.0f sigma)",
+                worst_deg, kValidErrorBoundDeg, over_bound, over_5_sigma, worst_sigmas);
+  return b;
+}
+
+double AngleScore::valid_angle(int64_t t_ns, double azimuth_deg, double inclination_deg, double sigma_azimuth_deg,
+                               double sigma_inclination_deg) {
+  const int64_t g = src_.index_at(t_ns);
+  if (g < 0) return 0.0;
+  const probe::TruthRow& truth = pass_.truth[static_cast<size_t>(g % src_.rows_per_pass())];
+  if (!probe_eval::scored_tick(truth, pass_.rows.front().t_s)) return 0.0;
+  ++scored_;
+  const double az = std::fabs(probe_eval::circ_diff_deg(azimuth_deg, truth.azimuth_deg));
+  const double inc = std::fabs(inclination_deg - truth.inclination_deg);
+  azimuth_.add(az, sigma_azimuth_deg);
+  inclination_.add(inc, sigma_inclination_deg);
+  const double e = std::max(az, inc);
+  if (e > kValidErrorBoundDeg) ++over_;
+  return e;
 }
 
 }  // namespace soak

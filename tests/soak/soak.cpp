@@ -4,6 +4,10 @@
 //    both units valid (the input always has both), no watchdog, no
 //    degradation, ticks one period apart, samples_ok up by one per unit;
 //  - SL-KF: once started, valid with var_angle, var_bias > 0 on every tick;
+//  - the reported angles (firmware::reported_attitude) where valid within
+//    kValidErrorBoundDeg of the truth (kit.hpp's AngleScore; five stated
+//    sigmas scored and printed): the gyro sources' drift over the passes
+//    must not reach the fused output;
 //  - DAD-KF: no reset, valid every tick; every p_check_every ticks P finite,
 //    exactly symmetric, and positive definite to float precision: smallest
 //    eigenvalue and LDLT pivot > -18 FLT_EPSILON times the largest
@@ -106,6 +110,7 @@ void run_soak(const SoakOptions& opt) {
 
   Problems problems;
   uint64_t k = 0;  // reported tick index
+  AngleScore angles(src, case1_pass());
   HealthyFrames rules;
   CountingPort port(problems, k, rules);
   auto link = std::make_unique<firmware::SurfaceLink>(&port);
@@ -227,6 +232,11 @@ void run_soak(const SoakOptions& opt) {
         }
       }
     }
+    const firmware::ReportedAttitude att = firmware::reported_attitude(t);
+    if (att.valid) {
+      angles.valid_angle(t.t_ns, att.azimuth_deg, att.inclination_deg, att.sigma_azimuth_deg,
+                         att.sigma_inclination_deg);
+    }
     // DAD-KF: output every tick, the full covariance every N ticks.
     if (!t.dadkf.valid && k > 0) ++dadkf_invalid;
     if (t.dadkf.resets > max_resets) {
@@ -259,6 +269,9 @@ void run_soak(const SoakOptions& opt) {
   EXPECT_EQ(r.ticks_single_imu, 0u);
   EXPECT_EQ(problems.count(), 0u) << problems.text();
   EXPECT_EQ(slkf_lapses, 0u);
+  EXPECT_GT(angles.scored(), r.ticks / 2);
+  EXPECT_EQ(angles.over(), 0u) << "azimuth: " << angles.azimuth().text()
+                               << "; inclination: " << angles.inclination().text();
   EXPECT_EQ(dadkf_invalid, 0u);
   EXPECT_EQ(max_asym, 0.0);
   EXPECT_GT(min_rel_eig, -kPdTolerance) << "smallest eigenvalue " << min_eig << " at tick " << min_eig_tick;
@@ -340,7 +353,8 @@ void run_soak(const SoakOptions& opt) {
       "%s: ticks %" PRIu64 " (%.0f s simulated, %" PRId64 "-row pass looped %.1f times), wall %.2f s (setup %.2f s), "
       "x%.0f real time | DAD-KF P: %" PRIu64 " checks, max |P-P^T| %.3g, eigenvalues min %.3e (tick %" PRIu64 ") max %.3e (tick %" PRIu64
       ", largest diagonal P[%" PRIu64 "]), min LDLT pivot %.3e, smallest / largest eigenvalue %.2e, "
-      "resets %u | SL-KF min var angle %.3e deg^2, bias %.3e (deg/s)^2 | surveys %" PRIu64 "/%" PRIu64
+      "resets %u | SL-KF min var angle %.3e deg^2, bias %.3e (deg/s)^2 | valid angles %" PRIu64
+      " scored, azimuth: %s; inclination: %s | surveys %" PRIu64 "/%" PRIu64
       ", md %.1f m | RSS %.1f MiB, growth after tick %" PRIu64 ": %+" PRId64 " KiB (anonymous %+" PRId64
       " KiB, last rise at tick %" PRId64 ", -1 none) | frames %" PRIu64
       " (telemetry %" PRIu64 ", status %" PRIu64
@@ -349,7 +363,8 @@ void run_soak(const SoakOptions& opt) {
       opt.label, r.ticks, sim_s, n, static_cast<double>(r.ticks) / static_cast<double>(n), wall_s, setup_s,
       sim_s / wall_s, p_checks, max_asym, min_eig, min_eig_tick, max_eig, max_eig_tick,
       max_eig_state, min_ldlt_pivot, min_rel_eig, max_resets,
-      static_cast<double>(min_var_angle), static_cast<double>(min_var_bias), surveys_made, surveys_requested,
+      static_cast<double>(min_var_angle), static_cast<double>(min_var_bias), angles.scored(),
+      angles.azimuth().text().c_str(), angles.inclination().text().c_str(), surveys_made, surveys_requested,
       loop->survey().path().last_station().md_m, static_cast<double>(rss.end().total) / 1048576.0, warm_ticks, rss.growth() / 1024,
       rss.anon_growth() / 1024, rss.last_growth_tick(), fc.total(), fc.telemetry, fc.status, fc.survey, fc.event, fc.ack, port.bytes_written(),
       tx.frames_dropped,
