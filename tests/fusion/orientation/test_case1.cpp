@@ -37,6 +37,10 @@ Case1Result run_case1(uint64_t seed, float kf_q_scale) {
   OrientationCore::Settings st;
   st.kf_q_scale = kf_q_scale;
   st.field_tc_s = 0.0f;  // the thesis's sources: the raw magnetometer of each tick
+  // and a gyro source whose heading is the gyro's alone (the rests would
+  // otherwise hold it near the confirmed magnetometers: the drift after the
+  // shocks that this test shows is the thesis's failure mode).
+  st.rest_heading_mag_agree_deg = 0.0f;
   core.init(st);
   Case1Result r;
   probe::SampleRow row;

@@ -86,9 +86,14 @@ TEST(EvalCase1, BaselineSourcesShowTheThesisBehaviour) {
   // OrientationCore::Settings::field_tc_s = 0): the KF's R comes from the
   // rest window's scatter, as the thesis's did, and a carried field's
   // smaller scatter would make it a different filter.
+  // And the gyro sources' heading is the gyros' alone (the rests would
+  // otherwise hold it near the confirmed magnetometers,
+  // rest_heading_mag_agree_deg, and undo the drift after the hits shown
+  // here).
   firmware::LoopSettings raw_gyros;
   raw_gyros.shock_gate.enabled = false;
   raw_gyros.orientation.field_tc_s = 0.0f;
+  raw_gyros.orientation.rest_heading_mag_agree_deg = 0.0f;
   for (uint64_t seed = 9001; seed <= 9005; ++seed) {
     const EvalRun r = run_case1(seed, &blob, raw_gyros);
     const auto& az = r.result.azimuth;
