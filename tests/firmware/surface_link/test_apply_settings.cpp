@@ -251,6 +251,43 @@ TEST(SurfaceLinkMounting, SwitchesTheRunningLoopToTheToolAndBack) {
 
 namespace {
 float norm3(const float (&v)[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+// The surface's side of a link on a queued port: write-config commands
+// encoded as probe-surface encodes them, and the acks and nacks the probe
+// sends back, read after each tick's link work and hand-over.
+struct ConfigSession {
+  test_common::QueuedSerialPort port;
+  firmware::SurfaceLink link{&port};
+  firmware::AppliedLinkSettings applied;
+  comms::FrameSender surface;
+  comms::FrameReceiver receiver;
+  size_t consumed = 0;
+  std::vector<comms::Ack> acks;
+  std::vector<comms::Nack> nacks;
+  ConfigSession() { port.keep_tx = true; }
+  void write_config(comms::ConfigKey key, float value) {
+    comms::Command c;
+    c.id = comms::MessageId::kWriteConfig;
+    c.write_config = {static_cast<uint8_t>(key), value};
+    uint8_t out[comms::kMaxWireFrame];
+    const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
+    ASSERT_TRUE(r.ok());
+    port.rx.insert(port.rx.end(), out, out + r.size);
+  }
+  /// The link's work for one tick; true when the loop took new settings.
+  bool on_tick(const firmware::Tick& tick, firmware::ProbeLoop& l) {
+    link.on_tick(tick, firmware::link_inputs(l));
+    const bool took = firmware::apply_link_settings(link, l, applied);
+    receiver.feed(port.tx.data() + consumed, port.tx.size() - consumed, [&](const comms::FrameView& f) {
+      comms::Ack a;
+      comms::Nack n;
+      if (comms::parse_message(f, a)) acks.push_back(a);
+      if (comms::parse_message(f, n)) nacks.push_back(n);
+    });
+    consumed = port.tx.size();
+    return took;
+  }
+};
 }  // namespace
 
 // write-config of rho_a_m (16) and rho_b_m (17) from the surface, encoded as
@@ -264,24 +301,10 @@ TEST(ApplyLinkSettings, TheRadiiFromTheSurfaceMoveTheLoopsArm) {
   const auto rows = test_common::rest_rows(14.0, 30.0);
   fw_host::SimBoard board(rows);
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), firmware::LoopSettings{});
-  test_common::QueuedSerialPort port;
-  port.keep_tx = true;
-  firmware::SurfaceLink link(&port);
-  firmware::AppliedLinkSettings applied;
-  comms::FrameSender surface;
-  comms::FrameReceiver receiver;
-  size_t consumed = 0;
-  auto write_config = [&](comms::ConfigKey key, float value) {
-    comms::Command c;
-    c.id = comms::MessageId::kWriteConfig;
-    c.write_config = {static_cast<uint8_t>(key), value};
-    uint8_t out[comms::kMaxWireFrame];
-    const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
-    ASSERT_TRUE(r.ok());
-    port.rx.insert(port.rx.end(), out, out + r.size);
-  };
-  std::vector<comms::Ack> acks;
-  std::vector<comms::Nack> nacks;
+  ConfigSession session;
+  auto write_config = [&](comms::ConfigKey key, float value) { session.write_config(key, value); };
+  const std::vector<comms::Ack>& acks = session.acks;
+  const std::vector<comms::Nack>& nacks = session.nacks;
   struct Seen {
     float rho_a_m = 0.0f, rho_b_m = 0.0f, polar_b_m = 0.0f, pos_b_m = 0.0f;
   };
@@ -291,15 +314,7 @@ TEST(ApplyLinkSettings, TheRadiiFromTheSurfaceMoveTheLoopsArm) {
   opt.first_t_s = rows.front().t_s;
   opt.stop_after_t_s = rows.back().t_s + 2.0;
   opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
-    link.on_tick(tick, firmware::link_inputs(l));
-    took += firmware::apply_link_settings(link, l, applied) ? 1 : 0;
-    receiver.feed(port.tx.data() + consumed, port.tx.size() - consumed, [&](const comms::FrameView& f) {
-      comms::Ack a;
-      comms::Nack n;
-      if (comms::parse_message(f, a)) acks.push_back(a);
-      if (comms::parse_message(f, n)) nacks.push_back(n);
-    });
-    consumed = port.tx.size();
+    took += session.on_tick(tick, l) ? 1 : 0;
     const double t = static_cast<double>(tick.t_ns) * 1e-9;
     const Seen now{tick.dadkf.rho_a_m, tick.dadkf.rho_b_m, norm3(tick.dadkf.polar_b_ned_m), norm3(tick.dadkf.pos_b_ned_m)};
     if (step == 0 && t > 4.0 && tick.dadkf.valid) {
@@ -379,39 +394,17 @@ TEST(ApplyLinkSettings, TheOffsetsFromTheToolAxisReachEachUnitsAttitude) {
   const auto rows = test_common::rest_rows(8.0, 30.0);
   fw_host::SimBoard board(rows);
   firmware::ProbeLoop loop(board.clock(), board.ports(0), board.ports(1), firmware::LoopSettings{});
-  test_common::QueuedSerialPort port;
-  port.keep_tx = true;
-  firmware::SurfaceLink link(&port);
-  firmware::AppliedLinkSettings applied;
-  comms::FrameSender surface;
-  comms::FrameReceiver receiver;
-  size_t consumed = 0;
-  auto write_config = [&](comms::ConfigKey key, float value) {
-    comms::Command c;
-    c.id = comms::MessageId::kWriteConfig;
-    c.write_config = {static_cast<uint8_t>(key), value};
-    uint8_t out[comms::kMaxWireFrame];
-    const comms::EncodeResult r = comms::encode_command(surface, c, out, sizeof out);
-    ASSERT_TRUE(r.ok());
-    port.rx.insert(port.rx.end(), out, out + r.size);
-  };
-  std::vector<comms::Ack> acks;
-  std::vector<comms::Nack> nacks;
+  ConfigSession session;
+  auto write_config = [&](comms::ConfigKey key, float value) { session.write_config(key, value); };
+  const std::vector<comms::Ack>& acks = session.acks;
+  const std::vector<comms::Nack>& nacks = session.nacks;
   fusion::Vec3f lever_before[2], lever_after[2];
   int step = 0;
   fw_host::RunOptions opt;
   opt.first_t_s = rows.front().t_s;
   opt.stop_after_t_s = rows.back().t_s + 2.0;
   opt.hooks.tick = [&](const firmware::Tick& tick, firmware::ProbeLoop& l) {
-    link.on_tick(tick, firmware::link_inputs(l));
-    firmware::apply_link_settings(link, l, applied);
-    receiver.feed(port.tx.data() + consumed, port.tx.size() - consumed, [&](const comms::FrameView& f) {
-      comms::Ack a;
-      comms::Nack n;
-      if (comms::parse_message(f, a)) acks.push_back(a);
-      if (comms::parse_message(f, n)) nacks.push_back(n);
-    });
-    consumed = port.tx.size();
+    session.on_tick(tick, l);
     const double t = static_cast<double>(tick.t_ns) * 1e-9;
     if (step == 0 && t > 2.0) {
       for (int u = 0; u < 2; ++u) lever_before[u] = l.ahrs_settings(u).lever_arm_m;

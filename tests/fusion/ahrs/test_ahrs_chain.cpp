@@ -150,9 +150,11 @@ void expect_hits_at(const Figures& f, const std::vector<double>& scheduled, cons
   EXPECT_EQ(f.shock_frames > 0, !scheduled.empty()) << run;
 }
 
-Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true,
-                 const probe::sim::SimOptions& options = {}) {
-  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
+// A scenario run through the chain, with the simulated probe's calibration
+// (it fits the units' iron; ideal sensors have none) and `geometry` as the
+// loop's.
+Figures run_scenario(const probe::sim::Scenario& sc, uint64_t seed, bool share_rate,
+                     const probe::sim::SimOptions& options, const fusion::Geometry& geometry) {
   probe::sim::Simulator sim(sc, seed, options);
   std::vector<probe::SampleRow> rows(sim.tick_count());
   std::vector<probe::TruthRow> truth(sim.tick_count());
@@ -160,8 +162,12 @@ Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true,
   std::vector<uint8_t> blob;
   std::string err;
   EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
-  // The simulated probe's calibration fits its units' iron; ideal sensors have none.
-  return score(rows, truth, options.sensor_errors ? &blob : nullptr, share_rate);
+  return score(rows, truth, options.sensor_errors ? &blob : nullptr, share_rate, geometry);
+}
+
+Figures scenario(const std::string& name, uint64_t seed, bool share_rate = true,
+                 const probe::sim::SimOptions& options = {}) {
+  return run_scenario(probe::sim::load_scenario_file(probe::sim::find_scenario(name)), seed, share_rate, options, {});
 }
 
 // The golden file: {"margin_frac": m, "margin_deg": d, "runs": {name: {...}}}.
@@ -274,19 +280,12 @@ Figures scenario_off_axis(const std::string& name, uint64_t seed, double offset_
   auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
   sc.tool.lever_a_m.y = offset_m;
   sc.tool.lever_b_m.z = offset_m;
-  probe::sim::Simulator sim(sc, seed);
-  std::vector<probe::SampleRow> rows(sim.tick_count());
-  std::vector<probe::TruthRow> truth(sim.tick_count());
-  for (size_t k = 0; k < rows.size(); ++k) sim.step(rows[k], truth[k]);
-  std::vector<uint8_t> blob;
-  std::string err;
-  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
   fusion::Geometry g;
   if (modelled) {
     g.offset_a_y_m = static_cast<float>(offset_m);
     g.offset_b_z_m = static_cast<float>(offset_m);
   }
-  return score(rows, truth, &blob, true, g);
+  return run_scenario(sc, seed, true, {}, g);
 }
 
 // A tool whose IMUs sit 3 cm off its axis (A along y_s, B along z_s), with
