@@ -11,7 +11,7 @@ using mathf::sincos_rad;
   *this = BaselineKf{};
   s_ = settings;
   if (s_.init_samples < 2) s_.init_samples = 2;
-  if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f)) s_.dt_s = 1.0f / 204.8f;
+  if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f)) s_.dt_s = kTickDt_s_f;
   if (!finite(s_.min_q_deg2) || !(s_.min_q_deg2 > 0.0f)) s_.min_q_deg2 = 1.0e-10f;
   if (!finite(s_.min_r_deg2) || !(s_.min_r_deg2 > 0.0f)) s_.min_r_deg2 = 1.0e-4f;
   if (!finite(s_.q_scale) || !(s_.q_scale > 0.0f) || s_.q_scale > 1.0e12f) s_.q_scale = 1.0f;

@@ -83,7 +83,7 @@ bool quat_normalise(Quatf& q) {
 void GyroIntegrator::init(const Settings& settings) {
   *this = GyroIntegrator{};
   s_ = settings;
-  if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f) || s_.dt_s > 1.0f) s_.dt_s = 1.0f / 204.8f;
+  if (!finite(s_.dt_s) || !(s_.dt_s > 0.0f) || s_.dt_s > 1.0f) s_.dt_s = kTickDt_s_f;
   if (!finite(s_.latitude_deg) || std::fabs(s_.latitude_deg) > 90.0f) s_.latitude_deg = 0.0f;
   if (!finite(s_.declination_deg)) s_.declination_deg = 0.0f;
   update_earth_rate();
@@ -181,7 +181,7 @@ bool GyroIntegrator::update_bias(const Vec3f& mean_rest_rate_dps, float max_chan
 
 void RestBias::init(const Settings& settings) {
   s_ = settings;
-  const float dt = finite(s_.dt_s) && s_.dt_s > 0.0f ? s_.dt_s : 1.0f / 204.8f;
+  const float dt = finite(s_.dt_s) && s_.dt_s > 0.0f ? s_.dt_s : kTickDt_s_f;
   const float blk = finite(s_.block_s) && s_.block_s > 0.0f ? s_.block_s : 2.0f;
   const float ticks = blk / dt;
   block_ticks_ = ticks >= 2.0f && ticks < 1.0e6f ? static_cast<uint32_t>(ticks + 0.5f) : 410u;

@@ -90,7 +90,7 @@ class AccCorrection {
  public:
   struct Settings {
     Geometry geometry{};                ///< rho_A, rho_B (D = rho_B - rho_A)
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     uint32_t alpha_window = 32;         ///< ticks of the alpha derivative (even, 4..kMaxWindow)
     float feature_tc_s = 0.05f;         ///< low-pass of the model inputs
     float innovation_tc_s = 0.02f;      ///< low-pass of |Err1| for the trust gate

@@ -72,7 +72,7 @@ struct AhrsOutput {
 class Ahrs {
  public:
   struct Settings {
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     /// Sample timing, in ticks before the sample's tick. A rate sample is
     /// the mean over the tick that ends at it (0.5); the accelerometer and
     /// magnetometer samples are the tick's instant (0). What real recordings
@@ -265,7 +265,7 @@ class Ahrs {
 class MagConsistency {
  public:
   struct Settings {
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float tau_s = 0.25f;             ///< low-pass of the difference (noise 2.4 mgauss per axis: 0.6 after it)
     float disagree_mgauss = 15.0f;
     float mag_norm_frac = 0.1f, mag_dip_deg = 10.0f;

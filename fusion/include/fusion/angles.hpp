@@ -19,6 +19,7 @@ using mathf::kDegPerRad_f;
 using mathf::kG_mps2_f;
 using mathf::kPi_f;
 using mathf::kRadPerDeg_f;
+using mathf::kTickDt_s_f;
 using mathf::kTwoPi_f;
 using mathf::rad_to_deg;
 

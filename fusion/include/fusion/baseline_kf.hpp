@@ -40,7 +40,7 @@ class BaselineKf {
 
   struct Settings {
     uint32_t init_samples = 1000;   ///< ticks of rest for Q and R (§4.1.3)
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float min_q_deg2 = 1.0e-10f;    ///< floor of Q (deg^2 per tick)
     float min_r_deg2 = 1.0e-4f;     ///< floor of R (deg^2): (0.01 deg)^2
     float q_scale = 1.0f;           ///< multiplies the learned Q (Fig 4.1.12 experiment only)

@@ -99,7 +99,7 @@ struct DadKfInput {
   /// are used, computed in double and then taken to float.
   double md_m = 0.0;
   bool md_valid = false;             ///< false on ticks without a depth reading
-  float dt_s = 1.0f / 204.8f;
+  float dt_s = kTickDt_s_f;
 };
 
 // DadKf flag bits.
@@ -152,7 +152,7 @@ class DadKf {
     /// the radius has been estimated; D is the DAD reference (eq 5.1.22).
     /// The loop sets it to the orientation core's.
     Geometry geometry{};
-    float dt_s = 1.0f / 204.8f;      ///< used when the input's dt_s is unusable
+    float dt_s = kTickDt_s_f;      ///< used when the input's dt_s is unusable
     // Noise model.
     float accel_sigma_mps2 = 0.1f;   ///< base acceleration error (gravity removal with ~0.5 deg of attitude error)
     float angle_sigma_deg = 0.5f;    ///< fused angle error: R floor (rho sigma)^2

@@ -88,7 +88,7 @@ class TangentialRate {
   float w_z_radps() const { return wz_; }
 
  private:
-  float dt_s_ = 1.0f / 204.8f, min_sin_ = 0.05f;
+  float dt_s_ = kTickDt_s_f, min_sin_ = 0.05f;
   float wy_ = 0.0f, wz_ = 0.0f, sin_ty_ = 1.0f;
   float prev_ay_ = 0.0f, prev_az_ = 0.0f;
   float held_tz_ = 0.0f;  // rig azimuth rate held through untrusted ticks (rad/s)
@@ -108,7 +108,7 @@ class AngleRate {
  private:
   std::array<float, kMaxWindow + 1> az_{}, inc_{};
   uint32_t window_ = 20, head_ = 0, count_ = 0;
-  float dt_s_ = 1.0f / 204.8f;
+  float dt_s_ = kTickDt_s_f;
 };
 
 /// One accelerometer azimuth (acc_tangential, acc_ratio_a, acc_ratio_b):
@@ -116,7 +116,7 @@ class AngleRate {
 class AccAzimuth {
  public:
   struct Settings {
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float threshold_dps = 140.0f;
     float ratio_min_rate_dps = 1.0f;
     float min_sin = 0.05233596f;  ///< sin(3 deg)

@@ -48,7 +48,7 @@ bool quat_normalise(Quatf& q);
 class GyroIntegrator {
  public:
   struct Settings {
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     bool earth_rate_compensation = true;
     float latitude_deg = 51.08f;    ///< Calgary
     float declination_deg = 0.0f;   ///< turns the magnetic frame into true for the outputs
@@ -169,7 +169,7 @@ class GyroIntegrator {
 class RestBias {
  public:
   struct Settings {
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float block_s = 2.0f;
     float max_turn_deg = 0.05f;   ///< between consecutive block means, gravity and field
     float max_dynamic_g = 0.05f;  ///< | |f| - 1 | on every tick of a still block

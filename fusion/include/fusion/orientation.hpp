@@ -161,7 +161,7 @@ class OrientationCore {
     /// acceleration correction. The loop hands the same to the DAD-KF.
     Geometry geometry{};
     float declination_deg = 0.0f;      ///< true = magnetic + declination, every azimuth
-    float dt_s = 1.0f / 204.8f;        ///< 4.8828125 ms (DESIGN.md §4)
+    float dt_s = kTickDt_s_f;        ///< 4.8828125 ms (DESIGN.md §4)
     float latitude_deg = 51.08f;       ///< for Earth-rate compensation (Calgary)
     bool earth_rate_compensation = true;
     bool gyro_bias_from_rest = true;   ///< gyro sources: subtract the rest-window mean rate

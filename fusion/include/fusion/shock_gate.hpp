@@ -54,7 +54,7 @@ class ShockGate {
     float extrapolate_max_s = 0.0f;  ///< the line's slope is used this long, the rate held after
     bool correct_bridge = true;      ///< hand over the bridge correction (needs extrapolate_max_s = 0)
     float max_correction_deg = 10.0f;  ///< a larger correction is dropped as implausible
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
   };
   static constexpr uint32_t kMaxPre = 16;
   static constexpr std::size_t kUnits = 2;

@@ -223,7 +223,7 @@ class Slf {
  public:
   struct Settings {
     const SlfModels* models = &trained_slf_models();  ///< null: equal weights (kSlfUntrained)
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float error_floor_deg = 0.05f;        ///< e0 of the weights, angles
     float rate_error_floor_dps = 0.05f;   ///< e0 of the weights, rates
     uint32_t reference_samples = 1000;    ///< rest window for each unit's field/dip reference (~4.9 s)

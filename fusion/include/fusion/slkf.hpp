@@ -60,7 +60,7 @@ class SlKf {
  public:
   struct Settings {
     const SlkfModels* models = &trained_slkf_models();  ///< null: the no-model variances
-    float dt_s = 1.0f / 204.8f;
+    float dt_s = kTickDt_s_f;
     float bias_walk_dps_per_sqrt_s = 0.01f;  ///< rate-bias random walk (ADIS16448 in-run stability scale)
     float initial_bias_sigma_dps = 0.5f;
     /// Floor of the angle process variance: keeps the filter time constant at

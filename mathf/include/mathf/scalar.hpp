@@ -11,6 +11,9 @@ inline constexpr float kTwoPi_f = 6.28318530717959f;
 inline constexpr float kDegPerRad_f = 57.2957795130823f;
 inline constexpr float kRadPerDeg_f = 0.0174532925199433f;
 inline constexpr float kG_mps2_f = 9.80665f;  ///< m/s^2 per g (DESIGN.md §4)
+/// The loop's sample period, 1/204.8 s = 4.8828125 ms (DESIGN.md §4): every
+/// filter's default dt_s.
+inline constexpr float kTickDt_s_f = 1.0f / 204.8f;
 
 inline constexpr float deg_to_rad(float deg) { return deg * kRadPerDeg_f; }
 inline constexpr float rad_to_deg(float rad) { return rad * kDegPerRad_f; }
