@@ -398,7 +398,10 @@ void Adis16448::step_configure() {
   identical_in_row_ = 0;
   for (uint16_t& n : channel_same_) n = 0;
   moving_in_row_ = 0;
-  moved_channels_ = 0;
+  // moved_channels_ stays: a unit seen moving since power-on is judged from
+  // its first sample after a re-initialisation, so a chip that froze while
+  // it was down (a CRC fault's re-initialisation, then stuck) is not taken
+  // for quiet input and fused on its frozen rates.
   // A stuck unit stays stuck through its re-initialisation: it rejoins when
   // its samples move (read()), not when its registers answer again.
   diag_error_ = false;
@@ -454,7 +457,7 @@ Adis16448::FrozenCheck Adis16448::check_frozen(const uint16_t (&data)[burst::kDa
     if (n > longest) longest = n;
     all_moving = all_moving && (n == 0 || at_limit);
   }
-  // Judged once every channel has moved since bring-up (or while stuck): a
+  // Judged once every channel has moved since power-on (or while stuck): a
   // unit whose output has never changed is quiet input (a replay's pre-roll,
   // a noiseless simulation at rest), not a chip that stopped.
   const bool armed = moved_channels_ == (1u << kInertialChannels) - 1u;

@@ -479,3 +479,27 @@ TEST(Driver, LeakyCounterToleratesSparseErrors) {
 }
 
 }  // namespace
+
+TEST(Driver, AUnitThatFreezesWhileItIsReinitialisedIsStillJudged) {
+  // A run of CRC errors fails the unit; its registers freeze while it is
+  // down. Seen moving before, it is judged from its first sample after the
+  // re-initialisation: withheld, then stuck, never fused as quiet input.
+  adis16448::Settings st;
+  Rig rig(st);
+  rig.driver.start();
+  rig.settle();
+  adis16448::Sample s;
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(rig.read_next(s), ReadResult::kOk);
+  rig.chip.faults().bad_crc_next_bursts = 1000;
+  for (int i = 0; i < 1000 && rig.driver.running(); ++i) rig.read_next(s);
+  ASSERT_FALSE(rig.driver.running());
+  rig.chip.faults().bad_crc_next_bursts = 0;
+  rig.chip.faults().stuck = true;
+  rig.settle();
+  ASSERT_TRUE(rig.driver.running());
+  int ok = 0;
+  for (int i = 0; i < 100 && rig.driver.running(); ++i) ok += rig.read_next(s) == ReadResult::kOk;
+  EXPECT_LT(ok, st.frozen_samples);
+  EXPECT_EQ(rig.driver.counters().stuck_events, 1u);
+  EXPECT_TRUE(rig.driver.flags().stuck);
+}

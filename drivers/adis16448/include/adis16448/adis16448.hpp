@@ -208,7 +208,7 @@ class Adis16448 {
   static constexpr int kInertialChannels = 6;  ///< gyro x y z, accel x y z
   uint16_t channel_same_[kInertialChannels] = {};  ///< bursts each channel has held its value
   uint16_t moving_in_row_ = 0;                      ///< bursts with every channel moving (stuck unit rejoining)
-  uint8_t moved_channels_ = 0;                      ///< bit per channel that has changed since bring-up
+  uint8_t moved_channels_ = 0;                      ///< bit per channel that has changed since power-on (kept through re-initialisations)
   uint8_t failures_in_row_ = 0;                     ///< kFailed entries without a good run between: the backoff
   uint32_t good_since_up_ = 0;
   bool diag_error_ = false;
