@@ -223,7 +223,10 @@ void ProbeLoop::fuse_attitude(fusion::ImuInput (&in)[kUnits]) {
   // (rectification, g-sensitivity, clipping) stays out.
   const int borrow = settings_.ahrs_share_rate && in[0].valid && in[1].valid ? rate_donee(in) : -1;
   for (int u = 0; u < kUnits; ++u) {
-    if (!in[u].valid) continue;
+    if (!in[u].valid) {
+      ahrs_[u].update(fusion::AhrsInput{});  // a tick without a sample: the filter counts the gap
+      continue;
+    }
     fusion::AhrsInput ai;
     ai.gyro_dps = fusion::Vec3f{in[u].gyro_dps[0], in[u].gyro_dps[1], in[u].gyro_dps[2]};
     if (u == borrow) {

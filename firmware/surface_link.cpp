@@ -121,6 +121,14 @@ ReportedAttitude reported_attitude(const Tick& tick) {
     return {k.azimuth.angle_deg, k.inclination.angle_deg, true, sqrt_or_zero(k.azimuth.var_angle_deg2),
             sqrt_or_zero(k.inclination.var_angle_deg2)};
   }
+  // Once started, the SL-KF has the answer: not valid while blind (both
+  // units back from an outage, no SLF angle yet), where the baseline KF
+  // coasted through the same outage on nothing.
+  const bool started = ((k.azimuth.flags | k.inclination.flags) & fusion::kSlkfNotStarted) == 0;
+  if (started) {
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, false, sqrt_or_zero(k.azimuth.var_angle_deg2),
+            sqrt_or_zero(k.inclination.var_angle_deg2)};
+  }
   const fusion::KfOutput& kf = tick.orientation.kf_a;
   return {kf.azimuth_deg, kf.inclination_deg, kf.valid && fed(tick), sqrt_or_zero(kf.var_azimuth_deg2),
           sqrt_or_zero(kf.var_inclination_deg2)};

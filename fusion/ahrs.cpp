@@ -99,9 +99,7 @@ void Ahrs::update(const AhrsInput& in) {
                   kAhrsNewField | kAhrsHit | kAhrsRateShared | kAhrsCoasting);
   if (in.rate_shared) out_.flags |= kAhrsRateShared;
   if (!in.valid || !finite(in.gyro_dps) || !finite(in.accel_g) || !finite(in.mag_mgauss)) {
-    out_.flags |= kAhrsBadInput;
-    past_n_ = 0;
-    have_lever_w_ = false;
+    skip_input();
     return;
   }
   const float gyro_clip_dps = 0.98f * s_.gyro_range_dps;
@@ -113,8 +111,7 @@ void Ahrs::update(const AhrsInput& in) {
   const Vec3f accel_g = s_.lever_arm_m.x == 0.0f && s_.lever_arm_m.y == 0.0f && s_.lever_arm_m.z == 0.0f
                             ? in.accel_g
                             : in.accel_g - lever_accel_g(in.gyro_dps - bias_);
-  if (gyro_sat) out_.flags |= kAhrsGyroSaturated;
-  if (accel_sat) out_.flags |= kAhrsAccelSaturated;
+  out_.flags |= (gyro_sat ? kAhrsGyroSaturated : 0u) | (accel_sat ? kAhrsAccelSaturated : 0u);
   if (gyro_sat || accel_sat) ++out_.saturated_ticks;
 
   detect_hit(accel_g);
@@ -124,6 +121,10 @@ void Ahrs::update(const AhrsInput& in) {
   rate_x_dps_ = g.x;
   spin_x_lp_dps_ += (s_.dt_s / s_.scale_spin_s) * (g.x - spin_x_lp_dps_);
   const Vec3f w = g - Vec3f{scale_x_ * g.x, 0.0f, 0.0f} - quat_ned_to_sensor(q, earth_rate_ned_dps_);
+  if (back_from_gap(w)) {
+    relocate(accel_g, in.mag_valid ? &in.mag_mgauss : nullptr, accel_sat);
+    return;
+  }
   // A clipped gyro integrates less turn than the tool made: while it clips
   // (and saturation_hold_s after) the attitude is the accelerometer's and
   // magnetometer's of each tick (TRIAD), and the low-pass starts afresh
@@ -207,6 +208,64 @@ Vec3f Ahrs::lever_accel_g(const Vec3f& w_dps) {
   const Vec3f wt = w + (0.5f * s_.dt_s) * alpha;
   const Vec3f& r = s_.lever_arm_m;
   return (1.0f / kG_mps2_f) * (cross(alpha, r) + cross(wt, cross(wt, r)));
+}
+
+void Ahrs::skip_input() {
+  // No sample this tick (the unit out, or a non-finite input): a gap the
+  // next valid one bridges or, when long, ends in kAhrsLost.
+  out_.flags |= kAhrsBadInput;
+  past_n_ = 0;
+  have_lever_w_ = false;
+  if (started_ && gap_ticks_ < UINT32_MAX) ++gap_ticks_;
+}
+
+bool Ahrs::back_from_gap(const Vec3f& w_dps) {
+  if (gap_ticks_ > 0) {
+    // The turn of a short gap is this sample's rate for each tick missed;
+    // after a longer one the attitude is not known.
+    if (gap_ticks_ <= s_.gap_bridge_ticks) {
+      for (uint32_t k = 0; k < gap_ticks_; ++k) predict(w_dps);
+    } else {
+      lost_ = true;
+    }
+    gap_ticks_ = 0;
+  }
+  return lost_;
+}
+
+void Ahrs::relocate(const Vec3f& accel_g, const Vec3f* mag_mgauss, bool accel_sat) {
+  // The first sample after a long gap that is fit for the TRIAD (as a
+  // clipped gyro's: specific force near 1 g, no hit, a field) is the
+  // attitude; the strapdown and the corrections go on from there. Until
+  // then every angle is flagged not valid.
+  const float f2 = dot(accel_g, accel_g);
+  constexpr float lo = 1.0f - kTriadGravityTolG, hi = 1.0f + kTriadGravityTolG;
+  const bool fit = !accel_sat && (out_.flags & kAhrsHit) == 0 && f2 >= lo * lo && f2 <= hi * hi;
+  // And the field the Earth's (the norm and dip tests of correct_heading
+  // against the accepted reference): a magnet near the unit as it comes
+  // back would turn the heading by what it turns the field.
+  bool earth = mag_mgauss != nullptr;
+  if (earth && have_ref_) {
+    const Vec3f& m = *mag_mgauss;
+    const float fn = std::sqrt(f2), mn = norm(m);
+    earth = fn > 0.0f && mn > 1.0f;
+    if (earth) {
+      const float sd = clampf(-dot(accel_g, m) / (fn * mn), -1.0f, 1.0f);  // sin(dip): the field along Down
+      const float dip = rad_to_deg(fast_atan2(sd, std::sqrt(1.0f - sd * sd)));
+      earth = std::fabs(mn - ref_norm_) < s_.mag_norm_frac * ref_norm_ && std::fabs(dip - ref_dip_) < s_.mag_dip_deg;
+    }
+  }
+  if (fit && earth && restart_from_triad(accel_g, *mag_mgauss)) {
+    lost_ = false;
+    have_prev_w_ = false;
+    out_.flags &= ~kAhrsLost;
+    publish();
+    return;
+  }
+  out_.flags |= kAhrsLost;
+  publish();
+  out_.angles.inclination_valid = out_.angles.azimuth_valid = false;
+  out_.angles.toolface_valid = out_.angles.magnetic_toolface_valid = false;
 }
 
 void Ahrs::coast_validity(bool yz_clipped) {

@@ -83,6 +83,10 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   fix(s_.mag_tau_min_s, s_.mag_tau_s, s_.mag_tau_min_s <= s_.mag_tau_s);
   // The high-pass's corner below the Nyquist rate (and well above a hand's motion).
   fix(s_.hit_hp_hz, d.hit_hp_hz, finite(s_.hit_hp_hz) && s_.hit_hp_hz >= 1.0f && s_.hit_hp_hz < 0.45f / s_.dt_s);
+  if (s_.gap_bridge_ticks > 1000u) {
+    s_.gap_bridge_ticks = d.gap_bridge_ticks;
+    st = Status::kSettingsAdjusted;
+  }
   fix(s_.mag_min_ok_s, d.mag_min_ok_s, finite(s_.mag_min_ok_s) && s_.mag_min_ok_s >= 0.0f);
   fix(s_.vertical_limit_deg, d.vertical_limit_deg,
       finite(s_.vertical_limit_deg) && s_.vertical_limit_deg >= 0.0f && s_.vertical_limit_deg < 90.0f);
@@ -115,6 +119,8 @@ Ahrs::Status Ahrs::init(const Settings& settings) {
   innov_var_deg2_ = 0.0f;
   sat_hold_ = 0;
   triad_ok_ticks_ = 0;
+  gap_ticks_ = 0;
+  lost_ = false;
   past_n_ = 0;
   have_prev_w_ = have_lever_w_ = false;
   set_declination(s_.declination_deg);

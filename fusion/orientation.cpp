@@ -148,6 +148,18 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     const Vec3f f = vec(in.accel_g), m_raw = vec(in.mag_mgauss), w = vec(in.gyro_dps);
     const Vec3f turn = vec(in.turn_deg);
     if (turn.x != 0.0f || turn.y != 0.0f || turn.z != 0.0f) apply_turn(st, turn);
+    // Back from a gap: the carried gravity did not turn while no rate came.
+    // A gap the gyro source bridges (gyro_bridge_gap_ticks) turns it with
+    // this sample's rate for each tick missed; after a longer one it starts
+    // again from this sample's accelerometer, as the gyro source re-anchors
+    // (a stale down tilts every magnetometer azimuth: 46 deg after 5 s of
+    // the rig's 20 deg/s turn, Core.AGapRestartsTheCarriedGravity).
+    // The accelerometer, too, must show it has settled (accel_settle_s)
+    // before it re-anchors anything: the unit may come back inside a hit.
+    if (st.absent_run > s_.gyro_bridge_gap_ticks) {
+      st.have_down = false;
+      st.accel_quiet = 0;
+    }
     const Vec3f m = carry_field(st, m_raw, w);
     // With a trusted acceleration correction the accelerometer's gravity is
     // f - a_dyn (thesis §3.3.2): the gate and the pull below see gravity
@@ -155,6 +167,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     const AttitudeFix raw = attitude_fix(dyn_g != nullptr ? f - *dyn_g : f, m, s_.declination_deg, s_.limits);
     const bool accel_ok = gate_gravity(st, raw);
     const bool tracked = track_gravity(st, raw, w, accel_ok);
+    st.absent_run = 0;
     // The magnetometer azimuths tilt-compensate with the carried gravity (the
     // accelerometer smoothed by the gyro, gravity_tc_s) whenever there is one:
     // 5 mg of accelerometer noise is a 0.3 deg tilt, i.e. ~1 deg of azimuth at
@@ -163,7 +176,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     fix = carried ? attitude_fix(-st.down, m, s_.declination_deg, s_.limits) : raw;
     const float gravity_g = dyn_g != nullptr ? norm(f) : raw.gravity_g;  // |f| itself (the SLF's shock indicator)
     const bool mag_ok = report_attitude(st, o, raw, fix, accel_ok, tracked, gravity_g);
-    step_gyro_source(st, o, f, m, m_raw, w);
+    step_gyro_source(st, o, f, m, m_raw, w, accel_ok);
 
     // Baseline KF: the gyro source's calibrated rate once it has started.
     const Vec3f rate = st.gyro.started() ? st.gyro.corrected_rate_dps() : w;
@@ -191,6 +204,7 @@ void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint
     hold(o.gyro, in_flags | kSrcInitialising);
   }
   st.angle_rate.reset();
+  if (st.absent_run < UINT32_MAX) ++st.absent_run;
   st.kf.update(Vec3f{}, false, 0.0f, false, 0.0f, false);
   st.have_field = false;  // a gap: the carried field restarts at the next sample
   st.rest.reset();        // and a rest must be seen whole
@@ -213,9 +227,9 @@ bool OrientationCore::track_gravity(UnitState& st, const AttitudeFix& raw, const
   // gyro while the accelerometer is not trusted (d' = d x w for a vector
   // fixed in NED, in sensor axes). True while it is the carried one alone.
   bool tracked = false;
-  if (st.have_down) {  // propagate every tick (gyro bias removed once known)
+  if (st.have_down) {  // propagate every tick (gyro bias removed once known), and each bridged one
     const Vec3f wr = kRadPerDeg_f * (st.gyro.started() ? w - st.gyro.bias_dps() : w);
-    Vec3f d = st.down + s_.dt_s * cross(st.down, wr);
+    Vec3f d = st.down + (s_.dt_s * static_cast<float>(1u + st.absent_run)) * cross(st.down, wr);
     // Rig (and field cart): y_s stays horizontal, the arm cannot roll, so
     // gravity has no y_s component. Projecting it out removes what a
     // shock's spurious gyro rotation about z_s or x_s would tilt
@@ -301,7 +315,7 @@ bool OrientationCore::report_attitude(UnitState& st, const UnitOutputs& o, const
 }
 
 void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m,
-                                       const Vec3f& m_raw, const Vec3f& w) {
+                                       const Vec3f& m_raw, const Vec3f& w, bool accel_ok) {
   UnitOutput& uo = o.unit;
   AzimuthOutput& gyro = o.gyro;
   // Gyro: rest window, then integration.
@@ -314,6 +328,10 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
     if (st.init_count >= s_.init_samples) {
       const float k = 1.0f / static_cast<float>(st.init_count);
       if (st.gyro.start(k * st.sum_f, k * st.sum_m, k * st.sum_w)) {
+        const AttitudeFix f0 = attitude_fix(k * st.sum_f, k * st.sum_m, 0.0f, s_.limits);
+        st.ref_field_mgauss = f0.field_mgauss;
+        st.ref_dip_deg = f0.dip_deg;
+        st.have_field_ref = f0.heading_frame_valid();
         const RigAngles a0 = st.gyro.angles();
         st.init_azimuth_deg = wrap360_deg(a0.azimuth_deg - s_.declination_deg);  // magnetic
         st.init_inclination_deg = a0.inclination_deg;
@@ -331,15 +349,20 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
     }
   } else {
     // Back from a gap: the attitude from this sample (GyroIntegrator::reanchor)
-    // once its specific force passes the gravity gate (not in a hit); a
-    // sample that gives none leaves it for the next.
+    // once the accelerometer is trusted again (the gravity gate passed for
+    // accel_settle_s: case1's unit A came back inside a hammer hit, and one
+    // ringing sample within 0.05 g of 1 g anchored its gyro source 95 deg
+    // off) and the field is the Earth's; until then the source is not
+    // valid, and a sample that gives none leaves it for the next.
     // A short gap is bridged instead (Settings::gyro_bridge_gap_ticks): this
     // sample's rate for each tick missed.
     if (st.reanchor && st.gap_run <= s_.gyro_bridge_gap_ticks) {
       for (uint32_t k = 0; k < st.gap_run; ++k) st.gyro.step(w);
       st.reanchor = false;
     }
-    if (st.reanchor && std::fabs(norm(f) - 1.0f) <= s_.accel_gate_g && st.gyro.reanchor(f, m)) st.reanchor = false;
+    if (st.reanchor && accel_ok && earth_field(st, f, m) && st.gyro.reanchor(f, m)) {
+      st.reanchor = false;
+    }
     if (!st.reanchor) st.gap_run = 0;
     st.gyro.step(w);
     // In-run bias at rests (raw field: the carried one follows the gyro).
@@ -360,6 +383,10 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
   if (st.gyro.started()) {
     const RigAngles a = st.gyro.angles();
     set(gyro, a.azimuth_deg, st.gap ? kSrcGap : 0u);
+    if (st.reanchor) {  // waiting to re-anchor: the integral is the one from before the gap
+      gyro.flags |= kSrcHeld;
+      gyro.valid = false;
+    }
     if (a.flags & kAttRigAxisVertical) {
       gyro.flags |= kSrcAxisVertical;  // value still the integrated one; flagged
       gyro.valid = false;
@@ -371,6 +398,14 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
     uo.gyro_bias_dps[1] = b.y;
     uo.gyro_bias_dps[2] = b.z;
   }
+}
+
+bool OrientationCore::earth_field(const UnitState& st, const Vec3f& f, const Vec3f& m) const {
+  if (!st.have_field_ref) return true;  // no reference to judge by: the sample's field stands
+  const AttitudeFix fix = attitude_fix(f, m, 0.0f, s_.limits);
+  return fix.heading_frame_valid() &&
+         std::fabs(fix.field_mgauss - st.ref_field_mgauss) <= s_.reanchor_field_frac * st.ref_field_mgauss &&
+         std::fabs(fix.dip_deg - st.ref_dip_deg) <= s_.reanchor_dip_deg;
 }
 
 void OrientationCore::report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags) {

@@ -61,6 +61,10 @@ float modelled_error(float (*model)(const Features&, uint8_t&), const Features& 
     }
     return release_s > 0.0f ? std::exp(-s_.dt_s / release_s) : 0.0f;
   };
+  if (s_.restart_blind_ticks > 1'000'000u) {
+    s_.restart_blind_ticks = def.restart_blind_ticks;
+    st = Status::kSettingsAdjusted;
+  }
   r_decay_ = decay(s_.r_release_s);
   q_decay_ = decay(s_.q_release_s);
   out_ = SlkfOutput{};
@@ -103,6 +107,19 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
     }
     start_axis(a, z, z_err);
   }
+  // Blind (neither an angle nor a rate) for longer than the limit: the
+  // state is unknown; the next angle starts the axis again.
+  if (!have_z && !have_rate && a.blind_ticks < UINT32_MAX) ++a.blind_ticks;
+  const bool blind = a.blind_ticks > s_.restart_blind_ticks;
+  if (have_z) {
+    if (blind) {
+      const Axis held = a;
+      start_axis(a, z, z_err);
+      a.e_rate_held = held.e_rate_held;
+      a.e_angle_held = held.e_angle_held;
+    }
+    a.blind_ticks = 0;
+  }
   const Noise q = predict(a, out.q_features, circular, have_rate, rate, rate_err, angle_rate, angle_rate_valid,
                           shock, qm, flags);
   float innov = 0.0f;
@@ -110,7 +127,8 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   guard_axis(a, circular, have_z, z, q.bias, flags);
   out.angle_deg = a.x[kAngle];
   out.bias_dps = a.x[kBias];
-  out.valid = a.started;
+  out.valid = a.started && a.blind_ticks <= s_.restart_blind_ticks;
+  if (a.blind_ticks > s_.restart_blind_ticks) flags |= kSlkfBlind;
   out.flags = a.started ? flags : (flags | kSlkfNotStarted);
   out.q_angle_deg2 = q.angle;
   out.r_deg2 = r;

@@ -38,10 +38,12 @@ TEST(Soak, EveryFault24Hours) {
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
   // The valid-angle bound is scored and printed, not checked: over 24 hours
-  // (1471 faults) 76,086 of 17,203,004 valid ticks are more than 5 deg off:
-  // the first at t = 2048.55 s, A alone with no fault active and B coming
-  // back from one, the worst 180 deg at t = 44663 s, no fault active; not
-  // yet explained. The 30-minute run (test_soak.cpp) checks it.
+  // (1471 faults) 29,592 of 17,162,025 valid ticks are more than 5 deg off in
+  // azimuth (none in inclination), the worst 47 deg. Most are one unit
+  // running alone whose gyro heading a magnet-disturbed field turned (it
+  // passed the re-anchor's norm and dip tests) while the other was out: the
+  // SLF then weighs that gyro source over the unit's own magnetometer. The
+  // 30-minute run (test_soak.cpp) checks it.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
 }

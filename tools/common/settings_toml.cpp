@@ -170,6 +170,11 @@ const Field<Orientation> kOrientation[] = {
     {"gyro_bridge_gap_ticks", &Orientation::gyro_bridge_gap_ticks, closed(0, 1000, "ticks"),
      "a gap in a unit's samples up to this long is bridged with the next sample's rate; a longer one re-anchors "
      "the gyro integral on that sample"},
+    {"reanchor_field_frac", &Orientation::reanchor_field_frac, above(0, 10),
+     "a re-anchor takes the sample's heading only where its field norm is within this share of the unit's at its "
+     "start rest"},
+    {"reanchor_dip_deg", &Orientation::reanchor_dip_deg, above(0, 180, "deg"),
+     "and its dip within this of the start rest's"},
     {"rest_heading_mag_agree_deg", &Orientation::rest_heading_mag_agree_deg, closed(0, 180, "deg"),
      "at a rest each gyro source's heading is held to its magnetometer's where both units' magnetometer azimuths "
      "agree within this (0: never)"},
@@ -273,6 +278,9 @@ const Field<SlKf::Settings> kSlkf[] = {
      "release time of the modelled rate error (0: none): it may rise at once, falls at most by exp(-dt/release)"},
     {"r_release_s", &SlKf::Settings::r_release_s, closed(0, 100, "s"),
      "release time of the modelled angle error, the same way"},
+    {"restart_blind_ticks", &SlKf::Settings::restart_blind_ticks, closed(0, 1'000'000, "ticks"),
+     "ticks with neither an SLF angle nor a fused rate after which an axis is not valid and the next SLF angle "
+     "restarts it"},
     {"bias_walk_dps_per_sqrt_s", &SlKf::Settings::bias_walk_dps_per_sqrt_s, above(0, 100, "deg/s/sqrt(s)"),
      "rate-bias random walk"},
     {"initial_bias_sigma_dps", &SlKf::Settings::initial_bias_sigma_dps, above(0, 100, "deg/s"),
@@ -339,6 +347,9 @@ const Field<Ahrs::Settings> kAhrs[] = {
      "accelerometer range: an axis within 2 % of it is clipped"},
     {"saturation_hold_s", &Ahrs::Settings::saturation_hold_s, above(0, 60, "s"),
      "after the gyro clips, the attitude stays the TRIAD's this long"},
+    {"gap_bridge_ticks", &Ahrs::Settings::gap_bridge_ticks, closed(0, 1000, "ticks"),
+     "a gap in the unit's samples up to this long is bridged with the next sample's rate; after a longer one no "
+     "angle is valid until a sample fit for the TRIAD restarts the attitude"},
     {"hit_hp_hz", &Ahrs::Settings::hit_hp_hz, above(0, 102, "Hz"),
      "hit: corner of the high-pass the specific force's hit content is taken above"},
     {"hit_g", &Ahrs::Settings::hit_g, above(0, 1000, "g"), "hit: content above hit_hp_hz beyond this is a hit"},

@@ -43,6 +43,11 @@ inline constexpr uint32_t kAhrsRateShared = 1u << 9;      ///< info: this tick's
 /// for the TRIAD: the attitude coasts on the clipped rates, its toolface
 /// (and, with a clipped y or z axis, its inclination and azimuth) not valid.
 inline constexpr uint32_t kAhrsCoasting = 1u << 10;
+/// Back from a gap longer than Settings::gap_bridge_ticks (the unit out,
+/// its samples lost): nothing turned the attitude while the tool may have,
+/// so no angle is valid until a sample fit for the TRIAD (specific force
+/// within kTriadGravityTolG of 1 g, no hit, a field) restarts it.
+inline constexpr uint32_t kAhrsLost = 1u << 11;
 
 struct AhrsInput {
   Vec3f gyro_dps;
@@ -136,6 +141,12 @@ class Ahrs {
     /// After the gyro clips, the attitude stays the accelerometer's and
     /// magnetometer's (TRIAD) this long before the strapdown takes over.
     float saturation_hold_s = 0.25f;
+    /// A gap in the unit's samples (invalid inputs) up to this many ticks
+    /// is bridged with the next sample's rate, one step for each tick
+    /// missed; a longer one leaves the attitude unknown (kAhrsLost). 16
+    /// ticks (78 ms), as the rig's gyro sources (orientation.hpp
+    /// gyro_bridge_gap_ticks).
+    uint32_t gap_bridge_ticks = 16;
     /// Hit (a bit, a hammer, a tap): the specific force's content above
     /// hit_hp_hz (second-order Butterworth high-pass) beyond hit_g. Rotation,
     /// centripetal terms, hand-held translation and drill-string vibration
@@ -196,6 +207,10 @@ class Ahrs {
   bool restart_from_triad(const Vec3f& accel_g, const Vec3f& mag_mgauss);
   /// A coasting tick's validity: no toolface; with y or z clipped, nothing.
   void coast_validity(bool yz_clipped);
+  void skip_input();
+  /// Bridges a short gap in the inputs; true while the attitude is lost after a longer one.
+  bool back_from_gap(const Vec3f& w_dps);
+  void relocate(const Vec3f& accel_g, const Vec3f* mag_mgauss, bool accel_sat);
   void correct_tilt(const Vec3f& accel_g);
   void correct_heading(const Vec3f& mag_mgauss, const Vec3f& w_dps);
   void detect_rest(const Vec3f& gyro_dps, const Vec3f& accel_g, const Vec3f* mag_mgauss);
@@ -237,6 +252,8 @@ class Ahrs {
   float innov_var_deg2_ = 0.0f;
   uint32_t sat_hold_ = 0;  // ticks left on the TRIAD attitude after a clipped gyro
   uint32_t triad_ok_ticks_ = 0;  // ticks in a row with gravity fit for the TRIAD
+  uint32_t gap_ticks_ = 0;       // invalid inputs since the last valid one, once started
+  bool lost_ = false;            // kAhrsLost: waiting for a TRIAD after a long gap
   // The last two ticks' rates (bias-corrected, dps), specific force and field:
   // a clipped-gyro TRIAD takes the sample of two ticks ago, so a hit's onset
   // is seen by the gravity test before its sample is used.

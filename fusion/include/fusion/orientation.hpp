@@ -204,6 +204,14 @@ class OrientationCore {
     /// deg of tilt, 10 deg of azimuth at Calgary's dip). 16 ticks is 78 ms: a
     /// rate held that long errs by its change over it; longer gaps re-anchor.
     uint32_t gyro_bridge_gap_ticks = 16;
+    /// A re-anchor takes its heading from the sample's field only where that
+    /// field is the Earth's: its norm within reanchor_field_frac and its dip
+    /// within reanchor_dip_deg of the unit's own at the start rest. A magnet
+    /// near the unit when it comes back would otherwise turn the gyro source
+    /// by what it turns the field (30 deg with case1's magnet on IMU B) for
+    /// as long as the source runs; the source waits for a sample that fits.
+    float reanchor_field_frac = 0.03f;
+    float reanchor_dip_deg = 3.0f;
     uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
     uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
     float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
@@ -317,8 +325,11 @@ class OrientationCore {
     uint32_t gap_run = 0;   // ticks missed in the gap reanchor stands for
     float init_azimuth_deg = 0.0f, init_inclination_deg = 0.0f;
     bool mag_ever_valid = false;
+    float ref_field_mgauss = 0.0f, ref_dip_deg = 0.0f;  // the field at the start rest (reanchor_field_frac)
+    bool have_field_ref = false;
     Vec3f down;               // gravity tracker: unit down in sensor axes
     bool have_down = false;
+    uint32_t absent_run = 0;  // ticks absent since the last sample (the carried gravity did not turn)
     uint32_t down_age = 0;    // ticks propagated by the gyro since the last good accelerometer
     uint32_t accel_quiet = 0xFFFFFFFFu;  // ticks since the gravity gate last tripped
     uint32_t rest_updates = 0, rest_refused = 0;  // RestBias offers taken / refused
@@ -356,6 +367,9 @@ class OrientationCore {
   inline bool gate_gravity(UnitState& st, const AttitudeFix& raw) const;
   /// The carried gravity: propagated by the gyro, pulled to a trusted
   /// accelerometer; true while the gyro alone carries it (kSrcDynamic).
+  /// The sample's field is the Earth's as the unit saw it at its start rest
+  /// (Settings::reanchor_field_frac, reanchor_dip_deg).
+  bool earth_field(const UnitState& st, const Vec3f& f, const Vec3f& m) const;
   inline bool track_gravity(UnitState& st, const AttitudeFix& raw, const Vec3f& w, bool accel_ok) const;
   /// Magnetometer and tool-axis azimuths, gravity inclination, toolfaces and
   /// the unit's field figures; true when the magnetometer azimuth is valid.
@@ -363,7 +377,7 @@ class OrientationCore {
                               bool accel_ok, bool tracked, float gravity_g);
   /// The gyro source: the rest window, then integration and in-run bias.
   inline void step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m, const Vec3f& m_raw,
-                               const Vec3f& w);
+                               const Vec3f& w, bool accel_ok);
   static inline void report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags);
   void update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b);
   /// After both units: a unit that rested this tick takes its gyro heading

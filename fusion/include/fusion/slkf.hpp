@@ -37,6 +37,10 @@ inline constexpr uint32_t kSlkfNoRate = 1u << 2;      ///< info: no fused rate t
 inline constexpr uint32_t kSlkfUntrained = 1u << 3;   ///< info: no Q/R models, the no-model variances used
 inline constexpr uint32_t kSlkfModelClamped = 1u << 4;///< info
 inline constexpr uint32_t kSlkfReset = 1u << 5;       ///< info: a non-finite state was reset to the measurement
+/// The axis had neither an SLF angle nor a fused rate for more than
+/// Settings::restart_blind_ticks (both units out, say): its state is not
+/// known, the axis is not valid, and the next SLF angle starts it afresh.
+inline constexpr uint32_t kSlkfBlind = 1u << 6;
 
 struct SlkfAxisOutput {
   float angle_deg = 0.0f;
@@ -80,6 +84,14 @@ class SlKf {
     /// shock's large R for a moment after the shock, as a careful operator would.
     float r_release_s = 0.25f;  // chosen on the training scenarios (best of 0-4 s; verify never looked at)
     float q_release_s = 0.0f;
+    /// Ticks with neither an SLF angle nor a fused rate after which the
+    /// axis's state is no longer known (kSlkfBlind): nothing turned it while
+    /// the tool may have, and the variance that coasting adds is a random
+    /// walk's, not a turn's (5.5 s without either on the rig's 20 deg/s
+    /// turn: 15 deg off with a stated 2 deg). The next SLF angle restarts
+    /// it. 16 ticks (78 ms), as the gyro sources' bridge (orientation.hpp
+    /// gyro_bridge_gap_ticks): a longer gap re-anchors them too.
+    uint32_t restart_blind_ticks = 16;
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
   Status init(const Settings& s);
@@ -94,6 +106,7 @@ class SlKf {
     float x[kSlkfStateCount] = {0.0f, 0.0f};
     float p_aa = 0.0f, p_ab = 0.0f, p_bb = 0.0f;  // symmetric P: [aa ab; ab bb]
     float e_rate_held = 0.0f, e_angle_held = 0.0f;  // released modelled errors (Settings::*_release_s)
+    uint32_t blind_ticks = 0;  // ticks without an SLF angle or a fused rate since the last angle
     bool started = false;
   };
   void step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float z, float z_err, bool have_rate,

@@ -51,6 +51,7 @@ struct TickView {
   double inclination_error_deg = 0;
   double gyro_inclination_error_deg[2] = {0, 0};  ///< each unit's gyro integral minus truth
   double gyro_azimuth_error_deg[2] = {0, 0};      ///< each unit's gyro azimuth source minus truth
+  bool gyro_valid[2] = {false, false};            ///< each unit's gyro azimuth source valid
   bool drdy_timeout = false;
   int fusion_steps = 0;
   bool b_stuck = false;
@@ -108,6 +109,7 @@ FaultRun run(const std::vector<probe::SampleRow>& rows, const Hook& hook) {
     for (int u = 0; u < 2; ++u) {
       const fusion::AzimuthSource g = u == 0 ? fusion::AzimuthSource::gyro_a : fusion::AzimuthSource::gyro_b;
       v.gyro_azimuth_error_deg[u] = cdiff(tick.orientation[g].azimuth_deg, c.truth[ti].azimuth_deg);
+      v.gyro_valid[u] = tick.orientation[g].valid;
     }
     v.drdy_timeout = tick.drdy_timeout;
     v.fusion_steps = tick.fusion_steps;
@@ -337,16 +339,22 @@ TEST(Faults, AUnitBackFromAnOutageInMotionRejoinsAtItsTrueAttitude) {
     board.chip(1)->faults().dead = t >= 12.0 && t < 20.0;
   });
   ASSERT_GE(r.report.unit[1].counters.recoveries, 1u);
-  double b_back_at = -1, worst_b_gyro = 0;
+  // Its gyro source is not valid until the accelerometer has settled
+  // (accel_settle_s) and re-anchored it; valid, it is on track.
+  double b_back_at = -1, b_gyro_at = -1, worst_b_gyro = 0;
   for (const TickView& v : r.ticks) {
     if (v.t_s < 20.0 || !v.valid[1]) continue;
     if (b_back_at < 0) b_back_at = v.t_s;
+    if (!v.gyro_valid[1]) continue;
+    if (b_gyro_at < 0) b_gyro_at = v.t_s;
     worst_b_gyro = std::fmax(worst_b_gyro, std::fabs(v.gyro_inclination_error_deg[1]));
   }
   ASSERT_GT(b_back_at, 0.0) << "B never came back";
+  ASSERT_GT(b_gyro_at, 0.0) << "B's gyro source never came back";
   const double worst = worst_valid_error(r, 0.0, 59.0);
-  std::printf("[faults] B dead 12-20 s in motion, back at %.2f s: B's gyro inclination worst %.2f deg off after; "
-              "worst valid angle %.2f deg\n", b_back_at, worst_b_gyro, worst);
+  std::printf("[faults] B dead 12-20 s in motion, back at %.2f s, its gyro source at %.2f s: B's gyro inclination "
+              "worst %.2f deg off after; worst valid angle %.2f deg\n", b_back_at, b_gyro_at, worst_b_gyro, worst);
+  EXPECT_LT(b_gyro_at - b_back_at, 1.0);
   EXPECT_LT(worst_b_gyro, 2.0);  // held through the gap: 88 deg
   EXPECT_LT(worst, 5.0);         // held through the gap: 19 deg
 }

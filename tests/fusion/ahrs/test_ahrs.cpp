@@ -5,6 +5,7 @@
 // Earth field, with white noise and a constant gyro bias.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -89,12 +90,17 @@ struct Motion {
   std::function<void(double t, double f[3])> accel_extra;
   double score_from_s = 10;
   uint32_t seed = 1;
+  double gap_from_s = -1, gap_s = 0;  // no samples (invalid inputs) over [from, from + gap)
 };
 
 struct Scores {
   double az_rms = 0, inc_rms = 0, tf_rms = 0, az_max = 0;
   fusion::AhrsOutput last;
   uint32_t new_field_ticks = 0, rest_ticks = 0;
+  // After the gap: the largest azimuth or inclination error of a tick that
+  // says both valid, and the ticks flagged lost.
+  double worst_valid_after_gap = 0;
+  uint32_t lost_ticks = 0;
 };
 
 double cdiff(double a, double b) {
@@ -150,9 +156,18 @@ Scores run(const Motion& r, Ahrs::Settings s = {}) {
     in.mag_mgauss = Vec3f{float(b_s[0] + mx[0] + r.mag_noise_mgauss * n01(rng)),
                           float(b_s[1] + mx[1] + r.mag_noise_mgauss * n01(rng)),
                           float(b_s[2] + mx[2] + r.mag_noise_mgauss * n01(rng))};
-    in.valid = true;
+    in.valid = !(r.gap_from_s >= 0 && t >= r.gap_from_s && t < r.gap_from_s + r.gap_s);
     f.update(in);
+    if (!in.valid) continue;
     const fusion::AhrsOutput& o = f.output();
+    if (r.gap_from_s >= 0 && t >= r.gap_from_s) {
+      if (o.flags & fusion::kAhrsLost) ++sc.lost_ticks;
+      if (o.angles.azimuth_valid && o.angles.inclination_valid) {
+        sc.worst_valid_after_gap =
+            std::max({sc.worst_valid_after_gap, std::fabs(cdiff(o.angles.azimuth_deg, a.az_deg)),
+                      std::fabs(static_cast<double>(o.angles.inclination_deg) - a.inc_deg)});
+      }
+    }
     if (o.flags & fusion::kAhrsNewField) ++sc.new_field_ticks;
     if (o.flags & fusion::kAhrsRest) ++sc.rest_ticks;
     if (t < r.score_from_s) continue;
@@ -575,3 +590,35 @@ TEST(ToolFusion, WeighsTheUnitsByTheirHeadingVariance) {
 }
 
 }  // namespace
+
+TEST(Ahrs, AfterALongGapNoAngleIsValidUntilTheAttitudeIsFoundAgain) {
+  // The unit's samples stop for 3 s while the tool turns at 20 deg/s in
+  // azimuth and 5 deg/s in inclination. Nothing turns the attitude in the
+  // gap: coasting on from where it stopped would be 60 deg off in azimuth,
+  // flagged valid. The first sample fit for the TRIAD restarts it; a gap of
+  // a few ticks is bridged with the next rate instead.
+  Motion m;
+  m.path = [](double t) { return Angles{40 + 5 * std::sin(0.1 * t), 30 + 20 * t, 20}; };
+  m.seconds = 30;
+  m.gap_from_s = 15;
+  m.gap_s = 3;
+  const Scores lost = run(m);
+  EXPECT_LT(lost.worst_valid_after_gap, 1.5);
+  EXPECT_LT(lost.lost_ticks, 3u);  // the rotation's centripetal term is small: the first sample restarts it
+  m.gap_s = 8 * kDt;
+  const Scores bridged = run(m);
+  EXPECT_LT(bridged.worst_valid_after_gap, 0.5);
+  EXPECT_EQ(bridged.lost_ticks, 0u);
+  // Translating while the samples come back (1 g sideways for 1 s): lost
+  // until the specific force is gravity again, no angle valid meanwhile.
+  m.gap_s = 3;
+  m.accel_extra = [](double t, double f[3]) {
+    if (t >= 18 && t < 19) f[1] += 1.0;
+  };
+  const Scores moving = run(m);
+  EXPECT_LT(moving.worst_valid_after_gap, 1.5);
+  EXPECT_GE(moving.lost_ticks, 200u);
+  std::printf("[ahrs] after a 3 s gap: worst valid error %.2f deg (bridged 8 ticks %.2f deg; moving %.2f deg, "
+              "%u ticks lost)\n", lost.worst_valid_after_gap, bridged.worst_valid_after_gap,
+              moving.worst_valid_after_gap, moving.lost_ticks);
+}

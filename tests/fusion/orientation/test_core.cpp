@@ -495,3 +495,48 @@ TEST(Core, AShortGapIsBridgedWithTheNextRate) {
   EXPECT_LT(bridged8, 0.2f);
   EXPECT_GT(reanchored, 4.0f * bridged8);
 }
+
+namespace {
+// case1 (seed 7, with noise) with A missing for `gap` ticks from 16 s, as the
+// rig turns from vertical to 90/90: the largest |A's magnetometer azimuth
+// minus the run without the gap| over the 2 s after it.
+float gap_mag_offset(uint32_t gap) {
+  const auto scenario = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+  probe::sim::Simulator with_gap(scenario, 7), clean(scenario, 7);
+  OrientationCore a, b;
+  a.init(OrientationCore::Settings{});
+  b.init(OrientationCore::Settings{});
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  float worst = 0.0f;
+  const uint32_t from = 16 * 2048 / 10;
+  for (uint32_t k = 1; k <= from + gap + 410 && !with_gap.done(); ++k) {
+    with_gap.step(row, truth);
+    const bool drop = k > from && k <= from + gap;
+    a.update(drop ? ImuInput{} : orient_test::to_input(row.a), orient_test::to_input(row.b));
+    clean.step(row, truth);
+    b.update(orient_test::to_input(row.a), orient_test::to_input(row.b));
+    if (k > from + gap && a.output()[AzimuthSource::mag_a].valid) {
+      const float d = std::remainder(a.output()[AzimuthSource::mag_a].azimuth_deg -
+                                         b.output()[AzimuthSource::mag_a].azimuth_deg, 360.0f);
+      worst = std::fmax(worst, std::fabs(d));
+    }
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(Core, AGapRestartsTheCarriedGravity) {
+  // The magnetometer azimuth tilt-compensates with the carried gravity,
+  // which only the gyro turns: after 2 s without samples while the rig
+  // turns it would be that far behind. A gap the gyro bridges turns it with
+  // the next rate; a longer one restarts it from the accelerometer.
+  const float bridged = gap_mag_offset(8);
+  const float long_gap = gap_mag_offset(410);
+  std::printf("[core] A's magnetometer azimuth after a gap in motion: 8 ticks %.3f deg, 2 s %.3f deg\n",
+              static_cast<double>(bridged), static_cast<double>(long_gap));
+  // Measured 0.84 and 1.09 deg (the carried field restarts too: the first
+  // samples' magnetometer noise); carried on stale, 2.5 and 43 deg.
+  EXPECT_LT(bridged, 1.2f);
+  EXPECT_LT(long_gap, 2.0f);
+}

@@ -177,3 +177,42 @@ TEST(SlKf, GarbageNeverGivesNaNAndCovarianceStaysPositive) {
 }
 
 }  // namespace
+
+TEST(SlKf, ABlindStretchIsNotValidAndTheNextAngleRestartsIt) {
+  // Both units out: the SLF gives neither an angle nor a rate. Up to
+  // restart_blind_ticks the axis coasts and stays valid; beyond, it is
+  // flagged blind and not valid, and the first angle after is the state
+  // (the tool turned 100 deg meanwhile), not a pull from the stale one.
+  fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
+  fusion::SlKf kf = make(&m);
+  fusion::SlKf::Settings def;
+  ASSERT_EQ(def.restart_blind_ticks, 16u);
+  for (int k = 0; k < 400; ++k) kf.update(slf_out(10.0f + 20.0f * kDt * static_cast<float>(k), 40.0f, 20.0f, 0.0f));
+  fusion::SlfOutput none;  // default: no angle, no rate
+  for (uint32_t k = 1; k <= def.restart_blind_ticks; ++k) {
+    kf.update(none);
+    ASSERT_TRUE(kf.output().azimuth.valid) << "tick " << k;
+    ASSERT_EQ(kf.output().azimuth.flags & fusion::kSlkfBlind, 0u);
+  }
+  kf.update(none);
+  EXPECT_FALSE(kf.output().azimuth.valid);
+  EXPECT_FALSE(kf.output().inclination.valid);
+  EXPECT_NE(kf.output().azimuth.flags & fusion::kSlkfBlind, 0u);
+  for (int k = 0; k < 1000; ++k) kf.update(none);
+  kf.update(slf_out(150.0f, 70.0f, 20.0f, 0.0f));
+  EXPECT_TRUE(kf.output().azimuth.valid);
+  EXPECT_EQ(kf.output().azimuth.flags & fusion::kSlkfBlind, 0u);
+  EXPECT_NEAR(kf.output().azimuth.angle_deg, 150.0f, 0.2f);
+  EXPECT_NEAR(kf.output().inclination.angle_deg, 70.0f, 0.2f);
+  // Its variance is the measurement's, not the coasted one's.
+  EXPECT_LT(kf.output().azimuth.var_angle_deg2, 2.0f);
+
+  // A stretch with the rate and without the angle is not blind: it coasts on the rate.
+  fusion::SlKf rated = make(&m);
+  for (int k = 0; k < 400; ++k) rated.update(slf_out(10.0f + 20.0f * kDt * static_cast<float>(k), 40.0f, 20.0f, 0.0f));
+  fusion::SlfOutput rate_only = slf_out(0.0f, 0.0f, 20.0f, 0.0f);
+  rate_only.azimuth_valid = rate_only.inclination_valid = false;
+  for (int k = 0; k < 100; ++k) rated.update(rate_only);
+  EXPECT_TRUE(rated.output().azimuth.valid);
+  EXPECT_NEAR(rated.output().azimuth.angle_deg, 10.0f + 20.0f * kDt * 499.0f, 0.3f);
+}
