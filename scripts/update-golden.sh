@@ -9,6 +9,10 @@ PROBE_UPDATE_GOLDEN=1 build/host/bin/test_ahrs_chain
 cmake --build build/host --target test_eval_golden
 PROBE_UPDATE_GOLDEN=1 build/host/bin/test_eval_golden
 
+# The held-out scenario families (tests/golden/families/).
+cmake --build build/host --target test_family_golden probe-eval
+PROBE_UPDATE_GOLDEN=1 build/host/bin/test_family_golden
+
 # The Cortex-M4 image's cost (bench/golden/m4.json), when it is built.
 if [[ -f build/cortex-m4/CMakeCache.txt ]] && command -v qemu-system-arm >/dev/null; then
   cmake --build build/cortex-m4 --target probe-m4.elf

@@ -1,5 +1,6 @@
 // probe-eval: the project's yardstick (DESIGN.md §6).
 //   probe-eval --scenario NAME --seed N [--json] [--out-dir DIR] [--mounting rig|tool]
+//   probe-eval --family NAME --seed N ...   (a scenario family's draw for the seed, probe_sim/family.hpp)
 //   probe-eval --samples S.csv[.gz] --truth T.csv[.gz] [--json] [--out-dir DIR] [--mounting rig|tool]
 //   ... [--calib FILE|none] [--settings FILE.toml] [--set table.key=value]...
 //   probe-eval --list-settings
@@ -20,6 +21,7 @@
 #include "probe/settings_toml.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_eval/training_export.hpp"
+#include "probe_sim/family.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 
@@ -78,11 +80,13 @@ const probe::settings::Field<TrainingOut> kTraining[] = {
 
 int main(int argc, char** argv) {
   CLI::App app{"probe-eval: run the probe's whole chain on a scenario or recorded samples and score it"};
-  std::string scenario, samples_path, truth_path, out_dir;
+  std::string scenario, family, samples_path, truth_path, out_dir;
   long long seed = 0;
   bool json = false;
   auto* scen_opt = app.add_option("--scenario", scenario, "built-in scenario name or scenario .toml");
-  auto* seed_opt = app.add_option("--seed", seed, "noise seed for --scenario");
+  // Kept off the option list (at most ten), like --max-gap: the footer names it.
+  auto* family_opt = app.add_option("--family", family)->group("");
+  auto* seed_opt = app.add_option("--seed", seed, "noise seed for --scenario (with --family: the scenario too)");
   auto* samples_opt = app.add_option("--samples", samples_path, "sample CSV (DESIGN.md §5), plain or gzip (.csv.gz)");
   auto* truth_opt = app.add_option("--truth", truth_path,
                                    "truth CSV for the samples, rig or tool file (DESIGN.md §5), plain or gzip");
@@ -118,9 +122,11 @@ int main(int argc, char** argv) {
       "--mounting, when given, wins over loop.mounting. probe-eval --list-settings prints every key with its\n"
       "type, default, range and doc (tools/probe-eval/README.md).\n"
       "--max-gap S: with --samples, the longest step allowed between consecutive sample times (default 1 s,\n"
-      "0.01-3600); a longer gap, or a first row outside [0, S] s, is refused naming the file and line.");
-  scen_opt->excludes(samples_opt)->excludes(truth_opt);
-  seed_opt->needs(scen_opt);
+      "0.01-3600); a longer gap, or a first row outside [0, S] s, is refused naming the file and line.\n"
+      "--family NAME --seed N: instead of --scenario, the scenario family NAME's draw for the seed\n"
+      "(probe-sim --list-families), simulated with the same seed.");
+  scen_opt->excludes(samples_opt)->excludes(truth_opt)->excludes(family_opt);
+  family_opt->excludes(samples_opt)->excludes(truth_opt);
   samples_opt->needs(truth_opt);
   truth_opt->needs(samples_opt);
   try {
@@ -153,14 +159,19 @@ int main(int argc, char** argv) {
     std::fputs(schema.list().c_str(), stdout);
     return 0;
   }
-  if (scenario.empty() && samples_path.empty()) {
+  if (seed_opt->count() > 0 && scenario.empty() && family.empty()) {
+    return fail("--seed requires --scenario or --family (see --help)");
+  }
+  if (scenario.empty() && family.empty() && samples_path.empty()) {
     return fail("give --scenario NAME --seed N, or --samples S.csv --truth T.csv (see --help)");
   }
   if (!scenario.empty() && seed_opt->count() == 0) return fail("--scenario needs --seed N");
+  if (!family.empty() && seed_opt->count() == 0) return fail("--family needs --seed N");
 
   std::optional<probe::sim::Scenario> sc;
   try {
     if (!scenario.empty()) sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
+    if (!family.empty()) sc = probe::sim::draw_family(family, static_cast<uint64_t>(seed));
   } catch (const std::exception& e) {
     return fail(e.what());
   }
@@ -215,7 +226,7 @@ int main(int argc, char** argv) {
   // DESIGN.md §6: a built-in scenario's units are the simulated probe's; a
   // file's are not (another board's blob applied to them is wrong by
   // degrees), so a file runs uncalibrated unless told.
-  if (calib.empty()) calib = scenario.empty() ? "none" : "sim";
+  if (calib.empty()) calib = sc ? "sim" : "none";
   const std::string calib_path = calib == "sim" ? fw_host::sim_probe_calibration_path() : calib;
   if (calib != "none" && !fw_host::read_blob_file(calib_path, blob, err)) return fail(err);
 

@@ -4,6 +4,7 @@ find_package(tomlplusplus REQUIRED)
 
 add_library(probe_sim_core STATIC
   src/attitude.cpp
+  src/family.cpp
   src/imu_model.cpp
   src/kinematics.cpp
   src/magnet.cpp

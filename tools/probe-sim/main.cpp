@@ -1,6 +1,7 @@
 // probe-sim: the thesis's rig and field experiments, and the tool rolling and
 // moving freely (tool scenarios, tool-form truth), with exact truth.
 //   probe-sim --scenario NAME --seed N --samples S.csv --truth T.csv [--trace X.trc]
+//   probe-sim --family NAME --seed N --samples S.csv --truth T.csv  (a scenario drawn from the seed)
 // (DESIGN.md §6, contract). Writes S.csv.params.toml beside the samples: the
 // complete parameter set of the run, itself a scenario file.
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@
 
 #include "probe/csv.hpp"
 #include "probe/output_file.hpp"
+#include "probe_sim/family.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
 #include "probe_sim/trace_sink.hpp"
@@ -28,11 +30,15 @@ int main(int argc, char** argv) {
   CLI::App app{"probe-sim: dual-ADIS16448 rig, field-cart and tool simulator (thesis §3-5).\n"
                "Writes the sample and truth CSVs of DESIGN.md §5 and, beside the samples,\n"
                "SAMPLES.params.toml with every parameter used (a scenario file itself)."};
-  std::string scenario, samples, truth, trace;
+  std::string scenario, family, samples, truth, trace;
   uint64_t seed = 1;
-  bool noiseless = false, list = false;
-  app.add_option("--scenario", scenario, "built-in scenario NAME (see --list) or path/to/file.toml");
-  app.add_option("--seed", seed, "random seed (noise, per-run constants)")->default_val(1);
+  bool noiseless = false, list = false, list_families = false;
+  auto* scen_opt = app.add_option("--scenario", scenario, "built-in scenario NAME (see --list) or path/to/file.toml");
+  app.add_option("--family", family,
+                 "scenario family NAME (see --list-families): the seed draws the scenario, then its noise")
+      ->excludes(scen_opt);
+  app.add_option("--seed", seed, "random seed (noise, per-run constants; with --family the scenario too)")
+      ->default_val(1);
   app.add_option("--samples", samples, "sample CSV to write");
   app.add_option("--truth", truth, "truth CSV to write");
   app.add_option("--trace", trace, "also write the SPI trace of the firmware reading the simulated chips");
@@ -42,6 +48,8 @@ int main(int argc, char** argv) {
                "append the extension columns a_dyn_x_g..b_dyn_z_g (each IMU's dynamic acceleration, g) to the "
                "truth CSV; without it the header is exactly DESIGN.md's");
   app.add_flag("--list", list, "list the built-in scenarios and exit");
+  app.add_flag("--list-families", list_families,
+               "list the scenario families (name, kind, training or held-out, description) and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -64,11 +72,20 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (scenario.empty()) return fail("--scenario is required (see --help)");
+    if (list_families) {
+      for (const probe::sim::FamilyInfo& f : probe::sim::scenario_families()) {
+        std::printf("%-14s %-4s %-9s %s\n", f.name, f.kind == probe::sim::ScenarioKind::kTool ? "tool" : "rig",
+                    f.split == probe::sim::FamilySplit::kTraining ? "training" : "held-out", f.description);
+      }
+      return 0;
+    }
+    if (scenario.empty() && family.empty()) return fail("--scenario (or --family) is required (see --help)");
     if (samples.empty()) return fail("--samples is required (see --help)");
     if (truth.empty()) return fail("--truth is required (see --help)");
 
-    const probe::sim::Scenario sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
+    const probe::sim::Scenario sc = family.empty()
+                                        ? probe::sim::load_scenario_file(probe::sim::find_scenario(scenario))
+                                        : probe::sim::draw_family(family, seed);
     std::unique_ptr<probe::sim::TraceSink> trace_sink;
     if (!trace.empty()) {
       std::string err;

@@ -19,3 +19,8 @@ target_compile_definitions(test_eval_golden PRIVATE PROBE_REPO_DIR="${CMAKE_SOUR
 # case1 on another arm (tests/tools/probe-eval/data/case1_long_arm.toml): the geometry setting, held-out seeds 7101-7103.
 probe_test(test_eval_geometry SOURCES test_eval_geometry.cpp LIBS probe_eval_core probe_sim_core)
 target_compile_definitions(test_eval_geometry PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")
+
+# The held-out scenario families through probe-eval, against tests/golden/families/ (first seed of each).
+probe_test(test_family_golden SOURCES test_family_golden.cpp LIBS probe_sim_core test_common nlohmann_json::nlohmann_json)
+target_compile_definitions(test_family_golden PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}" PROBE_EVAL_BIN="$<TARGET_FILE:probe-eval>")
+add_dependencies(test_family_golden probe-eval)

@@ -445,3 +445,47 @@ TEST_F(EvalCli, TheCalibrationDefaultsByModeAndIsNamed) {
 }
 
 }  // namespace
+
+namespace {
+
+// --family NAME --seed N is the family's draw for the seed, simulated with
+// that seed: the same JSON as probe-sim's params file of the draw run as a
+// scenario file with the same seed.
+TEST(EvalCliFamily, AFamilyRunIsItsParamsFileRun) {
+  const std::string s = tmp("fam_s.csv"), t = tmp("fam_t.csv");
+  const Result sim = run(PROBE_SIM_BIN, "--family tool_wireline --seed 1000003 --samples " + s + " --truth " + t);
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  const nlohmann::json fam = json_of(run(PROBE_EVAL_BIN, "--family tool_wireline --seed 1000003 --json"));
+  const nlohmann::json file =
+      json_of(run(PROBE_EVAL_BIN, "--scenario " + s + ".params.toml --seed 1000003 --json"));
+  EXPECT_EQ(fam["scenario"], "tool_wireline");
+  EXPECT_EQ(fam["seed"], 1000003);
+  EXPECT_EQ(fam["mounting"], "tool");
+  EXPECT_EQ(fam["calibration"]["blob"], "sim");  // a drawn scenario's units are the simulated probe's
+  EXPECT_EQ(fam, file);
+  // A rig family runs on the rig mounting, as a rig scenario does.
+  EXPECT_EQ(json_of(run(PROBE_EVAL_BIN, "--family rig_passing --seed 1000001 --json"))["mounting"], "rig");
+}
+
+TEST(EvalCliFamily, BadFamilyArgumentsGiveOneLine) {
+  struct Case {
+    std::string args, expect;
+  } cases[] = {
+      {"--family nosuch --seed 1", "unknown family 'nosuch' (families: tool_rotary"},
+      {"--family tool_thermal", "--family needs --seed N"},
+      {"--family tool_thermal --scenario case1 --seed 1", "excludes"},
+      {"--family tool_thermal --seed 1 --samples x.csv --truth y.csv", "excludes"},
+      {"--seed 3", "--seed requires --scenario or --family"},
+  };
+  for (const Case& c : cases) {
+    const Result r = run(PROBE_EVAL_BIN, c.args + " --json");
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_EQ(lines(r.err), 1u) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.args;
+  }
+  // The help's footer names the option (it is off the option list).
+  EXPECT_NE(run(PROBE_EVAL_BIN, "--help").out.find("--family NAME --seed N"), std::string::npos);
+}
+
+}  // namespace

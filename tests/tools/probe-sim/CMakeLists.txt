@@ -8,6 +8,9 @@ probe_test(test_probe_sim
     test_tool.cpp
   LIBS probe_sim_core test_common)
 
+# The scenario families' draws: deterministic, in range, valid (120 seeds each, ~10 s).
+probe_test(test_probe_sim_family SOURCES test_family.cpp LIBS probe_sim_core)
+
 # The round trip: every built-in scenario through the simulated chip and
 # the driver stays within one LSB.
 probe_test(test_probe_sim_chip SOURCES test_chip_round_trip.cpp LIBS probe_sim_core probe_fw_host)
