@@ -114,6 +114,10 @@ TEST(Family, APinnedDrawIsTheSameOnEveryMachine) {
   }
   EXPECT_EQ(sc.tool.initial_inclination_deg.value(), incl);
   EXPECT_EQ(sc.tool.initial_azimuth_deg.value(), 360.0 * (1.0 - r.uniform()));
+  // And the numbers themselves (17 significant digits: exact doubles).
+  EXPECT_EQ(sc.tool.initial_inclination_deg.value(), 12.876663034905132);
+  EXPECT_EQ(sc.tool.initial_azimuth_deg.value(), 140.89077536032681);
+  EXPECT_EQ(sc.duration_s, 93.329471793023444);
 }
 
 struct Span {
