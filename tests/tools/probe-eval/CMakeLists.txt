@@ -13,7 +13,7 @@ probe_test(test_eval_case1 SOURCES test_eval_case1.cpp LIBS probe_eval_core prob
 probe_test(test_eval_scoring SOURCES test_eval_scoring.cpp LIBS probe_eval_core test_common nlohmann_json::nlohmann_json)
 
 # probe-eval's JSON on the scenarios the READMEs quote, against tests/golden/probe-eval/.
-probe_test(test_eval_golden SOURCES test_eval_golden.cpp LIBS probe_eval_core probe_sim_core nlohmann_json::nlohmann_json)
+probe_test(test_eval_golden SOURCES test_eval_golden.cpp LIBS probe_eval_core probe_sim_core test_common nlohmann_json::nlohmann_json)
 target_compile_definitions(test_eval_golden PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")
 
 # case1 on another arm (tests/tools/probe-eval/data/case1_long_arm.toml): the geometry setting, held-out seeds 7101-7103.

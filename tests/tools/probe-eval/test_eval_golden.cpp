@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "test_common/golden_json.hpp"
 #include "fw_host/run.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
@@ -40,25 +41,7 @@ nlohmann::json evaluate(const std::string& name, uint64_t seed) {
 }
 
 void compare(const nlohmann::json& want, const nlohmann::json& got, const std::string& at) {
-  if (want.is_object()) {
-    ASSERT_TRUE(got.is_object()) << at;
-    for (const auto& [k, v] : want.items()) {
-      ASSERT_TRUE(got.contains(k)) << at << "." << k << " is gone";
-      compare(v, got.at(k), at + "." + k);
-    }
-    for (const auto& [k, v] : got.items()) EXPECT_TRUE(want.contains(k)) << at << "." << k << " is new";
-  } else if (want.is_array()) {
-    ASSERT_TRUE(got.is_array() && got.size() == want.size()) << at;
-    for (size_t i = 0; i < want.size(); ++i) compare(want[i], got[i], at + "[" + std::to_string(i) + "]");
-  } else if (want.is_null()) {
-    EXPECT_TRUE(got.is_null()) << at << " was null, is " << got.dump();
-  } else if (want.is_number()) {
-    ASSERT_TRUE(got.is_number()) << at << " was " << want.dump() << ", is " << got.dump();
-    const double w = want.get<double>(), g = got.get<double>();
-    EXPECT_NEAR(g, w, kMarginFrac * std::fabs(w) + kMarginAbs) << at;
-  } else {
-    EXPECT_EQ(got, want) << at;
-  }
+  test_common::compare_golden(want, got, at, kMarginFrac, kMarginAbs);
 }
 
 void check(const std::string& name, uint64_t seed) {

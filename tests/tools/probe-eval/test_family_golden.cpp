@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "test_common/golden_json.hpp"
 #include "probe_sim/family.hpp"
 #include "test_common/run_tool.hpp"
 
@@ -108,23 +109,8 @@ ordered_json mean_of(const std::vector<const ordered_json*>& at) {
 }
 
 void compare(const ordered_json& want, const ordered_json& got, const std::string& at) {
-  if (want.is_object()) {
-    ASSERT_TRUE(got.is_object()) << at << " is " << got.dump();
-    for (const auto& [k, v] : want.items()) {
-      if (k == "best_source") continue;  // a near tie may name the other one; best_rms is checked
-      ASSERT_TRUE(got.contains(k)) << at << "." << k << " is gone";
-      compare(v, got.at(k), at + "." + k);
-    }
-    for (const auto& [k, v] : got.items()) EXPECT_TRUE(want.contains(k)) << at << "." << k << " is new";
-  } else if (want.is_null()) {
-    EXPECT_TRUE(got.is_null()) << at << " was null, is " << got.dump();
-  } else if (want.is_number()) {
-    ASSERT_TRUE(got.is_number()) << at << " was " << want.dump() << ", is " << got.dump();
-    const double w = want.get<double>(), g = got.get<double>();
-    EXPECT_NEAR(g, w, kMarginFrac * std::fabs(w) + kMarginAbs) << at;
-  } else {
-    EXPECT_EQ(got, want) << at;
-  }
+  // A near tie may name the other best source; best_rms is checked.
+  test_common::compare_golden(want, got, at, kMarginFrac, kMarginAbs, "best_source");
 }
 
 void check(const std::string& family) {
