@@ -176,7 +176,7 @@ void OrientationCore::update_unit(std::size_t u, const ImuInput& in, bool ok, ui
     fix = carried ? attitude_fix(-st.down, m, s_.declination_deg, s_.limits) : raw;
     const float gravity_g = dyn_g != nullptr ? norm(f) : raw.gravity_g;  // |f| itself (the SLF's shock indicator)
     const bool mag_ok = report_attitude(st, o, raw, fix, accel_ok, tracked, gravity_g);
-    step_gyro_source(st, o, f, m, m_raw, w, accel_ok);
+    step_gyro_source(u, o, f, m, m_raw, w, accel_ok, mag_ok);
 
     // Baseline KF: the gyro source's calibrated rate once it has started.
     const Vec3f rate = st.gyro.started() ? st.gyro.corrected_rate_dps() : w;
@@ -314,8 +314,9 @@ bool OrientationCore::report_attitude(UnitState& st, const UnitOutputs& o, const
   return mag_ok;
 }
 
-void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m,
-                                       const Vec3f& m_raw, const Vec3f& w, bool accel_ok) {
+void OrientationCore::step_gyro_source(std::size_t u, const UnitOutputs& o, const Vec3f& f, const Vec3f& m,
+                                       const Vec3f& m_raw, const Vec3f& w, bool accel_ok, bool mag_ok) {
+  UnitState& st = unit_[u];
   UnitOutput& uo = o.unit;
   AzimuthOutput& gyro = o.gyro;
   // Gyro: rest window, then integration.
@@ -352,7 +353,8 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
     // once the accelerometer is trusted again (the gravity gate passed for
     // accel_settle_s: case1's unit A came back inside a hammer hit, and one
     // ringing sample within 0.05 g of 1 g anchored its gyro source 95 deg
-    // off) and the field is the Earth's; until then the source is not
+    // off) and the field is the Earth's, with the other unit's magnetometer
+    // as a witness where it is one (partner_agrees); until then the source is not
     // valid, and a sample that gives none leaves it for the next.
     // A short gap is bridged instead (Settings::gyro_bridge_gap_ticks): this
     // sample's rate for each tick missed.
@@ -360,7 +362,8 @@ void OrientationCore::step_gyro_source(UnitState& st, const UnitOutputs& o, cons
       for (uint32_t k = 0; k < st.gap_run; ++k) st.gyro.step(w);
       st.reanchor = false;
     }
-    if (st.reanchor && accel_ok && earth_field(st, f, m) && st.gyro.reanchor(f, m)) {
+    if (st.reanchor && accel_ok && earth_field(st, f, m) && (!mag_ok || partner_agrees(u, o.mag.azimuth_deg)) &&
+        st.gyro.reanchor(f, m)) {
       st.reanchor = false;
     }
     if (!st.reanchor) st.gap_run = 0;
@@ -406,6 +409,20 @@ bool OrientationCore::earth_field(const UnitState& st, const Vec3f& f, const Vec
   return fix.heading_frame_valid() &&
          std::fabs(fix.field_mgauss - st.ref_field_mgauss) <= s_.reanchor_field_frac * st.ref_field_mgauss &&
          std::fabs(fix.dip_deg - st.ref_dip_deg) <= s_.reanchor_dip_deg;
+}
+
+bool OrientationCore::partner_agrees(std::size_t u, float mag_azimuth_deg) const {
+  if (s_.reanchor_mag_agree_deg <= 0.0f) return true;
+  const std::size_t p = u == kUnitA ? kUnitB : kUnitA;
+  const UnitState& ps = unit_[p];
+  const UnitOutput& pu = out_.unit[p];
+  const AzimuthOutput& pm = out_[p == kUnitA ? AzimuthSource::mag_a : AzimuthSource::mag_b];
+  // A reads B's figures from the tick before (B updates after A).
+  const bool witness = pu.present && pm.valid &&
+                       (!ps.have_field_ref ||
+                        (std::fabs(pu.field_mgauss - ps.ref_field_mgauss) <= s_.reanchor_field_frac * ps.ref_field_mgauss &&
+                         std::fabs(pu.dip_deg - ps.ref_dip_deg) <= s_.reanchor_dip_deg));
+  return !witness || std::fabs(circular_diff_deg(mag_azimuth_deg, pm.azimuth_deg)) <= s_.reanchor_mag_agree_deg;
 }
 
 void OrientationCore::report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags) {

@@ -175,6 +175,9 @@ const Field<Orientation> kOrientation[] = {
      "start rest"},
     {"reanchor_dip_deg", &Orientation::reanchor_dip_deg, above(0, 180, "deg"),
      "and its dip within this of the start rest's"},
+    {"reanchor_mag_agree_deg", &Orientation::reanchor_mag_agree_deg, closed(0, 180, "deg"),
+     "... and its magnetometer azimuth within this of the other unit's, where that one is valid and its field passes "
+     "the same tests (0: no such test)"},
     {"rest_heading_mag_agree_deg", &Orientation::rest_heading_mag_agree_deg, closed(0, 180, "deg"),
      "at a rest each gyro source's heading is held to its magnetometer's where both units' magnetometer azimuths "
      "agree within this (0: never)"},

@@ -212,6 +212,16 @@ class OrientationCore {
     /// as long as the source runs; the source waits for a sample that fits.
     float reanchor_field_frac = 0.03f;
     float reanchor_dip_deg = 3.0f;
+    /// ... and, where the other unit's magnetometer azimuth is valid and its
+    /// own field passes the same norm and dip tests, where the two
+    /// magnetometer azimuths agree within this (deg; 0: no such test). A
+    /// magnet's field across the horizontal component turns the heading more
+    /// than it moves the norm and the dip: at a 73 deg dip, 120 mgauss turns it
+    /// ~37 deg and moves the norm 2 % and the dip 3.8 deg, and case1's magnet
+    /// on IMU B passed both tests with B's azimuth 39 deg from A's. The cost:
+    /// a unit beside a partner whose field is off without failing the tests
+    /// waits until the two agree (or the partner drops out).
+    float reanchor_mag_agree_deg = 3.0f;
     uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
     uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
     float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
@@ -370,14 +380,17 @@ class OrientationCore {
   /// The sample's field is the Earth's as the unit saw it at its start rest
   /// (Settings::reanchor_field_frac, reanchor_dip_deg).
   bool earth_field(const UnitState& st, const Vec3f& f, const Vec3f& m) const;
+  /// Unit u's magnetometer azimuth (this tick's) agrees with the other
+  /// unit's where that one is a witness (Settings::reanchor_mag_agree_deg).
+  bool partner_agrees(std::size_t u, float mag_azimuth_deg) const;
   inline bool track_gravity(UnitState& st, const AttitudeFix& raw, const Vec3f& w, bool accel_ok) const;
   /// Magnetometer and tool-axis azimuths, gravity inclination, toolfaces and
   /// the unit's field figures; true when the magnetometer azimuth is valid.
   inline bool report_attitude(UnitState& st, const UnitOutputs& o, const AttitudeFix& raw, const AttitudeFix& fix,
                               bool accel_ok, bool tracked, float gravity_g);
   /// The gyro source: the rest window, then integration and in-run bias.
-  inline void step_gyro_source(UnitState& st, const UnitOutputs& o, const Vec3f& f, const Vec3f& m, const Vec3f& m_raw,
-                               const Vec3f& w, bool accel_ok);
+  inline void step_gyro_source(std::size_t u, const UnitOutputs& o, const Vec3f& f, const Vec3f& m, const Vec3f& m_raw,
+                               const Vec3f& w, bool accel_ok, bool mag_ok);
   static inline void report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags);
   void update_correction(bool ok_a, bool ok_b, const ImuInput& a, const ImuInput& b);
   /// After both units: a unit that rested this tick takes its gyro heading

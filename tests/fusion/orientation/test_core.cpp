@@ -540,3 +540,91 @@ TEST(Core, AGapRestartsTheCarriedGravity) {
   EXPECT_LT(bridged, 1.2f);
   EXPECT_LT(long_gap, 2.0f);
 }
+
+namespace {
+// case1 (held-out seed 9302, calibrated with the run's own constants) at the
+// 90/90 rest: B's samples missing 25-26 s, and from 24 to 32 s B's field
+// turned by `turn_deg` about its gravity (a disturbance that turns the
+// heading and moves neither the field norm nor the dip); A missing over
+// `a_from_s`..`a_to_s` when given. B's gyro azimuth after the gap: when it
+// became valid and its worst error (against the run without faults) while
+// valid up to 38 s.
+struct BackBesideATurnedField {
+  double valid_at_s = -1, worst_deg = 0;
+};
+BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Settings& s, double turn_deg,
+                                                  double a_from_s = -1, double a_to_s = -1) {
+  const auto scenario = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+  probe::sim::Simulator faulty(scenario, 9302), clean(scenario, 9302);
+  const orient_test::MagCal ca = orient_test::MagCal::from(faulty.resolved(), 0);
+  const orient_test::MagCal cb = orient_test::MagCal::from(faulty.resolved(), 1);
+  OrientationCore core, ref;
+  core.init(s);
+  ref.init(s);
+  probe::SampleRow row;
+  probe::TruthRow truth;
+  BackBesideATurnedField out;
+  const double c = std::cos(turn_deg * M_PI / 180.0), sn = std::sin(turn_deg * M_PI / 180.0);
+  for (uint32_t k = 1; !faulty.done(); ++k) {
+    const double t = k / 204.8;
+    if (t > 38.0) break;
+    faulty.step(row, truth);
+    clean.step(row, truth);  // same seed: the same row
+    const ImuInput a = orient_test::to_input(row.a, &ca);
+    ImuInput b = orient_test::to_input(row.b, &cb);
+    ref.update(a, b);
+    if (t >= 24.0 && t < 32.0) {  // Rodrigues: m turned about the unit gravity direction g
+      double g[3], m[3], gn = 0;
+      for (int i = 0; i < 3; ++i) {
+        g[i] = b.accel_g[i];
+        m[i] = b.mag_mgauss[i];
+        gn += g[i] * g[i];
+      }
+      gn = std::sqrt(gn);
+      for (double& x : g) x /= gn;
+      const double gm = g[0] * m[0] + g[1] * m[1] + g[2] * m[2];
+      const double cr[3] = {g[1] * m[2] - g[2] * m[1], g[2] * m[0] - g[0] * m[2], g[0] * m[1] - g[1] * m[0]};
+      for (int i = 0; i < 3; ++i) b.mag_mgauss[i] = static_cast<float>(m[i] * c + cr[i] * sn + g[i] * gm * (1 - c));
+    }
+    const bool a_out = t >= a_from_s && t < a_to_s;
+    const bool b_out = t >= 25.0 && t < 26.0;
+    core.update(a_out ? ImuInput{} : a, b_out ? ImuInput{} : b);
+    const AzimuthOutput& g = core.output()[AzimuthSource::gyro_b];
+    if (t < 26.0 || !g.valid) continue;
+    if (out.valid_at_s < 0) out.valid_at_s = t;
+    const double e = std::remainder(g.azimuth_deg - ref.output()[AzimuthSource::gyro_b].azimuth_deg, 360.0f);
+    out.worst_deg = std::fmax(out.worst_deg, std::fabs(e));
+  }
+  return out;
+}
+}  // namespace
+
+TEST(Core, AReanchorWaitsWhileTheTwoMagnetometersDisagree) {
+  // A field turned about the vertical passes the re-anchor's norm and dip
+  // tests whatever the turn: the gyro source would carry it for as long as
+  // it runs. The other unit's magnetometer is the witness.
+  OrientationCore::Settings s;
+  const BackBesideATurnedField witnessed = back_beside_a_turned_field(s, 20.0);
+  const BackBesideATurnedField clean = back_beside_a_turned_field(s, 0.0);
+  const BackBesideATurnedField alone = back_beside_a_turned_field(s, 20.0, 24.5, 33.0);
+  s.reanchor_mag_agree_deg = 0.0f;
+  const BackBesideATurnedField unwitnessed = back_beside_a_turned_field(s, 20.0);
+  std::printf("[core] B back at 26 s beside a field turned 20 deg: its gyro azimuth valid at %.2f s, worst %.2f deg "
+              "(no turn: %.2f s, %.2f deg; no witness test: %.2f s, %.2f deg; A out: %.2f s, %.2f deg)\n",
+              witnessed.valid_at_s, witnessed.worst_deg, clean.valid_at_s, clean.worst_deg, unwitnessed.valid_at_s,
+              unwitnessed.worst_deg, alone.valid_at_s, alone.worst_deg);
+  // Measured: valid at 32.00 s (the first unturned sample), 0.73 deg worst;
+  // no turn 26.50 s, 1.13 deg (one sample's field: its noise); no witness
+  // test, or A out, 26.50 s and 20.95 deg.
+  // Waits for the turn to end, then on track.
+  EXPECT_GE(witnessed.valid_at_s, 31.99);
+  EXPECT_LT(witnessed.worst_deg, 1.0);
+  // Undisturbed, the witness lets it re-anchor as soon as the accelerometer settles.
+  EXPECT_LT(clean.valid_at_s, 27.5);
+  EXPECT_LT(clean.worst_deg, 1.5);
+  // Without the test, or with no witness (A out too), it takes the turn.
+  EXPECT_LT(unwitnessed.valid_at_s, 27.5);
+  EXPECT_GT(unwitnessed.worst_deg, 15.0);
+  EXPECT_LT(alone.valid_at_s, 27.5);
+  EXPECT_GT(alone.worst_deg, 15.0);
+}
