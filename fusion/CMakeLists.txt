@@ -9,6 +9,7 @@ probe_path_library(fusion
   baseline_kf.cpp
   orientation.cpp
   orientation_settings.cpp
+  orientation_reanchor.cpp
   calibration.cpp
   survey_qc.cpp
   position.cpp

@@ -198,6 +198,7 @@ void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint
     st.gyro.mark_gap();
     st.gap = true;
     st.reanchor = true;
+    st.still_ticks = 0;
     if (st.gap_run < UINT32_MAX) ++st.gap_run;
     hold(o.gyro, in_flags | kSrcGap);
   } else {
@@ -362,11 +363,12 @@ void OrientationCore::step_gyro_source(std::size_t u, const UnitOutputs& o, cons
       for (uint32_t k = 0; k < st.gap_run; ++k) st.gyro.step(w);
       st.reanchor = false;
     }
-    if (st.reanchor && accel_ok && earth_field(st, f, m) && (!mag_ok || partner_agrees(u, o.mag.azimuth_deg)) &&
+    const bool still = st.reanchor && field_still(st, m, w);
+    if (still && accel_ok && earth_field(st, f, m) && (!mag_ok || partner_agrees(u, o.mag.azimuth_deg)) &&
         st.gyro.reanchor(f, m)) {
       st.reanchor = false;
     }
-    if (!st.reanchor) st.gap_run = 0;
+    if (!st.reanchor) st.gap_run = st.still_ticks = 0;
     st.gyro.step(w);
     // In-run bias at rests (raw field: the carried one follows the gyro).
     Vec3f rest_rate;
@@ -401,28 +403,6 @@ void OrientationCore::step_gyro_source(std::size_t u, const UnitOutputs& o, cons
     uo.gyro_bias_dps[1] = b.y;
     uo.gyro_bias_dps[2] = b.z;
   }
-}
-
-bool OrientationCore::earth_field(const UnitState& st, const Vec3f& f, const Vec3f& m) const {
-  if (!st.have_field_ref) return true;  // no reference to judge by: the sample's field stands
-  const AttitudeFix fix = attitude_fix(f, m, 0.0f, s_.limits);
-  return fix.heading_frame_valid() &&
-         std::fabs(fix.field_mgauss - st.ref_field_mgauss) <= s_.reanchor_field_frac * st.ref_field_mgauss &&
-         std::fabs(fix.dip_deg - st.ref_dip_deg) <= s_.reanchor_dip_deg;
-}
-
-bool OrientationCore::partner_agrees(std::size_t u, float mag_azimuth_deg) const {
-  if (s_.reanchor_mag_agree_deg <= 0.0f) return true;
-  const std::size_t p = u == kUnitA ? kUnitB : kUnitA;
-  const UnitState& ps = unit_[p];
-  const UnitOutput& pu = out_.unit[p];
-  const AzimuthOutput& pm = out_[p == kUnitA ? AzimuthSource::mag_a : AzimuthSource::mag_b];
-  // A reads B's figures from the tick before (B updates after A).
-  const bool witness = pu.present && pm.valid &&
-                       (!ps.have_field_ref ||
-                        (std::fabs(pu.field_mgauss - ps.ref_field_mgauss) <= s_.reanchor_field_frac * ps.ref_field_mgauss &&
-                         std::fabs(pu.dip_deg - ps.ref_dip_deg) <= s_.reanchor_dip_deg));
-  return !witness || std::fabs(circular_diff_deg(mag_azimuth_deg, pm.azimuth_deg)) <= s_.reanchor_mag_agree_deg;
 }
 
 void OrientationCore::report_kf(const UnitState& st, KfOutput& kf, bool ok, uint32_t in_flags) {

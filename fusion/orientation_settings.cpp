@@ -47,6 +47,9 @@ namespace {
   fix(s.gyro_bridge_gap_ticks, def.gyro_bridge_gap_ticks, s.gyro_bridge_gap_ticks <= 1000u);
   fix(s.reanchor_field_frac, def.reanchor_field_frac, positive_finite(s.reanchor_field_frac, 10.0f));
   fix(s.reanchor_dip_deg, def.reanchor_dip_deg, positive_finite(s.reanchor_dip_deg, 180.0f));
+  fix(s.reanchor_still_s, def.reanchor_still_s,
+      finite(s.reanchor_still_s) && s.reanchor_still_s >= 0.0f && s.reanchor_still_s <= 60.0f);
+  fix(s.reanchor_still_mgauss, def.reanchor_still_mgauss, positive_finite(s.reanchor_still_mgauss, 1.0e4f));
   fix(s.reanchor_mag_agree_deg, def.reanchor_mag_agree_deg,
       finite(s.reanchor_mag_agree_deg) && s.reanchor_mag_agree_deg >= 0.0f && s.reanchor_mag_agree_deg <= 180.0f);
   fix(s.rest_heading_mag_agree_deg, def.rest_heading_mag_agree_deg,

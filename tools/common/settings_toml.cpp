@@ -175,6 +175,11 @@ const Field<Orientation> kOrientation[] = {
      "start rest"},
     {"reanchor_dip_deg", &Orientation::reanchor_dip_deg, above(0, 180, "deg"),
      "and its dip within this of the start rest's"},
+    {"reanchor_still_s", &Orientation::reanchor_still_s, closed(0, 60, "s"),
+     "... and only where its field, turned by the gyro, stayed within reanchor_still_mgauss of itself this long "
+     "(0: no such test)"},
+    {"reanchor_still_mgauss", &Orientation::reanchor_still_mgauss, above(0, 1e4, "mgauss"),
+     "how far the field may move in that time"},
     {"reanchor_mag_agree_deg", &Orientation::reanchor_mag_agree_deg, closed(0, 180, "deg"),
      "... and its magnetometer azimuth within this of the other unit's, where that one is valid and its field passes "
      "the same tests (0: no such test)"},

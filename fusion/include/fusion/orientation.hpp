@@ -222,6 +222,16 @@ class OrientationCore {
     /// a unit beside a partner whose field is off without failing the tests
     /// waits until the two agree (or the partner drops out).
     float reanchor_mag_agree_deg = 3.0f;
+    /// ... and where the field, turned by the gyro, has stayed within
+    /// reanchor_still_mgauss of itself for reanchor_still_s (0 s: no such
+    /// test). A magnet that comes or goes moves the field in the sensor frame
+    /// where no rotation does; alone, a unit cannot otherwise tell it from
+    /// the Earth's: case1's magnet on B, ramping away with A out, left B's
+    /// field 1 % and 2.7 deg of dip off its reference with its heading 40 deg
+    /// off, and the gyro source carried that for good. 4 mgauss is ~1.4 deg of
+    /// heading across Calgary's 164 mgauss horizontal field.
+    float reanchor_still_s = 0.25f;
+    float reanchor_still_mgauss = 4.0f;
     uint32_t init_samples = 1000;      ///< rest window for the initial attitude (ticks, ~4.9 s)
     uint32_t kf_init_samples = 1000;   ///< rest window for the KF's Q and R (§4.1.3)
     float kf_min_q_deg2 = 1.0e-10f;    ///< KF variance floors (noiseless data)
@@ -333,6 +343,8 @@ class OrientationCore {
     bool gap = false;
     bool reanchor = false;  // a gap since the gyro last had a sample: re-anchor it at the next one
     uint32_t gap_run = 0;   // ticks missed in the gap reanchor stands for
+    Vec3f still_field;          // while reanchor: the field at the start of its still run, turned by the gyro
+    uint32_t still_ticks = 0;   // ... and the run's length (0: none)
     float init_azimuth_deg = 0.0f, init_inclination_deg = 0.0f;
     bool mag_ever_valid = false;
     float ref_field_mgauss = 0.0f, ref_dip_deg = 0.0f;  // the field at the start rest (reanchor_field_frac)
@@ -383,6 +395,8 @@ class OrientationCore {
   /// Unit u's magnetometer azimuth (this tick's) agrees with the other
   /// unit's where that one is a witness (Settings::reanchor_mag_agree_deg).
   bool partner_agrees(std::size_t u, float mag_azimuth_deg) const;
+  /// The field has been still for Settings::reanchor_still_s (see there).
+  bool field_still(UnitState& st, const Vec3f& m, const Vec3f& w) const;
   inline bool track_gravity(UnitState& st, const AttitudeFix& raw, const Vec3f& w, bool accel_ok) const;
   /// Magnetometer and tool-axis azimuths, gravity inclination, toolfaces and
   /// the unit's field figures; true when the magnetometer azimuth is valid.

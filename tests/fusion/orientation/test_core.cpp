@@ -2,6 +2,7 @@
 // wrap-around at 0/360 in every source and in the KF innovation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -553,7 +554,7 @@ struct BackBesideATurnedField {
   double valid_at_s = -1, worst_deg = 0;
 };
 BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Settings& s, double turn_deg,
-                                                  double a_from_s = -1, double a_to_s = -1) {
+                                                  double a_from_s = -1, double a_to_s = -1, double ramp_to_s = -1) {
   const auto scenario = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
   probe::sim::Simulator faulty(scenario, 9302), clean(scenario, 9302);
   const orient_test::MagCal ca = orient_test::MagCal::from(faulty.resolved(), 0);
@@ -564,7 +565,6 @@ BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Setting
   probe::SampleRow row;
   probe::TruthRow truth;
   BackBesideATurnedField out;
-  const double c = std::cos(turn_deg * M_PI / 180.0), sn = std::sin(turn_deg * M_PI / 180.0);
   for (uint32_t k = 1; !faulty.done(); ++k) {
     const double t = k / 204.8;
     if (t > 38.0) break;
@@ -573,7 +573,12 @@ BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Setting
     const ImuInput a = orient_test::to_input(row.a, &ca);
     ImuInput b = orient_test::to_input(row.b, &cb);
     ref.update(a, b);
-    if (t >= 24.0 && t < 32.0) {  // Rodrigues: m turned about the unit gravity direction g
+    // Turned from 24 s to 32 s, or from 24 s with the turn ramping down to
+    // nothing from 26 s to ramp_to_s (a magnet taken away).
+    const double turn = ramp_to_s > 0 ? turn_deg * std::clamp((ramp_to_s - t) / (ramp_to_s - 26.0), 0.0, 1.0)
+                                       : (t < 32.0 ? turn_deg : 0.0);
+    const double c = std::cos(turn * M_PI / 180.0), sn = std::sin(turn * M_PI / 180.0);
+    if (t >= 24.0 && turn != 0.0) {  // Rodrigues: m turned about the unit gravity direction g
       double g[3], m[3], gn = 0;
       for (int i = 0; i < 3; ++i) {
         g[i] = b.accel_g[i];
@@ -607,15 +612,20 @@ TEST(Core, AReanchorWaitsWhileTheTwoMagnetometersDisagree) {
   const BackBesideATurnedField witnessed = back_beside_a_turned_field(s, 20.0);
   const BackBesideATurnedField clean = back_beside_a_turned_field(s, 0.0);
   const BackBesideATurnedField alone = back_beside_a_turned_field(s, 20.0, 24.5, 33.0);
+  const BackBesideATurnedField leaving = back_beside_a_turned_field(s, 20.0, 24.5, 33.0, 28.0);
+  s.reanchor_still_s = 0.0f;
+  const BackBesideATurnedField leaving_unchecked = back_beside_a_turned_field(s, 20.0, 24.5, 33.0, 28.0);
+  s.reanchor_still_s = OrientationCore::Settings{}.reanchor_still_s;
   s.reanchor_mag_agree_deg = 0.0f;
   const BackBesideATurnedField unwitnessed = back_beside_a_turned_field(s, 20.0);
   std::printf("[core] B back at 26 s beside a field turned 20 deg: its gyro azimuth valid at %.2f s, worst %.2f deg "
               "(no turn: %.2f s, %.2f deg; no witness test: %.2f s, %.2f deg; A out: %.2f s, %.2f deg)\n",
               witnessed.valid_at_s, witnessed.worst_deg, clean.valid_at_s, clean.worst_deg, unwitnessed.valid_at_s,
               unwitnessed.worst_deg, alone.valid_at_s, alone.worst_deg);
-  // Measured: valid at 32.00 s (the first unturned sample), 0.73 deg worst;
-  // no turn 26.50 s, 1.13 deg (one sample's field: its noise); no witness
-  // test, or A out, 26.50 s and 20.95 deg.
+  // Measured: valid at 32.28 s (the field still from 32.00 s), 0.17 deg
+  // worst; no turn 26.50 s, 1.13 deg (one sample's field: its noise); no
+  // witness test, or A out, 26.50 s and 20.95 deg. Ramping away: 28.33 s and
+  // 0.63 deg; without the stillness test 26.50 s and 18.0 deg.
   // Waits for the turn to end, then on track.
   EXPECT_GE(witnessed.valid_at_s, 31.99);
   EXPECT_LT(witnessed.worst_deg, 1.0);
@@ -627,4 +637,14 @@ TEST(Core, AReanchorWaitsWhileTheTwoMagnetometersDisagree) {
   EXPECT_GT(unwitnessed.worst_deg, 15.0);
   EXPECT_LT(alone.valid_at_s, 27.5);
   EXPECT_GT(alone.worst_deg, 15.0);
+  // Alone beside a magnet that is taken away (the turn ramps from 20 deg at
+  // 26 s to nothing at 28 s): the field moves where the gyro says nothing
+  // turns, and the re-anchor waits for it to stand still.
+  std::printf("[core] ... alone, the turn ramping away 26-28 s: valid at %.2f s, worst %.2f deg (no stillness test: "
+              "%.2f s, %.2f deg)\n", leaving.valid_at_s, leaving.worst_deg, leaving_unchecked.valid_at_s,
+              leaving_unchecked.worst_deg);
+  EXPECT_GE(leaving.valid_at_s, 28.0);
+  EXPECT_LT(leaving.worst_deg, 1.5);
+  EXPECT_LT(leaving_unchecked.valid_at_s, 27.0);
+  EXPECT_GT(leaving_unchecked.worst_deg, 10.0);
 }
