@@ -17,6 +17,13 @@
 #include "wellpath_local_b.hpp"
 #define PROBE_HAVE_WELLPATH_LOCAL 1
 #endif
+// Where the local models' training data lie (probe-train --coverage-cells).
+// Without them the local level is used wherever its tables are.
+#if __has_include("wellpath_local_a_coverage.hpp") && __has_include("wellpath_local_b_coverage.hpp")
+#include "wellpath_local_a_coverage.hpp"
+#include "wellpath_local_b_coverage.hpp"
+#define PROBE_HAVE_WELLPATH_COVERAGE 1
+#endif
 
 namespace fusion {
 
@@ -91,6 +98,17 @@ float WellpathAnfis::local_correction_deg(std::size_t unit, float azi_deg, float
   (void)inc_deg;
   flags |= kWpLocalUntrained;
   return 0.0f;
+#endif
+}
+
+bool WellpathAnfis::local_covered(std::size_t unit, float azi_deg, float inc_deg) {
+  if (unit >= kWellpathUnits || !finite(azi_deg) || !finite(inc_deg)) return false;
+#ifdef PROBE_HAVE_WELLPATH_COVERAGE
+  const std::array<float, 2> x = {wrap360_deg(azi_deg), inc_deg};
+  return unit == 0 ? anfis::models::wellpath_local_a_coverage.covered(x)
+                   : anfis::models::wellpath_local_b_coverage.covered(x);
+#else
+  return true;
 #endif
 }
 
@@ -185,7 +203,15 @@ wellpath::Status WellpathAnfis::update(const WellpathStationInput& in) {
       continue;
     }
     float c = 0.0f;
-    if (s_.local_models) c = local_correction_deg(u, in.unit[u].azi_deg, in.unit[u].inc_deg, flags);
+    if (s_.local_models) {
+      // Outside the headings and inclinations its training runs took, the
+      // local model only extrapolates: zero correction, flagged.
+      if (s_.local_coverage && !local_covered(u, in.unit[u].azi_deg, in.unit[u].inc_deg)) {
+        flags |= u == 0 ? kWpLocalOutsideA : kWpLocalOutsideB;
+      } else {
+        c = local_correction_deg(u, in.unit[u].azi_deg, in.unit[u].inc_deg, flags);
+      }
+    }
     out_.correction_deg[u] = c;
     azi[u] = wrap360_deg(in.unit[u].azi_deg + c);
     inc[u] = in.unit[u].inc_deg;

@@ -1,10 +1,10 @@
-# anfis/ inference, tools/probe-train (trainer, exports, CLI, --verify) and the
+# anfis/ inference and coverage, tools/probe-train (trainer, exports, CLI, --verify) and the
 # fuzzylite cross-check of every exported .fis.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
 
 probe_test(test_anfis
-  SOURCES test_inference.cpp test_trainer.cpp test_cli.cpp test_fuzzylite.cpp
+  SOURCES test_inference.cpp test_trainer.cpp test_cli.cpp test_fuzzylite.cpp test_coverage.cpp
   LIBS anfis anfis_models anfis_train PkgConfig::FUZZYLITE test_common)
 target_compile_definitions(test_anfis PRIVATE
   PROBE_TRAIN_BIN="$<TARGET_FILE:probe-train>"

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <span>
+#include <utility>
 
 namespace probe_eval {
 
@@ -47,6 +48,16 @@ HorizontalScore score(const std::vector<wp::Position>& p, const std::vector<Well
   s.rms_m = std::sqrt(sum / static_cast<double>(n));
   s.max_m = mx;
   return s;
+}
+
+// Stations at which unit A's and unit B's local level stood down.
+std::pair<size_t, size_t> outside_counts(const std::vector<uint32_t>& flags) {
+  size_t a = 0, b = 0;
+  for (uint32_t f : flags) {
+    a += (f & fusion::kWpLocalOutsideA) != 0u ? 1u : 0u;
+    b += (f & fusion::kWpLocalOutsideB) != 0u ? 1u : 0u;
+  }
+  return {a, b};
 }
 
 wp::Position tie_on(const WellpathStation& s0) { return wp::Position{s0.gnss_n_m, s0.gnss_e_m, s0.gnss_d_m}; }
@@ -114,18 +125,27 @@ fusion::WellpathAnfis::Settings two_level_settings(const std::vector<WellpathSta
 }  // namespace
 
 bool run_two_level(const std::vector<WellpathStation>& st, bool local_models, std::vector<wp::Position>& positions,
-                   std::vector<float>* weights_a) {
+                   std::vector<float>* weights_a, std::vector<uint32_t>* flags, bool local_coverage) {
   positions.clear();
   if (weights_a != nullptr) weights_a->clear();
+  if (flags != nullptr) flags->clear();
   if (st.empty()) return false;
   fusion::WellpathAnfis f;
-  f.init(two_level_settings(st, local_models));
+  fusion::WellpathAnfis::Settings s = two_level_settings(st, local_models);
+  s.local_coverage = local_coverage;
+  f.init(s);
   for (const WellpathStation& w : st) {
     if (f.update(w.survey) != wp::Status::kOk) return false;
     positions.push_back(f.output().position);
     if (weights_a != nullptr) weights_a->push_back(f.output().weight_a);
+    if (flags != nullptr) flags->push_back(f.output().flags);
   }
   return true;
+}
+
+HorizontalScore horizontal_score(const std::vector<wp::Position>& p, const std::vector<WellpathStation>& st) {
+  uint64_t nan_outputs = 0;
+  return score(p, st, nan_outputs);
 }
 
 void WellpathEval::close_station() {
@@ -206,7 +226,7 @@ WellpathResult WellpathEval::finish() {
   if (!b.empty()) r.spline_undisturbed = score(path_of(wp::Method::kAdvancedSplineCurve, st, b), st, r.nan_outputs);
   if (!k.empty()) r.spline_slkf = score(path_of(wp::Method::kAdvancedSplineCurve, st, k), st, r.nan_outputs);
   std::vector<wp::Position> p;
-  if (run_two_level(st, true, p, &r.anfis_weight_a)) r.anfis = score(p, st, r.nan_outputs);
+  if (run_two_level(st, true, p, &r.anfis_weight_a, &r.anfis_flags)) r.anfis = score(p, st, r.nan_outputs);
   if (run_two_level(st, false, p, nullptr)) r.anfis_no_local = score(p, st, r.nan_outputs);
   return r;
 }
@@ -218,7 +238,14 @@ std::string wellpath_json(const WellpathResult& r) {
            ",\"spline_undisturbed\":" + v(r.spline_undisturbed) + ",\"spline_slkf\":" + v(r.spline_slkf) +
            ",\"anfis_no_local\":" + v(r.anfis_no_local) + "}";
   };
-  return "{\"horizontal_rms_m\":" + group(false) + ",\"horizontal_max_m\":" + group(true) + "}";
+  // Stations at which a unit's local level stood down (null: no two-level path).
+  std::string outside = "{\"a\":null,\"b\":null}";
+  if (r.anfis.rms_m && !r.anfis_flags.empty()) {
+    const auto [a, b] = outside_counts(r.anfis_flags);
+    outside = "{\"a\":" + std::to_string(a) + ",\"b\":" + std::to_string(b) + "}";
+  }
+  return "{\"horizontal_rms_m\":" + group(false) + ",\"horizontal_max_m\":" + group(true) +
+         ",\"anfis_local_outside\":" + outside + "}";
 }
 
 std::string wellpath_table(const WellpathResult& r) {
@@ -244,6 +271,13 @@ std::string wellpath_table(const WellpathResult& r) {
     for (float w : r.anfis_weight_a) mn = std::min(mn, w);
     std::snprintf(buf, sizeof buf, "  two-level weight of IMU A: min %.3f over the stations\n",
                   static_cast<double>(mn));
+    s += buf;
+  }
+  if (!r.anfis_flags.empty()) {
+    const auto [a, b] = outside_counts(r.anfis_flags);
+    std::snprintf(buf, sizeof buf,
+                  "  local level stood down (outside its training coverage): A %zu, B %zu of %zu stations\n", a, b,
+                  r.anfis_flags.size());
     s += buf;
   }
   return s;

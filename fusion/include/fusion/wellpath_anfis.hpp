@@ -7,6 +7,10 @@
 
 // Untrained models (the generated tables absent, as in a first retraining)
 // give zero correction and w_A = 0.5 (kWpLocalUntrained / kWpGlobalUntrained).
+// The local level stands down (zero correction, kWpLocalOutsideA/B) at a
+// station whose (azimuth, inclination) lies outside the cells its training
+// data covered (generated/wellpath_local_*_coverage.hpp, anfis/coverage.hpp):
+// there a clustered model only carries its nearest rules' slopes on.
 //
 // Probe path (DESIGN.md §3): float maths (positions double, wellpath.hpp's
 // precision note), no heap, no exceptions, every output finite for every
@@ -52,6 +56,9 @@ inline constexpr uint32_t kWpGlobalUntrained = 1u << 4;      ///< no global tabl
 inline constexpr uint32_t kWpModelClamped = 1u << 5;         ///< an ANFIS input outside its trained range (clamped)
 inline constexpr uint32_t kWpModelFallback = 1u << 6;        ///< an ANFIS gave its fallback (no firing / rejected)
 inline constexpr uint32_t kWpBadStation = 1u << 8;           ///< md not finite / not increasing, or the path refused it
+inline constexpr uint32_t kWpLocalOutsideA = 1u << 9;        ///< IMU A's station outside its local model's training coverage: zero correction
+inline constexpr uint32_t kWpLocalOutsideB = 1u << 10;       ///< the same for IMU B
+inline constexpr uint32_t kWpLocalOutside = kWpLocalOutsideA | kWpLocalOutsideB;
 
 struct WellpathAnfisOutput {
   uint32_t stations = 0;                 ///< stations accepted so far
@@ -77,6 +84,9 @@ class WellpathAnfis {
     std::array<float, kWellpathUnits> ref_field_mgauss = {561.25f, 561.25f};
     std::array<float, kWellpathUnits> ref_horizontal_mgauss = {161.15f, 161.15f};
     bool local_models = true;   ///< false: zero correction (the global level alone)
+    /// false: each local model everywhere, also outside its training
+    /// coverage (for comparisons; the probe keeps it true)
+    bool local_coverage = true;
     bool global_model = true;   ///< false: w_A = 0.5
     wellpath::Position tie_on{};///< position of the first station
   };
@@ -102,7 +112,12 @@ class WellpathAnfis {
   static float global_weight_a(const WellpathGlobalFeatures& f, uint32_t& flags);
   /// The local ANFIS of unit u (0 = A, 1 = B): heading correction, deg,
   /// clamped to +-kMaxCorrection_deg; 0 untrained. Adds kWp* bits to flags.
+  /// The model's output wherever it is asked; update() first asks local_covered().
   static float local_correction_deg(std::size_t unit, float azi_deg, float inc_deg, uint32_t& flags);
+  /// True when (azi, inc) lies in a cell that unit u's local training data
+  /// covered; false for non-finite input or an inclination outside the
+  /// training range. True everywhere without a coverage description.
+  static bool local_covered(std::size_t unit, float azi_deg, float inc_deg);
   /// Teaching weight of IMU A (Fig 5.2.3): from each unit's azimuth error
   /// against the reference, the inverse-variance weight with a noise floor,
   /// w_A = (e_B^2 + s^2) / (e_A^2 + e_B^2 + 2 s^2), s = kTeachingFloor_deg:

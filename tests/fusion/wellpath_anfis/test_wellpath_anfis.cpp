@@ -145,6 +145,61 @@ TEST(WellpathAnfis, NeverNaNForGarbage) {
   }
 }
 
+// The local level only where its training data lie: the training runs'
+// headings cover 50 deg (field65 and wellpath_field_a) and never 130 deg
+// (anfis/generated/wellpath_local_*_coverage.hpp), all within 1.5 deg of
+// horizontal.
+TEST(WellpathAnfis, LocalLevelStandsDownOutsideItsTrainingCoverage) {
+  for (size_t u = 0; u < 2; ++u) {
+    EXPECT_TRUE(WellpathAnfis::local_covered(u, 50.0f, 90.0f)) << u;
+    EXPECT_TRUE(WellpathAnfis::local_covered(u, 410.0f, 90.0f)) << u;   // 50 once round
+    EXPECT_TRUE(WellpathAnfis::local_covered(u, -310.0f, 90.0f)) << u;  // 50 the other way
+    EXPECT_FALSE(WellpathAnfis::local_covered(u, 130.0f, 90.0f)) << u;
+    EXPECT_FALSE(WellpathAnfis::local_covered(u, 50.0f, 60.0f)) << u;   // no inclined run trained it
+    EXPECT_FALSE(WellpathAnfis::local_covered(u, std::numeric_limits<float>::quiet_NaN(), 90.0f)) << u;
+  }
+  EXPECT_FALSE(WellpathAnfis::local_covered(2, 50.0f, 90.0f));
+
+  // Inside: the model's correction, no flag.
+  WellpathAnfis in;
+  in.init({});
+  ASSERT_EQ(in.update(station(0.0, 50.0f, 50.0f)), fusion::wellpath::Status::kOk);
+  uint32_t model_flags = 0;
+  for (size_t u = 0; u < 2; ++u) {
+    const float c = WellpathAnfis::local_correction_deg(u, 50.0f, 90.0f, model_flags);
+    EXPECT_NE(c, 0.0f) << u;
+    EXPECT_EQ(in.output().correction_deg[u], c) << u;
+  }
+  EXPECT_EQ(in.output().flags & fusion::kWpLocalOutside, 0u);
+
+  // Outside (both units at 130 deg): zero correction, each unit flagged, the
+  // station's azimuths as surveyed.
+  WellpathAnfis out;
+  out.init({});
+  ASSERT_EQ(out.update(station(0.0, 130.0f, 130.2f)), fusion::wellpath::Status::kOk);
+  EXPECT_EQ(out.output().flags & fusion::kWpLocalOutside, fusion::kWpLocalOutside);
+  EXPECT_EQ(out.output().correction_deg[0], 0.0f);
+  EXPECT_EQ(out.output().correction_deg[1], 0.0f);
+  EXPECT_FLOAT_EQ(out.output().azi_deg[0], 130.0f);
+  EXPECT_FLOAT_EQ(out.output().azi_deg[1], 130.2f);
+  // Only the unit outside stands down.
+  ASSERT_EQ(out.update(station(1.0, 50.0f, 130.0f)), fusion::wellpath::Status::kOk);
+  EXPECT_EQ(out.output().flags & fusion::kWpLocalOutside, fusion::kWpLocalOutsideB);
+  EXPECT_NE(out.output().correction_deg[0], 0.0f);
+  EXPECT_EQ(out.output().correction_deg[1], 0.0f);
+
+  // Without the coverage test the model extrapolates there: a correction
+  // nobody taught it, which is what the stand-down keeps out.
+  WellpathAnfis::Settings everywhere;
+  everywhere.local_coverage = false;
+  WellpathAnfis ev;
+  ev.init(everywhere);
+  ASSERT_EQ(ev.update(station(0.0, 130.0f, 130.0f)), fusion::wellpath::Status::kOk);
+  EXPECT_EQ(ev.output().flags & fusion::kWpLocalOutside, 0u);
+  EXPECT_NE(ev.output().correction_deg[0], 0.0f);
+  EXPECT_NE(ev.output().correction_deg[1], 0.0f);
+}
+
 TEST(WellpathAnfis, AveragerIsCircularAndSkipsGarbage) {
   fusion::WellpathStationAverager a;
   a.reset(5.0);

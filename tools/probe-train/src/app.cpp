@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -49,7 +50,7 @@ std::vector<std::string> split_list(const std::string& s) {
 
 struct FitArgs {
   FitSpec spec;
-  std::string inputs, method = "cluster", out_dir;
+  std::string inputs, method = "cluster", out_dir, coverage_cells, circular;
   double radius = 0.0;
   int rules = 5, mfs = 0;
   bool quiet = false;
@@ -95,6 +96,14 @@ void add_fit_options(CLI::App& a, FitArgs& f, bool with_out_dir) {
                "keep every MF's slope b at this value (a and c are still trained); 2 is the slope the probe "
                "evaluates without log2/exp2")
       ->check(probe::cli::decimal_in(0.5, 5.0));
+  a.add_option("--coverage-cells", f.coverage_cells,
+               "also write NAME_coverage.hpp: an occupancy grid of the data's inputs with this many cells per input "
+               "(comma-separated, one per input; anfis/coverage.hpp)");
+  a.add_option("--circular", f.circular,
+               "coverage: inputs that are angles in degrees (comma-separated): their cells span [0, 360) and wrap");
+  a.add_option("--coverage-min-rows", f.spec.coverage.min_rows, "coverage: rows a cell needs to count as covered")
+      ->check(probe::cli::integer_in(1, 1000000))
+      ->default_val(5);
   a.add_option("--name", f.spec.name, "model name: C identifier, file names NAME.hpp and NAME.fis")->required();
   if (with_out_dir) a.add_option("--out-dir", f.out_dir, "folder to write NAME.hpp and NAME.fis into")->required();
   a.add_flag("--quiet", f.quiet, "no progress line per epoch");
@@ -116,6 +125,30 @@ void finish(CLI::App& a, FitArgs& f) {
     if (a.count("--rules") == 0) s.rules = 0;  // as many as the radius gives
   }
   if (s.cluster.reject >= s.cluster.accept) throw Error("--reject must be below --accept");
+  CoverageSpec& c = f.spec.coverage;
+  if (!f.coverage_cells.empty()) {
+    for (const std::string& t : split_list(f.coverage_cells)) {
+      double v = 0.0;
+      if (!probe::parse_decimal(t, v) || v != std::floor(v) || v < 1.0 || v > 1024.0) {
+        throw Error("--coverage-cells: '" + probe::quote_text(t) + "' is not a cell count in [1, 1024]");
+      }
+      c.cells.push_back(static_cast<int>(v));
+    }
+    if (c.cells.size() != f.spec.inputs.size()) {
+      throw Error("--coverage-cells gives " + std::to_string(c.cells.size()) + " counts for " +
+                  std::to_string(f.spec.inputs.size()) + " inputs (one per input)");
+    }
+  }
+  if (!f.circular.empty()) {
+    if (c.cells.empty()) throw Error("--circular applies to --coverage-cells only");
+    c.circular = split_list(f.circular);
+    for (const std::string& n : c.circular) {
+      if (std::find(f.spec.inputs.begin(), f.spec.inputs.end(), n) == f.spec.inputs.end()) {
+        throw Error("--circular names '" + probe::quote_text(n) + "', which is not an input");
+      }
+    }
+  }
+  if (c.cells.empty() && a.count("--coverage-min-rows") > 0) throw Error("--coverage-min-rows applies to --coverage-cells only");
 }
 
 std::vector<std::string> tokens(const std::string& line) {
@@ -172,7 +205,11 @@ int verify_or_regenerate(const ModelsArgs& m, bool regenerate, bool quiet) {
     for (const FitSpec& s : specs) {
       const FitOutcome out = fit(s, repo.string());
       write_outputs(s, out, models.string());
-      if (!quiet) std::fprintf(stderr, "probe-train: wrote %s/%s.hpp and .fis\n", models.string().c_str(), s.name.c_str());
+      if (!quiet) {
+        for (const std::string& file : output_files(s)) {
+          std::fprintf(stderr, "probe-train: wrote %s/%s\n", models.string().c_str(), file.c_str());
+        }
+      }
     }
     return kExitOk;
   }
@@ -192,11 +229,12 @@ int verify_or_regenerate(const ModelsArgs& m, bool regenerate, bool quiet) {
     }
   } cleanup{tmp};
   int differences = 0;
+  std::set<std::string> produced;
   for (const FitSpec& s : specs) {
     const FitOutcome out = fit(s, repo.string());
     write_outputs(s, out, tmp.string());
-    for (const char* ext : {".hpp", ".fis"}) {
-      const std::string file = s.name + ext;
+    for (const std::string& file : output_files(s)) {
+      produced.insert(file);
       bool ok_new = false, ok_old = false;
       const std::string fresh = read_file(tmp / file, ok_new);
       const std::string committed = read_file(models / file, ok_old);
@@ -217,7 +255,9 @@ int verify_or_regenerate(const ModelsArgs& m, bool regenerate, bool quiet) {
     std::vector<std::string> stale;
     for (const auto& e : fs::directory_iterator(models, ec)) {
       const std::string ext = e.path().extension().string();
-      if ((ext == ".hpp" || ext == ".fis") && names.count(e.path().stem().string()) == 0) stale.push_back(e.path().string());
+      if ((ext == ".hpp" || ext == ".fis") && produced.count(e.path().filename().string()) == 0) {
+        stale.push_back(e.path().string());
+      }
     }
     std::sort(stale.begin(), stale.end());
     for (const std::string& p : stale) {
@@ -281,6 +321,7 @@ void write_outputs(const FitSpec& spec, const FitOutcome& out, const std::string
   if (!fs::is_directory(d, ec)) throw Error("output folder '" + dir + "' does not exist");
   write_text(d / (spec.name + ".hpp"), header_text(spec, out));
   write_text(d / (spec.name + ".fis"), fis_text(out.result.fis));
+  if (spec.coverage.enabled()) write_text(d / (spec.name + "_coverage.hpp"), coverage_text(spec, out));
 }
 
 int run(int argc, char** argv) {
@@ -300,7 +341,7 @@ int run(int argc, char** argv) {
   app.add_option("--models-dir", models.models_dir, "folder of the committed models (default REPO/anfis/generated)");
   app.add_option("--repo", models.repo, "repository root: manifest data paths are relative to it")->capture_default_str();
   app.add_flag("--quiet", quiet, "print only failures");
-  CLI::App* fit_cmd = app.add_subcommand("fit", "train one model and write OUT_DIR/NAME.hpp and OUT_DIR/NAME.fis");
+  CLI::App* fit_cmd = app.add_subcommand("fit", "train one model and write OUT_DIR/NAME.hpp and OUT_DIR/NAME.fis (and NAME_coverage.hpp with --coverage-cells)");
   FitArgs f;
   add_fit_options(*fit_cmd, f, true);
   app.require_subcommand(0, 1);
@@ -349,9 +390,10 @@ int run(int argc, char** argv) {
     });
     write_outputs(f.spec, out, f.out_dir);
     if (!q) {
-      std::fprintf(stderr, "probe-train: %s: %d rules, best epoch %d (%s), training RMSE %.6g, validation RMSE %.6g -> %s/%s.hpp, .fis\n",
+      std::fprintf(stderr, "probe-train: %s: %d rules, best epoch %d (%s), training RMSE %.6g, validation RMSE %.6g -> %s/%s.hpp, .fis%s\n",
                    name.c_str(), out.result.fis.rules(), out.result.best_epoch, out.result.stop_reason.c_str(),
-                   out.result.train_rmse, out.result.validation_rmse, f.out_dir.c_str(), name.c_str());
+                   out.result.train_rmse, out.result.validation_rmse, f.out_dir.c_str(), name.c_str(),
+                   f.spec.coverage.enabled() ? ", _coverage.hpp" : "");
     }
     return kExitOk;
   } catch (const Error& e) {

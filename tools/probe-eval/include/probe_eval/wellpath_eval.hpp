@@ -34,6 +34,9 @@
 //   spline_slkf         ASC spline on the SL-KF's fused station angles
 //   anfis               the two-level filter (fusion/wellpath_anfis.hpp)
 //   anfis_no_local      its global level alone (zero local correction)
+// and "anfis_local_outside": {"a": N, "b": N}, the stations at which each
+// unit's local level stood down (its (azimuth, inclination) outside the
+// cells its training data covered: fusion::kWpLocalOutsideA/B).
 // Null unless the run has at least 3 stations and its truth is a field
 // frame (origin at the first station: IMU A within 5 cm of it there).
 //
@@ -79,6 +82,7 @@ struct WellpathResult {
   std::vector<WellpathStation> stations;
   /// Per station of the two-level filter (for the table and the tests).
   std::vector<float> anfis_weight_a;
+  std::vector<uint32_t> anfis_flags;  ///< fusion::kWp* bits per station
   uint64_t nan_outputs = 0;
   bool applies = false;
 };
@@ -119,9 +123,16 @@ class WellpathEval {
 };
 
 /// Run the two-level filter over the stations (references from station 0).
-/// `positions` receives IMU A's position per station; weights per station.
+/// `positions` receives IMU A's position per station; weights and flags per
+/// station. local_coverage false: the local models also outside their
+/// training coverage (WellpathAnfis::Settings::local_coverage).
 bool run_two_level(const std::vector<WellpathStation>& st, bool local_models,
-                   std::vector<fusion::wellpath::Position>& positions, std::vector<float>* weights_a);
+                   std::vector<fusion::wellpath::Position>& positions, std::vector<float>* weights_a,
+                   std::vector<uint32_t>* flags = nullptr, bool local_coverage = true);
+/// Horizontal error of positions (one per station) against the stations'
+/// GNSS positions, stations 1..n-1.
+HorizontalScore horizontal_score(const std::vector<fusion::wellpath::Position>& p,
+                                 const std::vector<WellpathStation>& st);
 
 /// Append this run's training rows to DIR/wellpath_*.csv (a header when new).
 bool write_wellpath_training(const std::string& dir, const WellpathResult& r, std::string& err);

@@ -12,6 +12,15 @@
 
 namespace probe_train {
 
+/// The coverage description written beside a model (fit --coverage-cells):
+/// an occupancy grid over the inputs of every data row (anfis/coverage.hpp).
+struct CoverageSpec {
+  std::vector<int> cells;             ///< per input; empty: no coverage file
+  std::vector<std::string> circular;  ///< inputs that are angles in degrees (period 360, cells from 0)
+  int min_rows = 5;                   ///< rows a cell needs to count as covered
+  bool enabled() const { return !cells.empty(); }
+};
+
 /// Everything that determines one model (one manifest line).
 struct FitSpec {
   std::string data;  ///< CSV path (relative to the repo in the manifest) or synthetic:...
@@ -21,6 +30,7 @@ struct FitSpec {
   TrainOptions train;
   std::uint64_t seed = 1;  ///< split and clustering subset
   std::string name;        ///< C++ identifier: file name and symbol
+  CoverageSpec coverage;
 };
 
 struct FitOutcome {
@@ -49,6 +59,11 @@ struct CallCost {
 CallCost call_cost(int inputs, int mfs, int rules, bool slope2 = false);
 
 std::string header_text(const FitSpec& spec, const FitOutcome& out);
+/// NAME_coverage.hpp (an anfis::Coverage, anfis/include/anfis/coverage.hpp);
+/// only for a spec with coverage.enabled(). Throws Error for a bad spec.
+std::string coverage_text(const FitSpec& spec, const FitOutcome& out);
+/// The files one spec writes: NAME.hpp, NAME.fis and, with coverage, NAME_coverage.hpp.
+std::vector<std::string> output_files(const FitSpec& spec);
 std::string fis_text(const Fis& f);
 
 /// True if `name` is a C identifier (letters, digits, '_', not starting with a digit).
