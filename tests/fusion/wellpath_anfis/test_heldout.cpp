@@ -69,9 +69,9 @@ TEST(WellpathHeldOut, OutsideTheTrainingHeadingsTheLocalLevelStandsDown) {
     EXPECT_EQ(stood_down(w, fusion::kWpLocalOutsideA), 65u) << "seed " << seed;
     EXPECT_EQ(stood_down(w, fusion::kWpLocalOutsideB), 65u) << "seed " << seed;
     EXPECT_NEAR(*w.anfis.rms_m, *w.anfis_no_local.rms_m, 1e-9) << "seed " << seed;
-    // The failure the stand-down removes: the local models' extrapolation
-    // made this path 2-10x worse than the global level alone (measured
-    // 0.144-0.205 m against 0.016-0.071 m).
+    // The failure the stand-down removes: used everywhere, the local
+    // models' extrapolation makes this path 2-10x worse than the global
+    // level alone (measured 0.144-0.205 m against 0.016-0.071 m).
     const double ev = everywhere_rms_m(w);
     EXPECT_GT(ev, 1.5 * *w.anfis_no_local.rms_m) << "seed " << seed;
     // The global level still hands the magnet stations to IMU B.
