@@ -13,3 +13,21 @@ add_dependencies(test_anfis probe-train)
 
 # DESIGN.md §6: the committed tables regenerate byte for byte.
 add_test(NAME anfis_verify COMMAND probe-train --verify --repo ${CMAKE_SOURCE_DIR})
+
+# The committed training data are what today's chain exports
+# (test_training_data.cpp): the first run of each list in a few seconds, and
+# every run (label "long", PROBE_LONG_TESTS=1).
+add_executable(test_training_data test_training_data.cpp)
+probe_target(test_training_data)
+target_link_libraries(test_training_data PRIVATE test_common GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_training_data PRIVATE
+  PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}"
+  PROBE_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_training_data probe-eval)
+probe_test_tmpdir(training_env test_training_data)
+add_test(NAME anfis_training_data_tolerance
+  COMMAND test_training_data --gtest_filter=TrainingData.CellMatchIsOneUnitInTheFourthDigit:TrainingData.OnlyTheSelfFedColumnsAreLenient:TrainingData.ALenientColumnStillCountsItsDifferences)
+add_test(NAME anfis_training_data_fresh COMMAND test_training_data --gtest_filter=TrainingData.FirstRunsMatchTodaysChain)
+add_test(NAME anfis_training_data_fresh_long COMMAND test_training_data --gtest_filter=TrainingData.EveryRunMatchesTodaysChain)
+set_tests_properties(anfis_training_data_tolerance anfis_training_data_fresh PROPERTIES ENVIRONMENT "${training_env}")
+set_tests_properties(anfis_training_data_fresh_long PROPERTIES ENVIRONMENT "${training_env}" LABELS long TIMEOUT 600)
