@@ -119,7 +119,7 @@ TEST(SlfScenarios, Verify2Untrained) {
   const Mean m = run("verify2");
   EXPECT_LE(m.slf_rms, 2.84);  // §4.1.4
   // §4.2.3 claims SL-KF 45 % below SLF here. Not met: the SLF is at 0.52 deg
-  // (measured) and the SL-KF follows it (0.52), trusting IMU A's
+  // (measured) and the SL-KF follows it (0.54), trusting IMU A's
   // magnetometer, which the magnet 0.9 m away turns by 1-2 deg with no field
   // anomaly to show it (fusion/README.md).
   // Regression bounds until that is solved:
