@@ -38,12 +38,11 @@ TEST(Soak, EveryFault24Hours) {
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
   // The valid-angle bound is scored and printed, not checked: over 24 hours
-  // (1471 faults) 29,592 of 17,162,025 valid ticks are more than 5 deg off in
-  // azimuth (none in inclination), the worst 47 deg. Most are one unit
-  // running alone whose gyro heading a magnet-disturbed field turned (it
-  // passed the re-anchor's norm and dip tests) while the other was out: the
-  // SLF then weighs that gyro source over the unit's own magnetometer. The
-  // 30-minute run (test_soak.cpp) checks it.
+  // (1471 faults) 2,240 of 17,162,025 valid ticks are more than 5 deg off in
+  // azimuth (none in inclination), the worst 42 deg. The worst is one unit
+  // back alone beside case1's magnet: its magnetometer, the only source, is
+  // valid with its field 2 % and 6 deg of dip off the reference, and the SLF
+  // reports it. The 30-minute run (test_soak.cpp) checks it.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
 }
