@@ -72,6 +72,17 @@ float call(F fn, const X& x, uint32_t& flags) {
   return finite(e) && e > 0.0f ? e : 0.0f;
 }
 
+/// A valid azimuth source other than a magnetometer whose field is off its
+/// reference (Slf::Settings::mag_only_field_frac).
+bool witnessed(const std::array<bool, kAzimuthSourceCount>& valid, const std::array<bool, kUnitCount>& field_off) {
+  for (std::size_t i = 0; i < kAzimuthSourceCount; ++i) {
+    const bool disturbed_mag = (i == static_cast<std::size_t>(AzimuthSource::mag_a) && field_off[kUnitA]) ||
+                               (i == static_cast<std::size_t>(AzimuthSource::mag_b) && field_off[kUnitB]);
+    if (valid[i] && !disturbed_mag) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 [[gnu::cold]] Slf::Status Slf::init(const Settings& s) {
@@ -86,6 +97,8 @@ float call(F fn, const X& x, uint32_t& flags) {
   fix(s_.shock_hold_s, def.shock_hold_s, finite(s_.shock_hold_s) && s_.shock_hold_s > 0.0f);
   fix(s_.shock_dose_threshold_g, def.shock_dose_threshold_g, finite(s_.shock_dose_threshold_g) && s_.shock_dose_threshold_g >= 0.0f);
   fix(s_.max_rate_dps, def.max_rate_dps, finite(s_.max_rate_dps) && s_.max_rate_dps > 0.0f);
+  fix(s_.mag_only_field_frac, def.mag_only_field_frac, finite(s_.mag_only_field_frac) && s_.mag_only_field_frac > 0.0f);
+  fix(s_.mag_only_dip_deg, def.mag_only_dip_deg, finite(s_.mag_only_dip_deg) && s_.mag_only_dip_deg > 0.0f);
   if (fix.adjusted) st = Status::kSettingsAdjusted;
   if (s_.rate_window_samples < 1 || s_.rate_window_samples > kMaxWindow) {
     s_.rate_window_samples = def.rate_window_samples;
@@ -147,6 +160,7 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
   std::array<bool, kAzimuthSourceCount> valid{};
   std::array<float, kAzimuthSourceCount> err{};
   uint32_t flags = 0;
+  std::array<bool, kUnitCount> field_off{};  // Settings::mag_only_field_frac
 
   for (std::size_t u = 0; u < kUnitCount; ++u) {
     const std::size_t v = 1 - u;
@@ -159,8 +173,12 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
     const UnitOutput& uo = o.unit[u];
     if (ref_count_[u] >= s_.reference_samples) {
       const float n = static_cast<float>(ref_count_[u]);
-      f[kMagFieldAnomaly] = squash(std::fabs(finite_or(uo.field_mgauss, 0.0f) - ref_field_sum_[u] / n), kFieldScaleMgauss);
-      f[kMagDipAnomaly] = squash(std::fabs(finite_or(uo.dip_deg, 0.0f) - ref_dip_sum_[u] / n), kAngleScaleDeg);
+      const float field_ref = ref_field_sum_[u] / n;
+      const float d_field = std::fabs(finite_or(uo.field_mgauss, 0.0f) - field_ref);
+      const float d_dip = std::fabs(finite_or(uo.dip_deg, 0.0f) - ref_dip_sum_[u] / n);
+      f[kMagFieldAnomaly] = squash(d_field, kFieldScaleMgauss);
+      f[kMagDipAnomaly] = squash(d_dip, kAngleScaleDeg);
+      field_off[u] = !(d_field <= s_.mag_only_field_frac * field_ref) || !(d_dip <= s_.mag_only_dip_deg);
     } else {
       f[kMagFieldAnomaly] = 0.0f;
       f[kMagDipAnomaly] = 0.0f;
@@ -219,15 +237,17 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
   for (std::size_t i = 0; i < kAzimuthSourceCount; ++i) {
     if (valid[i]) mean.add(o.azimuth[i].azimuth_deg, out_.azimuth_weight[i]);
   }
+  out_.flags &= ~(kSlfNoAzimuthSource | kSlfFieldsDisturbed);
   float az = 0.0f;
-  if (mean.get(az)) {
+  const bool have = mean.get(az);
+  if (have && witnessed(valid, field_off)) {
     out_.azimuth_deg = az;
     out_.azimuth_valid = true;
-    out_.flags &= ~kSlfNoAzimuthSource;
   } else {
-    // No source, or directions that cancel: hold the last fused value.
+    // No source, directions that cancel, or only disturbed magnetometers:
+    // hold the last fused value.
     out_.azimuth_valid = false;
-    out_.flags |= kSlfNoAzimuthSource;
+    out_.flags |= have ? kSlfFieldsDisturbed : kSlfNoAzimuthSource;
     out_.azimuth_weight.fill(0.0f);
   }
   out_.flags |= flags;

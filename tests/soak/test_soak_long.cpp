@@ -38,11 +38,10 @@ TEST(Soak, EveryFault24Hours) {
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
   // The valid-angle bound is scored and printed, not checked: over 24 hours
-  // (1471 faults) 2,240 of 17,162,025 valid ticks are more than 5 deg off in
-  // azimuth (none in inclination), the worst 42 deg. The worst is one unit
-  // back alone beside case1's magnet: its magnetometer, the only source, is
-  // valid with its field 2 % and 6 deg of dip off the reference, and the SLF
-  // reports it. The 30-minute run (test_soak.cpp) checks it.
+  // (1471 faults) 1,812 of 17,161,726 valid ticks are more than 5 deg off in
+  // azimuth (none in inclination), the worst 40 deg, as a lone unit's
+  // re-anchored gyro source and a magnetometer that passes the field tests
+  // follow a magnet. The 30-minute run (test_soak.cpp) checks it.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
 }

@@ -279,6 +279,10 @@ const Field<Slf::Settings> kSlf[] = {
     {"max_rate_dps", &Slf::Settings::max_rate_dps, above(0, 1e6, "deg/s"), "a per-tick rate beyond this is not a rate"},
     {"shock_dose_threshold_g", &Slf::Settings::shock_dose_threshold_g, closed(0, 100, "g"),
      "| |f| - 1 g | above this counts into the shock dose"},
+    {"mag_only_field_frac", &Slf::Settings::mag_only_field_frac, above(0, 10),
+     "an azimuth only magnetometers give is not valid where each one's field norm is off its reference by more "
+     "than this share"},
+    {"mag_only_dip_deg", &Slf::Settings::mag_only_dip_deg, above(0, 180, "deg"), "... or its dip by more than this"},
 };
 
 const Field<SlKf::Settings> kSlkf[] = {

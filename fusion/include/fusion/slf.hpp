@@ -125,6 +125,7 @@ inline constexpr uint32_t kSlfModelClamped = 1u << 4;        ///< info: some mod
 inline constexpr uint32_t kSlfModelFallback = 1u << 5;       ///< info: some model gave its fallback this tick
 inline constexpr uint32_t kSlfNoReference = 1u << 6;         ///< info: field reference not learned yet (anomaly = 0)
 inline constexpr uint32_t kSlfPeerFloor = 1u << 7;           ///< info: a modelled azimuth error was raised to its peer bound
+inline constexpr uint32_t kSlfFieldsDisturbed = 1u << 8;     ///< only magnetometers with fields off their reference: azimuth held, not valid
 
 /// The peer bound on modelled errors (our addition to Fig 4.1.3, block d).
 /// For any two sources s, p and the truth t, |s - p| <= |s - t| + |p - t|,
@@ -232,6 +233,16 @@ class Slf {
     float max_rate_dps = 1000.0f;         ///< a per-tick rate beyond the gyro range is not a rate
     bool peer_floor = true;               ///< apply_peer_floor to the azimuth errors (false: the thesis's block d alone)
     float shock_dose_threshold_g = 0.1f;  ///< | |f| - 1 g | above this counts into the shock dose (rig motion is < 0.07 g)
+    /// An azimuth that only magnetometers give, each with its field off the
+    /// unit's learnt reference (norm beyond mag_only_field_frac of it, or dip
+    /// beyond mag_only_dip_deg), is not valid (kSlfFieldsDisturbed): no
+    /// source says how far the disturbance turned them. The 24-hour fault
+    /// soak had B back alone beside case1's magnet, its gyro source not yet
+    /// re-anchored: the fused azimuth was B's magnetometer, 41 deg off, with
+    /// its field 2 % and 6 deg of dip off (the re-anchor's own tests are
+    /// OrientationCore::Settings::reanchor_field_frac and reanchor_dip_deg).
+    float mag_only_field_frac = 0.03f;
+    float mag_only_dip_deg = 3.0f;
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
 

@@ -197,6 +197,49 @@ TEST(Slf, SettingsOutOfRangeAreReplaced) {
   EXPECT_LE(slf.settings().rate_window_samples, 64u);
 }
 
+TEST(Slf, OnlyMagnetometersOffTheirFieldGiveNoValidAzimuth) {
+  // A magnet may turn a field while moving its norm and dip little; with no
+  // other source nothing says by how much.
+  fusion::SlfModels m;
+  m.mag = fake_mag;
+  m.gyro = fake_gyro;
+  fusion::Slf slf = make(&m);
+  fusion::OrientationOutput o = sources(10.0f, 10.0f, 10.0f, 10.0f);
+  for (int i = 0; i < 10; ++i) slf.update(o);  // learns the field references (561 mgauss, 73.3 deg)
+  auto only_mag_b = [](float az, float field_mgauss, float dip_deg) {
+    fusion::OrientationOutput b = sources(0.0f, az, 0.0f, 0.0f);
+    for (AzimuthSource s : {AzimuthSource::mag_a, AzimuthSource::gyro_a, AzimuthSource::gyro_b}) {
+      b.azimuth[static_cast<size_t>(s)].valid = false;
+    }
+    b.unit[0].present = false;
+    b.unit[1].field_mgauss = field_mgauss;
+    b.unit[1].dip_deg = dip_deg;
+    return b;
+  };
+  // B alone, its field within 3 % and 3 deg of its reference: its azimuth stands.
+  slf.update(only_mag_b(20.0f, 570.0f, 75.0f));
+  ASSERT_TRUE(slf.output().azimuth_valid);
+  EXPECT_NEAR(slf.output().azimuth_deg, 20.0f, 1e-3f);
+  EXPECT_EQ(slf.output().flags & fusion::kSlfFieldsDisturbed, 0u);
+  // Its dip 6 deg off (the fault soak's case): held, not valid, flagged.
+  slf.update(only_mag_b(60.0f, 549.0f, 79.5f));
+  EXPECT_FALSE(slf.output().azimuth_valid);
+  EXPECT_TRUE(slf.output().flags & fusion::kSlfFieldsDisturbed);
+  EXPECT_EQ(slf.output().flags & fusion::kSlfNoAzimuthSource, 0u);
+  EXPECT_NEAR(slf.output().azimuth_deg, 20.0f, 1e-3f) << "held value";
+  for (float w : slf.output().azimuth_weight) EXPECT_EQ(w, 0.0f);
+  // Its norm 4 % off, dip right: the same.
+  slf.update(only_mag_b(60.0f, 584.0f, 73.3f));
+  EXPECT_FALSE(slf.output().azimuth_valid);
+  // Beside a gyro source: the fusion weighs them as ever.
+  fusion::OrientationOutput with_gyro = only_mag_b(60.0f, 549.0f, 79.5f);
+  with_gyro.azimuth[static_cast<size_t>(AzimuthSource::gyro_b)].valid = true;
+  with_gyro.azimuth[static_cast<size_t>(AzimuthSource::gyro_b)].azimuth_deg = 21.0f;
+  slf.update(with_gyro);
+  EXPECT_TRUE(slf.output().azimuth_valid);
+  EXPECT_EQ(slf.output().flags & fusion::kSlfFieldsDisturbed, 0u);
+}
+
 }  // namespace
 
 // The peer bound (fusion/slf.hpp apply_peer_floor).
