@@ -7,12 +7,12 @@ probe_test(test_wellpath_anfis
 
 probe_test(test_wellpath_field65
   SOURCES test_field65.cpp
-  LIBS probe_eval_core probe_sim_core)
+  LIBS probe_eval_core probe_sim_core test_common)
 
 # Held-out field paths in a gap of the local models' training headings
 # (tests/data/wellpath/field65_heading120.toml, field65_turn60.toml): the
 # local level stands down there.
 probe_test(test_wellpath_heldout
   SOURCES test_heldout.cpp
-  LIBS probe_eval_core probe_sim_core)
+  LIBS probe_eval_core probe_sim_core test_common)
 target_compile_definitions(test_wellpath_heldout PRIVATE PROBE_REPO_DIR="${CMAKE_SOURCE_DIR}")

@@ -15,20 +15,15 @@
 #include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
 #include "probe_sim/simulator.hpp"
+#include "test_common/sim_run.hpp"
 
 namespace {
 
 probe_eval::EvalResult run(const std::string& scenario, uint64_t seed) {
-  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(scenario));
-  probe::sim::Simulator sim(sc, seed);
-  std::vector<probe::SampleRow> samples(sim.tick_count());
-  std::vector<probe::TruthRow> truth(sim.tick_count());
-  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
-  std::vector<uint8_t> blob;
-  std::string err;
-  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
+  const test_common::SimRun sim = test_common::simulate(scenario, seed);
   probe_eval::EvalResult r;
-  EXPECT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob)) << err;
+  std::string err;
+  EXPECT_TRUE(probe_eval::evaluate(sim.samples, sim.truth, r, err, nullptr, &sim.calibration_blob)) << err;
   return r;
 }
 

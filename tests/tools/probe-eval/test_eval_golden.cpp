@@ -13,6 +13,7 @@
 #include <string>
 
 #include "test_common/golden_json.hpp"
+#include "test_common/sim_run.hpp"
 #include "fw_host/run.hpp"
 #include "probe_eval/eval.hpp"
 #include "probe_sim/scenario.hpp"
@@ -23,20 +24,15 @@ namespace {
 constexpr double kMarginFrac = 0.05, kMarginAbs = 0.005;
 
 nlohmann::json evaluate(const std::string& name, uint64_t seed) {
-  const auto sc = probe::sim::load_scenario_file(probe::sim::find_scenario(name));
-  probe::sim::Simulator sim(sc, seed);
-  std::vector<probe::SampleRow> samples(sim.tick_count());
-  std::vector<probe::TruthRow> truth(sim.tick_count());
-  for (size_t k = 0; k < samples.size(); ++k) sim.step(samples[k], truth[k]);
-  std::vector<uint8_t> blob;
+  const test_common::SimRun sim = test_common::simulate(name, seed);
+  const probe::sim::Scenario& sc = sim.scenario;
   std::string err;
-  EXPECT_TRUE(fw_host::read_blob_file(fw_host::sim_probe_calibration_path(), blob, err)) << err;
   probe_eval::EvalResult r;
   r.scenario = sc.name;
   r.seed = static_cast<long long>(seed);
   firmware::LoopSettings loop;
   loop.mounting = sc.mounting == probe::sim::ScenarioMounting::kTool ? fusion::Mounting::kTool : fusion::Mounting::kRig;
-  EXPECT_TRUE(probe_eval::evaluate(samples, truth, r, err, nullptr, &blob, {}, loop)) << err;
+  EXPECT_TRUE(probe_eval::evaluate(sim.samples, sim.truth, r, err, nullptr, &sim.calibration_blob, {}, loop)) << err;
   return nlohmann::json::parse(probe_eval::to_json(r));
 }
 
