@@ -194,6 +194,7 @@ void OrientationCore::hold_absent_unit(UnitState& st, const UnitOutputs& o, uint
   uo.tool_azimuth_valid = false;
   uo.tool_azimuth_flags = in_flags | kSrcHeld;
   uo.gravity_toolface_valid = uo.magnetic_toolface_valid = false;
+  uo.field_moving = false;
   if (st.gyro.started()) {
     st.gyro.mark_gap();
     st.gap = true;
@@ -320,6 +321,7 @@ void OrientationCore::step_gyro_source(std::size_t u, const UnitOutputs& o, cons
   UnitState& st = unit_[u];
   UnitOutput& uo = o.unit;
   AzimuthOutput& gyro = o.gyro;
+  uo.field_moving = false;
   // Gyro: rest window, then integration.
   if (!st.gyro.started()) {
     st.sum_f = st.sum_f + f;
@@ -363,7 +365,9 @@ void OrientationCore::step_gyro_source(std::size_t u, const UnitOutputs& o, cons
       for (uint32_t k = 0; k < st.gap_run; ++k) st.gyro.step(w);
       st.reanchor = false;
     }
-    const bool still = st.reanchor && field_still(st, m, w);
+    const bool waiting = st.reanchor;
+    const bool still = waiting && field_still(st, m, w);
+    uo.field_moving = waiting && !still;
     if (still && accel_ok && earth_field(st, f, m) && (!mag_ok || partner_agrees(u, o.mag.azimuth_deg)) &&
         st.gyro.reanchor(f, m)) {
       st.reanchor = false;

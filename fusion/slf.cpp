@@ -184,6 +184,7 @@ void Slf::fuse_azimuth(const OrientationOutput& o) {
       f[kMagDipAnomaly] = 0.0f;
       flags |= kSlfNoReference;
     }
+    if (uo.field_moving) field_off[u] = true;
     f[kMagShock] = squash(shock_hold_g_, kShockScaleG);
     feat_.mag_valid[u] = c.valid;
     const std::size_t idx = static_cast<std::size_t>(u == 0 ? AzimuthSource::mag_a : AzimuthSource::mag_b);

@@ -136,6 +136,10 @@ struct UnitOutput {
   uint32_t gyro_rest_updates = 0;       ///< in-run bias updates taken (Settings::gyro_rest_bias)
   uint32_t gyro_rest_refused = 0;       ///< rests whose bias moved by more than rest_bias_max_change_dps
   uint32_t gyro_rest_headings = 0;      ///< rests that turned the heading to the magnetometers' (rest_heading_mag_agree_deg)
+  /// The gyro source waits to re-anchor and the field, turned by the gyro,
+  /// has not yet stood still (Settings::reanchor_still_s): a magnet coming
+  /// or going. Not judged (false) while the gyro source runs.
+  bool field_moving = false;
 };
 
 struct OrientationOutput {

@@ -241,6 +241,9 @@ class Slf {
     /// re-anchored: the fused azimuth was B's magnetometer, 41 deg off, with
     /// its field 2 % and 6 deg of dip off (the re-anchor's own tests are
     /// OrientationCore::Settings::reanchor_field_frac and reanchor_dip_deg).
+    /// A field that moves where the gyro sees no turn while the unit's gyro
+    /// source waits to re-anchor (UnitOutput::field_moving: a magnet coming
+    /// or going, its norm and dip inside these tests) counts as off too.
     float mag_only_field_frac = 0.03f;
     float mag_only_dip_deg = 3.0f;
   };

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "fusion/orientation.hpp"
+#include "fusion/slf.hpp"
 #include "helpers.hpp"
 
 using namespace fusion;
@@ -552,6 +553,11 @@ namespace {
 // valid up to 38 s.
 struct BackBesideATurnedField {
   double valid_at_s = -1, worst_deg = 0;
+  // The SLF (trained models) on the same outputs: its worst azimuth error
+  // while valid from 26 s, the worst error of B's magnetometer azimuth where
+  // the SLF held it, and the ticks B's field was judged moving.
+  double slf_worst_deg = 0, held_mag_worst_deg = 0;
+  uint32_t moving_ticks = 0;
 };
 BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Settings& s, double turn_deg,
                                                   double a_from_s = -1, double a_to_s = -1, double ramp_to_s = -1) {
@@ -562,6 +568,9 @@ BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Setting
   OrientationCore core, ref;
   core.init(s);
   ref.init(s);
+  fusion::Slf slf, slf_ref;
+  slf.init(fusion::Slf::Settings{});
+  slf_ref.init(fusion::Slf::Settings{});
   probe::SampleRow row;
   probe::TruthRow truth;
   BackBesideATurnedField out;
@@ -594,6 +603,18 @@ BackBesideATurnedField back_beside_a_turned_field(const OrientationCore::Setting
     const bool a_out = t >= a_from_s && t < a_to_s;
     const bool b_out = t >= 25.0 && t < 26.0;
     core.update(a_out ? ImuInput{} : a, b_out ? ImuInput{} : b);
+    slf.update(core.output());
+    slf_ref.update(ref.output());
+    if (t >= 26.0) {
+      const auto err = [](float x, float y) { return std::fabs(std::remainder(x - y, 360.0f)); };
+      if (core.output().unit[1].field_moving) ++out.moving_ticks;
+      if (slf.output().azimuth_valid) {
+        out.slf_worst_deg = std::fmax(out.slf_worst_deg, err(slf.output().azimuth_deg, slf_ref.output().azimuth_deg));
+      } else if (core.output()[AzimuthSource::mag_b].valid) {
+        out.held_mag_worst_deg = std::fmax(out.held_mag_worst_deg, err(core.output()[AzimuthSource::mag_b].azimuth_deg,
+                                                                       ref.output()[AzimuthSource::mag_b].azimuth_deg));
+      }
+    }
     const AzimuthOutput& g = core.output()[AzimuthSource::gyro_b];
     if (t < 26.0 || !g.valid) continue;
     if (out.valid_at_s < 0) out.valid_at_s = t;
@@ -645,6 +666,15 @@ TEST(Core, AReanchorWaitsWhileTheTwoMagnetometersDisagree) {
               leaving_unchecked.worst_deg);
   EXPECT_GE(leaving.valid_at_s, 28.0);
   EXPECT_LT(leaving.worst_deg, 1.5);
+  // Meanwhile B's magnetometer is the only azimuth left, its field inside
+  // the SLF's norm and dip tests: moving, it is no witness, and the SLF
+  // holds rather than report the magnet's turn as valid. Measured: 1.04 deg
+  // worst while valid, 451 ticks moving; without the rule 17.3 deg.
+  std::printf("[core] ... the SLF meanwhile: worst %.2f deg while valid; B's magnetometer up to %.2f deg off where "
+              "it held; %u ticks moving\n", leaving.slf_worst_deg, leaving.held_mag_worst_deg, leaving.moving_ticks);
+  EXPECT_LT(leaving.slf_worst_deg, 1.5);
+  EXPECT_GT(leaving.held_mag_worst_deg, 10.0);
+  EXPECT_GT(leaving.moving_ticks, 200u);
   EXPECT_LT(leaving_unchecked.valid_at_s, 27.0);
   EXPECT_GT(leaving_unchecked.worst_deg, 10.0);
 }

@@ -231,6 +231,13 @@ TEST(Slf, OnlyMagnetometersOffTheirFieldGiveNoValidAzimuth) {
   // Its norm 4 % off, dip right: the same.
   slf.update(only_mag_b(60.0f, 584.0f, 73.3f));
   EXPECT_FALSE(slf.output().azimuth_valid);
+  // Its field inside both tests but moving while its gyro source waits to
+  // re-anchor (a magnet taken away): the same.
+  fusion::OrientationOutput moving = only_mag_b(60.0f, 570.0f, 75.0f);
+  moving.unit[1].field_moving = true;
+  slf.update(moving);
+  EXPECT_FALSE(slf.output().azimuth_valid);
+  EXPECT_TRUE(slf.output().flags & fusion::kSlfFieldsDisturbed);
   // Beside a gyro source: the fusion weighs them as ever.
   fusion::OrientationOutput with_gyro = only_mag_b(60.0f, 549.0f, 79.5f);
   with_gyro.azimuth[static_cast<size_t>(AzimuthSource::gyro_b)].valid = true;
