@@ -265,10 +265,12 @@ void ProbeLoop::report_tool_attitude() {
   k.azimuth.valid = a.azimuth_valid;
   k.azimuth.flags = a.azimuth_valid ? 0u : fusion::kSlkfNotStarted;
   k.azimuth.var_angle_deg2 = a.sigma_azimuth_deg * a.sigma_azimuth_deg;
+  k.azimuth.sigma_deg = a.sigma_azimuth_deg;
   k.inclination.angle_deg = a.inclination_deg;
   k.inclination.valid = a.inclination_valid;
   k.inclination.flags = a.inclination_valid ? 0u : fusion::kSlkfNotStarted;
   k.inclination.var_angle_deg2 = a.sigma_inclination_deg * a.sigma_inclination_deg;
+  k.inclination.sigma_deg = a.sigma_inclination_deg;
   reported_slkf_ = k;
 }
 

@@ -106,6 +106,7 @@ bool fed(const Tick& tick) { return tick.fused && (tick.valid[0] || tick.valid[1
 /// A variance's square root; 0 (none) for a variance that is not a finite
 /// positive number.
 float sqrt_or_zero(float var) { return var > 0.0f && var < 1e30f ? std::sqrt(var) : 0.0f; }
+float finite_or_zero(float sigma) { return sigma > 0.0f && sigma < 1e15f ? sigma : 0.0f; }
 }  // namespace
 
 ReportedAttitude reported_attitude(const Tick& tick) {
@@ -118,16 +119,16 @@ ReportedAttitude reported_attitude(const Tick& tick) {
   // (no valid SLF angle yet) IMU A's baseline KF stands in.
   const fusion::SlkfOutput& k = tick.slkf;
   if (fed(tick) && k.azimuth.valid && k.inclination.valid) {
-    return {k.azimuth.angle_deg, k.inclination.angle_deg, true, sqrt_or_zero(k.azimuth.var_angle_deg2),
-            sqrt_or_zero(k.inclination.var_angle_deg2)};
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, true, finite_or_zero(k.azimuth.sigma_deg),
+            finite_or_zero(k.inclination.sigma_deg)};
   }
   // Once started, the SL-KF has the answer: not valid while blind (both
   // units back from an outage, no SLF angle yet), where the baseline KF
   // coasted through the same outage on nothing.
   const bool started = ((k.azimuth.flags | k.inclination.flags) & fusion::kSlkfNotStarted) == 0;
   if (started) {
-    return {k.azimuth.angle_deg, k.inclination.angle_deg, false, sqrt_or_zero(k.azimuth.var_angle_deg2),
-            sqrt_or_zero(k.inclination.var_angle_deg2)};
+    return {k.azimuth.angle_deg, k.inclination.angle_deg, false, finite_or_zero(k.azimuth.sigma_deg),
+            finite_or_zero(k.inclination.sigma_deg)};
   }
   const fusion::KfOutput& kf = tick.orientation.kf_a;
   return {kf.azimuth_deg, kf.inclination_deg, kf.valid && fed(tick), sqrt_or_zero(kf.var_azimuth_deg2),

@@ -133,6 +133,8 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   out.q_angle_deg2 = q.angle;
   out.r_deg2 = r;
   out.var_angle_deg2 = a.p_aa;
+  if (have_z) a.e_floor = kSqrtHalfPi * z_err;
+  out.sigma_deg = std::sqrt(a.p_aa + a.e_floor * a.e_floor);
   out.var_bias_dps2 = a.p_bb;
   out.innovation_deg = innov;
 }

@@ -217,9 +217,8 @@ TickEstimates estimates_of(const firmware::Tick& tick) {
     e.azimuth_valid[kSlkf] = tick.slkf.azimuth.valid;
     e.key_inclination_deg[kSlkf] = tick.slkf.inclination.angle_deg;
     e.key_inclination_valid[kSlkf] = tick.slkf.inclination.valid;
-    // The SL-KF's own variance of each angle; it has no toolface on the rig.
-    const float va = tick.slkf.azimuth.var_angle_deg2, vi = tick.slkf.inclination.var_angle_deg2;
-    e.fused_sigma_deg = {va >= 0.0f ? std::sqrt(va) : NAN, vi >= 0.0f ? std::sqrt(vi) : NAN, 0.0f};
+    // The SL-KF's 1 sigma of each angle (SlkfAxisOutput::sigma_deg); it has no toolface on the rig.
+    e.fused_sigma_deg = {tick.slkf.azimuth.sigma_deg, tick.slkf.inclination.sigma_deg, 0.0f};
     e.fused_sigma_valid = {tick.slkf.azimuth.valid, tick.slkf.inclination.valid, false};
   }
   for (size_t k = 0; k < fusion::kAzimuthSourceCount; ++k) {

@@ -50,6 +50,13 @@ struct SlkfAxisOutput {
   float q_angle_deg2 = 0.0f;     ///< this tick's process variance of the angle
   float r_deg2 = 0.0f;           ///< this tick's measurement variance
   float var_angle_deg2 = 0.0f;   ///< P[kAngle][kAngle]
+  /// The output's 1 sigma: sqrt(P_aa + (sqrt(pi/2) e)^2), e the SLF's
+  /// modelled error of its angle (the last one while coasting). P_aa takes
+  /// each tick's SLF angle as a fresh measurement, but the sources' errors
+  /// are correlated over seconds (calibration residuals, a magnet, a
+  /// drifting gyro): filtering does not average them away, so the SLF's own
+  /// modelled error is the floor of what the output can claim.
+  float sigma_deg = 0.0f;
   float var_bias_dps2 = 0.0f;
   float innovation_deg = 0.0f;
   SlkfQFeatures q_features{};
@@ -106,6 +113,7 @@ class SlKf {
     float x[kSlkfStateCount] = {0.0f, 0.0f};
     float p_aa = 0.0f, p_ab = 0.0f, p_bb = 0.0f;  // symmetric P: [aa ab; ab bb]
     float e_rate_held = 0.0f, e_angle_held = 0.0f;  // released modelled errors (Settings::*_release_s)
+    float e_floor = 0.0f;  // the last SLF angle's modelled error (SlkfAxisOutput::sigma_deg)
     uint32_t blind_ticks = 0;  // ticks without an SLF angle or a fused rate since the last angle
     bool started = false;
   };

@@ -765,10 +765,13 @@ TEST(SurfaceLink, TelemetryCarriesTheSlfWeightsAndFallsBackToKfABeforeTheSlkf) {
 }
 
 TEST(SurfaceLink, TelemetryCarriesEachAngleSigmaFromTheFilterThatReportsIt) {
-  // Rig: the SL-KF's sqrt(var); before it starts, KF A's; no toolface sigma.
+  // Rig: the SL-KF's sigma (its P and the SLF's modelled error, not its P
+  // alone); before it starts, KF A's sqrt(var); no toolface sigma.
   firmware::Tick t = make_tick(2);
-  t.slkf.azimuth.var_angle_deg2 = 0.25f;
-  t.slkf.inclination.var_angle_deg2 = 0.0625f;
+  t.slkf.azimuth.var_angle_deg2 = 0.01f;
+  t.slkf.azimuth.sigma_deg = 0.5f;
+  t.slkf.inclination.var_angle_deg2 = 0.01f;
+  t.slkf.inclination.sigma_deg = 0.25f;
   t.orientation.kf_a.var_azimuth_deg2 = 4.0f;
   t.orientation.kf_a.var_inclination_deg2 = 1.0f;
   comms::Telemetry tel = firmware::telemetry_from_tick(t, 2, 0);
@@ -799,7 +802,7 @@ TEST(SurfaceLink, TelemetryCarriesEachAngleSigmaFromTheFilterThatReportsIt) {
   EXPECT_EQ(tel.sigma_toolface_deg, 0.0f);
   // A non-finite sigma is guarded like any value.
   t = make_tick(2);
-  t.slkf.azimuth.var_angle_deg2 = std::numeric_limits<float>::quiet_NaN();
+  t.slkf.azimuth.sigma_deg = std::numeric_limits<float>::quiet_NaN();
   tel = firmware::telemetry_from_tick(t, 2, 0);
   EXPECT_EQ(tel.sigma_azimuth_deg, 0.0f);
   uint8_t buf[comms::kMaxPayload];

@@ -216,3 +216,26 @@ TEST(SlKf, ABlindStretchIsNotValidAndTheNextAngleRestartsIt) {
   EXPECT_TRUE(rated.output().azimuth.valid);
   EXPECT_NEAR(rated.output().azimuth.angle_deg, 10.0f + 20.0f * kDt * 499.0f, 0.3f);
 }
+
+TEST(SlKf, ItsSigmaNeverClaimsMoreThanTheSlfAngleItFilters) {
+  // 2 000 ticks of an SLF angle modelled 0.4 deg off: P_aa falls far below
+  // that (each tick counts as a fresh measurement), but the SLF's error is
+  // correlated over seconds and does not average out. The reported sigma
+  // keeps sqrt(pi/2) 0.4 deg as its floor; coasting, it grows from there.
+  fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
+  fusion::SlKf kf = make(&m);
+  for (int k = 0; k < 2000; ++k) kf.update(slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.4f));
+  const fusion::SlkfAxisOutput& az = kf.output().azimuth;
+  const float floor = 1.25331414f * 0.4f;
+  EXPECT_LT(std::sqrt(az.var_angle_deg2), 0.5f * floor);
+  EXPECT_GE(az.sigma_deg, floor);
+  EXPECT_NEAR(az.sigma_deg, std::sqrt(az.var_angle_deg2 + floor * floor), 1e-5f);
+  EXPECT_NEAR(kf.output().inclination.sigma_deg,
+              std::sqrt(kf.output().inclination.var_angle_deg2 + floor * floor), 1e-5f);
+  fusion::SlfOutput coast = slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.4f);
+  coast.azimuth_valid = false;
+  const float before = az.sigma_deg;
+  for (int k = 0; k < 200; ++k) kf.update(coast);
+  EXPECT_GT(kf.output().azimuth.sigma_deg, before);
+  EXPECT_TRUE(std::isfinite(kf.output().azimuth.sigma_deg));
+}

@@ -319,10 +319,12 @@ firmware::Tick hand_made_tick(fusion::Mounting m) {
   t.slf.inclination_valid = true;
   t.slkf.azimuth.angle_deg = 131.0f;
   t.slkf.azimuth.valid = true;
-  t.slkf.azimuth.var_angle_deg2 = 0.25f;
+  t.slkf.azimuth.var_angle_deg2 = 0.01f;
+  t.slkf.azimuth.sigma_deg = 0.5f;
   t.slkf.inclination.angle_deg = 132.0f;
   t.slkf.inclination.valid = true;
-  t.slkf.inclination.var_angle_deg2 = 4.0f;
+  t.slkf.inclination.var_angle_deg2 = 0.01f;
+  t.slkf.inclination.sigma_deg = 2.0f;
   t.tool_attitude.azimuth_deg = 141.0f;
   t.tool_attitude.inclination_deg = 142.0f;
   t.tool_attitude.toolface_deg = 143.0f;
@@ -383,7 +385,7 @@ TEST(EvalEstimates, RigMountingKeepsTheThesisSourcesWithoutFusedToolface) {
   EXPECT_EQ(e.azimuth_deg[key("slkf")], 131.0f);
   EXPECT_EQ(e.inclination_deg[2], 132.0f);
   for (const char* k : {"kf_a", "kf_b", "slf", "slkf"}) EXPECT_FALSE(e.toolface_valid[key(k)]) << k;
-  EXPECT_FLOAT_EQ(e.fused_sigma_deg[0], 0.5f);  // sqrt(var_angle_deg2)
+  EXPECT_FLOAT_EQ(e.fused_sigma_deg[0], 0.5f);  // SlkfAxisOutput::sigma_deg, not sqrt(var_angle_deg2)
   EXPECT_FLOAT_EQ(e.fused_sigma_deg[1], 2.0f);
   EXPECT_FALSE(e.fused_sigma_valid[2]);
 }
