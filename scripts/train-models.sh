@@ -34,7 +34,11 @@
 #
 # Training runs (write down what trained the models, DESIGN.md §8):
 #   case1 and case2, seeds 101-103; anfis/training/train_*.toml, seeds 201-202,
-#   and seed 203 of the same with probe-eval --set orientation.gyro_rest_bias=false.
+#   and seed 203 of the same with probe-eval --set orientation.gyro_rest_bias=false;
+#   the training family rig_random (probe-sim --list-families), seeds 301-310,
+#   for the SLF and SL-KF models (not the acceleration correction).
+# Never trained on: the held-out families (rig_passing, tool_thermal,
+# tool_wireline) and every family's seeds from 1 000 000.
 # Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
 # verify1 / verify2 scenarios (the thesis's "without further training" check).
 # Well-path two-level ANFIS (manifest lines wellpath_*):
@@ -69,6 +73,10 @@ done
 # thesis's do; the error models must have seen that case too.
 norest_runs=()
 for f in anfis/training/train_*.toml; do norest_runs+=("$f:203"); done
+# Drawn rig runs (random raises and turns, magnets held at the arm, hits):
+# motions, magnets and timings the thesis scenarios do not have.
+family_runs=()
+for s in 301 302 303 304 305 306 307 308 309 310; do family_runs+=("rig_random:$s"); done
 
 wellpath_runs=()
 for s in 201 202 203 204 205 206 207 208 209 210; do wellpath_runs+=("field65:$s"); done
@@ -79,6 +87,7 @@ done
 if ((max_runs > 0)); then
   runs=("${runs[@]:0:max_runs}")
   norest_runs=()
+  family_runs=()
   wellpath_runs=("${wellpath_runs[@]:0:max_runs}")
 fi
 
@@ -95,6 +104,20 @@ export_all() {
     "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --set training.out_dir="$dir" \
       --set training.stride=64 --set orientation.gyro_rest_bias=false > /dev/null
   done
+  # The drawn runs teach the SLF and SL-KF models only: the acceleration
+  # correction's data feed back into themselves through its own tables, and
+  # with these runs in they do not settle within kAccCorrMaxRounds.
+  local f name
+  for r in "${family_runs[@]}"; do
+    rm -rf "$dir/family"
+    "$build/bin/probe-eval" --family "${r%:*}" --seed "${r##*:}" --set training.out_dir="$dir/family" \
+      --set training.stride=64 > /dev/null
+    for f in "$dir"/family/slf_*.csv "$dir"/family/slkf_*.csv; do
+      name="$(basename "$f")"
+      if [[ -f "$dir/$name" ]]; then tail -n +2 "$f" >> "$dir/$name"; else cp "$f" "$dir/$name"; fi
+    done
+  done
+  rm -rf "$dir/family"
   for r in "${wellpath_runs[@]}"; do
     "$build/bin/probe-eval" --scenario "${r%:*}" --seed "${r##*:}" --set training.wellpath_out_dir="$dir" > /dev/null
   done
