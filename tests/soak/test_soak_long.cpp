@@ -38,8 +38,9 @@ TEST(Soak, EveryFault24Hours) {
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
   // The valid-angle bound is scored and printed, not checked: over 24 hours
-  // (1471 faults) 1,636 of 17,161,364 valid ticks are more than 5 deg off in
-  // azimuth (none in inclination), the worst 6.6 deg (A stuck, B alone).
+  // (1471 faults) 291 of 17,161,364 valid ticks are more than 5 deg off in
+  // azimuth (none in inclination), the worst 7.9 deg (both units reporting
+  // DIAG bits).
   // The 30-minute run (test_soak.cpp) checks it.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
