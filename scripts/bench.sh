@@ -105,12 +105,18 @@ if command -v arm-none-eabi-g++ >/dev/null; then
     "$host_dir/bin/probe-samples" pack --in "$out/case1.csv" --out "$out/case1.psmp" >>"$log" 2>&1 ||
       fail "probe-samples failed (see $log)"
     calib_blob=tools/probe-calib/sim_probe_calib.bin
+    qemu_rc=0
     qemu_out=$(timeout 600 qemu-system-arm -M mps2-an386 -nographic -monitor none \
       -serial "file:$out/m4_stream.bin" \
       -semihosting-config "enable=on,target=native,arg=probe-m4,arg=--samples,arg=$out/case1.psmp,arg=--calib,arg=$calib_blob" \
-      -icount shift=0,align=off,sleep=off -kernel "$elf" 2>&1 || true)
-    printf '%s\n' "$qemu_out" >>"$log"
-    grep -q '^mission: PASS' <<<"$qemu_out" || fail "the image's mission run failed (see $log)"
+      -icount shift=0,align=off,sleep=off -kernel "$elf" 2>&1) || qemu_rc=$?
+    printf '%s\n' "$qemu_out" >"$out/m4.log"
+    cat "$out/m4.log" >>"$log"
+    # The image reports its figures; its tests' judge says whether the run
+    # they come from went right.
+    ((qemu_rc == 0)) || fail "the image's mission run failed (exit $qemu_rc, see $log)"
+    tests/firmware/mcu/mission_judge.sh "$out/m4.log" >>"$log" ||
+      fail "the image's mission run went wrong (tests/firmware/mcu/mission_judge.sh, see $log)"
     line=$(grep -E '^stack: [0-9]+ of [0-9]+' <<<"$qemu_out" | tail -n 1 || true)
     if [[ -n "$line" ]]; then
       stack=$(awk '{ print $2 }' <<<"$line")
@@ -172,7 +178,7 @@ key_of() {  # BM_OrientationCore -> orientation_core
   echo "| M4F instructions per tick, quiet (mean) | ${instr_quiet} | ≤ 60 000 |"
   echo "| M4F instructions per tick, disturbed (mean) | ${instr_disturbed} | ≤ 80 000 |"
   echo "| M4F instructions per tick, worst tick | ${instr_max} | |"
-  echo "| M4F flash (text+data) | ${flash} B | ≤ 131 072 B |"
+  echo "| M4F flash (text+data) | ${flash} B | ≤ 147 456 B (the probe's 131 072 B + 16 KiB of simulated board) |"
   echo "| M4F static RAM (data+bss, incl. the reserved stack) | ${ram} B | ≤ 32 768 B |"
   echo "| M4F static RAM without the stack reservation | ${ram_static} B | |"
   echo "| M4F stack high-water (painted) | ${stack} of ${stack_of} B | |"

@@ -4,7 +4,7 @@
 # each include that reaches a floor it may not, and exits 1 if there is any;
 # 0 when there is none, 77 (ctest: skipped) outside a git work tree. ctest
 # runs it as house.layers. It also keeps the tests where tests/README.md says
-# they live (the last check below).
+# they live, and their verdicts with them (the last checks below).
 #
 # The floors, top to bottom, and what each may include besides the standard
 # library and its own floor:
@@ -204,6 +204,18 @@ for t in "${!test_part[@]}"; do
   m=${t%%/*}
   [[ $shared == *" $m "* || -z ${module[$m]:-} || -n ${part_of[$t]:-} ]] && continue
   hits+=("tests/$t/: $m has no folder or source file ${t#*/}")
+done
+
+# A test's verdict in a source file outside tests/, bench/ and anfis/bench:
+# a string that says PASS or FAIL, or opens a check's line ("ok   "). Code
+# on the source floors reports what happened; judging it is a test's work,
+# and a program that judges is a test whatever its file is called.
+for f in "${files[@]}"; do
+  floor_of "$f"
+  [[ $floor == tests || $floor == other ]] && continue
+  while IFS=: read -r ln _; do
+    hits+=("$f:$ln: a test's verdict (PASS, FAIL, \"ok   \") in a source file (its place: tests/${f%/*}/)")
+  done < <(grep -n -E '"[^"]*\<(PASS|FAIL)\>|"ok   ' "$f")
 done
 
 if ((${#hits[@]} > 0)); then

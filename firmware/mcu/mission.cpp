@@ -296,7 +296,7 @@ void print_report(const Tally& r, const firmware::ProbeLoop& loop) {
   Text<160> t;
   t.str("mission: end ").str(r.end == hal::Status::kEndOfStream ? "end of samples" : "error");
   t.str(", ticks ").dec(r.ticks).str(" (boot ").dec(r.boot_ticks).str("), quiet ").dec(r.quiet[kTotal].n);
-  t.str(", disturbed ").dec(r.disturbed[kTotal].n);
+  t.str(", disturbed ").dec(r.disturbed[kTotal].n).str(", both IMUs valid ").dec(r.both_valid);
   line(t);
   // Instruction counts: under qemu -icount shift=0 one ns of the SysTick
   // clock is one instruction (hal/cortexm/README.md); printed as "instr".
@@ -323,38 +323,29 @@ void print_report(const Tally& r, const firmware::ProbeLoop& loop) {
   t.clear();
   t.str("m4 link telemetry ").dec(lc.telemetry_queued).str(" status ").dec(lc.status_queued).str(" events ");
   t.dec(lc.events_queued).str(" frames_dropped ").dec(tc.frames_dropped).str(" bytes_sent ").dec(tc.bytes_sent);
-  t.str(" uart_overruns ").dec(g_uart.tx_overruns());
+  t.str(" tx_write_errors ").dec(lc.tx_write_errors).str(" uart_overruns ").dec(g_uart.tx_overruns());
   line(t);
 }
 
-/// The mission's checks, one console line each; the number that failed.
-int check_run(const Tally& r, const firmware::ProbeLoop& loop, int up, const bool (&units)[2], bool builtin) {
-  int failures = 0;
-  auto check = [&](bool ok, const char* what) {
-    Text<160> c;
-    c.str(ok ? "ok   " : "FAIL ").str("mission: ").str(what);
-    line(c);
-    if (!ok) ++failures;
-  };
-  const firmware::LoopTiming& lt = loop.timing();
-  const firmware::LinkCounters& lc = g_link.counters();
-  const comms::TxCounters& tc = g_link.tx_counters();
-  check(up == (units[0] ? 1 : 0) + (units[1] ? 1 : 0), "every unit came up");
-  check(r.end == hal::Status::kEndOfStream, "ran to the end of the samples");
-  if (builtin) {
-    check(r.ticks == 205 && r.both_valid == 205, "205 ticks in 1 s, every one with both IMUs");
-  } else {
-    check(g_stream.status() == hal::sim::PackStatus::kEnd && g_stream.misses() == 0,
-          "every pack row read and checked, none missed");
+/// The counters the mission's tests judge (tests/firmware/mcu): the drivers'
+/// read errors and the simulated chips' protocol violations per unit, and
+/// the pack's rows (none missed by its consumers).
+void print_counters(const firmware::ProbeLoop& loop, bool builtin) {
+  const hal::sim::Adis16448Sim* chips[2] = {&g_chip_a, &g_chip_b};
+  Text<160> t;
+  for (int u = 0; u < 2; ++u) {
+    const adis16448::Counters& c = loop.unit(u).counters();
+    t.clear();
+    t.str("m4 unit ").chr(static_cast<char>('A' + u)).str(" samples_ok ").dec(c.samples_ok);
+    t.str(" crc_errors ").dec(c.crc_errors).str(" bus_errors ").dec(c.bus_errors);
+    t.str(" chip_violations ").dec(chips[u]->violations().total());
+    line(t);
   }
-  check(r.ticks > 0 && r.quiet[kTotal].n + r.disturbed[kTotal].n > 0, "fused ticks");
-  const auto& ca = loop.unit(0).counters();
-  const auto& cb = loop.unit(1).counters();
-  check(ca.crc_errors + cb.crc_errors + ca.bus_errors + cb.bus_errors == 0, "no CRC or bus errors");
-  check(g_chip_a.violations().total() + g_chip_b.violations().total() == 0, "no SPI protocol violations");
-  check(tc.frames_dropped == 0 && lc.tx_write_errors == 0, "no frame dropped by the link");
-  check(r.missed_ticks == 0 && lt.overruns == 0, "no scheduler tick missed, no loop overrun");
-  return failures;
+  if (builtin) return;
+  t.clear();
+  t.str("mission: pack rows read ").dec(g_stream.rows_read()).str(" of ").dec(g_stream.header().rows);
+  t.str(", misses ").dec(g_stream.misses()).str(", ").str(hal::sim::to_string(g_stream.status()));
+  line(t);
 }
 
 }  // namespace
@@ -390,8 +381,9 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
 
   const int up = loop.bring_up();
   drain_events(loop);
+  const int present = (units[0] ? 1 : 0) + (units[1] ? 1 : 0);
   t.clear();
-  t.str("mission: units up ").dec(up);
+  t.str("mission: units up ").dec(up).str(" of ").dec(present);
   line(t);
 
   Tally tally;
@@ -401,7 +393,19 @@ int run_mission(const char* pack_path, const char* calib_path, cortexm::TickSche
   if (have_wd) wd.stop();
 
   print_report(tally, loop);
-  return check_run(tally, loop, up, units, builtin) == 0 ? 0 : 1;
+  print_counters(loop, builtin);
+  // What the firmware itself could not do; how well it did the rest is for
+  // the tests to judge from the figures above.
+  int rc = 0;
+  auto failed = [&](const char* why) {
+    Text<96> f;
+    line(f.str("mission: failed: ").str(why));
+    rc = 1;
+  };
+  if (up != present) failed("a unit did not come up");
+  if (tally.end != hal::Status::kEndOfStream) failed("the loop stopped before the end of the samples");
+  if (!builtin && hal::sim::pack_failed(g_stream.status())) failed("the sample pack cannot be read to its end");
+  return rc;
 }
 
 }  // namespace mcu

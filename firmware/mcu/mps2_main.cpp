@@ -177,7 +177,8 @@ int main() {
   t.clear();
   t.str("stack: ").dec(cortexm::stack_high_water_bytes()).str(" of ").dec(cortexm::stack_size_bytes());
   line(t.str(" bytes used"));
+  // The loop stopping before its steps are done is the firmware failing.
   const bool ran = max_steps == 0 || c.steps == max_steps;
-  semihost::write_line(ran ? "probe-m4-mps2: ran every step" : "probe-m4-mps2: FAIL");
+  semihost::write_line(ran ? "probe-m4-mps2: ran every step" : "probe-m4-mps2: stopped before its last step");
   return ran ? 0 : 1;
 }

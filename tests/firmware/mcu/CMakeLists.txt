@@ -1,6 +1,9 @@
-# The Cortex-M4 images' tests (firmware/mcu builds the images): qemu runs
-# against expected output, memory and stack budgets, the image against the
-# host build, commands over its UART, its cost against bench/golden/m4.json.
+# The Cortex-M4 images' tests (firmware/mcu builds the images): the target's
+# own checks (probe-m4-target.elf, built here), the images' qemu runs against
+# expected output, memory and stack budgets, the image against the host
+# build, commands over its UART, its cost against bench/golden/m4.json. The
+# images report figures and judge nothing: the expected outputs and
+# mission_judge.sh judge them.
 # A cross-build suite: the top-level CMakeLists.txt adds it there, beside
 # tests/hal/cortexm. The stack size and budgets are the images' own
 # (firmware/mcu/CMakeLists.txt).
@@ -9,10 +12,26 @@ foreach(v PROBE_M4_STACK_SIZE PROBE_M4_FLASH_BUDGET PROBE_M4_SIM_FLASH_BUDGET PR
 endforeach()
 set(calib_blob ${PROJECT_SOURCE_DIR}/tools/probe-calib/sim_probe_calib.bin)
 
+# What the probe path takes from the target, on probe-m4.elf's startup,
+# linker script and stack size: .data, .bss, static constructors, the FPU,
+# the ADIS16448 burst CRC on ADI's example frame, the formatter's display of
+# that frame, the SysTick clock (target_checks.cpp).
+cortexm_add_image(probe-m4-target.elf
+  STACK_SIZE ${PROBE_M4_STACK_SIZE}
+  SOURCES target_checks.cpp
+  LIBRARIES hal adis16448_regs)
+cortexm_add_qemu_test(NAME probe-m4.target IMAGE probe-m4-target.elf
+  EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/target_expected_output.txt
+  EXIT_CODE 0 TIMEOUT 30 ICOUNT 0)
+
 add_test(NAME probe-m4.memory
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/memory_budget.sh ${CORTEXM_SIZE} $<TARGET_FILE:probe-m4.elf>
           ${PROBE_M4_SIM_FLASH_BUDGET} ${PROBE_M4_RAM_BUDGET})
 set_tests_properties(probe-m4.memory PROPERTIES TIMEOUT 30)
+# The mission on the built-in source (1 s, both IMUs): its figures against
+# expected_output.txt, which holds the judgements (every unit up, 205 ticks
+# with both IMUs valid, no read error or protocol violation, no frame
+# dropped, no tick missed).
 cortexm_add_qemu_test(NAME probe-m4 IMAGE probe-m4.elf
   EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/expected_output.txt
   EXIT_CODE 0 TIMEOUT 60 ICOUNT 0 SERIAL_FILE)

@@ -18,6 +18,7 @@ set -uo pipefail
 size_tool=$1 image=$2 bin=$3 calib=$4 golden=$5 work=$6 mode=${7:-check}
 # Absolute before the cd into the work folder.
 image=$(realpath -m "$image") bin=$(realpath -m "$bin") calib=$(realpath -m "$calib") golden=$(realpath -m "$golden")
+here=$(cd "$(dirname "$0")" && pwd)
 
 for t in probe-sim probe-samples; do
   if [ ! -x "$bin/$t" ]; then
@@ -32,9 +33,13 @@ timeout --kill-after=5 600 qemu-system-arm -M mps2-an386 -nographic -monitor non
   -serial file:m4.bin \
   -semihosting-config "enable=on,target=native,arg=probe-m4,arg=--samples,arg=case1.psmp,arg=--calib,arg=$calib" \
   -icount shift=0,align=off,sleep=off -kernel "$image" > m4.log 2>&1
-if ! grep -q "^mission: PASS" m4.log; then
-  grep -a -E "^(mission|FAIL)" m4.log
-  echo "budget_golden: the image's mission failed"
+rc=$?
+# Figures of a mission that went wrong are no golden: mission_judge.sh
+# judges the run first.
+if [ $rc -ne 0 ] || ! bash "$here/mission_judge.sh" m4.log > judge.log; then
+  cat judge.log
+  grep -a -E "^mission" m4.log
+  echo "budget_golden: the image's mission failed (exit $rc)"
   exit 1
 fi
 

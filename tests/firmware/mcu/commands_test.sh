@@ -9,6 +9,7 @@
 # Exit 0 pass, 1 fail, 77 skip (host tools not built).
 set -uo pipefail
 image=$1 bin=$2 calib=$3 work=$4 seed=${5:-9008}
+here=$(cd "$(dirname "$0")" && pwd)
 for t in probe-sim probe-samples probe-surface; do
   [ -x "$bin/$t" ] || { echo "commands_test: $bin/$t not built (build the host preset first): skipped"; exit 77; }
 done
@@ -41,9 +42,10 @@ timeout 200 "$bin/probe-surface" --in "$pts" --send ping --send "set-decimation 
 wait "$qemu"
 qrc=$?
 cat surface.log
-grep -a -E "^(mission|ok |FAIL)" qemu.log | tail -12
+grep -a -E "^(mission|m4 )" qemu.log | tail -20
 fail=0
-[ $qrc -eq 0 ] && grep -q "^mission: PASS" qemu.log || { echo "commands_test: the image failed (exit $qrc)"; fail=1; }
+# The image reports; mission_judge.sh judges its figures.
+[ $qrc -eq 0 ] && bash "$here/mission_judge.sh" qemu.log || { echo "commands_test: the image's mission failed (exit $qrc)"; fail=1; }
 for want in "ack: ping" "ack: set-decimation 4" "ack: read-config d_m" "commands: 3 frames sent, acked 3, nacked 0"; do
   grep -q "$want" surface.log || { echo "commands_test: missing '$want'"; fail=1; }
 done

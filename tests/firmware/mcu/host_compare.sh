@@ -12,6 +12,7 @@
 # Exit 0 pass, 1 fail, 77 skip (host tools not built: build the host preset).
 set -uo pipefail
 image=$1 bin=$2 calib=$3 work=$4 seed=${5:-9007}
+here=$(cd "$(dirname "$0")" && pwd)
 
 for t in probe-sim probe-samples probe-fw probe-surface; do
   if [ ! -x "$bin/$t" ]; then
@@ -31,9 +32,10 @@ timeout --kill-after=5 600 qemu-system-arm -M mps2-an386 -nographic -monitor non
   -semihosting-config "enable=on,target=native,arg=probe-m4,arg=--samples,arg=case1.psmp,arg=--calib,arg=$calib" \
   -icount shift=0,align=off,sleep=off -kernel "$image" > m4.log 2>&1
 rc=$?
-grep -a -E "^(mission|m4 |ok |FAIL|stack)" m4.log
-if [ $rc -ne 0 ] || ! grep -q "^mission: PASS" m4.log; then
-  echo "host_compare: the image failed (exit $rc)"
+grep -a -E "^(mission|m4 |stack)" m4.log
+# The image reports; mission_judge.sh judges its figures.
+if [ $rc -ne 0 ] || ! bash "$here/mission_judge.sh" m4.log; then
+  echo "host_compare: the image's mission failed (exit $rc)"
   exit 1
 fi
 
