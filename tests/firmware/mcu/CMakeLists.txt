@@ -49,6 +49,13 @@ if(PROBE_STACK_USAGE)
   endforeach()
 endif()
 
+# The judge of the pack runs below (mission_judge.sh) on a pack mission's
+# log, and on it with each judged figure made wrong (mission_judge_test.sh):
+# every judgement must fail when its figure is wrong.
+add_test(NAME probe-m4.judge
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mission_judge_test.sh ${CMAKE_CURRENT_BINARY_DIR}/judge)
+set_tests_properties(probe-m4.judge PROPERTIES TIMEOUT 60)
+
 # The image against the host build on 60 s of case1 (host_compare.sh), its
 # cost against bench/golden/m4.json and the budgets (budget_golden.sh;
 # scripts/update-golden.sh rewrites the file), and commands over its UART
