@@ -8,6 +8,7 @@ namespace fusion {
 
 namespace {
 constexpr float kSqrtHalfPi = 1.25331414f;  // sigma / E|e| for a zero-mean Gaussian
+constexpr float kHalfPi = kSqrtHalfPi * kSqrtHalfPi;  // sigma^2 / E|e|^2 likewise
 
 // Peak-hold with release: `held` follows `e` up at once and decays towards
 // it by `decay` (exp(-dt/release), 0 = no hold) per tick.
@@ -61,6 +62,10 @@ float modelled_error(float (*model)(const Features&, uint8_t&), const Features& 
     }
     return release_s > 0.0f ? std::exp(-s_.dt_s / release_s) : 0.0f;
   };
+  if (!(finite(s_.sigma_floor_deg) && s_.sigma_floor_deg >= 0.0f && s_.sigma_floor_deg <= 90.0f)) {
+    s_.sigma_floor_deg = def.sigma_floor_deg;
+    st = Status::kSettingsAdjusted;
+  }
   if (s_.restart_blind_ticks > 1'000'000u) {
     s_.restart_blind_ticks = def.restart_blind_ticks;
     st = Status::kSettingsAdjusted;
@@ -133,8 +138,14 @@ void SlKf::step(Axis& a, SlkfAxisOutput& out, bool circular, bool have_z, float 
   out.q_angle_deg2 = q.angle;
   out.r_deg2 = r;
   out.var_angle_deg2 = a.p_aa;
-  if (have_z) a.e_floor = kSqrtHalfPi * z_err;
-  out.sigma_deg = std::sqrt(a.p_aa + a.e_floor * a.e_floor);
+  if (have_z) {
+    // The output is this far from the SLF angle it filters, and that angle
+    // is e off the truth: the output's error is bounded by their sum.
+    const float resid = circular ? circular_diff_deg(z, a.x[kAngle]) : z - a.x[kAngle];
+    const float e0 = s_.sigma_floor_deg;
+    a.floor_var = kHalfPi * (z_err * z_err + e0 * e0) + resid * resid;
+  }
+  out.sigma_deg = std::sqrt(a.p_aa + a.floor_var);
   out.var_bias_dps2 = a.p_bb;
   out.innovation_deg = innov;
 }

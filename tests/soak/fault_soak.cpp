@@ -8,6 +8,7 @@
 //    angle the loop reports valid (firmware::reported_attitude, what
 //    telemetry and surveys send) within kValidErrorBoundDeg of the truth
 //    (with FaultSoakOptions::check_valid_angles; always scored and printed)
+//    and, but for kMaxOver5SigmaFraction of them, within five stated sigmas
 //    (azimuth a circular difference; the scoring mask of DESIGN.md §6,
 //    probe_eval::scored_tick); with neither unit's sample valid, no valid
 //    angle;
@@ -257,6 +258,11 @@ void run_fault_soak(const FaultSoakOptions& opt) {
   if (opt.check_valid_angles) {
     EXPECT_EQ(tick_score.over(), 0u);
     EXPECT_EQ(frame_score.over(), 0u);
+  }
+  for (const AngleScore* sc : {&tick_score, &frame_score}) {
+    SCOPED_TRACE(sc == &tick_score ? "ticks" : "telemetry frames");
+    EXPECT_LE(sc->azimuth_over_5_sigma_fraction(), kMaxOver5SigmaFraction) << sc->azimuth().text();
+    EXPECT_LE(sc->inclination_over_5_sigma_fraction(), kMaxOver5SigmaFraction) << sc->inclination().text();
   }
   EXPECT_GT(tick_score.scored(), r.ticks / 2) << "most ticks have a valid angle";
   EXPECT_GT(no_unit_ticks, 0u) << "the schedule never took both units out";

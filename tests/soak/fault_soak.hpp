@@ -14,7 +14,8 @@ struct FaultSoakOptions {
   uint64_t rss_bound_bytes = 1u << 20;  ///< as the healthy soak's
   /// Fail on an angle flagged valid more than kValidErrorBoundDeg off the
   /// truth (off: those are counted and the worst printed, every other check
-  /// stays). Five stated sigmas (kit.hpp's kValidErrorBoundDeg says why) are scored and printed either way.
+  /// stays). The five stated sigmas (kit.hpp's kMaxOver5SigmaFraction) are
+  /// checked either way.
   bool check_valid_angles = true;
 };
 

@@ -154,7 +154,9 @@ const char* non_finite_in(const firmware::Tick& t) {
 const Pass& case1_pass() {
   static const Pass p = [] {
     Pass r;
-    probe::sim::Simulator sim(probe::sim::load_scenario_file(probe::sim::find_scenario("case1")), 9011);
+    probe::sim::Scenario sc = probe::sim::load_scenario_file(probe::sim::find_scenario("case1"));
+    sc.shock_model.bias_shift_recovery_s = kPassBiasShiftRecoveryS;
+    probe::sim::Simulator sim(sc, 9011);
     r.rows.resize(sim.tick_count());
     r.truth.resize(sim.tick_count());
     for (size_t i = 0; i < r.rows.size(); ++i) sim.step(r.rows[i], r.truth[i]);

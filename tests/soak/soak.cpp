@@ -5,9 +5,9 @@
 //    degradation, ticks one period apart, samples_ok up by one per unit;
 //  - SL-KF: once started, valid with var_angle, var_bias > 0 on every tick;
 //  - the reported angles (firmware::reported_attitude) where valid within
-//    kValidErrorBoundDeg of the truth (kit.hpp's AngleScore; five stated
-//    sigmas scored and printed): the gyro sources' drift over the passes
-//    must not reach the fused output;
+//    kValidErrorBoundDeg of the truth and, but for kMaxOver5SigmaFraction
+//    of them, within five stated sigmas (kit.hpp's AngleScore): the gyro
+//    sources' drift over the passes must not reach the fused output;
 //  - DAD-KF: no reset, valid every tick; every p_check_every ticks P finite,
 //    exactly symmetric, and positive definite to float precision: smallest
 //    eigenvalue and LDLT pivot > -18 FLT_EPSILON times the largest
@@ -272,6 +272,8 @@ void run_soak(const SoakOptions& opt) {
   EXPECT_GT(angles.scored(), r.ticks / 2);
   EXPECT_EQ(angles.over(), 0u) << "azimuth: " << angles.azimuth().text()
                                << "; inclination: " << angles.inclination().text();
+  EXPECT_LE(angles.azimuth_over_5_sigma_fraction(), kMaxOver5SigmaFraction) << angles.azimuth().text();
+  EXPECT_LE(angles.inclination_over_5_sigma_fraction(), kMaxOver5SigmaFraction) << angles.inclination().text();
   EXPECT_EQ(dadkf_invalid, 0u);
   EXPECT_EQ(max_asym, 0.0);
   EXPECT_GT(min_rel_eig, -kPdTolerance) << "smallest eigenvalue " << min_eig << " at tick " << min_eig_tick;

@@ -16,9 +16,9 @@ TEST(Soak, WholeFirmware30Minutes) {
 
 // Every check of the fault soak (fault_soak.cpp): no hang, nothing
 // non-finite, no valid angle without a valid unit, no angle flagged valid
-// more than kValidErrorBoundDeg off the truth (kit.hpp says why that
-// bound and not five stated sigmas; both are printed), faults counted and
-// reported, both units back, nothing dropped, RSS flat.
+// more than kValidErrorBoundDeg off the truth, few beyond five stated
+// sigmas (kit.hpp's kMaxOver5SigmaFraction), faults counted and reported,
+// both units back, nothing dropped, RSS flat.
 TEST(Soak, EveryFault30MinutesValidAnglesWithin5Deg) {
   soak::FaultSoakOptions opt;
   opt.seconds = 30 * 60;

@@ -37,11 +37,11 @@ TEST(Soak, EveryFault24Hours) {
   opt.seconds = 24 * 3600;
   opt.label = "fault soak 24 h";
   opt.seed = soak::kFaultScheduleSeed;
-  // The valid-angle bound is scored and printed, not checked: over 24 hours
-  // (1471 faults) 291 of 17,161,364 valid ticks are more than 5 deg off in
-  // azimuth (none in inclination), the worst 7.9 deg (both units reporting
-  // DIAG bits).
-  // The 30-minute run (test_soak.cpp) checks it.
+  // The 5 deg bound is scored and printed, not checked: over 24 hours (1471
+  // faults) a few hundred of ~17 million valid azimuth ticks are more than
+  // 5 deg off, none in inclination, while the unit left alone carries an
+  // error it states (1 sigma 2-10 deg). The five stated sigmas are checked.
+  // The 30-minute run (test_soak.cpp) checks both.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);
 }

@@ -50,12 +50,13 @@ struct SlkfAxisOutput {
   float q_angle_deg2 = 0.0f;     ///< this tick's process variance of the angle
   float r_deg2 = 0.0f;           ///< this tick's measurement variance
   float var_angle_deg2 = 0.0f;   ///< P[kAngle][kAngle]
-  /// The output's 1 sigma: sqrt(P_aa + (sqrt(pi/2) e)^2), e the SLF's
-  /// modelled error of its angle (the last one while coasting). P_aa takes
-  /// each tick's SLF angle as a fresh measurement, but the sources' errors
-  /// are correlated over seconds (calibration residuals, a magnet, a
-  /// drifting gyro): filtering does not average them away, so the SLF's own
-  /// modelled error is the floor of what the output can claim.
+  /// The output's 1 sigma: sqrt(P_aa + (pi/2)(e^2 + e0^2) + d^2) of the
+  /// last SLF angle (held while coasting): e its modelled error, e0
+  /// Settings::sigma_floor_deg, d the output's distance from it after the
+  /// update. P_aa takes each tick's SLF angle as a fresh measurement, but
+  /// the sources' errors are correlated over seconds (calibration
+  /// residuals, a magnet, a drifting gyro) and filtering does not average
+  /// them away; and the output's error is at most d plus the angle's own.
   float sigma_deg = 0.0f;
   float var_bias_dps2 = 0.0f;
   float innovation_deg = 0.0f;
@@ -99,6 +100,15 @@ class SlKf {
     /// it. 16 ticks (78 ms), as the gyro sources' bridge (orientation.hpp
     /// gyro_bridge_gap_ticks): a longer gap re-anchors them too.
     uint32_t restart_blind_ticks = 16;
+    /// e0 of the stated 1 sigma (SlkfAxisOutput::sigma_deg), deg. The SLF's
+    /// models regress an expected |error| and clip it at zero: a gyro source
+    /// carried at rest is rated ~0 while it carries its anchor's error
+    /// (0.1-0.2 deg against 0.01 rated on the looped case1 pass), so alone
+    /// the modelled error would let the output claim 0.015 deg. 0.05 deg is
+    /// the e0 the SLF's weights already put under every source's error
+    /// (Slf::Settings::error_floor_deg): the sigma claims no more than the
+    /// weights assume. 0: none.
+    float sigma_floor_deg = 0.05f;
   };
   enum class Status : uint8_t { kOk, kSettingsAdjusted };
   Status init(const Settings& s);
@@ -113,7 +123,7 @@ class SlKf {
     float x[kSlkfStateCount] = {0.0f, 0.0f};
     float p_aa = 0.0f, p_ab = 0.0f, p_bb = 0.0f;  // symmetric P: [aa ab; ab bb]
     float e_rate_held = 0.0f, e_angle_held = 0.0f;  // released modelled errors (Settings::*_release_s)
-    float e_floor = 0.0f;  // the last SLF angle's modelled error (SlkfAxisOutput::sigma_deg)
+    float floor_var = 0.0f;  // deg^2 over P_aa in SlkfAxisOutput::sigma_deg, of the last SLF angle
     uint32_t blind_ticks = 0;  // ticks without an SLF angle or a fused rate since the last angle
     bool started = false;
   };

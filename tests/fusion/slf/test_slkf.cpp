@@ -221,12 +221,14 @@ TEST(SlKf, ItsSigmaNeverClaimsMoreThanTheSlfAngleItFilters) {
   // 2 000 ticks of an SLF angle modelled 0.4 deg off: P_aa falls far below
   // that (each tick counts as a fresh measurement), but the SLF's error is
   // correlated over seconds and does not average out. The reported sigma
-  // keeps sqrt(pi/2) 0.4 deg as its floor; coasting, it grows from there.
+  // keeps sqrt(pi/2) sqrt(0.4^2 + e0^2) as its floor (the angle is steady:
+  // the filter sits on it); coasting, it grows from there.
   fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
   fusion::SlKf kf = make(&m);
   for (int k = 0; k < 2000; ++k) kf.update(slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.4f));
   const fusion::SlkfAxisOutput& az = kf.output().azimuth;
-  const float floor = 1.25331414f * 0.4f;
+  const float e0 = fusion::SlKf::Settings{}.sigma_floor_deg;
+  const float floor = 1.25331414f * std::sqrt(0.4f * 0.4f + e0 * e0);
   EXPECT_LT(std::sqrt(az.var_angle_deg2), 0.5f * floor);
   EXPECT_GE(az.sigma_deg, floor);
   EXPECT_NEAR(az.sigma_deg, std::sqrt(az.var_angle_deg2 + floor * floor), 1e-5f);
@@ -238,4 +240,52 @@ TEST(SlKf, ItsSigmaNeverClaimsMoreThanTheSlfAngleItFilters) {
   for (int k = 0; k < 200; ++k) kf.update(coast);
   EXPECT_GT(kf.output().azimuth.sigma_deg, before);
   EXPECT_TRUE(std::isfinite(kf.output().azimuth.sigma_deg));
+}
+
+TEST(SlKf, ItsSigmaHasAFloorWhereTheSlfRatesItsAngleExact) {
+  // The SLF's models clip an expected |error| at zero: an angle rated 0 deg
+  // off still carries the error of what it was carried from. The sigma
+  // keeps sqrt(pi/2) e0 (sigma_floor_deg); with e0 = 0 it is sqrt(P) alone.
+  fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
+  fusion::SlKf kf = make(&m);
+  for (int k = 0; k < 2000; ++k) kf.update(slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.0f));
+  const float e0 = fusion::SlKf::Settings{}.sigma_floor_deg;
+  EXPECT_GE(e0, 0.05f);
+  const float f2 = 1.25331414f * 1.25331414f * e0 * e0;
+  EXPECT_NEAR(kf.output().azimuth.sigma_deg, std::sqrt(kf.output().azimuth.var_angle_deg2 + f2), 1e-5f);
+  EXPECT_NEAR(kf.output().inclination.sigma_deg, std::sqrt(kf.output().inclination.var_angle_deg2 + f2), 1e-5f);
+
+  fusion::SlKf bare;
+  fusion::SlKf::Settings s;
+  s.models = &m;
+  s.sigma_floor_deg = 0.0f;
+  ASSERT_EQ(bare.init(s), fusion::SlKf::Status::kOk);
+  for (int k = 0; k < 2000; ++k) bare.update(slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.0f));
+  EXPECT_NEAR(bare.output().azimuth.sigma_deg, std::sqrt(bare.output().azimuth.var_angle_deg2), 1e-6f);
+  EXPECT_LT(bare.output().azimuth.sigma_deg, kf.output().azimuth.sigma_deg);
+
+  // Out of range: the default, and init says so.
+  s.sigma_floor_deg = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(bare.init(s), fusion::SlKf::Status::kSettingsAdjusted);
+  s.sigma_floor_deg = -1.0f;
+  EXPECT_EQ(bare.init(s), fusion::SlKf::Status::kSettingsAdjusted);
+}
+
+TEST(SlKf, ItsSigmaCoversHowFarItLagsTheSlfAngle) {
+  // The SLF angle turns at 30 deg/s while the fused rate says 0 (a rate
+  // the SLF could not give): the filter trails the angle it is given. Its
+  // error is at most that distance plus the angle's own, so the sigma is
+  // never below the distance.
+  fusion::SlkfModels m{q_small, r_noisy, q_small, r_noisy};
+  fusion::SlKf kf = make(&m);
+  for (int k = 0; k < 400; ++k) kf.update(slf_out(30.0f, 40.0f, 0.0f, 0.0f, 0.1f));
+  float worst_lag = 0.0f;
+  for (int k = 0; k < 200; ++k) {
+    const float z = 30.0f + 30.0f * kDt * static_cast<float>(k);
+    kf.update(slf_out(z, 40.0f, 0.0f, 0.0f, 0.1f));
+    const float lag = std::fabs(fusion::circular_diff_deg(z, kf.output().azimuth.angle_deg));
+    worst_lag = std::max(worst_lag, lag);
+    ASSERT_GE(kf.output().azimuth.sigma_deg, lag) << "tick " << k;
+  }
+  EXPECT_GT(worst_lag, 0.3f) << "the case lags: the test tests something";
 }
