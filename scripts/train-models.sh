@@ -38,9 +38,9 @@
 #   the training family rig_random (probe-sim --list-families), seeds 301-310,
 #   for the SLF and SL-KF models (not the acceleration correction).
 # Never trained on: the held-out families (rig_passing, tool_thermal,
-# tool_wireline) and every family's seeds from 1 000 000.
-# Never trained on: seeds 1001 (demo), 9001-9006 and 9101 (tests), and the
-# verify1 / verify2 scenarios (the thesis's "without further training" check).
+# tool_wireline) and every family's seeds from 1 000 000; seeds 1001 (demo),
+# 9001-9006 and 9101 (tests); and the verify1 / verify2 scenarios (the
+# thesis's "without further training" check).
 # Well-path two-level ANFIS (manifest lines wellpath_*):
 #   field65 seeds 201-210 and anfis/training/wellpath_field_*.toml seeds
 #   201-205, exported with probe-eval --set training.wellpath_out_dir=DIR into

@@ -40,7 +40,7 @@ TEST(Soak, EveryFault24Hours) {
   // The 5 deg bound is scored and printed, not checked: over 24 hours (1471
   // faults) a few hundred of ~17 million valid azimuth ticks are more than
   // 5 deg off, none in inclination, while the unit left alone carries an
-  // error it states (1 sigma 2-10 deg). The five stated sigmas are checked.
+  // error it states (1 sigma 1.5-11 deg). The five stated sigmas are checked.
   // The 30-minute run (test_soak.cpp) checks both.
   opt.check_valid_angles = false;
   soak::run_fault_soak(opt);

@@ -294,7 +294,8 @@ const Field<SlKf::Settings> kSlkf[] = {
      "ticks with neither an SLF angle nor a fused rate after which an axis is not valid and the next SLF angle "
      "restarts it"},
     {"sigma_floor_deg", &SlKf::Settings::sigma_floor_deg, closed(0, 90, "deg"),
-     "e0 of the stated 1 sigma: sqrt(P + (pi/2)(e^2 + e0^2)), e the SLF's modelled error (0: none)"},
+     "e0 of the stated 1 sigma: sqrt(P + (pi/2)(e^2 + e0^2) + d^2), e the SLF's modelled error, d the "
+     "output's distance from the SLF angle (0: none)"},
     {"bias_walk_dps_per_sqrt_s", &SlKf::Settings::bias_walk_dps_per_sqrt_s, above(0, 100, "deg/s/sqrt(s)"),
      "rate-bias random walk"},
     {"initial_bias_sigma_dps", &SlKf::Settings::initial_bias_sigma_dps, above(0, 100, "deg/s"),
